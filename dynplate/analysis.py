@@ -1,0 +1,144 @@
+"""Answers that need no time integration: rotation rate, Bretherton parameter, critical slip length.
+
+For a rigid body with two mirror symmetries Omega(phi) = -1/2 + (B/2) cos 2 phi exactly
+(CONVENTIONS.md), so B = 1 + 2 Omega(0). A flat rigid platelet aligns (a stable root of Omega exists)
+iff B > 1; the rigid-limit critical slip length lambda_c is the slip length at which Omega(0) = 0
+(paper Sec. IV A), found here by a bracketed root solve (Brent) in the slip length.
+"""
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .platelet import Discretization, Platelet
+from .rigid import RigidBody, assemble_rigid_body
+
+
+@dataclass(frozen=True)
+class RotationRate:
+    """Omega of a free rigid platelet at angle phi, with its surface traction.
+
+    omega : dphi/dt (negative: rotation with the vorticity).
+    bretherton : B = 1 + 2 Omega(0).
+    traction : (N, 2) fluid traction on the body, body frame, at the nodes ``nodes`` (N, 2) with
+        outward normals ``normals`` and arclength weights ``weights``.
+    quadrature_resolved : every far pair passed the near-field check.
+    """
+
+    omega: float
+    bretherton: float
+    phi: float
+    traction: np.ndarray
+    nodes: np.ndarray
+    normals: np.ndarray
+    weights: np.ndarray
+    quadrature_resolved: bool
+
+
+def rotation_rate(
+    platelet: Platelet, phi: float, discretization: Discretization = Discretization()
+) -> RotationRate:
+    """Rotation rate and traction of ``platelet`` at orientation ``phi`` (radians) in u_inf = y e_x."""
+    body = assemble_rigid_body(platelet, discretization)
+    factorization = body.factor(platelet.slip_length)
+    at_phi = body.free_motion(factorization, phi)
+    at_zero = body.free_motion(factorization, 0.0)
+    surface = body.surface
+    return RotationRate(
+        omega=float(at_phi.omega),
+        bretherton=1.0 + 2.0 * float(at_zero.omega),
+        phi=float(phi),
+        traction=np.asarray(at_phi.traction),
+        nodes=np.asarray(surface.nodes),
+        normals=np.asarray(surface.node_normals),
+        weights=np.asarray(surface.node_weights),
+        quadrature_resolved=body.quadrature_resolved,
+    )
+
+
+def bretherton_parameter(platelet: Platelet, discretization: Discretization = Discretization()) -> float:
+    """Effective Bretherton parameter B = 1 + 2 Omega(0) of a rigid symmetric platelet."""
+    body = assemble_rigid_body(platelet, discretization)
+    return 1.0 + 2.0 * float(body.free_motion(body.factor(platelet.slip_length), 0.0).omega)
+
+
+def omega_from_bretherton(bretherton: float, phi: float | np.ndarray) -> float | np.ndarray:
+    """Omega(phi) = -1/2 + (B/2) cos 2 phi."""
+    return -0.5 + 0.5 * bretherton * np.cos(2.0 * np.asarray(phi))
+
+
+def aligned_angle(bretherton: float) -> float:
+    """Stable angle phi_c in (0, pi/4) of a rigid body with B > 1: cos 2 phi_c = 1/B, dOmega/dphi < 0."""
+    if bretherton <= 1.0:
+        raise ValueError(f"bretherton = {bretherton:g}: a body with B <= 1 tumbles and has no phi_c")
+    return 0.5 * float(np.arccos(1.0 / bretherton))
+
+
+def tumbling_period(bretherton: float) -> float:
+    """Full-revolution period 4 pi / sqrt(1 - B^2) of a rigid body with |B| < 1."""
+    if abs(bretherton) >= 1.0:
+        raise ValueError(f"bretherton = {bretherton:g}: a body with |B| >= 1 does not tumble")
+    return 4.0 * np.pi / np.sqrt(1.0 - bretherton**2)
+
+
+@dataclass(frozen=True)
+class CriticalSlip:
+    """Rigid-limit critical slip length lambda_c: Omega(phi = 0) = 0 there.
+
+    slip_length : lambda_c / a.    slip_over_b : lambda_c / b.
+    converged : the root solve met its tolerance;  message : why not, otherwise.
+    """
+
+    slip_length: float
+    slip_over_b: float
+    converged: bool
+    evaluations: int
+    omega_residual: float
+    message: str
+    wall_time_s: float
+
+
+def critical_slip_length(
+    platelet: Platelet,
+    discretization: Discretization = Discretization(),
+    *,
+    relative_tolerance: float = 1e-12,
+) -> CriticalSlip:
+    """Slip length at which the rigid ``platelet`` stops rotating at phi = 0 (its own slip_length is
+    ignored). One assembly; each root-solve step is one LU factorisation at a new slip length."""
+    start = time.perf_counter()
+    body: RigidBody = assemble_rigid_body(platelet, discretization, with_slip=True)
+    evaluations = 0
+
+    def omega_at_zero(slip_length: float) -> float:
+        nonlocal evaluations
+        evaluations += 1
+        return float(body.free_motion(body.factor(slip_length), 0.0).omega)
+
+    b = platelet.half_thickness
+    low, omega_low = 0.0, omega_at_zero(0.0)
+    high, omega_high = b, omega_at_zero(b)
+
+    def result(value: float, converged: bool, residual: float, message: str) -> CriticalSlip:
+        return CriticalSlip(value, value / b, converged, evaluations, residual, message,
+                            time.perf_counter() - start)
+
+    if omega_low >= 0.0:
+        return result(0.0, True, omega_low, "Omega(0) >= 0 without slip: the body aligns at any slip")
+    expansions = 0
+    while omega_high < 0.0:
+        if expansions == 40 or not np.isfinite(omega_high):
+            return result(float("nan"), False, omega_high,
+                          f"no sign change of Omega(0) up to slip_length = {high:g}: the body tumbles at "
+                          "every slip length")
+        low, omega_low = high, omega_high
+        high *= 2.0
+        omega_high = omega_at_zero(high)
+        expansions += 1
+    root, info = brentq(omega_at_zero, low, high, xtol=1e-15 * high, rtol=relative_tolerance,
+                        full_output=True, disp=False)
+    residual = omega_at_zero(root)
+    message = "converged" if info.converged else f"Brent root solve stopped: {info.flag}"
+    return result(float(root), bool(info.converged), residual, message)

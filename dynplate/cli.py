@@ -1,0 +1,141 @@
+"""Command line: ``dynplate omega`` and ``dynplate critical-slip``.
+
+Each subcommand prints a readable table, or with ``--json`` one JSON object on one line (the
+machine-readable contract documented in the README). Bad input exits with status 2 and a message naming
+the parameter and its allowed range, before any computation.
+"""
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Sequence
+
+from .platelet import (
+    DEFAULT_NODES_PER_PANEL,
+    DEFAULT_RESOLUTION,
+    Discretization,
+    Platelet,
+    enable_float64,
+)
+from .validation import ParameterError, check_real
+
+
+def _add_discretization(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--resolution", type=float, default=DEFAULT_RESOLUTION,
+                        help=f"panels per half face (graded to the edges); default {DEFAULT_RESOLUTION}")
+    parser.add_argument("--nodes-per-panel", type=float, default=DEFAULT_NODES_PER_PANEL,
+                        help=f"Gauss-Legendre nodes per panel; default {DEFAULT_NODES_PER_PANEL}")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="dynplate",
+        description="Thin slippery platelets in shear flow u = y e_x (nondimensional: a = 1, shear rate 1).",
+    )
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    omega = commands.add_parser("omega", help="rotation rate Omega = dphi/dt of a rigid platelet")
+    omega.add_argument("--shape", default="graphene", help="graphene | ellipse | circle")
+    omega.add_argument("--aspect-ratio", type=float, default=None,
+                       help="a/b (ellipse: semi-axes 1 and 1/A); 1 or omitted for the circle")
+    omega.add_argument("--layers", type=float, default=1, help="graphene layers n >= 1")
+    omega.add_argument("--slip-length", type=float, default=0.0, help="lambda/a >= 0")
+    omega.add_argument("--phi", type=float, default=0.0, help="orientation angle (radians)")
+    _add_discretization(omega)
+
+    critical = commands.add_parser(
+        "critical-slip", help="rigid-limit critical slip length lambda_c (Omega(0) = 0) of graphene")
+    critical.add_argument("--aspect-ratio", type=float, required=True, help="a/b > 1")
+    critical.add_argument("--layers", type=float, default=1, help="graphene layers n >= 1")
+    _add_discretization(critical)
+    return parser
+
+
+def _layers(value: float) -> int | float:
+    return int(value) if float(value).is_integer() else value
+
+
+def _discretization(args: argparse.Namespace) -> Discretization:
+    return Discretization(_layers(args.resolution), _layers(args.nodes_per_panel))
+
+
+def _emit(record: dict, as_json: bool) -> None:
+    if as_json:
+        clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in record.items()}
+        print(json.dumps(clean))
+        return
+    width = max(len(key) for key in record)
+    for key, value in record.items():
+        text = f"{value:.12g}" if isinstance(value, float) else str(value)
+        print(f"{key:<{width}}  {text}")
+
+
+def _omega(args: argparse.Namespace) -> dict:
+    phi = check_real("phi", args.phi)
+    aspect = 1.0 if args.shape == "circle" and args.aspect_ratio is None else args.aspect_ratio
+    platelet = Platelet(args.shape, aspect, _layers(args.layers), args.slip_length)
+    discretization = _discretization(args)
+    enable_float64()
+    from .analysis import rotation_rate
+
+    start = time.perf_counter()
+    result = rotation_rate(platelet, phi, discretization)
+    return {
+        "omega": result.omega,
+        "bretherton": result.bretherton,
+        "phi": phi,
+        "shape": platelet.shape,
+        "aspect_ratio": platelet.aspect_ratio,
+        "layers": platelet.layers,
+        "slip_length": platelet.slip_length,
+        "slip_over_b": platelet.slip_length * platelet.aspect_ratio,
+        "resolution": discretization.resolution,
+        "nodes_per_panel": discretization.nodes_per_panel,
+        "nodes": int(result.nodes.shape[0]),
+        "quadrature_resolved": result.quadrature_resolved,
+        "wall_time_s": time.perf_counter() - start,
+    }
+
+
+def _critical_slip(args: argparse.Namespace) -> dict:
+    platelet = Platelet("graphene", args.aspect_ratio, _layers(args.layers), 0.0)
+    discretization = _discretization(args)
+    enable_float64()
+    from .analysis import critical_slip_length
+
+    result = critical_slip_length(platelet, discretization)
+    return {
+        "slip_length": result.slip_length,
+        "slip_over_b": result.slip_over_b,
+        "converged": result.converged,
+        "message": result.message,
+        "omega_residual": result.omega_residual,
+        "evaluations": result.evaluations,
+        "aspect_ratio": platelet.aspect_ratio,
+        "layers": platelet.layers,
+        "resolution": discretization.resolution,
+        "nodes_per_panel": discretization.nodes_per_panel,
+        "wall_time_s": result.wall_time_s,
+    }
+
+
+COMMANDS = {"omega": _omega, "critical-slip": _critical_slip}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``dynplate`` command; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        record = COMMANDS[args.command](args)
+    except ParameterError as error:
+        print(f"dynplate {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    _emit(record, args.json)
+    return 0 if record.get("converged", True) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

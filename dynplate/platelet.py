@@ -1,0 +1,124 @@
+"""What is simulated: the platelet's physical parameters and the discretisation, validated on construction.
+
+Nondimensional (CONVENTIONS.md): lengths by the half-length a, so ``slip_length`` is lambda/a and the
+half-thickness is b/a = 1/aspect_ratio.
+"""
+
+from dataclasses import dataclass
+
+import jax
+
+from .geometry.shapes import (
+    DEFAULT_CORNER_RADIUS_ANGSTROM,
+    MAXIMUM_ASPECT_RATIO,
+    MINIMUM_RESOLUTION,
+    SHAPES,
+    BodyShape,
+    build_shape,
+)
+from .validation import ParameterError, check_choice, check_integer, check_real
+
+DEFAULT_RESOLUTION = 8
+DEFAULT_NODES_PER_PANEL = 16
+MAXIMUM_RESOLUTION = 200
+
+
+@dataclass(frozen=True)
+class Platelet:
+    """A rigid platelet's shape and surface slip.
+
+    Parameters
+    ----------
+    shape : "graphene", "ellipse" or "circle".
+    aspect_ratio : a/b in (1, 1e4]; for the ellipse the axis ratio r (semi-axes 1 and 1/r); must be 1
+        (or None) for the circle.
+    layers : graphene layers n >= 1 (graphene only).
+    slip_length : lambda/a >= 0 (Navier slip, paper Eq. 3).
+    corner_radius_angstrom : graphene corner radius xi in Angstrom (default 2.5).
+    """
+
+    shape: str = "graphene"
+    aspect_ratio: float | None = 10.0
+    layers: int = 1
+    slip_length: float = 0.0
+    corner_radius_angstrom: float = DEFAULT_CORNER_RADIUS_ANGSTROM
+
+    def __post_init__(self) -> None:
+        shape = check_choice("shape", self.shape, SHAPES)
+        if shape == "circle":
+            if self.aspect_ratio is not None and check_real("aspect_ratio", self.aspect_ratio) != 1.0:
+                raise ParameterError(
+                    f"aspect_ratio = {self.aspect_ratio:g} for shape 'circle'; it must be 1 or omitted"
+                )
+            object.__setattr__(self, "aspect_ratio", 1.0)
+        else:
+            if self.aspect_ratio is None:
+                raise ParameterError(f"aspect_ratio is required for shape {shape!r}: a number in (1, "
+                                     f"{MAXIMUM_ASPECT_RATIO:g}]")
+            value = check_real("aspect_ratio", self.aspect_ratio, minimum=1.0,
+                               minimum_inclusive=False, maximum=MAXIMUM_ASPECT_RATIO)
+            object.__setattr__(self, "aspect_ratio", value)
+        layers = check_integer("layers", self.layers, minimum=1, maximum=100)
+        if shape != "graphene" and layers != 1:
+            raise ParameterError(f"layers = {layers} applies to shape 'graphene' only; use 1 for {shape!r}")
+        object.__setattr__(self, "layers", layers)
+        object.__setattr__(self, "slip_length", check_real("slip_length", self.slip_length, minimum=0.0))
+        object.__setattr__(
+            self,
+            "corner_radius_angstrom",
+            check_real("corner_radius_angstrom", self.corner_radius_angstrom, minimum=0.5, maximum=10.0),
+        )
+
+    @property
+    def half_thickness(self) -> float:
+        """b/a."""
+        return 1.0 / self.aspect_ratio
+
+    @property
+    def has_slip(self) -> bool:
+        return self.slip_length > 0.0
+
+
+@dataclass(frozen=True)
+class Discretization:
+    """Boundary discretisation.
+
+    resolution : panels on each half of each flat face (graphene) or per quadrant (ellipse, circle),
+        graded toward the edges; every panel shrinks like 1/resolution.
+    nodes_per_panel : Gauss-Legendre nodes per panel.
+    """
+
+    resolution: int = DEFAULT_RESOLUTION
+    nodes_per_panel: int = DEFAULT_NODES_PER_PANEL
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "resolution", check_integer(
+            "resolution", self.resolution, minimum=MINIMUM_RESOLUTION, maximum=MAXIMUM_RESOLUTION))
+        object.__setattr__(self, "nodes_per_panel", check_integer(
+            "nodes_per_panel", self.nodes_per_panel, minimum=4, maximum=40))
+
+
+def body_shape(platelet: Platelet, discretization: Discretization) -> BodyShape:
+    """The panelled profile of ``platelet``."""
+    return build_shape(
+        platelet.shape,
+        platelet.aspect_ratio,
+        layers=platelet.layers,
+        corner_radius_angstrom=platelet.corner_radius_angstrom,
+        resolution=discretization.resolution,
+        nodes_per_panel=discretization.nodes_per_panel,
+    )
+
+
+def require_float64() -> None:
+    """Raise unless JAX runs in float64: dynplate's accuracy claims assume it."""
+    if not jax.config.jax_enable_x64:
+        raise RuntimeError(
+            "dynplate needs float64: call dynplate.enable_float64() (or set JAX_ENABLE_X64=1) "
+            "before computing"
+        )
+
+
+def enable_float64() -> None:
+    """Switch JAX to float64 (``jax_enable_x64``); call once before using dynplate."""
+    jax.config.update("jax_enable_x64", True)

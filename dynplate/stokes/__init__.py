@@ -1,0 +1,1 @@
+"""2D Stokes boundary integral method with Navier slip: kernels -> quadrature -> assembly -> solve."""

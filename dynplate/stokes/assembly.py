@@ -1,0 +1,163 @@
+"""Single- and double-layer operators on a discrete surface, as matrices and as apply functions.
+
+Ordering (owned here, STYLE.md rule 6): a density on the surface is an (N, 2) node-major array; its
+flattened vector has component b of node j at index 2 j + b, and the matrices are (2N, 2N) in that
+ordering. Nystrom discretisation: (S f)(x_i) = sum_j W_ij f_j with W_ij = G(x_j - x_i) w_j for target
+and panel far apart, and the graded-rule weights of :mod:`dynplate.stokes.quadrature` for the
+``near_panels`` panels nearest to each target (its own panel always among them).
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Float, Int
+
+from ..geometry.panels import Surface, panel_index_of_nodes
+from ..legendre import gauss_legendre, legendre_values
+from .kernels import double_layer_kernel, single_layer_kernel
+from .quadrature import DEFAULT_LEVELS, closest_parameter, graded_fractions, near_weights
+
+DEFAULT_NEAR_PANELS = 12
+# Far pairs must lie at least this many panel lengths from the panel centre for the smooth rule
+# (then the Gauss rule of 16 points is accurate to about 1e-18; see quadrature.py).
+FAR_FIELD_MARGIN = 1.0
+
+
+class NearField(eqx.Module):
+    """Which panels each target treats with the graded rule (final class).
+
+    panels : (N, K) panel indices, nearest first.
+    margin : smallest (distance to panel centre / panel length) among the panels not in ``panels``;
+        the smooth rule is trusted when it exceeds ``FAR_FIELD_MARGIN``.
+    """
+
+    panels: Int[Array, "N K"]
+    margin: Float[Array, ""]
+
+
+class BoundaryOperators(eqx.Module):
+    """Discrete layer potentials on one surface (final class): (2N, 2N) matrices."""
+
+    single_layer: Float[Array, "2N 2N"]
+    double_layer: Float[Array, "2N 2N"]
+    near_field: NearField
+
+
+def _panel_centres(surface: Surface) -> Float[Array, "P 2"]:
+    order = surface.points.shape[1]
+    return legendre_values(jnp.zeros(()), order) @ surface.coefficients
+
+
+def near_field(surface: Surface, near_panels: int = DEFAULT_NEAR_PANELS) -> NearField:
+    """The ``near_panels`` panels nearest each node, measured in panel lengths from the panel centre."""
+    centres = _panel_centres(surface)
+    distance = jnp.linalg.norm(surface.nodes[:, None, :] - centres[None, :, :], axis=-1)
+    metric = distance / surface.panel_lengths[None, :]
+    count = min(near_panels + 1, metric.shape[1])
+    negative, panels = jax.lax.top_k(-metric, count)
+    margin = -negative[:, near_panels].min() if count > near_panels else jnp.asarray(jnp.inf)
+    return NearField(panels[:, :near_panels].astype(jnp.int_), margin)
+
+
+def _smooth_blocks(surface: Surface) -> tuple[Float[Array, "N N 2 2"], Float[Array, "N N 2 2"]]:
+    """Plain Gauss-rule blocks for every target-source node pair, zero on the diagonal."""
+    nodes = surface.nodes
+    r = nodes[None, :, :] - nodes[:, None, :]
+    diagonal = jnp.eye(nodes.shape[0], dtype=bool)[..., None]
+    r = jnp.where(diagonal, 1.0, r)
+    weights = surface.node_weights[None, :, None, None]
+    keep = ~diagonal[..., None]
+    single = jnp.where(keep, single_layer_kernel(r) * weights, 0.0)
+    double = jnp.where(keep, double_layer_kernel(r, surface.node_normals[None, :, :]) * weights, 0.0)
+    return single, double
+
+
+def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int):
+    """Graded-rule weights (N, K, p, 2, 2) for every target and each of its near panels."""
+    panel_count, order, _ = surface.points.shape
+    fractions, fraction_weights = graded_fractions(levels, order)
+    node_panel = jnp.asarray(panel_index_of_nodes(panel_count, order))
+    reference_nodes = jnp.asarray(gauss_legendre(order)[0])
+    node_parameter = jnp.tile(reference_nodes, panel_count)
+
+    def one_target(args):
+        target, own_panel, own_parameter, panels = args
+
+        def one_panel(panel):
+            coefficients = surface.coefficients[panel]
+            on_panel = panel == own_panel
+            nearest_node = jnp.argmin(jnp.sum((surface.points[panel] - target) ** 2, axis=-1))
+            start = reference_nodes[nearest_node]
+            t_star = jnp.where(on_panel, own_parameter,
+                               closest_parameter(coefficients, target, start))
+            return near_weights(coefficients, target, t_star, on_panel, fractions, fraction_weights)
+
+        return jax.vmap(one_panel)(panels)
+
+    single, double = jax.lax.map(
+        one_target, (surface.nodes, node_panel, node_parameter, near.panels), batch_size=batch_size
+    )
+    # (N, K, 2, 2, p) -> (N, K, p, 2, 2)
+    return jnp.moveaxis(single, -1, 2), jnp.moveaxis(double, -1, 2)
+
+
+def _near_columns(near: NearField, order: int) -> Int[Array, "N K p"]:
+    return near.panels[:, :, None] * order + jnp.arange(order)[None, None, :]
+
+
+def _to_matrix(blocks: Float[Array, "N N 2 2"]) -> Float[Array, "2N 2N"]:
+    count = blocks.shape[0]
+    return jnp.transpose(blocks, (0, 2, 1, 3)).reshape(2 * count, 2 * count)
+
+
+def assemble_operators(
+    surface: Surface,
+    *,
+    near_panels: int = DEFAULT_NEAR_PANELS,
+    levels: int = DEFAULT_LEVELS,
+    batch_size: int = 64,
+    with_double_layer: bool = True,
+) -> BoundaryOperators:
+    """Matrices of S and D (paper Eq. 4) on ``surface``.
+
+    ``with_double_layer`` is static: without slip the double layer is not needed and its matrix is
+    returned as zeros of the right shape without being assembled.
+    """
+    near = near_field(surface, near_panels)
+    single, double = _smooth_blocks(surface)
+    near_single, near_double = _near_blocks(surface, near, levels, batch_size)
+    rows = jnp.arange(surface.nodes.shape[0])[:, None, None]
+    columns = _near_columns(near, surface.points.shape[1])
+    single = single.at[rows, columns].set(near_single)
+    if with_double_layer:
+        double = _to_matrix(double.at[rows, columns].set(near_double))
+    else:
+        double = jnp.zeros((2 * surface.nodes.shape[0],) * 2)
+    return BoundaryOperators(_to_matrix(single), double, near)
+
+
+def apply_operators(
+    surface: Surface,
+    single_density: Float[Array, "N 2"],
+    double_density: Float[Array, "N 2"],
+    *,
+    near_panels: int = DEFAULT_NEAR_PANELS,
+    levels: int = DEFAULT_LEVELS,
+    batch_size: int = 64,
+) -> tuple[Float[Array, "N 2"], Float[Array, "N 2"]]:
+    """Apply form of S and D: the same kernels and weights as :func:`assemble_operators`, summed
+    directly (smooth sum over all pairs, then the near pairs' smooth terms swapped for graded ones)."""
+    near = near_field(surface, near_panels)
+    single, double = _smooth_blocks(surface)
+    near_single, near_double = _near_blocks(surface, near, levels, batch_size)
+    columns = _near_columns(near, surface.points.shape[1])
+    rows = jnp.arange(surface.nodes.shape[0])[:, None, None]
+
+    def apply(smooth, graded, density):
+        total = jnp.einsum("ijab,jb->ia", smooth, density)
+        smooth_near = smooth[rows, columns]  # (N, K, p, 2, 2)
+        local = density[columns]  # (N, K, p, 2)
+        correction = jnp.einsum("ikpab,ikpb->ia", graded - smooth_near, local)
+        return total + correction
+
+    return apply(single, near_single, single_density), apply(double, near_double, double_density)

@@ -1,0 +1,81 @@
+"""Layer potentials: near-singular quadrature against closed forms, surface identities on thin bodies,
+and the matrix and apply forms agreeing (STYLE.md rule 5)."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from dynplate.geometry import build_shape, rigid_surface
+from dynplate.legendre import coefficients_matrix, gauss_legendre
+from dynplate.stokes.assembly import apply_operators, assemble_operators
+from dynplate.stokes.quadrature import DEFAULT_LEVELS, graded_fractions, near_weights
+
+ORDER = 16
+
+
+def log_segment_integrals(x0, d):
+    """Closed forms over the segment t in [-1, 1], y = 0, for the target (x0, d):
+    int ln r dt and int (t - x0)^2 / r^2 dt."""
+    def primitive_log(u):
+        return u * 0.5 * np.log(u * u + d * d) - u + d * np.arctan(u / d)
+
+    def primitive_dyad(u):
+        return u - d * np.arctan(u / d)
+
+    a, b = -1.0 - x0, 1.0 - x0
+    return primitive_log(b) - primitive_log(a), primitive_dyad(b) - primitive_dyad(a)
+
+
+@pytest.mark.parametrize("distance", [1e-1, 1e-3, 1e-6])
+@pytest.mark.parametrize("x0", [0.0, 0.7, 0.999, 1.001])
+def test_single_layer_near_a_straight_panel(distance, x0):
+    nodes, _ = gauss_legendre(ORDER)
+    points = jnp.stack([jnp.asarray(nodes), jnp.zeros(ORDER)], axis=-1)
+    coefficients = jnp.asarray(coefficients_matrix(ORDER)) @ points
+    target = jnp.array([x0, distance])
+    fractions, weights = graded_fractions(DEFAULT_LEVELS, ORDER)
+    t_star = jnp.asarray(np.clip(x0, -1.0, 1.0))
+    single, _ = near_weights(coefficients, target, t_star, jnp.asarray(False), fractions, weights)
+    log_integral, dyad_integral = log_segment_integrals(x0, distance)
+    expected = (-log_integral + dyad_integral) / (4 * np.pi)
+    # Unit density: sum the weights over the panel's nodes. Relative error near machine precision.
+    assert float(single[0, 0].sum()) == pytest.approx(expected, rel=1e-13, abs=1e-15)
+
+
+@pytest.fixture(scope="module", params=[10.0, 1000.0], ids=["a/b=10", "a/b=1000"])
+def thin_body(request):
+    surface = rigid_surface(build_shape("graphene", request.param))
+    return surface, jax.jit(assemble_operators)(surface)
+
+
+def test_double_layer_of_constant_is_minus_half(thin_body):
+    """Gauss identity D[c] = -c/2 on the surface; a/b = 1000 puts faces 0.002 apart."""
+    surface, operators = thin_body
+    density = jnp.tile(jnp.array([0.3, -0.7]), surface.nodes.shape[0])
+    residual = operators.double_layer @ density + 0.5 * density
+    assert float(jnp.abs(residual).max()) < 1e-9  # measured 5e-12 (a/b=10), 1.2e-10 (a/b=1000)
+
+
+def test_single_layer_of_normal_vanishes(thin_body):
+    """Incompressibility: S[n] = 0 on any closed surface (the pressure null space of Sec. III A)."""
+    surface, operators = thin_body
+    residual = operators.single_layer @ surface.node_normals.reshape(-1)
+    assert float(jnp.abs(residual).max()) < 1e-12
+
+
+def test_matrix_and_apply_forms_agree(thin_body):
+    surface, operators = thin_body
+    count = surface.nodes.shape[0]
+    single_density = jax.random.normal(jax.random.PRNGKey(0), (count, 2))
+    double_density = jax.random.normal(jax.random.PRNGKey(1), (count, 2))
+    single, double = apply_operators(surface, single_density, double_density)
+    np.testing.assert_allclose(single.reshape(-1), operators.single_layer @ single_density.reshape(-1),
+                               atol=1e-13)
+    np.testing.assert_allclose(double.reshape(-1), operators.double_layer @ double_density.reshape(-1),
+                               atol=1e-12)
+
+
+def test_near_field_check_passes_at_default_settings(thin_body):
+    _, operators = thin_body
+    assert float(operators.near_field.margin) > 1.0
