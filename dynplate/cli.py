@@ -13,6 +13,7 @@ import time
 from collections.abc import Sequence
 
 from .platelet import (
+    DEFAULT_JOINT_LEVELS,
     DEFAULT_NODES_PER_PANEL,
     DEFAULT_RESOLUTION,
     Discretization,
@@ -27,6 +28,9 @@ def _add_discretization(parser: argparse.ArgumentParser) -> None:
                         help=f"panels per half face (graded to the edges); default {DEFAULT_RESOLUTION}")
     parser.add_argument("--nodes-per-panel", type=float, default=DEFAULT_NODES_PER_PANEL,
                         help=f"Gauss-Legendre nodes per panel; default {DEFAULT_NODES_PER_PANEL}")
+    parser.add_argument("--joint-levels", type=float, default=DEFAULT_JOINT_LEVELS,
+                        help="dyadic panel refinements at the curvature jumps of the graphene edge; "
+                             f"default {DEFAULT_JOINT_LEVELS}")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -54,12 +58,13 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _layers(value: float) -> int | float:
+def _integer(value: float) -> int | float:
     return int(value) if float(value).is_integer() else value
 
 
 def _discretization(args: argparse.Namespace) -> Discretization:
-    return Discretization(_layers(args.resolution), _layers(args.nodes_per_panel))
+    return Discretization(_integer(args.resolution), _integer(args.nodes_per_panel),
+                          _integer(args.joint_levels))
 
 
 def _emit(record: dict, as_json: bool) -> None:
@@ -76,7 +81,7 @@ def _emit(record: dict, as_json: bool) -> None:
 def _omega(args: argparse.Namespace) -> dict:
     phi = check_real("phi", args.phi)
     aspect = 1.0 if args.shape == "circle" and args.aspect_ratio is None else args.aspect_ratio
-    platelet = Platelet(args.shape, aspect, _layers(args.layers), args.slip_length)
+    platelet = Platelet(args.shape, aspect, _integer(args.layers), args.slip_length)
     discretization = _discretization(args)
     enable_float64()
     from .analysis import rotation_rate
@@ -94,6 +99,7 @@ def _omega(args: argparse.Namespace) -> dict:
         "slip_over_b": platelet.slip_length * platelet.aspect_ratio,
         "resolution": discretization.resolution,
         "nodes_per_panel": discretization.nodes_per_panel,
+        "joint_levels": discretization.joint_levels,
         "nodes": int(result.nodes.shape[0]),
         "quadrature_resolved": result.quadrature_resolved,
         "wall_time_s": time.perf_counter() - start,
@@ -101,7 +107,7 @@ def _omega(args: argparse.Namespace) -> dict:
 
 
 def _critical_slip(args: argparse.Namespace) -> dict:
-    platelet = Platelet("graphene", args.aspect_ratio, _layers(args.layers), 0.0)
+    platelet = Platelet("graphene", args.aspect_ratio, _integer(args.layers), 0.0)
     discretization = _discretization(args)
     enable_float64()
     from .analysis import critical_slip_length
@@ -118,6 +124,7 @@ def _critical_slip(args: argparse.Namespace) -> dict:
         "layers": platelet.layers,
         "resolution": discretization.resolution,
         "nodes_per_panel": discretization.nodes_per_panel,
+        "joint_levels": discretization.joint_levels,
         "wall_time_s": result.wall_time_s,
     }
 

@@ -18,7 +18,8 @@ from .geometry.shapes import (
 )
 from .validation import ParameterError, check_choice, check_integer, check_real
 
-DEFAULT_RESOLUTION = 8
+DEFAULT_RESOLUTION = 6
+DEFAULT_JOINT_LEVELS = 4
 DEFAULT_NODES_PER_PANEL = 16
 MAXIMUM_RESOLUTION = 200
 
@@ -86,16 +87,22 @@ class Discretization:
     resolution : panels on each half of each flat face (graphene) or per quadrant (ellipse, circle),
         graded toward the edges; every panel shrinks like 1/resolution.
     nodes_per_panel : Gauss-Legendre nodes per panel.
+    joint_levels : dyadic refinements, toward each joint of a graphene profile where the curvature
+        jumps (face to corner arc), of the panels that meet there. The slip traction is not smooth at
+        a joint, so the error falls like 4^-joint_levels (and like resolution^-2), see README.
     """
 
     resolution: int = DEFAULT_RESOLUTION
     nodes_per_panel: int = DEFAULT_NODES_PER_PANEL
+    joint_levels: int = DEFAULT_JOINT_LEVELS
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "resolution", check_integer(
             "resolution", self.resolution, minimum=MINIMUM_RESOLUTION, maximum=MAXIMUM_RESOLUTION))
         object.__setattr__(self, "nodes_per_panel", check_integer(
             "nodes_per_panel", self.nodes_per_panel, minimum=4, maximum=40))
+        object.__setattr__(self, "joint_levels", check_integer(
+            "joint_levels", self.joint_levels, minimum=0, maximum=20))
 
 
 def body_shape(platelet: Platelet, discretization: Discretization) -> BodyShape:
@@ -107,6 +114,7 @@ def body_shape(platelet: Platelet, discretization: Discretization) -> BodyShape:
         corner_radius_angstrom=platelet.corner_radius_angstrom,
         resolution=discretization.resolution,
         nodes_per_panel=discretization.nodes_per_panel,
+        joint_levels=discretization.joint_levels,
     )
 
 

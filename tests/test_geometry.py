@@ -54,10 +54,12 @@ def test_profile_is_mirror_symmetric():
 
 
 def test_panels_are_graded_toward_the_edges():
-    shape = build_shape("graphene", 100.0, resolution=8)
+    shape = build_shape("graphene", 100.0, resolution=8, joint_levels=3)
     lengths = np.asarray(rigid_surface(shape).panel_lengths)
-    face = lengths[: 2 * 8]  # bottom face, left edge to right edge
-    assert face[0] < face[7] / 10 and np.allclose(face, face[::-1])
+    face = lengths[: 2 * 8 + 6]  # bottom face, left edge to right edge, 3 joint panels at each end
+    assert np.allclose(face, face[::-1])
+    assert np.allclose(face[1:4] / face[:3], [1.0, 2.0, 2.0])  # dyadic toward the joint
+    assert face[3] < face[10] / 10  # graded toward the edge
 
 
 def test_bent_centerline_keeps_thickness_and_rigid_edges():
@@ -78,3 +80,15 @@ def test_bent_centerline_keeps_thickness_and_rigid_edges():
     _, bent = area_and_perimeter(surface_from_points(points))
     _, flat = area_and_perimeter(rigid_surface(shape))
     assert bent == pytest.approx(flat, rel=1e-12)
+
+
+@pytest.mark.parametrize("layers", [1, 2, 5])
+@pytest.mark.parametrize("joint_levels", [0, 1, 4])
+def test_panels_have_positive_length_and_close_up(layers, joint_levels):
+    shape = build_shape("graphene", 30.0, layers=layers, resolution=2, joint_levels=joint_levels)
+    surface = rigid_surface(shape)
+    assert float(surface.panel_lengths.min()) > 0.0
+    # consecutive panels meet: the last node of each panel is close to the first of the next
+    points = np.asarray(surface.points)
+    gaps = np.linalg.norm(np.roll(points[:, 0], -1, axis=0) - points[:, -1], axis=-1)
+    assert gaps.max() < 2 * float(surface.panel_lengths.max()) * 0.01

@@ -83,6 +83,22 @@ def graded_breakpoints(length: float, scale: float, panels: int) -> np.ndarray:
     return scale * ((1.0 + length / scale) ** fraction - 1.0)
 
 
+def refine_toward_ends(breakpoints: np.ndarray, levels: int) -> np.ndarray:
+    """Split the first and last interval geometrically (ratio 1/2, ``levels`` times) toward the ends.
+
+    The ends of a graphene profile segment are joints where the curvature jumps (face to corner arc);
+    there the slip traction is not smooth, and dyadic panels restore fast convergence.
+    """
+    if levels == 0:
+        return breakpoints
+    if breakpoints.size == 2:  # one interval: halve it first so that the two ends refine apart
+        breakpoints = np.array([breakpoints[0], breakpoints.mean(), breakpoints[1]])
+    halves = 0.5 ** np.arange(levels, 0, -1)
+    first = breakpoints[0] + (breakpoints[1] - breakpoints[0]) * halves
+    last = breakpoints[-1] - (breakpoints[-1] - breakpoints[-2]) * halves[::-1]
+    return np.concatenate([breakpoints[:1], first, breakpoints[1:-1], last, breakpoints[-1:]])
+
+
 def _panel_nodes(breakpoints: np.ndarray, nodes: np.ndarray) -> np.ndarray:
     """Parameter values (P, p) of the Gauss nodes on consecutive intervals [u_k, u_{k+1}]."""
     left, right = breakpoints[:-1, None], breakpoints[1:, None]
@@ -104,9 +120,10 @@ class _Segment:
         return self.s_of(u), self.eta_of(u), flags
 
 
-def _arc(center_s: float, center_eta: float, radius: float, start: float, stop: float, panels: int):
+def _arc(center_s: float, center_eta: float, radius: float, start: float, stop: float, panels: int,
+         joint_levels: int):
     return _Segment(
-        np.linspace(start, stop, panels + 1),
+        refine_toward_ends(np.linspace(start, stop, panels + 1), joint_levels),
         lambda u: center_s + radius * np.cos(u),
         lambda u: center_eta + radius * np.sin(u),
         True,
@@ -134,8 +151,9 @@ def graphene(
     *,
     layers: int = 1,
     corner_radius_angstrom: float = DEFAULT_CORNER_RADIUS_ANGSTROM,
-    resolution: int = 8,
+    resolution: int = 6,
     nodes_per_panel: int = 16,
+    joint_levels: int = 4,
 ) -> BodyShape:
     """Graphene-like n-layer platelet (paper Fig. 1b) with half-length 1 and half-thickness 1/A.
 
@@ -147,6 +165,7 @@ def graphene(
     resolution : panels on each half of each flat face (graded toward the edge); the edges get panels
         of matching size.
     nodes_per_panel : Gauss-Legendre nodes per panel.
+    joint_levels : dyadic refinements of the panels at each joint where the curvature jumps.
     """
     aspect_ratio = check_real("aspect_ratio", aspect_ratio, minimum=1.0, minimum_inclusive=False,
                               maximum=MAXIMUM_ASPECT_RATIO)
@@ -155,6 +174,7 @@ def graphene(
                              maximum=10.0)
     resolution = check_integer("resolution", resolution, minimum=MINIMUM_RESOLUTION, maximum=200)
     order = check_integer("nodes_per_panel", nodes_per_panel, minimum=4, maximum=40)
+    joint_levels = check_integer("joint_levels", joint_levels, minimum=0, maximum=20)
 
     b = 1.0 / aspect_ratio
     b_angstrom = (layers - 1) * INTERLAYER_DISTANCE_ANGSTROM / 2 + xi_angstrom
@@ -167,35 +187,36 @@ def graphene(
         return max(1, ceil(arc_length / (1.5 * first_panel)))
 
     # Breakpoints of a whole face from s = -L to L, mirror-symmetric about s = 0.
-    whole_face = np.concatenate([-length + face, (length - face[::-1])[1:]])
+    whole_face = refine_toward_ends(
+        np.concatenate([-length + face, (length - face[::-1])[1:]]), joint_levels)
     bottom = _Segment(whole_face, lambda u: u, lambda u: np.full_like(u, -b), False)
     top = _Segment(whole_face, lambda u: -u, lambda u: np.full_like(u, b), False)
 
     if layers == 1:
         arc_panels = 2 * count(pi * xi / 2)
-        right = [_arc(length, 0.0, xi, -pi / 2, pi / 2, arc_panels)]
-        left = [_arc(-length, 0.0, xi, pi / 2, 3 * pi / 2, arc_panels)]
+        right = [_arc(length, 0.0, xi, -pi / 2, pi / 2, arc_panels, joint_levels)]
+        left = [_arc(-length, 0.0, xi, pi / 2, 3 * pi / 2, arc_panels, joint_levels)]
     else:
         quarter = count(pi * xi / 2)
         flat = b - xi
         face_panels = count(2 * flat)
         right = [
-            _arc(length, -flat, xi, -pi / 2, 0.0, quarter),
-            _Segment(np.linspace(-flat, flat, face_panels + 1), lambda u: np.full_like(u, 1.0),
+            _arc(length, -flat, xi, -pi / 2, 0.0, quarter, joint_levels),
+            _Segment(refine_toward_ends(np.linspace(-flat, flat, face_panels + 1), joint_levels), lambda u: np.full_like(u, 1.0),
                      lambda u: u, True),
-            _arc(length, flat, xi, 0.0, pi / 2, quarter),
+            _arc(length, flat, xi, 0.0, pi / 2, quarter, joint_levels),
         ]
         left = [
-            _arc(-length, flat, xi, pi / 2, pi, quarter),
-            _Segment(np.linspace(-flat, flat, face_panels + 1), lambda u: np.full_like(u, -1.0),
+            _arc(-length, flat, xi, pi / 2, pi, quarter, joint_levels),
+            _Segment(refine_toward_ends(np.linspace(-flat, flat, face_panels + 1), joint_levels), lambda u: np.full_like(u, -1.0),
                      lambda u: -u, True),
-            _arc(-length, -flat, xi, pi, 3 * pi / 2, quarter),
+            _arc(-length, -flat, xi, pi, 3 * pi / 2, quarter, joint_levels),
         ]
     segments = [bottom, *right, top, *left]
     return _assemble("graphene", aspect_ratio, layers, xi, length, segments, order)
 
 
-def ellipse(aspect_ratio: float, *, resolution: int = 8, nodes_per_panel: int = 16) -> BodyShape:
+def ellipse(aspect_ratio: float, *, resolution: int = 6, nodes_per_panel: int = 16) -> BodyShape:
     """Ellipse with semi-axes 1 (along s) and 1/r, r = ``aspect_ratio`` >= 1.
 
     Parametrised by the angle t (s = cos t, eta = sin t / r); each quadrant has ``resolution`` panels
@@ -215,7 +236,7 @@ def ellipse(aspect_ratio: float, *, resolution: int = 8, nodes_per_panel: int = 
     return _assemble(name, r, 1, 0.0, 1.0, [segment], order)
 
 
-def circle(*, resolution: int = 8, nodes_per_panel: int = 16) -> BodyShape:
+def circle(*, resolution: int = 6, nodes_per_panel: int = 16) -> BodyShape:
     """Circle of radius 1 (4 x ``resolution`` equal panels)."""
     return ellipse(1.0, resolution=resolution, nodes_per_panel=nodes_per_panel)
 
@@ -226,8 +247,9 @@ def build_shape(
     *,
     layers: int = 1,
     corner_radius_angstrom: float = DEFAULT_CORNER_RADIUS_ANGSTROM,
-    resolution: int = 8,
+    resolution: int = 6,
     nodes_per_panel: int = 16,
+    joint_levels: int = 4,
 ) -> BodyShape:
     """Build any of ``SHAPES`` by name, validating every parameter first."""
     shape = check_choice("shape", shape, SHAPES)
@@ -242,4 +264,4 @@ def build_shape(
                    maximum=MAXIMUM_ASPECT_RATIO)
         return ellipse(aspect_ratio, resolution=resolution, nodes_per_panel=nodes_per_panel)
     return graphene(aspect_ratio, layers=layers, corner_radius_angstrom=corner_radius_angstrom,
-                    resolution=resolution, nodes_per_panel=nodes_per_panel)
+                    resolution=resolution, nodes_per_panel=nodes_per_panel, joint_levels=joint_levels)

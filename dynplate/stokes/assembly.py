@@ -17,7 +17,8 @@ from ..legendre import gauss_legendre, legendre_values
 from .kernels import double_layer_kernel, single_layer_kernel
 from .quadrature import DEFAULT_LEVELS, closest_parameter, graded_fractions, near_weights
 
-DEFAULT_NEAR_PANELS = 12
+DEFAULT_NEAR_PANELS = 8
+NEAR_LEVELS = 10
 # Far pairs must lie at least this many panel lengths from the panel centre for the smooth rule
 # (then the Gauss rule of 16 points is accurate to about 1e-18; see quadrature.py).
 FAR_FIELD_MARGIN = 1.0
@@ -73,26 +74,33 @@ def _smooth_blocks(surface: Surface) -> tuple[Float[Array, "N N 2 2"], Float[Arr
 
 
 def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int):
-    """Graded-rule weights (N, K, p, 2, 2) for every target and each of its near panels."""
+    """Graded-rule weights (N, K, p, 2, 2) for every target and each of its near panels.
+
+    A target's own panel (log singularity at a node) is graded ``levels`` deep; other near panels,
+    whose kernels are only nearly singular, ``NEAR_LEVELS`` deep (4^-10 ~ 1e-6 of the panel, far below
+    the smallest target distance in panel units, ~1e-3 at a/b = 1e4).
+    """
     panel_count, order, _ = surface.points.shape
-    fractions, fraction_weights = graded_fractions(levels, order)
+    own_rule = graded_fractions(levels, order)
+    near_rule = graded_fractions(min(levels, NEAR_LEVELS), order)
     node_panel = jnp.asarray(panel_index_of_nodes(panel_count, order))
     reference_nodes = jnp.asarray(gauss_legendre(order)[0])
     node_parameter = jnp.tile(reference_nodes, panel_count)
 
     def one_target(args):
         target, own_panel, own_parameter, panels = args
+        own = near_weights(surface.coefficients[own_panel], target, own_parameter, jnp.asarray(True),
+                           *own_rule)
 
         def one_panel(panel):
             coefficients = surface.coefficients[panel]
-            on_panel = panel == own_panel
             nearest_node = jnp.argmin(jnp.sum((surface.points[panel] - target) ** 2, axis=-1))
-            start = reference_nodes[nearest_node]
-            t_star = jnp.where(on_panel, own_parameter,
-                               closest_parameter(coefficients, target, start))
-            return near_weights(coefficients, target, t_star, on_panel, fractions, fraction_weights)
+            t_star = closest_parameter(coefficients, target, reference_nodes[nearest_node])
+            return near_weights(coefficients, target, t_star, jnp.asarray(False), *near_rule)
 
-        return jax.vmap(one_panel)(panels)
+        single, double = jax.vmap(one_panel)(panels)
+        is_own = (panels == own_panel)[:, None, None, None]
+        return jnp.where(is_own, own[0], single), jnp.where(is_own, own[1], double)
 
     single, double = jax.lax.map(
         one_target, (surface.nodes, node_panel, node_parameter, near.panels), batch_size=batch_size
@@ -115,7 +123,7 @@ def assemble_operators(
     *,
     near_panels: int = DEFAULT_NEAR_PANELS,
     levels: int = DEFAULT_LEVELS,
-    batch_size: int = 64,
+    batch_size: int = 16,
     with_double_layer: bool = True,
 ) -> BoundaryOperators:
     """Matrices of S and D (paper Eq. 4) on ``surface``.
@@ -143,7 +151,7 @@ def apply_operators(
     *,
     near_panels: int = DEFAULT_NEAR_PANELS,
     levels: int = DEFAULT_LEVELS,
-    batch_size: int = 64,
+    batch_size: int = 16,
 ) -> tuple[Float[Array, "N 2"], Float[Array, "N 2"]]:
     """Apply form of S and D: the same kernels and weights as :func:`assemble_operators`, summed
     directly (smooth sum over all pairs, then the near pairs' smooth terms swapped for graded ones)."""

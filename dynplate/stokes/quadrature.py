@@ -86,7 +86,7 @@ def near_weights(
     t = jnp.concatenate([t_star + right * fractions, t_star - left * fractions])
     dt = jnp.concatenate([right * fraction_weights, left * fraction_weights])
 
-    _, first, _ = legendre_derivatives(t, order)
+    values, first, _ = legendre_derivatives(t, order)
     velocity = first @ coefficients
     speed = jnp.linalg.norm(velocity, axis=-1)
     normal = jnp.stack([velocity[:, 1], -velocity[:, 0]], axis=-1) / speed[:, None]
@@ -98,8 +98,10 @@ def near_weights(
     degenerate = (dt == 0.0)[:, None]
     r = jnp.where(degenerate, 1.0, r)
 
-    basis = legendre_values(t, order) @ coefficients_matrix(order)  # (M, p) Lagrange basis
+    # Moments against P_l first, then the map from Legendre coefficients to node values (the density's
+    # Lagrange basis is P(t) @ C): cheaper than forming the basis at every sub-point.
     measure = dt * speed
-    single = jnp.einsum("m,mij,mk->ijk", measure, single_layer_kernel(r), basis)
-    double = jnp.einsum("m,mij,mk->ijk", measure, double_layer_kernel(r, normal), basis)
+    to_nodes = jnp.asarray(coefficients_matrix(order))
+    single = jnp.einsum("m,mij,ml->ijl", measure, single_layer_kernel(r), values) @ to_nodes
+    double = jnp.einsum("m,mij,ml->ijl", measure, double_layer_kernel(r, normal), values) @ to_nodes
     return single, double

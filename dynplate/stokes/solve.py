@@ -26,14 +26,6 @@ from ..geometry.panels import Surface
 from .assembly import BoundaryOperators
 
 
-def _tangential_projector(surface: Surface) -> Float[Array, "2N 2N"]:
-    tangent = surface.node_tangents
-    blocks = tangent[:, :, None] * tangent[:, None, :]
-    count = tangent.shape[0]
-    eye = jnp.eye(count)
-    return jnp.einsum("ij,iab->iajb", eye, blocks).reshape(2 * count, 2 * count)
-
-
 def traction_operator(
     surface: Surface, operators: BoundaryOperators, slip_length: Float[Array, ""], *, slip: bool
 ) -> Float[Array, "2N 2N"]:
@@ -43,8 +35,11 @@ def traction_operator(
     weighted_normal = (surface.node_normals * surface.node_weights[:, None]).reshape(-1)
     matrix = -operators.single_layer + jnp.outer(normal, weighted_normal)
     if slip:
-        slip_map = slip_length * _tangential_projector(surface)
-        matrix = matrix + (operators.double_layer - 0.5 * jnp.eye(2 * count)) @ slip_map
+        # (D - I/2) . diag(slip_length t t^T): the slip map is block diagonal, so contract per node.
+        tangent = surface.node_tangents
+        projector = slip_length * tangent[:, :, None] * tangent[:, None, :]  # (N, 2, 2)
+        shifted = (operators.double_layer - 0.5 * jnp.eye(2 * count)).reshape(count, 2, count, 2)
+        matrix = matrix + jnp.einsum("iajb,jbc->iajc", shifted, projector).reshape(2 * count, 2 * count)
     return matrix
 
 
