@@ -3,3 +3,5 @@
 Note: a PyPI distribution named ``integrators`` exists and shares this import name; dynplate's layout
 (fixed by its users) keeps this top-level package. Install dynplate in its own virtual environment.
 """
+
+from .simulate import simulate as simulate

@@ -1,0 +1,127 @@
+"""HDF5 trajectory files: written as the run goes, read back into what ``simulate`` returns.
+
+Schema (all arrays with time as the leading axis, resizable, flushed after every append)::
+
+    /trajectory/t        (n,)  float64   time (1 / shear rate)
+    /trajectory/phi      (n,)  float64   orientation angle phi (radians, anticlockwise from e_x)
+    /trajectory/omega    (n,)  float64   Omega = dphi/dt at those times
+    /events/half_turn_times   (k,) float64   times at which phi crossed phi0 -+ j pi
+    attributes of /:
+        outcome          "running" while the run goes; then "aligned", "tumbling", "incomplete"
+                         (t_end reached without a verdict), "failed" or "interrupted"
+        message          what happened, in words
+        phi_c            stable angle (outcome aligned), else absent
+        period           full-revolution period (outcome tumbling), else absent
+        revolutions      full revolutions completed
+        bretherton       B of the rigid body (Omega = -1/2 + (B/2) cos 2 phi)
+        scene_toml       the fully resolved scene (dynplate.scene.scene_to_toml)
+        dynplate_version, jax_version, diffrax_version, h5py_version
+        num_steps, num_accepted_steps, num_rejected_steps, segments   solver statistics
+        wall_time_s
+A file whose outcome is still "running" was cut off (the process was killed): every step up to the last
+flush is there.
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+TRAJECTORY_FIELDS = ("t", "phi", "omega")
+
+
+@dataclass
+class Trajectory:
+    """What a run produced, from memory or from a file (the reader rebuilds what the writer wrote)."""
+
+    t: np.ndarray
+    phi: np.ndarray
+    omega: np.ndarray
+    half_turn_times: np.ndarray
+    attributes: dict = field(default_factory=dict)
+
+    @property
+    def outcome(self) -> str:
+        return str(self.attributes.get("outcome", "running"))
+
+    @property
+    def phi_c(self) -> float | None:
+        return self.attributes.get("phi_c")
+
+    @property
+    def period(self) -> float | None:
+        return self.attributes.get("period")
+
+    @property
+    def revolutions(self) -> int:
+        return int(self.attributes.get("revolutions", 0))
+
+    @property
+    def message(self) -> str:
+        return str(self.attributes.get("message", ""))
+
+
+class TrajectoryWriter:
+    """Append-as-you-go writer. Use as a context manager; never overwrites an existing file."""
+
+    def __init__(self, path: str | Path, attributes: dict):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = h5py.File(self.path, "w-")
+        group = self._file.create_group("trajectory")
+        for name in TRAJECTORY_FIELDS:
+            group.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
+        self._file.create_group("events").create_dataset(
+            "half_turn_times", shape=(0,), maxshape=(None,), dtype="f8", chunks=(64,))
+        self.set_attributes({"outcome": "running", "message": "run in progress", **attributes})
+
+    def __enter__(self) -> "TrajectoryWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @staticmethod
+    def _append(dataset: h5py.Dataset, values: np.ndarray) -> None:
+        start = dataset.shape[0]
+        dataset.resize((start + values.shape[0],))
+        dataset[start:] = values
+
+    def append_steps(self, t: np.ndarray, phi: np.ndarray, omega: np.ndarray) -> None:
+        for name, values in zip(TRAJECTORY_FIELDS, (t, phi, omega)):
+            self._append(self._file["trajectory"][name], np.asarray(values, dtype=float))
+        self._file.flush()
+
+    def append_half_turn(self, time: float) -> None:
+        self._append(self._file["events/half_turn_times"], np.asarray([time], dtype=float))
+        self._file.flush()
+
+    def set_attributes(self, attributes: dict) -> None:
+        for key, value in attributes.items():
+            if value is None:
+                self._file.attrs.pop(key, None)
+            else:
+                self._file.attrs[key] = value
+        self._file.flush()
+
+    def close(self) -> None:
+        if self._file.id.valid:
+            self._file.close()
+
+
+def _plain(value):
+    if isinstance(value, bytes):
+        return value.decode()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def read_trajectory(path: str | Path) -> Trajectory:
+    """Read a trajectory file written by :class:`TrajectoryWriter` (complete or cut off)."""
+    with h5py.File(path, "r") as file:
+        arrays = {name: file["trajectory"][name][...] for name in TRAJECTORY_FIELDS}
+        half_turns = file["events/half_turn_times"][...]
+        attributes = {key: _plain(value) for key, value in file.attrs.items()}
+    return Trajectory(arrays["t"], arrays["phi"], arrays["omega"], half_turns, attributes)

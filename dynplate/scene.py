@@ -1,0 +1,246 @@
+"""Scenes: everything a run needs, as typed defaults, a TOML file over them and ``--set`` overrides
+over that (STYLE.md rule 10). Validation happens here, before any computation: a missing, unknown,
+out-of-range or wrongly typed key raises :class:`~dynplate.validation.ParameterError` naming it.
+
+TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
+
+    [platelet]
+    shape = "graphene"        # graphene | ellipse | circle              (required)
+    aspect_ratio = 10         # a/b > 1; the ellipse's axis ratio; omit for the circle
+    layers = 1                # graphene layers n >= 1
+    slip_length = 8.0         # lambda/a >= 0                           (required)
+    rigidity = "inf"          # sigma-tilde > 0, or "inf" for rigid
+    corner_radius_angstrom = 2.5
+
+    [run]
+    phi0 = 0.0                # initial angle (radians)
+    t_end = 200.0             # final time > 0                          (required)
+    max_revolutions = 3       # a tumbling run stops after this many full turns
+    steady_tolerance = 1e-10  # |Omega| below this (at a stable root) means aligned
+
+    [numerics]
+    resolution = 6            # see dynplate.platelet.Discretization
+    joint_levels = 4
+    nodes_per_panel = 16
+    rtol = 1e-10              # diffrax PID controller tolerances
+    atol = 1e-12
+    max_steps = 100000        # accepted + rejected steps over the whole run
+    chunks = 50               # the run is written to disk (and the progress bar moves) this often
+
+    [output]
+    file = "outputs/trajectory.h5"   # used when the CLI gets no -o
+"""
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+
+from .platelet import (
+    DEFAULT_JOINT_LEVELS,
+    DEFAULT_NODES_PER_PANEL,
+    DEFAULT_RESOLUTION,
+    Discretization,
+    Platelet,
+)
+from .validation import ParameterError, check_integer, check_real
+
+
+@dataclass(frozen=True)
+class PlateletSection:
+    shape: str = "graphene"
+    aspect_ratio: float | None = None
+    layers: int = 1
+    slip_length: float = 0.0
+    rigidity: float = math.inf
+    corner_radius_angstrom: float = 2.5
+
+    def __post_init__(self) -> None:
+        rigidity = self.rigidity
+        if isinstance(rigidity, str):
+            if rigidity.strip().lower() not in ("inf", "infinity"):
+                raise ParameterError(f"platelet.rigidity = {rigidity!r}: give a number > 0 or \"inf\"")
+            rigidity = math.inf
+        rigidity = check_real("platelet.rigidity", rigidity, minimum=0.0, minimum_inclusive=False,
+                              allow_inf=True)
+        object.__setattr__(self, "rigidity", rigidity)
+        try:
+            platelet = self.platelet()
+        except ParameterError as error:
+            raise ParameterError(f"platelet.{error}") from None
+        object.__setattr__(self, "aspect_ratio", platelet.aspect_ratio)
+        object.__setattr__(self, "layers", platelet.layers)
+        object.__setattr__(self, "slip_length", platelet.slip_length)
+
+    def platelet(self) -> Platelet:
+        return Platelet(self.shape, self.aspect_ratio, self.layers, self.slip_length,
+                        self.corner_radius_angstrom)
+
+    @property
+    def is_rigid(self) -> bool:
+        return math.isinf(self.rigidity)
+
+
+@dataclass(frozen=True)
+class RunSection:
+    phi0: float = 0.0
+    t_end: float = 200.0
+    max_revolutions: int = 3
+    steady_tolerance: float = 1e-10
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "phi0", check_real("run.phi0", self.phi0))
+        object.__setattr__(self, "t_end", check_real("run.t_end", self.t_end, minimum=0.0,
+                                                     minimum_inclusive=False))
+        object.__setattr__(self, "max_revolutions", check_integer(
+            "run.max_revolutions", self.max_revolutions, minimum=1, maximum=100000))
+        object.__setattr__(self, "steady_tolerance", check_real(
+            "run.steady_tolerance", self.steady_tolerance, minimum=0.0, minimum_inclusive=False,
+            maximum=1e-2))
+
+
+@dataclass(frozen=True)
+class NumericsSection:
+    resolution: int = DEFAULT_RESOLUTION
+    joint_levels: int = DEFAULT_JOINT_LEVELS
+    nodes_per_panel: int = DEFAULT_NODES_PER_PANEL
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    max_steps: int = 100000
+    chunks: int = 50
+
+    def __post_init__(self) -> None:
+        try:
+            self.discretization()
+        except ParameterError as error:
+            raise ParameterError(f"numerics.{error}") from None
+        object.__setattr__(self, "rtol", check_real("numerics.rtol", self.rtol, minimum=1e-14,
+                                                    maximum=1e-2))
+        object.__setattr__(self, "atol", check_real("numerics.atol", self.atol, minimum=1e-16,
+                                                    maximum=1e-2))
+        object.__setattr__(self, "max_steps", check_integer("numerics.max_steps", self.max_steps,
+                                                            minimum=10, maximum=10**8))
+        object.__setattr__(self, "chunks", check_integer("numerics.chunks", self.chunks, minimum=1,
+                                                         maximum=10000))
+
+    def discretization(self) -> Discretization:
+        return Discretization(self.resolution, self.nodes_per_panel, self.joint_levels)
+
+
+@dataclass(frozen=True)
+class OutputSection:
+    file: str = "outputs/trajectory.h5"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.file, str) or not self.file:
+            raise ParameterError(f"output.file = {self.file!r}: give a non-empty path string")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A complete, validated description of one run."""
+
+    platelet: PlateletSection = field(default_factory=PlateletSection)
+    run: RunSection = field(default_factory=RunSection)
+    numerics: NumericsSection = field(default_factory=NumericsSection)
+    output: OutputSection = field(default_factory=OutputSection)
+
+
+REQUIRED = {"platelet": ("shape", "slip_length"), "run": ("t_end",)}
+_SECTION_TYPES = {"platelet": PlateletSection, "run": RunSection, "numerics": NumericsSection,
+                  "output": OutputSection}
+_EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio = 'ten'" early
+    "shape": (str,), "file": (str,), "rigidity": (int, float, str),
+    "layers": (int, float), "max_revolutions": (int, float), "resolution": (int, float),
+    "joint_levels": (int, float), "nodes_per_panel": (int, float), "max_steps": (int, float),
+    "chunks": (int, float),
+}
+
+
+def _section_from_table(name: str, table: object):
+    cls = _SECTION_TYPES[name]
+    if not isinstance(table, dict):
+        raise ParameterError(f"[{name}] must be a table of keys, got {table!r}")
+    valid = [f.name for f in fields(cls)]
+    unknown = sorted(set(table) - set(valid))
+    if unknown:
+        raise ParameterError(f"unknown key(s) {', '.join(f'{name}.{k}' for k in unknown)}; valid keys in "
+                             f"[{name}]: {', '.join(valid)}")
+    for key, value in table.items():
+        expected = _EXPECTED_TYPES.get(key, (int, float))
+        if isinstance(value, bool) or not isinstance(value, expected):
+            kinds = " or ".join(t.__name__ for t in expected)
+            raise ParameterError(f"{name}.{key} = {value!r} has type {type(value).__name__}; expected {kinds}")
+    return cls(**table)
+
+
+def scene_from_dict(data: dict) -> Scene:
+    """Validate a nested dict (parsed TOML) into a :class:`Scene`."""
+    unknown = sorted(set(data) - set(_SECTION_TYPES))
+    if unknown:
+        raise ParameterError(f"unknown section(s) {', '.join(f'[{s}]' for s in unknown)}; valid sections: "
+                             f"{', '.join(f'[{s}]' for s in _SECTION_TYPES)}")
+    for section, keys in REQUIRED.items():
+        for key in keys:
+            if key not in data.get(section, {}):
+                raise ParameterError(f"missing required key {section}.{key}")
+    if data["platelet"].get("shape") != "circle" and "aspect_ratio" not in data["platelet"]:
+        raise ParameterError("missing required key platelet.aspect_ratio (a/b > 1; omit only for a circle)")
+    sections = {name: _section_from_table(name, data.get(name, {})) for name in _SECTION_TYPES}
+    return Scene(**sections)
+
+
+def _parse_override(text: str) -> tuple[str, str, object]:
+    if "=" not in text or "." not in text.split("=", 1)[0]:
+        raise ParameterError(f"--set {text!r}: expected section.key=value, e.g. platelet.slip_length=0.5")
+    dotted, raw = text.split("=", 1)
+    section, key = dotted.strip().split(".", 1)
+    try:
+        value = tomllib.loads(f"value = {raw.strip()}")["value"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()  # a bare word such as ellipse is a string
+    return section, key, value
+
+
+def load_scene(path: str | Path, overrides: tuple[str, ...] = ()) -> Scene:
+    """Read a TOML scene file, apply ``section.key=value`` overrides, validate."""
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"scene file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as error:
+        raise ParameterError(f"scene file {str(path)!r} is not valid TOML: {error}") from None
+    for text in overrides:
+        section, key, value = _parse_override(text)
+        data.setdefault(section, {})[key] = value
+    return scene_from_dict(data)
+
+
+def _toml_value(value: object) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, float):
+        return "inf" if math.isinf(value) else repr(value)
+    return str(value)
+
+
+def scene_to_toml(scene: Scene) -> str:
+    """The fully resolved scene as TOML text (reads back to an equal Scene)."""
+    lines = []
+    for name, section in asdict(scene).items():
+        lines.append(f"[{name}]")
+        for key, value in section.items():
+            if value is not None:
+                lines.append(f"{key} = {_toml_value(value)}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def scene_from_toml(text: str) -> Scene:
+    return scene_from_dict(tomllib.loads(text))
+
+
+def with_slip_length(scene: Scene, slip_length: float) -> Scene:
+    """A copy of ``scene`` with another slip length (for sweeps)."""
+    return replace(scene, platelet=replace(scene.platelet, slip_length=slip_length))
