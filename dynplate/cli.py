@@ -1,4 +1,4 @@
-"""Command line: ``dynplate omega`` and ``dynplate critical-slip``.
+"""Command line: ``dynplate omega | critical-slip | simulate | analyze | plot``.
 
 Each subcommand prints a readable table, or with ``--json`` one JSON object on one line (the
 machine-readable contract documented in the README). Bad input exits with status 2 and a message naming
@@ -11,6 +11,7 @@ import math
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 from .platelet import (
     DEFAULT_JOINT_LEVELS,
@@ -55,6 +56,21 @@ def _parser() -> argparse.ArgumentParser:
     critical.add_argument("--aspect-ratio", type=float, required=True, help="a/b > 1")
     critical.add_argument("--layers", type=float, default=1, help="graphene layers n >= 1")
     _add_discretization(critical)
+
+    simulate = commands.add_parser("simulate", help="integrate phi(t) for a scene, write an HDF5 trajectory")
+    simulate.add_argument("scene", help="scene file (TOML), see examples/scenes/")
+    simulate.add_argument("-o", "--output", default=None, help="HDF5 file to create (default: [output] file)")
+    simulate.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                          help="override a scene value, e.g. --set platelet.slip_length=0.5 (repeatable)")
+    simulate.add_argument("--json", action="store_true", help="print the outcome as one JSON object")
+
+    analyze = commands.add_parser("analyze", help="outcome, phi_c or period of a trajectory file")
+    analyze.add_argument("trajectory", help="HDF5 file written by dynplate simulate")
+    analyze.add_argument("--json", action="store_true", help="print one JSON object")
+
+    plot = commands.add_parser("plot", help="plot phi(t) and Omega(phi) of a trajectory file")
+    plot.add_argument("trajectory", help="HDF5 file written by dynplate simulate")
+    plot.add_argument("-o", "--output", required=True, help="PNG file to write")
     return parser
 
 
@@ -129,7 +145,62 @@ def _critical_slip(args: argparse.Namespace) -> dict:
     }
 
 
-COMMANDS = {"omega": _omega, "critical-slip": _critical_slip}
+def _summary(trajectory) -> dict:
+    attributes = trajectory.attributes
+    return {
+        "outcome": trajectory.outcome,
+        "message": trajectory.message,
+        "phi_c": trajectory.phi_c,
+        "period": trajectory.period,
+        "revolutions": trajectory.revolutions,
+        "bretherton": attributes.get("bretherton"),
+        "steps": int(trajectory.t.size),
+        "t_final": float(trajectory.t[-1]) if trajectory.t.size else None,
+        "phi_final": float(trajectory.phi[-1]) if trajectory.t.size else None,
+        "wall_time_s": attributes.get("wall_time_s"),
+    }
+
+
+def _simulate(args: argparse.Namespace) -> dict:
+    from .scene import load_scene
+
+    scene = load_scene(args.scene, tuple(args.set))
+    output = args.output or scene.output.file
+    if Path(output).exists():
+        raise ParameterError(f"output file {output!r} exists; choose another -o or remove it")
+    enable_float64()
+    from integrators import simulate
+
+    from .progress import ProgressBar
+
+    bar = ProgressBar(f"simulate {Path(args.scene).name}")
+    try:
+        trajectory = simulate(scene, output, progress=bar)
+    finally:
+        bar.close()
+    return {**_summary(trajectory), "file": str(output)}
+
+
+def _analyze(args: argparse.Namespace) -> dict:
+    from .hdf5 import read_trajectory
+
+    if not Path(args.trajectory).is_file():
+        raise ParameterError(f"trajectory file {args.trajectory!r} does not exist")
+    return {**_summary(read_trajectory(args.trajectory)), "file": args.trajectory}
+
+
+def _plot(args: argparse.Namespace) -> dict:
+    from .hdf5 import read_trajectory
+    from .plotting import plot_trajectory
+
+    if not Path(args.trajectory).is_file():
+        raise ParameterError(f"trajectory file {args.trajectory!r} does not exist")
+    path = plot_trajectory(read_trajectory(args.trajectory), args.output)
+    return {"figure": str(path)}
+
+
+COMMANDS = {"omega": _omega, "critical-slip": _critical_slip, "simulate": _simulate,
+            "analyze": _analyze, "plot": _plot}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -140,8 +211,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ParameterError as error:
         print(f"dynplate {args.command}: error: {error}", file=sys.stderr)
         return 2
-    _emit(record, args.json)
-    return 0 if record.get("converged", True) else 1
+    except KeyboardInterrupt:
+        print(f"dynplate {args.command}: interrupted; the file keeps every step so far", file=sys.stderr)
+        return 130
+    _emit(record, getattr(args, "json", False))
+    failed = record.get("converged") is False or record.get("outcome") in ("failed", "interrupted")
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

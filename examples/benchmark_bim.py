@@ -42,6 +42,7 @@ def main() -> None:
         platelet = dp.Platelet("graphene", aspect_ratio, slip_length=1.0 / aspect_ratio)
         reference, _ = evaluate(platelet, REFERENCE)
         for discretization in CASES:
+            jax.clear_caches()  # so that "first" always includes compiling this panel layout
             omega, first = evaluate(platelet, discretization)
             _, warm = evaluate(platelet, discretization)
             nodes = body_shape(platelet, discretization).node_count

@@ -4,4 +4,4 @@ Note: a PyPI distribution named ``integrators`` exists and shares this import na
 (fixed by its users) keeps this top-level package. Install dynplate in its own virtual environment.
 """
 
-from .simulate import simulate as simulate
+from .driver import simulate as simulate

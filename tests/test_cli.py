@@ -3,7 +3,9 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from dynplate import analysis
@@ -71,3 +73,32 @@ def test_console_script_entry_point():
     completed = subprocess.run([sys.executable, "-m", "dynplate.cli", "omega", "--shape", "circle",
                                 "--resolution", "2", "--json"], capture_output=True, text=True, check=True)
     assert json.loads(completed.stdout)["omega"] == pytest.approx(-0.5)
+
+
+def test_simulate_analyze_plot(tmp_path, capsys):
+    scene = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "jeffery_ellipse.toml"
+    output = tmp_path / "jeffery.h5"
+    record = run_json(capsys, ["simulate", str(scene), "-o", str(output), "--set", "numerics.resolution=3",
+                               "--set", "run.max_revolutions=1", "--json"])
+    assert record["outcome"] == "tumbling" and record["revolutions"] == 1
+    analyzed = run_json(capsys, ["analyze", str(output), "--json"])
+    assert analyzed["period"] == pytest.approx(2 * np.pi * (5 + 1 / 5), rel=1e-8)
+    assert analyzed["phi_c"] is None
+    figure = tmp_path / "jeffery.png"
+    assert main(["plot", str(output), "-o", str(figure)]) == 0
+    assert figure.stat().st_size > 10_000
+    # never overwrite: a second run to the same file is refused before any work
+    assert main(["simulate", str(scene), "-o", str(output)]) == 2
+    assert "exists" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("argv", "named"), [
+    (["simulate", "missing.toml"], "does not exist"),
+    (["simulate", "SCENE", "--set", "platelet.slip=1"], "unknown key(s) platelet.slip"),
+    (["simulate", "SCENE", "--set", "platelet.slip_length=-1"], "platelet.slip_length = -1"),
+    (["analyze", "missing.h5"], "does not exist"),
+])
+def test_simulate_and_analyze_reject_bad_input(capsys, argv, named):
+    scene = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "aligned_graphene.toml"
+    assert main([str(scene) if a == "SCENE" else a for a in argv]) == 2
+    assert named in capsys.readouterr().err

@@ -34,7 +34,7 @@ from dynplate.platelet import require_float64
 from dynplate.rigid import assemble_rigid_body
 from dynplate.scene import Scene, scene_to_toml
 from dynplate.validation import ParameterError
-from dynplate.vector_field import RigidField, rigid_rhs
+from dynplate.vector_field import RigidField, rigid_field, rigid_rhs
 
 Progress = Callable[[float, str], None]
 ROOT_TOLERANCE = 1e-13
@@ -114,7 +114,7 @@ def _prepare(scene: Scene) -> tuple[RigidField, float]:
     platelet = scene.platelet.platelet()
     body = assemble_rigid_body(platelet, scene.numerics.discretization())
     factorization = body.factor(platelet.slip_length)
-    field_ = RigidField(body.surface, factorization)
+    field_ = rigid_field(body.surface, factorization)
     bretherton = 1.0 + 2.0 * float(rigid_rhs(0.0, jnp.asarray(0.0), field_))
     return field_, bretherton
 
