@@ -4,7 +4,7 @@ PYTHON ?= python3
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: run test test-slow bench clean
+.PHONY: run test test-slow bench convergence sweep clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -12,10 +12,15 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-## run: the main job on the default scene
+SCENE ?= examples/scenes/aligned_graphene.toml
+OUT   ?= outputs/aligned_graphene.h5
+
+## run: the main job on the default scene (trajectory file, its analysis and a plot)
 run: $(STAMP)
-	$(VENV)/bin/dynplate omega --shape graphene --aspect-ratio 10 --slip-length 0.08 --phi 0
-	$(VENV)/bin/dynplate critical-slip --aspect-ratio 10
+	rm -f $(OUT)
+	$(VENV)/bin/dynplate simulate $(SCENE) -o $(OUT)
+	$(VENV)/bin/dynplate analyze $(OUT)
+	$(VENV)/bin/dynplate plot $(OUT) -o $(OUT:.h5=.png)
 
 ## test: the fast test suite (what CI runs)
 test: $(STAMP)
@@ -28,6 +33,14 @@ test-slow: $(STAMP)
 ## bench: accuracy-versus-time table of the BIM
 bench: $(STAMP)
 	$(PY) examples/benchmark_bim.py
+
+## convergence: observed orders of Omega(0) with resolution
+convergence: $(STAMP)
+	$(PY) examples/convergence_omega.py
+
+## sweep: period and phi_c across slip lengths (outputs/orbit_sweep.png)
+sweep: $(STAMP)
+	$(PY) examples/orbit_sweep.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache
