@@ -14,6 +14,7 @@ Outcomes: ``aligned`` (with phi_c), ``tumbling`` (with the full-revolution perio
 ``failed`` (solver failure or step budget exhausted, with diffrax's message) and ``interrupted``.
 """
 
+import importlib.metadata
 import math
 import time
 from collections.abc import Callable
@@ -103,7 +104,7 @@ class _RunState:
 
 def _versions() -> dict:
     return {"dynplate_version": dynplate.__version__, "jax_version": jax.__version__,
-            "diffrax_version": diffrax.__version__ if hasattr(diffrax, "__version__") else "unknown",
+            "diffrax_version": importlib.metadata.version("diffrax"),
             "h5py_version": h5py.__version__}
 
 
@@ -157,7 +158,7 @@ def _integrate(field_: RigidField, scene: Scene, writer: TrajectoryWriter, state
         result = segment.result
         if result != diffrax.RESULTS.successful and result != diffrax.RESULTS.event_occurred:
             return {"outcome": "failed", "message": f"diffrax stopped at t = {state.t:g}: "
-                    f"{diffrax.RESULTS[result]}" if hasattr(diffrax.RESULTS, "__getitem__") else str(result)}
+                    f"{diffrax.RESULTS[result]} (numerics.max_steps = {numerics.max_steps})"}
         if ts.size:
             state.t, state.phi = float(ts[-1]), float(phis[-1])
         if bool(segment.crossed_down) or bool(segment.crossed_up):
