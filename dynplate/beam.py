@@ -1,0 +1,143 @@
+"""Euler-Bernoulli beam with torque density, axial tension and rigid edge pieces (paper Eqs. 9-11,
+A5-A7), with the signs derived from the conventions of CONVENTIONS.md.
+
+Derivation. Let N(s) be the force and M(s) the moment (anticlockwise) that the part beyond s exerts on
+the part before it, t = (cos theta, -sin theta), n = (sin theta, cos theta) = e_z x t, so t' = -theta' n
+and n' = theta' t. Bending: M = B alpha' with alpha = -theta the anticlockwise tangent angle, so
+M = -B theta' (B the rigidity sigma-tilde). With N = l t + V n (l the tension), balances of a segment
+under the load g per length and torque density q per length give
+
+    l' + V theta' + g_s = 0,        V' - l theta' + g_n = 0,        M' + V + q = 0,
+
+hence V = B theta'' - q and
+
+    B theta''' = q' + l theta' - g_n,        l' = -g_s - (B theta'' - q) theta'.
+
+Edge piece s in [-1, -L] (rigid): N(-L) + F_E(-L) = 0 and M(-L) + T_E(-L) = 0 give
+
+    B theta'(-L) = T_E(-L),   B theta''(-L) = q(-L) - F_E,n(-L),   l(-L) = -F_E,s(-L),
+
+with theta(0) = 0 and theta even. The paper prints B theta''' + l theta' + g_n + q' = 0,
+B theta''(-L) = -q(-L) + F_E,n and l(-L) = F_E,s; our q' and l terms and the last two conditions carry the
+opposite sign, and the tangential balance keeps the V theta' term the paper drops. What decides it is
+the exact force and torque balance of the half body, which these equations satisfy to rounding
+(:func:`half_body_balance`, tested) and the printed ones do not.
+
+Model variants (static switches, :class:`BeamModel`): ``tension`` off sets l = 0; ``torque_density`` off
+sets q = 0 everywhere; ``boundary="free"`` uses the free ends of Eq. (16), theta' = theta'' = 0 at -L (and
+l(-L) = 0). Each variant except the full model breaks the half-body balance by the load it drops; the
+residual is returned so that the size of the neglect is always visible.
+
+Discretisation: spectral elements on the BIM face panels (:mod:`dynplate.beam_grid`); u = theta''' is
+the unknown, and theta'', theta', theta follow by exact cumulative integration. Without tension the
+solution is explicit; with tension a Newton iteration on u (jax.jacfwd) converges in a few steps.
+"""
+
+from dataclasses import dataclass
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from .beam_grid import BeamGrid
+from .loads import Loads, half_body_fluid_load
+from .validation import check_choice
+
+NEWTON_ITERATIONS = 30
+NEWTON_TOLERANCE = 1e-13
+
+
+@dataclass(frozen=True)
+class BeamModel:
+    """Which effects the beam includes (static: each variant compiles its own graph)."""
+
+    tension: bool = True
+    torque_density: bool = True
+    boundary: str = "full"
+
+    def __post_init__(self) -> None:
+        check_choice("boundary", self.boundary, ("full", "free"))
+
+
+class BeamSolution(eqx.Module):
+    """theta, theta' (slope), theta'' (bend) at the beam nodes, tension l and shear V; Newton status."""
+
+    theta: Float[Array, " M"]
+    slope: Float[Array, " M"]
+    bend: Float[Array, " M"]
+    tension: Float[Array, " M"]
+    shear: Float[Array, " M"]
+    converged: Float[Array, ""]
+    iterations: Float[Array, ""]
+    residual: Float[Array, ""]
+
+
+def _integrate_profile(grid: BeamGrid, u, first_end, second_end):
+    """theta'', theta', theta from u = theta''' and the end values at -L, with theta(0) = 0."""
+    cumulative = jnp.asarray(grid.cumulative)
+    second = second_end + cumulative @ u
+    first = first_end + cumulative @ second
+    theta = -(jnp.asarray(grid.weights) @ first - cumulative @ first)
+    return theta, first, second
+
+
+def solve_beam(grid: BeamGrid, loads: Loads, rigidity: Float[Array, ""], model: BeamModel) -> BeamSolution:
+    """Solve the beam for fixed loads (jit-able; ``model`` static)."""
+    q = loads.torque_density if model.torque_density else jnp.zeros_like(loads.torque_density)
+    q_slope = loads.torque_density_slope if model.torque_density else jnp.zeros_like(q)
+    q_edge = loads.torque_density_at_edge if model.torque_density else jnp.zeros(())
+    if model.boundary == "full":
+        first_end = loads.edge_torque / rigidity
+        second_end = (q_edge - loads.edge_force_n) / rigidity
+        tension_end = -loads.edge_force_s
+    else:
+        first_end = second_end = tension_end = jnp.zeros(())
+    cumulative = jnp.asarray(grid.cumulative)
+
+    def profile(u):
+        theta, first, second = _integrate_profile(grid, u, first_end, second_end)
+        shear = rigidity * second - q
+        if model.tension:
+            tension = tension_end + cumulative @ (-loads.tangential - shear * first)
+        else:
+            tension = jnp.zeros_like(u)
+        return theta, first, second, tension, shear
+
+    def residual(u):
+        _, first, _, tension, _ = profile(u)
+        return u - (q_slope + tension * first - loads.normal) / rigidity
+
+    u = (q_slope - loads.normal) / rigidity  # exact without tension
+    iterations = jnp.asarray(0)
+    if model.tension:
+        def step(carry):
+            u, k, _ = carry
+            r = residual(u)
+            u = u - jnp.linalg.solve(jax.jacfwd(residual)(u), r)
+            return u, k + 1, jnp.max(jnp.abs(r))
+
+        def keep_going(carry):
+            _, k, size = carry
+            return (k < NEWTON_ITERATIONS) & (size > NEWTON_TOLERANCE * (1.0 + jnp.max(jnp.abs(carry[0]))))
+
+        u, iterations, _ = jax.lax.while_loop(keep_going, step, (u, iterations, jnp.asarray(jnp.inf)))
+    final = jnp.max(jnp.abs(residual(u)))
+    theta, first, second, tension, shear = profile(u)
+    converged = final <= 1e3 * NEWTON_TOLERANCE * (1.0 + jnp.max(jnp.abs(u)))
+    return BeamSolution(theta, first, second, tension, shear, converged, iterations, final)
+
+
+def half_body_balance(grid: BeamGrid, loads: Loads, solution: BeamSolution,
+                      rigidity: Float[Array, ""]) -> tuple[Float[Array, " 2"], Float[Array, ""]]:
+    """Force (2,) and torque residuals of the left half body in the solved shape: internal N(0), M(0)
+    plus the fluid load (components g_n, g_s, q, F_E, T_E placed on that shape).
+
+    Zero to rounding for the full model; a variant's residual is the load it neglects.
+    """
+    theta = solution.theta
+    right = jnp.asarray(grid.right_end)
+    internal_force = jnp.stack([right @ solution.tension, right @ solution.shear])  # t(0)=e_x, n(0)=e_y
+    internal_moment = -rigidity * (right @ solution.slope)
+    force, torque = half_body_fluid_load(grid, loads, theta)
+    return internal_force + force, internal_moment + torque

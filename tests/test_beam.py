@@ -1,0 +1,117 @@
+"""Beam: exactness on the polynomial load of paper Eq. (14) (check a), the half-body balance of every
+model variant, and the one-way deflection of the paper's case (check c, first part)."""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from dynplate import Discretization, Platelet, aligned_angle, assemble_rigid_body
+from dynplate.beam import BeamModel, half_body_balance, solve_beam
+from dynplate.beam_grid import beam_grid
+from dynplate.geometry import build_shape
+from dynplate.loads import Loads, beam_loads
+
+A1, A2, A3 = 0.47, 0.005, -0.01  # paper Fig. 3
+
+
+def polynomial_solution(length):
+    """theta''' = c s^3 + a3 s, theta even, theta(0) = 0, theta'(-L) = a1, theta''(-L) = a2 (Eq. 14):
+    theta = c s^6/120 + a3 s^4/24 + k s^2/2, with c and k from the two end conditions."""
+    s = -length
+    matrix = np.array([[s**5 / 20, s], [s**4 / 4, 1.0]])
+    c, k = np.linalg.solve(matrix, [A1 - A3 * s**3 / 6, A2 - A3 * s**2 / 2])
+    return lambda x: c * x**6 / 120 + A3 * x**4 / 24 + k * x**2 / 2, c
+
+
+def polynomial_loads(grid, c):
+    s = jnp.asarray(grid.s)
+    zero = jnp.zeros_like(s)
+    # B = 1, no tension, no torque density: B theta''' = -g_n, B theta'(-L) = T_E, B theta''(-L) = -F_E,n.
+    return Loads(normal=-(c * s**3 + A3 * s), tangential=zero, torque_density=zero,
+                 torque_density_slope=zero, torque_density_at_edge=jnp.asarray(0.0),
+                 edge_force_s=jnp.asarray(0.0), edge_force_n=jnp.asarray(-A2), edge_torque=jnp.asarray(A1),
+                 force_vector=jnp.zeros((s.size, 2)), edge_force_vector=jnp.zeros(2))
+
+
+@pytest.mark.parametrize("resolution", [2, 6])
+def test_polynomial_load_is_solved_exactly(resolution):
+    """Spectral elements integrate the degree-6 solution exactly: error at rounding for any grid
+    (the paper's second-order scheme needs Delta s ~ 1e-3 for 1e-6)."""
+    grid = beam_grid(build_shape("graphene", 10.0, resolution=resolution))
+    exact, c = polynomial_solution(grid.slender_half_length)
+    solution = solve_beam(grid, polynomial_loads(grid, c), jnp.asarray(1.0), BeamModel(tension=False))
+    np.testing.assert_allclose(solution.theta, exact(grid.s), atol=1e-14)
+    theta_end = float(grid.left_end @ solution.theta)
+    assert theta_end == pytest.approx(exact(-grid.slender_half_length), abs=1e-14)
+
+
+def test_smooth_load_converges_spectrally():
+    """A non-polynomial load: theta''' = sin 3s with theta'(-L) = theta''(-L) = 0 and theta(0) = 0.
+    The error of theta(-L) falls faster than any power of the panel size (6 nodes per panel here)."""
+    errors = []
+    for resolution in (2, 3, 4):
+        grid = beam_grid(build_shape("graphene", 10.0, resolution=resolution, nodes_per_panel=6,
+                                     joint_levels=0))
+        s = jnp.asarray(grid.s)
+        length = grid.slender_half_length
+        zero = jnp.zeros_like(s)
+        loads = Loads(-jnp.sin(3 * s), zero, zero, zero, jnp.asarray(0.0), jnp.asarray(0.0),
+                      jnp.asarray(0.0), jnp.asarray(0.0), jnp.zeros((s.size, 2)), jnp.zeros(2))
+        theta = solve_beam(grid, loads, jnp.asarray(1.0), BeamModel(tension=False)).theta
+
+        def slope(x):
+            return (np.cos(3 * length) * (x + length) - (np.sin(3 * x) + np.sin(3 * length)) / 3) / 3
+
+        exact_end = -quad(slope, -length, 0.0, epsabs=1e-14, epsrel=1e-14)[0]
+        errors.append(abs(float(grid.left_end @ theta) - exact_end))
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 1e-9
+
+
+@pytest.fixture(scope="module")
+def paper_case():
+    """a/b = 10, lambda-tilde = 8, n = 1: rigid flat body at its phi_c, loads from the BIM."""
+    platelet = Platelet("graphene", 10.0, slip_length=8.0)
+    body = assemble_rigid_body(platelet, Discretization(resolution=4, joint_levels=2))
+    factorization = body.factor(platelet.slip_length)
+    bretherton = 1.0 + 2.0 * float(body.free_motion(factorization, 0.0).omega)
+    motion = body.free_motion(factorization, aligned_angle(bretherton))
+    grid = beam_grid(body.shape)
+    return grid, beam_loads(grid, body.surface, motion.traction, jnp.zeros(grid.size))
+
+
+@pytest.mark.parametrize("rigidity", [10.0, 0.1])
+def test_full_model_balances_the_half_body_exactly(paper_case, rigidity):
+    grid, loads = paper_case
+    solution = solve_beam(grid, loads, jnp.asarray(rigidity), BeamModel())
+    force, torque = half_body_balance(grid, loads, solution, jnp.asarray(rigidity))
+    assert bool(solution.converged)
+    assert float(jnp.abs(force).max()) < 1e-9 and abs(float(torque)) < 1e-9
+
+
+@pytest.mark.parametrize(("model", "broken"), [
+    (BeamModel(tension=False), "force"),
+    (BeamModel(torque_density=False), "torque"),
+    (BeamModel(boundary="free"), "both"),
+])
+def test_each_variant_reports_the_load_it_neglects(paper_case, model, broken):
+    grid, loads = paper_case
+    solution = solve_beam(grid, loads, jnp.asarray(1.0), model)
+    force, torque = half_body_balance(grid, loads, solution, jnp.asarray(1.0))
+    force_error, torque_error = float(jnp.abs(force).max()), abs(float(torque))
+    if broken in ("force", "both"):
+        assert force_error > 1e-3
+    if broken in ("torque", "both"):
+        assert torque_error > 1e-3
+    if broken == "torque":
+        # dropping q leaves exactly int q ds unbalanced
+        assert torque_error == pytest.approx(abs(float(jnp.asarray(grid.weights) @ loads.torque_density)),
+                                             rel=1e-8)
+
+
+def test_one_way_edge_rotation_matches_the_paper(paper_case):
+    """Rigid flat load at phi_c (paper Sec. IV B): |sigma theta(-L)| = 0.024 in the paper."""
+    grid, loads = paper_case
+    solution = solve_beam(grid, loads, jnp.asarray(10.0), BeamModel(tension=False))
+    value = abs(10.0 * float(grid.left_end @ solution.theta))
+    assert value == pytest.approx(0.024, rel=0.05)  # measured 0.02313 (3.6% below)
