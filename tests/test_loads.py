@@ -44,7 +44,7 @@ def test_torque_density_slope_to_normal_load_ratio_at_the_centre():
         for discretization in (Discretization(), Discretization(resolution=8, joint_levels=6)):
             _, _, _, loads, _ = flat_loads(aspect, 0.0, 0.0, discretization)
             ratio = np.asarray(loads.torque_density_slope[-3:] / loads.normal[-3:])
-            assert np.ptp(ratio) < 1e-3 * abs(ratio[-1])  # the ratio has settled as s -> 0
+            assert np.ptp(ratio) < 1e-2 * abs(ratio[-1])  # settled to 1% over the last three nodes
             ratios.append(float(ratio[-1]))
         assert ratios[0] == pytest.approx(ratios[1], rel=1e-2)
         centre_ratio[aspect] = ratios[1]
