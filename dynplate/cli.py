@@ -1,4 +1,4 @@
-"""Command line: ``dynplate omega | critical-slip | simulate | analyze | plot``.
+"""Command line: ``dynplate omega | critical-slip | simulate | analyze | plot | equilibrium``.
 
 Each subcommand prints a readable table, or with ``--json`` one JSON object on one line (the
 machine-readable contract documented in the README). Bad input exits with status 2 and a message naming
@@ -67,6 +67,13 @@ def _parser() -> argparse.ArgumentParser:
     analyze = commands.add_parser("analyze", help="outcome, phi_c or period of a trajectory file")
     analyze.add_argument("trajectory", help="HDF5 file written by dynplate simulate")
     analyze.add_argument("--json", action="store_true", help="print one JSON object")
+
+    equilibrium = commands.add_parser(
+        "equilibrium", help="stable state of a (flexible) platelet: phi_c, shape and deflection")
+    equilibrium.add_argument("scene", help="scene file (TOML) with a finite platelet.rigidity")
+    equilibrium.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                             help="override a scene value (repeatable)")
+    equilibrium.add_argument("--json", action="store_true", help="print one JSON object")
 
     plot = commands.add_parser("plot", help="plot phi(t) and Omega(phi) of a trajectory file")
     plot.add_argument("trajectory", help="HDF5 file written by dynplate simulate")
@@ -189,6 +196,23 @@ def _analyze(args: argparse.Namespace) -> dict:
     return {**_summary(read_trajectory(args.trajectory)), "file": args.trajectory}
 
 
+def _equilibrium(args: argparse.Namespace) -> dict:
+    from .scene import load_scene
+
+    scene = load_scene(args.scene, tuple(args.set))
+    enable_float64()
+    from .equilibrium import stable_state
+
+    from .progress import ProgressBar
+
+    bar = ProgressBar(f"equilibrium {Path(args.scene).name}")
+    try:
+        result = stable_state(scene, progress=bar)
+    finally:
+        bar.close()
+    return result
+
+
 def _plot(args: argparse.Namespace) -> dict:
     from .hdf5 import read_trajectory
     from .plotting import plot_trajectory
@@ -200,7 +224,7 @@ def _plot(args: argparse.Namespace) -> dict:
 
 
 COMMANDS = {"omega": _omega, "critical-slip": _critical_slip, "simulate": _simulate,
-            "analyze": _analyze, "plot": _plot}
+            "analyze": _analyze, "plot": _plot, "equilibrium": _equilibrium}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

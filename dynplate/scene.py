@@ -27,6 +27,11 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     max_steps = 100000        # accepted + rejected steps over the whole run
     chunks = 50               # the run is written to disk (and the progress bar moves) this often
 
+    [model]                   # flexible bodies only
+    tension = true            # axial tension l in the beam
+    torque_density = true     # distributed couple q (and q') from the surface traction
+    boundary = "full"         # "full": rigid edge pieces load the beam (Eq. 10); "free": Eq. (16)
+
     [output]
     file = "outputs/trajectory.h5"   # used when the CLI gets no -o
 """
@@ -128,6 +133,26 @@ class NumericsSection:
 
 
 @dataclass(frozen=True)
+class ModelSection:
+    """Effects of the flexible model (paper Sec. II B); all on by default."""
+
+    tension: bool = True
+    torque_density: bool = True
+    boundary: str = "full"
+
+    def __post_init__(self) -> None:
+        try:
+            self.beam_model()
+        except ParameterError as error:
+            raise ParameterError(f"model.{error}") from None
+
+    def beam_model(self):
+        from .beam import BeamModel
+
+        return BeamModel(self.tension, self.torque_density, self.boundary)
+
+
+@dataclass(frozen=True)
 class OutputSection:
     file: str = "outputs/trajectory.h5"
 
@@ -143,17 +168,18 @@ class Scene:
     platelet: PlateletSection = field(default_factory=PlateletSection)
     run: RunSection = field(default_factory=RunSection)
     numerics: NumericsSection = field(default_factory=NumericsSection)
+    model: ModelSection = field(default_factory=ModelSection)
     output: OutputSection = field(default_factory=OutputSection)
 
 
 REQUIRED = {"platelet": ("shape", "slip_length"), "run": ("t_end",)}
 _SECTION_TYPES = {"platelet": PlateletSection, "run": RunSection, "numerics": NumericsSection,
-                  "output": OutputSection}
+                  "model": ModelSection, "output": OutputSection}
 _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio = 'ten'" early
     "shape": (str,), "file": (str,), "rigidity": (int, float, str),
     "layers": (int, float), "max_revolutions": (int, float), "resolution": (int, float),
     "joint_levels": (int, float), "nodes_per_panel": (int, float), "max_steps": (int, float),
-    "chunks": (int, float),
+    "chunks": (int, float), "tension": (bool,), "torque_density": (bool,), "boundary": (str,),
 }
 
 
@@ -168,7 +194,7 @@ def _section_from_table(name: str, table: object):
                              f"[{name}]: {', '.join(valid)}")
     for key, value in table.items():
         expected = _EXPECTED_TYPES.get(key, (int, float))
-        if isinstance(value, bool) or not isinstance(value, expected):
+        if (isinstance(value, bool) and bool not in expected) or not isinstance(value, expected):
             kinds = " or ".join(t.__name__ for t in expected)
             raise ParameterError(f"{name}.{key} = {value!r} has type {type(value).__name__}; expected {kinds}")
     return cls(**table)

@@ -1,0 +1,210 @@
+"""Fluid-structure coupling at fixed orientation (paper Sec. III, Steps 2-4), the stable state, and
+continuation in rigidity.
+
+One coupled map (Steps 2 and 3): theta -> surface bent to theta -> BIM traction and Omega at phi ->
+loads (Eqs. 6-8) -> beam (:mod:`dynplate.beam`) -> new theta. Its fixed point is the quasi-static shape
+at phi. The plain fixed-point iteration can oscillate or diverge as the rigidity drops; Anderson
+acceleration (type II, with damping) converges where it does not. The stable state solves the fixed
+point and Omega(phi) = 0 together: phi is updated by a secant step on Omega inside the same accelerated
+iteration.
+
+Continuation (Sec. III): from rigid downward through a list of rigidities, the initial shape
+extrapolated from the last two (linear) or three (quadratic) solutions in 1/rigidity; a failed step is
+retried with half the step. When steps shrink below ``min_step`` the run stops and says why:
+``loss of equilibrium`` when the iteration was contracting ever more slowly (the linearised map's
+dominant multiplier approaching 1 from below: the branch folds or ends), otherwise ``iteration failed``.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .beam import BeamModel, solve_beam
+from .beam_grid import BeamGrid, beam_grid
+from .deformation import deflection, deformed_surface
+from .geometry.shapes import BodyShape
+from .loads import beam_loads
+from .platelet import Discretization, Platelet, body_shape, require_float64
+from .stokes.assembly import assemble_operators
+from .stokes.solve import factorize, mobility_matrix, shear_gradient_in_body_frame, solve_mobility
+
+DEFAULT_TOLERANCE = 1e-10
+DEFAULT_MAX_ITERATIONS = 60
+ANDERSON_MEMORY = 5
+
+
+def make_coupled_map(shape: BodyShape, grid: BeamGrid, model: BeamModel, *, slip: bool) -> Callable:
+    """The jitted coupled map (theta, phi, slip_length, rigidity) -> (theta_new, Omega, beam status).
+
+    Compiled once per shape and model; the numbers are traced.
+    """
+
+    @jax.jit
+    def coupled_map(theta, phi, slip_length, rigidity):
+        surface = deformed_surface(shape, grid, theta)
+        operators = assemble_operators(surface, with_double_layer=slip)
+        factorization = factorize(mobility_matrix(surface, operators, slip_length, slip=slip))
+        motion = solve_mobility(surface, factorization, shear_gradient_in_body_frame(phi))
+        loads = beam_loads(grid, surface, motion.traction, theta)
+        beam = solve_beam(grid, loads, rigidity, model)
+        return beam.theta, motion.omega, beam.converged
+
+    return coupled_map
+
+
+@dataclass
+class CoupledState:
+    """A converged (or last) coupled solution at one rigidity."""
+
+    rigidity: float
+    theta: np.ndarray
+    phi: float
+    omega: float
+    deflection: float
+    converged: bool
+    iterations: int
+    residual: float
+    status: str
+    multiplier: float = float("nan")
+
+
+class _Anderson:
+    """Anderson acceleration (type II) of x -> G(x), with damping ``beta``."""
+
+    def __init__(self, memory: int, beta: float):
+        self.memory, self.beta = memory, beta
+        self.x_history: list[np.ndarray] = []
+        self.g_history: list[np.ndarray] = []
+
+    def next(self, x: np.ndarray, g: np.ndarray) -> np.ndarray:
+        self.x_history.append(x)
+        self.g_history.append(g)
+        self.x_history, self.g_history = self.x_history[-self.memory - 1:], self.g_history[-self.memory - 1:]
+        residuals = [gk - xk for xk, gk in zip(self.x_history, self.g_history)]
+        if len(residuals) == 1:
+            return x + self.beta * residuals[-1]
+        d_residual = np.stack([residuals[k + 1] - residuals[k] for k in range(len(residuals) - 1)], axis=1)
+        d_x = np.stack([self.x_history[k + 1] - self.x_history[k] for k in range(len(residuals) - 1)], axis=1)
+        gamma, *_ = np.linalg.lstsq(d_residual, residuals[-1], rcond=None)
+        return x + self.beta * residuals[-1] - (d_x + self.beta * d_residual) @ gamma
+
+
+@dataclass
+class CoupledProblem:
+    """A flexible platelet at given slip: the coupled map and the rigid reference state."""
+
+    platelet: Platelet
+    discretization: Discretization
+    model: BeamModel
+    shape: BodyShape = field(init=False)
+    grid: BeamGrid = field(init=False)
+    coupled_map: Callable = field(init=False)
+
+    def __post_init__(self) -> None:
+        require_float64()
+        self.shape = body_shape(self.platelet, self.discretization)
+        self.grid = beam_grid(self.shape)
+        self.coupled_map = make_coupled_map(self.shape, self.grid, self.model, slip=self.platelet.has_slip)
+
+    def evaluate(self, theta: np.ndarray, phi: float, rigidity: float) -> tuple[np.ndarray, float, bool]:
+        theta_new, omega, beam_ok = self.coupled_map(jnp.asarray(theta), jnp.asarray(phi),
+                                                     jnp.asarray(self.platelet.slip_length),
+                                                     jnp.asarray(rigidity))
+        return np.asarray(theta_new), float(omega), bool(beam_ok)
+
+    def deflection(self, theta: np.ndarray) -> float:
+        return float(deflection(self.grid, jnp.asarray(theta)))
+
+    def solve(self, rigidity: float, theta0: np.ndarray, phi0: float, *, find_phi: bool,
+              omega_slope: float, tolerance: float = DEFAULT_TOLERANCE,
+              max_iterations: int = DEFAULT_MAX_ITERATIONS, beta: float = 1.0) -> CoupledState:
+        """Fixed point of the coupled map at ``phi0`` (``find_phi=False``) or jointly with
+        Omega(phi) = 0 (``find_phi=True``; ``omega_slope`` ~ dOmega/dphi, e.g. of the rigid body)."""
+        scale = 1.0 / max(abs(omega_slope), 1e-12)
+        anderson = _Anderson(ANDERSON_MEMORY, beta)
+        x = np.concatenate([theta0, [phi0]])
+        residual_norms: list[float] = []
+        omega = float("nan")
+        for iteration in range(1, max_iterations + 1):
+            theta_new, omega, beam_ok = self.evaluate(x[:-1], x[-1], rigidity)
+            if not (beam_ok and np.all(np.isfinite(theta_new)) and np.isfinite(omega)):
+                return self._state(rigidity, x, omega, False, iteration, np.inf,
+                                   "iteration failed: beam or BIM produced no finite solution",
+                                   residual_norms)
+            phi_new = x[-1] - scale * omega if find_phi else x[-1]
+            g = np.concatenate([theta_new, [phi_new]])
+            size = float(np.max(np.abs(g - x)))
+            residual_norms.append(size)
+            if size < tolerance * (1.0 + np.max(np.abs(x[:-1]))) and (not find_phi or abs(omega) < tolerance):
+                return self._state(rigidity, g, omega, True, iteration, size, "converged", residual_norms)
+            x = anderson.next(x, g)
+        return self._state(rigidity, x, omega, False, max_iterations, residual_norms[-1],
+                           f"iteration failed: no convergence in {max_iterations} iterations",
+                           residual_norms)
+
+    def _state(self, rigidity, x, omega, converged, iterations, residual, status, norms) -> CoupledState:
+        multiplier = float("nan")
+        if len(norms) >= 3 and norms[-2] > 0:
+            multiplier = norms[-1] / norms[-2]
+        return CoupledState(rigidity, x[:-1].copy(), float(x[-1]), omega, self.deflection(x[:-1]),
+                            converged, iterations, float(residual), status, multiplier)
+
+
+def _extrapolate(history: list[CoupledState], rigidity: float) -> tuple[np.ndarray, float]:
+    """Initial (theta, phi) at ``rigidity`` by polynomial extrapolation in 1/rigidity of the last
+    two or three solutions (paper Sec. III)."""
+    points = history[-3:]
+    if len(points) == 1:
+        return points[0].theta, points[0].phi
+    inverse = np.array([1.0 / p.rigidity for p in points])
+    target = 1.0 / rigidity
+    weights = np.array([np.prod([(target - inverse[m]) / (inverse[k] - inverse[m])
+                                 for m in range(len(points)) if m != k]) for k in range(len(points))])
+    theta = sum(w * p.theta for w, p in zip(weights, points))
+    phi = sum(w * p.phi for w, p in zip(weights, points))
+    return theta, float(phi)
+
+
+def continuation(problem: CoupledProblem, rigidities: list[float], rigid_phi: float, omega_slope: float,
+                 *, min_step_ratio: float = 1e-3, progress: Callable | None = None) -> list[CoupledState]:
+    """Stable states for decreasing ``rigidities``, starting from the rigid flat body at ``rigid_phi``.
+
+    Returns the converged states in order; the last entry is a non-converged state whose ``status``
+    says why the branch stopped, if it did.
+    """
+    history: list[CoupledState] = []
+    start = CoupledState(np.inf, np.zeros(problem.grid.size), rigid_phi, 0.0, 0.0, True, 0, 0.0, "rigid")
+    targets = sorted(rigidities, reverse=True)
+    k = 0
+    while k < len(targets):
+        rigidity = targets[k]
+        guess_theta, guess_phi = _extrapolate(history, rigidity) if history else (start.theta, start.phi)
+        state = problem.solve(rigidity, guess_theta, guess_phi, find_phi=True, omega_slope=omega_slope)
+        if not state.converged:
+            state = problem.solve(rigidity, guess_theta, guess_phi, find_phi=True,
+                                  omega_slope=omega_slope, beta=0.5)
+        if state.converged:
+            history.append(state)
+            k += 1
+            if progress is not None:
+                progress(k / len(targets), f"rigidity {rigidity:g}: phi_c {state.phi:.6f}")
+            continue
+        # Retry with a smaller step in 1/rigidity toward the target.
+        last = history[-1].rigidity if history else None
+        if last is None:
+            history.append(state)
+            break
+        middle = 2.0 / (1.0 / last + 1.0 / rigidity)
+        if abs(1.0 / middle - 1.0 / last) < min_step_ratio * (1.0 / last):
+            folding = np.isfinite(state.multiplier) and 0.9 < state.multiplier < 1.0
+            state.status = ("loss of equilibrium: the iteration contracts ever more slowly "
+                            f"(multiplier {state.multiplier:.3f}); the branch folds or ends below "
+                            f"rigidity {last:g}" if folding else
+                            f"{state.status}; steps in 1/rigidity exhausted below rigidity {last:g}")
+            history.append(state)
+            break
+        targets.insert(k, middle)
+    return history

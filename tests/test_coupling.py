@@ -1,0 +1,97 @@
+"""Coupled fluid-structure equilibrium: rigid limit (check b), exact balance at the fixed point,
+continuation and the equilibrium command."""
+
+import json
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from dynplate import Discretization, Platelet, aligned_angle, assemble_rigid_body
+from dynplate.beam import BeamModel, half_body_balance, solve_beam
+from dynplate.cli import main
+from dynplate.coupling import CoupledProblem, _extrapolate, CoupledState, continuation
+from dynplate.deformation import deformed_surface
+from dynplate.equilibrium import rigidity_ladder
+from dynplate.loads import beam_loads
+
+COARSE = Discretization(resolution=3, joint_levels=1)
+PLATELET = Platelet("graphene", 10.0, slip_length=8.0)
+
+
+@pytest.fixture(scope="module")
+def problem():
+    body = assemble_rigid_body(PLATELET, COARSE)
+    factorization = body.factor(PLATELET.slip_length)
+    bretherton = 1.0 + 2.0 * float(body.free_motion(factorization, 0.0).omega)
+    phi = aligned_angle(bretherton)
+    return CoupledProblem(PLATELET, COARSE, BeamModel()), phi, -bretherton * np.sin(2 * phi)
+
+
+def test_rigid_limit_deflection_falls_like_one_over_rigidity(problem):
+    coupled, rigid_phi, slope = problem
+    states = [coupled.solve(rigidity, np.zeros(coupled.grid.size), rigid_phi, find_phi=True,
+                            omega_slope=slope) for rigidity in (1e2, 1e3, 1e4)]
+    assert all(state.converged for state in states)
+    scaled = np.array([state.rigidity * state.deflection for state in states])
+    angle_shift = np.array([state.rigidity * (state.phi - rigid_phi) for state in states])
+    # rigidity * n0(-1) and rigidity * (phi_c - phi_rigid) tend to fixed values: successive changes
+    # shrink tenfold per decade (first-order corrections in 1/rigidity).
+    for series in (scaled, angle_shift):
+        assert abs(series[2] - series[1]) < 0.2 * abs(series[1] - series[0])
+    # rigidity * theta collapses onto one profile (paper Fig. 6b)
+    profiles = [state.rigidity * state.theta for state in states]
+    assert np.abs(profiles[2] - profiles[1]).max() < 0.2 * np.abs(profiles[1] - profiles[0]).max()
+
+
+def test_fixed_point_balances_the_half_body(problem):
+    coupled, rigid_phi, slope = problem
+    state = coupled.solve(0.3, np.zeros(coupled.grid.size), rigid_phi, find_phi=True, omega_slope=slope)
+    assert state.converged and abs(state.omega) < 1e-10
+    # Recompute loads on the converged shape: the beam returns the same shape and balances exactly.
+    body = assemble_rigid_body(PLATELET, COARSE)
+    surface = deformed_surface(body.shape, coupled.grid, jnp.asarray(state.theta))
+    from dynplate.stokes.assembly import assemble_operators
+    from dynplate.stokes.solve import factorize, mobility_matrix, shear_gradient_in_body_frame, solve_mobility
+    operators = assemble_operators(surface)
+    motion = solve_mobility(surface, factorize(mobility_matrix(surface, operators, PLATELET.slip_length,
+                                                               slip=True)),
+                            shear_gradient_in_body_frame(state.phi))
+    loads = beam_loads(coupled.grid, surface, motion.traction, jnp.asarray(state.theta))
+    solution = solve_beam(coupled.grid, loads, jnp.asarray(0.3), BeamModel())
+    np.testing.assert_allclose(solution.theta, state.theta, atol=1e-9)
+    force, torque = half_body_balance(coupled.grid, loads, solution, jnp.asarray(0.3))
+    assert float(jnp.abs(force).max()) < 1e-8 and abs(float(torque)) < 1e-8
+
+
+def test_extrapolation_is_exact_for_polynomials_in_inverse_rigidity():
+    theta = lambda x: np.array([1.0 + 2 * x + 3 * x**2])  # noqa: E731
+    history = [CoupledState(r, theta(1 / r), 0.1 + 1 / r, 0, 0, True, 0, 0, "") for r in (4.0, 2.0, 1.0)]
+    guess, phi = _extrapolate(history, 0.5)
+    assert guess == pytest.approx(theta(2.0)) and phi == pytest.approx(0.1 + 2.0)
+
+
+def test_rigidity_ladder():
+    ladder = rigidity_ladder(0.1)
+    assert ladder[0] == 10.0 and ladder[-1] == pytest.approx(0.1) and len(ladder) == 9
+    assert rigidity_ladder(50.0) == [50.0]
+
+
+def test_continuation_reaches_a_flexible_state(problem):
+    coupled, rigid_phi, slope = problem
+    history = continuation(coupled, [10.0, 1.0, 0.3], rigid_phi, slope)
+    assert [state.rigidity for state in history] == [10.0, 1.0, 0.3]
+    deflections = [abs(state.deflection) for state in history]
+    assert all(state.converged for state in history) and deflections[0] < deflections[1] < deflections[2]
+
+
+def test_equilibrium_command(tmp_path, capsys):
+    scene = tmp_path / "flex.toml"
+    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 8.0\n'
+                     'rigidity = 3.0\n[run]\nt_end = 1.0\n[numerics]\nresolution = 3\njoint_levels = 1\n')
+    assert main(["equilibrium", str(scene), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["converged"] is True and record["phi_c"] < record["rigid_phi_c"]
+    assert record["deflection"] < 0
+    assert main(["equilibrium", str(scene), "--set", "platelet.slip_length=0.01", "--json"]) == 1
+    assert "tumbles" in json.loads(capsys.readouterr().out)["status"]
