@@ -25,7 +25,8 @@ the exact force and torque balance of the half body, which these equations satis
 
 Model variants (static switches, :class:`BeamModel`): ``tension`` off sets l = 0; ``torque_density`` off
 sets q = 0 everywhere; ``boundary="free"`` uses the free ends of Eq. (16), theta' = theta'' = 0 at -L (and
-l(-L) = 0). Each variant except the full model breaks the half-body balance by the load it drops; the
+l(-L) = 0); ``equations="printed"`` uses the paper's printed signs (Eqs. 9-10, A5-A7) instead of ours,
+to show what they would give. Each variant except the full model breaks the half-body balance by the load it drops; the
 residual is returned so that the size of the neglect is always visible.
 
 Discretisation: spectral elements on the BIM face panels (:mod:`dynplate.beam_grid`); u = theta''' is
@@ -55,9 +56,11 @@ class BeamModel:
     tension: bool = True
     torque_density: bool = True
     boundary: str = "full"
+    equations: str = "derived"
 
     def __post_init__(self) -> None:
         check_choice("boundary", self.boundary, ("full", "free"))
+        check_choice("equations", self.equations, ("derived", "printed"))
 
 
 class BeamSolution(eqx.Module):
@@ -87,10 +90,12 @@ def solve_beam(grid: BeamGrid, loads: Loads, rigidity: Float[Array, ""], model: 
     q = loads.torque_density if model.torque_density else jnp.zeros_like(loads.torque_density)
     q_slope = loads.torque_density_slope if model.torque_density else jnp.zeros_like(q)
     q_edge = loads.torque_density_at_edge if model.torque_density else jnp.zeros(())
+    # "printed": the signs of paper Eqs. (9-10) as printed, for comparison (they break the balance).
+    sign = 1.0 if model.equations == "derived" else -1.0
     if model.boundary == "full":
         first_end = loads.edge_torque / rigidity
-        second_end = (q_edge - loads.edge_force_n) / rigidity
-        tension_end = -loads.edge_force_s
+        second_end = sign * (q_edge - loads.edge_force_n) / rigidity
+        tension_end = -sign * loads.edge_force_s
     else:
         first_end = second_end = tension_end = jnp.zeros(())
     cumulative = jnp.asarray(grid.cumulative)
@@ -99,16 +104,17 @@ def solve_beam(grid: BeamGrid, loads: Loads, rigidity: Float[Array, ""], model: 
         theta, first, second = _integrate_profile(grid, u, first_end, second_end)
         shear = rigidity * second - q
         if model.tension:
-            tension = tension_end + cumulative @ (-loads.tangential - shear * first)
+            bending_term = shear * first if model.equations == "derived" else 0.0
+            tension = tension_end + cumulative @ (-loads.tangential - bending_term)
         else:
             tension = jnp.zeros_like(u)
         return theta, first, second, tension, shear
 
     def residual(u):
         _, first, _, tension, _ = profile(u)
-        return u - (q_slope + tension * first - loads.normal) / rigidity
+        return u - (sign * (q_slope + tension * first) - loads.normal) / rigidity
 
-    u = (q_slope - loads.normal) / rigidity  # exact without tension
+    u = (sign * q_slope - loads.normal) / rigidity  # exact without tension
     iterations = jnp.asarray(0)
     if model.tension:
         def step(carry):

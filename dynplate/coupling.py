@@ -15,6 +15,7 @@ retried with half the step. When steps shrink below ``min_step`` the run stops a
 dominant multiplier approaching 1 from below: the branch folds or ends), otherwise ``iteration failed``.
 """
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -36,23 +37,26 @@ DEFAULT_MAX_ITERATIONS = 60
 ANDERSON_MEMORY = 5
 
 
-def make_coupled_map(shape: BodyShape, grid: BeamGrid, model: BeamModel, *, slip: bool) -> Callable:
-    """The jitted coupled map (theta, phi, slip_length, rigidity) -> (theta_new, Omega, beam status).
+def coupled_step(shape: BodyShape, grid: BeamGrid, model: BeamModel, slip: bool, theta, phi,
+                 slip_length, rigidity):
+    """One coupled map (Steps 2 and 3): (theta, phi) -> (theta_new, Omega, beam converged).
 
-    Compiled once per shape and model; the numbers are traced.
+    Pure and traceable (forward-mode differentiable); ``shape``, ``grid``, ``model`` and ``slip`` are
+    static.
     """
+    surface = deformed_surface(shape, grid, theta)
+    operators = assemble_operators(surface, with_double_layer=slip)
+    factorization = factorize(mobility_matrix(surface, operators, slip_length, slip=slip))
+    motion = solve_mobility(surface, factorization, shear_gradient_in_body_frame(phi))
+    loads = beam_loads(grid, surface, motion.traction, theta)
+    beam = solve_beam(grid, loads, rigidity, model)
+    return beam.theta, motion.omega, beam.converged
 
-    @jax.jit
-    def coupled_map(theta, phi, slip_length, rigidity):
-        surface = deformed_surface(shape, grid, theta)
-        operators = assemble_operators(surface, with_double_layer=slip)
-        factorization = factorize(mobility_matrix(surface, operators, slip_length, slip=slip))
-        motion = solve_mobility(surface, factorization, shear_gradient_in_body_frame(phi))
-        loads = beam_loads(grid, surface, motion.traction, theta)
-        beam = solve_beam(grid, loads, rigidity, model)
-        return beam.theta, motion.omega, beam.converged
 
-    return coupled_map
+def make_coupled_map(shape: BodyShape, grid: BeamGrid, model: BeamModel, *, slip: bool) -> Callable:
+    """The jitted coupled map (theta, phi, slip_length, rigidity) -> (theta_new, Omega, beam status),
+    compiled once per shape and model; the numbers are traced."""
+    return jax.jit(functools.partial(coupled_step, shape, grid, model, slip))
 
 
 @dataclass

@@ -5,6 +5,9 @@ Schema (all arrays with time as the leading axis, resizable, flushed after every
     /trajectory/t        (n,)  float64   time (1 / shear rate)
     /trajectory/phi      (n,)  float64   orientation angle phi (radians, anticlockwise from e_x)
     /trajectory/omega    (n,)  float64   Omega = dphi/dt at those times
+    /trajectory/theta       (n, M)     flexible bodies: theta at the M beam nodes (left half, s < 0)
+    /trajectory/centerline  (n, 2M, 2) flexible bodies: centerline x0 at the beam nodes of both halves,
+                                       body frame (e_s0, e_n0)
     /events/half_turn_times   (k,) float64   times at which phi crossed phi0 -+ j pi
     attributes of /:
         outcome          "running" while the run goes; then "aligned", "tumbling", "incomplete"
@@ -40,6 +43,8 @@ class Trajectory:
     omega: np.ndarray
     half_turn_times: np.ndarray
     attributes: dict = field(default_factory=dict)
+    theta: np.ndarray | None = None
+    centerline: np.ndarray | None = None
 
     @property
     def outcome(self) -> str:
@@ -65,13 +70,19 @@ class Trajectory:
 class TrajectoryWriter:
     """Append-as-you-go writer. Use as a context manager; never overwrites an existing file."""
 
-    def __init__(self, path: str | Path, attributes: dict):
+    def __init__(self, path: str | Path, attributes: dict, *, beam_nodes: int | None = None):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = h5py.File(self.path, "w-")
         group = self._file.create_group("trajectory")
         for name in TRAJECTORY_FIELDS:
             group.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
+        if beam_nodes is not None:
+            group.create_dataset("theta", shape=(0, beam_nodes), maxshape=(None, beam_nodes), dtype="f8",
+                                 chunks=(64, beam_nodes))
+            group.create_dataset("centerline", shape=(0, 2 * beam_nodes, 2),
+                                 maxshape=(None, 2 * beam_nodes, 2), dtype="f8",
+                                 chunks=(64, 2 * beam_nodes, 2))
         self._file.create_group("events").create_dataset(
             "half_turn_times", shape=(0,), maxshape=(None,), dtype="f8", chunks=(64,))
         self.set_attributes({"outcome": "running", "message": "run in progress", **attributes})
@@ -85,8 +96,13 @@ class TrajectoryWriter:
     @staticmethod
     def _append(dataset: h5py.Dataset, values: np.ndarray) -> None:
         start = dataset.shape[0]
-        dataset.resize((start + values.shape[0],))
+        dataset.resize((start + values.shape[0],) + dataset.shape[1:])
         dataset[start:] = values
+
+    def append_shapes(self, theta: np.ndarray, centerline: np.ndarray) -> None:
+        self._append(self._file["trajectory/theta"], np.asarray(theta, dtype=float))
+        self._append(self._file["trajectory/centerline"], np.asarray(centerline, dtype=float))
+        self._file.flush()
 
     def append_steps(self, t: np.ndarray, phi: np.ndarray, omega: np.ndarray) -> None:
         for name, values in zip(TRAJECTORY_FIELDS, (t, phi, omega)):
@@ -124,4 +140,6 @@ def read_trajectory(path: str | Path) -> Trajectory:
         arrays = {name: file["trajectory"][name][...] for name in TRAJECTORY_FIELDS}
         half_turns = file["events/half_turn_times"][...]
         attributes = {key: _plain(value) for key, value in file.attrs.items()}
-    return Trajectory(arrays["t"], arrays["phi"], arrays["omega"], half_turns, attributes)
+        shapes = {name: file["trajectory"][name][...] if name in file["trajectory"] else None
+                  for name in ("theta", "centerline")}
+    return Trajectory(arrays["t"], arrays["phi"], arrays["omega"], half_turns, attributes, **shapes)

@@ -31,6 +31,7 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     tension = true            # axial tension l in the beam
     torque_density = true     # distributed couple q (and q') from the surface traction
     boundary = "full"         # "full": rigid edge pieces load the beam (Eq. 10); "free": Eq. (16)
+    equations = "derived"     # "derived" (dynplate.beam) or "printed" (the paper's signs, to compare)
 
     [output]
     file = "outputs/trajectory.h5"   # used when the CLI gets no -o
@@ -139,6 +140,7 @@ class ModelSection:
     tension: bool = True
     torque_density: bool = True
     boundary: str = "full"
+    equations: str = "derived"
 
     def __post_init__(self) -> None:
         try:
@@ -149,7 +151,7 @@ class ModelSection:
     def beam_model(self):
         from .beam import BeamModel
 
-        return BeamModel(self.tension, self.torque_density, self.boundary)
+        return BeamModel(self.tension, self.torque_density, self.boundary, self.equations)
 
 
 @dataclass(frozen=True)
@@ -180,6 +182,7 @@ _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio =
     "layers": (int, float), "max_revolutions": (int, float), "resolution": (int, float),
     "joint_levels": (int, float), "nodes_per_panel": (int, float), "max_steps": (int, float),
     "chunks": (int, float), "tension": (bool,), "torque_density": (bool,), "boundary": (str,),
+    "equations": (str,),
 }
 
 
@@ -244,6 +247,8 @@ def load_scene(path: str | Path, overrides: tuple[str, ...] = ()) -> Scene:
 
 
 def _toml_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, float):

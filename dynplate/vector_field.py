@@ -13,6 +13,7 @@ O(1) per evaluation. A test checks it against a direct solve at the same phi.
 """
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
@@ -56,3 +57,69 @@ def rigid_rhs(t: Float[Array, ""], phi: Float[Array, ""], field: RigidField) -> 
 def rigid_traction(phi: Float[Array, ""], field: RigidField) -> Float[Array, "N 2"]:
     """Surface traction (N, 2), body frame, of the free rigid body at orientation phi."""
     return jnp.einsum("k,kna->na", _shear_weights(phi), field.traction_responses)
+
+
+class FlexibleState(eqx.Module):
+    """Integrator state of a flexible platelet: orientation phi and the quasi-static shape theta at the
+    beam nodes (:mod:`dynplate.beam_grid`)."""
+
+    phi: Float[Array, ""]
+    theta: Float[Array, " M"]
+
+
+def make_flexible_rhs(shape, grid, model, *, slip: bool, max_iterations: int = 40,
+                      tolerance: float = 1e-11):
+    """Right-hand side of a flexible platelet, (t, FlexibleState, (slip_length, rigidity)) -> rates.
+
+    Each evaluation performs the BIM/beam equilibrium at the current phi, starting from the carried
+    shape (fixed-point iteration of :func:`dynplate.coupling.coupled_step`), and returns
+    dphi/dt = Omega(phi, theta*) and dtheta/dt = (dtheta*/dphi) Omega. The shape's sensitivity comes from
+    implicit differentiation of the fixed point theta* = G(theta*, phi):
+    (I - dG/dtheta) v = dG/dphi, solved by the Neumann iteration v <- (dG/dtheta) v + dG/dphi with
+    forward-mode derivatives (JVPs) of G; it converges because the quasi-static map contracts (the
+    same condition under which the equilibrium iteration converges). Where no equilibrium is found the
+    rates are NaN, which makes diffrax reject the step and retry it smaller (paper Step 4).
+    """
+    from .coupling import coupled_step
+
+    def rhs(t, state: FlexibleState, args):
+        del t
+        slip_length, rigidity = args
+
+        def mapping(theta, phi):
+            return coupled_step(shape, grid, model, slip, theta, phi, slip_length, rigidity)
+
+        def iterate(carry):
+            theta, _, k, _, _ = carry
+            new, omega, beam_ok = mapping(theta, state.phi)
+            return new, omega, k + 1, jnp.max(jnp.abs(new - theta)), beam_ok
+
+        def unfinished(carry):
+            theta, _, k, change, _ = carry
+            return (k < max_iterations) & (change > tolerance * (1.0 + jnp.max(jnp.abs(theta))))
+
+        start = (state.theta, jnp.asarray(0.0), jnp.asarray(0), jnp.asarray(jnp.inf), jnp.asarray(True))
+        theta_star, omega, iterations, change, beam_ok = jax.lax.while_loop(unfinished, iterate, start)
+        equilibrium_found = beam_ok & (change <= tolerance * (1.0 + jnp.max(jnp.abs(theta_star))))
+
+        _, along_phi = jax.jvp(lambda phi: mapping(theta_star, phi)[0], (state.phi,),
+                               (jnp.ones_like(state.phi),))
+
+        def neumann(carry):
+            v, k, _ = carry
+            _, applied = jax.jvp(lambda theta: mapping(theta, state.phi)[0], (theta_star,), (v,))
+            new = applied + along_phi
+            return new, k + 1, jnp.max(jnp.abs(new - v))
+
+        def neumann_unfinished(carry):
+            v, k, change = carry
+            return (k < max_iterations) & (change > 1e-9 * (1.0 + jnp.max(jnp.abs(v))))
+
+        sensitivity, _, sensitivity_change = jax.lax.while_loop(
+            neumann_unfinished, neumann, (along_phi, jnp.asarray(0), jnp.asarray(jnp.inf)))
+        ok = (equilibrium_found & jnp.isfinite(omega) & jnp.all(jnp.isfinite(sensitivity))
+              & (sensitivity_change <= 1e-9 * (1.0 + jnp.max(jnp.abs(sensitivity)))))
+        nan = jnp.asarray(jnp.nan)
+        return FlexibleState(jnp.where(ok, omega, nan), jnp.where(ok, sensitivity * omega, nan))
+
+    return rhs

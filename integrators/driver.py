@@ -35,7 +35,9 @@ from dynplate.platelet import require_float64
 from dynplate.rigid import assemble_rigid_body
 from dynplate.scene import Scene, scene_to_toml
 from dynplate.validation import ParameterError
-from dynplate.vector_field import RigidField, rigid_field, rigid_rhs
+from dynplate.coupling import CoupledProblem
+from dynplate.deformation import centerline
+from dynplate.vector_field import FlexibleState, make_flexible_rhs, rigid_field, rigid_rhs
 
 Progress = Callable[[float, str], None]
 ROOT_TOLERANCE = 1e-13
@@ -43,7 +45,7 @@ ROOT_TOLERANCE = 1e-13
 
 class SegmentResult(eqx.Module):
     ts: jax.Array
-    phis: jax.Array
+    states: object
     omegas: jax.Array
     result: diffrax.RESULTS
     crossed_down: jax.Array
@@ -54,46 +56,71 @@ class SegmentResult(eqx.Module):
     num_rejected_steps: jax.Array
 
 
+class System(eqx.Module):
+    """What is integrated (final class): the right-hand side, its arguments and how to read phi.
+
+    rhs : (t, y, args) -> dy/dt (static); y is phi (rigid) or a FlexibleState (flexible).
+    """
+
+    rhs: Callable = eqx.field(static=True)
+    args: object
+    flexible: bool = eqx.field(static=True)
+
+    def phi(self, y):
+        return y.phi if self.flexible else y
+
+    def omega(self, t, y):
+        rate = self.rhs(t, y, self.args)
+        return rate.phi if self.flexible else rate
+
+    def with_phi(self, y, phi):
+        return eqx.tree_at(lambda s: s.phi, y, phi) if self.flexible else phi
+
+
 @eqx.filter_jit
-def _segment(field_: RigidField, t0, t1, phi0, level_down, level_up, steady_tolerance, rtol, atol,
+def _segment(system: System, t0, t1, y0, level_down, level_up, steady_tolerance, rtol, atol,
              max_steps: int) -> SegmentResult:
-    """One diffeqsolve from (t0, phi0) to t1 or to the first event."""
+    """One diffeqsolve from (t0, y0) to t1 or to the first event."""
     def crossing_down(t, y, args, **kwargs):
-        return y - level_down
+        return system.phi(y) - level_down
 
     def crossing_up(t, y, args, **kwargs):
-        return y - level_up
+        return system.phi(y) - level_up
 
     def steady(t, y, args, **kwargs):
-        return jnp.abs(rigid_rhs(t, y, args)) < steady_tolerance
+        return jnp.abs(system.omega(t, y)) < steady_tolerance
 
     event = diffrax.Event((crossing_down, crossing_up, steady),
                           optx.Newton(rtol=ROOT_TOLERANCE, atol=ROOT_TOLERANCE))
     solution = diffrax.diffeqsolve(
-        diffrax.ODETerm(rigid_rhs), diffrax.Tsit5(), t0, t1, None, phi0, args=field_,
-        saveat=diffrax.SaveAt(steps=True, fn=lambda t, y, args: (y, rigid_rhs(t, y, args))),
+        diffrax.ODETerm(system.rhs), diffrax.Tsit5(), t0, t1, None, y0, args=system.args,
+        saveat=diffrax.SaveAt(steps=True, fn=lambda t, y, args: (y, system.omega(t, y))),
         stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol, pcoeff=0.3, icoeff=0.4),
         event=event, max_steps=max_steps, throw=False,
     )
     # Omega is saved with each step (SaveAt fn), so it is computed only for real steps; the rows past
     # the last step are padding (inf) that the caller drops (STYLE.md, known traps).
-    phis, omegas = solution.ys
+    states, omegas = solution.ys
     down, up, steady_hit = solution.event_mask
-    return SegmentResult(solution.ts, phis, omegas, solution.result,
+    return SegmentResult(solution.ts, states, omegas, solution.result,
                          down, up, steady_hit, solution.stats["num_steps"],
                          solution.stats["num_accepted_steps"], solution.stats["num_rejected_steps"])
 
 
 @eqx.filter_jit
-def _slope(field_: RigidField, phi) -> jax.Array:
-    """dOmega/dphi at phi."""
-    return jax.jvp(lambda y: rigid_rhs(0.0, y, field_), (phi,), (jnp.ones_like(phi),))[1]
+def _slope(system: System, y) -> jax.Array:
+    """dOmega/dphi along the quasi-static states, by a central difference (the flexible right-hand
+    side re-equilibrates the shape at each phi)."""
+    step = 1e-5
+    phi = system.phi(y)
+    return (system.omega(0.0, system.with_phi(y, phi + step))
+            - system.omega(0.0, system.with_phi(y, phi - step))) / (2 * step)
 
 
 @dataclass
 class _RunState:
     t: float
-    phi: float
+    y: object
     level: float
     half_turns: list[float] = field(default_factory=list)
     steps: int = 0
@@ -108,16 +135,39 @@ def _versions() -> dict:
             "h5py_version": h5py.__version__}
 
 
-def _prepare(scene: Scene) -> tuple[RigidField, float]:
-    if not scene.platelet.is_rigid:
-        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g}: flexible platelets are not "
-                             "simulated yet; use rigidity = \"inf\"")
+def _prepare(scene: Scene) -> tuple[System, object, dict]:
+    """The system to integrate, its initial state and the attributes that describe it."""
     platelet = scene.platelet.platelet()
-    body = assemble_rigid_body(platelet, scene.numerics.discretization())
+    discretization = scene.numerics.discretization()
+    body = assemble_rigid_body(platelet, discretization)
     factorization = body.factor(platelet.slip_length)
     field_ = rigid_field(body.surface, factorization)
     bretherton = 1.0 + 2.0 * float(rigid_rhs(0.0, jnp.asarray(0.0), field_))
-    return field_, bretherton
+    attributes = {"bretherton": bretherton}
+    if scene.platelet.is_rigid:
+        return System(rigid_rhs, field_, False), jnp.asarray(scene.run.phi0), attributes
+    if platelet.shape != "graphene":
+        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
+                             f"(a slender region to bend); got {platelet.shape!r}")
+    model = scene.model.beam_model()
+    problem = CoupledProblem(platelet, discretization, model)
+    start = problem.solve(scene.platelet.rigidity, np.zeros(problem.grid.size), scene.run.phi0,
+                          find_phi=False, omega_slope=1.0)
+    if not start.converged:
+        raise ParameterError(f"no quasi-static shape at run.phi0 = {scene.run.phi0:g} for rigidity "
+                             f"{scene.platelet.rigidity:g}: {start.status}")
+    rhs = make_flexible_rhs(problem.shape, problem.grid, model, slip=platelet.has_slip)
+    args = (jnp.asarray(platelet.slip_length), jnp.asarray(scene.platelet.rigidity))
+    y0 = FlexibleState(jnp.asarray(scene.run.phi0), jnp.asarray(start.theta))
+    attributes["beam_nodes"] = problem.grid.size
+    return System(rhs, args, True), y0, {**attributes, "_grid": problem.grid}
+
+
+def _centerlines(grid, thetas: np.ndarray) -> np.ndarray:
+    """Body-frame centerlines (steps, 2M, 2) from theta at the beam nodes: left half, then the right
+    half by symmetry (x0 odd)."""
+    left = np.asarray(jax.vmap(lambda theta: centerline(grid, theta))(jnp.asarray(thetas)))
+    return np.concatenate([left, -left[:, ::-1]], axis=1)
 
 
 def _wrap_angle(phi: float) -> float:
@@ -132,8 +182,8 @@ def _tumbling_summary(state: _RunState) -> dict:
             "revolutions": int(periods.size)}
 
 
-def _integrate(field_: RigidField, scene: Scene, writer: TrajectoryWriter, state: _RunState,
-               progress: Progress | None) -> dict:
+def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _RunState,
+               progress: Progress | None, grid) -> dict:
     """The segment loop. Returns the outcome attributes."""
     run, numerics = scene.run, scene.numerics
     chunk = run.t_end / numerics.chunks
@@ -145,12 +195,16 @@ def _integrate(field_: RigidField, scene: Scene, writer: TrajectoryWriter, state
         if budget <= 0:
             return {"outcome": "failed", "message": f"step budget numerics.max_steps = "
                     f"{numerics.max_steps} exhausted at t = {state.t:g}"}
-        segment = _segment(field_, jnp.asarray(state.t), jnp.asarray(boundary), jnp.asarray(state.phi),
+        segment = _segment(system, jnp.asarray(state.t), jnp.asarray(boundary), state.y,
                            jnp.asarray(state.level - math.pi), jnp.asarray(state.level + math.pi),
                            max_steps=numerics.max_steps, **args)
         finite = np.isfinite(np.asarray(segment.ts))
-        ts, phis = np.asarray(segment.ts)[finite], np.asarray(segment.phis)[finite]
+        ts = np.asarray(segment.ts)[finite]
+        states = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[finite], segment.states)
+        phis = np.asarray(system.phi(states))
         writer.append_steps(ts, phis, np.asarray(segment.omegas)[finite])
+        if system.flexible:
+            writer.append_shapes(states.theta, _centerlines(grid, states.theta))
         state.segments += 1
         state.steps += int(segment.num_steps)
         state.accepted += int(segment.num_accepted_steps)
@@ -160,24 +214,27 @@ def _integrate(field_: RigidField, scene: Scene, writer: TrajectoryWriter, state
             return {"outcome": "failed", "message": f"diffrax stopped at t = {state.t:g}: "
                     f"{diffrax.RESULTS[result]} (numerics.max_steps = {numerics.max_steps})"}
         if ts.size:
-            state.t, state.phi = float(ts[-1]), float(phis[-1])
+            state.t = float(ts[-1])
+            state.y = jax.tree_util.tree_map(lambda leaf: jnp.asarray(leaf[-1]), states)
         if bool(segment.crossed_down) or bool(segment.crossed_up):
             state.level += -math.pi if bool(segment.crossed_down) else math.pi
-            state.phi = state.level  # exactly on the level (the root find put it there)
+            # exactly on the level (the root find put it there)
+            state.y = system.with_phi(state.y, jnp.asarray(state.level))
             state.half_turns.append(state.t)
             writer.append_half_turn(state.t)
             if len(state.half_turns) >= 2 * run.max_revolutions:
                 return {"outcome": "tumbling", "message": f"{run.max_revolutions} full revolutions",
                         **_tumbling_summary(state)}
         elif bool(segment.steady):
-            slope = float(_slope(field_, jnp.asarray(state.phi)))
+            slope = float(_slope(system, state.y))
+            phi = float(system.phi(state.y))
             if slope < 0:
-                return {"outcome": "aligned", "phi_c": _wrap_angle(state.phi), "omega_slope": slope,
+                return {"outcome": "aligned", "phi_c": _wrap_angle(phi), "omega_slope": slope,
                         "revolutions": len(state.half_turns) // 2,
                         "message": f"|Omega| < {run.steady_tolerance:g} at a stable root "
                                    f"(dOmega/dphi = {slope:.3g})"}
             return {"outcome": "incomplete", "revolutions": len(state.half_turns) // 2,
-                    "message": f"stopped at an unstable fixed point phi = {state.phi:.6g} "
+                    "message": f"stopped at an unstable fixed point phi = {phi:.6g} "
                                f"(dOmega/dphi = {slope:.3g} >= 0)"}
         if progress is not None:
             progress(state.t / run.t_end, f"t = {state.t:.4g}, half turns = {len(state.half_turns)}")
@@ -203,13 +260,18 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
     path = Path(path)
     if path.exists():
         raise FileExistsError(f"output file {str(path)!r} exists; choose another path or remove it")
-    field_, bretherton = _prepare(scene)
+    system, y0, described = _prepare(scene)
     phi0 = scene.run.phi0
-    attributes = {"scene_toml": scene_to_toml(scene), "bretherton": bretherton, **_versions()}
-    state = _RunState(t=0.0, phi=phi0, level=phi0)
-    with TrajectoryWriter(path, attributes) as writer:
-        omega0 = float(rigid_rhs(0.0, jnp.asarray(phi0), field_))
+    attributes = {"scene_toml": scene_to_toml(scene), **_versions(),
+                  **{k: v for k, v in described.items() if not k.startswith("_")}}
+    state = _RunState(t=0.0, y=y0, level=phi0)
+    grid = described.get("_grid")
+    with TrajectoryWriter(path, attributes, beam_nodes=None if grid is None else grid.size) as writer:
+        omega0 = float(system.omega(0.0, y0))
         writer.append_steps(np.array([0.0]), np.array([phi0]), np.array([omega0]))
+        if system.flexible:
+            theta0 = np.asarray(y0.theta)[None]
+            writer.append_shapes(theta0, _centerlines(grid, theta0))
 
         def finish(outcome: dict) -> None:
             writer.set_attributes({**outcome, "num_steps": state.steps,
@@ -218,7 +280,7 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
                                    "wall_time_s": time.perf_counter() - start})
 
         try:
-            outcome = _integrate(field_, scene, writer, state, progress)
+            outcome = _integrate(system, scene, writer, state, progress, grid)
         except KeyboardInterrupt:
             finish({"outcome": "interrupted", "message": f"interrupted at t = {state.t:g}",
                     "revolutions": len(state.half_turns) // 2})

@@ -115,3 +115,11 @@ def test_one_way_edge_rotation_matches_the_paper(paper_case):
     solution = solve_beam(grid, loads, jnp.asarray(10.0), BeamModel(tension=False))
     value = abs(10.0 * float(grid.left_end @ solution.theta))
     assert value == pytest.approx(0.024, rel=0.05)  # measured 0.02313 (3.6% below)
+
+
+def test_printed_signs_break_the_balance(paper_case):
+    """The paper's printed signs (Eqs. 9-10) do not balance the half body; ours do (test above)."""
+    grid, loads = paper_case
+    solution = solve_beam(grid, loads, jnp.asarray(1.0), BeamModel(equations="printed"))
+    force, torque = half_body_balance(grid, loads, solution, jnp.asarray(1.0))
+    assert float(jnp.abs(force).max()) > 1e-2 or abs(float(torque)) > 1e-2
