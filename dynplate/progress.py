@@ -8,9 +8,10 @@ from typing import TextIO
 class ProgressBar:
     """Call with (fraction done, status text); ``close()`` ends the line."""
 
-    def __init__(self, label: str, *, stream: TextIO = sys.stderr, width: int = 30):
-        self.label, self.stream, self.width = label, stream, width
-        self.enabled = stream.isatty()
+    def __init__(self, label: str, *, stream: TextIO | None = None, width: int = 30):
+        self.label, self.width = label, width
+        self.stream = sys.stderr if stream is None else stream  # looked up now, not at import
+        self.enabled = not self.stream.closed and self.stream.isatty()
         self.start = time.perf_counter()
 
     def __call__(self, fraction: float, status: str) -> None:

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Float
 
 from .geometry import BodyShape, Surface, rigid_surface
 from .platelet import Discretization, Platelet, body_shape, require_float64

@@ -20,7 +20,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 import dynplate as dp  # noqa: E402
 from dynplate.beam import BeamModel  # noqa: E402

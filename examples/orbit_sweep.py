@@ -12,7 +12,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 import dynplate as dp  # noqa: E402
 from dynplate.scene import scene_from_dict  # noqa: E402
