@@ -25,7 +25,8 @@ the exact force and torque balance of the half body, which these equations satis
 
 Model variants (static switches, :class:`BeamModel`): ``tension`` off sets l = 0; ``torque_density`` off
 sets q = 0 everywhere; ``boundary="free"`` uses the free ends of Eq. (16), theta' = theta'' = 0 at -L (and
-l(-L) = 0); ``equations="printed"`` uses the paper's printed signs (Eqs. 9-10, A5-A7) instead of ours,
+l(-L) = 0); ``boundary="unloaded"`` drops the edge loads but keeps the end consistent with the torque
+density (M = V = l = 0 at -L, so B theta''(-L) = q(-L)); ``equations="printed"`` uses the paper's printed signs (Eqs. 9-10, A5-A7) instead of ours,
 to show what they would give. Each variant except the full model breaks the half-body balance by the load it drops; the
 residual is returned so that the size of the neglect is always visible.
 
@@ -59,7 +60,7 @@ class BeamModel:
     equations: str = "derived"
 
     def __post_init__(self) -> None:
-        check_choice("boundary", self.boundary, ("full", "free"))
+        check_choice("boundary", self.boundary, ("full", "free", "unloaded"))
         check_choice("equations", self.equations, ("derived", "printed"))
 
 
@@ -96,6 +97,10 @@ def solve_beam(grid: BeamGrid, loads: Loads, rigidity: Float[Array, ""], model: 
         first_end = loads.edge_torque / rigidity
         second_end = sign * (q_edge - loads.edge_force_n) / rigidity
         tension_end = -sign * loads.edge_force_s
+    elif model.boundary == "unloaded":  # the edges carry no load: M(-L) = V(-L) = l(-L) = 0
+        first_end = jnp.zeros(())
+        second_end = sign * q_edge / rigidity
+        tension_end = jnp.zeros(())
     else:
         first_end = second_end = tension_end = jnp.zeros(())
     cumulative = jnp.asarray(grid.cumulative)

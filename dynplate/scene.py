@@ -30,7 +30,8 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     [model]                   # flexible bodies only
     tension = true            # axial tension l in the beam
     torque_density = true     # distributed couple q (and q') from the surface traction
-    boundary = "full"         # "full": rigid edge pieces load the beam (Eq. 10); "free": Eq. (16)
+    boundary = "full"         # "full": rigid edge pieces load the beam (Eq. 10); "free": Eq. (16);
+                              # "unloaded": no edge loads, shear-free ends (B theta''(-L) = q(-L))
     equations = "derived"     # "derived" (dynplate.beam) or "printed" (the paper's signs, to compare)
 
     [output]

@@ -123,3 +123,12 @@ def test_printed_signs_break_the_balance(paper_case):
     solution = solve_beam(grid, loads, jnp.asarray(1.0), BeamModel(equations="printed"))
     force, torque = half_body_balance(grid, loads, solution, jnp.asarray(1.0))
     assert float(jnp.abs(force).max()) > 1e-2 or abs(float(torque)) > 1e-2
+
+
+def test_unloaded_ends_break_the_balance_by_the_edge_loads_only(paper_case):
+    """Dropping the edge pieces' loads (but keeping V(-L) = 0) leaves exactly F_E and T_E unbalanced."""
+    grid, loads = paper_case
+    solution = solve_beam(grid, loads, jnp.asarray(1.0), BeamModel(boundary="unloaded"))
+    force, _ = half_body_balance(grid, loads, solution, jnp.asarray(1.0))
+    edge = np.array([float(loads.edge_force_s), float(loads.edge_force_n)])  # components in the end frame
+    np.testing.assert_allclose(np.linalg.norm(np.asarray(force)), np.linalg.norm(edge), rtol=1e-6)
