@@ -4,7 +4,7 @@ PYTHON ?= python3
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: run test test-slow bench convergence sweep clean
+.PHONY: run test test-slow bench convergence sweep studies clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -41,6 +41,10 @@ convergence: $(STAMP)
 ## sweep: period and phi_c across slip lengths (outputs/orbit_sweep.png)
 sweep: $(STAMP)
 	$(PY) examples/orbit_sweep.py
+
+## studies: flexible-platelet studies against the paper's claims (about 30 min; figures in outputs/)
+studies: $(STAMP)
+	$(PY) examples/flexible_studies.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache

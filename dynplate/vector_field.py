@@ -68,7 +68,7 @@ class FlexibleState(eqx.Module):
 
 
 def make_flexible_rhs(shape, grid, model, *, slip: bool, max_iterations: int = 40,
-                      tolerance: float = 1e-11):
+                      tolerance: float = 1e-11, sensitivity_tolerance: float = 1e-7):
     """Right-hand side of a flexible platelet, (t, FlexibleState, (slip_length, rigidity)) -> rates.
 
     Each evaluation performs the BIM/beam equilibrium at the current phi, starting from the carried
@@ -77,7 +77,9 @@ def make_flexible_rhs(shape, grid, model, *, slip: bool, max_iterations: int = 4
     implicit differentiation of the fixed point theta* = G(theta*, phi):
     (I - dG/dtheta) v = dG/dphi, solved by the Neumann iteration v <- (dG/dtheta) v + dG/dphi with
     forward-mode derivatives (JVPs) of G; it converges because the quasi-static map contracts (the
-    same condition under which the equilibrium iteration converges). Where no equilibrium is found the
+    same condition under which the equilibrium iteration converges), to ``sensitivity_tolerance``
+    (relative; the shape rate only steers the carried shape, which every evaluation re-equilibrates,
+    so it need not be as tight as ``tolerance``). Where no equilibrium is found the
     rates are NaN, which makes diffrax reject the step and retry it smaller (paper Step 4).
     """
     from .coupling import coupled_step
@@ -113,12 +115,12 @@ def make_flexible_rhs(shape, grid, model, *, slip: bool, max_iterations: int = 4
 
         def neumann_unfinished(carry):
             v, k, change = carry
-            return (k < max_iterations) & (change > 1e-9 * (1.0 + jnp.max(jnp.abs(v))))
+            return (k < max_iterations) & (change > sensitivity_tolerance * (1.0 + jnp.max(jnp.abs(v))))
 
         sensitivity, _, sensitivity_change = jax.lax.while_loop(
             neumann_unfinished, neumann, (along_phi, jnp.asarray(0), jnp.asarray(jnp.inf)))
         ok = (equilibrium_found & jnp.isfinite(omega) & jnp.all(jnp.isfinite(sensitivity))
-              & (sensitivity_change <= 1e-9 * (1.0 + jnp.max(jnp.abs(sensitivity)))))
+              & (sensitivity_change <= sensitivity_tolerance * (1.0 + jnp.max(jnp.abs(sensitivity)))))
         nan = jnp.asarray(jnp.nan)
         return FlexibleState(jnp.where(ok, omega, nan), jnp.where(ok, sensitivity * omega, nan))
 
