@@ -55,6 +55,8 @@ def _parser() -> argparse.ArgumentParser:
         "critical-slip", help="rigid-limit critical slip length lambda_c (Omega(0) = 0) of graphene")
     critical.add_argument("--aspect-ratio", type=float, required=True, help="a/b > 1")
     critical.add_argument("--layers", type=float, default=1, help="graphene layers n >= 1")
+    critical.add_argument("--rigidity", type=float, default=float("inf"),
+                          help="sigma-tilde > 0 for a flexible platelet (default inf: rigid)")
     _add_discretization(critical)
 
     simulate = commands.add_parser("simulate", help="integrate phi(t) for a scene, write an HDF5 trajectory")
@@ -92,7 +94,8 @@ def _discretization(args: argparse.Namespace) -> Discretization:
 
 def _emit(record: dict, as_json: bool) -> None:
     if as_json:
-        clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in record.items()}
+        clean = {k: (None if isinstance(v, float) and math.isnan(v) else
+                     "inf" if isinstance(v, float) and math.isinf(v) else v) for k, v in record.items()}
         print(json.dumps(clean))
         return
     width = max(len(key) for key in record)
@@ -132,10 +135,14 @@ def _omega(args: argparse.Namespace) -> dict:
 def _critical_slip(args: argparse.Namespace) -> dict:
     platelet = Platelet("graphene", args.aspect_ratio, _integer(args.layers), 0.0)
     discretization = _discretization(args)
+    rigidity = check_real("rigidity", args.rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     enable_float64()
-    from .analysis import critical_slip_length
+    from .analysis import critical_slip_length, flexible_critical_slip_length
 
-    result = critical_slip_length(platelet, discretization)
+    if math.isinf(rigidity):
+        result = critical_slip_length(platelet, discretization)
+    else:
+        result = flexible_critical_slip_length(platelet, rigidity, discretization)
     return {
         "slip_length": result.slip_length,
         "slip_over_b": result.slip_over_b,
@@ -145,6 +152,7 @@ def _critical_slip(args: argparse.Namespace) -> dict:
         "evaluations": result.evaluations,
         "aspect_ratio": platelet.aspect_ratio,
         "layers": platelet.layers,
+        "rigidity": rigidity,
         "resolution": discretization.resolution,
         "nodes_per_panel": discretization.nodes_per_panel,
         "joint_levels": discretization.joint_levels,

@@ -113,10 +113,12 @@ class CoupledProblem:
         self.grid = beam_grid(self.shape)
         self.coupled_map = make_coupled_map(self.shape, self.grid, self.model, slip=self.platelet.has_slip)
 
-    def evaluate(self, theta: np.ndarray, phi: float, rigidity: float) -> tuple[np.ndarray, float, bool]:
+    def evaluate(self, theta: np.ndarray, phi: float, rigidity: float,
+                 slip_length: float | None = None) -> tuple[np.ndarray, float, bool]:
+        """One coupled map; ``slip_length`` overrides the platelet's (same compiled map)."""
+        slip = self.platelet.slip_length if slip_length is None else slip_length
         theta_new, omega, beam_ok = self.coupled_map(jnp.asarray(theta), jnp.asarray(phi),
-                                                     jnp.asarray(self.platelet.slip_length),
-                                                     jnp.asarray(rigidity))
+                                                     jnp.asarray(slip), jnp.asarray(rigidity))
         return np.asarray(theta_new), float(omega), bool(beam_ok)
 
     def deflection(self, theta: np.ndarray) -> float:
@@ -124,7 +126,8 @@ class CoupledProblem:
 
     def solve(self, rigidity: float, theta0: np.ndarray, phi0: float, *, find_phi: bool,
               omega_slope: float, tolerance: float = DEFAULT_TOLERANCE,
-              max_iterations: int = DEFAULT_MAX_ITERATIONS, beta: float = 1.0) -> CoupledState:
+              max_iterations: int = DEFAULT_MAX_ITERATIONS, beta: float = 1.0,
+              slip_length: float | None = None) -> CoupledState:
         """Fixed point of the coupled map at ``phi0`` (``find_phi=False``) or jointly with
         Omega(phi) = 0 (``find_phi=True``; ``omega_slope`` ~ dOmega/dphi, e.g. of the rigid body)."""
         scale = 1.0 / max(abs(omega_slope), 1e-12)
@@ -133,7 +136,7 @@ class CoupledProblem:
         residual_norms: list[float] = []
         omega = float("nan")
         for iteration in range(1, max_iterations + 1):
-            theta_new, omega, beam_ok = self.evaluate(x[:-1], x[-1], rigidity)
+            theta_new, omega, beam_ok = self.evaluate(x[:-1], x[-1], rigidity, slip_length)
             if not (beam_ok and np.all(np.isfinite(theta_new)) and np.isfinite(omega)):
                 return self._state(rigidity, x, omega, False, iteration, np.inf,
                                    "iteration failed: beam or BIM produced no finite solution",

@@ -95,3 +95,20 @@ def test_equilibrium_command(tmp_path, capsys):
     assert record["deflection"] < 0
     assert main(["equilibrium", str(scene), "--set", "platelet.slip_length=0.01", "--json"]) == 1
     assert "tumbles" in json.loads(capsys.readouterr().out)["status"]
+
+
+def test_flexible_critical_slip_tends_to_rigid_and_grows_with_flexibility(capsys):
+    """Fig. 9(a): lambda_c(rigidity) -> the rigid value as rigidity grows, and increases as the
+    platelet softens (paper: slowly). Measured at a/b = 10: +0.6% at rigidity 0.1."""
+    from dynplate.analysis import critical_slip_length, flexible_critical_slip_length
+
+    tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+    platelet = Platelet("graphene", 10.0)
+    rigid = critical_slip_length(platelet, tiny).slip_length
+    stiff = flexible_critical_slip_length(platelet, 1e3, tiny)
+    soft = flexible_critical_slip_length(platelet, 0.1, tiny)
+    assert stiff.converged and soft.converged
+    assert stiff.slip_length == pytest.approx(rigid, rel=1e-5)
+    assert soft.slip_length > stiff.slip_length * 1.001
+    assert main(["critical-slip", "--aspect-ratio", "10", "--rigidity", "-1"]) == 2
+    assert "rigidity" in capsys.readouterr().err
