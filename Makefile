@@ -42,8 +42,10 @@ convergence: $(STAMP)
 sweep: $(STAMP)
 	$(PY) examples/orbit_sweep.py
 
-## studies: flexible-platelet studies against the paper's claims (about 30 min; figures in outputs/)
+## studies: flexible-platelet studies against the paper's claims (about 40 min; figures in outputs/)
 studies: $(STAMP)
+	$(PY) examples/beam_convergence.py
+	$(PY) examples/critical_slip_flexible.py
 	$(PY) examples/flexible_studies.py
 
 clean:
