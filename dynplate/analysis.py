@@ -12,8 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from .beam import BeamModel
+from .coupling import CoupledProblem
 from .platelet import Discretization, Platelet
 from .rigid import RigidBody, assemble_rigid_body
+from .validation import check_real
 
 
 @dataclass(frozen=True)
@@ -149,7 +152,7 @@ def flexible_critical_slip_length(
     rigidity: float,
     discretization: Discretization = Discretization(),
     *,
-    model=None,
+    model: BeamModel | None = None,
     relative_tolerance: float = 1e-10,
 ) -> CriticalSlip:
     """Critical slip length of a flexible platelet: the slip at which Omega(phi = 0) = 0 with the
@@ -161,10 +164,6 @@ def flexible_critical_slip_length(
     outcome of trajectories instead). Each root-solve step is one coupled fixed point at phi = 0, warm
     started from the previous shape; one compilation serves all slip lengths.
     """
-    from .beam import BeamModel
-    from .coupling import CoupledProblem
-    from .validation import check_real
-
     rigidity = check_real("rigidity", rigidity, minimum=0.0, minimum_inclusive=False)
     start = time.perf_counter()
     b = platelet.half_thickness
