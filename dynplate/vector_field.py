@@ -67,6 +67,47 @@ class FlexibleState(eqx.Module):
     theta: Float[Array, " M"]
 
 
+def _equilibrium(shape, grid, model, slip, state: FlexibleState, slip_length, rigidity, max_iterations,
+                 tolerance):
+    """Quasi-static shape theta* at state.phi by fixed-point iteration from the carried shape.
+
+    Returns (theta*, Omega, found, mapping) with mapping(theta, phi) the coupled map.
+    """
+    from .coupling import coupled_step
+
+    def mapping(theta, phi):
+        return coupled_step(shape, grid, model, slip, theta, phi, slip_length, rigidity)
+
+    def iterate(carry):
+        theta, _, k, _, _ = carry
+        new, omega, beam_ok = mapping(theta, state.phi)
+        return new, omega, k + 1, jnp.max(jnp.abs(new - theta)), beam_ok
+
+    def unfinished(carry):
+        theta, _, k, change, _ = carry
+        return (k < max_iterations) & (change > tolerance * (1.0 + jnp.max(jnp.abs(theta))))
+
+    start = (state.theta, jnp.asarray(0.0), jnp.asarray(0), jnp.asarray(jnp.inf), jnp.asarray(True))
+    theta_star, omega, _, change, beam_ok = jax.lax.while_loop(unfinished, iterate, start)
+    found = (beam_ok & (change <= tolerance * (1.0 + jnp.max(jnp.abs(theta_star))))
+             & jnp.isfinite(omega))
+    return theta_star, omega, found, mapping
+
+
+def make_flexible_omega(shape, grid, model, *, slip: bool, max_iterations: int = 40,
+                        tolerance: float = 1e-11):
+    """Omega(phi) at the quasi-static shape, (t, FlexibleState, args) -> Omega (NaN if none): what
+    events and saved output need, without the shape sensitivity of :func:`make_flexible_rhs`."""
+
+    def omega(t, state: FlexibleState, args):
+        del t
+        _, value, found, _ = _equilibrium(shape, grid, model, slip, state, *args, max_iterations,
+                                          tolerance)
+        return jnp.where(found, value, jnp.nan)
+
+    return omega
+
+
 def make_flexible_rhs(shape, grid, model, *, slip: bool, max_iterations: int = 40,
                       tolerance: float = 1e-11, sensitivity_tolerance: float = 1e-7):
     """Right-hand side of a flexible platelet, (t, FlexibleState, (slip_length, rigidity)) -> rates.
@@ -82,28 +123,11 @@ def make_flexible_rhs(shape, grid, model, *, slip: bool, max_iterations: int = 4
     so it need not be as tight as ``tolerance``). Where no equilibrium is found the
     rates are NaN, which makes diffrax reject the step and retry it smaller (paper Step 4).
     """
-    from .coupling import coupled_step
 
     def rhs(t, state: FlexibleState, args):
         del t
-        slip_length, rigidity = args
-
-        def mapping(theta, phi):
-            return coupled_step(shape, grid, model, slip, theta, phi, slip_length, rigidity)
-
-        def iterate(carry):
-            theta, _, k, _, _ = carry
-            new, omega, beam_ok = mapping(theta, state.phi)
-            return new, omega, k + 1, jnp.max(jnp.abs(new - theta)), beam_ok
-
-        def unfinished(carry):
-            theta, _, k, change, _ = carry
-            return (k < max_iterations) & (change > tolerance * (1.0 + jnp.max(jnp.abs(theta))))
-
-        start = (state.theta, jnp.asarray(0.0), jnp.asarray(0), jnp.asarray(jnp.inf), jnp.asarray(True))
-        theta_star, omega, iterations, change, beam_ok = jax.lax.while_loop(unfinished, iterate, start)
-        equilibrium_found = beam_ok & (change <= tolerance * (1.0 + jnp.max(jnp.abs(theta_star))))
-
+        theta_star, omega, found, mapping = _equilibrium(shape, grid, model, slip, state, *args,
+                                                         max_iterations, tolerance)
         _, along_phi = jax.jvp(lambda phi: mapping(theta_star, phi)[0], (state.phi,),
                                (jnp.ones_like(state.phi),))
 
@@ -119,7 +143,7 @@ def make_flexible_rhs(shape, grid, model, *, slip: bool, max_iterations: int = 4
 
         sensitivity, _, sensitivity_change = jax.lax.while_loop(
             neumann_unfinished, neumann, (along_phi, jnp.asarray(0), jnp.asarray(jnp.inf)))
-        ok = (equilibrium_found & jnp.isfinite(omega) & jnp.all(jnp.isfinite(sensitivity))
+        ok = (found & jnp.all(jnp.isfinite(sensitivity))
               & (sensitivity_change <= sensitivity_tolerance * (1.0 + jnp.max(jnp.abs(sensitivity)))))
         nan = jnp.asarray(jnp.nan)
         return FlexibleState(jnp.where(ok, omega, nan), jnp.where(ok, sensitivity * omega, nan))

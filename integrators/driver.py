@@ -37,7 +37,13 @@ from dynplate.scene import Scene, scene_to_toml
 from dynplate.validation import ParameterError
 from dynplate.coupling import CoupledProblem
 from dynplate.deformation import centerline
-from dynplate.vector_field import FlexibleState, make_flexible_rhs, rigid_field, rigid_rhs
+from dynplate.vector_field import (
+    FlexibleState,
+    make_flexible_omega,
+    make_flexible_rhs,
+    rigid_field,
+    rigid_rhs,
+)
 
 Progress = Callable[[float, str], None]
 ROOT_TOLERANCE = 1e-13
@@ -60,9 +66,12 @@ class System(eqx.Module):
     """What is integrated (final class): the right-hand side, its arguments and how to read phi.
 
     rhs : (t, y, args) -> dy/dt (static); y is phi (rigid) or a FlexibleState (flexible).
+    omega_of : (t, y, args) -> Omega (static): for a flexible body it skips the shape sensitivity that
+        only the time step needs, so events and saved output cost one equilibrium each.
     """
 
     rhs: Callable = eqx.field(static=True)
+    omega_of: Callable = eqx.field(static=True)
     args: object
     flexible: bool = eqx.field(static=True)
 
@@ -70,8 +79,7 @@ class System(eqx.Module):
         return y.phi if self.flexible else y
 
     def omega(self, t, y):
-        rate = self.rhs(t, y, self.args)
-        return rate.phi if self.flexible else rate
+        return self.omega_of(t, y, self.args)
 
     def with_phi(self, y, phi):
         return eqx.tree_at(lambda s: s.phi, y, phi) if self.flexible else phi
@@ -145,7 +153,7 @@ def _prepare(scene: Scene) -> tuple[System, object, dict]:
     bretherton = 1.0 + 2.0 * float(rigid_rhs(0.0, jnp.asarray(0.0), field_))
     attributes = {"bretherton": bretherton}
     if scene.platelet.is_rigid:
-        return System(rigid_rhs, field_, False), jnp.asarray(scene.run.phi0), attributes
+        return System(rigid_rhs, rigid_rhs, field_, False), jnp.asarray(scene.run.phi0), attributes
     if platelet.shape != "graphene":
         raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
                              f"(a slender region to bend); got {platelet.shape!r}")
@@ -157,10 +165,11 @@ def _prepare(scene: Scene) -> tuple[System, object, dict]:
         raise ParameterError(f"no quasi-static shape at run.phi0 = {scene.run.phi0:g} for rigidity "
                              f"{scene.platelet.rigidity:g}: {start.status}")
     rhs = make_flexible_rhs(problem.shape, problem.grid, model, slip=platelet.has_slip)
+    omega_of = make_flexible_omega(problem.shape, problem.grid, model, slip=platelet.has_slip)
     args = (jnp.asarray(platelet.slip_length), jnp.asarray(scene.platelet.rigidity))
     y0 = FlexibleState(jnp.asarray(scene.run.phi0), jnp.asarray(start.theta))
     attributes["beam_nodes"] = problem.grid.size
-    return System(rhs, args, True), y0, {**attributes, "_grid": problem.grid}
+    return System(rhs, omega_of, args, True), y0, {**attributes, "_grid": problem.grid}
 
 
 def _centerlines(grid, thetas: np.ndarray) -> np.ndarray:
