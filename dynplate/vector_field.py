@@ -17,6 +17,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from .coupling import coupled_step
 from .geometry.panels import Surface
 from .stokes.solve import Factorization, solve_mobility
 
@@ -73,8 +74,6 @@ def _equilibrium(shape, grid, model, slip, state: FlexibleState, slip_length, ri
 
     Returns (theta*, Omega, found, mapping) with mapping(theta, phi) the coupled map.
     """
-    from .coupling import coupled_step
-
     def mapping(theta, phi):
         return coupled_step(shape, grid, model, slip, theta, phi, slip_length, rigidity)
 

@@ -73,7 +73,8 @@ def _smooth_blocks(surface: Surface) -> tuple[Float[Array, "N N 2 2"], Float[Arr
     return single, double
 
 
-def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int):
+def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int,
+                 with_double_layer: bool = True):
     """Graded-rule weights (N, K, p, 2, 2) for every target and each of its near panels.
 
     A target's own panel (log singularity at a node) is graded ``levels`` deep; other near panels,
@@ -90,13 +91,14 @@ def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int
     def one_target(args):
         target, own_panel, own_parameter, panels = args
         own = near_weights(surface.coefficients[own_panel], target, own_parameter, jnp.asarray(True),
-                           *own_rule)
+                           *own_rule, with_double_layer)
 
         def one_panel(panel):
             coefficients = surface.coefficients[panel]
             nearest_node = jnp.argmin(jnp.sum((surface.points[panel] - target) ** 2, axis=-1))
             t_star = closest_parameter(coefficients, target, reference_nodes[nearest_node])
-            return near_weights(coefficients, target, t_star, jnp.asarray(False), *near_rule)
+            return near_weights(coefficients, target, t_star, jnp.asarray(False), *near_rule,
+                                with_double_layer)
 
         single, double = jax.vmap(one_panel)(panels)
         is_own = (panels == own_panel)[:, None, None, None]
@@ -133,7 +135,7 @@ def assemble_operators(
     """
     near = near_field(surface, near_panels)
     single, double = _smooth_blocks(surface)
-    near_single, near_double = _near_blocks(surface, near, levels, batch_size)
+    near_single, near_double = _near_blocks(surface, near, levels, batch_size, with_double_layer)
     rows = jnp.arange(surface.nodes.shape[0])[:, None, None]
     columns = _near_columns(near, surface.points.shape[1])
     single = single.at[rows, columns].set(near_single)

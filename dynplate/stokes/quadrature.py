@@ -74,6 +74,7 @@ def near_weights(
     on_panel: Bool[Array, ""],
     fractions: np.ndarray,
     fraction_weights: np.ndarray,
+    with_double_layer: bool = True,
 ) -> tuple[Float[Array, "2 2 p"], Float[Array, "2 2 p"]]:
     """Single- and double-layer weights W (2, 2, p) of one panel for one target, graded rule.
 
@@ -103,5 +104,7 @@ def near_weights(
     measure = dt * speed
     to_nodes = jnp.asarray(coefficients_matrix(order))
     single = jnp.einsum("m,mij,ml->ijl", measure, single_layer_kernel(r), values) @ to_nodes
+    if not with_double_layer:  # static: no slip, so the double layer is never used
+        return single, jnp.zeros_like(single)
     double = jnp.einsum("m,mij,ml->ijl", measure, double_layer_kernel(r, normal), values) @ to_nodes
     return single, double
