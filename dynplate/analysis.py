@@ -13,7 +13,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .beam import BeamModel
-from .coupling import CoupledProblem
+from .coupling import CONTINUATION_START, CoupledProblem, continuation, rigidity_ladder
 from .platelet import Discretization, Platelet
 from .rigid import RigidBody, assemble_rigid_body
 from .validation import check_real
@@ -162,7 +162,8 @@ def flexible_critical_slip_length(
     this criterion is exact; for a flexible body Omega(phi) is even only to first order in the
     deflection, so it locates the fold to that order (the paper finds lambda_c by bisecting on the
     outcome of trajectories instead). Each root-solve step is one coupled fixed point at phi = 0, warm
-    started from the previous shape; one compilation serves all slip lengths.
+    started from the previous shape (by continuation in rigidity from 10 at phi = 0 where that fails);
+    one compilation serves all slip lengths.
     """
     rigidity = check_real("rigidity", rigidity, minimum=0.0, minimum_inclusive=False)
     start = time.perf_counter()
@@ -179,6 +180,12 @@ def flexible_critical_slip_length(
         evaluations += 1
         state = problem.solve(rigidity, shape_guess, 0.0, find_phi=False, omega_slope=1.0,
                               slip_length=slip_length)
+        if not state.converged and rigidity < CONTINUATION_START:
+            # Low rigidity: reach the shape by continuation in rigidity at phi = 0 (paper Sec. III).
+            state = continuation(problem, rigidity_ladder(rigidity), 0.0, 1.0, find_phi=False,
+                                 slip_length=slip_length)[-1]
+            if state.rigidity != rigidity:
+                state.converged = False
         if not state.converged:
             failure.append(f"no quasi-static shape at phi = 0, slip_length = {slip_length:g}: {state.status}")
             raise ArithmeticError(failure[-1])

@@ -77,6 +77,14 @@ def _parser() -> argparse.ArgumentParser:
                              help="override a scene value (repeatable)")
     equilibrium.add_argument("--json", action="store_true", help="print one JSON object")
 
+    period = commands.add_parser(
+        "period", help="tumbling period of a flexible platelet from its quasi-static states (no trajectory)")
+    period.add_argument("scene", help="scene file (TOML) with a finite platelet.rigidity")
+    period.add_argument("--points", type=int, default=64, help="orientations in [0, pi) (default 64)")
+    period.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                        help="override a scene value (repeatable)")
+    period.add_argument("--json", action="store_true", help="print one JSON object")
+
     plot = commands.add_parser("plot", help="plot phi(t) and Omega(phi) of a trajectory file")
     plot.add_argument("trajectory", help="HDF5 file written by dynplate simulate")
     plot.add_argument("-o", "--output", required=True, help="PNG file to write")
@@ -221,6 +229,16 @@ def _equilibrium(args: argparse.Namespace) -> dict:
     return result
 
 
+def _period(args: argparse.Namespace) -> dict:
+    from .scene import load_scene
+
+    scene = load_scene(args.scene, tuple(args.set))
+    enable_float64()
+    from .equilibrium import quasi_static_period
+
+    return quasi_static_period(scene, points=args.points)
+
+
 def _plot(args: argparse.Namespace) -> dict:
     from .hdf5 import read_trajectory
     from .plotting import plot_trajectory
@@ -232,7 +250,7 @@ def _plot(args: argparse.Namespace) -> dict:
 
 
 COMMANDS = {"omega": _omega, "critical-slip": _critical_slip, "simulate": _simulate,
-            "analyze": _analyze, "plot": _plot, "equilibrium": _equilibrium}
+            "analyze": _analyze, "plot": _plot, "equilibrium": _equilibrium, "period": _period}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -16,6 +16,7 @@ dominant multiplier approaching 1 from below: the branch folds or ends), otherwi
 """
 
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -26,37 +27,61 @@ import numpy as np
 from .beam import BeamModel, solve_beam
 from .beam_grid import BeamGrid, beam_grid
 from .deformation import deflection, deformed_surface
+from .geometry.body import rigid_surface
 from .geometry.shapes import BodyShape
 from .loads import beam_loads
 from .platelet import Discretization, Platelet, body_shape, require_float64
-from .stokes.assembly import assemble_operators
+from .stokes.assembly import FAR_FIELD_MARGIN, assemble_operators, near_panel_count
 from .stokes.solve import factorize, mobility_matrix, shear_gradient_in_body_frame, solve_mobility
 
+CONTINUATION_START = 10.0
+STEPS_PER_DECADE = 4
 DEFAULT_TOLERANCE = 1e-10
 DEFAULT_MAX_ITERATIONS = 60
 ANDERSON_MEMORY = 5
 
 
-def coupled_step(shape: BodyShape, grid: BeamGrid, model: BeamModel, slip: bool, theta, phi,
-                 slip_length, rigidity):
-    """One coupled map (Steps 2 and 3): (theta, phi) -> (theta_new, Omega, beam converged).
+@dataclass(frozen=True, eq=False)
+class FlexibleBody:
+    """The static part of a flexible platelet's coupled problem (what each compilation is keyed on).
 
-    Pure and traceable (forward-mode differentiable); ``shape``, ``grid``, ``model`` and ``slip`` are
-    static.
+    shape : panelled profile; grid : beam grid on its face panels; model : beam variant;
+    slip : include the double layer (slip_length > 0); near_panels : graded panels per target, chosen
+    on the undeformed surface with one spare (:func:`dynplate.stokes.assembly.near_panel_count`).
     """
-    surface = deformed_surface(shape, grid, theta)
-    operators = assemble_operators(surface, with_double_layer=slip)
-    factorization = factorize(mobility_matrix(surface, operators, slip_length, slip=slip))
+
+    shape: BodyShape
+    grid: BeamGrid
+    model: BeamModel
+    slip: bool
+    near_panels: int
+
+
+def flexible_body(shape: BodyShape, model: BeamModel, *, slip: bool) -> FlexibleBody:
+    return FlexibleBody(shape, beam_grid(shape), model, slip,
+                        near_panel_count(rigid_surface(shape), spare=1))
+
+
+def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):
+    """One coupled map (Steps 2 and 3): (theta, phi) -> (theta_new, Omega, ok).
+
+    ``ok``: the beam's Newton iteration converged and the bent surface still leaves every pair on the
+    smooth rule far enough (near-field margin). Pure and traceable (forward-mode differentiable).
+    """
+    surface = deformed_surface(body.shape, body.grid, theta)
+    operators = assemble_operators(surface, near_panels=body.near_panels, with_double_layer=body.slip)
+    factorization = factorize(mobility_matrix(surface, operators, slip_length, slip=body.slip))
     motion = solve_mobility(surface, factorization, shear_gradient_in_body_frame(phi))
-    loads = beam_loads(grid, surface, motion.traction, theta)
-    beam = solve_beam(grid, loads, rigidity, model)
-    return beam.theta, motion.omega, beam.converged
+    loads = beam_loads(body.grid, surface, motion.traction, theta)
+    beam = solve_beam(body.grid, loads, rigidity, body.model)
+    ok = beam.converged & (operators.near_field.margin >= FAR_FIELD_MARGIN)
+    return beam.theta, motion.omega, ok
 
 
-def make_coupled_map(shape: BodyShape, grid: BeamGrid, model: BeamModel, *, slip: bool) -> Callable:
-    """The jitted coupled map (theta, phi, slip_length, rigidity) -> (theta_new, Omega, beam status),
-    compiled once per shape and model; the numbers are traced."""
-    return jax.jit(functools.partial(coupled_step, shape, grid, model, slip))
+def make_coupled_map(body: FlexibleBody) -> Callable:
+    """The jitted coupled map (theta, phi, slip_length, rigidity) -> (theta_new, Omega, ok), compiled
+    once per body; the numbers are traced."""
+    return jax.jit(functools.partial(coupled_step, body))
 
 
 @dataclass
@@ -103,15 +128,22 @@ class CoupledProblem:
     platelet: Platelet
     discretization: Discretization
     model: BeamModel
-    shape: BodyShape = field(init=False)
-    grid: BeamGrid = field(init=False)
+    body: FlexibleBody = field(init=False)
     coupled_map: Callable = field(init=False)
 
     def __post_init__(self) -> None:
         require_float64()
-        self.shape = body_shape(self.platelet, self.discretization)
-        self.grid = beam_grid(self.shape)
-        self.coupled_map = make_coupled_map(self.shape, self.grid, self.model, slip=self.platelet.has_slip)
+        self.body = flexible_body(body_shape(self.platelet, self.discretization), self.model,
+                                  slip=self.platelet.has_slip)
+        self.coupled_map = make_coupled_map(self.body)
+
+    @property
+    def shape(self) -> BodyShape:
+        return self.body.shape
+
+    @property
+    def grid(self) -> BeamGrid:
+        return self.body.grid
 
     def evaluate(self, theta: np.ndarray, phi: float, rigidity: float,
                  slip_length: float | None = None) -> tuple[np.ndarray, float, bool]:
@@ -175,9 +207,20 @@ def _extrapolate(history: list[CoupledState], rigidity: float) -> tuple[np.ndarr
     return theta, float(phi)
 
 
+def rigidity_ladder(target: float) -> list[float]:
+    """Rigidities from 10 down to ``target`` (just ``target`` when it is 10 or more)."""
+    if target >= CONTINUATION_START:
+        return [target]
+    count = max(2, math.ceil(STEPS_PER_DECADE * math.log10(CONTINUATION_START / target)) + 1)
+    return [float(value) for value in np.geomspace(CONTINUATION_START, target, count)]
+
+
 def continuation(problem: CoupledProblem, rigidities: list[float], rigid_phi: float, omega_slope: float,
-                 *, min_step_ratio: float = 1e-3, progress: Callable | None = None) -> list[CoupledState]:
-    """Stable states for decreasing ``rigidities``, starting from the rigid flat body at ``rigid_phi``.
+                 *, min_step_ratio: float = 1e-3, progress: Callable | None = None,
+                 find_phi: bool = True, slip_length: float | None = None) -> list[CoupledState]:
+    """Stable states for decreasing ``rigidities``, starting from the rigid flat body at ``rigid_phi``
+    (``find_phi=False``: quasi-static shapes at the fixed orientation ``rigid_phi`` instead;
+    ``slip_length`` overrides the platelet's).
 
     Returns the converged states in order; the last entry is a non-converged state whose ``status``
     says why the branch stopped, if it did.
@@ -189,10 +232,11 @@ def continuation(problem: CoupledProblem, rigidities: list[float], rigid_phi: fl
     while k < len(targets):
         rigidity = targets[k]
         guess_theta, guess_phi = _extrapolate(history, rigidity) if history else (start.theta, start.phi)
-        state = problem.solve(rigidity, guess_theta, guess_phi, find_phi=True, omega_slope=omega_slope)
+        state = problem.solve(rigidity, guess_theta, guess_phi, find_phi=find_phi,
+                              omega_slope=omega_slope, slip_length=slip_length)
         if not state.converged:
-            state = problem.solve(rigidity, guess_theta, guess_phi, find_phi=True,
-                                  omega_slope=omega_slope, beta=0.5)
+            state = problem.solve(rigidity, guess_theta, guess_phi, find_phi=find_phi,
+                                  omega_slope=omega_slope, beta=0.5, slip_length=slip_length)
         if state.converged:
             history.append(state)
             k += 1

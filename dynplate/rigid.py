@@ -14,7 +14,7 @@ import jax.numpy as jnp
 
 from .geometry import BodyShape, Surface, rigid_surface
 from .platelet import Discretization, Platelet, body_shape, require_float64
-from .stokes.assembly import FAR_FIELD_MARGIN, BoundaryOperators, assemble_operators
+from .stokes.assembly import FAR_FIELD_MARGIN, BoundaryOperators, assemble_operators, near_panel_count
 from .stokes.solve import (
     Factorization,
     MobilitySolution,
@@ -76,7 +76,7 @@ class RigidBody:
     @property
     def quadrature_resolved(self) -> bool:
         """True when every target-panel pair left to the smooth rule is far enough for it."""
-        return bool(self.operators.near_field.margin > FAR_FIELD_MARGIN)
+        return bool(self.operators.near_field.margin >= FAR_FIELD_MARGIN)
 
 
 def assemble_rigid_body(
@@ -91,6 +91,6 @@ def assemble_rigid_body(
     shape = body_shape(platelet, discretization)
     surface = rigid_surface(shape)
     slip = platelet.has_slip if with_slip is None else bool(with_slip)
-    operators = _assemble(surface, with_double_layer=slip)
+    operators = _assemble(surface, near_panels=near_panel_count(surface), with_double_layer=slip)
     return RigidBody(shape, surface, operators, slip)
 

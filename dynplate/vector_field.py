@@ -17,9 +17,17 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from .coupling import coupled_step
+from .coupling import FlexibleBody, coupled_step
 from .geometry.panels import Surface
+from .krylov import gmres
 from .stokes.solve import Factorization, solve_mobility
+
+# Largest Krylov space of the GMRES solves (the beam has tens to a few hundred nodes).
+MAX_KRYLOV_DIMENSION = 40
+# The fixed-point iteration gives way to Newton-Krylov once it contracts slower than this per iteration.
+PICARD_RATE_LIMIT = 0.5
+NEWTON_ITERATIONS = 12
+NEWTON_KRYLOV_TOLERANCE = 1e-4
 
 UNIT_FLOWS = jnp.array([
     [[0.0, 0.5], [-0.5, 0.0]],  # W: rotation with the vorticity of u = y e_x
@@ -68,46 +76,90 @@ class FlexibleState(eqx.Module):
     theta: Float[Array, " M"]
 
 
-def _equilibrium(shape, grid, model, slip, state: FlexibleState, slip_length, rigidity, max_iterations,
+def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity, max_iterations,
                  tolerance):
-    """Quasi-static shape theta* at state.phi by fixed-point iteration from the carried shape.
+    """Quasi-static shape theta* at state.phi, from the carried shape.
+
+    Fixed-point iteration of the coupled map G first (one map per iteration, the cheapest while it
+    contracts fast); once it contracts slower than ``PICARD_RATE_LIMIT`` per iteration, or oscillates
+    and diverges as it does at low rigidity, Newton-Krylov from the carried shape instead: each step
+    solves (I - dG/dtheta) delta = G(theta) - theta by GMRES on JVPs of G (inexact Newton, relative
+    residual ``NEWTON_KRYLOV_TOLERANCE``).
 
     Returns (theta*, Omega, found, mapping) with mapping(theta, phi) the coupled map.
     """
     def mapping(theta, phi):
-        return coupled_step(shape, grid, model, slip, theta, phi, slip_length, rigidity)
+        return coupled_step(body, theta, phi, slip_length, rigidity)
 
-    def iterate(carry):
+    def small(change, theta):
+        return change <= tolerance * (1.0 + jnp.max(jnp.abs(theta)))
+
+    def picard(carry):
+        theta, _, k, change, _, _ = carry
+        new, omega, ok = mapping(theta, state.phi)
+        return new, omega, k + 1, jnp.max(jnp.abs(new - theta)), change, ok
+
+    def picard_unfinished(carry):
+        theta, _, k, change, previous, ok = carry
+        contracting = (k < 3) | (change < PICARD_RATE_LIMIT * previous)
+        return (k < max_iterations) & ~small(change, theta) & contracting & ok
+
+    inf = jnp.asarray(jnp.inf)
+    start = (state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, inf, jnp.asarray(True))
+    theta_p, omega_p, _, change_p, _, ok_p = jax.lax.while_loop(picard_unfinished, picard, start)
+    picard_found = ok_p & small(change_p, theta_p) & jnp.isfinite(omega_p)
+
+    def newton_step(carry):
         theta, _, k, _, _ = carry
-        new, omega, beam_ok = mapping(theta, state.phi)
-        return new, omega, k + 1, jnp.max(jnp.abs(new - theta)), beam_ok
+        new, omega, ok = mapping(theta, state.phi)
+        residual = new - theta
 
-    def unfinished(carry):
-        theta, _, k, change, _ = carry
-        return (k < max_iterations) & (change > tolerance * (1.0 + jnp.max(jnp.abs(theta))))
+        def operator(v):
+            return v - jax.jvp(lambda th: mapping(th, state.phi)[0], (theta,), (v,))[1]
 
-    start = (state.theta, jnp.asarray(0.0), jnp.asarray(0), jnp.asarray(jnp.inf), jnp.asarray(True))
-    theta_star, omega, _, change, beam_ok = jax.lax.while_loop(unfinished, iterate, start)
-    found = (beam_ok & (change <= tolerance * (1.0 + jnp.max(jnp.abs(theta_star))))
-             & jnp.isfinite(omega))
+        correction = gmres(operator, residual, tolerance=NEWTON_KRYLOV_TOLERANCE,
+                           max_iterations=min(body.grid.size, MAX_KRYLOV_DIMENSION)).x
+        # The last step's own residual decides convergence; its correction is applied only if needed.
+        done = small(jnp.max(jnp.abs(residual)), theta)
+        return (jnp.where(done, new, theta + correction), omega, k + 1,
+                jnp.max(jnp.abs(residual)), ok)
+
+    def newton_unfinished(carry):
+        theta, _, k, change, ok = carry
+        return (k < NEWTON_ITERATIONS) & ~small(change, theta) & ok & jnp.all(jnp.isfinite(theta))
+
+    def newton(_):
+        theta, omega, _, change, ok = jax.lax.while_loop(
+            newton_unfinished, newton_step, (state.theta, jnp.asarray(0.0), jnp.asarray(0), inf,
+                                             jnp.asarray(True)))
+        return theta, omega, ok & small(change, theta) & jnp.isfinite(omega)
+
+    theta_star, omega, found = jax.lax.cond(
+        picard_found, lambda _: (theta_p, omega_p, picard_found), newton, None)
     return theta_star, omega, found, mapping
 
 
-def make_flexible_omega(shape, grid, model, *, slip: bool, max_iterations: int = 40,
-                        tolerance: float = 1e-11):
-    """Omega(phi) at the quasi-static shape, (t, FlexibleState, args) -> Omega (NaN if none): what
-    events and saved output need, without the shape sensitivity of :func:`make_flexible_rhs`."""
+def make_flexible_observation(body: FlexibleBody, *, max_iterations: int = 40, tolerance: float = 1e-11):
+    """(t, FlexibleState, args) -> (FlexibleState(phi, theta*), Omega): the state re-equilibrated at its
+    phi and the rotation rate there (NaN where no equilibrium is found), without the shape sensitivity
+    of :func:`make_flexible_rhs`; what saved output, events and the stability check need."""
 
-    def omega(t, state: FlexibleState, args):
+    def observe(t, state: FlexibleState, args):
         del t
-        _, value, found, _ = _equilibrium(shape, grid, model, slip, state, *args, max_iterations,
-                                          tolerance)
-        return jnp.where(found, value, jnp.nan)
+        theta_star, value, found, _ = _equilibrium(body, state, *args, max_iterations, tolerance)
+        nan = jnp.asarray(jnp.nan)
+        return (FlexibleState(state.phi, jnp.where(found, theta_star, nan)),
+                jnp.where(found, value, nan))
 
-    return omega
+    return observe
 
 
-def make_flexible_rhs(shape, grid, model, *, slip: bool, max_iterations: int = 40,
+def rigid_observation(t: Float[Array, ""], phi: Float[Array, ""], field: RigidField):
+    """(phi, Omega) for a rigid platelet: the counterpart of :func:`make_flexible_observation`."""
+    return phi, rigid_rhs(t, phi, field)
+
+
+def make_flexible_rhs(body: FlexibleBody, *, max_iterations: int = 40,
                       tolerance: float = 1e-11, sensitivity_tolerance: float = 1e-7):
     """Right-hand side of a flexible platelet, (t, FlexibleState, (slip_length, rigidity)) -> rates.
 
@@ -115,36 +167,29 @@ def make_flexible_rhs(shape, grid, model, *, slip: bool, max_iterations: int = 4
     shape (fixed-point iteration of :func:`dynplate.coupling.coupled_step`), and returns
     dphi/dt = Omega(phi, theta*) and dtheta/dt = (dtheta*/dphi) Omega. The shape's sensitivity comes from
     implicit differentiation of the fixed point theta* = G(theta*, phi):
-    (I - dG/dtheta) v = dG/dphi, solved by the Neumann iteration v <- (dG/dtheta) v + dG/dphi with
-    forward-mode derivatives (JVPs) of G; it converges because the quasi-static map contracts (the
-    same condition under which the equilibrium iteration converges), to ``sensitivity_tolerance``
-    (relative; the shape rate only steers the carried shape, which every evaluation re-equilibrates,
-    so it need not be as tight as ``tolerance``). Where no equilibrium is found the
-    rates are NaN, which makes diffrax reject the step and retry it smaller (paper Step 4).
+    (I - dG/dtheta) v = dG/dphi, solved by GMRES (:mod:`dynplate.krylov`) whose products are
+    forward-mode derivatives (JVPs) of G, to ``sensitivity_tolerance`` (relative residual; the shape
+    rate only steers the carried shape, which every evaluation re-equilibrates, so it need not be as
+    tight as ``tolerance``). Where no equilibrium is found, or the sensitivity solve does not converge,
+    the rates are NaN, which makes diffrax reject the step and retry it smaller (paper Step 4).
     """
 
     def rhs(t, state: FlexibleState, args):
         del t
-        theta_star, omega, found, mapping = _equilibrium(shape, grid, model, slip, state, *args,
+        theta_star, omega, found, mapping = _equilibrium(body, state, *args,
                                                          max_iterations, tolerance)
         _, along_phi = jax.jvp(lambda phi: mapping(theta_star, phi)[0], (state.phi,),
                                (jnp.ones_like(state.phi),))
 
-        def neumann(carry):
-            v, k, _ = carry
+        def operator(v):
             _, applied = jax.jvp(lambda theta: mapping(theta, state.phi)[0], (theta_star,), (v,))
-            new = applied + along_phi
-            return new, k + 1, jnp.max(jnp.abs(new - v))
+            return v - applied
 
-        def neumann_unfinished(carry):
-            v, k, change = carry
-            return (k < max_iterations) & (change > sensitivity_tolerance * (1.0 + jnp.max(jnp.abs(v))))
-
-        sensitivity, _, sensitivity_change = jax.lax.while_loop(
-            neumann_unfinished, neumann, (along_phi, jnp.asarray(0), jnp.asarray(jnp.inf)))
-        ok = (found & jnp.all(jnp.isfinite(sensitivity))
-              & (sensitivity_change <= sensitivity_tolerance * (1.0 + jnp.max(jnp.abs(sensitivity)))))
+        sensitivity = gmres(operator, along_phi, tolerance=sensitivity_tolerance,
+                            max_iterations=min(body.grid.size, MAX_KRYLOV_DIMENSION))
+        ok = (found & jnp.all(jnp.isfinite(sensitivity.x))
+              & (sensitivity.relative_residual <= sensitivity_tolerance))
         nan = jnp.asarray(jnp.nan)
-        return FlexibleState(jnp.where(ok, omega, nan), jnp.where(ok, sensitivity * omega, nan))
+        return FlexibleState(jnp.where(ok, omega, nan), jnp.where(ok, sensitivity.x * omega, nan))
 
     return rhs

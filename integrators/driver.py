@@ -11,7 +11,9 @@ follow the run) or at an event, each a fresh ``diffeqsolve`` continued from wher
 
 Outcomes: ``aligned`` (with phi_c), ``tumbling`` (with the full-revolution period, after
 ``max_revolutions`` turns or at t_end with at least one), ``incomplete`` (t_end without a verdict),
-``failed`` (solver failure or step budget exhausted, with diffrax's message) and ``interrupted``.
+``failed`` (solver failure, step budget exhausted or steps rejected down to ``MIN_STEP_FRACTION`` of
+t_end, with diffrax's message; for a flexible body the last phi at which a quasi-static shape was
+found) and ``interrupted``. Steps are sized on phi alone (:meth:`System.error_norm`).
 """
 
 import importlib.metadata
@@ -39,14 +41,18 @@ from dynplate.coupling import CoupledProblem
 from dynplate.deformation import centerline
 from dynplate.vector_field import (
     FlexibleState,
-    make_flexible_omega,
+    make_flexible_observation,
     make_flexible_rhs,
     rigid_field,
+    rigid_observation,
     rigid_rhs,
 )
 
 Progress = Callable[[float, str], None]
 ROOT_TOLERANCE = 1e-13
+# A step rejected down to this fraction of t_end ends the run (outcome failed): for a flexible body it
+# means that no quasi-static shape was found ahead of the last accepted step.
+MIN_STEP_FRACTION = 1e-10
 
 
 class SegmentResult(eqx.Module):
@@ -66,12 +72,13 @@ class System(eqx.Module):
     """What is integrated (final class): the right-hand side, its arguments and how to read phi.
 
     rhs : (t, y, args) -> dy/dt (static); y is phi (rigid) or a FlexibleState (flexible).
-    omega_of : (t, y, args) -> Omega (static): for a flexible body it skips the shape sensitivity that
-        only the time step needs, so events and saved output cost one equilibrium each.
+    observe : (t, y, args) -> (y, Omega) (static): for a flexible body y with the shape re-equilibrated
+        at its phi, without the shape sensitivity that only the time step needs, so saved output,
+        events and the stability check cost one equilibrium each.
     """
 
     rhs: Callable = eqx.field(static=True)
-    omega_of: Callable = eqx.field(static=True)
+    observe: Callable = eqx.field(static=True)
     args: object
     flexible: bool = eqx.field(static=True)
 
@@ -79,14 +86,20 @@ class System(eqx.Module):
         return y.phi if self.flexible else y
 
     def omega(self, t, y):
-        return self.omega_of(t, y, self.args)
+        return self.observe(t, y, self.args)[1]
+
+    def error_norm(self, error) -> jax.Array:
+        """Step-size control on phi alone: a flexible body's carried shape is only the starting point
+        of each evaluation's equilibrium and is re-equilibrated at every saved step, so its
+        integration error never reaches the results."""
+        return jnp.abs(self.phi(error))
 
     def with_phi(self, y, phi):
         return eqx.tree_at(lambda s: s.phi, y, phi) if self.flexible else phi
 
 
 @eqx.filter_jit
-def _segment(system: System, t0, t1, y0, level_down, level_up, steady_tolerance, rtol, atol,
+def _segment(system: System, t0, t1, y0, level_down, level_up, steady_tolerance, rtol, atol, dtmin,
              max_steps: int) -> SegmentResult:
     """One diffeqsolve from (t0, y0) to t1 or to the first event."""
     def crossing_down(t, y, args, **kwargs):
@@ -102,11 +115,14 @@ def _segment(system: System, t0, t1, y0, level_down, level_up, steady_tolerance,
                           optx.Newton(rtol=ROOT_TOLERANCE, atol=ROOT_TOLERANCE))
     solution = diffrax.diffeqsolve(
         diffrax.ODETerm(system.rhs), diffrax.Tsit5(), t0, t1, None, y0, args=system.args,
-        saveat=diffrax.SaveAt(steps=True, fn=lambda t, y, args: (y, system.omega(t, y))),
-        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol, pcoeff=0.3, icoeff=0.4),
+        saveat=diffrax.SaveAt(steps=True, fn=lambda t, y, args: system.observe(t, y, args)),
+        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol, pcoeff=0.3, icoeff=0.4,
+                                                  norm=system.error_norm, dtmin=dtmin,
+                                                  force_dtmin=False),
         event=event, max_steps=max_steps, throw=False,
     )
-    # Omega is saved with each step (SaveAt fn), so it is computed only for real steps; the rows past
+    # The observed state and Omega are saved with each step (SaveAt fn), so they are computed only for
+    # real steps (the next segment starts from the last, re-equilibrated one); the rows past
     # the last step are padding (inf) that the caller drops (STYLE.md, known traps).
     states, omegas = solution.ys
     down, up, steady_hit = solution.event_mask
@@ -153,7 +169,7 @@ def _prepare(scene: Scene) -> tuple[System, object, dict]:
     bretherton = 1.0 + 2.0 * float(rigid_rhs(0.0, jnp.asarray(0.0), field_))
     attributes = {"bretherton": bretherton}
     if scene.platelet.is_rigid:
-        return System(rigid_rhs, rigid_rhs, field_, False), jnp.asarray(scene.run.phi0), attributes
+        return System(rigid_rhs, rigid_observation, field_, False), jnp.asarray(scene.run.phi0), attributes
     if platelet.shape != "graphene":
         raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
                              f"(a slender region to bend); got {platelet.shape!r}")
@@ -164,12 +180,12 @@ def _prepare(scene: Scene) -> tuple[System, object, dict]:
     if not start.converged:
         raise ParameterError(f"no quasi-static shape at run.phi0 = {scene.run.phi0:g} for rigidity "
                              f"{scene.platelet.rigidity:g}: {start.status}")
-    rhs = make_flexible_rhs(problem.shape, problem.grid, model, slip=platelet.has_slip)
-    omega_of = make_flexible_omega(problem.shape, problem.grid, model, slip=platelet.has_slip)
+    rhs = make_flexible_rhs(problem.body)
+    observe = make_flexible_observation(problem.body)
     args = (jnp.asarray(platelet.slip_length), jnp.asarray(scene.platelet.rigidity))
     y0 = FlexibleState(jnp.asarray(scene.run.phi0), jnp.asarray(start.theta))
     attributes["beam_nodes"] = problem.grid.size
-    return System(rhs, omega_of, args, True), y0, {**attributes, "_grid": problem.grid}
+    return System(rhs, observe, args, True), y0, {**attributes, "_grid": problem.grid}
 
 
 def _centerlines(grid, thetas: np.ndarray) -> np.ndarray:
@@ -197,7 +213,7 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
     run, numerics = scene.run, scene.numerics
     chunk = run.t_end / numerics.chunks
     args = dict(steady_tolerance=jnp.asarray(run.steady_tolerance), rtol=jnp.asarray(numerics.rtol),
-                atol=jnp.asarray(numerics.atol))
+                atol=jnp.asarray(numerics.atol), dtmin=jnp.asarray(MIN_STEP_FRACTION * run.t_end))
     while True:
         boundary = min(run.t_end, (math.floor(state.t / chunk + 1e-9) + 1) * chunk)
         budget = numerics.max_steps - state.steps
@@ -219,12 +235,18 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         state.accepted += int(segment.num_accepted_steps)
         state.rejected += int(segment.num_rejected_steps)
         result = segment.result
-        if result != diffrax.RESULTS.successful and result != diffrax.RESULTS.event_occurred:
-            return {"outcome": "failed", "message": f"diffrax stopped at t = {state.t:g}: "
-                    f"{diffrax.RESULTS[result]} (numerics.max_steps = {numerics.max_steps})"}
         if ts.size:
             state.t = float(ts[-1])
             state.y = jax.tree_util.tree_map(lambda leaf: jnp.asarray(leaf[-1]), states)
+        if result != diffrax.RESULTS.successful and result != diffrax.RESULTS.event_occurred:
+            message = (f"diffrax stopped at t = {state.t:g}: {diffrax.RESULTS[result]} "
+                       f"(numerics.max_steps = {numerics.max_steps})")
+            if system.flexible and result == diffrax.RESULTS.dt_min_reached:
+                message += (f"; no quasi-static shape was found just beyond phi = "
+                            f"{float(system.phi(state.y)):.6g}: the equilibrium ceases to exist there or "
+                            "the coupled iteration cannot reach it (continuation in rigidity with "
+                            "`dynplate equilibrium` tells which)")
+            return {"outcome": "failed", "message": message}
         if bool(segment.crossed_down) or bool(segment.crossed_up):
             state.level += -math.pi if bool(segment.crossed_down) else math.pi
             # exactly on the level (the root find put it there)

@@ -6,9 +6,17 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from dynplate import Discretization, Platelet
 from dynplate.geometry import build_shape, rigid_surface
 from dynplate.legendre import coefficients_matrix, gauss_legendre
-from dynplate.stokes.assembly import apply_operators, assemble_operators
+from dynplate.platelet import body_shape
+from dynplate.stokes.assembly import (
+    FAR_FIELD_MARGIN,
+    apply_operators,
+    assemble_operators,
+    near_panel_count,
+)
+from dynplate.stokes.solve import factorize, mobility_matrix, shear_gradient_in_body_frame, solve_mobility
 from dynplate.stokes.quadrature import DEFAULT_LEVELS, graded_fractions, near_weights
 
 ORDER = 16
@@ -46,12 +54,14 @@ def test_single_layer_near_a_straight_panel(distance, x0):
 @pytest.fixture(scope="module", params=[10.0, 1000.0], ids=["a/b=10", "a/b=1000"])
 def thin_body(request):
     surface = rigid_surface(build_shape("graphene", request.param))
-    return surface, jax.jit(assemble_operators)(surface)
+    assemble = jax.jit(assemble_operators, static_argnames="near_panels")
+    count = near_panel_count(surface)
+    return surface, assemble(surface, near_panels=count), count
 
 
 def test_double_layer_of_constant_is_minus_half(thin_body):
     """Gauss identity D[c] = -c/2 on the surface; a/b = 1000 puts faces 0.002 apart."""
-    surface, operators = thin_body
+    surface, operators, _ = thin_body
     density = jnp.tile(jnp.array([0.3, -0.7]), surface.nodes.shape[0])
     residual = operators.double_layer @ density + 0.5 * density
     assert float(jnp.abs(residual).max()) < 1e-9  # measured 5e-12 (a/b=10), 1.2e-10 (a/b=1000)
@@ -59,23 +69,42 @@ def test_double_layer_of_constant_is_minus_half(thin_body):
 
 def test_single_layer_of_normal_vanishes(thin_body):
     """Incompressibility: S[n] = 0 on any closed surface (the pressure null space of Sec. III A)."""
-    surface, operators = thin_body
+    surface, operators, _ = thin_body
     residual = operators.single_layer @ surface.node_normals.reshape(-1)
     assert float(jnp.abs(residual).max()) < 1e-12
 
 
 def test_matrix_and_apply_forms_agree(thin_body):
-    surface, operators = thin_body
+    surface, operators, near_panels = thin_body
     count = surface.nodes.shape[0]
     single_density = jax.random.normal(jax.random.PRNGKey(0), (count, 2))
     double_density = jax.random.normal(jax.random.PRNGKey(1), (count, 2))
-    single, double = apply_operators(surface, single_density, double_density)
+    single, double = apply_operators(surface, single_density, double_density, near_panels=near_panels)
     np.testing.assert_allclose(single.reshape(-1), operators.single_layer @ single_density.reshape(-1),
                                atol=1e-13)
     np.testing.assert_allclose(double.reshape(-1), operators.double_layer @ double_density.reshape(-1),
                                atol=1e-12)
 
 
-def test_near_field_check_passes_at_default_settings(thin_body):
-    _, operators = thin_body
-    assert float(operators.near_field.margin) > 1.0
+def test_near_field_check_passes_with_the_chosen_panel_count(thin_body):
+    _, operators, _ = thin_body
+    assert float(operators.near_field.margin) >= FAR_FIELD_MARGIN
+
+
+@pytest.mark.parametrize("aspect_ratio", [10.0, 1000.0])
+def test_chosen_near_panel_count_loses_no_accuracy(aspect_ratio):
+    """Omega with the fewest graded panels that pass the margin equals Omega with four more, to rounding
+    (with slip, the most demanding case: measured <= 1.3e-15 relative)."""
+    platelet = Platelet("graphene", aspect_ratio, slip_length=0.05)
+    surface = rigid_surface(body_shape(platelet, Discretization()))
+    count = near_panel_count(surface)
+    assemble = jax.jit(assemble_operators, static_argnames=("near_panels", "with_double_layer"))
+
+    def omega(near_panels):
+        operators = assemble(surface, near_panels=near_panels, with_double_layer=True)
+        matrix = mobility_matrix(surface, operators, jnp.asarray(0.05), slip=True)
+        return float(solve_mobility(surface, factorize(matrix),
+                                    shear_gradient_in_body_frame(jnp.asarray(0.3))).omega)
+
+    assert count < 8
+    assert omega(count) == pytest.approx(omega(count + 4), rel=1e-13)

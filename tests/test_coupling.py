@@ -10,9 +10,8 @@ import pytest
 from dynplate import Discretization, Platelet, aligned_angle, assemble_rigid_body
 from dynplate.beam import BeamModel, half_body_balance, solve_beam
 from dynplate.cli import main
-from dynplate.coupling import CoupledProblem, _extrapolate, CoupledState, continuation
+from dynplate.coupling import CoupledProblem, CoupledState, _extrapolate, continuation, rigidity_ladder
 from dynplate.deformation import deformed_surface
-from dynplate.equilibrium import rigidity_ladder
 from dynplate.loads import beam_loads
 
 COARSE = Discretization(resolution=3, joint_levels=1)
@@ -112,3 +111,18 @@ def test_flexible_critical_slip_tends_to_rigid_and_grows_with_flexibility(capsys
     assert soft.slip_length > stiff.slip_length * 1.001
     assert main(["critical-slip", "--aspect-ratio", "10", "--rigidity", "-1"]) == 2
     assert "rigidity" in capsys.readouterr().err
+
+
+def test_period_command_tends_to_the_rigid_period(tmp_path, capsys):
+    """A stiff platelet's quasi-static period is the rigid 4 pi / sqrt(1 - B^2) (48 points: quadrature
+    error 6e-6, flexibility at rigidity 1e4 about 1e-7); a rigid scene is refused before any work."""
+    scene = tmp_path / "stiff.toml"
+    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 0.0\n'
+                     'rigidity = 1e4\n[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\n'
+                     'nodes_per_panel = 8\n')
+    assert main(["period", str(scene), "--points", "48", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    body = assemble_rigid_body(Platelet("graphene", 10.0), Discretization(2, 8, 0))
+    bretherton = 1.0 + 2.0 * float(body.free_motion(body.factor(0.0), 0.0).omega)
+    assert record["period"] == pytest.approx(4 * np.pi / np.sqrt(1 - bretherton**2), rel=1e-4)
+    assert main(["period", str(scene), "--set", "platelet.rigidity=inf"]) == 2

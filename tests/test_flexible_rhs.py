@@ -18,8 +18,7 @@ TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
 def test_shape_rate_is_the_derivative_of_the_equilibrium_shape():
     problem = CoupledProblem(PLATELET, TINY, BeamModel())
     rigidity, phi = 0.3, 0.1
-    rhs = jax.jit(make_flexible_rhs(problem.shape, problem.grid, BeamModel(), slip=True,
-                                    sensitivity_tolerance=1e-10))
+    rhs = jax.jit(make_flexible_rhs(problem.body, sensitivity_tolerance=1e-10))
     start = problem.solve(rigidity, np.zeros(problem.grid.size), phi, find_phi=False, omega_slope=1.0)
     rate = rhs(0.0, FlexibleState(jnp.asarray(phi), jnp.asarray(start.theta)),
                (jnp.asarray(PLATELET.slip_length), jnp.asarray(rigidity)))

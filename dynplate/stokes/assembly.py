@@ -10,6 +10,7 @@ and panel far apart, and the graded-rule weights of :mod:`dynplate.stokes.quadra
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float, Int
 
 from ..geometry.panels import Surface, panel_index_of_nodes
@@ -19,9 +20,11 @@ from .quadrature import DEFAULT_LEVELS, closest_parameter, graded_fractions, nea
 
 DEFAULT_NEAR_PANELS = 8
 NEAR_LEVELS = 10
-# Far pairs must lie at least this many panel lengths from the panel centre for the smooth rule
-# (then the Gauss rule of 16 points is accurate to about 1e-18; see quadrature.py).
-FAR_FIELD_MARGIN = 1.0
+# Far pairs must lie at least this many panel lengths from the panel centre for the smooth rule. Measured
+# (graphene a/b = 10 to 1000 and an ellipse, with and without slip, Omega against 12 graded panels per
+# target): a smallest margin of 0.5 (a target at the end of a panel left to the smooth rule) left errors
+# of 1e-8 to 4e-5; margins of 0.79 and more left rounding (<= 1.3e-15).
+FAR_FIELD_MARGIN = 0.75
 
 
 class NearField(eqx.Module):
@@ -56,8 +59,21 @@ def near_field(surface: Surface, near_panels: int = DEFAULT_NEAR_PANELS) -> Near
     metric = distance / surface.panel_lengths[None, :]
     count = min(near_panels + 1, metric.shape[1])
     negative, panels = jax.lax.top_k(-metric, count)
-    margin = -negative[:, near_panels].min() if count > near_panels else jnp.asarray(jnp.inf)
+    margin = jnp.min(-negative[:, near_panels]) if count > near_panels else jnp.asarray(jnp.inf)
     return NearField(panels[:, :near_panels].astype(jnp.int_), margin)
+
+
+def near_panel_count(surface: Surface, spare: int = 0) -> int:
+    """The fewest graded panels per target that leave every other target-panel pair at least
+    ``FAR_FIELD_MARGIN`` panel lengths away on ``surface``, plus ``spare`` (room for a body that will
+    deform); at least 3 (own panel and both neighbours). Evaluated eagerly: the count is static."""
+    with jax.ensure_compile_time_eval():
+        centres = np.asarray(_panel_centres(surface))
+        nodes, lengths = np.asarray(surface.nodes), np.asarray(surface.panel_lengths)
+    metric = np.sort(np.linalg.norm(nodes[:, None, :] - centres[None], axis=-1) / lengths[None], axis=1)
+    panel_count = metric.shape[1]
+    count = next((k for k in range(3, panel_count) if metric[:, k].min() >= FAR_FIELD_MARGIN), panel_count)
+    return min(count + spare, panel_count)
 
 
 def _smooth_blocks(surface: Surface) -> tuple[Float[Array, "N N 2 2"], Float[Array, "N N 2 2"]]:

@@ -1,0 +1,74 @@
+"""A flexible platelet below the critical slip tumbles (check f, second part; slow: about 5 minutes on 2
+cores). Its period from the trajectory matches the quadrature of 1/|Omega| over the quasi-static
+states, an independent computation, and differs from the rigid period by more than that tolerance."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from dynplate.beam_grid import beam_grid
+from dynplate.deformation import deflection
+from dynplate.equilibrium import quasi_static_period
+from dynplate.platelet import body_shape
+from dynplate.rigid import assemble_rigid_body
+from dynplate.scene import scene_from_dict
+from integrators import simulate
+
+pytestmark = pytest.mark.slow
+
+NUMERICS = {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8}
+
+
+def scene(**run):
+    return scene_from_dict({
+        "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
+        "run": {"t_end": 200.0, "phi0": 0.0, "max_revolutions": 2, **run},
+        "numerics": {**NUMERICS, "rtol": 1e-4, "atol": 1e-6, "chunks": 4},
+    })
+
+
+def test_flexible_platelet_tumbles_with_the_quasi_static_period(tmp_path):
+    flexible = scene()
+    trajectory = simulate(flexible, tmp_path / "tumbling.h5")
+    assert trajectory.outcome == "tumbling" and trajectory.revolutions == 2
+    assert np.all(np.isfinite(trajectory.omega)) and np.all(trajectory.omega < 0)
+
+    direct = quasi_static_period(flexible, points=64)  # quadrature converged to ~1e-9 (64 vs 96 points)
+    assert direct["converged"]
+    # rtol = 1e-4 gives the rigid period to 2e-5; measured here 1e-5 (flexible, rtol 1e-5: 1.2e-5).
+    assert trajectory.period == pytest.approx(direct["period"], rel=2e-4)
+    assert trajectory.attributes["period_spread"] < 1e-3 * trajectory.period
+
+    body = assemble_rigid_body(flexible.platelet.platelet(), flexible.numerics.discretization())
+    bretherton = 1.0 + 2.0 * float(body.free_motion(body.factor(0.0), 0.0).omega)
+    rigid_period = 4.0 * math.pi / math.sqrt(1.0 - bretherton**2)
+    # Flexibility at rigidity 1 shortens the period by 0.14%: seven times the tolerance above.
+    assert (rigid_period - trajectory.period) / rigid_period > 1e-3
+
+    # The recorded shapes are the quasi-static ones: the largest |deflection| over the run equals the
+    # largest over the direct samples (the extremes, at phi ~ 0 and pi/2, are on a flat maximum).
+    grid = beam_grid(body_shape(flexible.platelet.platelet(), flexible.numerics.discretization()))
+    recorded = np.asarray(jax.vmap(lambda theta: deflection(grid, theta))(jnp.asarray(trajectory.theta)))
+    assert np.abs(recorded).max() == pytest.approx(np.abs(direct["deflection"]).max(), rel=1e-3)
+
+
+def test_run_where_the_equilibrium_is_lost_fails_with_a_message(tmp_path, monkeypatch):
+    """No quasi-static shape beyond phi = -0.2 (injected): steps are rejected down to the minimum and the
+    run ends ``failed``, naming that phi, with every accepted step kept and no NaN written."""
+    import dynplate.vector_field as vector_field
+
+    original = vector_field.coupled_step
+
+    def lost_beyond(body, theta, phi, slip_length, rigidity):
+        new, omega, ok = original(body, theta, phi, slip_length, rigidity)
+        return new, omega, ok & (phi > -0.2)
+
+    monkeypatch.setattr(vector_field, "coupled_step", lost_beyond)
+    trajectory = simulate(scene(t_end=40.0), tmp_path / "lost.h5")
+    assert trajectory.outcome == "failed"
+    assert "no quasi-static shape was found just beyond phi = -0.2" in trajectory.message
+    assert trajectory.t.size > 3 and np.all(np.isfinite(trajectory.phi))
+    assert np.all(np.isfinite(trajectory.theta)) and trajectory.phi[-1] == pytest.approx(-0.2, abs=1e-3)
