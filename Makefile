@@ -30,9 +30,10 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(PY) -m pytest -m slow -q
 
-## bench: accuracy-versus-time table of the BIM
+## bench: accuracy-versus-time tables of the rigid BIM and of a flexible right-hand side
 bench: $(STAMP)
 	$(PY) examples/benchmark_bim.py
+	$(PY) examples/benchmark_flexible.py
 
 ## convergence: observed orders of Omega(0) with resolution
 convergence: $(STAMP)

@@ -28,6 +28,10 @@ MAX_KRYLOV_DIMENSION = 40
 PICARD_RATE_LIMIT = 0.5
 NEWTON_ITERATIONS = 12
 NEWTON_KRYLOV_TOLERANCE = 1e-4
+# Change in theta (relative to 1 + max |theta|) at which an equilibrium counts as found: above the
+# coupled map's rounding floor, measured at 1e-11 to 1e-10 on 600-1100 surface nodes (a tighter
+# tolerance stalls there and reports no equilibrium).
+EQUILIBRIUM_TOLERANCE = 1e-9
 
 UNIT_FLOWS = jnp.array([
     [[0.0, 0.5], [-0.5, 0.0]],  # W: rotation with the vorticity of u = y e_x
@@ -139,7 +143,8 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
     return theta_star, omega, found, mapping
 
 
-def make_flexible_observation(body: FlexibleBody, *, max_iterations: int = 40, tolerance: float = 1e-11):
+def make_flexible_observation(body: FlexibleBody, *, max_iterations: int = 40,
+                              tolerance: float = EQUILIBRIUM_TOLERANCE):
     """(t, FlexibleState, args) -> (FlexibleState(phi, theta*), Omega): the state re-equilibrated at its
     phi and the rotation rate there (NaN where no equilibrium is found), without the shape sensitivity
     of :func:`make_flexible_rhs`; what saved output, events and the stability check need."""
@@ -160,7 +165,7 @@ def rigid_observation(t: Float[Array, ""], phi: Float[Array, ""], field: RigidFi
 
 
 def make_flexible_rhs(body: FlexibleBody, *, max_iterations: int = 40,
-                      tolerance: float = 1e-11, sensitivity_tolerance: float = 1e-7):
+                      tolerance: float = EQUILIBRIUM_TOLERANCE, sensitivity_tolerance: float = 1e-7):
     """Right-hand side of a flexible platelet, (t, FlexibleState, (slip_length, rigidity)) -> rates.
 
     Each evaluation performs the BIM/beam equilibrium at the current phi, starting from the carried

@@ -9,7 +9,7 @@ import pytest
 from dynplate import Discretization, Platelet
 from dynplate.beam import BeamModel
 from dynplate.coupling import CoupledProblem
-from dynplate.vector_field import FlexibleState, make_flexible_rhs
+from dynplate.vector_field import PICARD_RATE_LIMIT, FlexibleState, make_flexible_rhs
 
 PLATELET = Platelet("graphene", 10.0, slip_length=8.0)
 TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
@@ -30,3 +30,35 @@ def test_shape_rate_is_the_derivative_of_the_equilibrium_shape():
     # Central difference with step 1e-5 on shapes converged to 1e-13: error ~1e-8 of the rate's size
     # (measured agreement 7e-10 relative).
     np.testing.assert_allclose(rate.theta, finite_difference, atol=1e-7 * np.abs(finite_difference).max())
+
+
+def test_newton_krylov_takes_over_where_the_fixed_point_fails():
+    """No slip, rigidity 0.1, phi = 1.2: from a start 10% off the equilibrium the fixed-point iteration
+    contracts slower than the switch-over rate (it oscillates and diverges here), yet the right-hand
+    side returns the Omega of the Anderson-accelerated solve and a finite shape rate."""
+    problem = CoupledProblem(Platelet("graphene", 10.0), TINY, BeamModel())
+    rigidity, phi = 0.1, 1.2
+    state = problem.solve(rigidity, np.zeros(problem.grid.size), phi, find_phi=False, omega_slope=1.0)
+    assert state.converged
+    iterates = [0.9 * state.theta]
+    for _ in range(4):
+        iterates.append(problem.evaluate(iterates[-1], phi, rigidity)[0])
+    changes = [np.abs(b - a).max() for a, b in zip(iterates[:-1], iterates[1:])]
+    assert changes[-1] > PICARD_RATE_LIMIT * changes[-2]
+    rhs = jax.jit(make_flexible_rhs(problem.body))
+    rate = rhs(0.0, FlexibleState(jnp.asarray(phi), jnp.asarray(iterates[0])),
+               (jnp.asarray(0.0), jnp.asarray(rigidity)))
+    assert float(rate.phi) == pytest.approx(state.omega, abs=1e-8)
+    assert np.all(np.isfinite(np.asarray(rate.theta)))
+
+
+def test_equilibrium_tolerance_clears_the_rounding_floor_of_finer_grids():
+    """640 surface nodes: the coupled map's output jitters by ~1e-10 in theta (rounding), so a tolerance
+    below that would report no equilibrium at a converged state (it did, at 1e-11)."""
+    problem = CoupledProblem(Platelet("graphene", 10.0), Discretization(resolution=4, joint_levels=2),
+                             BeamModel())
+    state = problem.solve(1.0, np.zeros(problem.grid.size), 0.29, find_phi=False, omega_slope=1.0)
+    rate = jax.jit(make_flexible_rhs(problem.body))(
+        0.0, FlexibleState(jnp.asarray(0.29), jnp.asarray(state.theta)), (jnp.asarray(0.0), jnp.asarray(1.0)))
+    assert float(rate.phi) == pytest.approx(state.omega, abs=1e-9)
+    assert np.all(np.isfinite(np.asarray(rate.theta)))
