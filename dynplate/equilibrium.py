@@ -93,7 +93,7 @@ def quasi_static_period(scene: Scene, *, points: int = 64) -> dict:
         if not first.converged:
             status = f"no quasi-static shape at phi = 0: {first.status}"
             break
-        state, omega = observe(0.0, FlexibleState(jnp.asarray(phi), theta), args)
+        state, omega, _ = observe(0.0, FlexibleState(jnp.asarray(phi), theta), args)
         if not np.isfinite(float(omega)):
             status = f"no quasi-static shape found at phi = {phi:.6g} (started from phi = {phi - phis[1]:.6g})"
             break

@@ -8,6 +8,10 @@ Schema (all arrays with time as the leading axis, resizable, flushed after every
     /trajectory/theta       (n, M)     flexible bodies: theta at the M beam nodes (left half, s < 0)
     /trajectory/centerline  (n, 2M, 2) flexible bodies: centerline x0 at the beam nodes of both halves,
                                        body frame (e_s0, e_n0)
+    /trajectory/coupling_iterations (n,) int64    flexible: coupled maps (fixed point) or Newton
+                                                  steps that found the shape at that step
+    /trajectory/coupling_residual   (n,) float64  flexible: last change of theta in that equilibrium
+    /trajectory/coupling_newton     (n,) bool     flexible: Newton-Krylov took over from the fixed point
     /events/half_turn_times   (k,) float64   times at which phi crossed phi0 -+ j pi
     attributes of /:
         outcome          "running" while the run goes; then "aligned", "tumbling", "incomplete"
@@ -32,6 +36,7 @@ import h5py
 import numpy as np
 
 TRAJECTORY_FIELDS = ("t", "phi", "omega")
+COUPLING_FIELDS = {"coupling_iterations": "i8", "coupling_residual": "f8", "coupling_newton": "?"}
 
 
 @dataclass
@@ -45,6 +50,9 @@ class Trajectory:
     attributes: dict = field(default_factory=dict)
     theta: np.ndarray | None = None
     centerline: np.ndarray | None = None
+    coupling_iterations: np.ndarray | None = None
+    coupling_residual: np.ndarray | None = None
+    coupling_newton: np.ndarray | None = None
 
     @property
     def outcome(self) -> str:
@@ -83,6 +91,8 @@ class TrajectoryWriter:
             group.create_dataset("centerline", shape=(0, 2 * beam_nodes, 2),
                                  maxshape=(None, 2 * beam_nodes, 2), dtype="f8",
                                  chunks=(64, 2 * beam_nodes, 2))
+            for name, dtype in COUPLING_FIELDS.items():
+                group.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(1024,))
         self._file.create_group("events").create_dataset(
             "half_turn_times", shape=(0,), maxshape=(None,), dtype="f8", chunks=(64,))
         self.set_attributes({"outcome": "running", "message": "run in progress", **attributes})
@@ -99,9 +109,13 @@ class TrajectoryWriter:
         dataset.resize((start + values.shape[0],) + dataset.shape[1:])
         dataset[start:] = values
 
-    def append_shapes(self, theta: np.ndarray, centerline: np.ndarray) -> None:
+    def append_shapes(self, theta: np.ndarray, centerline: np.ndarray, iterations: np.ndarray,
+                      residual: np.ndarray, newton: np.ndarray) -> None:
+        """Shapes and the coupling diagnostics of the equilibrium behind each (see COUPLING_FIELDS)."""
         self._append(self._file["trajectory/theta"], np.asarray(theta, dtype=float))
         self._append(self._file["trajectory/centerline"], np.asarray(centerline, dtype=float))
+        for name, values in zip(COUPLING_FIELDS, (iterations, residual, newton)):
+            self._append(self._file["trajectory"][name], np.asarray(values, dtype=COUPLING_FIELDS[name]))
         self._file.flush()
 
     def append_steps(self, t: np.ndarray, phi: np.ndarray, omega: np.ndarray) -> None:
@@ -141,5 +155,5 @@ def read_trajectory(path: str | Path) -> Trajectory:
         half_turns = file["events/half_turn_times"][...]
         attributes = {key: _plain(value) for key, value in file.attrs.items()}
         shapes = {name: file["trajectory"][name][...] if name in file["trajectory"] else None
-                  for name in ("theta", "centerline")}
+                  for name in ("theta", "centerline", *COUPLING_FIELDS)}
     return Trajectory(arrays["t"], arrays["phi"], arrays["omega"], half_turns, attributes, **shapes)

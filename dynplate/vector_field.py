@@ -80,6 +80,16 @@ class FlexibleState(eqx.Module):
     theta: Float[Array, " M"]
 
 
+class CouplingDiagnostics(eqx.Module):
+    """How one quasi-static shape was found: iterations (coupled maps of the fixed point, or Newton
+    steps), the last change of theta, and whether Newton-Krylov took over (1.0) or not (0.0). All
+    float64, as diffrax's save buffers need (final class)."""
+
+    iterations: Float[Array, ""]
+    residual: Float[Array, ""]
+    newton: Float[Array, ""]
+
+
 def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity, max_iterations,
                  tolerance):
     """Quasi-static shape theta* at state.phi, from the carried shape.
@@ -90,7 +100,7 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
     solves (I - dG/dtheta) delta = G(theta) - theta by GMRES on JVPs of G (inexact Newton, relative
     residual ``NEWTON_KRYLOV_TOLERANCE``).
 
-    Returns (theta*, Omega, found, mapping) with mapping(theta, phi) the coupled map.
+    Returns (theta*, Omega, found, mapping, diagnostics) with mapping(theta, phi) the coupled map.
     """
     def mapping(theta, phi):
         return coupled_step(body, theta, phi, slip_length, rigidity)
@@ -110,7 +120,7 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
 
     inf = jnp.asarray(jnp.inf)
     start = (state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, inf, jnp.asarray(True))
-    theta_p, omega_p, _, change_p, _, ok_p = jax.lax.while_loop(picard_unfinished, picard, start)
+    theta_p, omega_p, count_p, change_p, _, ok_p = jax.lax.while_loop(picard_unfinished, picard, start)
     picard_found = ok_p & small(change_p, theta_p) & jnp.isfinite(omega_p)
 
     def newton_step(carry):
@@ -133,35 +143,41 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
         return (k < NEWTON_ITERATIONS) & ~small(change, theta) & ok & jnp.all(jnp.isfinite(theta))
 
     def newton(_):
-        theta, omega, _, change, ok = jax.lax.while_loop(
+        theta, omega, count, change, ok = jax.lax.while_loop(
             newton_unfinished, newton_step, (state.theta, jnp.asarray(0.0), jnp.asarray(0), inf,
                                              jnp.asarray(True)))
-        return theta, omega, ok & small(change, theta) & jnp.isfinite(omega)
+        found = ok & small(change, theta) & jnp.isfinite(omega)
+        return theta, omega, found, CouplingDiagnostics(count.astype(float), change, jnp.asarray(1.0))
 
-    theta_star, omega, found = jax.lax.cond(
-        picard_found, lambda _: (theta_p, omega_p, picard_found), newton, None)
-    return theta_star, omega, found, mapping
+    def fixed_point(_):
+        return theta_p, omega_p, picard_found, CouplingDiagnostics(count_p.astype(float), change_p,
+                                                                   jnp.asarray(0.0))
+
+    theta_star, omega, found, diagnostics = jax.lax.cond(picard_found, fixed_point, newton, None)
+    return theta_star, omega, found, mapping, diagnostics
 
 
 def make_flexible_observation(body: FlexibleBody, *, max_iterations: int = 40,
                               tolerance: float = EQUILIBRIUM_TOLERANCE):
-    """(t, FlexibleState, args) -> (FlexibleState(phi, theta*), Omega): the state re-equilibrated at its
-    phi and the rotation rate there (NaN where no equilibrium is found), without the shape sensitivity
-    of :func:`make_flexible_rhs`; what saved output, events and the stability check need."""
+    """(t, FlexibleState, args) -> (FlexibleState(phi, theta*), Omega, CouplingDiagnostics): the state
+    re-equilibrated at its phi and the rotation rate there (NaN where no equilibrium is found), without
+    the shape sensitivity of :func:`make_flexible_rhs`; what saved output, events and the stability
+    check need."""
 
     def observe(t, state: FlexibleState, args):
         del t
-        theta_star, value, found, _ = _equilibrium(body, state, *args, max_iterations, tolerance)
+        theta_star, value, found, _, diagnostics = _equilibrium(body, state, *args, max_iterations,
+                                                                tolerance)
         nan = jnp.asarray(jnp.nan)
         return (FlexibleState(state.phi, jnp.where(found, theta_star, nan)),
-                jnp.where(found, value, nan))
+                jnp.where(found, value, nan), diagnostics)
 
     return observe
 
 
 def rigid_observation(t: Float[Array, ""], phi: Float[Array, ""], field: RigidField):
-    """(phi, Omega) for a rigid platelet: the counterpart of :func:`make_flexible_observation`."""
-    return phi, rigid_rhs(t, phi, field)
+    """(phi, Omega, None) for a rigid platelet: the counterpart of :func:`make_flexible_observation`."""
+    return phi, rigid_rhs(t, phi, field), None
 
 
 def make_flexible_rhs(body: FlexibleBody, *, max_iterations: int = 40,
@@ -181,7 +197,7 @@ def make_flexible_rhs(body: FlexibleBody, *, max_iterations: int = 40,
 
     def rhs(t, state: FlexibleState, args):
         del t
-        theta_star, omega, found, mapping = _equilibrium(body, state, *args,
+        theta_star, omega, found, mapping, _ = _equilibrium(body, state, *args,
                                                          max_iterations, tolerance)
         _, along_phi = jax.jvp(lambda phi: mapping(theta_star, phi)[0], (state.phi,),
                                (jnp.ones_like(state.phi),))

@@ -59,6 +59,7 @@ class SegmentResult(eqx.Module):
     ts: jax.Array
     states: object
     omegas: jax.Array
+    diagnostics: object
     result: diffrax.RESULTS
     crossed_down: jax.Array
     crossed_up: jax.Array
@@ -72,9 +73,10 @@ class System(eqx.Module):
     """What is integrated (final class): the right-hand side, its arguments and how to read phi.
 
     rhs : (t, y, args) -> dy/dt (static); y is phi (rigid) or a FlexibleState (flexible).
-    observe : (t, y, args) -> (y, Omega) (static): for a flexible body y with the shape re-equilibrated
-        at its phi, without the shape sensitivity that only the time step needs, so saved output,
-        events and the stability check cost one equilibrium each.
+    observe : (t, y, args) -> (y, Omega, diagnostics) (static): for a flexible body y with the shape
+        re-equilibrated at its phi and the coupling diagnostics of that equilibrium, without the shape
+        sensitivity that only the time step needs, so saved output, events and the stability check
+        cost one equilibrium each (rigid: diagnostics None).
     """
 
     rhs: Callable = eqx.field(static=True)
@@ -124,9 +126,9 @@ def _segment(system: System, t0, t1, y0, level_down, level_up, steady_tolerance,
     # The observed state and Omega are saved with each step (SaveAt fn), so they are computed only for
     # real steps (the next segment starts from the last, re-equilibrated one); the rows past
     # the last step are padding (inf) that the caller drops (STYLE.md, known traps).
-    states, omegas = solution.ys
+    states, omegas, diagnostics = solution.ys
     down, up, steady_hit = solution.event_mask
-    return SegmentResult(solution.ts, states, omegas, solution.result,
+    return SegmentResult(solution.ts, states, omegas, diagnostics, solution.result,
                          down, up, steady_hit, solution.stats["num_steps"],
                          solution.stats["num_accepted_steps"], solution.stats["num_rejected_steps"])
 
@@ -229,7 +231,9 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         phis = np.asarray(system.phi(states))
         writer.append_steps(ts, phis, np.asarray(segment.omegas)[finite])
         if system.flexible:
-            writer.append_shapes(states.theta, _centerlines(grid, states.theta))
+            diagnostics = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[finite], segment.diagnostics)
+            writer.append_shapes(states.theta, _centerlines(grid, states.theta), diagnostics.iterations,
+                                 diagnostics.residual, diagnostics.newton)
         state.segments += 1
         state.steps += int(segment.num_steps)
         state.accepted += int(segment.num_accepted_steps)
@@ -298,11 +302,14 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
     state = _RunState(t=0.0, y=y0, level=phi0)
     grid = described.get("_grid")
     with TrajectoryWriter(path, attributes, beam_nodes=None if grid is None else grid.size) as writer:
-        omega0 = float(system.omega(0.0, y0))
-        writer.append_steps(np.array([0.0]), np.array([phi0]), np.array([omega0]))
+        _, omega0, diagnostics0 = system.observe(0.0, y0, system.args)
+        writer.append_steps(np.array([0.0]), np.array([phi0]), np.array([float(omega0)]))
         if system.flexible:
             theta0 = np.asarray(y0.theta)[None]
-            writer.append_shapes(theta0, _centerlines(grid, theta0))
+            writer.append_shapes(theta0, _centerlines(grid, theta0),
+                                 *(np.asarray(leaf)[None] for leaf in (diagnostics0.iterations,
+                                                                       diagnostics0.residual,
+                                                                       diagnostics0.newton)))
 
         def finish(outcome: dict) -> None:
             writer.set_attributes({**outcome, "num_steps": state.steps,

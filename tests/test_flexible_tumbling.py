@@ -15,6 +15,7 @@ from dynplate.equilibrium import quasi_static_period
 from dynplate.platelet import body_shape
 from dynplate.rigid import assemble_rigid_body
 from dynplate.scene import scene_from_dict
+from dynplate.vector_field import EQUILIBRIUM_TOLERANCE
 from integrators import simulate
 
 pytestmark = pytest.mark.slow
@@ -35,6 +36,10 @@ def test_flexible_platelet_tumbles_with_the_quasi_static_period(tmp_path):
     trajectory = simulate(flexible, tmp_path / "tumbling.h5")
     assert trajectory.outcome == "tumbling" and trajectory.revolutions == 2
     assert np.all(np.isfinite(trajectory.omega)) and np.all(trajectory.omega < 0)
+    # Coupling diagnostics of every saved equilibrium: the fixed point sufficed at rigidity 1.
+    assert trajectory.coupling_iterations.shape == trajectory.t.shape
+    assert trajectory.coupling_iterations.min() >= 1 and not trajectory.coupling_newton.any()
+    assert trajectory.coupling_residual.max() <= EQUILIBRIUM_TOLERANCE * 1.1
 
     direct = quasi_static_period(flexible, points=64)  # quadrature converged to ~1e-9 (64 vs 96 points)
     assert direct["converged"]
