@@ -10,6 +10,12 @@ background shear does, and it decomposes exactly as
 solved for the three unit flows W, E1, E2 (:func:`rigid_field`); every right-hand-side evaluation then
 returns the BIM solution at phi as the same combination of the three responses, exact to rounding and
 O(1) per evaluation. A test checks it against a direct solve at the same phi.
+
+Flexible body. The state is (phi, theta at the beam nodes); every evaluation re-solves the quasi-static
+shape at phi from the carried one (fixed point of the coupled map while it contracts fast, else
+Newton-Krylov) and returns Omega with the shape rate from implicit differentiation
+(:func:`make_flexible_rhs`); :func:`make_flexible_observation` gives the re-equilibrated state, Omega
+and the coupling diagnostics for saved steps and events.
 """
 
 import equinox as eqx
@@ -185,7 +191,7 @@ def make_flexible_rhs(body: FlexibleBody, *, max_iterations: int = 40,
     """Right-hand side of a flexible platelet, (t, FlexibleState, (slip_length, rigidity)) -> rates.
 
     Each evaluation performs the BIM/beam equilibrium at the current phi, starting from the carried
-    shape (fixed-point iteration of :func:`dynplate.coupling.coupled_step`), and returns
+    shape (fixed point of :func:`dynplate.coupling.coupled_step`, else Newton-Krylov), and returns
     dphi/dt = Omega(phi, theta*) and dtheta/dt = (dtheta*/dphi) Omega. The shape's sensitivity comes from
     implicit differentiation of the fixed point theta* = G(theta*, phi):
     (I - dG/dtheta) v = dG/dphi, solved by GMRES (:mod:`dynplate.krylov`) whose products are
@@ -197,8 +203,8 @@ def make_flexible_rhs(body: FlexibleBody, *, max_iterations: int = 40,
 
     def rhs(t, state: FlexibleState, args):
         del t
-        theta_star, omega, found, mapping, _ = _equilibrium(body, state, *args,
-                                                         max_iterations, tolerance)
+        theta_star, omega, found, mapping, _ = _equilibrium(body, state, *args, max_iterations,
+                                                            tolerance)
         _, along_phi = jax.jvp(lambda phi: mapping(theta_star, phi)[0], (state.phi,),
                                (jnp.ones_like(state.phi),))
 
