@@ -88,14 +88,12 @@ def quasi_static_period(scene: Scene, *, points: int = 64) -> dict:
     phis = np.arange(points) * math.pi / points
     omegas, deflections = [], []
     theta = jnp.asarray(first.theta)
-    status = "converged"
-    for phi in phis:
-        if not first.converged:
-            status = f"no quasi-static shape at phi = 0: {first.status}"
-            break
+    status = "converged" if first.converged else f"no quasi-static shape at phi = 0: {first.status}"
+    for phi in phis if first.converged else []:
         state, omega, _ = observe(0.0, FlexibleState(jnp.asarray(phi), theta), args)
         if not np.isfinite(float(omega)):
-            status = f"no quasi-static shape found at phi = {phi:.6g} (started from phi = {phi - phis[1]:.6g})"
+            status = (f"no quasi-static shape found at phi = {phi:.6g} "
+                      f"(started from phi = {phi - phis[1]:.6g})")
             break
         theta = state.theta
         omegas.append(float(omega))

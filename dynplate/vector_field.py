@@ -137,11 +137,13 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
         def operator(v):
             return v - jax.jvp(lambda th: mapping(th, state.phi)[0], (theta,), (v,))[1]
 
-        correction = gmres(operator, residual, tolerance=NEWTON_KRYLOV_TOLERANCE,
-                           max_iterations=min(body.grid.size, MAX_KRYLOV_DIMENSION)).x
-        # The last step's own residual decides convergence; its correction is applied only if needed.
+        def corrected(_):
+            return theta + gmres(operator, residual, tolerance=NEWTON_KRYLOV_TOLERANCE,
+                                 max_iterations=min(body.grid.size, MAX_KRYLOV_DIMENSION)).x
+
+        # The step's own residual decides convergence; the Krylov solve runs only when it is needed.
         done = small(jnp.max(jnp.abs(residual)), theta)
-        return (jnp.where(done, new, theta + correction), omega, k + 1,
+        return (jax.lax.cond(done, lambda _: new, corrected, None), omega, k + 1,
                 jnp.max(jnp.abs(residual)), ok)
 
     def newton_unfinished(carry):
