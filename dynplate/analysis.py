@@ -1,9 +1,10 @@
 """Answers that need no time integration: rotation rate, Bretherton parameter, critical slip length.
 
 For a rigid body with two mirror symmetries Omega(phi) = -1/2 + (B/2) cos 2 phi exactly
-(CONVENTIONS.md), so B = 1 + 2 Omega(0). A flat rigid platelet aligns (a stable root of Omega exists)
-iff B > 1; the rigid-limit critical slip length lambda_c is the slip length at which Omega(0) = 0
-(paper Sec. IV A), found here by a bracketed root solve (Brent) in the slip length.
+(CONVENTIONS.md, :mod:`dynplate.bretherton`), so B = 1 + 2 Omega(0). A flat rigid platelet aligns (a
+stable root of Omega exists) iff B > 1; the rigid-limit critical slip length lambda_c is the slip length
+at which Omega(0) = 0 (paper Sec. IV A), found here by a bracketed root solve (Brent) in the slip length.
+A root solve that meets a non-finite Omega stops with ``converged = False`` and says where.
 """
 
 import time
@@ -12,11 +13,17 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .beam import BeamModel
+from .bretherton import BrethertonLaw
 from .coupling import CONTINUATION_START, CoupledProblem, continuation, rigidity_ladder
+from .model import BeamModel
 from .platelet import Discretization, Platelet
 from .rigid import RigidBody, assemble_rigid_body
 from .validation import check_real
+
+
+class _Unusable(Exception):
+    """A root solve's function had no usable value (non-finite Omega, no quasi-static shape): ends the
+    solve with ``converged = False`` and the message carried."""
 
 
 @dataclass(frozen=True)
@@ -51,7 +58,7 @@ def rotation_rate(
     surface = body.surface
     return RotationRate(
         omega=float(at_phi.omega),
-        bretherton=1.0 + 2.0 * float(at_zero.omega),
+        bretherton=BrethertonLaw(float(at_zero.omega)).bretherton,
         phi=float(phi),
         traction=np.asarray(at_phi.traction),
         nodes=np.asarray(surface.nodes),
@@ -64,26 +71,7 @@ def rotation_rate(
 def bretherton_parameter(platelet: Platelet, discretization: Discretization = Discretization()) -> float:
     """Effective Bretherton parameter B = 1 + 2 Omega(0) of a rigid symmetric platelet."""
     body = assemble_rigid_body(platelet, discretization)
-    return 1.0 + 2.0 * float(body.free_motion(body.factor(platelet.slip_length), 0.0).omega)
-
-
-def omega_from_bretherton(bretherton: float, phi: float | np.ndarray) -> float | np.ndarray:
-    """Omega(phi) = -1/2 + (B/2) cos 2 phi."""
-    return -0.5 + 0.5 * bretherton * np.cos(2.0 * np.asarray(phi))
-
-
-def aligned_angle(bretherton: float) -> float:
-    """Stable angle phi_c in (0, pi/4) of a rigid body with B > 1: cos 2 phi_c = 1/B, dOmega/dphi < 0."""
-    if bretherton <= 1.0:
-        raise ValueError(f"bretherton = {bretherton:g}: a body with B <= 1 tumbles and has no phi_c")
-    return 0.5 * float(np.arccos(1.0 / bretherton))
-
-
-def tumbling_period(bretherton: float) -> float:
-    """Full-revolution period 4 pi / sqrt(1 - B^2) of a rigid body with |B| < 1."""
-    if abs(bretherton) >= 1.0:
-        raise ValueError(f"bretherton = {bretherton:g}: a body with |B| >= 1 does not tumble")
-    return 4.0 * np.pi / np.sqrt(1.0 - bretherton**2)
+    return body.law(body.factor(platelet.slip_length)).bretherton
 
 
 @dataclass(frozen=True)
@@ -118,31 +106,37 @@ def critical_slip_length(
     def omega_at_zero(slip_length: float) -> float:
         nonlocal evaluations
         evaluations += 1
-        return float(body.free_motion(body.factor(slip_length), 0.0).omega)
+        value = body.law(body.factor(slip_length)).omega_zero
+        if not np.isfinite(value):
+            raise _Unusable(f"Omega(0) = {value} (not finite) at slip_length = {slip_length:g}")
+        return value
 
     b = platelet.half_thickness
-    low, omega_low = 0.0, omega_at_zero(0.0)
-    high, omega_high = b, omega_at_zero(b)
 
     def result(value: float, converged: bool, residual: float, message: str) -> CriticalSlip:
         return CriticalSlip(value, value / b, converged, evaluations, residual, message,
                             time.perf_counter() - start)
 
-    if omega_low >= 0.0:
-        return result(0.0, True, omega_low, "Omega(0) >= 0 without slip: the body aligns at any slip")
-    expansions = 0
-    while omega_high < 0.0:
-        if expansions == 40 or not np.isfinite(omega_high):
-            return result(float("nan"), False, omega_high,
-                          f"no sign change of Omega(0) up to slip_length = {high:g}: the body tumbles at "
-                          "every slip length")
-        low, omega_low = high, omega_high
-        high *= 2.0
-        omega_high = omega_at_zero(high)
-        expansions += 1
-    root, info = brentq(omega_at_zero, low, high, xtol=1e-15 * high, rtol=relative_tolerance,
-                        full_output=True, disp=False)
-    residual = omega_at_zero(root)
+    try:
+        low, omega_low = 0.0, omega_at_zero(0.0)
+        if omega_low >= 0.0:
+            return result(0.0, True, omega_low, "Omega(0) >= 0 without slip: the body aligns at any slip")
+        high, omega_high = b, omega_at_zero(b)
+        expansions = 0
+        while omega_high < 0.0:
+            if expansions == 40:
+                return result(float("nan"), False, omega_high,
+                              f"no sign change of Omega(0) up to slip_length = {high:g}: the body tumbles "
+                              "at every slip length")
+            low, omega_low = high, omega_high
+            high *= 2.0
+            omega_high = omega_at_zero(high)
+            expansions += 1
+        root, info = brentq(omega_at_zero, low, high, xtol=1e-15 * high, rtol=relative_tolerance,
+                            full_output=True, disp=False)
+        residual = omega_at_zero(root)
+    except _Unusable as error:
+        return result(float("nan"), False, float("nan"), f"root solve stopped: {error}")
     message = "converged" if info.converged else f"Brent root solve stopped: {info.flag}"
     return result(float(root), bool(info.converged), residual, message)
 
@@ -173,7 +167,6 @@ def flexible_critical_slip_length(
     problem = CoupledProblem(with_slip, discretization, model or BeamModel())
     shape_guess = np.zeros(problem.grid.size)
     evaluations = 0
-    failure: list[str] = []
 
     def omega_at_zero(slip_length: float) -> float:
         nonlocal evaluations, shape_guess
@@ -182,13 +175,13 @@ def flexible_critical_slip_length(
                               slip_length=slip_length)
         if not state.converged and rigidity < CONTINUATION_START:
             # Low rigidity: reach the shape by continuation in rigidity at phi = 0 (paper Sec. III).
-            state = continuation(problem, rigidity_ladder(rigidity), 0.0, 1.0, find_phi=False,
-                                 slip_length=slip_length)[-1]
-            if state.rigidity != rigidity:
-                state.converged = False
+            path = continuation(problem, rigidity_ladder(rigidity), 0.0, 1.0, find_phi=False,
+                                slip_length=slip_length)
+            state = path.final
+            state.converged = path.reached
         if not state.converged:
-            failure.append(f"no quasi-static shape at phi = 0, slip_length = {slip_length:g}: {state.status}")
-            raise ArithmeticError(failure[-1])
+            raise _Unusable(f"no quasi-static shape at phi = 0, slip_length = {slip_length:g}: "
+                            f"{state.status}")
         shape_guess = state.theta
         return state.omega
 
@@ -218,7 +211,7 @@ def flexible_critical_slip_length(
         root, info = brentq(omega_at_zero, low, high, xtol=1e-15 * high, rtol=relative_tolerance,
                             full_output=True, disp=False)
         residual = omega_at_zero(root)
-    except ArithmeticError:
-        return result(float("nan"), False, float("nan"), failure[-1])
+    except _Unusable as error:
+        return result(float("nan"), False, float("nan"), str(error))
     message = "converged" if info.converged else f"Brent root solve stopped: {info.flag}"
     return result(float(root), bool(info.converged), residual, message)

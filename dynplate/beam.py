@@ -23,19 +23,19 @@ opposite sign, and the tangential balance keeps the V theta' term the paper drop
 the exact force and torque balance of the half body, which these equations satisfy to rounding
 (:func:`half_body_balance`, tested) and the printed ones do not.
 
-Model variants (static switches, :class:`BeamModel`): ``tension`` off sets l = 0; ``torque_density`` off
-sets q = 0 everywhere; ``boundary="free"`` uses the free ends of Eq. (16), theta' = theta'' = 0 at -L (and
-l(-L) = 0); ``boundary="unloaded"`` drops the edge loads but keeps the end consistent with the torque
-density (M = V = l = 0 at -L, so B theta''(-L) = q(-L)); ``equations="printed"`` uses the paper's printed signs (Eqs. 9-10, A5-A7) instead of ours,
-to show what they would give. Each variant except the full model breaks the half-body balance by the load it drops; the
-residual is returned so that the size of the neglect is always visible.
+Model variants (static switches, :class:`~dynplate.model.BeamModel`): ``tension`` off sets l = 0;
+``torque_density`` off sets q = 0 everywhere; ``boundary="free"`` uses the free ends of Eq. (16),
+theta' = theta'' = 0 at -L (and l(-L) = 0); ``boundary="unloaded"`` drops the edge loads but keeps the
+end consistent with the torque density (M = V = l = 0 at -L, so B theta''(-L) = q(-L));
+``equations="printed"`` uses the paper's printed signs (Eqs. 9-10, A5-A7) instead of ours, to show what
+they would give; ``equations="reversed_torque_density"`` keeps ours but reverses the sign of q alone
+(q, q' and q(-L)). Each variant except the full model breaks the half-body balance by the load it
+drops or misplaces; the residual is returned so that the size of the neglect is always visible.
 
 Discretisation: spectral elements on the BIM face panels (:mod:`dynplate.beam_grid`); u = theta''' is
 the unknown, and theta'', theta', theta follow by exact cumulative integration. Without tension the
 solution is explicit; with tension a Newton iteration on u (jax.jacfwd) converges in a few steps.
 """
-
-from dataclasses import dataclass
 
 import equinox as eqx
 import jax
@@ -44,24 +44,10 @@ from jaxtyping import Array, Float
 
 from .beam_grid import BeamGrid
 from .loads import Loads, half_body_fluid_load
-from .validation import check_choice
+from .model import BeamModel
 
 NEWTON_ITERATIONS = 30
 NEWTON_TOLERANCE = 1e-13
-
-
-@dataclass(frozen=True)
-class BeamModel:
-    """Which effects the beam includes (static: each variant compiles its own graph)."""
-
-    tension: bool = True
-    torque_density: bool = True
-    boundary: str = "full"
-    equations: str = "derived"
-
-    def __post_init__(self) -> None:
-        check_choice("boundary", self.boundary, ("full", "free", "unloaded"))
-        check_choice("equations", self.equations, ("derived", "printed"))
 
 
 class BeamSolution(eqx.Module):
@@ -88,11 +74,14 @@ def _integrate_profile(grid: BeamGrid, u, first_end, second_end):
 
 def solve_beam(grid: BeamGrid, loads: Loads, rigidity: Float[Array, ""], model: BeamModel) -> BeamSolution:
     """Solve the beam for fixed loads (jit-able; ``model`` static)."""
-    q = loads.torque_density if model.torque_density else jnp.zeros_like(loads.torque_density)
-    q_slope = loads.torque_density_slope if model.torque_density else jnp.zeros_like(q)
-    q_edge = loads.torque_density_at_edge if model.torque_density else jnp.zeros(())
+    # Static weight of the torque density: 0 (off), -1 (reversed, the sign experiment) or 1.
+    q_weight = (0.0 if not model.torque_density else
+                -1.0 if model.equations == "reversed_torque_density" else 1.0)
+    q = q_weight * loads.torque_density
+    q_slope = q_weight * loads.torque_density_slope
+    q_edge = q_weight * loads.torque_density_at_edge
     # "printed": the signs of paper Eqs. (9-10) as printed, for comparison (they break the balance).
-    sign = 1.0 if model.equations == "derived" else -1.0
+    sign = -1.0 if model.equations == "printed" else 1.0
     if model.boundary == "full":
         first_end = loads.edge_torque / rigidity
         second_end = sign * (q_edge - loads.edge_force_n) / rigidity
@@ -109,7 +98,7 @@ def solve_beam(grid: BeamGrid, loads: Loads, rigidity: Float[Array, ""], model: 
         theta, first, second = _integrate_profile(grid, u, first_end, second_end)
         shear = rigidity * second - q
         if model.tension:
-            bending_term = shear * first if model.equations == "derived" else 0.0
+            bending_term = 0.0 if model.equations == "printed" else shear * first
             tension = tension_end + cumulative @ (-loads.tangential - bending_term)
         else:
             tension = jnp.zeros_like(u)

@@ -6,20 +6,19 @@ quantity is a piecewise polynomial: cumulative integrals, derivatives and end va
 polynomials of degree < nodes_per_panel. The right half follows by symmetry (theta even, x0 odd).
 
 :class:`BeamGrid` also records, for every surface node, which beam node it sits on: face nodes by |s|
-(with the sign of s for the odd quantities), edge nodes by side.
+(with the sign of s for the odd quantities), edge nodes of the left end.
 """
 
-from dataclasses import dataclass
-
+import equinox as eqx
 import numpy as np
 
 from .geometry.shapes import BodyShape
 from .legendre import coefficients_matrix, gauss_legendre, legendre_derivatives
 
 
-@dataclass(frozen=True)
-class BeamGrid:
-    """Static (numpy) description of the beam discretisation of one graphene shape.
+class BeamGrid(eqx.Module):
+    """The beam discretisation of one graphene shape (final class; a pytree of numpy arrays, so that
+    compiled functions are keyed on its sizes, not on its identity).
 
     s : (M,) beam nodes on (-L, 0), ascending.
     weights : (M,) quadrature weights in s.
@@ -29,7 +28,7 @@ class BeamGrid:
     bottom_nodes, top_nodes : (M,) surface-node indices of the faces at eta = -h and +h over each beam node.
     half_thickness : (M,) h at the beam nodes.
     face_beam_index, face_sign : (F,) for every face surface node (``face_nodes``), its beam node and sign(s).
-    left_edge_nodes, right_edge_nodes : surface-node indices of the edge regions s < -L and s > L.
+    left_edge_nodes : surface-node indices of the edge region s < -L.
     """
 
     s: np.ndarray
@@ -45,9 +44,8 @@ class BeamGrid:
     face_beam_index: np.ndarray
     face_sign: np.ndarray
     left_edge_nodes: np.ndarray
-    right_edge_nodes: np.ndarray
-    slender_half_length: float
-    corner_radius: float
+    slender_half_length: float = eqx.field(static=True)
+    corner_radius: float = eqx.field(static=True)
 
     @property
     def size(self) -> int:
@@ -119,6 +117,6 @@ def beam_grid(shape: BodyShape) -> BeamGrid:
         right_end=right_end, bottom_nodes=bottom_nodes, top_nodes=top_nodes,
         half_thickness=np.abs(flat_eta[bottom_nodes]), face_nodes=face_nodes,
         face_beam_index=face_beam_index, face_sign=face_sign,
-        left_edge_nodes=edge[flat_s[edge] < 0], right_edge_nodes=edge[flat_s[edge] > 0],
+        left_edge_nodes=edge[flat_s[edge] < 0],
         slender_half_length=shape.slender_half_length, corner_radius=shape.corner_radius,
     )

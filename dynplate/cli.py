@@ -1,8 +1,10 @@
-"""Command line: ``dynplate omega | critical-slip | simulate | analyze | plot | equilibrium``.
+"""Command line: ``dynplate omega | critical-slip | simulate | analyze | plot | equilibrium | period``.
 
 Each subcommand prints a readable table, or with ``--json`` one JSON object on one line (the
 machine-readable contract documented in the README). Bad input exits with status 2 and a message naming
-the parameter and its allowed range, before any computation.
+the parameter and its allowed range, before any computation (and before JAX is imported: the modules
+imported here are light). A computation that cannot produce its result exits with status 1 and says
+why; a result with ``converged`` false or a failed run exits 1 too.
 """
 
 import argparse
@@ -13,15 +15,9 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from .platelet import (
-    DEFAULT_JOINT_LEVELS,
-    DEFAULT_NODES_PER_PANEL,
-    DEFAULT_RESOLUTION,
-    Discretization,
-    Platelet,
-    enable_float64,
-)
-from .validation import ParameterError, check_real
+from .limits import DEFAULT_JOINT_LEVELS, DEFAULT_NODES_PER_PANEL, DEFAULT_RESOLUTION
+from .platelet import Discretization, Platelet, enable_float64
+from .validation import ComputationError, ParameterError, check_period_options, check_real
 
 
 def _add_discretization(parser: argparse.ArgumentParser) -> None:
@@ -80,7 +76,11 @@ def _parser() -> argparse.ArgumentParser:
     period = commands.add_parser(
         "period", help="tumbling period of a flexible platelet from its quasi-static states (no trajectory)")
     period.add_argument("scene", help="scene file (TOML) with a finite platelet.rigidity")
-    period.add_argument("--points", type=int, default=64, help="orientations in [0, pi) (default 64)")
+    period.add_argument("--points", type=int, default=32,
+                        help="initial orientations in [0, pi), doubled until --tolerance is met "
+                             "(default 32)")
+    period.add_argument("--tolerance", type=float, default=1e-8,
+                        help="relative error allowed to the quadrature of the period (default 1e-8)")
     period.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                         help="override a scene value (repeatable)")
     period.add_argument("--json", action="store_true", help="print one JSON object")
@@ -233,10 +233,11 @@ def _period(args: argparse.Namespace) -> dict:
     from .scene import load_scene
 
     scene = load_scene(args.scene, tuple(args.set))
+    check_period_options(args.points, args.tolerance)
     enable_float64()
     from .equilibrium import quasi_static_period
 
-    return quasi_static_period(scene, points=args.points)
+    return quasi_static_period(scene, points=args.points, tolerance=args.tolerance)
 
 
 def _plot(args: argparse.Namespace) -> dict:
@@ -261,6 +262,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ParameterError as error:
         print(f"dynplate {args.command}: error: {error}", file=sys.stderr)
         return 2
+    except ComputationError as error:
+        print(f"dynplate {args.command}: failed: {error}", file=sys.stderr)
+        if getattr(args, "json", False):
+            _emit({"converged": False, "outcome": "failed", "message": str(error)}, True)
+        return 1
     except KeyboardInterrupt:
         print(f"dynplate {args.command}: interrupted; the file keeps every step so far", file=sys.stderr)
         return 130

@@ -6,7 +6,7 @@ loads (Eqs. 6-8) -> beam (:mod:`dynplate.beam`) -> new theta. Its fixed point is
 at phi. The plain fixed-point iteration can oscillate or diverge as the rigidity drops; Anderson
 acceleration (type II, with damping) converges where it does not. The stable state solves the fixed
 point and Omega(phi) = 0 together: phi is updated by a secant step on Omega inside the same accelerated
-iteration.
+iteration (a Newton step in phi with the rigid body's slope dOmega/dphi).
 
 Continuation (Sec. III): from rigid downward through a list of rigidities, the initial shape
 extrapolated from the last two (linear) or three (quadratic) solutions in 1/rigidity; a failed step is
@@ -15,22 +15,22 @@ retried with half the step. When steps shrink below ``min_step`` the run stops a
 dominant multiplier approaching 1 from below: the branch folds or ends), otherwise ``iteration failed``.
 """
 
-import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-import jax
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .beam import BeamModel, solve_beam
+from .beam import solve_beam
 from .beam_grid import BeamGrid, beam_grid
 from .deformation import deflection, deformed_surface
 from .geometry.body import rigid_surface
-from .geometry.shapes import BodyShape
+from .geometry.shapes import BodyShape, build_shape
 from .loads import beam_loads
-from .platelet import Discretization, Platelet, body_shape, require_float64
+from .model import BeamModel
+from .platelet import Discretization, Platelet, require_float64
 from .stokes.assembly import FAR_FIELD_MARGIN, assemble_operators, near_panel_count
 from .stokes.solve import factorize, mobility_matrix, shear_gradient_in_body_frame, solve_mobility
 
@@ -40,21 +40,34 @@ DEFAULT_TOLERANCE = 1e-10
 DEFAULT_MAX_ITERATIONS = 60
 ANDERSON_MEMORY = 5
 
+# Status codes of one coupled map (:func:`coupled_step`); only COUPLING_OK gives a usable shape.
+COUPLING_OK = 0
+BEAM_NOT_CONVERGED = 1
+QUADRATURE_UNRESOLVED = 2
+NOT_FINITE = 3
+COUPLING_MESSAGES = {
+    BEAM_NOT_CONVERGED: "the beam's Newton iteration (axial tension) did not converge",
+    QUADRATURE_UNRESOLVED: ("the bent surface brings panels closer than the smooth quadrature allows "
+                            "(near-field margin below FAR_FIELD_MARGIN): refine numerics.resolution"),
+    NOT_FINITE: "the BIM or the beam produced a non-finite solution",
+}
 
-@dataclass(frozen=True, eq=False)
-class FlexibleBody:
-    """The static part of a flexible platelet's coupled problem (what each compilation is keyed on).
 
-    shape : panelled profile; grid : beam grid on its face panels; model : beam variant;
-    slip : include the double layer (slip_length > 0); near_panels : graded panels per target, chosen
-    on the undeformed surface with one spare (:func:`dynplate.stokes.assembly.near_panel_count`).
+class FlexibleBody(eqx.Module):
+    """What a flexible platelet's coupled problem is made of (final class): a pytree whose arrays are
+    traced and whose switches and sizes are static, so every body with the same panel layout and model
+    shares one compilation (and a second run of a scene compiles nothing).
+
+    shape : panelled profile; grid : beam grid on its face panels; model : beam variant (static);
+    slip : include the double layer (slip_length > 0; static); near_panels : graded panels per target,
+    chosen on the undeformed surface with one spare (:func:`dynplate.stokes.assembly.near_panel_count`).
     """
 
     shape: BodyShape
     grid: BeamGrid
-    model: BeamModel
-    slip: bool
-    near_panels: int
+    model: BeamModel = eqx.field(static=True)
+    slip: bool = eqx.field(static=True)
+    near_panels: int = eqx.field(static=True)
 
 
 def flexible_body(shape: BodyShape, model: BeamModel, *, slip: bool) -> FlexibleBody:
@@ -63,10 +76,11 @@ def flexible_body(shape: BodyShape, model: BeamModel, *, slip: bool) -> Flexible
 
 
 def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):
-    """One coupled map (Steps 2 and 3): (theta, phi) -> (theta_new, Omega, ok).
+    """One coupled map (Steps 2 and 3): (theta, phi) -> (theta_new, Omega, status).
 
-    ``ok``: the beam's Newton iteration converged and the bent surface still leaves every pair on the
-    smooth rule far enough (near-field margin). Pure and traceable (forward-mode differentiable).
+    ``status`` (int): ``COUPLING_OK``, or why the result is unusable (``COUPLING_MESSAGES``): the beam's
+    Newton iteration failed, the bent surface left a pair on the smooth rule too close (near-field
+    margin), or something was not finite. Pure and traceable (forward-mode differentiable).
     """
     surface = deformed_surface(body.shape, body.grid, theta)
     operators = assemble_operators(surface, near_panels=body.near_panels, with_double_layer=body.slip)
@@ -74,14 +88,16 @@ def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):
     motion = solve_mobility(surface, factorization, shear_gradient_in_body_frame(phi))
     loads = beam_loads(body.grid, surface, motion.traction, theta)
     beam = solve_beam(body.grid, loads, rigidity, body.model)
-    ok = beam.converged & (operators.near_field.margin >= FAR_FIELD_MARGIN)
-    return beam.theta, motion.omega, ok
+    finite = jnp.all(jnp.isfinite(beam.theta)) & jnp.isfinite(motion.omega)
+    status = jnp.where(~finite, NOT_FINITE,
+                       jnp.where(~beam.converged, BEAM_NOT_CONVERGED,
+                                 jnp.where(operators.near_field.margin < FAR_FIELD_MARGIN,
+                                           QUADRATURE_UNRESOLVED, COUPLING_OK))).astype(jnp.int32)
+    return beam.theta, motion.omega, status
 
 
-def make_coupled_map(body: FlexibleBody) -> Callable:
-    """The jitted coupled map (theta, phi, slip_length, rigidity) -> (theta_new, Omega, ok), compiled
-    once per body; the numbers are traced."""
-    return jax.jit(functools.partial(coupled_step, body))
+# The coupled map, compiled once per panel layout and model (the body is a traced argument).
+coupled_map = eqx.filter_jit(coupled_step)
 
 
 @dataclass
@@ -123,19 +139,17 @@ class _Anderson:
 
 @dataclass
 class CoupledProblem:
-    """A flexible platelet at given slip: the coupled map and the rigid reference state."""
+    """A flexible platelet at given slip: its body and the coupled map."""
 
     platelet: Platelet
     discretization: Discretization
     model: BeamModel
     body: FlexibleBody = field(init=False)
-    coupled_map: Callable = field(init=False)
 
     def __post_init__(self) -> None:
         require_float64()
-        self.body = flexible_body(body_shape(self.platelet, self.discretization), self.model,
+        self.body = flexible_body(build_shape(self.platelet, self.discretization), self.model,
                                   slip=self.platelet.has_slip)
-        self.coupled_map = make_coupled_map(self.body)
 
     @property
     def shape(self) -> BodyShape:
@@ -146,12 +160,13 @@ class CoupledProblem:
         return self.body.grid
 
     def evaluate(self, theta: np.ndarray, phi: float, rigidity: float,
-                 slip_length: float | None = None) -> tuple[np.ndarray, float, bool]:
-        """One coupled map; ``slip_length`` overrides the platelet's (same compiled map)."""
+                 slip_length: float | None = None) -> tuple[np.ndarray, float, int]:
+        """One coupled map -> (theta_new, Omega, status); ``slip_length`` overrides the platelet's
+        (same compiled map)."""
         slip = self.platelet.slip_length if slip_length is None else slip_length
-        theta_new, omega, beam_ok = self.coupled_map(jnp.asarray(theta), jnp.asarray(phi),
-                                                     jnp.asarray(slip), jnp.asarray(rigidity))
-        return np.asarray(theta_new), float(omega), bool(beam_ok)
+        theta_new, omega, status = coupled_map(self.body, jnp.asarray(theta), jnp.asarray(phi),
+                                               jnp.asarray(slip), jnp.asarray(rigidity))
+        return np.asarray(theta_new), float(omega), int(status)
 
     def deflection(self, theta: np.ndarray) -> float:
         return float(deflection(self.grid, jnp.asarray(theta)))
@@ -161,19 +176,21 @@ class CoupledProblem:
               max_iterations: int = DEFAULT_MAX_ITERATIONS, beta: float = 1.0,
               slip_length: float | None = None) -> CoupledState:
         """Fixed point of the coupled map at ``phi0`` (``find_phi=False``) or jointly with
-        Omega(phi) = 0 (``find_phi=True``; ``omega_slope`` ~ dOmega/dphi, e.g. of the rigid body)."""
-        scale = 1.0 / max(abs(omega_slope), 1e-12)
+        Omega(phi) = 0 (``find_phi=True``; ``omega_slope`` ~ dOmega/dphi, e.g. of the rigid body, with
+        its sign: phi moves by the Newton step -Omega / omega_slope)."""
+        if find_phi and not (np.isfinite(omega_slope) and omega_slope != 0.0):
+            raise ValueError(f"omega_slope = {omega_slope!r}: a finite, nonzero dOmega/dphi is needed "
+                             "to update phi")
         anderson = _Anderson(ANDERSON_MEMORY, beta)
         x = np.concatenate([theta0, [phi0]])
         residual_norms: list[float] = []
         omega = float("nan")
         for iteration in range(1, max_iterations + 1):
-            theta_new, omega, beam_ok = self.evaluate(x[:-1], x[-1], rigidity, slip_length)
-            if not (beam_ok and np.all(np.isfinite(theta_new)) and np.isfinite(omega)):
+            theta_new, omega, status = self.evaluate(x[:-1], x[-1], rigidity, slip_length)
+            if status != COUPLING_OK:
                 return self._state(rigidity, x, omega, False, iteration, np.inf,
-                                   "iteration failed: beam or BIM produced no finite solution",
-                                   residual_norms)
-            phi_new = x[-1] - scale * omega if find_phi else x[-1]
+                                   f"iteration failed: {COUPLING_MESSAGES[status]}", residual_norms)
+            phi_new = x[-1] - omega / omega_slope if find_phi else x[-1]
             g = np.concatenate([theta_new, [phi_new]])
             size = float(np.max(np.abs(g - x)))
             residual_norms.append(size)
@@ -208,22 +225,43 @@ def _extrapolate(history: list[CoupledState], rigidity: float) -> tuple[np.ndarr
 
 
 def rigidity_ladder(target: float) -> list[float]:
-    """Rigidities from 10 down to ``target`` (just ``target`` when it is 10 or more)."""
+    """Rigidities from 10 down to ``target`` (just ``target`` when it is 10 or more); the last entry
+    is ``target`` itself."""
     if target >= CONTINUATION_START:
         return [target]
     count = max(2, math.ceil(STEPS_PER_DECADE * math.log10(CONTINUATION_START / target)) + 1)
-    return [float(value) for value in np.geomspace(CONTINUATION_START, target, count)]
+    ladder = [float(value) for value in np.geomspace(CONTINUATION_START, target, count)]
+    ladder[-1] = float(target)
+    return ladder
+
+
+@dataclass
+class Continuation:
+    """The result of a continuation in rigidity.
+
+    states : the converged states in order, then (where the branch stopped short) the last failed
+        state, whose ``status`` says why.
+    reached : every requested rigidity was solved; ``final`` is then the state at the last one.
+    """
+
+    states: list[CoupledState]
+    reached: bool
+
+    @property
+    def final(self) -> CoupledState:
+        return self.states[-1]
+
+    @property
+    def converged_states(self) -> list[CoupledState]:
+        return [state for state in self.states if state.converged]
 
 
 def continuation(problem: CoupledProblem, rigidities: list[float], rigid_phi: float, omega_slope: float,
                  *, min_step_ratio: float = 1e-3, progress: Callable | None = None,
-                 find_phi: bool = True, slip_length: float | None = None) -> list[CoupledState]:
+                 find_phi: bool = True, slip_length: float | None = None) -> Continuation:
     """Stable states for decreasing ``rigidities``, starting from the rigid flat body at ``rigid_phi``
     (``find_phi=False``: quasi-static shapes at the fixed orientation ``rigid_phi`` instead;
     ``slip_length`` overrides the platelet's).
-
-    Returns the converged states in order; the last entry is a non-converged state whose ``status``
-    says why the branch stopped, if it did.
     """
     history: list[CoupledState] = []
     start = CoupledState(np.inf, np.zeros(problem.grid.size), rigid_phi, 0.0, 0.0, True, 0, 0.0, "rigid")
@@ -247,7 +285,7 @@ def continuation(problem: CoupledProblem, rigidities: list[float], rigid_phi: fl
         last = history[-1].rigidity if history else None
         if last is None:
             history.append(state)
-            break
+            return Continuation(history, False)
         middle = 2.0 / (1.0 / last + 1.0 / rigidity)
         if abs(1.0 / middle - 1.0 / last) < min_step_ratio * (1.0 / last):
             folding = np.isfinite(state.multiplier) and 0.9 < state.multiplier < 1.0
@@ -256,6 +294,6 @@ def continuation(problem: CoupledProblem, rigidities: list[float], rigid_phi: fl
                             f"rigidity {last:g}" if folding else
                             f"{state.status}; steps in 1/rigidity exhausted below rigidity {last:g}")
             history.append(state)
-            break
+            return Continuation(history, False)
         targets.insert(k, middle)
-    return history
+    return Continuation(history, True)

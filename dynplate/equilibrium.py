@@ -6,25 +6,29 @@ rigidities spaced geometrically (4 per decade) from 10 down to the scene's value
 started from the extrapolated previous solutions.
 
 :func:`quasi_static_period`: the tumbling period T = 2 int_0^pi dphi / |Omega(phi)| (a full turn; the
-body is symmetric under phi -> phi + pi) by the trapezoidal rule on a uniform grid, which converges
-geometrically for the smooth, pi-periodic integrand. It is what a trajectory of the same scene must
-reproduce, at a fraction of the cost.
+body is symmetric under phi -> phi + pi) by the trapezoidal rule on a uniform grid of quasi-static
+states, refined until its error estimate meets the requested tolerance (:mod:`dynplate.periodic`:
+near the critical slip a fixed grid can be off by per cent). It is what a trajectory of the same scene
+must reproduce, at a fraction of the cost.
 """
 
 import math
 import time
 from collections.abc import Callable
 
-import jax
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .analysis import aligned_angle
 from .coupling import CoupledProblem, continuation, rigidity_ladder
+from .periodic import periodic_mean
 from .rigid import assemble_rigid_body
 from .scene import Scene
-from .validation import ParameterError, check_integer
-from .vector_field import FlexibleState, make_flexible_observation
+from .validation import ParameterError, check_integer, check_period_options
+from .vector_field import FlexibleField, FlexibleState
+
+DEFAULT_PERIOD_TOLERANCE = 1e-8
+
 
 def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
     """phi_c, deflection n0(-1) and status of the scene's platelet, as a JSON-ready dict."""
@@ -32,32 +36,29 @@ def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
     body = assemble_rigid_body(platelet, discretization)
-    factorization = body.factor(platelet.slip_length)
-    bretherton = 1.0 + 2.0 * float(body.free_motion(factorization, 0.0).omega)
+    law = body.law(body.factor(platelet.slip_length))
     record = {"rigidity": scene.platelet.rigidity, "slip_length": platelet.slip_length,
               "aspect_ratio": platelet.aspect_ratio, "layers": platelet.layers,
-              "rigid_bretherton": bretherton}
-    if bretherton <= 1.0:
+              "rigid_bretherton": law.bretherton}
+    if not law.aligns:
         return {**record, "converged": False, "phi_c": None, "deflection": None,
-                "status": f"no stable state: the rigid body tumbles (B = {bretherton:.6g} <= 1), so the "
-                          "flexible one has no branch to continue from",
+                "status": f"no stable state: the rigid body tumbles (B = {law.bretherton:.6g} <= 1), so "
+                          "the flexible one has no branch to continue from",
                 "wall_time_s": time.perf_counter() - start}
-    rigid_phi = aligned_angle(bretherton)
+    rigid_phi = law.aligned_angle
     if scene.platelet.is_rigid:
         return {**record, "converged": True, "phi_c": rigid_phi, "deflection": 0.0, "status": "rigid",
                 "wall_time_s": time.perf_counter() - start}
-    problem = CoupledProblem(platelet, discretization, scene.model.beam_model())
-    slope = -bretherton * math.sin(2.0 * rigid_phi)
-    history = continuation(problem, rigidity_ladder(scene.platelet.rigidity), rigid_phi, slope,
-                           progress=progress)
-    final = history[-1]
-    reached = final.converged and final.rigidity == scene.platelet.rigidity
-    converged = [state for state in history if state.converged]
+    problem = CoupledProblem(platelet, discretization, scene.model)
+    path = continuation(problem, rigidity_ladder(scene.platelet.rigidity), rigid_phi,
+                        law.slope_at_aligned_angle, progress=progress)
+    final = path.final
+    converged = path.converged_states
     return {
         **record,
-        "converged": reached,
-        "phi_c": final.phi if reached else None,
-        "deflection": final.deflection if reached else None,
+        "converged": path.reached,
+        "phi_c": final.phi if path.reached else None,
+        "deflection": final.deflection if path.reached else None,
         "status": final.status,
         "rigid_phi_c": rigid_phi,
         "continuation": [{"rigidity": s.rigidity, "phi_c": s.phi, "deflection": s.deflection,
@@ -67,44 +68,76 @@ def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
     }
 
 
-def quasi_static_period(scene: Scene, *, points: int = 64) -> dict:
-    """Full-turn tumbling period of the scene's flexible platelet from the quasi-static Omega(phi) at
-    ``points`` orientations in [0, pi), each shape started from the previous one.
+@eqx.filter_jit
+def _observe(field: FlexibleField, phi, theta, args):
+    return field.observe(0.0, FlexibleState(phi, theta), args)
 
-    Returns a JSON-ready dict: ``converged``, ``period`` (None unless every state was found and Omega
-    keeps one sign), ``status``, and the ``phi``, ``omega`` and ``deflection`` samples.
+
+class _NoPeriod(Exception):
+    """A quasi-static state was not found, or Omega changed sign: no period (message carried)."""
+
+
+def quasi_static_period(scene: Scene, *, points: int = 32, tolerance: float = DEFAULT_PERIOD_TOLERANCE,
+                        max_points: int = 2048) -> dict:
+    """Full-turn tumbling period of the scene's flexible platelet from the quasi-static Omega(phi).
+
+    The trapezoidal rule starts on ``points`` orientations in [0, pi) and doubles them (each new shape
+    started from its left neighbour's) until the estimated relative error of the quadrature is at most
+    ``tolerance`` or ``max_points`` would be exceeded.
+
+    Returns a JSON-ready dict: ``converged`` (the quadrature met ``tolerance`` with every state found
+    and Omega of one sign), ``period`` (None where there is none), ``error_estimate`` (relative, of
+    the quadrature), ``points`` used, ``status``, and the ``phi``, ``omega`` and ``deflection`` samples.
     """
-    points = check_integer("points", points, minimum=8, maximum=4096)
+    points, tolerance = check_period_options(points, tolerance)
+    max_points = check_integer("max_points", max_points, minimum=points, maximum=1 << 16)
     if scene.platelet.is_rigid:
         raise ParameterError("platelet.rigidity = inf: use the rigid period 4 pi / sqrt(1 - B^2) "
                              "(dynplate omega) for a rigid scene")
     start = time.perf_counter()
     platelet = scene.platelet.platelet()
     rigidity = scene.platelet.rigidity
-    problem = CoupledProblem(platelet, scene.numerics.discretization(), scene.model.beam_model())
-    observe = jax.jit(make_flexible_observation(problem.body))
+    problem = CoupledProblem(platelet, scene.numerics.discretization(), scene.model)
+    field = FlexibleField(problem.body)
     args = (jnp.asarray(platelet.slip_length), jnp.asarray(rigidity))
     first = problem.solve(rigidity, np.zeros(problem.grid.size), 0.0, find_phi=False, omega_slope=1.0)
-    phis = np.arange(points) * math.pi / points
-    omegas, deflections = [], []
-    theta = jnp.asarray(first.theta)
-    status = "converged" if first.converged else f"no quasi-static shape at phi = 0: {first.status}"
-    for phi in phis if first.converged else []:
-        state, omega, _ = observe(0.0, FlexibleState(jnp.asarray(phi), theta), args)
-        if not np.isfinite(float(omega)):
-            status = (f"no quasi-static shape found at phi = {phi:.6g} "
-                      f"(started from phi = {phi - phis[1]:.6g})")
-            break
-        theta = state.theta
-        omegas.append(float(omega))
-        deflections.append(problem.deflection(np.asarray(theta)))
-    omega_array = np.array(omegas)
-    complete = len(omegas) == points
-    one_sign = complete and (np.all(omega_array < 0) or np.all(omega_array > 0))
-    if complete and not one_sign:
-        status = "Omega changes sign: the platelet aligns (see dynplate equilibrium); no period"
-    period = float(2.0 * math.pi * np.mean(1.0 / np.abs(omega_array))) if one_sign else None
-    return {"converged": bool(one_sign), "period": period, "status": status, "points": points,
-            "rigidity": rigidity, "slip_length": platelet.slip_length,
-            "phi": phis[:len(omegas)].tolist(), "omega": omegas, "deflection": deflections,
+    found: dict[float, tuple[np.ndarray, float, float]] = {}  # phi -> (theta, Omega, n0(-1))
+
+    def sample(angles: np.ndarray) -> np.ndarray:
+        known = sorted(found)
+        for phi in angles:
+            left = max((p for p in known if p < phi), default=None)
+            theta = first.theta if left is None else found[left][0]
+            state, omega, _ = _observe(field, jnp.asarray(phi), jnp.asarray(theta), args)
+            omega = float(omega)
+            if not np.isfinite(omega):
+                raise _NoPeriod(f"no quasi-static shape found at phi = {phi:.6g}")
+            theta = np.asarray(state.theta)
+            found[float(phi)] = (theta, omega, problem.deflection(theta))
+            known.append(float(phi))
+            known.sort()
+        return np.array([1.0 / abs(found[float(phi)][1]) for phi in angles])
+
+    record = {"rigidity": rigidity, "slip_length": platelet.slip_length}
+    period, estimate, status, converged, used = None, None, "converged", False, 0
+    try:
+        if not first.converged:
+            raise _NoPeriod(f"no quasi-static shape at phi = 0: {first.status}")
+        mean = periodic_mean(sample, math.pi, initial_points=points, tolerance=tolerance,
+                             max_points=max_points)
+        omegas = np.array([found[float(phi)][1] for phi in mean.angles])
+        if not (np.all(omegas < 0) or np.all(omegas > 0)):
+            raise _NoPeriod("Omega changes sign: the platelet aligns (see dynplate equilibrium); no period")
+        period, estimate, used, converged = 2.0 * math.pi * mean.value, mean.error_estimate / mean.value, \
+            mean.points, mean.converged
+        if not converged:
+            status = (f"quadrature not converged: estimated relative error {estimate:.2g} > tolerance "
+                      f"{tolerance:g} with {used} points (max_points {max_points})")
+    except _NoPeriod as error:
+        status = str(error)
+    phis = sorted(found)
+    return {"converged": converged, "period": period, "error_estimate": estimate, "points": used,
+            "tolerance": tolerance, "status": status, **record,
+            "phi": phis, "omega": [found[p][1] for p in phis],
+            "deflection": [found[p][2] for p in phis],
             "wall_time_s": time.perf_counter() - start}

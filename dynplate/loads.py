@@ -32,8 +32,7 @@ class Loads(eqx.Module):
 
     normal, tangential : g_n, g_s.   torque_density : q.   torque_density_slope : q'.
     torque_density_at_edge : q(-L).   edge_force_s, edge_force_n : F_E,s(-L), F_E,n(-L).
-    edge_torque : T_E(-L) about x0(-L).   force_vector : g (M, 2) body frame.
-    edge_force_vector : F_E(-L) (2,) body frame.
+    edge_torque : T_E(-L) about x0(-L).
     """
 
     normal: Float[Array, " M"]
@@ -44,8 +43,6 @@ class Loads(eqx.Module):
     edge_force_s: Float[Array, ""]
     edge_force_n: Float[Array, ""]
     edge_torque: Float[Array, ""]
-    force_vector: Float[Array, "M 2"]
-    edge_force_vector: Float[Array, " 2"]
 
 
 def beam_loads(grid: BeamGrid, surface: Surface, traction: Float[Array, "N 2"],
@@ -78,8 +75,6 @@ def beam_loads(grid: BeamGrid, surface: Surface, traction: Float[Array, "N 2"],
         edge_force_s=edge_force @ end_tangent,
         edge_force_n=edge_force @ end_normal,
         edge_torque=edge_torque,
-        force_vector=g,
-        edge_force_vector=edge_force,
     )
 
 

@@ -1,27 +1,26 @@
 """What is simulated: the platelet's physical parameters and the discretisation, validated on construction.
 
 Nondimensional (CONVENTIONS.md): lengths by the half-length a, so ``slip_length`` is lambda/a and the
-half-thickness is b/a = 1/aspect_ratio.
+half-thickness is b/a = 1/aspect_ratio. Light: nothing here imports JAX until it computes, so bad input
+is rejected at once.
 """
 
 from dataclasses import dataclass
 
-import jax
-
-from .geometry.shapes import (
+from .limits import (
+    CORNER_RADIUS_RANGE_ANGSTROM,
     DEFAULT_CORNER_RADIUS_ANGSTROM,
+    DEFAULT_JOINT_LEVELS,
+    DEFAULT_NODES_PER_PANEL,
+    DEFAULT_RESOLUTION,
+    JOINT_LEVELS_RANGE,
     MAXIMUM_ASPECT_RATIO,
-    MINIMUM_RESOLUTION,
+    MAXIMUM_LAYERS,
+    NODES_PER_PANEL_RANGE,
+    RESOLUTION_RANGE,
     SHAPES,
-    BodyShape,
-    build_shape,
 )
 from .validation import ParameterError, check_choice, check_integer, check_real
-
-DEFAULT_RESOLUTION = 6
-DEFAULT_JOINT_LEVELS = 4
-DEFAULT_NODES_PER_PANEL = 16
-MAXIMUM_RESOLUTION = 200
 
 
 @dataclass(frozen=True)
@@ -33,7 +32,7 @@ class Platelet:
     shape : "graphene", "ellipse" or "circle".
     aspect_ratio : a/b in (1, 1e4]; for the ellipse the axis ratio r (semi-axes 1 and 1/r); must be 1
         (or None) for the circle.
-    layers : graphene layers n >= 1 (graphene only).
+    layers : graphene layers n in [1, 100] (graphene only).
     slip_length : lambda/a >= 0 (Navier slip, paper Eq. 3).
     corner_radius_angstrom : graphene corner radius xi in Angstrom (default 2.5).
     """
@@ -59,16 +58,14 @@ class Platelet:
             value = check_real("aspect_ratio", self.aspect_ratio, minimum=1.0,
                                minimum_inclusive=False, maximum=MAXIMUM_ASPECT_RATIO)
             object.__setattr__(self, "aspect_ratio", value)
-        layers = check_integer("layers", self.layers, minimum=1, maximum=100)
+        layers = check_integer("layers", self.layers, minimum=1, maximum=MAXIMUM_LAYERS)
         if shape != "graphene" and layers != 1:
             raise ParameterError(f"layers = {layers} applies to shape 'graphene' only; use 1 for {shape!r}")
         object.__setattr__(self, "layers", layers)
         object.__setattr__(self, "slip_length", check_real("slip_length", self.slip_length, minimum=0.0))
-        object.__setattr__(
-            self,
-            "corner_radius_angstrom",
-            check_real("corner_radius_angstrom", self.corner_radius_angstrom, minimum=0.5, maximum=10.0),
-        )
+        low, high = CORNER_RADIUS_RANGE_ANGSTROM
+        object.__setattr__(self, "corner_radius_angstrom", check_real(
+            "corner_radius_angstrom", self.corner_radius_angstrom, minimum=low, maximum=high))
 
     @property
     def half_thickness(self) -> float:
@@ -97,29 +94,17 @@ class Discretization:
     joint_levels: int = DEFAULT_JOINT_LEVELS
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "resolution", check_integer(
-            "resolution", self.resolution, minimum=MINIMUM_RESOLUTION, maximum=MAXIMUM_RESOLUTION))
-        object.__setattr__(self, "nodes_per_panel", check_integer(
-            "nodes_per_panel", self.nodes_per_panel, minimum=4, maximum=40))
-        object.__setattr__(self, "joint_levels", check_integer(
-            "joint_levels", self.joint_levels, minimum=0, maximum=20))
-
-
-def body_shape(platelet: Platelet, discretization: Discretization) -> BodyShape:
-    """The panelled profile of ``platelet``."""
-    return build_shape(
-        platelet.shape,
-        platelet.aspect_ratio,
-        layers=platelet.layers,
-        corner_radius_angstrom=platelet.corner_radius_angstrom,
-        resolution=discretization.resolution,
-        nodes_per_panel=discretization.nodes_per_panel,
-        joint_levels=discretization.joint_levels,
-    )
+        for name, (low, high) in (("resolution", RESOLUTION_RANGE),
+                                  ("nodes_per_panel", NODES_PER_PANEL_RANGE),
+                                  ("joint_levels", JOINT_LEVELS_RANGE)):
+            object.__setattr__(self, name, check_integer(name, getattr(self, name), minimum=low,
+                                                         maximum=high))
 
 
 def require_float64() -> None:
     """Raise unless JAX runs in float64: dynplate's accuracy claims assume it."""
+    import jax
+
     if not jax.config.jax_enable_x64:
         raise RuntimeError(
             "dynplate needs float64: call dynplate.enable_float64() (or set JAX_ENABLE_X64=1) "
@@ -129,4 +114,6 @@ def require_float64() -> None:
 
 def enable_float64() -> None:
     """Switch JAX to float64 (``jax_enable_x64``); call once before using dynplate."""
+    import jax
+
     jax.config.update("jax_enable_x64", True)

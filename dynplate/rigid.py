@@ -12,8 +12,9 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 
-from .geometry import BodyShape, Surface, rigid_surface
-from .platelet import Discretization, Platelet, body_shape, require_float64
+from .bretherton import BrethertonLaw
+from .geometry import BodyShape, Surface, build_shape, rigid_surface
+from .platelet import Discretization, Platelet, require_float64
 from .stokes.assembly import FAR_FIELD_MARGIN, BoundaryOperators, assemble_operators, near_panel_count
 from .stokes.solve import (
     Factorization,
@@ -67,6 +68,10 @@ class RigidBody:
         """Traction, translation and Omega of the free body at orientation ``phi`` in u_inf = y e_x."""
         return _free_body(self.surface, factorization, jnp.asarray(phi))
 
+    def law(self, factorization: Factorization) -> BrethertonLaw:
+        """Omega(phi) = -1/2 + (B/2) cos 2 phi of this doubly symmetric body, from Omega(0)."""
+        return BrethertonLaw(float(self.free_motion(factorization, 0.0).omega))
+
     def rotational_resistance(self, slip_length: float) -> float:
         """Torque on the body rotating at unit rate in quiescent fluid (negative: it resists)."""
         torque, _ = _resistance(self.surface, self.operators, jnp.asarray(slip_length),
@@ -88,7 +93,7 @@ def assemble_rigid_body(
     ``platelet.has_slip``. Raises RuntimeError when JAX is not in float64.
     """
     require_float64()
-    shape = body_shape(platelet, discretization)
+    shape = build_shape(platelet, discretization)
     surface = rigid_surface(shape)
     slip = platelet.has_slip if with_slip is None else bool(with_slip)
     operators = _assemble(surface, near_panels=near_panel_count(surface), with_double_layer=slip)

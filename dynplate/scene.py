@@ -40,16 +40,12 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
 
 import math
 import tomllib
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
-from .platelet import (
-    DEFAULT_JOINT_LEVELS,
-    DEFAULT_NODES_PER_PANEL,
-    DEFAULT_RESOLUTION,
-    Discretization,
-    Platelet,
-)
+from .limits import DEFAULT_CORNER_RADIUS_ANGSTROM, DEFAULT_JOINT_LEVELS, DEFAULT_NODES_PER_PANEL, DEFAULT_RESOLUTION
+from .model import BeamModel
+from .platelet import Discretization, Platelet
 from .validation import ParameterError, check_integer, check_real
 
 
@@ -60,7 +56,7 @@ class PlateletSection:
     layers: int = 1
     slip_length: float = 0.0
     rigidity: float = math.inf
-    corner_radius_angstrom: float = 2.5
+    corner_radius_angstrom: float = DEFAULT_CORNER_RADIUS_ANGSTROM
 
     def __post_init__(self) -> None:
         rigidity = self.rigidity
@@ -71,10 +67,7 @@ class PlateletSection:
         rigidity = check_real("platelet.rigidity", rigidity, minimum=0.0, minimum_inclusive=False,
                               allow_inf=True)
         object.__setattr__(self, "rigidity", rigidity)
-        try:
-            platelet = self.platelet()
-        except ParameterError as error:
-            raise ParameterError(f"platelet.{error}") from None
+        platelet = self.platelet()
         object.__setattr__(self, "aspect_ratio", platelet.aspect_ratio)
         object.__setattr__(self, "layers", platelet.layers)
         object.__setattr__(self, "slip_length", platelet.slip_length)
@@ -117,10 +110,7 @@ class NumericsSection:
     chunks: int = 50
 
     def __post_init__(self) -> None:
-        try:
-            self.discretization()
-        except ParameterError as error:
-            raise ParameterError(f"numerics.{error}") from None
+        self.discretization()
         object.__setattr__(self, "rtol", check_real("numerics.rtol", self.rtol, minimum=1e-14,
                                                     maximum=1e-2))
         object.__setattr__(self, "atol", check_real("numerics.atol", self.atol, minimum=1e-16,
@@ -132,27 +122,6 @@ class NumericsSection:
 
     def discretization(self) -> Discretization:
         return Discretization(self.resolution, self.nodes_per_panel, self.joint_levels)
-
-
-@dataclass(frozen=True)
-class ModelSection:
-    """Effects of the flexible model (paper Sec. II B); all on by default."""
-
-    tension: bool = True
-    torque_density: bool = True
-    boundary: str = "full"
-    equations: str = "derived"
-
-    def __post_init__(self) -> None:
-        try:
-            self.beam_model()
-        except ParameterError as error:
-            raise ParameterError(f"model.{error}") from None
-
-    def beam_model(self):
-        from .beam import BeamModel
-
-        return BeamModel(self.tension, self.torque_density, self.boundary, self.equations)
 
 
 @dataclass(frozen=True)
@@ -171,13 +140,13 @@ class Scene:
     platelet: PlateletSection = field(default_factory=PlateletSection)
     run: RunSection = field(default_factory=RunSection)
     numerics: NumericsSection = field(default_factory=NumericsSection)
-    model: ModelSection = field(default_factory=ModelSection)
+    model: BeamModel = field(default_factory=BeamModel)
     output: OutputSection = field(default_factory=OutputSection)
 
 
 REQUIRED = {"platelet": ("shape", "slip_length"), "run": ("t_end",)}
 _SECTION_TYPES = {"platelet": PlateletSection, "run": RunSection, "numerics": NumericsSection,
-                  "model": ModelSection, "output": OutputSection}
+                  "model": BeamModel, "output": OutputSection}
 _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio = 'ten'" early
     "shape": (str,), "file": (str,), "rigidity": (int, float, str),
     "layers": (int, float), "max_revolutions": (int, float), "resolution": (int, float),
@@ -201,7 +170,11 @@ def _section_from_table(name: str, table: object):
         if (isinstance(value, bool) and bool not in expected) or not isinstance(value, expected):
             kinds = " or ".join(t.__name__ for t in expected)
             raise ParameterError(f"{name}.{key} = {value!r} has type {type(value).__name__}; expected {kinds}")
-    return cls(**table)
+    try:
+        return cls(**table)
+    except ParameterError as error:
+        message = str(error)
+        raise ParameterError(message if message.startswith(f"{name}.") else f"{name}.{message}") from None
 
 
 def scene_from_dict(data: dict) -> Scene:
@@ -271,8 +244,3 @@ def scene_to_toml(scene: Scene) -> str:
 
 def scene_from_toml(text: str) -> Scene:
     return scene_from_dict(tomllib.loads(text))
-
-
-def with_slip_length(scene: Scene, slip_length: float) -> Scene:
-    """A copy of ``scene`` with another slip length (for sweeps)."""
-    return replace(scene, platelet=replace(scene.platelet, slip_length=slip_length))

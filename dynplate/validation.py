@@ -71,9 +71,27 @@ def check_integer(name: str, value: object, *, minimum: int, maximum: int | None
     return number
 
 
+def check_period_options(points: object, tolerance: object) -> tuple[int, float]:
+    """The initial number of angles (even, in PERIOD_POINTS_RANGE) and the relative tolerance of a
+    quasi-static period (in TOLERANCE_RANGE)."""
+    from .limits import PERIOD_POINTS_RANGE, TOLERANCE_RANGE
+
+    points = check_integer("points", points, minimum=PERIOD_POINTS_RANGE[0], maximum=PERIOD_POINTS_RANGE[1])
+    if points % 2:
+        raise ParameterError(f"points = {points} must be even (the error estimate uses every other one)")
+    return points, check_real("tolerance", tolerance, minimum=TOLERANCE_RANGE[0],
+                              maximum=TOLERANCE_RANGE[1])
+
+
 def check_choice(name: str, value: object, choices: Iterable[str]) -> str:
     """Return ``value`` after checking it is one of ``choices``."""
     options = tuple(choices)
     if value not in options:
         raise ParameterError(f"{name} = {value!r} is not one of {', '.join(map(repr, options))}")
     return str(value)
+
+
+class ComputationError(RuntimeError):
+    """A computation that was started could not produce its result (no quasi-static shape at the
+    start of a run, a solver that did not converge where a result is required). The CLI exits 1 on it,
+    not 2: the input was valid."""

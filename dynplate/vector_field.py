@@ -14,8 +14,10 @@ O(1) per evaluation. A test checks it against a direct solve at the same phi.
 Flexible body. The state is (phi, theta at the beam nodes); every evaluation re-solves the quasi-static
 shape at phi from the carried one (fixed point of the coupled map while it contracts fast, else
 Newton-Krylov) and returns Omega with the shape rate from implicit differentiation
-(:func:`make_flexible_rhs`); :func:`make_flexible_observation` gives the re-equilibrated state, Omega
-and the coupling diagnostics for saved steps and events.
+(:class:`FlexibleField`, callable as the right-hand side); :meth:`FlexibleField.observe` gives the
+re-equilibrated state, Omega and the coupling diagnostics for saved steps and events, and
+:meth:`FlexibleField.diagnose` says why a right-hand side failed. The field is a pytree holding the
+body, so one compilation serves every run with the same panel layout and model.
 """
 
 import equinox as eqx
@@ -23,7 +25,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from .coupling import FlexibleBody, coupled_step
+from .coupling import COUPLING_OK, FlexibleBody, coupled_step
 from .geometry.panels import Surface
 from .krylov import gmres
 from .stokes.solve import Factorization, solve_mobility
@@ -88,12 +90,14 @@ class FlexibleState(eqx.Module):
 
 class CouplingDiagnostics(eqx.Module):
     """How one quasi-static shape was found: iterations (coupled maps of the fixed point, or Newton
-    steps), the last change of theta, and whether Newton-Krylov took over (1.0) or not (0.0). All
-    float64, as diffrax's save buffers need (final class)."""
+    steps), the last change of theta, whether Newton-Krylov took over (1.0) or not (0.0), and the
+    status code of the last coupled map (:data:`dynplate.coupling.COUPLING_MESSAGES`). All float64,
+    as diffrax's save buffers need (final class)."""
 
     iterations: Float[Array, ""]
     residual: Float[Array, ""]
     newton: Float[Array, ""]
+    status: Float[Array, ""]
 
 
 def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity, max_iterations,
@@ -116,22 +120,23 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
 
     def picard(carry):
         theta, _, k, change, _, _ = carry
-        new, omega, ok = mapping(theta, state.phi)
-        return new, omega, k + 1, jnp.max(jnp.abs(new - theta)), change, ok
+        new, omega, status = mapping(theta, state.phi)
+        return new, omega, k + 1, jnp.max(jnp.abs(new - theta)), change, status
 
     def picard_unfinished(carry):
-        theta, _, k, change, previous, ok = carry
+        theta, _, k, change, previous, status = carry
         contracting = (k < 3) | (change < PICARD_RATE_LIMIT * previous)
-        return (k < max_iterations) & ~small(change, theta) & contracting & ok
+        return (k < max_iterations) & ~small(change, theta) & contracting & (status == COUPLING_OK)
 
     inf = jnp.asarray(jnp.inf)
-    start = (state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, inf, jnp.asarray(True))
-    theta_p, omega_p, count_p, change_p, _, ok_p = jax.lax.while_loop(picard_unfinished, picard, start)
-    picard_found = ok_p & small(change_p, theta_p) & jnp.isfinite(omega_p)
+    ok = jnp.asarray(COUPLING_OK, dtype=jnp.int32)
+    start = (state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, inf, ok)
+    theta_p, omega_p, count_p, change_p, _, status_p = jax.lax.while_loop(picard_unfinished, picard, start)
+    picard_found = (status_p == COUPLING_OK) & small(change_p, theta_p) & jnp.isfinite(omega_p)
 
     def newton_step(carry):
         theta, _, k, _, _ = carry
-        new, omega, ok = mapping(theta, state.phi)
+        new, omega, status = mapping(theta, state.phi)
         residual = new - theta
 
         def operator(v):
@@ -142,55 +147,48 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
                                  max_iterations=min(body.grid.size, MAX_KRYLOV_DIMENSION)).x
 
         # The step's own residual decides convergence; the Krylov solve runs only when it is needed.
-        done = small(jnp.max(jnp.abs(residual)), theta)
+        done = small(jnp.max(jnp.abs(residual)), theta) | (status != COUPLING_OK)
         return (jax.lax.cond(done, lambda _: new, corrected, None), omega, k + 1,
-                jnp.max(jnp.abs(residual)), ok)
+                jnp.max(jnp.abs(residual)), status)
 
     def newton_unfinished(carry):
-        theta, _, k, change, ok = carry
-        return (k < NEWTON_ITERATIONS) & ~small(change, theta) & ok & jnp.all(jnp.isfinite(theta))
+        theta, _, k, change, status = carry
+        return ((k < NEWTON_ITERATIONS) & ~small(change, theta) & (status == COUPLING_OK)
+                & jnp.all(jnp.isfinite(theta)))
 
     def newton(_):
-        theta, omega, count, change, ok = jax.lax.while_loop(
-            newton_unfinished, newton_step, (state.theta, jnp.asarray(0.0), jnp.asarray(0), inf,
-                                             jnp.asarray(True)))
-        found = ok & small(change, theta) & jnp.isfinite(omega)
-        return theta, omega, found, CouplingDiagnostics(count.astype(float), change, jnp.asarray(1.0))
+        theta, omega, count, change, status = jax.lax.while_loop(
+            newton_unfinished, newton_step, (state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, ok))
+        found = (status == COUPLING_OK) & small(change, theta) & jnp.isfinite(omega)
+        return theta, omega, found, CouplingDiagnostics(count.astype(float), change, jnp.asarray(1.0),
+                                                        status.astype(float))
 
     def fixed_point(_):
         return theta_p, omega_p, picard_found, CouplingDiagnostics(count_p.astype(float), change_p,
-                                                                   jnp.asarray(0.0))
+                                                                   jnp.asarray(0.0),
+                                                                   status_p.astype(float))
 
     theta_star, omega, found, diagnostics = jax.lax.cond(picard_found, fixed_point, newton, None)
     return theta_star, omega, found, mapping, diagnostics
 
 
-def make_flexible_observation(body: FlexibleBody, *, max_iterations: int = 40,
-                              tolerance: float = EQUILIBRIUM_TOLERANCE):
-    """(t, FlexibleState, args) -> (FlexibleState(phi, theta*), Omega, CouplingDiagnostics): the state
-    re-equilibrated at its phi and the rotation rate there (NaN where no equilibrium is found), without
-    the shape sensitivity of :func:`make_flexible_rhs`; what saved output, events and the stability
-    check need."""
-
-    def observe(t, state: FlexibleState, args):
-        del t
-        theta_star, value, found, _, diagnostics = _equilibrium(body, state, *args, max_iterations,
-                                                                tolerance)
-        nan = jnp.asarray(jnp.nan)
-        return (FlexibleState(state.phi, jnp.where(found, theta_star, nan)),
-                jnp.where(found, value, nan), diagnostics)
-
-    return observe
-
-
 def rigid_observation(t: Float[Array, ""], phi: Float[Array, ""], field: RigidField):
-    """(phi, Omega, None) for a rigid platelet: the counterpart of :func:`make_flexible_observation`."""
+    """(phi, Omega, None) for a rigid platelet: the counterpart of :meth:`FlexibleField.observe`."""
     return phi, rigid_rhs(t, phi, field), None
 
 
-def make_flexible_rhs(body: FlexibleBody, *, max_iterations: int = 40,
-                      tolerance: float = EQUILIBRIUM_TOLERANCE, sensitivity_tolerance: float = 1e-7):
-    """Right-hand side of a flexible platelet, (t, FlexibleState, (slip_length, rigidity)) -> rates.
+class FlexibleDiagnosis(eqx.Module):
+    """Why a flexible right-hand side failed at a state (final class): whether the equilibrium was
+    found (and the coupling diagnostics), and the relative residual of the shape sensitivity solve."""
+
+    found: Array
+    diagnostics: CouplingDiagnostics
+    sensitivity_residual: Array
+
+
+class FlexibleField(eqx.Module):
+    """The right-hand side of a flexible platelet, (t, FlexibleState, (slip_length, rigidity)) -> rates
+    (final class; call it).
 
     Each evaluation performs the BIM/beam equilibrium at the current phi, starting from the carried
     shape (fixed point of :func:`dynplate.coupling.coupled_step`, else Newton-Krylov), and returns
@@ -203,10 +201,15 @@ def make_flexible_rhs(body: FlexibleBody, *, max_iterations: int = 40,
     the rates are NaN, which makes diffrax reject the step and retry it smaller (paper Step 4).
     """
 
-    def rhs(t, state: FlexibleState, args):
-        del t
-        theta_star, omega, found, mapping, _ = _equilibrium(body, state, *args, max_iterations,
-                                                            tolerance)
+    body: FlexibleBody
+    max_iterations: int = eqx.field(static=True, default=40)
+    tolerance: float = eqx.field(static=True, default=EQUILIBRIUM_TOLERANCE)
+    sensitivity_tolerance: float = eqx.field(static=True, default=1e-7)
+
+    def _equilibrium(self, state: FlexibleState, args):
+        return _equilibrium(self.body, state, *args, self.max_iterations, self.tolerance)
+
+    def _sensitivity(self, state: FlexibleState, theta_star, mapping):
         _, along_phi = jax.jvp(lambda phi: mapping(theta_star, phi)[0], (state.phi,),
                                (jnp.ones_like(state.phi),))
 
@@ -214,11 +217,33 @@ def make_flexible_rhs(body: FlexibleBody, *, max_iterations: int = 40,
             _, applied = jax.jvp(lambda theta: mapping(theta, state.phi)[0], (theta_star,), (v,))
             return v - applied
 
-        sensitivity = gmres(operator, along_phi, tolerance=sensitivity_tolerance,
-                            max_iterations=min(body.grid.size, MAX_KRYLOV_DIMENSION))
+        return gmres(operator, along_phi, tolerance=self.sensitivity_tolerance,
+                     max_iterations=min(self.body.grid.size, MAX_KRYLOV_DIMENSION))
+
+    def __call__(self, t, state: FlexibleState, args) -> FlexibleState:
+        del t
+        theta_star, omega, found, mapping, _ = self._equilibrium(state, args)
+        sensitivity = self._sensitivity(state, theta_star, mapping)
         ok = (found & jnp.all(jnp.isfinite(sensitivity.x))
-              & (sensitivity.relative_residual <= sensitivity_tolerance))
+              & (sensitivity.relative_residual <= self.sensitivity_tolerance))
         nan = jnp.asarray(jnp.nan)
         return FlexibleState(jnp.where(ok, omega, nan), jnp.where(ok, sensitivity.x * omega, nan))
 
-    return rhs
+    def observe(self, t, state: FlexibleState, args):
+        """(FlexibleState(phi, theta*), Omega, CouplingDiagnostics): the state re-equilibrated at its
+        phi and the rotation rate there (NaN where no equilibrium is found), without the shape
+        sensitivity; what saved output, events and the stability check need."""
+        del t
+        theta_star, value, found, _, diagnostics = self._equilibrium(state, args)
+        nan = jnp.asarray(jnp.nan)
+        return (FlexibleState(state.phi, jnp.where(found, theta_star, nan)),
+                jnp.where(found, value, nan), diagnostics)
+
+    def diagnose(self, state: FlexibleState, args) -> FlexibleDiagnosis:
+        """What the right-hand side meets at ``state``: equilibrium found or not, and the sensitivity
+        solve's residual (NaN where there is no equilibrium to differentiate)."""
+        theta_star, _, found, mapping, diagnostics = self._equilibrium(state, args)
+        sensitivity = self._sensitivity(state, theta_star, mapping)
+        finite = jnp.all(jnp.isfinite(sensitivity.x))
+        residual = jnp.where(found & finite, sensitivity.relative_residual, jnp.nan)
+        return FlexibleDiagnosis(found, diagnostics, residual)

@@ -12,7 +12,7 @@ import time
 import jax
 
 import dynplate as dp
-from dynplate.platelet import body_shape
+from dynplate.geometry import build_shape
 
 CASES = (
     dp.Discretization(resolution=2, joint_levels=0),
@@ -45,7 +45,7 @@ def main() -> None:
             jax.clear_caches()  # so that "first" always includes compiling this panel layout
             omega, first = evaluate(platelet, discretization)
             _, warm = evaluate(platelet, discretization)
-            nodes = body_shape(platelet, discretization).node_count
+            nodes = build_shape(platelet, discretization).node_count
             print(f"{aspect_ratio:>6g} {discretization.resolution:>10d} {discretization.joint_levels:>8d} "
                   f"{nodes:>6d} {abs(omega - reference):>16.2e} {first:>8.2f} {warm:>7.2f} "
                   f"{first / warm:>10.1f}")

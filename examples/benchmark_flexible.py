@@ -16,9 +16,10 @@ import jax.numpy as jnp
 import numpy as np
 
 import dynplate as dp
-from dynplate.beam import BeamModel
-from dynplate.coupling import CoupledProblem
-from dynplate.vector_field import FlexibleState, make_flexible_rhs
+import equinox as eqx
+
+from dynplate.coupling import CoupledProblem, coupled_map
+from dynplate.vector_field import FlexibleField, FlexibleState
 
 CASES = (
     dp.Discretization(resolution=2, joint_levels=0, nodes_per_panel=8),
@@ -39,15 +40,19 @@ def warm_seconds(function, *args, repeats: int = 3) -> float:
 
 
 def measure(discretization: dp.Discretization) -> dict:
-    problem = CoupledProblem(PLATELET, discretization, BeamModel())
+    problem = CoupledProblem(PLATELET, discretization, dp.BeamModel())
     zero = np.zeros(problem.grid.size)
     before = problem.solve(RIGIDITY, zero, PHI - STEP, find_phi=False, omega_slope=1.0)
     state = problem.solve(RIGIDITY, before.theta, PHI, find_phi=False, omega_slope=1.0)
     args = (jnp.asarray(0.0), jnp.asarray(RIGIDITY))
     theta, phi = jnp.asarray(state.theta), jnp.asarray(PHI)
-    coupled = problem.coupled_map
-    jvp = jax.jit(lambda th: jax.jvp(lambda t: coupled(t, phi, *args)[0], (th,), (th,)))
-    rhs = jax.jit(make_flexible_rhs(problem.body))
+    body = problem.body
+
+    def coupled(th, phi, *args):
+        return coupled_map(body, th, phi, *args)
+
+    jvp = eqx.filter_jit(lambda th: jax.jvp(lambda t: coupled_map(body, t, phi, *args)[0], (th,), (th,)))
+    rhs = eqx.filter_jit(FlexibleField(body))
     rate = rhs(0.0, FlexibleState(jnp.asarray(PHI - STEP), jnp.asarray(before.theta)), args)
     predicted = FlexibleState(phi, jnp.asarray(before.theta) + STEP * rate.theta / rate.phi)
     return {

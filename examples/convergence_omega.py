@@ -17,7 +17,7 @@ Run:  .venv/bin/python examples/convergence_omega.py
 import numpy as np
 
 import dynplate as dp
-import dynplate.platelet
+from dynplate.geometry import build_shape
 
 REFERENCE = dp.Discretization(resolution=16, joint_levels=9)
 
@@ -57,7 +57,7 @@ def print_table(title: str, aspect_ratio: float, rows) -> None:
     print(f"\n{title}")
     print(f"{'resolution':>10} {'joint_levels':>12} {'nodes':>6} {'|error Omega(0)|':>17} {'order':>6}")
     for discretization, error, order in rows:
-        nodes = dp.platelet.body_shape(dp.Platelet("graphene", aspect_ratio), discretization).node_count
+        nodes = build_shape(dp.Platelet("graphene", aspect_ratio), discretization).node_count
         print(f"{discretization.resolution:>10d} {discretization.joint_levels:>12d} {nodes:>6d} "
               f"{error:>17.3e} {order:>6.2f}")
 

@@ -13,7 +13,6 @@ Each curve is one continuation from rigidity 10 (dynplate.coupling.continuation)
 """
 
 import argparse
-import math
 from pathlib import Path
 
 import matplotlib
@@ -22,8 +21,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import dynplate as dp  # noqa: E402
-from dynplate.beam import BeamModel  # noqa: E402
 from dynplate.coupling import CoupledProblem, continuation  # noqa: E402
+from dynplate.model import BeamModel  # noqa: E402
 
 OUTPUT = Path("outputs")
 RIGIDITIES = [10.0, 5.0, 2.0, 1.0, 0.5, 0.3, 0.2, 0.15, 0.1, 0.08, 0.06, 0.05]
@@ -33,11 +32,10 @@ def branch(aspect: float, slip: float, model: BeamModel, discretization: dp.Disc
            rigidities=RIGIDITIES):
     platelet = dp.Platelet("graphene", aspect, slip_length=slip)
     body = dp.assemble_rigid_body(platelet, discretization)
-    factorization = body.factor(slip)
-    bretherton = 1.0 + 2.0 * float(body.free_motion(factorization, 0.0).omega)
-    phi = dp.aligned_angle(bretherton)
+    law = body.law(body.factor(slip))
     problem = CoupledProblem(platelet, discretization, model)
-    return continuation(problem, rigidities, phi, -bretherton * math.sin(2 * phi)), phi
+    return continuation(problem, rigidities, law.aligned_angle, law.slope_at_aligned_angle).states, \
+        law.aligned_angle
 
 
 def table(title: str, states) -> None:

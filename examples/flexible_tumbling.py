@@ -42,10 +42,9 @@ def main() -> None:
     finally:
         bar.close()
     run_time = time.perf_counter() - start
-    direct = quasi_static_period(scene, points=64)
+    direct = quasi_static_period(scene)
     body = dp.assemble_rigid_body(scene.platelet.platelet(), scene.numerics.discretization())
-    bretherton = 1.0 + 2.0 * float(body.free_motion(body.factor(scene.platelet.slip_length), 0.0).omega)
-    rigid_period = 4.0 * math.pi / math.sqrt(1.0 - bretherton**2)
+    rigid_period = body.law(body.factor(scene.platelet.slip_length)).period
 
     print(f"outcome {trajectory.outcome}: {trajectory.message}")
     print(f"{'':36s}{'period':>14s}{'rel. to trajectory':>20s}{'wall (s)':>10s}")

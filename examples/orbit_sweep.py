@@ -36,10 +36,10 @@ def run_sweep() -> list[dict]:
             "run": {"t_end": 20000.0, "max_revolutions": 2}, "numerics": NUMERICS})
         trajectory = simulate(scene, path)
         bretherton = trajectory.attributes["bretherton"]
+        law = dp.BrethertonLaw((bretherton - 1.0) / 2.0)
         rows.append({"slip_over_b": slip_over_b, "outcome": trajectory.outcome, "B": bretherton,
                      "period": trajectory.period, "phi_c": trajectory.phi_c,
-                     "law": dp.tumbling_period(bretherton) if abs(bretherton) < 1
-                     else dp.aligned_angle(bretherton)})
+                     "law": law.aligned_angle if law.aligns else law.period})
         print(f"{slip_over_b:>8g} {trajectory.outcome:>10} {bretherton:>12.8f} "
               f"{trajectory.period or float('nan'):>12.6f} {trajectory.phi_c or float('nan'):>12.8f} "
               f"{rows[-1]['law']:>12.6f}")

@@ -7,13 +7,21 @@ follow the run) or at an event, each a fresh ``diffeqsolve`` continued from wher
 - half-turn crossing: phi reaches the last crossing level -+ pi (continuous events located by a Newton
   root find on the dense solution); the crossing time is recorded and the level moves on;
 - steady state: |Omega| < steady_tolerance (a boolean event); the root is confirmed stable when
-  dOmega/dphi < 0 there (computed by forward-mode differentiation of the right-hand side).
+  dOmega/dphi < 0 there (a central difference of the observed Omega, which for a flexible body
+  re-equilibrates the shape at each of the two angles).
+
+Each segment may take at most ``SEGMENT_STEPS`` steps (a fixed, static size, so the step buffers stay
+small and one compilation serves every segment), and never more than what is left of
+``numerics.max_steps``, which bounds the accepted and rejected steps of the whole run. Every segment's
+saved rows are checked before they are written or used: a non-finite Omega or shape ends the run
+(outcome ``failed``) with the rows before it kept.
 
 Outcomes: ``aligned`` (with phi_c), ``tumbling`` (with the full-revolution period, after
 ``max_revolutions`` turns or at t_end with at least one), ``incomplete`` (t_end without a verdict),
-``failed`` (solver failure, step budget exhausted or steps rejected down to ``MIN_STEP_FRACTION`` of
-t_end, with diffrax's message; for a flexible body the last phi at which a quasi-static shape was
-found) and ``interrupted``. Steps are sized on phi alone (:meth:`System.error_norm`).
+``failed`` (solver failure, step budget exhausted, a non-finite value, or steps rejected down to
+``MIN_STEP_FRACTION`` of t_end, with diffrax's message; for a flexible body what failed just beyond the
+last accepted phi) and ``interrupted``. Failed and interrupted runs still report the revolutions done
+and, after at least one, the period so far. Steps are sized on phi alone (:meth:`System.error_norm`).
 """
 
 import importlib.metadata
@@ -32,17 +40,16 @@ import numpy as np
 import optimistix as optx
 
 import dynplate
+from dynplate.coupling import COUPLING_MESSAGES, CoupledProblem
+from dynplate.deformation import centerline
 from dynplate.hdf5 import Trajectory, TrajectoryWriter, read_trajectory
 from dynplate.platelet import require_float64
 from dynplate.rigid import assemble_rigid_body
 from dynplate.scene import Scene, scene_to_toml
-from dynplate.validation import ParameterError
-from dynplate.coupling import CoupledProblem
-from dynplate.deformation import centerline
+from dynplate.validation import ComputationError, ParameterError
 from dynplate.vector_field import (
+    FlexibleField,
     FlexibleState,
-    make_flexible_observation,
-    make_flexible_rhs,
     rigid_field,
     rigid_observation,
     rigid_rhs,
@@ -53,6 +60,8 @@ ROOT_TOLERANCE = 1e-13
 # A step rejected down to this fraction of t_end ends the run (outcome failed): for a flexible body it
 # means that no quasi-static shape was found ahead of the last accepted step.
 MIN_STEP_FRACTION = 1e-10
+# Most steps (accepted and rejected) of one segment: the static size of its step buffers.
+SEGMENT_STEPS = 4096
 
 
 class SegmentResult(eqx.Module):
@@ -72,15 +81,18 @@ class SegmentResult(eqx.Module):
 class System(eqx.Module):
     """What is integrated (final class): the right-hand side, its arguments and how to read phi.
 
-    rhs : (t, y, args) -> dy/dt (static); y is phi (rigid) or a FlexibleState (flexible).
-    observe : (t, y, args) -> (y, Omega, diagnostics) (static): for a flexible body y with the shape
+    rhs : (t, y, args) -> dy/dt; y is phi (rigid) or a FlexibleState (flexible).
+    observe : (t, y, args) -> (y, Omega, diagnostics): for a flexible body y with the shape
         re-equilibrated at its phi and the coupling diagnostics of that equilibrium, without the shape
         sensitivity that only the time step needs, so saved output, events and the stability check
         cost one equilibrium each (rigid: diagnostics None).
+    The rigid functions are module-level and the flexible ones a pytree holding the body
+    (:class:`~dynplate.vector_field.FlexibleField`), so compilations are keyed on the problem's sizes
+    and switches: a second run of the same scene compiles nothing.
     """
 
-    rhs: Callable = eqx.field(static=True)
-    observe: Callable = eqx.field(static=True)
+    rhs: Callable
+    observe: Callable
     args: object
     flexible: bool = eqx.field(static=True)
 
@@ -134,6 +146,16 @@ def _segment(system: System, t0, t1, y0, level_down, level_up, steady_tolerance,
 
 
 @eqx.filter_jit
+def _diagnose(field: FlexibleField, y, args):
+    return field.diagnose(y, args)
+
+
+@eqx.filter_jit
+def _observe(system: System, y):
+    return system.observe(0.0, y, system.args)
+
+
+@eqx.filter_jit
 def _slope(system: System, y) -> jax.Array:
     """dOmega/dphi along the quasi-static states, by a central difference (the flexible right-hand
     side re-equilibrates the shape at each phi)."""
@@ -162,32 +184,33 @@ def _versions() -> dict:
 
 
 def _prepare(scene: Scene) -> tuple[System, object, dict]:
-    """The system to integrate, its initial state and the attributes that describe it."""
+    """The system to integrate, its initial state and the attributes that describe it.
+
+    Raises ParameterError for a scene that cannot run (before any work) and ComputationError when a
+    flexible platelet has no quasi-static shape at run.phi0.
+    """
     platelet = scene.platelet.platelet()
+    if not scene.platelet.is_rigid and platelet.shape != "graphene":
+        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
+                             f"(a slender region to bend); got {platelet.shape!r}")
     discretization = scene.numerics.discretization()
     body = assemble_rigid_body(platelet, discretization)
     factorization = body.factor(platelet.slip_length)
     field_ = rigid_field(body.surface, factorization)
-    bretherton = 1.0 + 2.0 * float(rigid_rhs(0.0, jnp.asarray(0.0), field_))
-    attributes = {"bretherton": bretherton}
+    attributes = {"bretherton": body.law(factorization).bretherton}
     if scene.platelet.is_rigid:
         return System(rigid_rhs, rigid_observation, field_, False), jnp.asarray(scene.run.phi0), attributes
-    if platelet.shape != "graphene":
-        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
-                             f"(a slender region to bend); got {platelet.shape!r}")
-    model = scene.model.beam_model()
-    problem = CoupledProblem(platelet, discretization, model)
+    problem = CoupledProblem(platelet, discretization, scene.model)
     start = problem.solve(scene.platelet.rigidity, np.zeros(problem.grid.size), scene.run.phi0,
                           find_phi=False, omega_slope=1.0)
     if not start.converged:
-        raise ParameterError(f"no quasi-static shape at run.phi0 = {scene.run.phi0:g} for rigidity "
-                             f"{scene.platelet.rigidity:g}: {start.status}")
-    rhs = make_flexible_rhs(problem.body)
-    observe = make_flexible_observation(problem.body)
+        raise ComputationError(f"no quasi-static shape at run.phi0 = {scene.run.phi0:g} for rigidity "
+                               f"{scene.platelet.rigidity:g}: {start.status}")
+    flexible = FlexibleField(problem.body)
     args = (jnp.asarray(platelet.slip_length), jnp.asarray(scene.platelet.rigidity))
     y0 = FlexibleState(jnp.asarray(scene.run.phi0), jnp.asarray(start.theta))
     attributes["beam_nodes"] = problem.grid.size
-    return System(rhs, observe, args, True), y0, {**attributes, "_grid": problem.grid}
+    return System(flexible, flexible.observe, args, True), y0, {**attributes, "_grid": problem.grid}
 
 
 def _centerlines(grid, thetas: np.ndarray) -> np.ndarray:
@@ -202,11 +225,47 @@ def _wrap_angle(phi: float) -> float:
     return (phi + math.pi / 2) % math.pi - math.pi / 2
 
 
-def _tumbling_summary(state: _RunState) -> dict:
+def _revolutions_summary(state: _RunState) -> dict:
+    """Revolutions completed and, after at least one, the mean full-revolution period and its spread
+    (the same for a finished tumbling run and for one that failed or was interrupted after turns)."""
     full_turn_times = [0.0] + state.half_turns[1::2]
     periods = np.diff(full_turn_times)
+    if periods.size == 0:
+        return {"revolutions": 0}
     return {"period": float(periods.mean()), "period_spread": float(np.ptp(periods)),
             "revolutions": int(periods.size)}
+
+
+def _first_unusable_row(omegas: np.ndarray, states) -> int | None:
+    """Index of the first saved row with a non-finite Omega or state (None if all are finite)."""
+    bad = ~np.isfinite(omegas)
+    for leaf in jax.tree_util.tree_leaves(states):
+        bad |= ~np.all(np.isfinite(np.asarray(leaf).reshape(omegas.size, -1)), axis=1)
+    rows = np.flatnonzero(bad)
+    return int(rows[0]) if rows.size else None
+
+
+def _flexible_failure(system: System, y, step: float) -> str:
+    """Why no step beyond the flexible state ``y`` was accepted: the right-hand side's diagnosis a
+    little beyond its phi (``step`` in time, in the direction it rotates)."""
+    phi = float(system.phi(y))
+    omega = float(_observe(system, y)[1])
+    ahead = system.with_phi(y, jnp.asarray(phi + (omega if np.isfinite(omega) else 0.0) * step))
+    diagnosis = _diagnose(system.rhs, ahead, system.args)
+    if not bool(diagnosis.found):
+        code = int(diagnosis.diagnostics.status)
+        reason = COUPLING_MESSAGES.get(code, "the coupled iteration did not converge")
+        return (f"no quasi-static shape was found just beyond phi = {phi:.6g} ({reason}): the "
+                "equilibrium ceases to exist there or the coupled iteration cannot reach it "
+                "(continuation in rigidity with `dynplate equilibrium` tells which)")
+    residual = float(diagnosis.sensitivity_residual)
+    if not np.isfinite(residual) or residual > system.rhs.sensitivity_tolerance:
+        return (f"the shape sensitivity solve (GMRES on (I - dG/dtheta) v = dG/dphi) did not converge "
+                f"just beyond phi = {phi:.6g} (relative residual {residual:.3g}, tolerance "
+                f"{system.rhs.sensitivity_tolerance:g}); the quasi-static shape itself was found")
+    return (f"steps were rejected down to the minimum just beyond phi = {phi:.6g}, where the quasi-static "
+            "shape and its sensitivity are both found: the right-hand side failed within the minimum "
+            "step of it")
 
 
 def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _RunState,
@@ -214,43 +273,56 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
     """The segment loop. Returns the outcome attributes."""
     run, numerics = scene.run, scene.numerics
     chunk = run.t_end / numerics.chunks
+    dtmin = MIN_STEP_FRACTION * run.t_end
     args = dict(steady_tolerance=jnp.asarray(run.steady_tolerance), rtol=jnp.asarray(numerics.rtol),
-                atol=jnp.asarray(numerics.atol), dtmin=jnp.asarray(MIN_STEP_FRACTION * run.t_end))
+                atol=jnp.asarray(numerics.atol), dtmin=jnp.asarray(dtmin))
     while True:
         boundary = min(run.t_end, (math.floor(state.t / chunk + 1e-9) + 1) * chunk)
         budget = numerics.max_steps - state.steps
         if budget <= 0:
-            return {"outcome": "failed", "message": f"step budget numerics.max_steps = "
-                    f"{numerics.max_steps} exhausted at t = {state.t:g}"}
+            return {"outcome": "failed", **_revolutions_summary(state),
+                    "message": f"step budget numerics.max_steps = {numerics.max_steps} exhausted at "
+                               f"t = {state.t:g}"}
         segment = _segment(system, jnp.asarray(state.t), jnp.asarray(boundary), state.y,
                            jnp.asarray(state.level - math.pi), jnp.asarray(state.level + math.pi),
-                           max_steps=numerics.max_steps, **args)
+                           max_steps=min(SEGMENT_STEPS, budget), **args)
         finite = np.isfinite(np.asarray(segment.ts))
         ts = np.asarray(segment.ts)[finite]
         states = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[finite], segment.states)
+        omegas = np.asarray(segment.omegas)[finite]
+        diagnostics = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[finite], segment.diagnostics)
+        unusable = _first_unusable_row(omegas, states)
+        if unusable is not None:  # keep the rows before it, then stop
+            keep = slice(0, unusable)
+            ts, omegas = ts[keep], omegas[keep]
+            states, diagnostics = (jax.tree_util.tree_map(lambda leaf: leaf[keep], tree)
+                                   for tree in (states, diagnostics))
         phis = np.asarray(system.phi(states))
-        writer.append_steps(ts, phis, np.asarray(segment.omegas)[finite])
+        writer.append_steps(ts, phis, omegas)
         if system.flexible:
-            diagnostics = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[finite], segment.diagnostics)
             writer.append_shapes(states.theta, _centerlines(grid, states.theta), diagnostics.iterations,
                                  diagnostics.residual, diagnostics.newton)
         state.segments += 1
         state.steps += int(segment.num_steps)
         state.accepted += int(segment.num_accepted_steps)
         state.rejected += int(segment.num_rejected_steps)
-        result = segment.result
         if ts.size:
             state.t = float(ts[-1])
             state.y = jax.tree_util.tree_map(lambda leaf: jnp.asarray(leaf[-1]), states)
+        if unusable is not None:
+            return {"outcome": "failed", **_revolutions_summary(state),
+                    "message": f"a non-finite Omega or shape was computed for the step after t = "
+                               f"{state.t:g} (phi = {float(system.phi(state.y)):.6g}); the run stops there "
+                               "with every step before it kept"}
+        result = segment.result
+        if result == diffrax.RESULTS.max_steps_reached and state.steps < numerics.max_steps:
+            result = diffrax.RESULTS.successful  # only this segment's buffer is full: go on
         if result != diffrax.RESULTS.successful and result != diffrax.RESULTS.event_occurred:
             message = (f"diffrax stopped at t = {state.t:g}: {diffrax.RESULTS[result]} "
                        f"(numerics.max_steps = {numerics.max_steps})")
             if system.flexible and result == diffrax.RESULTS.dt_min_reached:
-                message += (f"; no quasi-static shape was found just beyond phi = "
-                            f"{float(system.phi(state.y)):.6g}: the equilibrium ceases to exist there or "
-                            "the coupled iteration cannot reach it (continuation in rigidity with "
-                            "`dynplate equilibrium` tells which)")
-            return {"outcome": "failed", "message": message}
+                message += "; " + _flexible_failure(system, state.y, 10 * dtmin)
+            return {"outcome": "failed", "message": message, **_revolutions_summary(state)}
         if bool(segment.crossed_down) or bool(segment.crossed_up):
             state.level += -math.pi if bool(segment.crossed_down) else math.pi
             # exactly on the level (the root find put it there)
@@ -259,16 +331,21 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
             writer.append_half_turn(state.t)
             if len(state.half_turns) >= 2 * run.max_revolutions:
                 return {"outcome": "tumbling", "message": f"{run.max_revolutions} full revolutions",
-                        **_tumbling_summary(state)}
+                        **_revolutions_summary(state)}
         elif bool(segment.steady):
             slope = float(_slope(system, state.y))
             phi = float(system.phi(state.y))
+            if not np.isfinite(slope):
+                return {"outcome": "failed", **_revolutions_summary(state),
+                        "message": f"|Omega| < {run.steady_tolerance:g} at phi = {phi:.6g}, but dOmega/dphi "
+                                   "there is not finite (no quasi-static shape beside it): stability "
+                                   "unknown"}
             if slope < 0:
                 return {"outcome": "aligned", "phi_c": _wrap_angle(phi), "omega_slope": slope,
                         "revolutions": len(state.half_turns) // 2,
                         "message": f"|Omega| < {run.steady_tolerance:g} at a stable root "
                                    f"(dOmega/dphi = {slope:.3g})"}
-            return {"outcome": "incomplete", "revolutions": len(state.half_turns) // 2,
+            return {"outcome": "incomplete", **_revolutions_summary(state),
                     "message": f"stopped at an unstable fixed point phi = {phi:.6g} "
                                f"(dOmega/dphi = {slope:.3g} >= 0)"}
         if progress is not None:
@@ -276,7 +353,7 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         if state.t >= run.t_end * (1 - 1e-12):
             if len(state.half_turns) >= 2:
                 return {"outcome": "tumbling", "message": f"t_end reached after "
-                        f"{len(state.half_turns) // 2} full revolutions", **_tumbling_summary(state)}
+                        f"{len(state.half_turns) // 2} full revolutions", **_revolutions_summary(state)}
             return {"outcome": "incomplete", "revolutions": 0,
                     "message": f"t_end = {run.t_end:g} reached with neither a steady state nor a full "
                                "revolution; increase run.t_end"}
@@ -287,8 +364,10 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
 
     Returns the :class:`~dynplate.hdf5.Trajectory` read back from the finished file. Raises
     :class:`~dynplate.validation.ParameterError` for a scene it cannot run, before any work, and
-    ``FileExistsError`` if ``path`` exists. An exception during the run (or Ctrl-C) is re-raised after
-    the file records outcome ``failed`` (or ``interrupted``) with every step so far.
+    ``FileExistsError`` if ``path`` exists, and :class:`~dynplate.validation.ComputationError` when a
+    flexible platelet has no quasi-static shape at phi0 (nothing is written then). An exception during
+    the run (or Ctrl-C) is re-raised after the file records outcome ``failed`` (or ``interrupted``)
+    with every step so far.
     """
     start = time.perf_counter()
     require_float64()
@@ -302,7 +381,7 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
     state = _RunState(t=0.0, y=y0, level=phi0)
     grid = described.get("_grid")
     with TrajectoryWriter(path, attributes, beam_nodes=None if grid is None else grid.size) as writer:
-        _, omega0, diagnostics0 = system.observe(0.0, y0, system.args)
+        _, omega0, diagnostics0 = _observe(system, y0)
         writer.append_steps(np.array([0.0]), np.array([phi0]), np.array([float(omega0)]))
         if system.flexible:
             theta0 = np.asarray(y0.theta)[None]
@@ -321,11 +400,11 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
             outcome = _integrate(system, scene, writer, state, progress, grid)
         except KeyboardInterrupt:
             finish({"outcome": "interrupted", "message": f"interrupted at t = {state.t:g}",
-                    "revolutions": len(state.half_turns) // 2})
+                    **_revolutions_summary(state)})
             raise
         except Exception as error:
             finish({"outcome": "failed", "message": f"{type(error).__name__} at t = {state.t:g}: {error}",
-                    "revolutions": len(state.half_turns) // 2})
+                    **_revolutions_summary(state)})
             raise
         finish(outcome)
     return read_trajectory(path)

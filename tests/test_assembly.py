@@ -9,7 +9,6 @@ import pytest
 from dynplate import Discretization, Platelet
 from dynplate.geometry import build_shape, rigid_surface
 from dynplate.legendre import coefficients_matrix, gauss_legendre
-from dynplate.platelet import body_shape
 from dynplate.stokes.assembly import (
     FAR_FIELD_MARGIN,
     apply_operators,
@@ -53,7 +52,7 @@ def test_single_layer_near_a_straight_panel(distance, x0):
 
 @pytest.fixture(scope="module", params=[10.0, 1000.0], ids=["a/b=10", "a/b=1000"])
 def thin_body(request):
-    surface = rigid_surface(build_shape("graphene", request.param))
+    surface = rigid_surface(build_shape(Platelet("graphene", request.param)))
     assemble = jax.jit(assemble_operators, static_argnames="near_panels")
     count = near_panel_count(surface)
     return surface, assemble(surface, near_panels=count), count
@@ -96,7 +95,7 @@ def test_chosen_near_panel_count_loses_no_accuracy(aspect_ratio):
     """Omega with the fewest graded panels that pass the margin equals Omega with four more, to rounding
     (with slip, the most demanding case: measured <= 1.3e-15 relative)."""
     platelet = Platelet("graphene", aspect_ratio, slip_length=0.05)
-    surface = rigid_surface(body_shape(platelet, Discretization()))
+    surface = rigid_surface(build_shape(platelet, Discretization()))
     count = near_panel_count(surface)
     assemble = jax.jit(assemble_operators, static_argnames=("near_panels", "with_double_layer"))
 

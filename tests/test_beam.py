@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from dynplate import Discretization, Platelet, aligned_angle, assemble_rigid_body
-from dynplate.beam import BeamModel, half_body_balance, solve_beam
+from dynplate import BeamModel, Discretization, Platelet, assemble_rigid_body
+from dynplate.beam import half_body_balance, solve_beam
 from dynplate.beam_grid import beam_grid
 from dynplate.geometry import build_shape
 from dynplate.loads import Loads, beam_loads
@@ -30,15 +30,14 @@ def polynomial_loads(grid, c):
     # B = 1, no tension, no torque density: B theta''' = -g_n, B theta'(-L) = T_E, B theta''(-L) = -F_E,n.
     return Loads(normal=-(c * s**3 + A3 * s), tangential=zero, torque_density=zero,
                  torque_density_slope=zero, torque_density_at_edge=jnp.asarray(0.0),
-                 edge_force_s=jnp.asarray(0.0), edge_force_n=jnp.asarray(-A2), edge_torque=jnp.asarray(A1),
-                 force_vector=jnp.zeros((s.size, 2)), edge_force_vector=jnp.zeros(2))
+                 edge_force_s=jnp.asarray(0.0), edge_force_n=jnp.asarray(-A2), edge_torque=jnp.asarray(A1))
 
 
 @pytest.mark.parametrize("resolution", [2, 6])
 def test_polynomial_load_is_solved_exactly(resolution):
     """Spectral elements integrate the degree-6 solution exactly: error at rounding for any grid
     (the paper's second-order scheme needs Delta s ~ 1e-3 for 1e-6)."""
-    grid = beam_grid(build_shape("graphene", 10.0, resolution=resolution))
+    grid = beam_grid(build_shape(Platelet("graphene", 10.0), Discretization(resolution=resolution)))
     exact, c = polynomial_solution(grid.slender_half_length)
     solution = solve_beam(grid, polynomial_loads(grid, c), jnp.asarray(1.0), BeamModel(tension=False))
     np.testing.assert_allclose(solution.theta, exact(grid.s), atol=1e-14)
@@ -51,13 +50,13 @@ def test_smooth_load_converges_spectrally():
     The error of theta(-L) falls faster than any power of the panel size (6 nodes per panel here)."""
     errors = []
     for resolution in (2, 3, 4):
-        grid = beam_grid(build_shape("graphene", 10.0, resolution=resolution, nodes_per_panel=6,
-                                     joint_levels=0))
+        grid = beam_grid(build_shape(Platelet("graphene", 10.0),
+                                     Discretization(resolution, nodes_per_panel=6, joint_levels=0)))
         s = jnp.asarray(grid.s)
         length = grid.slender_half_length
         zero = jnp.zeros_like(s)
         loads = Loads(-jnp.sin(3 * s), zero, zero, zero, jnp.asarray(0.0), jnp.asarray(0.0),
-                      jnp.asarray(0.0), jnp.asarray(0.0), jnp.zeros((s.size, 2)), jnp.zeros(2))
+                      jnp.asarray(0.0), jnp.asarray(0.0))
         theta = solve_beam(grid, loads, jnp.asarray(1.0), BeamModel(tension=False)).theta
 
         def slope(x):
@@ -74,8 +73,7 @@ def paper_case():
     platelet = Platelet("graphene", 10.0, slip_length=8.0)
     body = assemble_rigid_body(platelet, Discretization(resolution=4, joint_levels=2))
     factorization = body.factor(platelet.slip_length)
-    bretherton = 1.0 + 2.0 * float(body.free_motion(factorization, 0.0).omega)
-    motion = body.free_motion(factorization, aligned_angle(bretherton))
+    motion = body.free_motion(factorization, body.law(factorization).aligned_angle)
     grid = beam_grid(body.shape)
     return grid, beam_loads(grid, body.surface, motion.traction, jnp.zeros(grid.size))
 

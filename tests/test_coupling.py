@@ -7,8 +7,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from dynplate import Discretization, Platelet, aligned_angle, assemble_rigid_body
-from dynplate.beam import BeamModel, half_body_balance, solve_beam
+from dynplate import BeamModel, Discretization, Platelet, assemble_rigid_body
+from dynplate.beam import half_body_balance, solve_beam
 from dynplate.cli import main
 from dynplate.coupling import CoupledProblem, CoupledState, _extrapolate, continuation, rigidity_ladder
 from dynplate.deformation import deformed_surface
@@ -21,10 +21,8 @@ PLATELET = Platelet("graphene", 10.0, slip_length=8.0)
 @pytest.fixture(scope="module")
 def problem():
     body = assemble_rigid_body(PLATELET, COARSE)
-    factorization = body.factor(PLATELET.slip_length)
-    bretherton = 1.0 + 2.0 * float(body.free_motion(factorization, 0.0).omega)
-    phi = aligned_angle(bretherton)
-    return CoupledProblem(PLATELET, COARSE, BeamModel()), phi, -bretherton * np.sin(2 * phi)
+    law = body.law(body.factor(PLATELET.slip_length))
+    return CoupledProblem(PLATELET, COARSE, BeamModel()), law.aligned_angle, law.slope_at_aligned_angle
 
 
 def test_rigid_limit_deflection_falls_like_one_over_rigidity(problem):
@@ -78,10 +76,10 @@ def test_rigidity_ladder():
 
 def test_continuation_reaches_a_flexible_state(problem):
     coupled, rigid_phi, slope = problem
-    history = continuation(coupled, [10.0, 1.0, 0.3], rigid_phi, slope)
-    assert [state.rigidity for state in history] == [10.0, 1.0, 0.3]
-    deflections = [abs(state.deflection) for state in history]
-    assert all(state.converged for state in history) and deflections[0] < deflections[1] < deflections[2]
+    path = continuation(coupled, [10.0, 1.0, 0.3], rigid_phi, slope)
+    assert path.reached and [state.rigidity for state in path.states] == [10.0, 1.0, 0.3]
+    deflections = [abs(state.deflection) for state in path.states]
+    assert all(state.converged for state in path.states) and deflections[0] < deflections[1] < deflections[2]
 
 
 def test_equilibrium_command(tmp_path, capsys):
@@ -123,6 +121,5 @@ def test_period_command_tends_to_the_rigid_period(tmp_path, capsys):
     assert main(["period", str(scene), "--points", "48", "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
     body = assemble_rigid_body(Platelet("graphene", 10.0), Discretization(2, 8, 0))
-    bretherton = 1.0 + 2.0 * float(body.free_motion(body.factor(0.0), 0.0).omega)
-    assert record["period"] == pytest.approx(4 * np.pi / np.sqrt(1 - bretherton**2), rel=1e-4)
+    assert record["period"] == pytest.approx(body.law(body.factor(0.0)).period, rel=1e-4)
     assert main(["period", str(scene), "--set", "platelet.rigidity=inf"]) == 2

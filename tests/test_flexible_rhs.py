@@ -1,15 +1,15 @@
 """The flexible right-hand side: Omega at the equilibrium shape and a shape rate consistent with
 quasi-static equilibrium (implicit differentiation checked against finite differences)."""
 
-import jax
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet
-from dynplate.beam import BeamModel
+from dynplate.model import BeamModel
 from dynplate.coupling import CoupledProblem
-from dynplate.vector_field import PICARD_RATE_LIMIT, FlexibleState, make_flexible_rhs
+from dynplate.vector_field import PICARD_RATE_LIMIT, FlexibleField, FlexibleState
 
 PLATELET = Platelet("graphene", 10.0, slip_length=8.0)
 TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
@@ -18,7 +18,7 @@ TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
 def test_shape_rate_is_the_derivative_of_the_equilibrium_shape():
     problem = CoupledProblem(PLATELET, TINY, BeamModel())
     rigidity, phi = 0.3, 0.1
-    rhs = jax.jit(make_flexible_rhs(problem.body, sensitivity_tolerance=1e-10))
+    rhs = eqx.filter_jit(FlexibleField(problem.body, sensitivity_tolerance=1e-10))
     start = problem.solve(rigidity, np.zeros(problem.grid.size), phi, find_phi=False, omega_slope=1.0)
     rate = rhs(0.0, FlexibleState(jnp.asarray(phi), jnp.asarray(start.theta)),
                (jnp.asarray(PLATELET.slip_length), jnp.asarray(rigidity)))
@@ -45,7 +45,7 @@ def test_newton_krylov_takes_over_where_the_fixed_point_fails():
         iterates.append(problem.evaluate(iterates[-1], phi, rigidity)[0])
     changes = [np.abs(b - a).max() for a, b in zip(iterates[:-1], iterates[1:])]
     assert changes[-1] > PICARD_RATE_LIMIT * changes[-2]
-    rhs = jax.jit(make_flexible_rhs(problem.body))
+    rhs = eqx.filter_jit(FlexibleField(problem.body))
     rate = rhs(0.0, FlexibleState(jnp.asarray(phi), jnp.asarray(iterates[0])),
                (jnp.asarray(0.0), jnp.asarray(rigidity)))
     assert float(rate.phi) == pytest.approx(state.omega, abs=1e-8)
@@ -58,7 +58,7 @@ def test_equilibrium_tolerance_clears_the_rounding_floor_of_finer_grids():
     problem = CoupledProblem(Platelet("graphene", 10.0), Discretization(resolution=4, joint_levels=2),
                              BeamModel())
     state = problem.solve(1.0, np.zeros(problem.grid.size), 0.29, find_phi=False, omega_slope=1.0)
-    rate = jax.jit(make_flexible_rhs(problem.body))(
+    rate = eqx.filter_jit(FlexibleField(problem.body))(
         0.0, FlexibleState(jnp.asarray(0.29), jnp.asarray(state.theta)), (jnp.asarray(0.0), jnp.asarray(1.0)))
     assert float(rate.phi) == pytest.approx(state.omega, abs=1e-9)
     assert np.all(np.isfinite(np.asarray(rate.theta)))

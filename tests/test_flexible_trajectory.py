@@ -7,7 +7,7 @@ import pytest
 from dynplate.beam_grid import beam_grid
 from dynplate.deformation import deflection
 from dynplate.equilibrium import stable_state
-from dynplate.platelet import body_shape
+from dynplate.geometry import build_shape
 from dynplate.scene import scene_from_dict
 from integrators import simulate
 
@@ -26,7 +26,7 @@ def test_flexible_trajectory_reaches_the_direct_equilibrium(tmp_path):
     assert trajectory.outcome == "aligned" and direct["converged"]
     # |Omega| < 1e-7 with dOmega/dphi ~ -0.74 leaves phi within ~1.4e-7 of the root (measured 1e-7).
     assert trajectory.phi_c == pytest.approx(direct["phi_c"], abs=3e-7)
-    grid = beam_grid(body_shape(scene.platelet.platelet(), scene.numerics.discretization()))
+    grid = beam_grid(build_shape(scene.platelet.platelet(), scene.numerics.discretization()))
     final = float(deflection(grid, jnp.asarray(trajectory.theta[-1])))
     assert final == pytest.approx(direct["deflection"], rel=1e-5)  # measured 1.4e-7 relative
     assert trajectory.centerline.shape == (trajectory.t.size, 2 * grid.size, 2)

@@ -2,7 +2,6 @@
 cores). Its period from the trajectory matches the quadrature of 1/|Omega| over the quasi-static
 states, an independent computation, and differs from the rigid period by more than that tolerance."""
 
-import math
 
 import jax
 import jax.numpy as jnp
@@ -12,7 +11,7 @@ import pytest
 from dynplate.beam_grid import beam_grid
 from dynplate.deformation import deflection
 from dynplate.equilibrium import quasi_static_period
-from dynplate.platelet import body_shape
+from dynplate.geometry import build_shape
 from dynplate.rigid import assemble_rigid_body
 from dynplate.scene import scene_from_dict
 from dynplate.vector_field import EQUILIBRIUM_TOLERANCE
@@ -48,14 +47,13 @@ def test_flexible_platelet_tumbles_with_the_quasi_static_period(tmp_path):
     assert trajectory.attributes["period_spread"] < 1e-3 * trajectory.period
 
     body = assemble_rigid_body(flexible.platelet.platelet(), flexible.numerics.discretization())
-    bretherton = 1.0 + 2.0 * float(body.free_motion(body.factor(0.0), 0.0).omega)
-    rigid_period = 4.0 * math.pi / math.sqrt(1.0 - bretherton**2)
+    rigid_period = body.law(body.factor(0.0)).period
     # Flexibility at rigidity 1 shortens the period by 0.14%: seven times the tolerance above.
     assert (rigid_period - trajectory.period) / rigid_period > 1e-3
 
     # The recorded shapes are the quasi-static ones: the largest |deflection| over the run equals the
     # largest over the direct samples (the extremes, at phi ~ 0 and pi/2, are on a flat maximum).
-    grid = beam_grid(body_shape(flexible.platelet.platelet(), flexible.numerics.discretization()))
+    grid = beam_grid(build_shape(flexible.platelet.platelet(), flexible.numerics.discretization()))
     recorded = np.asarray(jax.vmap(lambda theta: deflection(grid, theta))(jnp.asarray(trajectory.theta)))
     assert np.abs(recorded).max() == pytest.approx(np.abs(direct["deflection"]).max(), rel=1e-3)
 
@@ -64,14 +62,16 @@ def test_run_where_the_equilibrium_is_lost_fails_with_a_message(tmp_path, monkey
     """No quasi-static shape beyond phi = -0.2 (injected): steps are rejected down to the minimum and the
     run ends ``failed``, naming that phi, with every accepted step kept and no NaN written."""
     import dynplate.vector_field as vector_field
+    from dynplate.coupling import BEAM_NOT_CONVERGED
 
     original = vector_field.coupled_step
 
     def lost_beyond(body, theta, phi, slip_length, rigidity):
-        new, omega, ok = original(body, theta, phi, slip_length, rigidity)
-        return new, omega, ok & (phi > -0.2)
+        new, omega, status = original(body, theta, phi, slip_length, rigidity)
+        return new, omega, jnp.where(phi > -0.2, status, BEAM_NOT_CONVERGED).astype(status.dtype)
 
     monkeypatch.setattr(vector_field, "coupled_step", lost_beyond)
+    jax.clear_caches()  # the right-hand side compiled by the test above must be traced anew
     trajectory = simulate(scene(t_end=40.0), tmp_path / "lost.h5")
     assert trajectory.outcome == "failed"
     assert "no quasi-static shape was found just beyond phi = -0.2" in trajectory.message

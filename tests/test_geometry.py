@@ -5,7 +5,15 @@ import numpy as np
 import pytest
 from scipy.special import ellipe
 
-from dynplate.geometry import build_shape, place_on_centerline, rigid_surface, surface_from_points
+from dynplate import Discretization, Platelet
+from dynplate.beam_grid import beam_grid
+from dynplate.deformation import centerline, deformed_surface
+from dynplate.geometry import build_shape, rigid_surface
+
+
+def shape_of(shape, aspect=None, **options):
+    layers = options.pop("layers", 1)
+    return build_shape(Platelet(shape, aspect, layers), Discretization(**options))
 
 
 def area_and_perimeter(surface):
@@ -18,7 +26,7 @@ def area_and_perimeter(surface):
 
 @pytest.mark.parametrize("ratio", [1.0, 5.0, 100.0])
 def test_ellipse_area_perimeter(ratio):
-    shape = build_shape("circle" if ratio == 1.0 else "ellipse", ratio if ratio > 1 else None)
+    shape = shape_of("circle" if ratio == 1.0 else "ellipse", ratio if ratio > 1 else None)
     area, perimeter = area_and_perimeter(rigid_surface(shape))
     b = 1.0 / ratio
     assert area == pytest.approx(np.pi * b, rel=1e-13)
@@ -27,7 +35,7 @@ def test_ellipse_area_perimeter(ratio):
 
 @pytest.mark.parametrize(("aspect", "layers"), [(10.0, 1), (1000.0, 1), (10.0, 3)])
 def test_graphene_area_perimeter(aspect, layers):
-    shape = build_shape("graphene", aspect, layers=layers)
+    shape = shape_of("graphene", aspect, layers=layers)
     b, xi, length = shape.half_thickness, shape.corner_radius, shape.slender_half_length
     area, perimeter = area_and_perimeter(rigid_surface(shape))
     flat = b - xi
@@ -39,13 +47,13 @@ def test_graphene_area_perimeter(aspect, layers):
 
 
 def test_graphene_layers_follow_interlayer_distance():
-    shape = build_shape("graphene", 10.0, layers=3)
+    shape = shape_of("graphene", 10.0, layers=3)
     # b(3) = 3.35 + 2.5 Angstrom, so xi / b = 2.5 / 5.85
     assert shape.corner_radius / shape.half_thickness == pytest.approx(2.5 / 5.85)
 
 
 def test_profile_is_mirror_symmetric():
-    shape = build_shape("graphene", 50.0, layers=2)
+    shape = shape_of("graphene", 50.0, layers=2)
     points = np.asarray(rigid_surface(shape).nodes)
     for mirror in (np.array([1.0, -1.0]), np.array([-1.0, 1.0])):
         mirrored = points * mirror
@@ -54,7 +62,7 @@ def test_profile_is_mirror_symmetric():
 
 
 def test_panels_are_graded_toward_the_edges():
-    shape = build_shape("graphene", 100.0, resolution=8, joint_levels=3)
+    shape = shape_of("graphene", 100.0, resolution=8, joint_levels=3)
     lengths = np.asarray(rigid_surface(shape).panel_lengths)
     face = lengths[: 2 * 8 + 6]  # bottom face, left edge to right edge, 3 joint panels at each end
     assert np.allclose(face, face[::-1])
@@ -62,30 +70,37 @@ def test_panels_are_graded_toward_the_edges():
     assert face[3] < face[10] / 10  # graded toward the edge
 
 
-def test_bent_centerline_keeps_thickness_and_rigid_edges():
-    """A circular-arc centerline theta = kappa s: faces stay at distance eta from it, edges rigid."""
-    shape = build_shape("graphene", 10.0)
-    kappa, length = 0.3, shape.slender_half_length
-
-    def arc(s):
-        x0 = jnp.stack([jnp.sin(kappa * s) / kappa, (jnp.cos(kappa * s) - 1.0) / kappa], axis=-1)
-        return x0, kappa * s
-
-    points = place_on_centerline(shape.material_s, shape.material_eta, length, arc)
-    centre = jnp.array([0.0, -1.0 / kappa])
-    radius = jnp.linalg.norm(points - centre, axis=-1)
-    slender = np.abs(shape.material_s) <= length
-    np.testing.assert_allclose(radius[slender], 1.0 / kappa + shape.material_eta[slender], atol=1e-14)
-    # Faces at eta = +-b have arc lengths 2L (1 +- kappa b): the perimeter is that of the flat body.
-    _, bent = area_and_perimeter(surface_from_points(points))
-    _, flat = area_and_perimeter(rigid_surface(shape))
-    assert bent == pytest.approx(flat, rel=1e-12)
+def test_bent_surface_keeps_thickness_and_rigid_edges():
+    """An S-shaped centerline theta = c s^2 (even, as in shear): face nodes stay at eta along the
+    centerline's normal, the edge pieces move rigidly with the end frame, and the perimeter is that of
+    the flat body (each face's length changes by -+ h theta(-L) on one half and +- on the other)."""
+    shape = shape_of("graphene", 10.0)
+    grid = beam_grid(shape)
+    theta = 0.3 * jnp.asarray(grid.s) ** 2
+    surface = deformed_surface(shape, grid, theta)
+    points = np.asarray(surface.nodes)
+    x0 = np.asarray(centerline(grid, theta))
+    bottom = points[grid.bottom_nodes] - x0
+    normal = np.stack([np.sin(theta), np.cos(theta)], axis=-1)
+    np.testing.assert_allclose(bottom, -grid.half_thickness[:, None] * normal, atol=1e-14)
+    # Edge nodes keep their distances to the end of the slender region, x0(-L) = centerline end.
+    flat = np.asarray(rigid_surface(shape).nodes)
+    end_flat = np.array([-shape.slender_half_length, 0.0])
+    tangent = np.array([np.cos(grid.left_end @ theta), -np.sin(grid.left_end @ theta)])
+    end_bent = -(grid.weights @ np.stack([np.cos(theta), -np.sin(theta)], axis=-1))
+    edge = grid.left_edge_nodes
+    np.testing.assert_allclose(np.linalg.norm(points[edge] - end_bent, axis=-1),
+                               np.linalg.norm(flat[edge] - end_flat, axis=-1), atol=1e-14)
+    assert np.all((points[edge] - end_bent) @ tangent < 1e-14)  # still beyond the end
+    _, bent_perimeter = area_and_perimeter(surface)
+    _, flat_perimeter = area_and_perimeter(rigid_surface(shape))
+    assert bent_perimeter == pytest.approx(flat_perimeter, rel=1e-12)
 
 
 @pytest.mark.parametrize("layers", [1, 2, 5])
 @pytest.mark.parametrize("joint_levels", [0, 1, 4])
 def test_panels_have_positive_length_and_close_up(layers, joint_levels):
-    shape = build_shape("graphene", 30.0, layers=layers, resolution=2, joint_levels=joint_levels)
+    shape = shape_of("graphene", 30.0, layers=layers, resolution=2, joint_levels=joint_levels)
     surface = rigid_surface(shape)
     assert float(surface.panel_lengths.min()) > 0.0
     # consecutive panels meet: the last node of each panel is close to the first of the next

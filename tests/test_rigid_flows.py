@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from dynplate import Discretization, Platelet, assemble_rigid_body, omega_from_bretherton
+from dynplate import Discretization, Platelet, assemble_rigid_body
 
 
 def jeffery_omega(ratio, phi):
@@ -59,10 +59,10 @@ def test_bretherton_structure(layers, slip_over_b):
     platelet = Platelet("graphene", aspect, layers=layers, slip_length=slip_over_b / aspect)
     body = assemble_rigid_body(platelet)
     factorization = body.factor(platelet.slip_length)
-    bretherton = 1.0 + 2.0 * float(body.free_motion(factorization, 0.0).omega)
+    law = body.law(factorization)
     for phi in np.linspace(-np.pi / 2, np.pi / 2, 9) + 0.1:
         omega = float(body.free_motion(factorization, phi).omega)
-        assert omega == pytest.approx(omega_from_bretherton(bretherton, phi), abs=1e-9)
+        assert omega == pytest.approx(law.omega(phi), abs=1e-9)
 
 
 def test_free_body_does_not_translate_and_carries_no_net_force():

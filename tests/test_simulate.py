@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import brentq
 
 import integrators.driver as simulate_module
-from dynplate import Discretization, Platelet, assemble_rigid_body, critical_slip_length, tumbling_period
+from dynplate import BrethertonLaw, Discretization, Platelet, assemble_rigid_body, critical_slip_length
 from dynplate.hdf5 import read_trajectory
 from dynplate.scene import scene_from_dict, scene_from_toml
 from dynplate.stokes.solve import shear_gradient_in_body_frame, solve_mobility
@@ -34,7 +34,7 @@ def test_jeffery_period_from_a_trajectory(tmp_path):
     # floor 1e-7); measured 2.5e-10 for both at rtol = 1e-10.
     assert trajectory.period == pytest.approx(2 * np.pi * (ratio + 1 / ratio), rel=1e-8)
     bretherton = trajectory.attributes["bretherton"]
-    assert trajectory.period == pytest.approx(tumbling_period(bretherton), rel=1e-8)
+    assert trajectory.period == pytest.approx(BrethertonLaw((bretherton - 1) / 2).period, rel=1e-8)
     assert np.all(np.diff(trajectory.half_turn_times) > 0) and trajectory.half_turn_times.size == 6
 
 

@@ -49,8 +49,8 @@ def test_valid_input_is_normalised():
     assert Platelet("circle", None).aspect_ratio == 1.0
 
 
-def test_shape_builder_checks_before_building():
+def test_shape_builder_takes_validated_parameters():
     with pytest.raises(ParameterError, match="resolution"):
-        build_shape("graphene", 10, resolution=1)
+        build_shape(Platelet("graphene", 10), Discretization(resolution=1))
     with pytest.raises(ParameterError, match="aspect_ratio is required"):
-        build_shape("ellipse", None)
+        build_shape(Platelet("ellipse", None))

@@ -1,18 +1,16 @@
-"""Surfaces of bodies: a shape's material profile placed on its centerline."""
+"""The undeformed surface of a shape: its material profile (s, eta) is the body-frame position.
 
-from .centerline import Centerline, place_on_centerline, straight_centerline
+Bent bodies (slender region on a bent centerline, rigid edge pieces) are built by
+:func:`dynplate.deformation.deformed_surface`.
+"""
+
+import jax.numpy as jnp
+
 from .panels import Surface, surface_from_points
 from .shapes import BodyShape
 
 
-def body_surface(shape: BodyShape, centerline: Centerline = straight_centerline) -> Surface:
-    """The surface of ``shape`` with its slender region on ``centerline`` (jit-able in the centerline)."""
-    points = place_on_centerline(
-        shape.material_s, shape.material_eta, shape.slender_half_length, centerline
-    )
-    return surface_from_points(points)
-
-
 def rigid_surface(shape: BodyShape) -> Surface:
-    """The undeformed surface of ``shape`` (straight centerline)."""
-    return body_surface(shape)
+    """The undeformed surface of ``shape`` (straight centerline x0(s) = (s, 0))."""
+    return surface_from_points(jnp.stack([jnp.asarray(shape.material_s), jnp.asarray(shape.material_eta)],
+                                         axis=-1))

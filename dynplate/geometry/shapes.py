@@ -21,20 +21,15 @@ Shapes (CONVENTIONS.md):
 from dataclasses import dataclass
 from math import ceil, pi
 
+import equinox as eqx
 import numpy as np
 
 from ..legendre import gauss_legendre
-from ..validation import ParameterError, check_choice, check_integer, check_real
-
-INTERLAYER_DISTANCE_ANGSTROM = 3.35  # d_gg (paper Sec. II A)
-DEFAULT_CORNER_RADIUS_ANGSTROM = 2.5  # xi
-SHAPES = ("graphene", "ellipse", "circle")
-MINIMUM_RESOLUTION = 2
-MAXIMUM_ASPECT_RATIO = 1.0e4
+from ..limits import INTERLAYER_DISTANCE_ANGSTROM
+from ..platelet import Discretization, Platelet
 
 
-@dataclass(frozen=True)
-class BodyShape:
+class BodyShape(eqx.Module):
     """A closed platelet profile split into panels, in material coordinates.
 
     Attributes
@@ -47,14 +42,17 @@ class BodyShape:
     slender_half_length : L = 1 - xi/a; the edge regions are L < |s| <= 1.
     material_s, material_eta : (P, p) arrays, (s, eta) at the Gauss nodes of each panel.
     in_edge_region : (P,) bool, panel lies in an edge region |s| > L.
+
+    A pytree (final class): the arrays are its leaves, so compiled functions of a shape are keyed on
+    the panel layout and the scalars, not on the object's identity.
     """
 
-    name: str
-    aspect_ratio: float
-    layers: int
-    half_thickness: float
-    corner_radius: float
-    slender_half_length: float
+    name: str = eqx.field(static=True)
+    aspect_ratio: float = eqx.field(static=True)
+    layers: int = eqx.field(static=True)
+    half_thickness: float = eqx.field(static=True)
+    corner_radius: float = eqx.field(static=True)
+    slender_half_length: float = eqx.field(static=True)
     material_s: np.ndarray
     material_eta: np.ndarray
     in_edge_region: np.ndarray
@@ -149,33 +147,26 @@ def _assemble(name, aspect_ratio, layers, corner_radius, slender_half_length, se
 def graphene(
     aspect_ratio: float,
     *,
-    layers: int = 1,
-    corner_radius_angstrom: float = DEFAULT_CORNER_RADIUS_ANGSTROM,
-    resolution: int = 6,
-    nodes_per_panel: int = 16,
-    joint_levels: int = 4,
+    layers: int,
+    corner_radius_angstrom: float,
+    resolution: int,
+    nodes_per_panel: int,
+    joint_levels: int,
 ) -> BodyShape:
     """Graphene-like n-layer platelet (paper Fig. 1b) with half-length 1 and half-thickness 1/A.
 
-    Parameters
+    Parameters (validated by :class:`~dynplate.platelet.Platelet` and
+    :class:`~dynplate.platelet.Discretization`; use :func:`build_shape`)
     ----------
-    aspect_ratio : a/b, in (1, 1e4].
-    layers : number of layers n >= 1.
+    aspect_ratio : a/b.
+    layers : number of layers n.
     corner_radius_angstrom : xi in Angstrom, [1.8, 2.5] in the paper; fixes xi/b together with n.
     resolution : panels on each half of each flat face (graded toward the edge); the edges get panels
         of matching size.
     nodes_per_panel : Gauss-Legendre nodes per panel.
     joint_levels : dyadic refinements of the panels at each joint where the curvature jumps.
     """
-    aspect_ratio = check_real("aspect_ratio", aspect_ratio, minimum=1.0, minimum_inclusive=False,
-                              maximum=MAXIMUM_ASPECT_RATIO)
-    layers = check_integer("layers", layers, minimum=1, maximum=100)
-    xi_angstrom = check_real("corner_radius_angstrom", corner_radius_angstrom, minimum=0.5,
-                             maximum=10.0)
-    resolution = check_integer("resolution", resolution, minimum=MINIMUM_RESOLUTION, maximum=200)
-    order = check_integer("nodes_per_panel", nodes_per_panel, minimum=4, maximum=40)
-    joint_levels = check_integer("joint_levels", joint_levels, minimum=0, maximum=20)
-
+    xi_angstrom, order = corner_radius_angstrom, nodes_per_panel
     b = 1.0 / aspect_ratio
     b_angstrom = (layers - 1) * INTERLAYER_DISTANCE_ANGSTROM / 2 + xi_angstrom
     xi = b * xi_angstrom / b_angstrom
@@ -216,15 +207,14 @@ def graphene(
     return _assemble("graphene", aspect_ratio, layers, xi, length, segments, order)
 
 
-def ellipse(aspect_ratio: float, *, resolution: int = 6, nodes_per_panel: int = 16) -> BodyShape:
-    """Ellipse with semi-axes 1 (along s) and 1/r, r = ``aspect_ratio`` >= 1.
+def ellipse(aspect_ratio: float, *, resolution: int, nodes_per_panel: int) -> BodyShape:
+    """Ellipse with semi-axes 1 (along s) and 1/r, r = ``aspect_ratio`` >= 1 (r = 1: the circle).
 
     Parametrised by the angle t (s = cos t, eta = sin t / r); each quadrant has ``resolution`` panels
-    graded in t toward the tips, where the radius of curvature 1/r^2 is smallest.
+    graded in t toward the tips, where the radius of curvature 1/r^2 is smallest (equal panels for the
+    circle).
     """
-    r = check_real("aspect_ratio", aspect_ratio, minimum=1.0, maximum=MAXIMUM_ASPECT_RATIO)
-    resolution = check_integer("resolution", resolution, minimum=MINIMUM_RESOLUTION, maximum=200)
-    order = check_integer("nodes_per_panel", nodes_per_panel, minimum=4, maximum=40)
+    r, order = aspect_ratio, nodes_per_panel
     if r == 1.0:
         quadrant = np.linspace(0.0, pi / 2, resolution + 1)
     else:
@@ -236,32 +226,13 @@ def ellipse(aspect_ratio: float, *, resolution: int = 6, nodes_per_panel: int = 
     return _assemble(name, r, 1, 0.0, 1.0, [segment], order)
 
 
-def circle(*, resolution: int = 6, nodes_per_panel: int = 16) -> BodyShape:
-    """Circle of radius 1 (4 x ``resolution`` equal panels)."""
-    return ellipse(1.0, resolution=resolution, nodes_per_panel=nodes_per_panel)
-
-
-def build_shape(
-    shape: str,
-    aspect_ratio: float | None = None,
-    *,
-    layers: int = 1,
-    corner_radius_angstrom: float = DEFAULT_CORNER_RADIUS_ANGSTROM,
-    resolution: int = 6,
-    nodes_per_panel: int = 16,
-    joint_levels: int = 4,
-) -> BodyShape:
-    """Build any of ``SHAPES`` by name, validating every parameter first."""
-    shape = check_choice("shape", shape, SHAPES)
-    if shape == "circle":
-        if aspect_ratio is not None and check_real("aspect_ratio", aspect_ratio) != 1.0:
-            raise ParameterError(f"aspect_ratio = {aspect_ratio:g} for a circle; it must be 1 or omitted")
-        return circle(resolution=resolution, nodes_per_panel=nodes_per_panel)
-    if aspect_ratio is None:
-        raise ParameterError(f"aspect_ratio is required for shape {shape!r}: a number > 1")
-    if shape == "ellipse":
-        check_real("aspect_ratio", aspect_ratio, minimum=1.0, minimum_inclusive=False,
-                   maximum=MAXIMUM_ASPECT_RATIO)
-        return ellipse(aspect_ratio, resolution=resolution, nodes_per_panel=nodes_per_panel)
-    return graphene(aspect_ratio, layers=layers, corner_radius_angstrom=corner_radius_angstrom,
-                    resolution=resolution, nodes_per_panel=nodes_per_panel, joint_levels=joint_levels)
+def build_shape(platelet: Platelet, discretization: Discretization = Discretization()) -> BodyShape:
+    """The panelled profile of ``platelet`` (validated on its construction)."""
+    if platelet.shape == "graphene":
+        return graphene(platelet.aspect_ratio, layers=platelet.layers,
+                        corner_radius_angstrom=platelet.corner_radius_angstrom,
+                        resolution=discretization.resolution,
+                        nodes_per_panel=discretization.nodes_per_panel,
+                        joint_levels=discretization.joint_levels)
+    return ellipse(platelet.aspect_ratio, resolution=discretization.resolution,
+                   nodes_per_panel=discretization.nodes_per_panel)

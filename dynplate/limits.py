@@ -1,0 +1,22 @@
+"""Allowed ranges and defaults of the platelet and discretisation parameters, written once.
+
+Imported by the light validation layer (:mod:`dynplate.platelet`, :mod:`dynplate.scene`, the CLI),
+so that bad input is rejected before JAX is even imported, and by the geometry builders.
+"""
+
+SHAPES = ("graphene", "ellipse", "circle")
+INTERLAYER_DISTANCE_ANGSTROM = 3.35  # d_gg (paper Sec. II A)
+DEFAULT_CORNER_RADIUS_ANGSTROM = 2.5  # xi (paper: 1.8-2.5 Angstrom for graphene in water)
+CORNER_RADIUS_RANGE_ANGSTROM = (0.5, 10.0)
+MAXIMUM_ASPECT_RATIO = 1.0e4
+MAXIMUM_LAYERS = 100
+
+DEFAULT_RESOLUTION = 6
+DEFAULT_JOINT_LEVELS = 4
+DEFAULT_NODES_PER_PANEL = 16
+RESOLUTION_RANGE = (2, 200)
+NODES_PER_PANEL_RANGE = (4, 40)
+JOINT_LEVELS_RANGE = (0, 20)
+
+PERIOD_POINTS_RANGE = (8, 4096)  # initial quasi-static angles of `dynplate period`
+TOLERANCE_RANGE = (1e-14, 1e-1)  # a requested relative accuracy
