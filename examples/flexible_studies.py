@@ -3,7 +3,8 @@
 - Fig. 4(c): convergence of the deflection n0(-1) at rigidity 0.1 (a/b = 10, lambda-tilde = 8) with the
   BIM resolution (the beam uses the same panels, so N_f refines with it).
 - Fig. 5: n0(-1) and phi_c against 1/rigidity with and without axial tension.
-- Fig. 8: with and without the torque density q.
+- Fig. 8: with and without the torque density q, and with q's sign reversed alone (the experiment
+  behind the README's argument about the paper's sign of q; it breaks the half-body torque balance).
 - Fig. 11: full edge boundary conditions (Eq. 10) against free ends (Eq. 16), a/b = 10 and 100.
 - The lowest rigidity reached by continuation (the paper reports sigma_c ~ 0.09 for a/b = 10,
   lambda-tilde = 8).
@@ -108,6 +109,9 @@ def main() -> None:
                                       "q = 0", (10.0, 8.0, BeamModel(torque_density=False))),
         "fig8_torque_density_slip0.1": ("a/b = 10, lambda = 0.1: with q", (10.0, 0.1, BeamModel()),
                                         "q = 0", (10.0, 0.1, BeamModel(torque_density=False))),
+        "fig8_torque_density_reversed": ("a/b = 10, lambda = 8: with q (derived sign)", (10.0, 8.0, BeamModel()),
+                                         "q with its sign reversed alone",
+                                         (10.0, 8.0, BeamModel(equations="reversed_torque_density"))),
         "fig11_edges_ab10": ("a/b = 10, lambda = 8: full edge BCs", (10.0, 8.0, BeamModel()),
                              "free ends", (10.0, 8.0, BeamModel(boundary="free"))),
         "fig11_edges_ab100": ("a/b = 100, lambda = 0.8: full edge BCs", (100.0, 0.8, BeamModel()),

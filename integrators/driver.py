@@ -2,17 +2,21 @@
 
 Phases: prepare (assemble and factor the body once), integrate (segments), classify and finish the
 file. The run advances in segments that end at the next time chunk (so the file and the progress bar
-follow the run) or at an event, each a fresh ``diffeqsolve`` continued from where the last one ended:
+follow the run) or at a half-turn crossing, each a fresh ``diffeqsolve`` continued from where the last
+one ended:
 
 - half-turn crossing: phi reaches the last crossing level -+ pi (continuous events located by a Newton
   root find on the dense solution); the crossing time is recorded and the level moves on;
-- steady state: |Omega| < steady_tolerance (a boolean event); the root is confirmed stable when
-  dOmega/dphi < 0 there (a central difference of the observed Omega, which for a flexible body
-  re-equilibrates the shape at each of the two angles).
+- steady state: |Omega| < steady_tolerance at the last step of a segment (checked on the observed
+  Omega, so the step program holds no equilibrium beyond its right-hand side); the root is confirmed
+  stable when dOmega/dphi < 0 there (a central difference of the observed Omega, which for a
+  flexible body re-equilibrates the shape at each of the two angles).
 
 Each segment may take at most ``SEGMENT_STEPS`` steps (a fixed, static size, so the step buffers stay
 small and one compilation serves every segment), and never more than what is left of
-``numerics.max_steps``, which bounds the accepted and rejected steps of the whole run. Every segment's
+``numerics.max_steps``, which bounds the accepted and rejected steps of the whole run (a traced
+budget in the step-size controller, :mod:`integrators.controller`, which also carries the proposed
+step size from one segment to the next). Every segment's
 saved rows are checked before they are written or used: a non-finite Omega or shape ends the run
 (outcome ``failed``) with the rows before it kept.
 
@@ -54,6 +58,7 @@ from dynplate.vector_field import (
     rigid_observation,
     rigid_rhs,
 )
+from integrators.controller import BudgetedController
 
 Progress = Callable[[float, str], None]
 ROOT_TOLERANCE = 1e-13
@@ -62,20 +67,21 @@ ROOT_TOLERANCE = 1e-13
 MIN_STEP_FRACTION = 1e-10
 # Most steps (accepted and rejected) of one segment: the static size of its step buffers.
 SEGMENT_STEPS = 4096
+# First step size of a run (in 1/shear rate); the controller adapts it within a few steps. Later
+# segments start from the step the controller last proposed.
+INITIAL_STEP = 1e-3
 
 
 class SegmentResult(eqx.Module):
     ts: jax.Array
     states: object
-    omegas: jax.Array
-    diagnostics: object
     result: diffrax.RESULTS
     crossed_down: jax.Array
     crossed_up: jax.Array
-    steady: jax.Array
     num_steps: jax.Array
     num_accepted_steps: jax.Array
     num_rejected_steps: jax.Array
+    next_step: jax.Array
 
 
 class System(eqx.Module):
@@ -113,36 +119,38 @@ class System(eqx.Module):
 
 
 @eqx.filter_jit
-def _segment(system: System, t0, t1, y0, level_down, level_up, steady_tolerance, rtol, atol, dtmin,
-             max_steps: int) -> SegmentResult:
-    """One diffeqsolve from (t0, y0) to t1 or to the first event."""
+def _segment(system: System, t0, t1, y0, dt0, level_down, level_up, budget, rtol, atol,
+             dtmin) -> SegmentResult:
+    """One diffeqsolve from (t0, y0) to t1 or to the first half-turn crossing.
+
+    Only what the step needs is in this program: the right-hand side (traced for the solver's first
+    evaluation and for its stages) and events on phi alone; ``dt0`` is given, so no initial step
+    selection traces it again; ``budget`` (traced) ends the solve after that many steps
+    (:class:`~integrators.controller.BudgetedController`). The saved rows are the integrated states;
+    their observation (Omega,
+    and for a flexible body the re-equilibrated shape) is computed after the segment by
+    :func:`_observe`, compiled once for the whole run.
+    """
     def crossing_down(t, y, args, **kwargs):
         return system.phi(y) - level_down
 
     def crossing_up(t, y, args, **kwargs):
         return system.phi(y) - level_up
 
-    def steady(t, y, args, **kwargs):
-        return jnp.abs(system.omega(t, y)) < steady_tolerance
-
-    event = diffrax.Event((crossing_down, crossing_up, steady),
-                          optx.Newton(rtol=ROOT_TOLERANCE, atol=ROOT_TOLERANCE))
+    event = diffrax.Event((crossing_down, crossing_up), optx.Newton(rtol=ROOT_TOLERANCE, atol=ROOT_TOLERANCE))
+    controller = BudgetedController(
+        diffrax.PIDController(rtol=rtol, atol=atol, pcoeff=0.3, icoeff=0.4, norm=system.error_norm,
+                              dtmin=dtmin, force_dtmin=False), budget)
     solution = diffrax.diffeqsolve(
-        diffrax.ODETerm(system.rhs), diffrax.Tsit5(), t0, t1, None, y0, args=system.args,
-        saveat=diffrax.SaveAt(steps=True, fn=lambda t, y, args: system.observe(t, y, args)),
-        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol, pcoeff=0.3, icoeff=0.4,
-                                                  norm=system.error_norm, dtmin=dtmin,
-                                                  force_dtmin=False),
-        event=event, max_steps=max_steps, throw=False,
+        diffrax.ODETerm(system.rhs), diffrax.Tsit5(), t0, t1, dt0, y0, args=system.args,
+        saveat=diffrax.SaveAt(steps=True, controller_state=True), stepsize_controller=controller,
+        event=event, max_steps=SEGMENT_STEPS, throw=False,
     )
-    # The observed state and Omega are saved with each step (SaveAt fn), so they are computed only for
-    # real steps (the next segment starts from the last, re-equilibrated one); the rows past
-    # the last step are padding (inf) that the caller drops (STYLE.md, known traps).
-    states, omegas, diagnostics = solution.ys
-    down, up, steady_hit = solution.event_mask
-    return SegmentResult(solution.ts, states, omegas, diagnostics, solution.result,
-                         down, up, steady_hit, solution.stats["num_steps"],
-                         solution.stats["num_accepted_steps"], solution.stats["num_rejected_steps"])
+    # Rows past the last step are padding (inf) that the caller drops (STYLE.md, known traps).
+    down, up = solution.event_mask
+    return SegmentResult(solution.ts, solution.ys, solution.result, down, up,
+                         solution.stats["num_steps"], solution.stats["num_accepted_steps"],
+                         solution.stats["num_rejected_steps"], solution.controller_state.next_step)
 
 
 @eqx.filter_jit
@@ -155,14 +163,37 @@ def _observe(system: System, y):
     return system.observe(0.0, y, system.args)
 
 
-@eqx.filter_jit
-def _slope(system: System, y) -> jax.Array:
-    """dOmega/dphi along the quasi-static states, by a central difference (the flexible right-hand
-    side re-equilibrates the shape at each phi)."""
+def _slope(system: System, y) -> float:
+    """dOmega/dphi along the quasi-static states, by a central difference of the observed Omega (for
+    a flexible body each side re-equilibrates the shape); uses the run's one compiled observation."""
     step = 1e-5
-    phi = system.phi(y)
-    return (system.omega(0.0, system.with_phi(y, phi + step))
-            - system.omega(0.0, system.with_phi(y, phi - step))) / (2 * step)
+    phi = float(system.phi(y))
+    above = float(_observe(system, system.with_phi(y, _scalar(phi + step)))[1])
+    below = float(_observe(system, system.with_phi(y, _scalar(phi - step)))[1])
+    return (above - below) / (2 * step)
+
+
+@eqx.filter_jit
+def _observe_all(system: System, states):
+    return jax.vmap(lambda y: system.observe(0.0, y, system.args))(states)
+
+
+def _observe_rows(system: System, padded_states, keep: np.ndarray):
+    """(states, Omega, diagnostics) of the saved rows ``keep`` of a segment: for a flexible body the
+    shape re-equilibrated at the row's phi from the integrated one (NaN where none is found), one row
+    after another; for a rigid body every row of the fixed-size buffer in one vectorised call (one
+    compilation, whatever the number of rows)."""
+    if not system.flexible:
+        observed, omegas, _ = _observe_all(system, padded_states)
+        return np.asarray(observed)[keep], np.asarray(omegas)[keep], None
+    states = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[keep], padded_states)
+    rows = [_observe(system, jax.tree_util.tree_map(lambda leaf: jnp.asarray(leaf[k]), states))
+            for k in range(int(np.count_nonzero(keep)))]
+    if not rows:
+        return states, np.zeros(0), None
+    observed, omegas, diagnostics = (jax.tree_util.tree_map(lambda *leaves: np.stack(leaves), *part)
+                                     for part in zip(*rows))
+    return observed, np.asarray(omegas), diagnostics
 
 
 @dataclass
@@ -175,6 +206,13 @@ class _RunState:
     accepted: int = 0
     rejected: int = 0
     segments: int = 0
+    dt: float = INITIAL_STEP
+
+
+def _scalar(value: float) -> jax.Array:
+    """A strongly typed float64 scalar: a Python float would give a weakly typed one, whose different
+    type makes every jitted function compile a second time once the values come from arrays."""
+    return jnp.asarray(value, dtype=jnp.float64)
 
 
 def _versions() -> dict:
@@ -199,7 +237,7 @@ def _prepare(scene: Scene) -> tuple[System, object, dict]:
     field_ = rigid_field(body.surface, factorization)
     attributes = {"bretherton": body.law(factorization).bretherton}
     if scene.platelet.is_rigid:
-        return System(rigid_rhs, rigid_observation, field_, False), jnp.asarray(scene.run.phi0), attributes
+        return System(rigid_rhs, rigid_observation, field_, False), _scalar(scene.run.phi0), attributes
     problem = CoupledProblem(platelet, discretization, scene.model)
     start = problem.solve(scene.platelet.rigidity, np.zeros(problem.grid.size), scene.run.phi0,
                           find_phi=False, omega_slope=1.0)
@@ -207,8 +245,8 @@ def _prepare(scene: Scene) -> tuple[System, object, dict]:
         raise ComputationError(f"no quasi-static shape at run.phi0 = {scene.run.phi0:g} for rigidity "
                                f"{scene.platelet.rigidity:g}: {start.status}")
     flexible = FlexibleField(problem.body)
-    args = (jnp.asarray(platelet.slip_length), jnp.asarray(scene.platelet.rigidity))
-    y0 = FlexibleState(jnp.asarray(scene.run.phi0), jnp.asarray(start.theta))
+    args = (_scalar(platelet.slip_length), _scalar(scene.platelet.rigidity))
+    y0 = FlexibleState(_scalar(scene.run.phi0), jnp.asarray(start.theta))
     attributes["beam_nodes"] = problem.grid.size
     return System(flexible, flexible.observe, args, True), y0, {**attributes, "_grid": problem.grid}
 
@@ -250,7 +288,7 @@ def _flexible_failure(system: System, y, step: float) -> str:
     little beyond its phi (``step`` in time, in the direction it rotates)."""
     phi = float(system.phi(y))
     omega = float(_observe(system, y)[1])
-    ahead = system.with_phi(y, jnp.asarray(phi + (omega if np.isfinite(omega) else 0.0) * step))
+    ahead = system.with_phi(y, _scalar(phi + (omega if np.isfinite(omega) else 0.0) * step))
     diagnosis = _diagnose(system.rhs, ahead, system.args)
     if not bool(diagnosis.found):
         code = int(diagnosis.diagnostics.status)
@@ -274,8 +312,7 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
     run, numerics = scene.run, scene.numerics
     chunk = run.t_end / numerics.chunks
     dtmin = MIN_STEP_FRACTION * run.t_end
-    args = dict(steady_tolerance=jnp.asarray(run.steady_tolerance), rtol=jnp.asarray(numerics.rtol),
-                atol=jnp.asarray(numerics.atol), dtmin=jnp.asarray(dtmin))
+    args = dict(rtol=_scalar(numerics.rtol), atol=_scalar(numerics.atol), dtmin=_scalar(dtmin))
     while True:
         boundary = min(run.t_end, (math.floor(state.t / chunk + 1e-9) + 1) * chunk)
         budget = numerics.max_steps - state.steps
@@ -283,14 +320,16 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
             return {"outcome": "failed", **_revolutions_summary(state),
                     "message": f"step budget numerics.max_steps = {numerics.max_steps} exhausted at "
                                f"t = {state.t:g}"}
-        segment = _segment(system, jnp.asarray(state.t), jnp.asarray(boundary), state.y,
-                           jnp.asarray(state.level - math.pi), jnp.asarray(state.level + math.pi),
-                           max_steps=min(SEGMENT_STEPS, budget), **args)
-        finite = np.isfinite(np.asarray(segment.ts))
-        ts = np.asarray(segment.ts)[finite]
-        states = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[finite], segment.states)
-        omegas = np.asarray(segment.omegas)[finite]
-        diagnostics = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[finite], segment.diagnostics)
+        segment = _segment(system, _scalar(state.t), _scalar(boundary), state.y, _scalar(state.dt),
+                           _scalar(state.level - math.pi), _scalar(state.level + math.pi),
+                           jnp.asarray(budget), **args)
+        # Real steps only: drop the padding (inf) and the zero-length row diffrax repeats at t1 when
+        # an event is armed but does not occur.
+        ts = np.asarray(segment.ts)
+        finite = np.isfinite(ts) & (ts > np.concatenate([[state.t], ts[:-1]]))
+        ts = ts[finite]
+        state.dt = float(segment.next_step)
+        states, omegas, diagnostics = _observe_rows(system, segment.states, finite)
         unusable = _first_unusable_row(omegas, states)
         if unusable is not None:  # keep the rows before it, then stop
             keep = slice(0, unusable)
@@ -326,14 +365,14 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         if bool(segment.crossed_down) or bool(segment.crossed_up):
             state.level += -math.pi if bool(segment.crossed_down) else math.pi
             # exactly on the level (the root find put it there)
-            state.y = system.with_phi(state.y, jnp.asarray(state.level))
+            state.y = system.with_phi(state.y, _scalar(state.level))
             state.half_turns.append(state.t)
             writer.append_half_turn(state.t)
             if len(state.half_turns) >= 2 * run.max_revolutions:
                 return {"outcome": "tumbling", "message": f"{run.max_revolutions} full revolutions",
                         **_revolutions_summary(state)}
-        elif bool(segment.steady):
-            slope = float(_slope(system, state.y))
+        elif omegas.size and abs(omegas[-1]) < run.steady_tolerance:
+            slope = _slope(system, state.y)
             phi = float(system.phi(state.y))
             if not np.isfinite(slope):
                 return {"outcome": "failed", **_revolutions_summary(state),

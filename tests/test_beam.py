@@ -10,6 +10,7 @@ from dynplate import BeamModel, Discretization, Platelet, assemble_rigid_body
 from dynplate.beam import half_body_balance, solve_beam
 from dynplate.beam_grid import beam_grid
 from dynplate.geometry import build_shape
+from dynplate.deformation import end_state
 from dynplate.loads import Loads, beam_loads
 
 A1, A2, A3 = 0.47, 0.005, -0.01  # paper Fig. 3
@@ -84,7 +85,8 @@ def test_full_model_balances_the_half_body_exactly(paper_case, rigidity):
     solution = solve_beam(grid, loads, jnp.asarray(rigidity), BeamModel())
     force, torque = half_body_balance(grid, loads, solution, jnp.asarray(rigidity))
     assert bool(solution.converged)
-    assert float(jnp.abs(force).max()) < 1e-9 and abs(float(torque)) < 1e-9
+    # measured 2.8e-11 (force) and 2.5e-11 (torque) at rigidity 1: rounding in loads of size ~1
+    assert float(jnp.abs(force).max()) < 3e-10 and abs(float(torque)) < 3e-10
 
 
 @pytest.mark.parametrize(("model", "broken"), [
@@ -115,18 +117,37 @@ def test_one_way_edge_rotation_matches_the_paper(paper_case):
     assert value == pytest.approx(0.024, rel=0.05)  # measured 0.02313 (3.6% below)
 
 
-def test_printed_signs_break_the_balance(paper_case):
-    """The paper's printed signs (Eqs. 9-10) do not balance the half body; ours do (test above)."""
+def test_printed_signs_break_both_balances(paper_case):
+    """The paper's printed signs (Eqs. 9-10) balance neither the force nor the torque on the half body
+    (measured residuals 1.8 and 0.74 against loads of size ~1); ours balance both (test above)."""
     grid, loads = paper_case
     solution = solve_beam(grid, loads, jnp.asarray(1.0), BeamModel(equations="printed"))
     force, torque = half_body_balance(grid, loads, solution, jnp.asarray(1.0))
-    assert float(jnp.abs(force).max()) > 1e-2 or abs(float(torque)) > 1e-2
+    assert float(jnp.linalg.norm(force)) > 0.5 and abs(float(torque)) > 0.5
 
 
 def test_unloaded_ends_break_the_balance_by_the_edge_loads_only(paper_case):
-    """Dropping the edge pieces' loads (but keeping V(-L) = 0) leaves exactly F_E and T_E unbalanced."""
+    """Dropping the edge pieces' loads (but keeping V(-L) = 0) leaves exactly F_E and T_E unbalanced:
+    the force residual is F_E(-L) and the torque residual its moment about the centre,
+    T_E + x0(-L) x F_E, both placed on the solved shape."""
     grid, loads = paper_case
     solution = solve_beam(grid, loads, jnp.asarray(1.0), BeamModel(boundary="unloaded"))
-    force, _ = half_body_balance(grid, loads, solution, jnp.asarray(1.0))
-    edge = np.array([float(loads.edge_force_s), float(loads.edge_force_n)])  # components in the end frame
-    np.testing.assert_allclose(np.linalg.norm(np.asarray(force)), np.linalg.norm(edge), rtol=1e-6)
+    force, torque = half_body_balance(grid, loads, solution, jnp.asarray(1.0))
+    x0_end, theta_end = (np.asarray(v) for v in end_state(grid, solution.theta))
+    tangent = np.array([np.cos(theta_end), -np.sin(theta_end)])
+    normal = np.array([np.sin(theta_end), np.cos(theta_end)])
+    edge_force = float(loads.edge_force_s) * tangent + float(loads.edge_force_n) * normal
+    edge_moment = float(loads.edge_torque) + x0_end[0] * edge_force[1] - x0_end[1] * edge_force[0]
+    np.testing.assert_allclose(np.asarray(force), edge_force, atol=1e-10)
+    assert float(torque) == pytest.approx(edge_moment, abs=1e-10)
+
+
+def test_reversed_torque_density_misbalances_the_torque_by_twice_its_integral(paper_case):
+    """The sign experiment (q reversed alone): the force still balances, the torque is off by exactly
+    2 int q ds (the beam balances -q where the fluid applies +q)."""
+    grid, loads = paper_case
+    solution = solve_beam(grid, loads, jnp.asarray(1.0), BeamModel(equations="reversed_torque_density"))
+    force, torque = half_body_balance(grid, loads, solution, jnp.asarray(1.0))
+    integral = float(jnp.asarray(grid.weights) @ loads.torque_density)
+    assert float(jnp.abs(force).max()) < 3e-10
+    assert float(torque) == pytest.approx(2 * integral, rel=1e-8)

@@ -31,11 +31,13 @@ def test_omega_circle_takes_no_aspect_ratio(capsys):
 
 
 def test_critical_slip_json(capsys):
+    """The CLI gives the library's value (pinned in test_critical_slip.py: 0.812245627 at the default
+    discretisation; resolution 4 / joint_levels 1 is within 1e-6 of it)."""
     record = run_json(capsys, ["critical-slip", "--aspect-ratio", "10", "--resolution", "4", "--joint-levels", "1",
                                "--json"])
     assert record["converged"] is True
-    assert record["slip_over_b"] == pytest.approx(10 * record["slip_length"])
-    assert 0.75 < record["slip_over_b"] < 0.92
+    assert record["slip_over_b"] == pytest.approx(0.812245627005394, rel=1e-6)
+    assert record["slip_length"] == pytest.approx(0.0812245627005394, rel=1e-6)
 
 
 def test_readable_table(capsys):
@@ -70,9 +72,14 @@ def test_bad_input_fails_before_computing(capsys, monkeypatch, argv, named):
 
 
 def test_console_script_entry_point():
-    completed = subprocess.run([sys.executable, "-m", "dynplate.cli", "omega", "--shape", "circle",
-                                "--resolution", "2", "--json"], capture_output=True, text=True, check=True)
-    assert json.loads(completed.stdout)["omega"] == pytest.approx(-0.5)
+    """The installed ``dynplate`` script (pyproject [project.scripts]), not ``python -m``."""
+    script = Path(sys.executable).parent / "dynplate"
+    assert script.is_file(), f"console script not installed beside {sys.executable}"
+    completed = subprocess.run([str(script), "omega", "--shape", "circle", "--resolution", "2", "--json"],
+                               capture_output=True, text=True, check=True)
+    assert json.loads(completed.stdout)["omega"] == pytest.approx(-0.5, abs=1e-14)
+    help_text = subprocess.run([str(script), "--help"], capture_output=True, text=True, check=True).stdout
+    assert "critical-slip" in help_text and "simulate" in help_text
 
 
 def test_simulate_analyze_plot(tmp_path, capsys):

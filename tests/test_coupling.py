@@ -70,7 +70,7 @@ def test_extrapolation_is_exact_for_polynomials_in_inverse_rigidity():
 
 def test_rigidity_ladder():
     ladder = rigidity_ladder(0.1)
-    assert ladder[0] == 10.0 and ladder[-1] == pytest.approx(0.1) and len(ladder) == 9
+    assert ladder[0] == 10.0 and ladder[-1] == 0.1 and len(ladder) == 9
     assert rigidity_ladder(50.0) == [50.0]
 
 
@@ -123,3 +123,79 @@ def test_period_command_tends_to_the_rigid_period(tmp_path, capsys):
     body = assemble_rigid_body(Platelet("graphene", 10.0), Discretization(2, 8, 0))
     assert record["period"] == pytest.approx(body.law(body.factor(0.0)).period, rel=1e-4)
     assert main(["period", str(scene), "--set", "platelet.rigidity=inf"]) == 2
+
+
+def test_phi_update_is_a_newton_step(problem):
+    """The joint solve moves phi by -Omega / slope with the slope's sign (at a stable root slope < 0).
+    The step with the sign dropped (phi - Omega / |slope|, the code before the fix) doubles the error
+    of phi at each iteration; Anderson mixing still rescues it, but it takes more maps (measured at
+    rigidity 0.3 from phi_c + 0.05: 9 against 11)."""
+    coupled, rigid_phi, slope = problem
+    assert slope < 0
+    start = np.zeros(coupled.grid.size)
+    newton = coupled.solve(0.3, start, rigid_phi + 0.05, find_phi=True, omega_slope=slope)
+    anti_newton = coupled.solve(0.3, start, rigid_phi + 0.05, find_phi=True, omega_slope=-slope)
+    assert newton.converged and anti_newton.converged
+    assert newton.phi == pytest.approx(anti_newton.phi, abs=1e-9)
+    assert newton.iterations < anti_newton.iterations
+    with pytest.raises(ValueError, match="omega_slope"):
+        coupled.solve(0.3, start, rigid_phi, find_phi=True, omega_slope=0.0)
+
+
+class _FailingBelow:
+    """A stand-in coupled problem whose solve converges only at rigidities >= ``limit``."""
+
+    def __init__(self, limit):
+        self.limit, self.grid = limit, type("Grid", (), {"size": 3})()
+
+    def solve(self, rigidity, theta, phi, **options):
+        ok = rigidity >= self.limit
+        return CoupledState(rigidity, theta, phi, 0.0, 0.0, ok, 1, 0.0 if ok else 1.0,
+                            "converged" if ok else "iteration failed: test", 0.95)
+
+
+def test_continuation_says_whether_it_reached_the_target():
+    """Success is a flag carried by the continuation, not an equality of floats; the ladder ends on
+    the target exactly."""
+    ladder = rigidity_ladder(0.1)
+    assert ladder[-1] == 0.1
+    reached = continuation(_FailingBelow(0.0), ladder, 0.3, -1.0)
+    assert reached.reached and reached.final.rigidity == 0.1
+    stopped = continuation(_FailingBelow(0.5), ladder, 0.3, -1.0)
+    assert not stopped.reached and not stopped.final.converged
+    assert "loss of equilibrium" in stopped.final.status
+    assert min(state.rigidity for state in stopped.converged_states) >= 0.5
+
+
+@pytest.fixture
+def fresh_compilations():
+    """Tests that patch a traced module constant must not meet (or leave) a cached compilation."""
+    import jax
+
+    jax.clear_caches()
+    yield
+    jax.clear_caches()
+
+
+def test_unresolved_quadrature_has_its_own_status_and_exits_1(tmp_path, capsys, monkeypatch,
+                                                              fresh_compilations):
+    """With every value finite, a near-field margin below FAR_FIELD_MARGIN (forced here by raising the
+    threshold) is reported as such, not as a non-finite solution, and `dynplate simulate` exits 1
+    (a computation failure), not 2 (bad input)."""
+    import dynplate.coupling as coupling
+
+    monkeypatch.setattr(coupling, "FAR_FIELD_MARGIN", 1e9)
+    problem = CoupledProblem(PLATELET, Discretization(resolution=2, joint_levels=0, nodes_per_panel=8),
+                             BeamModel())
+    theta, omega, status = problem.evaluate(np.zeros(problem.grid.size), 0.3, 1.0)
+    assert status == coupling.QUADRATURE_UNRESOLVED and np.isfinite(omega) and np.all(np.isfinite(theta))
+    state = problem.solve(1.0, np.zeros(problem.grid.size), 0.3, find_phi=False, omega_slope=1.0)
+    assert not state.converged and "near-field margin" in state.status
+    scene = tmp_path / "flex.toml"
+    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 8.0\n'
+                     'rigidity = 1.0\n[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\n'
+                     'nodes_per_panel = 8\n')
+    assert main(["simulate", str(scene), "-o", str(tmp_path / "out.h5"), "--json"]) == 1
+    captured = capsys.readouterr()
+    assert "near-field margin" in captured.err
+    assert json.loads(captured.out)["outcome"] == "failed"

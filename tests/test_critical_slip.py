@@ -1,30 +1,46 @@
-"""Rigid-limit critical slip length of graphene-like platelets (check e; paper Sec. IV A: ~0.83)."""
+"""Rigid-limit critical slip length of graphene-like platelets (paper Sec. IV A: ~0.83).
+
+The values are pinned at about ten times their measured discretisation error (the change from the
+default discretisation to resolution 8 / joint_levels 6, README validation table).
+"""
 
 import numpy as np
 import pytest
 
-from dynplate import Discretization, Platelet, critical_slip_length
+from dynplate import BrethertonLaw, Discretization, Platelet, critical_slip_length
+from dynplate.rigid import RigidBody
+
+# lambda_c / b at the default discretisation, and its measured change to resolution 8 / joint_levels 6.
+SINGLE_LAYER = {10.0: (0.812245627005394, 2.3e-9), 20.0: (0.7905864187325248, 4.3e-9),
+                50.0: (0.7789799742376708, 5.6e-9), 100.0: (0.7753232613126357, 1.4e-8)}
+LAYERS_AT_10 = {1: (0.812245627005394, 2.3e-9), 2: (1.1552147746279744, 6.8e-9),
+                3: (1.4485533766906173, 1.0e-8)}
 
 
-@pytest.mark.parametrize("aspect", [10.0, 20.0, 50.0, 100.0])
-def test_single_layer_critical_slip_is_near_paper_value_and_resolved(aspect):
-    platelet = Platelet("graphene", aspect)
-    default = critical_slip_length(platelet)
-    coarser = critical_slip_length(platelet, Discretization(resolution=4, joint_levels=2))
-    assert default.converged and coarser.converged
-    assert abs(default.omega_residual) < 1e-14
-    assert 0.75 < default.slip_over_b < 0.92
-    # Resolution convergence: even a much coarser discretisation (error ~16x the default's, since it
-    # falls like 4^-joint_levels) agrees to 1e-6; the issue's floor is 1e-4 relative.
-    assert default.slip_over_b == pytest.approx(coarser.slip_over_b, rel=1e-6)
+@pytest.mark.parametrize("aspect", sorted(SINGLE_LAYER))
+def test_single_layer_critical_slip_is_pinned(aspect):
+    value, measured_error = SINGLE_LAYER[aspect]
+    result = critical_slip_length(Platelet("graphene", aspect))
+    assert result.converged and abs(result.omega_residual) < 1e-14
+    assert 0.75 < result.slip_over_b < 0.92  # the paper's ~0.83 (issue range)
+    assert result.slip_over_b == pytest.approx(value, rel=10 * measured_error)
 
 
-def test_critical_slip_grows_with_layers():
-    # A coarse discretisation suffices: the differences (~0.3) dwarf its error (~1e-7).
-    coarse = Discretization(resolution=4, joint_levels=2)
-    values = [critical_slip_length(Platelet("graphene", 10.0, layers=n), coarse).slip_over_b
-              for n in (1, 2, 3)]
-    assert np.all(np.diff(values) > 0)
+def test_critical_slip_is_resolved_at_the_default_discretisation():
+    """a/b = 100, the worst case: default against resolution 8 / joint_levels 6, measured 1.4e-8
+    relative (the issue's floor is 1e-4)."""
+    platelet = Platelet("graphene", 100.0)
+    default = critical_slip_length(platelet).slip_over_b
+    fine = critical_slip_length(platelet, Discretization(resolution=8, joint_levels=6)).slip_over_b
+    assert default == pytest.approx(fine, rel=1.5e-7)
+
+
+@pytest.mark.parametrize("layers", sorted(LAYERS_AT_10))
+def test_critical_slip_grows_with_layers(layers):
+    value, measured_error = LAYERS_AT_10[layers]
+    result = critical_slip_length(Platelet("graphene", 10.0, layers=layers))
+    # The pins rise by 0.34 and 0.29: a marked increase with n (the paper: "slightly").
+    assert result.slip_over_b == pytest.approx(value, rel=10 * measured_error)
 
 
 def test_critical_slip_reports_failure_for_a_body_that_never_aligns():
@@ -32,3 +48,19 @@ def test_critical_slip_reports_failure_for_a_body_that_never_aligns():
     result = critical_slip_length(Platelet("circle", None), Discretization(resolution=2))
     assert not result.converged
     assert "tumbles at every slip length" in result.message
+
+
+def test_critical_slip_stops_on_a_non_finite_omega(monkeypatch):
+    """A NaN Omega(0) (here injected at slip_length > 0) ends the root solve with converged = False and
+    a message, instead of a ValueError from the bracket search."""
+    real = RigidBody.law
+    calls = []
+
+    def poisoned(self, factorization):
+        calls.append(1)
+        return real(self, factorization) if len(calls) == 1 else BrethertonLaw(float("nan"))
+
+    monkeypatch.setattr(RigidBody, "law", poisoned)
+    result = critical_slip_length(Platelet("graphene", 10.0), Discretization(resolution=2, joint_levels=0))
+    assert not result.converged and np.isnan(result.slip_length)
+    assert "not finite" in result.message

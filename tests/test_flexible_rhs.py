@@ -27,9 +27,9 @@ def test_shape_rate_is_the_derivative_of_the_equilibrium_shape():
     above = problem.solve(rigidity, start.theta, phi + step, find_phi=False, omega_slope=1.0, tolerance=1e-13)
     below = problem.solve(rigidity, start.theta, phi - step, find_phi=False, omega_slope=1.0, tolerance=1e-13)
     finite_difference = (above.theta - below.theta) / (2 * step) * start.omega
-    # Central difference with step 1e-5 on shapes converged to 1e-13: error ~1e-8 of the rate's size
-    # (measured agreement 7e-10 relative).
-    np.testing.assert_allclose(rate.theta, finite_difference, atol=1e-7 * np.abs(finite_difference).max())
+    # Central difference with step 1e-5 on shapes converged to 1e-13 (truncation ~1e-10, rounding
+    # ~1e-13 / 1e-5 = 1e-8 at worst); measured agreement 7e-10 relative, so 1e-8.
+    np.testing.assert_allclose(rate.theta, finite_difference, atol=1e-8 * np.abs(finite_difference).max())
 
 
 def test_newton_krylov_takes_over_where_the_fixed_point_fails():

@@ -34,19 +34,23 @@ def test_half_body_load_equals_the_direct_surface_integral():
     assert float(torque) == pytest.approx(direct_torque, abs=1e-12)
 
 
-def test_torque_density_slope_to_normal_load_ratio_at_the_centre():
-    """Rigid flat platelet, no slip, phi = 0: q'(s)/g_n(s) as s -> 0 (both vanish like s), converged in
-    resolution to 1%, and smaller at a/b = 100 than at 10 as in the paper (0.45 and 0.09 there;
-    measured here -0.3401 and -0.1101 with our signs, see README)."""
-    centre_ratio = {}
-    for aspect in (10.0, 100.0):
-        ratios = []
-        for discretization in (Discretization(), Discretization(resolution=8, joint_levels=6)):
-            _, _, _, loads, _ = flat_loads(aspect, 0.0, 0.0, discretization)
-            ratio = np.asarray(loads.torque_density_slope[-3:] / loads.normal[-3:])
-            assert np.ptp(ratio) < 1e-2 * abs(ratio[-1])  # settled to 1% over the last three nodes
-            ratios.append(float(ratio[-1]))
-        assert ratios[0] == pytest.approx(ratios[1], rel=1e-2)
-        centre_ratio[aspect] = ratios[1]
-    assert centre_ratio[10.0] < 0 and centre_ratio[100.0] < 0
-    assert abs(centre_ratio[100.0]) < 0.5 * abs(centre_ratio[10.0])
+def centre_ratio(loads, grid) -> float:
+    """q'/g_n extrapolated to s = 0 from the two beam nodes nearest the centre (the ratio is even in s,
+    so r(s) = r(0) + c s^2 there)."""
+    ratio = np.asarray(loads.torque_density_slope[-2:] / loads.normal[-2:])
+    s_squared = np.asarray(grid.s[-2:]) ** 2
+    return float(ratio[1] - (ratio[0] - ratio[1]) * s_squared[1] / (s_squared[0] - s_squared[1]))
+
+
+@pytest.mark.parametrize(("aspect", "expected"), [(10.0, -0.3401), (100.0, -0.1101)])
+def test_torque_density_slope_to_normal_load_ratio_at_the_centre(aspect, expected):
+    """Rigid flat platelet, no slip, phi = 0: q'(s)/g_n(s) as s -> 0 (both vanish like s), the README's
+    -0.3401 (a/b = 10) and -0.1101 (a/b = 100) to the 1e-4 claimed (paper: 0.45 and 0.09, with its
+    signs; see README). The default and resolution 8 / joint_levels 6 agree to 1.9e-5 and 2.4e-7
+    (measured)."""
+    ratios = []
+    for discretization in (Discretization(), Discretization(resolution=8, joint_levels=6)):
+        _, grid, _, loads, _ = flat_loads(aspect, 0.0, 0.0, discretization)
+        ratios.append(centre_ratio(loads, grid))
+    assert ratios[0] == pytest.approx(ratios[1], rel=4e-5)
+    assert ratios[1] == pytest.approx(expected, rel=1e-4)

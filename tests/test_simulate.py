@@ -89,6 +89,7 @@ def test_file_schema_and_round_trip(tmp_path):
             assert key in file.attrs
     again = read_trajectory(path)
     np.testing.assert_array_equal(again.phi, returned.phi)
+    assert np.all(np.diff(again.t) > 0)  # no repeated row where a segment ends
     assert scene_from_toml(again.attributes["scene_toml"]) == made
     with pytest.raises(FileExistsError):
         simulate(made, path)
@@ -117,11 +118,49 @@ def test_interrupted_run_keeps_its_steps(tmp_path, monkeypatch, error, outcome):
     assert f"t = {trajectory.t[-1]:g}" in trajectory.message
 
 
-def test_step_budget_exhaustion_is_a_failed_outcome(tmp_path):
-    trajectory = simulate(scene("ellipse", 3.0, 0.0, t_end=100.0,
-                                numerics={"resolution": 2, "max_steps": 10}), tmp_path / "short.h5")
+def test_step_budget_bounds_the_whole_run(tmp_path):
+    """numerics.max_steps counts the steps of every segment together (it was applied per segment: with
+    max_steps = 40 a run of ten chunks took 50)."""
+    trajectory = simulate(scene("ellipse", 3.0, 0.0, t_end=20.0,
+                                numerics={"resolution": 2, "max_steps": 40, "chunks": 20}),
+                          tmp_path / "short.h5")
     assert trajectory.outcome == "failed"
-    assert "max_steps" in trajectory.message or "steps" in trajectory.message
+    assert trajectory.attributes["num_steps"] == 40
+    assert trajectory.attributes["segments"] > 1
+    assert "numerics.max_steps = 40" in trajectory.message
+
+
+def test_failed_run_reports_the_revolutions_it_made(tmp_path):
+    """A run stopped by its step budget after two full turns still reports them and their period."""
+    ratio = 3.0
+    trajectory = simulate(scene("ellipse", ratio, 0.0, t_end=1000.0, max_revolutions=10,
+                                numerics={"resolution": 2, "max_steps": 700}), tmp_path / "turns.h5")
+    assert trajectory.outcome == "failed"
+    assert trajectory.revolutions >= 2
+    assert trajectory.period == pytest.approx(2 * np.pi * (ratio + 1 / ratio), rel=1e-8)
+
+
+def test_non_finite_observation_ends_the_run_with_the_steps_before_it(tmp_path, monkeypatch):
+    """A NaN Omega (injected below phi = -1) is never written nor used to restart: the run fails there
+    and keeps every finite step before it."""
+    real = simulate_module._observe_all
+
+    def poisoned(system, states):
+        observed, omega, diagnostics = real(system, states)
+        return observed, jnp.where(system.phi(states) < -1.0, jnp.nan, omega), diagnostics
+
+    monkeypatch.setattr(simulate_module, "_observe_all", poisoned)
+    trajectory = simulate(scene("ellipse", 3.0, 0.0, t_end=40.0, numerics={"resolution": 2}),
+                          tmp_path / "nan.h5")
+    assert trajectory.outcome == "failed" and "non-finite" in trajectory.message
+    assert np.all(np.isfinite(trajectory.omega)) and trajectory.t.size > 3
+    assert trajectory.phi[-1] >= -1.0 and trajectory.phi.min() >= -1.0
+
+
+def test_non_finite_stability_slope_is_a_failure_not_an_unstable_point(tmp_path, monkeypatch):
+    monkeypatch.setattr(simulate_module, "_slope", lambda system, y: float("nan"))
+    trajectory = simulate(scene("graphene", 10.0, 8.0, t_end=200.0, numerics=COARSE), tmp_path / "s.h5")
+    assert trajectory.outcome == "failed" and "stability unknown" in trajectory.message
 
 
 def test_incomplete_when_t_end_is_too_short(tmp_path):

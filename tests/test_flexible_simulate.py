@@ -1,0 +1,93 @@
+"""A flexible trajectory in the fast suite: a few steps on the coarsest grid (96 surface nodes), the
+file it writes, the re-equilibrated shapes, and a second run of the same scene that compiles nothing
+(the right-hand side is a pytree holding the body, not a closure compared by identity)."""
+
+import logging
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import integrators.driver as driver
+from dynplate.coupling import CoupledProblem
+from dynplate.scene import scene_from_dict
+from dynplate.vector_field import FlexibleState
+from integrators import simulate
+
+SCENE = {
+    "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
+    "run": {"t_end": 1.0, "phi0": 0.0},
+    "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8, "rtol": 1e-4, "atol": 1e-6,
+                 "chunks": 2},
+}
+
+
+@pytest.fixture(scope="module")
+def first_run(tmp_path_factory):
+    scene = scene_from_dict(SCENE)
+    return scene, simulate(scene, tmp_path_factory.mktemp("flexible") / "first.h5")
+
+
+def test_flexible_run_records_quasi_static_shapes(first_run):
+    scene, trajectory = first_run
+    assert trajectory.outcome == "incomplete" and "increase run.t_end" in trajectory.message
+    steps = trajectory.t.size
+    assert steps >= 3 and np.all(np.diff(trajectory.t) > 0)
+    assert trajectory.phi[-1] < 0 and np.all(trajectory.omega < 0)  # turning with the vorticity
+    problem = CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
+    assert trajectory.theta.shape == (steps, problem.grid.size)
+    assert trajectory.centerline.shape == (steps, 2 * problem.grid.size, 2)
+    for array in (trajectory.theta, trajectory.centerline, trajectory.omega, trajectory.coupling_residual):
+        assert np.all(np.isfinite(array))
+    # The last saved shape is the quasi-static one at its phi (direct fixed point from a flat start).
+    direct = problem.solve(1.0, np.zeros(problem.grid.size), float(trajectory.phi[-1]), find_phi=False,
+                           omega_slope=1.0)
+    assert direct.converged
+    np.testing.assert_allclose(trajectory.theta[-1], direct.theta, atol=1e-8)
+    assert trajectory.omega[-1] == pytest.approx(direct.omega, abs=1e-9)
+
+
+def test_second_run_of_the_same_scene_compiles_nothing(first_run, tmp_path, caplog):
+    scene, trajectory = first_run
+    jax.config.update("jax_log_compiles", True)
+    try:
+        with caplog.at_level(logging.WARNING, logger="jax._src.interpreters.pxla"):
+            again = simulate(scene, tmp_path / "second.h5")
+    finally:
+        jax.config.update("jax_log_compiles", False)
+    compiled = [record.getMessage()[:80] for record in caplog.records if "Compiling" in record.getMessage()]
+    assert compiled == []
+    np.testing.assert_array_equal(again.phi, trajectory.phi)
+
+
+@pytest.mark.slow  # about 30 s: the injection recompiles the observation and the diagnosis
+def test_failure_diagnosis_names_the_sensitivity_solve(first_run, monkeypatch):
+    """When steps are rejected down to the minimum, the message says what failed: here the shape is
+    found beyond phi = -0.02 but dG/dphi is NaN there (injected), so the GMRES sensitivity solve fails,
+    which the message must not call a missing quasi-static shape."""
+    import dynplate.vector_field as vector_field
+
+    original = vector_field.coupled_step
+
+    def derivative_lost_beyond(body, theta, phi, slip_length, rigidity):
+        new, omega, status = original(body, theta, phi, slip_length, rigidity)
+        offset = phi + 0.02
+        poison = jnp.where(offset < 0, jnp.sqrt(offset - offset) * 0.0, 0.0)  # value 0, derivative NaN
+        return new + poison, omega, status
+
+    monkeypatch.setattr(vector_field, "coupled_step", derivative_lost_beyond)
+    jax.clear_caches()
+    try:
+        scene, _ = first_run
+        system, y0, _ = driver._prepare(scene)
+        state = eqx.tree_at(lambda s: s.phi, y0, jnp.asarray(-0.0199999))
+        message = driver._flexible_failure(system, state, 1e-3)
+        assert "shape sensitivity solve" in message and "did not converge" in message
+        assert "no quasi-static shape" not in message
+        fine = driver._flexible_failure(system, FlexibleState(jnp.asarray(0.1), y0.theta), -1e-3)
+        assert "both found" in fine
+    finally:
+        monkeypatch.undo()
+        jax.clear_caches()
