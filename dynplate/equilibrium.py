@@ -16,7 +16,6 @@ import math
 import time
 from collections.abc import Callable
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
@@ -25,7 +24,7 @@ from .periodic import periodic_mean
 from .rigid import assemble_rigid_body
 from .scene import Scene
 from .validation import ParameterError, check_integer, check_period_options
-from .vector_field import FlexibleField, FlexibleState
+from .vector_field import FlexibleField, FlexibleState, observe_flexible
 
 DEFAULT_PERIOD_TOLERANCE = 1e-8
 
@@ -68,11 +67,6 @@ def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
     }
 
 
-@eqx.filter_jit
-def _observe(field: FlexibleField, phi, theta, args):
-    return field.observe(0.0, FlexibleState(phi, theta), args)
-
-
 class _NoPeriod(Exception):
     """A quasi-static state was not found, or Omega changed sign: no period (message carried)."""
 
@@ -99,7 +93,7 @@ def quasi_static_period(scene: Scene, *, points: int = 32, tolerance: float = DE
     rigidity = scene.platelet.rigidity
     problem = CoupledProblem(platelet, scene.numerics.discretization(), scene.model)
     field = FlexibleField(problem.body)
-    args = (jnp.asarray(platelet.slip_length), jnp.asarray(rigidity))
+    args = (jnp.asarray(platelet.slip_length, dtype=float), jnp.asarray(rigidity, dtype=float))
     first = problem.solve(rigidity, np.zeros(problem.grid.size), 0.0, find_phi=False, omega_slope=1.0)
     found: dict[float, tuple[np.ndarray, float, float]] = {}  # phi -> (theta, Omega, n0(-1))
 
@@ -108,7 +102,8 @@ def quasi_static_period(scene: Scene, *, points: int = 32, tolerance: float = DE
         for phi in angles:
             left = max((p for p in known if p < phi), default=None)
             theta = first.theta if left is None else found[left][0]
-            state, omega, _ = _observe(field, jnp.asarray(phi), jnp.asarray(theta), args)
+            state, omega, _ = observe_flexible(field, FlexibleState(jnp.asarray(phi, dtype=float),
+                                                                    jnp.asarray(theta)), args)
             omega = float(omega)
             if not np.isfinite(omega):
                 raise _NoPeriod(f"no quasi-static shape found at phi = {phi:.6g}")

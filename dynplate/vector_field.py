@@ -25,7 +25,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from .coupling import COUPLING_OK, FlexibleBody, coupled_step
+from .coupling import COUPLING_OK, FlexibleBody, coupled_map
 from .geometry.panels import Surface
 from .krylov import gmres
 from .stokes.solve import Factorization, solve_mobility
@@ -113,7 +113,7 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
     Returns (theta*, Omega, found, mapping, diagnostics) with mapping(theta, phi) the coupled map.
     """
     def mapping(theta, phi):
-        return coupled_step(body, theta, phi, slip_length, rigidity)
+        return coupled_map(body, theta, phi, slip_length, rigidity)
 
     def small(change, theta):
         return change <= tolerance * (1.0 + jnp.max(jnp.abs(theta)))
@@ -247,3 +247,17 @@ class FlexibleField(eqx.Module):
         finite = jnp.all(jnp.isfinite(sensitivity.x))
         residual = jnp.where(found & finite, sensitivity.relative_residual, jnp.nan)
         return FlexibleDiagnosis(found, diagnostics, residual)
+
+
+@eqx.filter_jit
+def observe_flexible(field: FlexibleField, state: FlexibleState, args):
+    """:meth:`FlexibleField.observe` compiled once per panel layout and model, shared by trajectories
+    (saved steps, the stability check) and the quasi-static period."""
+    return field.observe(0.0, state, args)
+
+
+@eqx.filter_jit
+def flexible_rate(field: FlexibleField, state: FlexibleState, args) -> FlexibleState:
+    """The right-hand side ``field(t, state, args)`` compiled on its own (once per panel layout and
+    model), for callers outside a trajectory: checks, benchmarks."""
+    return field(0.0, state, args)

@@ -56,6 +56,7 @@ from dynplate.vector_field import (
     FlexibleState,
     rigid_field,
     rigid_observation,
+    observe_flexible,
     rigid_rhs,
 )
 from integrators.controller import BudgetedController
@@ -159,8 +160,16 @@ def _diagnose(field: FlexibleField, y, args):
 
 
 @eqx.filter_jit
-def _observe(system: System, y):
+def _observe_rigid(system: System, y):
     return system.observe(0.0, y, system.args)
+
+
+def _observe(system: System, y):
+    """(y, Omega, diagnostics) at one state, compiled once per problem (for a flexible body shared
+    with :func:`dynplate.equilibrium.quasi_static_period`)."""
+    if system.flexible:
+        return observe_flexible(system.rhs, y, system.args)
+    return _observe_rigid(system, y)
 
 
 def _slope(system: System, y) -> float:

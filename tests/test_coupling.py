@@ -112,8 +112,9 @@ def test_flexible_critical_slip_tends_to_rigid_and_grows_with_flexibility(capsys
 
 
 def test_period_command_tends_to_the_rigid_period(tmp_path, capsys):
-    """A stiff platelet's quasi-static period is the rigid 4 pi / sqrt(1 - B^2) (48 points: quadrature
-    error 6e-6, flexibility at rigidity 1e4 about 1e-7); a rigid scene is refused before any work."""
+    """A stiff platelet's quasi-static period is the rigid 4 pi / sqrt(1 - B^2): the quadrature is
+    refined from 48 angles to its tolerance 1e-8 (192 used), and flexibility at rigidity 1e4 moves the
+    period by 1.8e-10 (measured); a rigid scene is refused before any work."""
     scene = tmp_path / "stiff.toml"
     scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 0.0\n'
                      'rigidity = 1e4\n[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\n'
@@ -121,7 +122,8 @@ def test_period_command_tends_to_the_rigid_period(tmp_path, capsys):
     assert main(["period", str(scene), "--points", "48", "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
     body = assemble_rigid_body(Platelet("graphene", 10.0), Discretization(2, 8, 0))
-    assert record["period"] == pytest.approx(body.law(body.factor(0.0)).period, rel=1e-4)
+    assert record["converged"] and record["error_estimate"] <= 1e-8
+    assert record["period"] == pytest.approx(body.law(body.factor(0.0)).period, rel=2e-9)
     assert main(["period", str(scene), "--set", "platelet.rigidity=inf"]) == 2
 
 

@@ -1,7 +1,9 @@
 """The flexible right-hand side: Omega at the equilibrium shape and a shape rate consistent with
-quasi-static equilibrium (implicit differentiation checked against finite differences)."""
+quasi-static equilibrium (implicit differentiation checked against finite differences).
 
-import equinox as eqx
+The tests share one layout (no slip, 96 surface nodes) and one field configuration, so that they share
+the compilation of the right-hand side (:func:`dynplate.vector_field.flexible_rate`)."""
+
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -9,34 +11,43 @@ import pytest
 from dynplate import Discretization, Platelet
 from dynplate.model import BeamModel
 from dynplate.coupling import CoupledProblem
-from dynplate.vector_field import PICARD_RATE_LIMIT, FlexibleField, FlexibleState
+from dynplate.vector_field import (
+    PICARD_RATE_LIMIT,
+    FlexibleField,
+    FlexibleState,
+    EQUILIBRIUM_TOLERANCE,
+    flexible_rate,
+    observe_flexible,
+)
 
-PLATELET = Platelet("graphene", 10.0, slip_length=8.0)
+PLATELET = Platelet("graphene", 10.0)
 TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+SENSITIVITY_TOLERANCE = 1e-10  # tight enough for the finite-difference check below
 
 
 def test_shape_rate_is_the_derivative_of_the_equilibrium_shape():
     problem = CoupledProblem(PLATELET, TINY, BeamModel())
     rigidity, phi = 0.3, 0.1
-    rhs = eqx.filter_jit(FlexibleField(problem.body, sensitivity_tolerance=1e-10))
+    field = FlexibleField(problem.body, sensitivity_tolerance=SENSITIVITY_TOLERANCE)
     start = problem.solve(rigidity, np.zeros(problem.grid.size), phi, find_phi=False, omega_slope=1.0)
-    rate = rhs(0.0, FlexibleState(jnp.asarray(phi), jnp.asarray(start.theta)),
-               (jnp.asarray(PLATELET.slip_length), jnp.asarray(rigidity)))
+    rate = flexible_rate(field, FlexibleState(jnp.asarray(phi), jnp.asarray(start.theta)),
+                         (jnp.asarray(PLATELET.slip_length), jnp.asarray(rigidity)))
     assert float(rate.phi) == pytest.approx(start.omega, abs=1e-10)
-    step = 1e-5
-    above = problem.solve(rigidity, start.theta, phi + step, find_phi=False, omega_slope=1.0, tolerance=1e-13)
-    below = problem.solve(rigidity, start.theta, phi - step, find_phi=False, omega_slope=1.0, tolerance=1e-13)
-    finite_difference = (above.theta - below.theta) / (2 * step) * start.omega
-    # Central difference with step 1e-5 on shapes converged to 1e-13 (truncation ~1e-10, rounding
-    # ~1e-13 / 1e-5 = 1e-8 at worst); measured agreement 7e-10 relative, so 1e-8.
-    np.testing.assert_allclose(rate.theta, finite_difference, atol=1e-8 * np.abs(finite_difference).max())
+    # Five-point central differences of shapes converged to 1e-13, step 1e-3: truncation ~h^4 and
+    # rounding ~1e-12 / h stay near 1e-11; measured agreement 4.3e-11 relative (5.9e-12 with slip 8).
+    step = 1e-3
+    shapes = {k: problem.solve(rigidity, start.theta, phi + k * step, find_phi=False, omega_slope=1.0,
+                               tolerance=1e-13).theta for k in (-2, -1, 1, 2)}
+    derivative = (shapes[-2] - 8 * shapes[-1] + 8 * shapes[1] - shapes[2]) / (12 * step)
+    finite_difference = derivative * start.omega
+    np.testing.assert_allclose(rate.theta, finite_difference, atol=5e-10 * np.abs(finite_difference).max())
 
 
 def test_newton_krylov_takes_over_where_the_fixed_point_fails():
     """No slip, rigidity 0.1, phi = 1.2: from a start 10% off the equilibrium the fixed-point iteration
     contracts slower than the switch-over rate (it oscillates and diverges here), yet the right-hand
     side returns the Omega of the Anderson-accelerated solve and a finite shape rate."""
-    problem = CoupledProblem(Platelet("graphene", 10.0), TINY, BeamModel())
+    problem = CoupledProblem(PLATELET, TINY, BeamModel())
     rigidity, phi = 0.1, 1.2
     state = problem.solve(rigidity, np.zeros(problem.grid.size), phi, find_phi=False, omega_slope=1.0)
     assert state.converged
@@ -45,20 +56,23 @@ def test_newton_krylov_takes_over_where_the_fixed_point_fails():
         iterates.append(problem.evaluate(iterates[-1], phi, rigidity)[0])
     changes = [np.abs(b - a).max() for a, b in zip(iterates[:-1], iterates[1:])]
     assert changes[-1] > PICARD_RATE_LIMIT * changes[-2]
-    rhs = eqx.filter_jit(FlexibleField(problem.body))
-    rate = rhs(0.0, FlexibleState(jnp.asarray(phi), jnp.asarray(iterates[0])),
-               (jnp.asarray(0.0), jnp.asarray(rigidity)))
+    field = FlexibleField(problem.body, sensitivity_tolerance=SENSITIVITY_TOLERANCE)
+    rate = flexible_rate(field, FlexibleState(jnp.asarray(phi), jnp.asarray(iterates[0])),
+                         (jnp.asarray(0.0), jnp.asarray(rigidity)))
     assert float(rate.phi) == pytest.approx(state.omega, abs=1e-8)
     assert np.all(np.isfinite(np.asarray(rate.theta)))
 
 
 def test_equilibrium_tolerance_clears_the_rounding_floor_of_finer_grids():
     """640 surface nodes: the coupled map's output jitters by ~1e-10 in theta (rounding), so a tolerance
-    below that would report no equilibrium at a converged state (it did, at 1e-11)."""
+    below that would report no equilibrium at a converged state (it did, at 1e-11). The equilibrium of
+    every right-hand side is the observation's (same tolerance, same solver)."""
     problem = CoupledProblem(Platelet("graphene", 10.0), Discretization(resolution=4, joint_levels=2),
                              BeamModel())
     state = problem.solve(1.0, np.zeros(problem.grid.size), 0.29, find_phi=False, omega_slope=1.0)
-    rate = eqx.filter_jit(FlexibleField(problem.body))(
-        0.0, FlexibleState(jnp.asarray(0.29), jnp.asarray(state.theta)), (jnp.asarray(0.0), jnp.asarray(1.0)))
-    assert float(rate.phi) == pytest.approx(state.omega, abs=1e-9)
-    assert np.all(np.isfinite(np.asarray(rate.theta)))
+    observed, omega, diagnostics = observe_flexible(
+        FlexibleField(problem.body), FlexibleState(jnp.asarray(0.29), jnp.asarray(state.theta)),
+        (jnp.asarray(0.0), jnp.asarray(1.0)))
+    assert float(omega) == pytest.approx(state.omega, abs=1e-9)
+    assert np.all(np.isfinite(np.asarray(observed.theta)))
+    assert float(diagnostics.residual) <= EQUILIBRIUM_TOLERANCE * (1 + np.abs(state.theta).max())

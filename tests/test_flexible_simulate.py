@@ -69,7 +69,7 @@ def test_failure_diagnosis_names_the_sensitivity_solve(first_run, monkeypatch):
     which the message must not call a missing quasi-static shape."""
     import dynplate.vector_field as vector_field
 
-    original = vector_field.coupled_step
+    original = vector_field.coupled_map
 
     def derivative_lost_beyond(body, theta, phi, slip_length, rigidity):
         new, omega, status = original(body, theta, phi, slip_length, rigidity)
@@ -77,7 +77,7 @@ def test_failure_diagnosis_names_the_sensitivity_solve(first_run, monkeypatch):
         poison = jnp.where(offset < 0, jnp.sqrt(offset - offset) * 0.0, 0.0)  # value 0, derivative NaN
         return new + poison, omega, status
 
-    monkeypatch.setattr(vector_field, "coupled_step", derivative_lost_beyond)
+    monkeypatch.setattr(vector_field, "coupled_map", derivative_lost_beyond)
     jax.clear_caches()
     try:
         scene, _ = first_run

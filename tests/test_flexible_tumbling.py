@@ -64,13 +64,13 @@ def test_run_where_the_equilibrium_is_lost_fails_with_a_message(tmp_path, monkey
     import dynplate.vector_field as vector_field
     from dynplate.coupling import BEAM_NOT_CONVERGED
 
-    original = vector_field.coupled_step
+    original = vector_field.coupled_map
 
     def lost_beyond(body, theta, phi, slip_length, rigidity):
         new, omega, status = original(body, theta, phi, slip_length, rigidity)
         return new, omega, jnp.where(phi > -0.2, status, BEAM_NOT_CONVERGED).astype(status.dtype)
 
-    monkeypatch.setattr(vector_field, "coupled_step", lost_beyond)
+    monkeypatch.setattr(vector_field, "coupled_map", lost_beyond)
     jax.clear_caches()  # the right-hand side compiled by the test above must be traced anew
     trajectory = simulate(scene(t_end=40.0), tmp_path / "lost.h5")
     assert trajectory.outcome == "failed"

@@ -50,10 +50,12 @@ def test_quasi_static_period_near_the_critical_slip():
         "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": slip, "rigidity": 1e4},
         "run": {"t_end": 1.0},
         "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8}})
-    refined = quasi_static_period(scene, points=64, tolerance=1e-6)
-    assert refined["converged"] and refined["points"] > 64 and refined["error_estimate"] <= 1e-6
-    # Quadrature (estimated) and flexibility at rigidity 1e4 (~1e-8) stay inside the tolerance.
-    assert refined["period"] == pytest.approx(rigid.period, rel=1e-6)
-    short = quasi_static_period(scene, points=32, tolerance=1e-6, max_points=64)
+    refined = quasi_static_period(scene, points=32, tolerance=1e-4)
+    assert refined["converged"] and refined["points"] > 64 and refined["error_estimate"] <= 1e-4
+    assert refined["period"] == pytest.approx(rigid.period, rel=1e-4)  # the contract: true error < T
+    # The estimate is conservative (it is the error of the N/2 rule): measured 5e-9 from the rigid
+    # law, which flexibility at rigidity 1e4 moves by ~1e-8.
+    assert refined["period"] == pytest.approx(rigid.period, rel=1e-7)
+    short = quasi_static_period(scene, points=32, tolerance=1e-4, max_points=64)
     assert not short["converged"] and "quadrature not converged" in short["status"]
-    assert short["period"] is not None and short["error_estimate"] > 1e-6
+    assert short["period"] is not None and short["error_estimate"] > 1e-4

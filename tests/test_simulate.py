@@ -31,7 +31,7 @@ def test_jeffery_period_from_a_trajectory(tmp_path):
                                 numerics={"resolution": 4}), tmp_path / "jeffery.h5")
     assert trajectory.outcome == "tumbling" and trajectory.revolutions == 3
     # against Jeffery (issue floor 1e-5) and against the same solver's B (integration error alone,
-    # floor 1e-7); measured 2.5e-10 for both at rtol = 1e-10.
+    # floor 1e-7); measured 8.8e-10 for both at rtol = 1e-10.
     assert trajectory.period == pytest.approx(2 * np.pi * (ratio + 1 / ratio), rel=1e-8)
     bretherton = trajectory.attributes["bretherton"]
     assert trajectory.period == pytest.approx(BrethertonLaw((bretherton - 1) / 2).period, rel=1e-8)
@@ -47,7 +47,7 @@ def test_aligned_graphene_reaches_the_root_of_omega(tmp_path):
     factorization = body.factor(slip)
     root = brentq(lambda phi: float(body.free_motion(factorization, phi).omega), 0.0, np.pi / 4,
                   xtol=1e-14)
-    assert trajectory.phi_c == pytest.approx(root, abs=1e-8)  # measured 1e-10
+    assert trajectory.phi_c == pytest.approx(root, abs=2e-10)  # measured 2.3e-11
     assert abs(trajectory.omega[-1]) < 1e-10
 
 

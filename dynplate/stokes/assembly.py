@@ -20,11 +20,13 @@ from .quadrature import DEFAULT_LEVELS, closest_parameter, graded_fractions, nea
 
 DEFAULT_NEAR_PANELS = 8
 NEAR_LEVELS = 10
-# Far pairs must lie at least this many panel lengths from the panel centre for the smooth rule. Measured
-# (graphene a/b = 10 to 1000 and an ellipse, with and without slip, Omega against 12 graded panels per
-# target): a smallest margin of 0.5 (a target at the end of a panel left to the smooth rule) left errors
-# of 1e-8 to 4e-5; margins of 0.79 and more left rounding (<= 1.3e-15).
-FAR_FIELD_MARGIN = 0.75
+# Far pairs must lie at least this many panel lengths from the panel centre for the smooth rule.
+# Measured by examples/near_field_margin.py (graphene a/b = 10, 100, 1000 and an ellipse r = 5, with
+# and without slip, Omega against 12 graded panels per target): the margins these panel layouts give
+# fall at 0.50 (a target at the end of a panel left to the smooth rule: errors 7e-8 to 6e-7) or at
+# 0.795 and above (rounding, <= 1.2e-14); the threshold is the smallest safe margin measured, 0.795,
+# rounded down.
+FAR_FIELD_MARGIN = 0.79
 
 
 class NearField(eqx.Module):
