@@ -3,11 +3,13 @@
 For a rigid body with two mirror symmetries Omega(phi) = -1/2 + (B/2) cos 2 phi exactly
 (CONVENTIONS.md, :mod:`dynplate.bretherton`), so B = 1 + 2 Omega(0). A flat rigid platelet aligns (a
 stable root of Omega exists) iff B > 1; the rigid-limit critical slip length lambda_c is the slip length
-at which Omega(0) = 0 (paper Sec. IV A), found here by a bracketed root solve (Brent) in the slip length.
+at which Omega(0) = 0 (paper Sec. IV A), found here by Newton's method in the slip length with
+dOmega(0)/d(slip) from the same factorisation, safeguarded by a bracket.
 A root solve that meets a non-finite Omega stops with ``converged = False`` and says where.
 """
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +19,7 @@ from .bretherton import BrethertonLaw
 from .coupling import CONTINUATION_START, CoupledProblem, continuation, rigidity_ladder
 from .model import BeamModel
 from .platelet import Discretization, Platelet
-from .rigid import RigidBody, assemble_rigid_body
+from .rigid import SymmetricRigidBody, assemble_rigid_body
 from .validation import check_real
 
 
@@ -91,6 +93,24 @@ class CriticalSlip:
     wall_time_s: float
 
 
+def _newton_in_bracket(evaluate: Callable[[float], tuple[float, float]], low: float, high: float,
+                       value_low: float, value_high: float, relative_tolerance: float,
+                       max_iterations: int = 60) -> tuple[float, bool]:
+    """Root of an increasing f in (low, high), f(low) < 0 < f(high): Newton steps with f' from
+    ``evaluate`` (x -> (f, f')), a bisection wherever a step would leave the bracket. Returns the root
+    and whether the last step met the tolerance."""
+    x = low - value_low * (high - low) / (value_high - value_low)  # secant start
+    for _ in range(max_iterations):
+        value, slope = evaluate(x)
+        low, high = (x, high) if value < 0.0 else (low, x)
+        step = -value / slope if slope > 0.0 else np.inf
+        candidate = x + step if low < x + step < high else 0.5 * (low + high)
+        if abs(candidate - x) <= relative_tolerance * abs(candidate):
+            return candidate, True
+        x = candidate
+    return x, False
+
+
 def critical_slip_length(
     platelet: Platelet,
     discretization: Discretization = Discretization(),
@@ -98,18 +118,22 @@ def critical_slip_length(
     relative_tolerance: float = 1e-12,
 ) -> CriticalSlip:
     """Slip length at which the rigid ``platelet`` stops rotating at phi = 0 (its own slip_length is
-    ignored). One assembly; each root-solve step is one LU factorisation at a new slip length."""
+    ignored).
+
+    One assembly of the quarter-folded system (:class:`~dynplate.rigid.SymmetricRigidBody`); each step
+    of the root solve factors the odd system at a new slip length and takes dOmega(0)/d(slip) from the
+    same factors, so Newton's method converges in a few steps (safeguarded by the bracket)."""
     start = time.perf_counter()
-    body: RigidBody = assemble_rigid_body(platelet, discretization, with_slip=True)
+    body: SymmetricRigidBody = assemble_rigid_body(platelet, discretization, with_slip=True)
     evaluations = 0
 
-    def omega_at_zero(slip_length: float) -> float:
+    def omega_at_zero(slip_length: float) -> tuple[float, float]:
         nonlocal evaluations
         evaluations += 1
-        value = body.law(body.factor(slip_length)).omega_zero
-        if not np.isfinite(value):
+        value, slope = body.omega_zero_at(slip_length)
+        if not (np.isfinite(value) and np.isfinite(slope)):
             raise _Unusable(f"Omega(0) = {value} (not finite) at slip_length = {slip_length:g}")
-        return value
+        return value, slope
 
     b = platelet.half_thickness
 
@@ -118,10 +142,10 @@ def critical_slip_length(
                             time.perf_counter() - start)
 
     try:
-        low, omega_low = 0.0, omega_at_zero(0.0)
+        low, (omega_low, _) = 0.0, omega_at_zero(0.0)
         if omega_low >= 0.0:
             return result(0.0, True, omega_low, "Omega(0) >= 0 without slip: the body aligns at any slip")
-        high, omega_high = b, omega_at_zero(b)
+        high, (omega_high, _) = b, omega_at_zero(b)
         expansions = 0
         while omega_high < 0.0:
             if expansions == 40:
@@ -130,15 +154,15 @@ def critical_slip_length(
                               "at every slip length")
             low, omega_low = high, omega_high
             high *= 2.0
-            omega_high = omega_at_zero(high)
+            omega_high = omega_at_zero(high)[0]
             expansions += 1
-        root, info = brentq(omega_at_zero, low, high, xtol=1e-15 * high, rtol=relative_tolerance,
-                            full_output=True, disp=False)
-        residual = omega_at_zero(root)
+        root, converged = _newton_in_bracket(omega_at_zero, low, high, omega_low, omega_high,
+                                             relative_tolerance)
+        residual = omega_at_zero(root)[0]
     except _Unusable as error:
         return result(float("nan"), False, float("nan"), f"root solve stopped: {error}")
-    message = "converged" if info.converged else f"Brent root solve stopped: {info.flag}"
-    return result(float(root), bool(info.converged), residual, message)
+    message = "converged" if converged else "Newton root solve did not meet its tolerance in 60 steps"
+    return result(float(root), converged, residual, message)
 
 
 def flexible_critical_slip_length(

@@ -2,15 +2,25 @@
 rotation rate and surface traction at any orientation phi (paper Eq. 13 with u_D = Omega e_z x x).
 
 The system matrix is built in the body frame, where it does not depend on phi: phi only rotates the
-background shear (:func:`dynplate.stokes.solve.shear_gradient_in_body_frame`). Compiled functions are
-keyed on array shapes, so all bodies with the same panel layout share one compilation, and the slip
-length is a traced number (a sweep over it recompiles nothing).
+background shear, which splits into three unit flows W, E1, E2 (:mod:`dynplate.vector_field`). Every
+platelet shape here is mirror-symmetric about both body axes, so by default
+(:class:`SymmetricRigidBody`) only the quarter's rows are assembled and the two folded systems are
+solved (:mod:`dynplate.stokes.symmetry`): W gives Omega = -1/2 exactly, E1 the rest of Omega and
+dOmega/d(slip), E2 the traction that does not turn the body. :class:`FullRigidBody` solves the whole
+(2N + 3)^2 system, the reference the folded path is tested against.
+
+Compiled functions are keyed on array shapes, so all bodies with the same panel layout share one
+compilation, and the slip length is a traced number (a sweep over it recompiles nothing).
 """
 
+import abc
 from dataclasses import dataclass
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
 
 from .bretherton import BrethertonLaw
 from .geometry import BodyShape, Surface, build_shape, rigid_surface
@@ -19,12 +29,43 @@ from .stokes.assembly import FAR_FIELD_MARGIN, BoundaryOperators, assemble_opera
 from .stokes.solve import (
     Factorization,
     MobilitySolution,
+    FoldedSystems,
+    SymmetricFactorization,
     factorize,
+    fold_systems,
     mobility_matrix,
     shear_gradient_in_body_frame,
+    solve_even,
     solve_mobility,
+    solve_odd,
+    solve_odd_resistance,
     solve_resistance_torque,
 )
+from .stokes.symmetry import EVEN, ODD, QuarterSymmetry, quarter_symmetry, unfold
+
+UNIT_FLOWS = np.array([
+    [[0.0, 0.5], [-0.5, 0.0]],  # W: rotation with the vorticity of u = y e_x
+    [[0.0, 0.5], [0.5, 0.0]],  # E1: strain along the body's diagonals
+    [[0.5, 0.0], [0.0, -0.5]],  # E2: strain along the body's axes
+])
+
+
+class RigidField(eqx.Module):
+    """Responses of a rigid free body to the unit flows W, E1, E2 (final class).
+
+    omega_responses : (3,) Omega for each unit flow.
+    traction_responses : (3, N, 2) surface traction for each unit flow.
+    """
+
+    omega_responses: Float[Array, " 3"]
+    traction_responses: Float[Array, "3 N 2"]
+
+
+def rigid_field(surface: Surface, factorization: Factorization) -> RigidField:
+    """Solve the factored full free-body system once for each unit flow."""
+    solutions = [solve_mobility(surface, factorization, jnp.asarray(flow)) for flow in UNIT_FLOWS]
+    return RigidField(jnp.stack([s.omega for s in solutions]), jnp.stack([s.traction for s in solutions]))
+
 
 _assemble = jax.jit(assemble_operators, static_argnames=("near_panels", "levels", "batch_size",
                                                          "with_double_layer"))
@@ -45,11 +86,42 @@ def _resistance(surface, operators, slip_length, slip: bool):
     return solve_resistance_torque(surface, operators, slip_length, jnp.asarray(1.0), slip=slip)
 
 
-@dataclass(frozen=True)
-class RigidBody:
-    """An assembled rigid platelet: its panelled shape, surface and layer-potential matrices.
+_fold = jax.jit(fold_systems, static_argnames="slip")
 
-    Build with :func:`assemble_rigid_body`.
+
+@jax.jit
+def _factor_symmetric(systems: FoldedSystems, slip_length) -> SymmetricFactorization:
+    return SymmetricFactorization(factorize(systems.odd_base + slip_length * systems.odd_slip),
+                                  factorize(systems.even_base + slip_length * systems.even_slip),
+                                  systems.odd_slip)
+
+
+@jax.jit
+def _symmetric_responses(surface, symmetry, factorization: SymmetricFactorization):
+    """(Omega_E1, dOmega_E1/d(slip), traction of E1 and of E2 at every node)."""
+    odd = solve_odd(surface, symmetry, factorization.odd, factorization.odd_slip_derivative)
+    count = surface.nodes.shape[0]
+    return (odd.omega, odd.omega_slip_derivative, unfold(odd.traction, symmetry, ODD, count),
+            unfold(solve_even(surface, symmetry, factorization), symmetry, EVEN, count))
+
+
+@jax.jit
+def _omega_zero_at(surface, symmetry, systems: FoldedSystems, slip_length):
+    """(Omega(0), dOmega(0)/d(slip)) from the odd system alone."""
+    odd = solve_odd(surface, symmetry, factorize(systems.odd_base + slip_length * systems.odd_slip),
+                    systems.odd_slip)
+    return odd.omega - 0.5, odd.omega_slip_derivative
+
+
+_symmetric_resistance = jax.jit(solve_odd_resistance)
+
+
+@dataclass(frozen=True)
+class AbstractRigidBody(abc.ABC):
+    """An assembled rigid platelet: its panelled shape, surface and layer potentials. Build with
+    :func:`assemble_rigid_body`.
+
+    with_slip : the double layer was assembled (static), needed for slip_length > 0.
     """
 
     shape: BodyShape
@@ -57,26 +129,31 @@ class RigidBody:
     operators: BoundaryOperators
     with_slip: bool
 
-    def factor(self, slip_length: float) -> Factorization:
-        """LU factors of the free-body system at ``slip_length`` (lambda/a)."""
+    def _check_slip(self, slip_length: float) -> None:
         if slip_length > 0.0 and not self.with_slip:
             raise ValueError("this RigidBody was assembled without the double layer (with_slip=False); "
                              "assemble it with with_slip=True to use slip_length > 0")
-        return _factor(self.surface, self.operators, jnp.asarray(slip_length), slip=self.with_slip)
 
-    def free_motion(self, factorization: Factorization, phi: float) -> MobilitySolution:
-        """Traction, translation and Omega of the free body at orientation ``phi`` in u_inf = y e_x."""
-        return _free_body(self.surface, factorization, jnp.asarray(phi))
+    @abc.abstractmethod
+    def factor(self, slip_length: float):
+        """The factorised free-body system at ``slip_length`` (lambda/a)."""
 
-    def law(self, factorization: Factorization) -> BrethertonLaw:
-        """Omega(phi) = -1/2 + (B/2) cos 2 phi of this doubly symmetric body, from Omega(0)."""
-        return BrethertonLaw(float(self.free_motion(factorization, 0.0).omega))
+    @abc.abstractmethod
+    def free_motion(self, factorization, phi: float) -> MobilitySolution:
+        """Traction (every node), translation and Omega of the free body at orientation ``phi`` in
+        u_inf = y e_x."""
 
+    @abc.abstractmethod
+    def field(self, factorization) -> RigidField:
+        """The responses to the unit flows W, E1, E2 that a trajectory superposes."""
+
+    @abc.abstractmethod
     def rotational_resistance(self, slip_length: float) -> float:
         """Torque on the body rotating at unit rate in quiescent fluid (negative: it resists)."""
-        torque, _ = _resistance(self.surface, self.operators, jnp.asarray(slip_length),
-                                slip=self.with_slip and slip_length > 0.0)
-        return float(torque)
+
+    def law(self, factorization) -> BrethertonLaw:
+        """Omega(phi) = -1/2 + (B/2) cos 2 phi of this doubly symmetric body, from Omega(0)."""
+        return BrethertonLaw(float(self.free_motion(factorization, 0.0).omega))
 
     @property
     def quadrature_resolved(self) -> bool:
@@ -84,18 +161,99 @@ class RigidBody:
         return bool(self.operators.near_field.margin >= FAR_FIELD_MARGIN)
 
 
+@dataclass(frozen=True)
+class FullRigidBody(AbstractRigidBody):
+    """The whole (2N + 3)^2 system: traction on every node, U and Omega unknown (final class)."""
+
+    def factor(self, slip_length: float) -> Factorization:
+        self._check_slip(slip_length)
+        return _factor(self.surface, self.operators, jnp.asarray(slip_length), slip=self.with_slip)
+
+    def free_motion(self, factorization: Factorization, phi: float) -> MobilitySolution:
+        return _free_body(self.surface, factorization, jnp.asarray(phi))
+
+    def field(self, factorization: Factorization) -> RigidField:
+        return rigid_field(self.surface, factorization)
+
+    def rotational_resistance(self, slip_length: float) -> float:
+        torque, _ = _resistance(self.surface, self.operators, jnp.asarray(slip_length),
+                                slip=self.with_slip and slip_length > 0.0)
+        return float(torque)
+
+
+@dataclass(frozen=True)
+class SymmetricRigidBody(AbstractRigidBody):
+    """The system folded onto the quarter x > 0, y > 0 (final class); ``operators`` holds the quarter's
+    rows only, ``systems`` their folds (once per body). Equal to :class:`FullRigidBody` to rounding
+    (tested)."""
+
+    symmetry: QuarterSymmetry
+    systems: FoldedSystems
+
+    def factor(self, slip_length: float) -> SymmetricFactorization:
+        self._check_slip(slip_length)
+        return _factor_symmetric(self.systems, jnp.asarray(slip_length, dtype=float))
+
+    def _responses(self, factorization: SymmetricFactorization):
+        return _symmetric_responses(self.surface, self.symmetry, factorization)
+
+    def free_motion(self, factorization: SymmetricFactorization, phi: float) -> MobilitySolution:
+        omega_e1, _, traction_e1, traction_e2 = self._responses(factorization)
+        double = 2.0 * jnp.asarray(phi)
+        return MobilitySolution(jnp.cos(double) * traction_e1 + jnp.sin(double) * traction_e2,
+                                jnp.zeros(2), -0.5 + jnp.cos(double) * omega_e1)
+
+    def omega_zero(self, factorization: SymmetricFactorization) -> tuple[float, float]:
+        """Omega(phi = 0) and its derivative in the slip length (one more solve with the same LU)."""
+        omega_e1, derivative, _, _ = self._responses(factorization)
+        return float(omega_e1) - 0.5, float(derivative)
+
+    def omega_zero_at(self, slip_length: float) -> tuple[float, float]:
+        """Omega(0) and dOmega(0)/d(slip) at ``slip_length``, factoring only the odd system (what a root
+        solve in the slip length needs). Needs the double layer (``with_slip``)."""
+        if not self.with_slip:
+            raise ValueError("omega_zero_at needs the double layer: assemble with with_slip=True")
+        value, derivative = _omega_zero_at(self.surface, self.symmetry, self.systems,
+                                           jnp.asarray(slip_length, dtype=float))
+        return float(value), float(derivative)
+
+    def law(self, factorization: SymmetricFactorization) -> BrethertonLaw:
+        return BrethertonLaw(self.omega_zero(factorization)[0])
+
+    def field(self, factorization: SymmetricFactorization) -> RigidField:
+        omega_e1, _, traction_e1, traction_e2 = self._responses(factorization)
+        return RigidField(jnp.stack([jnp.asarray(-0.5), omega_e1, jnp.asarray(0.0)]),
+                          jnp.stack([jnp.zeros_like(traction_e1), traction_e1, traction_e2]))
+
+    def rotational_resistance(self, slip_length: float) -> float:
+        self._check_slip(slip_length)
+        return float(_symmetric_resistance(self.surface, self.symmetry, self.systems,
+                                           jnp.asarray(slip_length, dtype=float)))
+
+
+RigidBody = AbstractRigidBody  # the type every rigid solver returns
+
+
 def assemble_rigid_body(
-    platelet: Platelet, discretization: Discretization = Discretization(), *, with_slip: bool | None = None
-) -> RigidBody:
+    platelet: Platelet, discretization: Discretization = Discretization(), *, with_slip: bool | None = None,
+    symmetric: bool = True,
+) -> AbstractRigidBody:
     """Assemble the boundary integral operators of ``platelet`` (undeformed).
 
     ``with_slip`` (static) includes the double layer needed for slip_length > 0; by default it follows
-    ``platelet.has_slip``. Raises RuntimeError when JAX is not in float64.
+    ``platelet.has_slip``. ``symmetric`` (default) folds the system onto one quarter
+    (:class:`SymmetricRigidBody`); ``symmetric=False`` solves the whole system (:class:`FullRigidBody`).
+    Raises RuntimeError when JAX is not in float64.
     """
     require_float64()
     shape = build_shape(platelet, discretization)
     surface = rigid_surface(shape)
     slip = platelet.has_slip if with_slip is None else bool(with_slip)
-    operators = _assemble(surface, near_panels=near_panel_count(surface), with_double_layer=slip)
-    return RigidBody(shape, surface, operators, slip)
-
+    near_panels = near_panel_count(surface)
+    if not symmetric:
+        operators = _assemble(surface, near_panels=near_panels, with_double_layer=slip)
+        return FullRigidBody(shape, surface, operators, slip)
+    symmetry = quarter_symmetry(surface)
+    operators = _assemble(surface, near_panels=near_panels, with_double_layer=slip, targets=symmetry.quarter)
+    systems = _fold(surface, symmetry, operators, slip=slip)
+    return SymmetricRigidBody(shape, surface, operators, slip, symmetry, systems)

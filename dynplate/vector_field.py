@@ -7,7 +7,8 @@ background shear does, and it decomposes exactly as
     W = [[0, 1/2], [-1/2, 0]],  E1 = [[0, 1/2], [1/2, 0]],  E2 = [[1/2, 0], [0, -1/2]],
 
 (E = [[0, 1], [0, 0]] the shear u = y e_x). Stokes flow is linear, so the matrix is factored once and
-solved for the three unit flows W, E1, E2 (:func:`rigid_field`); every right-hand-side evaluation then
+solved for the three unit flows W, E1, E2 (:meth:`dynplate.rigid.AbstractRigidBody.field`); every
+right-hand-side evaluation then
 returns the BIM solution at phi as the same combination of the three responses, exact to rounding and
 O(1) per evaluation. A test checks it against a direct solve at the same phi.
 
@@ -26,9 +27,8 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .coupling import COUPLING_OK, FlexibleBody, coupled_map
-from .geometry.panels import Surface
 from .krylov import gmres
-from .stokes.solve import Factorization, solve_mobility
+from .rigid import RigidField
 
 # Largest Krylov space of the GMRES solves (the beam has tens to a few hundred nodes).
 MAX_KRYLOV_DIMENSION = 40
@@ -40,30 +40,6 @@ NEWTON_KRYLOV_TOLERANCE = 1e-4
 # coupled map's rounding floor, measured at 1e-11 to 1e-10 on 600-1100 surface nodes (a tighter
 # tolerance stalls there and reports no equilibrium).
 EQUILIBRIUM_TOLERANCE = 1e-9
-
-UNIT_FLOWS = jnp.array([
-    [[0.0, 0.5], [-0.5, 0.0]],  # W: rotation with the vorticity of u = y e_x
-    [[0.0, 0.5], [0.5, 0.0]],  # E1: strain along the body's diagonals
-    [[0.5, 0.0], [0.0, -0.5]],  # E2: strain along the body's axes
-])
-
-
-class RigidField(eqx.Module):
-    """Responses of a rigid free body to the unit flows W, E1, E2 (final class).
-
-    omega_responses : (3,) Omega for each unit flow.
-    traction_responses : (3, N, 2) surface traction for each unit flow.
-    """
-
-    omega_responses: Float[Array, " 3"]
-    traction_responses: Float[Array, "3 N 2"]
-
-
-def rigid_field(surface: Surface, factorization: Factorization) -> RigidField:
-    """Solve the factored free-body system once for each unit flow."""
-    solutions = [solve_mobility(surface, factorization, flow) for flow in UNIT_FLOWS]
-    return RigidField(jnp.stack([s.omega for s in solutions]), jnp.stack([s.traction for s in solutions]))
-
 
 def _shear_weights(phi: Float[Array, ""]) -> Float[Array, " 3"]:
     return jnp.stack([jnp.ones_like(phi), jnp.cos(2.0 * phi), jnp.sin(2.0 * phi)])

@@ -54,7 +54,6 @@ from dynplate.validation import ComputationError, ParameterError
 from dynplate.vector_field import (
     FlexibleField,
     FlexibleState,
-    rigid_field,
     rigid_observation,
     observe_flexible,
     rigid_rhs,
@@ -243,7 +242,7 @@ def _prepare(scene: Scene) -> tuple[System, object, dict]:
     discretization = scene.numerics.discretization()
     body = assemble_rigid_body(platelet, discretization)
     factorization = body.factor(platelet.slip_length)
-    field_ = rigid_field(body.surface, factorization)
+    field_ = body.field(factorization)
     attributes = {"bretherton": body.law(factorization).bretherton}
     if scene.platelet.is_rigid:
         return System(rigid_rhs, rigid_observation, field_, False), _scalar(scene.run.phi0), attributes

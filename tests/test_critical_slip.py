@@ -7,8 +7,8 @@ default discretisation to resolution 8 / joint_levels 6, README validation table
 import numpy as np
 import pytest
 
-from dynplate import BrethertonLaw, Discretization, Platelet, critical_slip_length
-from dynplate.rigid import RigidBody
+from dynplate import Discretization, Platelet, critical_slip_length
+from dynplate.rigid import SymmetricRigidBody
 
 # lambda_c / b at the default discretisation, and its measured change to resolution 8 / joint_levels 6.
 SINGLE_LAYER = {10.0: (0.812245627005394, 2.3e-9), 20.0: (0.7905864187325248, 4.3e-9),
@@ -53,14 +53,14 @@ def test_critical_slip_reports_failure_for_a_body_that_never_aligns():
 def test_critical_slip_stops_on_a_non_finite_omega(monkeypatch):
     """A NaN Omega(0) (here injected at slip_length > 0) ends the root solve with converged = False and
     a message, instead of a ValueError from the bracket search."""
-    real = RigidBody.law
+    real = SymmetricRigidBody.omega_zero_at
     calls = []
 
-    def poisoned(self, factorization):
+    def poisoned(self, slip_length):
         calls.append(1)
-        return real(self, factorization) if len(calls) == 1 else BrethertonLaw(float("nan"))
+        return real(self, slip_length) if len(calls) == 1 else (float("nan"), 1.0)
 
-    monkeypatch.setattr(RigidBody, "law", poisoned)
+    monkeypatch.setattr(SymmetricRigidBody, "omega_zero_at", poisoned)
     result = critical_slip_length(Platelet("graphene", 10.0), Discretization(resolution=2, joint_levels=0))
     assert not result.converged and np.isnan(result.slip_length)
     assert "not finite" in result.message

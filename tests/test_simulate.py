@@ -11,7 +11,7 @@ from dynplate import BrethertonLaw, Discretization, Platelet, assemble_rigid_bod
 from dynplate.hdf5 import read_trajectory
 from dynplate.scene import scene_from_dict, scene_from_toml
 from dynplate.stokes.solve import shear_gradient_in_body_frame, solve_mobility
-from dynplate.vector_field import rigid_field, rigid_rhs, rigid_traction
+from dynplate.vector_field import rigid_rhs, rigid_traction
 from integrators import simulate
 
 COARSE = {"resolution": 4, "joint_levels": 2}
@@ -51,12 +51,17 @@ def test_aligned_graphene_reaches_the_root_of_omega(tmp_path):
     assert abs(trajectory.omega[-1]) < 1e-10
 
 
-def test_superposed_right_hand_side_equals_a_direct_solve():
-    body = assemble_rigid_body(Platelet("graphene", 20.0, slip_length=0.05), Discretization(**COARSE))
-    factorization = body.factor(0.05)
-    field = rigid_field(body.surface, factorization)
+@pytest.mark.parametrize("symmetric", [False, True], ids=["full", "folded"])
+def test_superposed_right_hand_side_equals_a_direct_solve(symmetric):
+    """Omega and the traction at any phi from the three unit-flow responses (of the full system, or of
+    the quarter-folded one) equal a direct full solve at that phi."""
+    platelet = Platelet("graphene", 20.0, slip_length=0.05)
+    full = assemble_rigid_body(platelet, Discretization(**COARSE), symmetric=False)
+    full_factors = full.factor(0.05)
+    body = assemble_rigid_body(platelet, Discretization(**COARSE), symmetric=symmetric)
+    field = body.field(body.factor(0.05))
     for phi in (0.0, 0.4, -1.3, 2.9):
-        direct = solve_mobility(body.surface, factorization, shear_gradient_in_body_frame(phi))
+        direct = solve_mobility(full.surface, full_factors, shear_gradient_in_body_frame(phi))
         assert float(rigid_rhs(0.0, jnp.asarray(phi), field)) == pytest.approx(float(direct.omega),
                                                                              abs=1e-14)
         np.testing.assert_allclose(rigid_traction(jnp.asarray(phi), field), direct.traction, atol=1e-12)

@@ -2,7 +2,8 @@
 
 Ordering (owned here, STYLE.md rule 6): a density on the surface is an (N, 2) node-major array; its
 flattened vector has component b of node j at index 2 j + b, and the matrices are (2N, 2N) in that
-ordering. Nystrom discretisation: (S f)(x_i) = sum_j W_ij f_j with W_ij = G(x_j - x_i) w_j for target
+ordering. Rows may be restricted to a set of T target nodes (``targets``; the matrices are then
+(2T, 2N)): a doubly symmetric body needs only the quarter's rows (:mod:`dynplate.stokes.symmetry`). Nystrom discretisation: (S f)(x_i) = sum_j W_ij f_j with W_ij = G(x_j - x_i) w_j for target
 and panel far apart, and the graded-rule weights of :mod:`dynplate.stokes.quadrature` for the
 ``near_panels`` panels nearest to each target (its own panel always among them).
 """
@@ -42,10 +43,11 @@ class NearField(eqx.Module):
 
 
 class BoundaryOperators(eqx.Module):
-    """Discrete layer potentials on one surface (final class): (2N, 2N) matrices."""
+    """Discrete layer potentials on one surface (final class): (2T, 2N) matrices, T the targets
+    (all N nodes unless restricted)."""
 
-    single_layer: Float[Array, "2N 2N"]
-    double_layer: Float[Array, "2N 2N"]
+    single_layer: Float[Array, "2T 2N"]
+    double_layer: Float[Array, "2T 2N"]
     near_field: NearField
 
 
@@ -54,10 +56,17 @@ def _panel_centres(surface: Surface) -> Float[Array, "P 2"]:
     return legendre_values(jnp.zeros(()), order) @ surface.coefficients
 
 
-def near_field(surface: Surface, near_panels: int = DEFAULT_NEAR_PANELS) -> NearField:
-    """The ``near_panels`` panels nearest each node, measured in panel lengths from the panel centre."""
+def _all_nodes(surface: Surface) -> Int[Array, " N"]:
+    return jnp.arange(surface.nodes.shape[0])
+
+
+def near_field(surface: Surface, near_panels: int = DEFAULT_NEAR_PANELS,
+               targets: Int[Array, " T"] | None = None) -> NearField:
+    """The ``near_panels`` panels nearest each target node (all nodes by default), measured in panel
+    lengths from the panel centre."""
+    targets = _all_nodes(surface) if targets is None else targets
     centres = _panel_centres(surface)
-    distance = jnp.linalg.norm(surface.nodes[:, None, :] - centres[None, :, :], axis=-1)
+    distance = jnp.linalg.norm(surface.nodes[targets][:, None, :] - centres[None, :, :], axis=-1)
     metric = distance / surface.panel_lengths[None, :]
     count = min(near_panels + 1, metric.shape[1])
     negative, panels = jax.lax.top_k(-metric, count)
@@ -78,11 +87,12 @@ def near_panel_count(surface: Surface, spare: int = 0) -> int:
     return min(count + spare, panel_count)
 
 
-def _smooth_blocks(surface: Surface) -> tuple[Float[Array, "N N 2 2"], Float[Array, "N N 2 2"]]:
-    """Plain Gauss-rule blocks for every target-source node pair, zero on the diagonal."""
+def _smooth_blocks(surface: Surface, targets: Int[Array, " T"]
+                   ) -> tuple[Float[Array, "T N 2 2"], Float[Array, "T N 2 2"]]:
+    """Plain Gauss-rule blocks for every target-source node pair, zero where source = target."""
     nodes = surface.nodes
-    r = nodes[None, :, :] - nodes[:, None, :]
-    diagonal = jnp.eye(nodes.shape[0], dtype=bool)[..., None]
+    r = nodes[None, :, :] - nodes[targets][:, None, :]
+    diagonal = (jnp.arange(nodes.shape[0])[None, :] == targets[:, None])[..., None]
     r = jnp.where(diagonal, 1.0, r)
     weights = surface.node_weights[None, :, None, None]
     keep = ~diagonal[..., None]
@@ -92,8 +102,8 @@ def _smooth_blocks(surface: Surface) -> tuple[Float[Array, "N N 2 2"], Float[Arr
 
 
 def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int,
-                 with_double_layer: bool = True):
-    """Graded-rule weights (N, K, p, 2, 2) for every target and each of its near panels.
+                 with_double_layer: bool, targets: Int[Array, " T"]):
+    """Graded-rule weights (T, K, p, 2, 2) for every target and each of its near panels.
 
     A target's own panel (log singularity at a node) is graded ``levels`` deep; other near panels,
     whose kernels are only nearly singular, ``NEAR_LEVELS`` deep (4^-10 ~ 1e-6 of the panel, far below
@@ -123,19 +133,19 @@ def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int
         return jnp.where(is_own, own[0], single), jnp.where(is_own, own[1], double)
 
     single, double = jax.lax.map(
-        one_target, (surface.nodes, node_panel, node_parameter, near.panels), batch_size=batch_size
-    )
-    # (N, K, 2, 2, p) -> (N, K, p, 2, 2)
+        one_target, (surface.nodes[targets], node_panel[targets], node_parameter[targets], near.panels),
+        batch_size=batch_size)
+    # (T, K, 2, 2, p) -> (T, K, p, 2, 2)
     return jnp.moveaxis(single, -1, 2), jnp.moveaxis(double, -1, 2)
 
 
-def _near_columns(near: NearField, order: int) -> Int[Array, "N K p"]:
+def _near_columns(near: NearField, order: int) -> Int[Array, "T K p"]:
     return near.panels[:, :, None] * order + jnp.arange(order)[None, None, :]
 
 
-def _to_matrix(blocks: Float[Array, "N N 2 2"]) -> Float[Array, "2N 2N"]:
-    count = blocks.shape[0]
-    return jnp.transpose(blocks, (0, 2, 1, 3)).reshape(2 * count, 2 * count)
+def _to_matrix(blocks: Float[Array, "T N 2 2"]) -> Float[Array, "2T 2N"]:
+    rows, columns = blocks.shape[:2]
+    return jnp.transpose(blocks, (0, 2, 1, 3)).reshape(2 * rows, 2 * columns)
 
 
 def assemble_operators(
@@ -145,22 +155,24 @@ def assemble_operators(
     levels: int = DEFAULT_LEVELS,
     batch_size: int = 16,
     with_double_layer: bool = True,
+    targets: Int[Array, " T"] | None = None,
 ) -> BoundaryOperators:
-    """Matrices of S and D (paper Eq. 4) on ``surface``.
+    """Matrices of S and D (paper Eq. 4) on ``surface``, rows for ``targets`` (all nodes by default).
 
     ``with_double_layer`` is static: without slip the double layer is not needed and its matrix is
     returned as zeros of the right shape without being assembled.
     """
-    near = near_field(surface, near_panels)
-    single, double = _smooth_blocks(surface)
-    near_single, near_double = _near_blocks(surface, near, levels, batch_size, with_double_layer)
-    rows = jnp.arange(surface.nodes.shape[0])[:, None, None]
+    targets = _all_nodes(surface) if targets is None else targets
+    near = near_field(surface, near_panels, targets)
+    single, double = _smooth_blocks(surface, targets)
+    near_single, near_double = _near_blocks(surface, near, levels, batch_size, with_double_layer, targets)
+    rows = jnp.arange(targets.shape[0])[:, None, None]
     columns = _near_columns(near, surface.points.shape[1])
     single = single.at[rows, columns].set(near_single)
     if with_double_layer:
         double = _to_matrix(double.at[rows, columns].set(near_double))
     else:
-        double = jnp.zeros((2 * surface.nodes.shape[0],) * 2)
+        double = jnp.zeros((2 * targets.shape[0], 2 * surface.nodes.shape[0]))
     return BoundaryOperators(_to_matrix(single), double, near)
 
 
@@ -175,9 +187,10 @@ def apply_operators(
 ) -> tuple[Float[Array, "N 2"], Float[Array, "N 2"]]:
     """Apply form of S and D: the same kernels and weights as :func:`assemble_operators`, summed
     directly (smooth sum over all pairs, then the near pairs' smooth terms swapped for graded ones)."""
+    targets = _all_nodes(surface)
     near = near_field(surface, near_panels)
-    single, double = _smooth_blocks(surface)
-    near_single, near_double = _near_blocks(surface, near, levels, batch_size)
+    single, double = _smooth_blocks(surface, targets)
+    near_single, near_double = _near_blocks(surface, near, levels, batch_size, True, targets)
     columns = _near_columns(near, surface.points.shape[1])
     rows = jnp.arange(surface.nodes.shape[0])[:, None, None]
 

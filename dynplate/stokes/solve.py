@@ -15,6 +15,10 @@ single layer); for a body with two mirror symmetries U = 0.
 
 The resistance problem (Omega prescribed, torque wanted) drops the Omega column and the torque row.
 ``slip`` is a static switch: with ``slip=False`` the double layer never enters the matrix.
+
+For a doubly symmetric body the same equations fold onto one quarter (:mod:`dynplate.stokes.symmetry`):
+:func:`fold_systems` gives the odd system (the E1 response, which carries Omega, affine in the slip
+length so that dOmega/d(slip) comes from the same factors) and the even one (the E2 response).
 """
 
 import equinox as eqx
@@ -24,6 +28,7 @@ from jaxtyping import Array, Float
 
 from ..geometry.panels import Surface
 from .assembly import BoundaryOperators
+from .symmetry import EVEN, ODD, QuarterSymmetry, fold
 
 
 def traction_operator(
@@ -141,3 +146,104 @@ def solve_resistance_torque(
     traction = z[: 2 * count]
     torque = force_torque_rows(surface)[2] @ traction
     return torque, traction.reshape(count, 2)
+
+
+# Folded systems of a doubly symmetric body (dynplate.stokes.symmetry): unknowns on the quarter only.
+
+def _slip_part(double: Float[Array, "2T 2T"], tangents: Float[Array, "T 2"]) -> Float[Array, "2T 2T"]:
+    """(D - I/2) . diag(t t^T): the slip term per unit slip length (the slip map is block diagonal)."""
+    count = tangents.shape[0]
+    shifted = (double - 0.5 * jnp.eye(2 * count)).reshape(count, 2, count, 2)
+    projector = tangents[:, :, None] * tangents[:, None, :]
+    return jnp.einsum("iajb,jbc->iajc", shifted, projector).reshape(2 * count, 2 * count)
+
+
+class FoldedSystems(eqx.Module):
+    """The free body's folded systems, affine in the slip length (final class):
+
+    odd_base + slip_length odd_slip : unknowns [f on the quarter (2T), Omega]; the folded integral
+        equation at the quarter's nodes and zero torque (U and the pressure null space are absent in the
+        odd class).
+    even_base + slip_length even_slip : unknowns f on the quarter (no Omega, no U), gauge fixed by the
+        folded deflection 4 n_i (w n)_j^T, which keeps int n . f = 0 as in the full system.
+    """
+
+    odd_base: Float[Array, "2T+1 2T+1"]
+    odd_slip: Float[Array, "2T+1 2T+1"]
+    even_base: Float[Array, "2T 2T"]
+    even_slip: Float[Array, "2T 2T"]
+
+
+def fold_systems(surface: Surface, symmetry: QuarterSymmetry, operators: BoundaryOperators, *, slip: bool
+                 ) -> FoldedSystems:
+    """Fold the quarter rows ``operators`` once; each slip length then costs a sum and an LU."""
+    quarter = symmetry.quarter
+    x, y = surface.nodes[quarter, 0], surface.nodes[quarter, 1]
+    w = surface.node_weights[quarter]
+    rotation = jnp.stack([-y, x], axis=-1).reshape(-1, 1)
+    torque = jnp.stack([-w * y, w * x], axis=-1).reshape(1, -1)
+    top = jnp.concatenate([-fold(operators.single_layer, symmetry, ODD), -rotation], axis=1)
+    odd_base = jnp.concatenate([top, jnp.concatenate([torque, jnp.zeros((1, 1))], axis=1)], axis=0)
+    normal = surface.node_normals[quarter].reshape(-1)
+    weighted = (surface.node_normals[quarter] * w[:, None]).reshape(-1)
+    even_base = -fold(operators.single_layer, symmetry, EVEN) + 4.0 * jnp.outer(normal, weighted)
+    odd_slip = jnp.zeros_like(odd_base)
+    even_slip = jnp.zeros_like(even_base)
+    if slip:
+        tangents = surface.node_tangents[quarter]
+        odd_slip = odd_slip.at[:-1, :-1].set(_slip_part(fold(operators.double_layer, symmetry, ODD), tangents))
+        even_slip = _slip_part(fold(operators.double_layer, symmetry, EVEN), tangents)
+    return FoldedSystems(odd_base, odd_slip, even_base, even_slip)
+
+
+class SymmetricFactorization(eqx.Module):
+    """LU factors of the odd and even systems at one slip length, and the odd system's derivative in
+    the slip length (final class)."""
+
+    odd: Factorization
+    even: Factorization
+    odd_slip_derivative: Float[Array, "2T+1 2T+1"]
+
+
+class OddResponse(eqx.Module):
+    """The free body in the unit flow E1: Omega_E1 (= B/2), its derivative in the slip length, and the
+    traction on the quarter."""
+
+    omega: Float[Array, ""]
+    omega_slip_derivative: Float[Array, ""]
+    traction: Float[Array, "T 2"]
+
+
+def _strain_velocity(points: Float[Array, "T 2"], flow: Float[Array, "2 2"]) -> Float[Array, "T 2"]:
+    return points @ flow.T
+
+
+def solve_odd(surface: Surface, symmetry: QuarterSymmetry, odd: Factorization,
+              slip_derivative: Float[Array, "2T+1 2T+1"]) -> OddResponse:
+    """Solve the odd system (factors ``odd``, derivative A1 in the slip length) for the unit flow
+    E1 = [[0, 1/2], [1/2, 0]]; dz/d(slip) = -A^-1 A1 z from the same LU factors."""
+    flow = jnp.array([[0.0, 0.5], [0.5, 0.0]])
+    rhs = jnp.concatenate([-_strain_velocity(surface.nodes[symmetry.quarter], flow).reshape(-1),
+                           jnp.zeros(1)])
+    z = odd.solve(rhs)
+    dz = -odd.solve(slip_derivative @ z)
+    return OddResponse(z[-1], dz[-1], z[:-1].reshape(-1, 2))
+
+
+def solve_even(surface: Surface, symmetry: QuarterSymmetry, factorization: SymmetricFactorization
+               ) -> Float[Array, "T 2"]:
+    """Traction on the quarter for the unit flow E2 = [[1/2, 0], [0, -1/2]] (Omega = 0, U = 0)."""
+    flow = jnp.array([[0.5, 0.0], [0.0, -0.5]])
+    rhs = -_strain_velocity(surface.nodes[symmetry.quarter], flow).reshape(-1)
+    return factorization.even.solve(rhs).reshape(-1, 2)
+
+
+def solve_odd_resistance(surface: Surface, symmetry: QuarterSymmetry, systems: FoldedSystems,
+                         slip_length: Float[Array, ""]) -> Float[Array, ""]:
+    """Torque on the body rotating at unit rate in quiescent fluid (the rotation is odd: folded)."""
+    matrix = (systems.odd_base + slip_length * systems.odd_slip)[:-1, :-1]
+    quarter = symmetry.quarter
+    x, y = surface.nodes[quarter, 0], surface.nodes[quarter, 1]
+    traction = jnp.linalg.solve(matrix, jnp.stack([-y, x], axis=-1).reshape(-1)).reshape(-1, 2)
+    w = surface.node_weights[quarter]
+    return 4.0 * jnp.sum(w * (x * traction[:, 1] - y * traction[:, 0]))
