@@ -1,4 +1,5 @@
-"""Answers that need no time integration: rotation rate, Bretherton parameter, critical slip length.
+"""Answers for a rigid platelet that need no time integration: rotation rate, Bretherton parameter,
+critical slip length (the flexible counterparts are in :mod:`dynplate.equilibrium`).
 
 For a rigid body with two mirror symmetries Omega(phi) = -1/2 + (B/2) cos 2 phi exactly
 (CONVENTIONS.md, :mod:`dynplate.bretherton`), so B = 1 + 2 Omega(0). A flat rigid platelet aligns (a
@@ -13,14 +14,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .bretherton import BrethertonLaw
-from .coupling import CONTINUATION_START, CoupledProblem, continuation, rigidity_ladder
-from .model import BeamModel
 from .platelet import Discretization, Platelet
 from .rigid import SymmetricRigidBody, assemble_rigid_body
-from .validation import check_real
 
 
 class _Unusable(Exception):
@@ -163,79 +160,3 @@ def critical_slip_length(
         return result(float("nan"), False, float("nan"), f"root solve stopped: {error}")
     message = "converged" if converged else "Newton root solve did not meet its tolerance in 60 steps"
     return result(float(root), converged, residual, message)
-
-
-def flexible_critical_slip_length(
-    platelet: Platelet,
-    rigidity: float,
-    discretization: Discretization = Discretization(),
-    *,
-    model: BeamModel | None = None,
-    relative_tolerance: float = 1e-10,
-) -> CriticalSlip:
-    """Critical slip length of a flexible platelet: the slip at which Omega(phi = 0) = 0 with the
-    quasi-static shape at phi = 0 (paper Sec. IV A, Fig. 9a).
-
-    For a rigid body the two roots +-phi_c of Omega merge at phi = 0 when the slip reaches lambda_c, so
-    this criterion is exact; for a flexible body Omega(phi) is even only to first order in the
-    deflection, so it locates the fold to that order (the paper finds lambda_c by bisecting on the
-    outcome of trajectories instead). Each root-solve step is one coupled fixed point at phi = 0, warm
-    started from the previous shape (by continuation in rigidity from 10 at phi = 0 where that fails);
-    one compilation serves all slip lengths.
-    """
-    rigidity = check_real("rigidity", rigidity, minimum=0.0, minimum_inclusive=False)
-    start = time.perf_counter()
-    b = platelet.half_thickness
-    with_slip = Platelet(platelet.shape, platelet.aspect_ratio, platelet.layers, b,
-                         platelet.corner_radius_angstrom)
-    problem = CoupledProblem(with_slip, discretization, model or BeamModel())
-    shape_guess = np.zeros(problem.grid.size)
-    evaluations = 0
-
-    def omega_at_zero(slip_length: float) -> float:
-        nonlocal evaluations, shape_guess
-        evaluations += 1
-        state = problem.solve(rigidity, shape_guess, 0.0, find_phi=False, omega_slope=1.0,
-                              slip_length=slip_length)
-        if not state.converged and rigidity < CONTINUATION_START:
-            # Low rigidity: reach the shape by continuation in rigidity at phi = 0 (paper Sec. III).
-            path = continuation(problem, rigidity_ladder(rigidity), 0.0, 1.0, find_phi=False,
-                                slip_length=slip_length)
-            state = path.final
-            state.converged = path.reached
-        if not state.converged:
-            raise _Unusable(f"no quasi-static shape at phi = 0, slip_length = {slip_length:g}: "
-                            f"{state.status}")
-        shape_guess = state.theta
-        return state.omega
-
-    def result(value: float, converged: bool, residual: float, message: str) -> CriticalSlip:
-        return CriticalSlip(value, value / b, converged, evaluations, residual, message,
-                            time.perf_counter() - start)
-
-    rigid = critical_slip_length(platelet, discretization)
-    if not rigid.converged or rigid.slip_length <= 0.0:
-        return result(float("nan"), False, float("nan"), f"rigid critical slip: {rigid.message}")
-    try:
-        # Bracket around the rigid value (flexibility shifts lambda_c by a few per cent), widening
-        # geometrically; the coupled iteration is hardest without slip, so the bracket stays away
-        # from slip_length = 0.
-        low, high = 0.95 * rigid.slip_length, 1.05 * rigid.slip_length
-        omega_low, omega_high = omega_at_zero(low), omega_at_zero(high)
-        expansions = 0
-        while omega_low > 0.0 or omega_high < 0.0:
-            if expansions == 12:
-                return result(float("nan"), False, max(omega_low, -omega_high),
-                              f"no sign change of Omega(0) in [{low:g}, {high:g}]")
-            if omega_low > 0.0:
-                low, omega_low = 0.8 * low, omega_at_zero(0.8 * low)
-            if omega_high < 0.0:
-                high, omega_high = 1.25 * high, omega_at_zero(1.25 * high)
-            expansions += 1
-        root, info = brentq(omega_at_zero, low, high, xtol=1e-15 * high, rtol=relative_tolerance,
-                            full_output=True, disp=False)
-        residual = omega_at_zero(root)
-    except _Unusable as error:
-        return result(float("nan"), False, float("nan"), str(error))
-    message = "converged" if info.converged else f"Brent root solve stopped: {info.flag}"
-    return result(float(root), bool(info.converged), residual, message)

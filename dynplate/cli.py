@@ -16,7 +16,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .limits import DEFAULT_JOINT_LEVELS, DEFAULT_NODES_PER_PANEL, DEFAULT_RESOLUTION
-from .platelet import Discretization, Platelet, enable_float64
+from .platelet import Discretization, Platelet
+from .platelet import enable_float64 as _float64_only
 from .validation import ComputationError, ParameterError, check_period_options, check_real
 
 
@@ -91,6 +92,16 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def enable_float64() -> None:
+    """What every computing command does first: float64, and JAX's persistent compilation cache
+    (:mod:`dynplate.compilation_cache`), so that a second call in a new process loads its compiled
+    programs instead of compiling them."""
+    from .compilation_cache import enable_compilation_cache
+
+    _float64_only()
+    enable_compilation_cache()
+
+
 def _integer(value: float) -> int | float:
     return int(value) if float(value).is_integer() else value
 
@@ -145,7 +156,8 @@ def _critical_slip(args: argparse.Namespace) -> dict:
     discretization = _discretization(args)
     rigidity = check_real("rigidity", args.rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     enable_float64()
-    from .analysis import critical_slip_length, flexible_critical_slip_length
+    from .analysis import critical_slip_length
+    from .equilibrium import flexible_critical_slip_length
 
     if math.isinf(rigidity):
         result = critical_slip_length(platelet, discretization)

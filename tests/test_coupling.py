@@ -97,7 +97,8 @@ def test_equilibrium_command(tmp_path, capsys):
 def test_flexible_critical_slip_tends_to_rigid_and_grows_with_flexibility(capsys):
     """Fig. 9(a): lambda_c(rigidity) -> the rigid value as rigidity grows, and increases as the
     platelet softens (paper: slowly). Measured at a/b = 10: +0.6% at rigidity 0.1."""
-    from dynplate.analysis import critical_slip_length, flexible_critical_slip_length
+    from dynplate.analysis import critical_slip_length
+    from dynplate.equilibrium import flexible_critical_slip_length
 
     tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
     platelet = Platelet("graphene", 10.0)

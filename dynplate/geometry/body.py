@@ -4,13 +4,19 @@ Bent bodies (slender region on a bent centerline, rigid edge pieces) are built b
 :func:`dynplate.deformation.deformed_surface`.
 """
 
+import jax
 import jax.numpy as jnp
 
 from .panels import Surface, surface_from_points
 from .shapes import BodyShape
 
 
+@jax.jit
+def _surface_of_profile(material_s, material_eta) -> Surface:
+    return surface_from_points(jnp.stack([material_s, material_eta], axis=-1))
+
+
 def rigid_surface(shape: BodyShape) -> Surface:
-    """The undeformed surface of ``shape`` (straight centerline x0(s) = (s, 0))."""
-    return surface_from_points(jnp.stack([jnp.asarray(shape.material_s), jnp.asarray(shape.material_eta)],
-                                         axis=-1))
+    """The undeformed surface of ``shape`` (straight centerline x0(s) = (s, 0)); one compiled program
+    per panel layout rather than an eager operation per step."""
+    return _surface_of_profile(jnp.asarray(shape.material_s), jnp.asarray(shape.material_eta))

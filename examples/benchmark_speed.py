@@ -1,0 +1,93 @@
+"""What the user waits for: whole `dynplate` commands timed as a new process, now and at a baseline
+revision, side by side in one run (issue: speed), with the values they print.
+
+The baseline is checked out into a temporary git worktree and run with the same virtual environment
+(PYTHONPATH puts its package first). Each command runs twice in a fresh process: the first call may
+fill JAX's persistent compilation cache (this tree only; `dynplate.compilation_cache`), the second is
+what a user sees from then on. The cache of this tree lives in a temporary folder, so the first call
+really is the first. Run:
+    .venv/bin/python examples/benchmark_speed.py [--baseline REV] [--quick]
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_BASELINE = "1304fc9"  # main before the speed work
+
+JOBS = [
+    ("critical-slip a/b=30 (res 10, jl 6)",
+     ["critical-slip", "--aspect-ratio", "30", "--resolution", "10", "--joint-levels", "6", "--json"],
+     "slip_over_b"),
+    ("critical-slip a/b=100 (default)", ["critical-slip", "--aspect-ratio", "100", "--json"], "slip_over_b"),
+    ("critical-slip a/b=1000 (default)", ["critical-slip", "--aspect-ratio", "1000", "--json"], "slip_over_b"),
+    ("omega a/b=1000, lambda=b (default)",
+     ["omega", "--aspect-ratio", "1000", "--slip-length", "0.001", "--phi", "0", "--json"], "omega"),
+    ("equilibrium, paper case (rigidity 0.1)", ["equilibrium", "examples/scenes/flexible_graphene.toml", "--json"],
+     "deflection"),
+    ("period, flexible tumbling", ["period", "examples/scenes/flexible_tumbling.toml", "--json"], "period"),
+    ("--help", ["--help"], None),
+    ("bad input (omega --aspect-ratio 1)", ["omega", "--aspect-ratio", "1"], None),
+]
+QUICK = {"critical-slip a/b=100 (default)", "omega a/b=1000, lambda=b (default)", "--help",
+         "bad input (omega --aspect-ratio 1)"}
+
+
+def run(tree: Path, arguments: list[str], environment: dict) -> tuple[float, dict | None]:
+    """Wall time of one `python -m dynplate.cli ...` in a new process, and its JSON output if any."""
+    start = time.perf_counter()
+    completed = subprocess.run([sys.executable, "-m", "dynplate.cli", *arguments], cwd=ROOT, env=environment,
+                               capture_output=True, text=True)
+    elapsed = time.perf_counter() - start
+    try:
+        return elapsed, json.loads(completed.stdout.strip().splitlines()[-1])
+    except (json.JSONDecodeError, IndexError):
+        return elapsed, None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--baseline", default=DEFAULT_BASELINE, help="git revision to compare with")
+    parser.add_argument("--quick", action="store_true", help="only the fast jobs")
+    options = parser.parse_args()
+    jobs = [job for job in JOBS if not options.quick or job[0] in QUICK]
+    with tempfile.TemporaryDirectory() as scratch:
+        baseline = Path(scratch) / "baseline"
+        subprocess.run(["git", "worktree", "add", "--detach", str(baseline), options.baseline], cwd=ROOT,
+                       check=True, capture_output=True)
+        try:
+            trees = {"baseline": (baseline, {**os.environ, "PYTHONPATH": str(baseline),
+                                             "DYNPLATE_CACHE_DIR": "off"}),
+                     "now": (ROOT, {**os.environ, "PYTHONPATH": str(ROOT),
+                                    "DYNPLATE_CACHE_DIR": str(Path(scratch) / "cache")})}
+            print(f"baseline {options.baseline} against the working tree; {os.cpu_count()} CPU cores; "
+                  "seconds per whole process")
+            print(f"{'job':<42} {'baseline 1st':>12} {'2nd':>7} {'now 1st':>8} {'2nd':>7} {'2nd ratio':>9}  "
+                  f"{'value now':>22} {'|now - baseline|':>16}")
+            for name, arguments, key in jobs:
+                times, values = {}, {}
+                for label, (tree, environment) in trees.items():
+                    first, record = run(tree, arguments, environment)
+                    second, record = run(tree, arguments, environment)
+                    times[label] = (first, second)
+                    values[label] = None if record is None or key is None else record.get(key)
+                now, then = values["now"], values["baseline"]
+                difference = abs(now - then) if isinstance(now, float) and isinstance(then, float) else None
+                print(f"{name:<42} {times['baseline'][0]:>12.2f} {times['baseline'][1]:>7.2f} "
+                      f"{times['now'][0]:>8.2f} {times['now'][1]:>7.2f} "
+                      f"{times['baseline'][1] / times['now'][1]:>9.1f}  "
+                      f"{'' if now is None else format(now, '.15g'):>22} "
+                      f"{'' if difference is None else format(difference, '.1e'):>16}", flush=True)
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(baseline)], cwd=ROOT,
+                           capture_output=True)
+
+
+if __name__ == "__main__":
+    main()
