@@ -30,10 +30,12 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(PY) -m pytest -m slow -q
 
-## bench: accuracy-versus-time tables of the rigid BIM and of a flexible right-hand side
+## bench: accuracy-versus-time tables of the rigid BIM and of a flexible right-hand side, and whole
+## commands timed now and at the baseline revision side by side
 bench: $(STAMP)
 	$(PY) examples/benchmark_bim.py
 	$(PY) examples/benchmark_flexible.py
+	$(PY) examples/benchmark_speed.py
 
 ## convergence: observed orders of Omega(0) with resolution
 convergence: $(STAMP)

@@ -32,7 +32,15 @@ from .loads import beam_loads
 from .model import BeamModel
 from .platelet import Discretization, Platelet, require_float64
 from .stokes.assembly import FAR_FIELD_MARGIN, assemble_operators, near_panel_count
-from .stokes.solve import factorize, mobility_matrix, shear_gradient_in_body_frame, solve_mobility
+from .stokes.solve import (
+    factorize,
+    half_mobility_matrix,
+    mobility_matrix,
+    shear_gradient_in_body_frame,
+    solve_half_mobility,
+    solve_mobility,
+)
+from .stokes.symmetry import NodeSymmetry, point_symmetry
 
 CONTINUATION_START = 10.0
 STEPS_PER_DECADE = 4
@@ -60,18 +68,22 @@ class FlexibleBody(eqx.Module):
 
     shape : panelled profile; grid : beam grid on its face panels; model : beam variant (static);
     slip : include the double layer (slip_length > 0; static); near_panels : graded panels per target,
-    chosen on the undeformed surface with one spare (:func:`dynplate.stokes.assembly.near_panel_count`).
+    chosen on the undeformed surface with one spare (:func:`dynplate.stokes.assembly.near_panel_count`);
+    symmetry : the half-turn symmetry x -> -x of every shape bent with theta even (the left half and
+    its images), or None to solve the whole system (the reference the folded one is tested against).
     """
 
     shape: BodyShape
     grid: BeamGrid
+    symmetry: NodeSymmetry | None
     model: BeamModel = eqx.field(static=True)
     slip: bool = eqx.field(static=True)
     near_panels: int = eqx.field(static=True)
 
 
-def flexible_body(shape: BodyShape, model: BeamModel, *, slip: bool) -> FlexibleBody:
-    return FlexibleBody(shape, beam_grid(shape), model, slip,
+def flexible_body(shape: BodyShape, model: BeamModel, *, slip: bool, symmetric: bool = True) -> FlexibleBody:
+    symmetry = point_symmetry(shape.material_s, shape.material_eta) if symmetric else None
+    return FlexibleBody(shape, beam_grid(shape), symmetry, model, slip,
                         near_panel_count(rigid_surface(shape), spare=1))
 
 
@@ -83,9 +95,17 @@ def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):
     margin), or something was not finite. Pure and traceable (forward-mode differentiable).
     """
     surface = deformed_surface(body.shape, body.grid, theta)
-    operators = assemble_operators(surface, near_panels=body.near_panels, with_double_layer=body.slip)
-    factorization = factorize(mobility_matrix(surface, operators, slip_length, slip=body.slip))
-    motion = solve_mobility(surface, factorization, shear_gradient_in_body_frame(phi))
+    gradient = shear_gradient_in_body_frame(phi)
+    if body.symmetry is None:
+        operators = assemble_operators(surface, near_panels=body.near_panels, with_double_layer=body.slip)
+        factorization = factorize(mobility_matrix(surface, operators, slip_length, slip=body.slip))
+        motion = solve_mobility(surface, factorization, gradient)
+    else:  # the left half's rows only, folded with the half turn (2x less quadrature, 8x less LU)
+        operators = assemble_operators(surface, near_panels=body.near_panels, with_double_layer=body.slip,
+                                       targets=body.symmetry.region)
+        factorization = factorize(half_mobility_matrix(surface, body.symmetry, operators, slip_length,
+                                                       slip=body.slip))
+        motion = solve_half_mobility(surface, body.symmetry, factorization, gradient)
     loads = beam_loads(body.grid, surface, motion.traction, theta)
     beam = solve_beam(body.grid, loads, rigidity, body.model)
     finite = jnp.all(jnp.isfinite(beam.theta)) & jnp.isfinite(motion.omega)
@@ -144,12 +164,13 @@ class CoupledProblem:
     platelet: Platelet
     discretization: Discretization
     model: BeamModel
+    symmetric: bool = True
     body: FlexibleBody = field(init=False)
 
     def __post_init__(self) -> None:
         require_float64()
         self.body = flexible_body(build_shape(self.platelet, self.discretization), self.model,
-                                  slip=self.platelet.has_slip)
+                                  slip=self.platelet.has_slip, symmetric=self.symmetric)
 
     @property
     def shape(self) -> BodyShape:

@@ -41,7 +41,7 @@ from .stokes.solve import (
     solve_odd_resistance,
     solve_resistance_torque,
 )
-from .stokes.symmetry import EVEN, ODD, QuarterSymmetry, quarter_symmetry, unfold
+from .stokes.symmetry import EVEN, ODD, NodeSymmetry, quarter_symmetry, unfold
 
 UNIT_FLOWS = np.array([
     [[0.0, 0.5], [-0.5, 0.0]],  # W: rotation with the vorticity of u = y e_x
@@ -187,7 +187,7 @@ class SymmetricRigidBody(AbstractRigidBody):
     rows only, ``systems`` their folds (once per body). Equal to :class:`FullRigidBody` to rounding
     (tested)."""
 
-    symmetry: QuarterSymmetry
+    symmetry: NodeSymmetry
     systems: FoldedSystems
 
     def factor(self, slip_length: float) -> SymmetricFactorization:
@@ -254,6 +254,6 @@ def assemble_rigid_body(
         operators = _assemble(surface, near_panels=near_panels, with_double_layer=slip)
         return FullRigidBody(shape, surface, operators, slip)
     symmetry = quarter_symmetry(surface)
-    operators = _assemble(surface, near_panels=near_panels, with_double_layer=slip, targets=symmetry.quarter)
+    operators = _assemble(surface, near_panels=near_panels, with_double_layer=slip, targets=symmetry.region)
     systems = _fold(surface, symmetry, operators, slip=slip)
     return SymmetricRigidBody(shape, surface, operators, slip, symmetry, systems)

@@ -2,7 +2,7 @@
 revision, side by side in one run (issue: speed), with the values they print.
 
 The baseline is checked out into a temporary git worktree and run with the same virtual environment
-(PYTHONPATH puts its package first). Each command runs twice in a fresh process: the first call may
+(run from its folder, so that its package is the one imported). Each command runs twice in a fresh process: the first call may
 fill JAX's persistent compilation cache (this tree only; `dynplate.compilation_cache`), the second is
 what a user sees from then on. The cache of this tree lives in a temporary folder, so the first call
 really is the first. Run:
@@ -42,7 +42,7 @@ QUICK = {"critical-slip a/b=100 (default)", "omega a/b=1000, lambda=b (default)"
 def run(tree: Path, arguments: list[str], environment: dict) -> tuple[float, dict | None]:
     """Wall time of one `python -m dynplate.cli ...` in a new process, and its JSON output if any."""
     start = time.perf_counter()
-    completed = subprocess.run([sys.executable, "-m", "dynplate.cli", *arguments], cwd=ROOT, env=environment,
+    completed = subprocess.run([sys.executable, "-m", "dynplate.cli", *arguments], cwd=tree, env=environment,
                                capture_output=True, text=True)
     elapsed = time.perf_counter() - start
     try:
@@ -62,9 +62,9 @@ def main() -> None:
         subprocess.run(["git", "worktree", "add", "--detach", str(baseline), options.baseline], cwd=ROOT,
                        check=True, capture_output=True)
         try:
-            trees = {"baseline": (baseline, {**os.environ, "PYTHONPATH": str(baseline),
+            trees = {"baseline": (baseline, {**os.environ, "PYTHONPATH": "",
                                              "DYNPLATE_CACHE_DIR": "off"}),
-                     "now": (ROOT, {**os.environ, "PYTHONPATH": str(ROOT),
+                     "now": (ROOT, {**os.environ, "PYTHONPATH": "",
                                     "DYNPLATE_CACHE_DIR": str(Path(scratch) / "cache")})}
             print(f"baseline {options.baseline} against the working tree; {os.cpu_count()} CPU cores; "
                   "seconds per whole process")

@@ -202,3 +202,26 @@ def test_unresolved_quadrature_has_its_own_status_and_exits_1(tmp_path, capsys, 
     captured = capsys.readouterr()
     assert "near-field margin" in captured.err
     assert json.loads(captured.out)["outcome"] == "failed"
+
+
+@pytest.mark.parametrize("slip_length", [0.0, 8.0])
+def test_half_turn_folded_coupled_map_equals_the_full_one(slip_length):
+    """The coupled map on the left half (the bent body's symmetry x -> -x) against the whole system:
+    Omega to 1e-12, the new shape to 1e-9 (measured 5e-16 and 6e-11 at 640 nodes; rounding that the
+    beam amplifies without slip), and the joint equilibrium's deflection to 1e-10."""
+    platelet = Platelet("graphene", 10.0, slip_length=slip_length)
+    tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+    full = CoupledProblem(platelet, tiny, BeamModel(), symmetric=False)
+    half = CoupledProblem(platelet, tiny, BeamModel())
+    theta = 0.05 * np.asarray(full.grid.s) ** 2
+    (theta_full, omega_full, status_full), (theta_half, omega_half, status_half) = (
+        problem.evaluate(theta, 0.3, 0.3) for problem in (full, half))
+    assert status_full == status_half == 0
+    assert omega_half == pytest.approx(omega_full, abs=1e-12)
+    np.testing.assert_allclose(theta_half, theta_full, atol=1e-9)
+    if slip_length > 0:
+        states = [problem.solve(0.3, np.zeros(problem.grid.size), 0.3, find_phi=True, omega_slope=-0.7)
+                  for problem in (full, half)]
+        assert all(state.converged for state in states)
+        assert states[1].deflection == pytest.approx(states[0].deflection, abs=1e-10)
+        assert states[1].phi == pytest.approx(states[0].phi, abs=1e-10)

@@ -28,5 +28,5 @@ def test_flexible_trajectory_reaches_the_direct_equilibrium(tmp_path):
     assert trajectory.phi_c == pytest.approx(direct["phi_c"], abs=3e-7)
     grid = beam_grid(build_shape(scene.platelet.platelet(), scene.numerics.discretization()))
     final = float(deflection(grid, jnp.asarray(trajectory.theta[-1])))
-    assert final == pytest.approx(direct["deflection"], rel=1e-5)  # measured 1.4e-7 relative
+    assert final == pytest.approx(direct["deflection"], rel=2e-6)  # measured 1.4e-7 relative
     assert trajectory.centerline.shape == (trajectory.t.size, 2 * grid.size, 2)

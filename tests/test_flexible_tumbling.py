@@ -40,10 +40,10 @@ def test_flexible_platelet_tumbles_with_the_quasi_static_period(tmp_path):
     assert trajectory.coupling_iterations.min() >= 1 and not trajectory.coupling_newton.any()
     assert trajectory.coupling_residual.max() <= EQUILIBRIUM_TOLERANCE * 1.1
 
-    direct = quasi_static_period(flexible, points=64)  # quadrature converged to ~1e-9 (64 vs 96 points)
+    direct = quasi_static_period(flexible)  # quadrature refined to its tolerance, 1e-8
     assert direct["converged"]
     # rtol = 1e-4 gives the rigid period to 2e-5; measured here 1e-5 (flexible, rtol 1e-5: 1.2e-5).
-    assert trajectory.period == pytest.approx(direct["period"], rel=2e-4)
+    assert trajectory.period == pytest.approx(direct["period"], rel=1e-4)
     assert trajectory.attributes["period_spread"] < 1e-3 * trajectory.period
 
     body = assemble_rigid_body(flexible.platelet.platelet(), flexible.numerics.discretization())

@@ -70,13 +70,13 @@ def test_quarter_maps_cover_the_surface_and_unfold_inverts_the_symmetry():
     surface = rigid_surface(build_shape(Platelet("graphene", 20.0, layers=2), Discretization(resolution=2)))
     symmetry = quarter_symmetry(surface)
     nodes = np.asarray(surface.nodes)
-    assert 4 * symmetry.quarter.size == nodes.shape[0]
-    assert np.all(nodes[np.asarray(symmetry.quarter)] > 0)
-    values = np.random.default_rng(0).normal(size=(symmetry.quarter.size, 2))
-    for parity in (ODD, EVEN):
-        full = np.asarray(unfold(jnp.asarray(values), symmetry, parity, nodes.shape[0]))
+    assert 4 * symmetry.region.size == nodes.shape[0]
+    assert np.all(nodes[np.asarray(symmetry.region)] > 0)
+    values = np.random.default_rng(0).normal(size=(symmetry.region.size, 2))
+    for characters in (ODD, EVEN):
+        full = np.asarray(unfold(jnp.asarray(values), symmetry, characters, nodes.shape[0]))
         mirror_x = np.asarray(symmetry.images[1])  # f(M_x x) = chi_x M_x f(x)
-        expected = parity[0] * values * np.array([-1.0, 1.0])
+        expected = characters[1] * values * np.array([-1.0, 1.0])
         np.testing.assert_allclose(full[mirror_x], expected, atol=0)
     with pytest.raises(ValueError, match="mirror"):
         shifted = surface.__class__(surface.points + 0.01, surface.coefficients, surface.tangent,

@@ -28,7 +28,7 @@ from jaxtyping import Array, Float
 
 from ..geometry.panels import Surface
 from .assembly import BoundaryOperators
-from .symmetry import EVEN, ODD, QuarterSymmetry, fold
+from .symmetry import EVEN, INVARIANT, ODD, NodeSymmetry, fold, unfold
 
 
 def traction_operator(
@@ -174,10 +174,10 @@ class FoldedSystems(eqx.Module):
     even_slip: Float[Array, "2T 2T"]
 
 
-def fold_systems(surface: Surface, symmetry: QuarterSymmetry, operators: BoundaryOperators, *, slip: bool
+def fold_systems(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, *, slip: bool
                  ) -> FoldedSystems:
     """Fold the quarter rows ``operators`` once; each slip length then costs a sum and an LU."""
-    quarter = symmetry.quarter
+    quarter = symmetry.region
     x, y = surface.nodes[quarter, 0], surface.nodes[quarter, 1]
     w = surface.node_weights[quarter]
     rotation = jnp.stack([-y, x], axis=-1).reshape(-1, 1)
@@ -218,32 +218,65 @@ def _strain_velocity(points: Float[Array, "T 2"], flow: Float[Array, "2 2"]) -> 
     return points @ flow.T
 
 
-def solve_odd(surface: Surface, symmetry: QuarterSymmetry, odd: Factorization,
+def solve_odd(surface: Surface, symmetry: NodeSymmetry, odd: Factorization,
               slip_derivative: Float[Array, "2T+1 2T+1"]) -> OddResponse:
     """Solve the odd system (factors ``odd``, derivative A1 in the slip length) for the unit flow
     E1 = [[0, 1/2], [1/2, 0]]; dz/d(slip) = -A^-1 A1 z from the same LU factors."""
     flow = jnp.array([[0.0, 0.5], [0.5, 0.0]])
-    rhs = jnp.concatenate([-_strain_velocity(surface.nodes[symmetry.quarter], flow).reshape(-1),
+    rhs = jnp.concatenate([-_strain_velocity(surface.nodes[symmetry.region], flow).reshape(-1),
                            jnp.zeros(1)])
     z = odd.solve(rhs)
     dz = -odd.solve(slip_derivative @ z)
     return OddResponse(z[-1], dz[-1], z[:-1].reshape(-1, 2))
 
 
-def solve_even(surface: Surface, symmetry: QuarterSymmetry, factorization: SymmetricFactorization
+def solve_even(surface: Surface, symmetry: NodeSymmetry, factorization: SymmetricFactorization
                ) -> Float[Array, "T 2"]:
     """Traction on the quarter for the unit flow E2 = [[1/2, 0], [0, -1/2]] (Omega = 0, U = 0)."""
     flow = jnp.array([[0.5, 0.0], [0.0, -0.5]])
-    rhs = -_strain_velocity(surface.nodes[symmetry.quarter], flow).reshape(-1)
+    rhs = -_strain_velocity(surface.nodes[symmetry.region], flow).reshape(-1)
     return factorization.even.solve(rhs).reshape(-1, 2)
 
 
-def solve_odd_resistance(surface: Surface, symmetry: QuarterSymmetry, systems: FoldedSystems,
+def solve_odd_resistance(surface: Surface, symmetry: NodeSymmetry, systems: FoldedSystems,
                          slip_length: Float[Array, ""]) -> Float[Array, ""]:
     """Torque on the body rotating at unit rate in quiescent fluid (the rotation is odd: folded)."""
     matrix = (systems.odd_base + slip_length * systems.odd_slip)[:-1, :-1]
-    quarter = symmetry.quarter
+    quarter = symmetry.region
     x, y = surface.nodes[quarter, 0], surface.nodes[quarter, 1]
     traction = jnp.linalg.solve(matrix, jnp.stack([-y, x], axis=-1).reshape(-1)).reshape(-1, 2)
     w = surface.node_weights[quarter]
     return 4.0 * jnp.sum(w * (x * traction[:, 1] - y * traction[:, 0]))
+
+
+# A body symmetric under the half turn x -> -x (a bent quasi-static platelet in shear): every linear
+# flow, the rotation and the traction keep that symmetry (f(-x) = -f(x)), so the system folds onto the
+# left half (INVARIANT characters of the POINT group). U = 0 and the force rows vanish; the pressure
+# null space p0 n has the symmetry too, so the gauge stays (the deflection folds to 2 n_i (w n)_j^T).
+
+def half_mobility_matrix(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators,
+                         slip_length: Float[Array, ""], *, slip: bool) -> Float[Array, "2T+1 2T+1"]:
+    """The free body's system folded onto the half ``symmetry.region``: unknowns [f on the half (2T),
+    Omega]; rows: the integral equation at the half's nodes and zero torque."""
+    region = symmetry.region
+    x, y = surface.nodes[region, 0], surface.nodes[region, 1]
+    w = surface.node_weights[region]
+    normal = surface.node_normals[region].reshape(-1)
+    weighted = (surface.node_normals[region] * w[:, None]).reshape(-1)
+    operator = -fold(operators.single_layer, symmetry, INVARIANT) + 2.0 * jnp.outer(normal, weighted)
+    if slip:
+        operator = operator + slip_length * _slip_part(fold(operators.double_layer, symmetry, INVARIANT),
+                                                       surface.node_tangents[region])
+    rotation = jnp.stack([-y, x], axis=-1).reshape(-1, 1)
+    torque = jnp.stack([-w * y, w * x], axis=-1).reshape(1, -1)
+    top = jnp.concatenate([operator, -rotation], axis=1)
+    return jnp.concatenate([top, jnp.concatenate([torque, jnp.zeros((1, 1))], axis=1)], axis=0)
+
+
+def solve_half_mobility(surface: Surface, symmetry: NodeSymmetry, factorization: Factorization,
+                        velocity_gradient: Float[Array, "2 2"]) -> MobilitySolution:
+    """The free body in a linear flow from the half system; the traction is returned at every node."""
+    points = surface.nodes[symmetry.region]
+    z = factorization.solve(jnp.concatenate([-(points @ velocity_gradient.T).reshape(-1), jnp.zeros(1)]))
+    traction = unfold(z[:-1].reshape(-1, 2), symmetry, INVARIANT, surface.nodes.shape[0])
+    return MobilitySolution(traction, jnp.zeros(2), z[-1])

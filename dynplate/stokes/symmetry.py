@@ -30,66 +30,90 @@ from jaxtyping import Array, Float, Int
 
 from ..geometry.panels import Surface
 
-# The symmetry operations g (identity, mirror in x, mirror in y, both): their matrices.
-OPERATIONS = np.array([np.eye(2), np.diag([-1.0, 1.0]), np.diag([1.0, -1.0]), -np.eye(2)])
-ODD = (-1.0, -1.0)  # (chi_x, chi_y) of E1, the rotation and their tractions
-EVEN = (1.0, 1.0)  # of E2 and the pressure
+# Symmetry groups, each as its operations g (2 x 2 orthogonal matrices, as nested tuples).
+IDENTITY = ((1.0, 0.0), (0.0, 1.0))
+MIRROR_X = ((-1.0, 0.0), (0.0, 1.0))
+MIRROR_Y = ((1.0, 0.0), (0.0, -1.0))
+HALF_TURN = ((-1.0, 0.0), (0.0, -1.0))
+QUARTER = (IDENTITY, MIRROR_X, MIRROR_Y, HALF_TURN)  # a rigid doubly symmetric body
+POINT = (IDENTITY, HALF_TURN)  # a bent quasi-static body in shear: x -> -x
+# Characters chi_g of the densities, in the order of the group's operations.
+ODD = (1.0, -1.0, -1.0, 1.0)  # QUARTER: E1, the rotation and their tractions
+EVEN = (1.0, 1.0, 1.0, 1.0)  # QUARTER: E2 and the pressure
+INVARIANT = (1.0, 1.0)  # POINT: every linear flow, the rotation and the traction (f(-x) = -f(x))
 
 
-class QuarterSymmetry(eqx.Module):
-    """Which nodes make up the quarter x > 0, y > 0 and where their images lie (final class).
+class NodeSymmetry(eqx.Module):
+    """A symmetry group of the surface's nodes (final class).
 
-    quarter : (T,) indices of the quarter's nodes, T = N/4.
-    images : (4, T) for each operation in OPERATIONS, the index of the image of each quarter node.
+    region : (T,) indices of the nodes of a fundamental region (T = N / number of operations).
+    images : (G, T) for each operation, the index of the image of each node of the region.
+    operations : the group's 2 x 2 matrices (static).
     """
 
-    quarter: Int[Array, " T"]
-    images: Int[Array, "4 T"]
+    region: Int[Array, " T"]
+    images: Int[Array, "G T"]
+    operations: tuple = eqx.field(static=True)
 
 
-def quarter_symmetry(surface: Surface, *, tolerance: float = 1e-12) -> QuarterSymmetry:
-    """The node maps of a doubly symmetric surface (eager, numpy). Raises ValueError when the nodes are
-    not mirror images of each other to ``tolerance`` or when a node lies on a symmetry axis."""
-    nodes = np.asarray(surface.nodes)
-    scale = np.abs(nodes).max()
-    quarter = np.flatnonzero((nodes[:, 0] > 0) & (nodes[:, 1] > 0))
-    if np.any(np.abs(nodes) < tolerance * scale) or 4 * quarter.size != nodes.shape[0]:
-        raise ValueError("the surface's nodes do not split into four mirror-image quarters")
+def _node_symmetry(points: np.ndarray, region: np.ndarray, operations: tuple, tolerance: float
+                   ) -> NodeSymmetry:
+    scale = np.abs(points).max()
+    if len(operations) * region.size != points.shape[0]:
+        raise ValueError("the surface's nodes do not split into mirror-image regions")
     images = []
-    for operation in OPERATIONS:
-        mirrored = nodes[quarter] @ operation.T
-        distance = np.linalg.norm(mirrored[:, None, :] - nodes[None, :, :], axis=-1)
+    for operation in operations:
+        mapped = points[region] @ np.asarray(operation).T
+        distance = np.linalg.norm(mapped[:, None, :] - points[None, :, :], axis=-1)
         nearest = np.argmin(distance, axis=1)
-        if distance[np.arange(quarter.size), nearest].max() > tolerance * scale:
-            raise ValueError("the surface is not mirror-symmetric about both axes")
+        if distance[np.arange(region.size), nearest].max() > tolerance * scale:
+            raise ValueError("the surface is not mirror-symmetric under the group's operations")
         images.append(nearest)
     images = np.stack(images)
-    if np.unique(images).size != nodes.shape[0]:
-        raise ValueError("the mirror images of the quarter do not cover the surface once")
-    return QuarterSymmetry(jnp.asarray(quarter), jnp.asarray(images))
+    if np.unique(images).size != points.shape[0]:
+        raise ValueError("the mirror images of the region do not cover the surface once")
+    return NodeSymmetry(jnp.asarray(region), jnp.asarray(images), operations)
 
 
-def _images(parity: tuple[float, float]) -> np.ndarray:
-    """c_g = chi_g g for the four operations, (4, 2, 2)."""
-    chi_x, chi_y = parity
-    return np.array([1.0, chi_x, chi_y, chi_x * chi_y])[:, None, None] * OPERATIONS
+def quarter_symmetry(surface: Surface, *, tolerance: float = 1e-12) -> NodeSymmetry:
+    """The quarter x > 0, y > 0 of a surface symmetric about both axes and its images (eager, numpy).
+    Raises ValueError when the nodes are not mirror images of each other to ``tolerance`` or when a
+    node lies on a symmetry axis."""
+    nodes = np.asarray(surface.nodes)
+    if np.any(np.abs(nodes) < tolerance * np.abs(nodes).max()):
+        raise ValueError("a node lies on a symmetry axis; the surface does not split into quarters")
+    region = np.flatnonzero((nodes[:, 0] > 0) & (nodes[:, 1] > 0))
+    return _node_symmetry(nodes, region, QUARTER, tolerance)
 
 
-def fold(rows: Float[Array, "2T 2N"], symmetry: QuarterSymmetry,
-         parity: tuple[float, float]) -> Float[Array, "2T 2T"]:
-    """The quarter rows of an operator, acting on densities of the given parity through their quarter
-    values: sum_g A[i, g(j)] c_g."""
-    count = symmetry.quarter.shape[0]
+def point_symmetry(material_s: np.ndarray, material_eta: np.ndarray, *, tolerance: float = 1e-12
+                   ) -> NodeSymmetry:
+    """The left half s < 0 of a profile symmetric under (s, eta) -> (-s, -eta), and its images: the
+    node map of every shape bent with an odd centerline (a quasi-static shape in shear), found once
+    from the material coordinates."""
+    points = np.stack([np.ravel(material_s), np.ravel(material_eta)], axis=-1)
+    return _node_symmetry(points, np.flatnonzero(points[:, 0] < 0), POINT, tolerance)
+
+
+def _coefficients(symmetry: NodeSymmetry, characters: tuple) -> np.ndarray:
+    """c_g = chi_g g, (G, 2, 2): the density at g(x_q) is c_g f_q."""
+    return np.asarray(characters)[:, None, None] * np.asarray(symmetry.operations)
+
+
+def fold(rows: Float[Array, "2T 2N"], symmetry: NodeSymmetry, characters: tuple) -> Float[Array, "2T 2T"]:
+    """The region's rows of an operator, acting on densities with the given characters through their
+    values on the region: sum_g A[i, g(j)] c_g."""
+    count = symmetry.region.shape[0]
     blocks = rows.reshape(count, 2, -1, 2)
     folded = sum(jnp.einsum("iajb,bc->iajc", blocks[:, :, symmetry.images[g], :], jnp.asarray(c))
-                 for g, c in enumerate(_images(parity)))
+                 for g, c in enumerate(_coefficients(symmetry, characters)))
     return folded.reshape(2 * count, 2 * count)
 
 
-def unfold(quarter_values: Float[Array, "T 2"], symmetry: QuarterSymmetry,
-           parity: tuple[float, float], node_count: int) -> Float[Array, "N 2"]:
-    """Values at every node of a density of the given parity from its quarter values."""
+def unfold(values: Float[Array, "T 2"], symmetry: NodeSymmetry, characters: tuple,
+           node_count: int) -> Float[Array, "N 2"]:
+    """Values at every node of a density with the given characters from its values on the region."""
     full = jnp.zeros((node_count, 2))
-    for g, c in enumerate(_images(parity)):
-        full = full.at[symmetry.images[g]].set(quarter_values @ jnp.asarray(c).T)
+    for g, c in enumerate(_coefficients(symmetry, characters)):
+        full = full.at[symmetry.images[g]].set(values @ jnp.asarray(c).T)
     return full
