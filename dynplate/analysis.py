@@ -5,7 +5,8 @@ For a rigid body with two mirror symmetries Omega(phi) = -1/2 + (B/2) cos 2 phi 
 (CONVENTIONS.md, :mod:`dynplate.bretherton`), so B = 1 + 2 Omega(0). A flat rigid platelet aligns (a
 stable root of Omega exists) iff B > 1; the rigid-limit critical slip length lambda_c is the slip length
 at which Omega(0) = 0 (paper Sec. IV A), found here by Newton's method in the slip length with
-dOmega(0)/d(slip) from the same factorisation, safeguarded by a bracket.
+dOmega(0)/d(slip) from the same factorisation, safeguarded by a bracket. The ``*_to_tolerance``
+variants choose the discretisation for a requested accuracy (:mod:`dynplate.accuracy`).
 A root solve that meets a non-finite Omega stops with ``converged = False`` and says where.
 """
 
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .accuracy import RIGID_LADDER, Refinement, refine
 from .bretherton import BrethertonLaw
 from .platelet import Discretization, Platelet
 from .rigid import SymmetricRigidBody, assemble_rigid_body
@@ -160,3 +162,18 @@ def critical_slip_length(
         return result(float("nan"), False, float("nan"), f"root solve stopped: {error}")
     message = "converged" if converged else "Newton root solve did not meet its tolerance in 60 steps"
     return result(float(root), converged, residual, message)
+
+
+def rotation_rate_to_tolerance(platelet: Platelet, phi: float, tolerance: float) -> Refinement[RotationRate]:
+    """:func:`rotation_rate` on the cheapest rung of the rigid ladder whose Omega is estimated to be
+    within ``tolerance`` (absolute, in units of the shear rate) of the converged value."""
+    return refine(lambda d: rotation_rate(platelet, phi, d), lambda r: (r.omega,), RIGID_LADDER, "omega",
+                  tolerance, platelet.aspect_ratio, relative=False)
+
+
+def critical_slip_to_tolerance(platelet: Platelet, tolerance: float) -> Refinement[CriticalSlip]:
+    """:func:`critical_slip_length` on the cheapest rung of the rigid ladder whose lambda_c is
+    estimated to be within ``tolerance`` (relative) of the converged value."""
+    return refine(lambda d: critical_slip_length(platelet, d),
+                  lambda r: (r.slip_over_b,) if r.converged else None,
+                  RIGID_LADDER, "critical_slip", tolerance, platelet.aspect_ratio)

@@ -15,21 +15,37 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from .limits import DEFAULT_JOINT_LEVELS, DEFAULT_NODES_PER_PANEL, DEFAULT_RESOLUTION
+from .limits import (
+    DEFAULT_JOINT_LEVELS,
+    DEFAULT_NODES_PER_PANEL,
+    DEFAULT_PERIOD_TOLERANCE,
+    DEFAULT_RESOLUTION,
+    TOLERANCE_RANGE,
+)
 from .platelet import Discretization, Platelet
 from .platelet import enable_float64 as _float64_only
 from .validation import ComputationError, ParameterError, check_period_options, check_real
 
 
-def _add_discretization(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--resolution", type=float, default=DEFAULT_RESOLUTION,
+def _add_discretization(parser: argparse.ArgumentParser, headline: str) -> None:
+    parser.add_argument("--tolerance", type=float, default=None,
+                        help=f"requested accuracy of {headline}: dynplate chooses the cheapest "
+                             "discretisation that meets it and reports error_estimate (an explicit "
+                             "--resolution, --nodes-per-panel or --joint-levels overrides it)")
+    parser.add_argument("--resolution", type=float, default=None,
                         help=f"panels per half face (graded to the edges); default {DEFAULT_RESOLUTION}")
-    parser.add_argument("--nodes-per-panel", type=float, default=DEFAULT_NODES_PER_PANEL,
+    parser.add_argument("--nodes-per-panel", type=float, default=None,
                         help=f"Gauss-Legendre nodes per panel; default {DEFAULT_NODES_PER_PANEL}")
-    parser.add_argument("--joint-levels", type=float, default=DEFAULT_JOINT_LEVELS,
+    parser.add_argument("--joint-levels", type=float, default=None,
                         help="dyadic panel refinements at the curvature jumps of the graphene edge; "
                              f"default {DEFAULT_JOINT_LEVELS}")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _add_scene_tolerance(parser: argparse.ArgumentParser, headline: str) -> None:
+    parser.add_argument("--tolerance", type=float, default=None,
+                        help=f"requested relative accuracy of {headline} (overrides numerics.tolerance); "
+                             "the discretisation is chosen to meet it unless the scene fixes it")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -46,7 +62,7 @@ def _parser() -> argparse.ArgumentParser:
     omega.add_argument("--layers", type=float, default=1, help="graphene layers n >= 1")
     omega.add_argument("--slip-length", type=float, default=0.0, help="lambda/a >= 0")
     omega.add_argument("--phi", type=float, default=0.0, help="orientation angle (radians)")
-    _add_discretization(omega)
+    _add_discretization(omega, "Omega (absolute, in units of the shear rate)")
 
     critical = commands.add_parser(
         "critical-slip", help="rigid-limit critical slip length lambda_c (Omega(0) = 0) of graphene")
@@ -54,7 +70,7 @@ def _parser() -> argparse.ArgumentParser:
     critical.add_argument("--layers", type=float, default=1, help="graphene layers n >= 1")
     critical.add_argument("--rigidity", type=float, default=float("inf"),
                           help="sigma-tilde > 0 for a flexible platelet (default inf: rigid)")
-    _add_discretization(critical)
+    _add_discretization(critical, "lambda_c (relative)")
 
     simulate = commands.add_parser("simulate", help="integrate phi(t) for a scene, write an HDF5 trajectory")
     simulate.add_argument("scene", help="scene file (TOML), see examples/scenes/")
@@ -72,6 +88,7 @@ def _parser() -> argparse.ArgumentParser:
     equilibrium.add_argument("scene", help="scene file (TOML) with a finite platelet.rigidity")
     equilibrium.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                              help="override a scene value (repeatable)")
+    _add_scene_tolerance(equilibrium, "phi_c and n0(-1)")
     equilibrium.add_argument("--json", action="store_true", help="print one JSON object")
 
     period = commands.add_parser(
@@ -80,8 +97,10 @@ def _parser() -> argparse.ArgumentParser:
     period.add_argument("--points", type=int, default=32,
                         help="initial orientations in [0, pi), doubled until --tolerance is met "
                              "(default 32)")
-    period.add_argument("--tolerance", type=float, default=1e-8,
-                        help="relative error allowed to the quadrature of the period (default 1e-8)")
+    period.add_argument("--tolerance", type=float, default=None,
+                        help="requested relative accuracy of the period (overrides numerics.tolerance): "
+                             "quadrature and, unless the scene fixes it, discretisation; without it, "
+                             f"the quadrature alone to {DEFAULT_PERIOD_TOLERANCE:g} on the scene's grid")
     period.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                         help="override a scene value (repeatable)")
     period.add_argument("--json", action="store_true", help="print one JSON object")
@@ -107,8 +126,33 @@ def _integer(value: float) -> int | float:
 
 
 def _discretization(args: argparse.Namespace) -> Discretization:
-    return Discretization(_integer(args.resolution), _integer(args.nodes_per_panel),
-                          _integer(args.joint_levels))
+    return Discretization(
+        DEFAULT_RESOLUTION if args.resolution is None else _integer(args.resolution),
+        DEFAULT_NODES_PER_PANEL if args.nodes_per_panel is None else _integer(args.nodes_per_panel),
+        DEFAULT_JOINT_LEVELS if args.joint_levels is None else _integer(args.joint_levels))
+
+
+def _tolerance(args: argparse.Namespace) -> float | None:
+    """The requested accuracy, None when not given or when an explicit discretisation overrides it."""
+    if args.tolerance is None:
+        return None
+    tolerance = check_real("tolerance", args.tolerance, minimum=TOLERANCE_RANGE[0], maximum=TOLERANCE_RANGE[1])
+    explicit = any(getattr(args, key) is not None for key in ("resolution", "nodes_per_panel", "joint_levels"))
+    return None if explicit else tolerance
+
+
+def _choice(args: argparse.Namespace) -> str:
+    return "explicit" if any(getattr(args, key) is not None for key in
+                             ("resolution", "nodes_per_panel", "joint_levels")) else "default"
+
+
+def _with_scene_tolerance(scene, tolerance: float | None):
+    if tolerance is None:
+        return scene
+    from dataclasses import replace
+
+    tolerance = check_real("tolerance", tolerance, minimum=TOLERANCE_RANGE[0], maximum=TOLERANCE_RANGE[1])
+    return replace(scene, numerics=replace(scene.numerics, tolerance=tolerance))
 
 
 def _emit(record: dict, as_json: bool) -> None:
@@ -123,16 +167,28 @@ def _emit(record: dict, as_json: bool) -> None:
         print(f"{key:<{width}}  {text}")
 
 
+def _discretization_record(discretization: Discretization, choice: str) -> dict:
+    return {"resolution": discretization.resolution, "nodes_per_panel": discretization.nodes_per_panel,
+            "joint_levels": discretization.joint_levels, "discretization_choice": choice,
+            "error_estimate": None}
+
+
 def _omega(args: argparse.Namespace) -> dict:
     phi = check_real("phi", args.phi)
     aspect = 1.0 if args.shape == "circle" and args.aspect_ratio is None else args.aspect_ratio
     platelet = Platelet(args.shape, aspect, _integer(args.layers), args.slip_length)
-    discretization = _discretization(args)
+    discretization, tolerance = _discretization(args), _tolerance(args)
     enable_float64()
-    from .analysis import rotation_rate
+    from .analysis import rotation_rate, rotation_rate_to_tolerance
 
     start = time.perf_counter()
-    result = rotation_rate(platelet, phi, discretization)
+    if tolerance is None:
+        result = rotation_rate(platelet, phi, discretization)
+        accuracy = {**_discretization_record(discretization, _choice(args)), "tolerance": args.tolerance}
+    else:
+        refinement = rotation_rate_to_tolerance(platelet, phi, tolerance)
+        result, accuracy = refinement.result, {**refinement.record(), "tolerance": tolerance,
+                                               "converged": refinement.converged}
     return {
         "omega": result.omega,
         "bretherton": result.bretherton,
@@ -142,9 +198,7 @@ def _omega(args: argparse.Namespace) -> dict:
         "layers": platelet.layers,
         "slip_length": platelet.slip_length,
         "slip_over_b": platelet.slip_length * platelet.aspect_ratio,
-        "resolution": discretization.resolution,
-        "nodes_per_panel": discretization.nodes_per_panel,
-        "joint_levels": discretization.joint_levels,
+        **accuracy,
         "nodes": int(result.nodes.shape[0]),
         "quadrature_resolved": result.quadrature_resolved,
         "wall_time_s": time.perf_counter() - start,
@@ -153,30 +207,35 @@ def _omega(args: argparse.Namespace) -> dict:
 
 def _critical_slip(args: argparse.Namespace) -> dict:
     platelet = Platelet("graphene", args.aspect_ratio, _integer(args.layers), 0.0)
-    discretization = _discretization(args)
+    discretization, tolerance = _discretization(args), _tolerance(args)
     rigidity = check_real("rigidity", args.rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     enable_float64()
-    from .analysis import critical_slip_length
-    from .equilibrium import flexible_critical_slip_length
+    from .analysis import critical_slip_length, critical_slip_to_tolerance
+    from .equilibrium import flexible_critical_slip_length, flexible_critical_slip_to_tolerance
 
-    if math.isinf(rigidity):
-        result = critical_slip_length(platelet, discretization)
+    start = time.perf_counter()
+    if tolerance is None:
+        result = (critical_slip_length(platelet, discretization) if math.isinf(rigidity) else
+                  flexible_critical_slip_length(platelet, rigidity, discretization))
+        accuracy = {**_discretization_record(discretization, _choice(args)), "tolerance": args.tolerance}
+        converged = result.converged
     else:
-        result = flexible_critical_slip_length(platelet, rigidity, discretization)
+        refinement = (critical_slip_to_tolerance(platelet, tolerance) if math.isinf(rigidity) else
+                      flexible_critical_slip_to_tolerance(platelet, rigidity, tolerance))
+        result, accuracy = refinement.result, {**refinement.record(), "tolerance": tolerance}
+        converged = result.converged and refinement.converged
     return {
         "slip_length": result.slip_length,
         "slip_over_b": result.slip_over_b,
-        "converged": result.converged,
+        "converged": converged,
         "message": result.message,
         "omega_residual": result.omega_residual,
         "evaluations": result.evaluations,
         "aspect_ratio": platelet.aspect_ratio,
         "layers": platelet.layers,
         "rigidity": rigidity,
-        "resolution": discretization.resolution,
-        "nodes_per_panel": discretization.nodes_per_panel,
-        "joint_levels": discretization.joint_levels,
-        "wall_time_s": result.wall_time_s,
+        **accuracy,
+        "wall_time_s": time.perf_counter() - start,
     }
 
 
@@ -227,7 +286,7 @@ def _analyze(args: argparse.Namespace) -> dict:
 def _equilibrium(args: argparse.Namespace) -> dict:
     from .scene import load_scene
 
-    scene = load_scene(args.scene, tuple(args.set))
+    scene = _with_scene_tolerance(load_scene(args.scene, tuple(args.set)), args.tolerance)
     enable_float64()
     from .equilibrium import stable_state
 
@@ -244,12 +303,12 @@ def _equilibrium(args: argparse.Namespace) -> dict:
 def _period(args: argparse.Namespace) -> dict:
     from .scene import load_scene
 
-    scene = load_scene(args.scene, tuple(args.set))
-    check_period_options(args.points, args.tolerance)
+    scene = _with_scene_tolerance(load_scene(args.scene, tuple(args.set)), args.tolerance)
+    check_period_options(args.points, args.tolerance or DEFAULT_PERIOD_TOLERANCE)
     enable_float64()
     from .equilibrium import quasi_static_period
 
-    return quasi_static_period(scene, points=args.points, tolerance=args.tolerance)
+    return quasi_static_period(scene, points=args.points)
 
 
 def _plot(args: argparse.Namespace) -> dict:

@@ -16,6 +16,7 @@ must reproduce, at a fraction of the cost.
 
 import math
 import time
+from dataclasses import replace
 from collections.abc import Callable
 
 import jax.numpy as jnp
@@ -23,21 +24,49 @@ import numpy as np
 
 from scipy.optimize import brentq
 
-from .analysis import CriticalSlip, critical_slip_length
+from .accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Refinement, refine
+from .analysis import CriticalSlip, critical_slip_length, rotation_rate
 from .coupling import CONTINUATION_START, CoupledProblem, continuation, rigidity_ladder
+from .limits import DEFAULT_PERIOD_TOLERANCE
 from .model import BeamModel
 from .platelet import Discretization, Platelet
 from .periodic import periodic_mean
 from .rigid import assemble_rigid_body
-from .scene import Scene
+from .scene import Scene, with_discretization
 from .validation import ParameterError, check_integer, check_period_options, check_real
 from .vector_field import FlexibleField, FlexibleState, observe_flexible
 
-DEFAULT_PERIOD_TOLERANCE = 1e-8
-
 
 def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
-    """phi_c, deflection n0(-1) and status of the scene's platelet, as a JSON-ready dict."""
+    """phi_c, deflection n0(-1) and status of the scene's platelet, as a JSON-ready dict.
+
+    With ``numerics.tolerance`` set (and no explicit discretisation), on the cheapest rung of the
+    ladder (:mod:`dynplate.accuracy`) at which phi_c and n0(-1) are estimated to be within it
+    (relative); the record then carries ``error_estimate``, the discretisation chosen and the rungs.
+    """
+    if not scene.numerics.refines:
+        return {**_stable_state(scene, progress), **_fixed(scene)}
+    tolerance = scene.numerics.tolerance
+    ladder, quantity = ((RIGID_LADDER, "critical_slip") if scene.platelet.is_rigid else
+                        (FLEXIBLE_LADDER, "equilibrium"))
+    refinement = refine(lambda d: _stable_state(with_discretization(scene, d), progress),
+                        lambda r: (r["phi_c"], r["deflection"]) if r["converged"] else None,
+                        ladder, quantity, tolerance, scene.platelet.platelet().aspect_ratio)
+    return {**refinement.result, **refinement.record(), "tolerance": tolerance,
+            "converged": refinement.result["converged"] and refinement.converged,
+            "wall_time_s": sum(r["wall_time_s"] for r in refinement.rungs)}
+
+
+def _fixed(scene: Scene) -> dict:
+    """The accuracy fields of a record computed on the scene's own discretisation."""
+    d = scene.numerics.discretization()
+    choice = "explicit" if scene.numerics.explicit_discretization else "default"
+    return {"error_estimate": None, "discretization_choice": choice, "resolution": d.resolution,
+            "nodes_per_panel": d.nodes_per_panel, "joint_levels": d.joint_levels,
+            "tolerance": scene.numerics.tolerance}
+
+
+def _stable_state(scene: Scene, progress: Callable | None) -> dict:
     start = time.perf_counter()
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
@@ -82,18 +111,49 @@ class _NoPeriod(Exception):
     """A quasi-static state was not found, or Omega changed sign: no period (message carried)."""
 
 
-def quasi_static_period(scene: Scene, *, points: int = 32, tolerance: float = DEFAULT_PERIOD_TOLERANCE,
+def quasi_static_period(scene: Scene, *, points: int = 32, tolerance: float | None = None,
                         max_points: int = 2048) -> dict:
     """Full-turn tumbling period of the scene's flexible platelet from the quasi-static Omega(phi).
 
     The trapezoidal rule starts on ``points`` orientations in [0, pi) and doubles them (each new shape
     started from its left neighbour's) until the estimated relative error of the quadrature is at most
-    ``tolerance`` or ``max_points`` would be exceeded.
+    its tolerance or ``max_points`` would be exceeded.
 
-    Returns a JSON-ready dict: ``converged`` (the quadrature met ``tolerance`` with every state found
-    and Omega of one sign), ``period`` (None where there is none), ``error_estimate`` (relative, of
-    the quadrature), ``points`` used, ``status``, and the ``phi``, ``omega`` and ``deflection`` samples.
+    ``tolerance`` (else ``numerics.tolerance``) is the requested relative accuracy of the period. When
+    the scene fixes its discretisation (or gives no tolerance) it applies to the quadrature alone
+    (default 1e-8); otherwise the discretisation is chosen on the flexible ladder
+    (:mod:`dynplate.accuracy`) with the quadrature held to a quarter of it, and ``error_estimate`` is
+    the sum of the two estimates.
+
+    Returns a JSON-ready dict: ``converged`` (the error estimate met the tolerance with every state
+    found and Omega of one sign), ``period`` (None where there is none), ``error_estimate``
+    (relative), ``points`` used, ``status``, the discretisation, and the ``phi``, ``omega`` and
+    ``deflection`` samples.
     """
+    if tolerance is not None:
+        scene = replace(scene, numerics=replace(scene.numerics, tolerance=tolerance))
+    tolerance = scene.numerics.tolerance
+    if not scene.numerics.refines:
+        return {**_fixed(scene), **_period_on_grid(scene, points, tolerance or DEFAULT_PERIOD_TOLERANCE,
+                                                    max_points)}
+    check_period_options(points, tolerance)
+    quadrature = tolerance / 4
+    refinement = refine(lambda d: _period_on_grid(with_discretization(scene, d), points, quadrature,
+                                                  max_points),
+                        lambda r: (r["period"],) if r["converged"] else None,
+                        FLEXIBLE_LADDER, "period", tolerance - quadrature,
+                        scene.platelet.platelet().aspect_ratio)
+    result = refinement.result
+    estimate = None if None in (refinement.error_estimate, result["error_estimate"]) else \
+        refinement.error_estimate + result["error_estimate"]
+    return {**result, **refinement.record(), "error_estimate": estimate,
+            "quadrature_error_estimate": result["error_estimate"], "tolerance": tolerance,
+            "converged": result["converged"] and refinement.converged,
+            "wall_time_s": sum(r["wall_time_s"] for r in refinement.rungs)}
+
+
+def _period_on_grid(scene: Scene, points: int, tolerance: float, max_points: int) -> dict:
+    """The period on the scene's discretisation, the quadrature to ``tolerance``."""
     points, tolerance = check_period_options(points, tolerance)
     max_points = check_integer("max_points", max_points, minimum=points, maximum=1 << 16)
     if scene.platelet.is_rigid:
@@ -143,7 +203,7 @@ def quasi_static_period(scene: Scene, *, points: int = 32, tolerance: float = DE
         status = str(error)
     phis = sorted(found)
     return {"converged": converged, "period": period, "error_estimate": estimate, "points": used,
-            "tolerance": tolerance, "status": status, **record,
+            "quadrature_tolerance": tolerance, "status": status, **record,
             "phi": phis, "omega": [found[p][1] for p in phis],
             "deflection": [found[p][2] for p in phis],
             "wall_time_s": time.perf_counter() - start}
@@ -223,3 +283,31 @@ def flexible_critical_slip_length(
         return result(float("nan"), False, float("nan"), str(error))
     message = "converged" if info.converged else f"Brent root solve stopped: {info.flag}"
     return result(float(root), bool(info.converged), residual, message)
+
+
+def flexible_critical_slip_to_tolerance(platelet: Platelet, rigidity: float, tolerance: float, *,
+                                        model: BeamModel | None = None) -> Refinement[CriticalSlip]:
+    """:func:`flexible_critical_slip_length` on the cheapest rung of the flexible ladder whose lambda_c
+    is estimated to be within ``tolerance`` (relative)."""
+    return refine(lambda d: flexible_critical_slip_length(platelet, rigidity, d, model=model),
+                  lambda r: (r.slip_over_b,) if r.converged else None,
+                  FLEXIBLE_LADDER, "critical_slip", tolerance, platelet.aspect_ratio)
+
+
+def initial_rate_to_tolerance(scene: Scene) -> Refinement:
+    """The discretisation for a trajectory with ``numerics.tolerance``: the cheapest rung at which
+    Omega at ``run.phi0`` (with the quasi-static shape there, for a flexible body) is estimated to be
+    within the tolerance (absolute, in units of the shear rate). The result is Omega."""
+    platelet, phi0, tolerance = scene.platelet.platelet(), scene.run.phi0, scene.numerics.tolerance
+    if scene.platelet.is_rigid:
+        return refine(lambda d: rotation_rate(platelet, phi0, d).omega, lambda omega: (omega,),
+                      RIGID_LADDER, "omega", tolerance, platelet.aspect_ratio, relative=False)
+
+    def omega(discretization: Discretization) -> float | None:
+        problem = CoupledProblem(platelet, discretization, scene.model)
+        state = problem.solve(scene.platelet.rigidity, np.zeros(problem.grid.size), phi0, find_phi=False,
+                              omega_slope=1.0)
+        return state.omega if state.converged else None
+
+    return refine(omega, lambda value: None if value is None else (value,), FLEXIBLE_LADDER, "omega",
+                  tolerance, platelet.aspect_ratio, relative=False)

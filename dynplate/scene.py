@@ -19,8 +19,10 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     steady_tolerance = 1e-10  # |Omega| below this (at a stable root) means aligned
 
     [numerics]
-    resolution = 6            # see dynplate.platelet.Discretization
-    joint_levels = 4
+    tolerance = 1e-8          # requested accuracy of the headline result (dynplate.accuracy); omit for
+                              # the fixed discretisation below
+    resolution = 6            # see dynplate.platelet.Discretization; any of these three given
+    joint_levels = 4          # explicitly overrides the tolerance's choice
     nodes_per_panel = 16
     rtol = 1e-10              # diffrax PID controller tolerances
     atol = 1e-12
@@ -40,10 +42,16 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
 
 import math
 import tomllib
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
-from .limits import DEFAULT_CORNER_RADIUS_ANGSTROM, DEFAULT_JOINT_LEVELS, DEFAULT_NODES_PER_PANEL, DEFAULT_RESOLUTION
+from .limits import (
+    DEFAULT_CORNER_RADIUS_ANGSTROM,
+    DEFAULT_JOINT_LEVELS,
+    DEFAULT_NODES_PER_PANEL,
+    DEFAULT_RESOLUTION,
+    TOLERANCE_RANGE,
+)
 from .model import BeamModel
 from .platelet import Discretization, Platelet
 from .validation import ParameterError, check_integer, check_real
@@ -101,9 +109,13 @@ class RunSection:
 
 @dataclass(frozen=True)
 class NumericsSection:
-    resolution: int = DEFAULT_RESOLUTION
-    joint_levels: int = DEFAULT_JOINT_LEVELS
-    nodes_per_panel: int = DEFAULT_NODES_PER_PANEL
+    """Discretisation and integrator settings. ``resolution``, ``joint_levels``, ``nodes_per_panel``:
+    None means the default (or, with ``tolerance`` set, the choice of :mod:`dynplate.accuracy`)."""
+
+    resolution: int | None = None
+    joint_levels: int | None = None
+    nodes_per_panel: int | None = None
+    tolerance: float | None = None
     rtol: float = 1e-10
     atol: float = 1e-12
     max_steps: int = 100000
@@ -111,6 +123,9 @@ class NumericsSection:
 
     def __post_init__(self) -> None:
         self.discretization()
+        if self.tolerance is not None:
+            object.__setattr__(self, "tolerance", check_real(
+                "numerics.tolerance", self.tolerance, minimum=TOLERANCE_RANGE[0], maximum=TOLERANCE_RANGE[1]))
         object.__setattr__(self, "rtol", check_real("numerics.rtol", self.rtol, minimum=1e-14,
                                                     maximum=1e-2))
         object.__setattr__(self, "atol", check_real("numerics.atol", self.atol, minimum=1e-16,
@@ -121,7 +136,21 @@ class NumericsSection:
                                                          maximum=10000))
 
     def discretization(self) -> Discretization:
-        return Discretization(self.resolution, self.nodes_per_panel, self.joint_levels)
+        """The explicit discretisation, with defaults for the values not given."""
+        return Discretization(
+            DEFAULT_RESOLUTION if self.resolution is None else self.resolution,
+            DEFAULT_NODES_PER_PANEL if self.nodes_per_panel is None else self.nodes_per_panel,
+            DEFAULT_JOINT_LEVELS if self.joint_levels is None else self.joint_levels)
+
+    @property
+    def explicit_discretization(self) -> bool:
+        """Some discretisation value was given: it overrides the choice by ``tolerance``."""
+        return any(v is not None for v in (self.resolution, self.joint_levels, self.nodes_per_panel))
+
+    @property
+    def refines(self) -> bool:
+        """The discretisation is to be chosen by ``tolerance``."""
+        return self.tolerance is not None and not self.explicit_discretization
 
 
 @dataclass(frozen=True)
@@ -240,6 +269,13 @@ def scene_to_toml(scene: Scene) -> str:
                 lines.append(f"{key} = {_toml_value(value)}")
         lines.append("")
     return "\n".join(lines)
+
+
+def with_discretization(scene: Scene, discretization: Discretization) -> Scene:
+    """The scene with an explicit discretisation (its tolerance kept, as a record of why)."""
+    return replace(scene, numerics=replace(scene.numerics, resolution=discretization.resolution,
+                                           joint_levels=discretization.joint_levels,
+                                           nodes_per_panel=discretization.nodes_per_panel))
 
 
 def scene_from_toml(text: str) -> Scene:

@@ -2,10 +2,12 @@
 evaluation, measured side by side in one run.
 
 Case: single-layer graphene, a/b = 10, no slip, rigidity 1, phi = 0.3 (a tumbling platelet mid-turn).
-For each discretisation: the coupled map (bend the surface, assemble, factor, solve, beam), one JVP of
-it, and the flexible right-hand side from a shape predicted one step of 0.01 in phi earlier (what a
-trajectory's stages see), all warm (compiled once before timing); and the error of Omega and of the
-deflection n0(-1) at the quasi-static state against the finest discretisation. Run:
+For each discretisation, with the whole system and with the system folded onto the left half (the bent
+body's symmetry x -> -x, the default), side by side: the coupled map (bend the surface, assemble,
+factor, solve, beam), one JVP of it, and the flexible right-hand side from a shape predicted one step
+of 0.01 in phi earlier (what a trajectory's stages see), all warm (compiled once before timing); and
+the error of Omega and of the deflection n0(-1) at the quasi-static state against the finest
+discretisation. Run:
     .venv/bin/python examples/benchmark_flexible.py
 """
 
@@ -19,7 +21,7 @@ import dynplate as dp
 import equinox as eqx
 
 from dynplate.coupling import CoupledProblem, coupled_map
-from dynplate.vector_field import FlexibleField, FlexibleState
+from dynplate.vector_field import FlexibleField, FlexibleState, flexible_rate
 
 CASES = (
     dp.Discretization(resolution=2, joint_levels=0, nodes_per_panel=8),
@@ -39,28 +41,25 @@ def warm_seconds(function, *args, repeats: int = 3) -> float:
     return (time.perf_counter() - start) / repeats
 
 
-def measure(discretization: dp.Discretization) -> dict:
-    problem = CoupledProblem(PLATELET, discretization, dp.BeamModel())
+def measure(discretization: dp.Discretization, symmetric: bool = True) -> dict:
+    problem = CoupledProblem(PLATELET, discretization, dp.BeamModel(), symmetric=symmetric)
     zero = np.zeros(problem.grid.size)
     before = problem.solve(RIGIDITY, zero, PHI - STEP, find_phi=False, omega_slope=1.0)
     state = problem.solve(RIGIDITY, before.theta, PHI, find_phi=False, omega_slope=1.0)
     args = (jnp.asarray(0.0), jnp.asarray(RIGIDITY))
     theta, phi = jnp.asarray(state.theta), jnp.asarray(PHI)
     body = problem.body
-
-    def coupled(th, phi, *args):
-        return coupled_map(body, th, phi, *args)
-
-    jvp = eqx.filter_jit(lambda th: jax.jvp(lambda t: coupled_map(body, t, phi, *args)[0], (th,), (th,)))
-    rhs = eqx.filter_jit(FlexibleField(body))
-    rate = rhs(0.0, FlexibleState(jnp.asarray(PHI - STEP), jnp.asarray(before.theta)), args)
+    field = FlexibleField(body)
+    jvp = eqx.filter_jit(lambda body, th: jax.jvp(lambda t: coupled_map(body, t, phi, *args)[0], (th,),
+                                                  (th,)))
+    rate = flexible_rate(field, FlexibleState(jnp.asarray(PHI - STEP), jnp.asarray(before.theta)), args)
     predicted = FlexibleState(phi, jnp.asarray(before.theta) + STEP * rate.theta / rate.phi)
     return {
         "surface nodes": problem.shape.node_count, "beam nodes": problem.grid.size,
         "near panels": problem.body.near_panels,
-        "map ms": 1e3 * warm_seconds(coupled, theta, phi, *args),
-        "jvp ms": 1e3 * warm_seconds(jvp, theta),
-        "rhs ms": 1e3 * warm_seconds(rhs, 0.0, predicted, args),
+        "map ms": 1e3 * warm_seconds(coupled_map, body, theta, phi, *args),
+        "jvp ms": 1e3 * warm_seconds(jvp, body, theta),
+        "rhs ms": 1e3 * warm_seconds(flexible_rate, field, predicted, args),
         "omega": state.omega, "deflection": state.deflection,
     }
 
@@ -72,14 +71,19 @@ def main() -> None:
           f"{REFERENCE.joint_levels}")
     reference = measure(REFERENCE)
     print(f"{'res':>4} {'p':>3} {'jl':>3} {'nodes':>6} {'beam':>5} {'K':>3} {'|err Omega|':>12} "
-          f"{'|err n0(-1)|':>13} {'map ms':>8} {'jvp ms':>8} {'rhs ms':>8} {'rhs/map':>8}")
+          f"{'|err n0(-1)|':>13} {'system':>6} {'map ms':>8} {'jvp ms':>8} {'rhs ms':>8} {'rhs/map':>8}"
+          f" {'rhs full/half':>13}")
     for discretization in CASES + (REFERENCE,):
-        row = reference if discretization is REFERENCE else measure(discretization)
-        print(f"{discretization.resolution:>4d} {discretization.nodes_per_panel:>3d} "
-              f"{discretization.joint_levels:>3d} {row['surface nodes']:>6d} {row['beam nodes']:>5d} "
-              f"{row['near panels']:>3d} {abs(row['omega'] - reference['omega']):>12.2e} "
-              f"{abs(row['deflection'] - reference['deflection']):>13.2e} {row['map ms']:>8.1f} "
-              f"{row['jvp ms']:>8.1f} {row['rhs ms']:>8.1f} {row['rhs ms'] / row['map ms']:>8.1f}")
+        half = reference if discretization is REFERENCE else measure(discretization)
+        full = measure(discretization, symmetric=False)
+        for label, row in (("full", full), ("half", half)):
+            ratio = f"{full['rhs ms'] / half['rhs ms']:>13.1f}" if label == "half" else ""
+            print(f"{discretization.resolution:>4d} {discretization.nodes_per_panel:>3d} "
+                  f"{discretization.joint_levels:>3d} {row['surface nodes']:>6d} {row['beam nodes']:>5d} "
+                  f"{row['near panels']:>3d} {abs(row['omega'] - reference['omega']):>12.2e} "
+                  f"{abs(row['deflection'] - reference['deflection']):>13.2e} {label:>6} "
+                  f"{row['map ms']:>8.1f} {row['jvp ms']:>8.1f} {row['rhs ms']:>8.1f} "
+                  f"{row['rhs ms'] / row['map ms']:>8.1f} {ratio}")
 
 
 if __name__ == "__main__":

@@ -29,6 +29,7 @@ and, after at least one, the period so far. Steps are sized on phi alone (:meth:
 """
 
 import importlib.metadata
+import json
 import math
 import time
 from collections.abc import Callable
@@ -49,7 +50,8 @@ from dynplate.deformation import centerline
 from dynplate.hdf5 import Trajectory, TrajectoryWriter, read_trajectory
 from dynplate.platelet import require_float64
 from dynplate.rigid import assemble_rigid_body
-from dynplate.scene import Scene, scene_to_toml
+from dynplate.equilibrium import initial_rate_to_tolerance
+from dynplate.scene import Scene, scene_to_toml, with_discretization
 from dynplate.validation import ComputationError, ParameterError
 from dynplate.vector_field import (
     FlexibleField,
@@ -232,13 +234,9 @@ def _versions() -> dict:
 def _prepare(scene: Scene) -> tuple[System, object, dict]:
     """The system to integrate, its initial state and the attributes that describe it.
 
-    Raises ParameterError for a scene that cannot run (before any work) and ComputationError when a
-    flexible platelet has no quasi-static shape at run.phi0.
+    Raises ComputationError when a flexible platelet has no quasi-static shape at run.phi0.
     """
     platelet = scene.platelet.platelet()
-    if not scene.platelet.is_rigid and platelet.shape != "graphene":
-        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
-                             f"(a slender region to bend); got {platelet.shape!r}")
     discretization = scene.numerics.discretization()
     body = assemble_rigid_body(platelet, discretization)
     factorization = body.factor(platelet.slip_length)
@@ -406,6 +404,28 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
                                "revolution; increase run.t_end"}
 
 
+def _resolve_discretization(scene: Scene) -> tuple[Scene, dict]:
+    """The scene with the discretisation its ``numerics.tolerance`` calls for (unless it fixes one),
+    and the attributes that record the choice (``discretization_choice``, ``tolerance``,
+    ``error_estimate`` of Omega at phi0, ``tolerance_rungs`` as JSON)."""
+    numerics = scene.numerics
+    d = numerics.discretization()
+    fixed = {"discretization_choice": "explicit" if numerics.explicit_discretization else "default",
+             "resolution": d.resolution, "nodes_per_panel": d.nodes_per_panel,
+             "joint_levels": d.joint_levels}
+    if not numerics.refines:
+        return scene, fixed
+    refinement = initial_rate_to_tolerance(scene)
+    if not refinement.converged:
+        raise ComputationError(f"numerics.tolerance = {numerics.tolerance:g}: {refinement.message}")
+    record = refinement.record()
+    return with_discretization(scene, refinement.discretization), {
+        "discretization_choice": "tolerance", "tolerance": numerics.tolerance,
+        "error_estimate": record["error_estimate"], "resolution": record["resolution"],
+        "nodes_per_panel": record["nodes_per_panel"], "joint_levels": record["joint_levels"],
+        "tolerance_rungs": json.dumps(record["rungs"])}
+
+
 def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None) -> Trajectory:
     """Integrate the scene's platelet from phi0, writing the trajectory to ``path`` (HDF5) as it goes.
 
@@ -421,9 +441,13 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
     path = Path(path)
     if path.exists():
         raise FileExistsError(f"output file {str(path)!r} exists; choose another path or remove it")
+    if not scene.platelet.is_rigid and scene.platelet.shape != "graphene":
+        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
+                             f"(a slender region to bend); got {scene.platelet.shape!r}")
+    scene, accuracy = _resolve_discretization(scene)
     system, y0, described = _prepare(scene)
     phi0 = scene.run.phi0
-    attributes = {"scene_toml": scene_to_toml(scene), **_versions(),
+    attributes = {"scene_toml": scene_to_toml(scene), **_versions(), **accuracy,
                   **{k: v for k, v in described.items() if not k.startswith("_")}}
     state = _RunState(t=0.0, y=y0, level=phi0)
     grid = described.get("_grid")

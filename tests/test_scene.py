@@ -19,7 +19,7 @@ def with_change(section, key, value):
 def test_minimal_scene_gets_defaults():
     scene = scene_from_dict(MINIMAL)
     assert scene.platelet.is_rigid and scene.platelet.layers == 1
-    assert scene.run.phi0 == 0.0 and scene.numerics.resolution == 6
+    assert scene.run.phi0 == 0.0 and scene.numerics.discretization().resolution == 6
 
 
 def test_rigidity_accepts_inf_string_and_numbers():
@@ -42,7 +42,8 @@ def test_toml_round_trip():
         ({"platelet": {"shape": "graphene", "aspect_ratio": 10, "slip_length": 1.0}},
          "missing required key run.t_end"),
         (with_change("platelet", "slip", 1.0), "valid keys in [platelet]: shape, aspect_ratio"),
-        (with_change("numerics", "tolerance", 1.0), "unknown key(s) numerics.tolerance"),
+        (with_change("numerics", "tolerance", 1.0), "numerics.tolerance = 1 is outside the allowed range"),
+        (with_change("numerics", "precision", 1.0), "unknown key(s) numerics.precision"),
         ({**MINIMAL, "solver": {}}, "unknown section(s) [solver]"),
         (with_change("platelet", "aspect_ratio", 0.5), "platelet.aspect_ratio = 0.5 is outside"),
         (with_change("platelet", "slip_length", -1.0), "platelet.slip_length = -1 is outside"),
@@ -81,3 +82,12 @@ def test_example_scenes_are_valid():
     assert len(scenes) >= 3
     for path in scenes:
         assert isinstance(load_scene(path), Scene)
+
+
+def test_tolerance_chooses_the_discretisation_unless_one_is_given():
+    refined = scene_from_dict(with_change("numerics", "tolerance", 1e-8))
+    assert refined.numerics.refines and refined.numerics.tolerance == 1e-8
+    explicit = scene_from_dict({**MINIMAL, "numerics": {"tolerance": 1e-8, "joint_levels": 2}})
+    assert explicit.numerics.explicit_discretization and not explicit.numerics.refines
+    assert explicit.numerics.discretization().joint_levels == 2
+    assert scene_from_toml(scene_to_toml(refined)) == refined

@@ -1,0 +1,100 @@
+"""Accuracy on request (dynplate.accuracy, ``--tolerance``, ``numerics.tolerance``).
+
+The refinement logic on a synthetic ladder, then the true error against a much finer run on scenes the
+calibration (examples/accuracy_calibration.py: a/b = 10, 30, 100, 1000; flexible rigidity 1) did not
+use: rigid a/b = 20 and 300 here, the flexible paper case at rigidity 0.3 in the slow suite.
+"""
+
+import json
+
+import pytest
+
+from dynplate import Discretization, Platelet, critical_slip_length
+from dynplate.accuracy import RIGID_LADDER, Ladder, Rung, refine, starting_rung
+from dynplate.cli import main
+from dynplate.rigid import assemble_rigid_body
+from dynplate.scene import load_scene
+from dynplate.scene import scene_from_toml as load_scene_text
+from integrators import simulate
+
+LADDER = Ladder(tuple(Rung(Discretization(2 + k, 16, k), {"x": (10.0 ** -(k + 1),)}) for k in range(5)), (10.0,))
+
+
+def synthetic(discretization: Discretization) -> float:
+    """A value converging like 10^-(k+2) with the rung k (each rung ten times better)."""
+    return 1.0 + 10.0 ** -(discretization.joint_levels + 2)
+
+
+def test_refinement_starts_at_the_calibrated_rung_and_stops_when_the_estimate_meets_the_tolerance():
+    assert starting_rung(LADDER, "x", 1e-3, 10.0) == 2
+    assert starting_rung(LADDER, "x", 1e-9, 10.0) == len(LADDER.rungs) - 2
+    refinement = refine(synthetic, lambda v: (v,), LADDER, "x", 2e-4, 10.0, start=0)
+    assert refinement.converged and refinement.discretization.joint_levels == 3
+    assert len(refinement.rungs) == 4
+    assert refinement.error_estimate == pytest.approx(9e-5, rel=1e-4)  # relative to 1.00001
+    assert abs(refinement.result - 1.0) < refinement.error_estimate  # the estimate bounds the error
+
+
+def test_calibrated_error_is_interpolated_in_log_aspect_ratio():
+    at_10, at_30 = (RIGID_LADDER.expected_error(4, "critical_slip", a) for a in (10.0, 30.0))
+    between = RIGID_LADDER.expected_error(4, "critical_slip", 20.0)
+    assert at_10 < between < at_30
+    assert RIGID_LADDER.expected_error(4, "critical_slip", 5000.0) == RIGID_LADDER.expected_error(
+        4, "critical_slip", 1000.0)
+
+
+def test_refinement_says_when_the_ladder_ends_or_a_rung_has_no_result():
+    short = refine(synthetic, lambda v: (v,), LADDER, "x", 1e-12, 10.0)
+    assert not short.converged and "not met by the finest rung" in short.message
+    missing = refine(synthetic, lambda v: None, LADDER, "x", 1e-3, 10.0)
+    assert not missing.converged and missing.error_estimate is None and "no result" in missing.message
+
+
+def run_json(capsys, argv) -> dict:
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_critical_slip_tolerance_met_at_held_out_aspect_ratio_20(capsys):
+    tolerance = 1e-7
+    record = run_json(capsys, ["critical-slip", "--aspect-ratio", "20", "--tolerance", str(tolerance),
+                               "--json"])
+    fine = critical_slip_length(Platelet("graphene", 20.0), RIGID_LADDER.rungs[-1].discretization).slip_over_b
+    assert record["converged"] and record["discretization_choice"] == "tolerance"
+    assert abs(record["slip_over_b"] / fine - 1) < tolerance
+    assert record["error_estimate"] <= tolerance and len(record["rungs"]) >= 2
+
+
+def test_omega_tolerance_met_at_held_out_aspect_ratio_300(capsys):
+    """Omega(0) with slip lambda = 0.9 b (near the critical slip), absolute tolerance 1e-10."""
+    tolerance = 1e-10
+    record = run_json(capsys, ["omega", "--aspect-ratio", "300", "--slip-length", "0.003", "--tolerance",
+                               str(tolerance), "--json"])
+    platelet = Platelet("graphene", 300.0, slip_length=0.003)
+    body = assemble_rigid_body(platelet, RIGID_LADDER.rungs[-2].discretization)
+    fine = body.law(body.factor(platelet.slip_length)).omega_zero
+    assert record["converged"] and abs(record["omega"] - fine) < tolerance
+    assert record["error_estimate"] <= tolerance
+
+
+def test_explicit_discretisation_overrides_the_tolerance(capsys):
+    record = run_json(capsys, ["omega", "--shape", "ellipse", "--aspect-ratio", "3", "--resolution", "3",
+                               "--tolerance", "1e-6", "--json"])
+    assert record["discretization_choice"] == "explicit" and record["resolution"] == 3
+    assert record["error_estimate"] is None
+
+
+def test_simulate_records_the_chosen_discretisation(tmp_path):
+    """The aligning graphene scene (no [numerics] discretisation) with numerics.tolerance: the HDF5
+    attributes and the stored scene carry the rung chosen for Omega(phi0) and its estimate."""
+    scene = load_scene("examples/scenes/aligned_graphene.toml", ("numerics.tolerance=1e-6",
+                                                                 "run.t_end=5.0"))
+    assert scene.numerics.refines
+    attributes = simulate(scene, tmp_path / "run.h5").attributes
+    assert attributes["discretization_choice"] == "tolerance" and attributes["tolerance"] == 1e-6
+    assert attributes["error_estimate"] <= 1e-6
+    rungs = json.loads(attributes["tolerance_rungs"])
+    assert len(rungs) >= 2 and rungs[-1]["resolution"] == attributes["resolution"]
+    stored = load_scene_text(attributes["scene_toml"])
+    assert stored.numerics.discretization() == Discretization(
+        attributes["resolution"], attributes["nodes_per_panel"], attributes["joint_levels"])
