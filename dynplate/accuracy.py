@@ -77,15 +77,17 @@ RIGID_LADDER = Ladder((
           critical_slip=(5.0e-13, 6.7e-13, 3.5e-13, 1.2e-10)),
 ), aspect_ratios=(10.0, 30.0, 100.0, 1000.0))
 
-# Flexible platelets (the beam grid follows the surface panels), measured at a/b = 10: the paper case
-# at rigidity 1 (phi_c, n0(-1): equilibrium) and the tumbling platelet at phi = 0.3 (Omega, and the
-# period through it), against resolution 8 / joint_levels 5.
+# Flexible platelets (the beam grid follows the surface panels), measured at a/b = 10 against
+# resolution 8 / joint_levels 5: the paper case at rigidity 1 (equilibrium: the larger of the relative
+# errors of phi_c and n0(-1)) and the tumbling platelet without slip at phi = 0.3 (Omega relative, used
+# for the period and, as an upper bound with |Omega| < 1, for Omega absolute). Omega converges slowly
+# on the last rungs (7.9e-7, 3.1e-7): a period tolerance below ~1e-6 may run out of ladder.
 FLEXIBLE_LADDER = Ladder((
-    _rung(2, 0, 8, omega=1e-4, equilibrium=1e-2, critical_slip=1e-2, period=1e-4),
-    _rung(2, 0, 16, omega=1e-5, equilibrium=1e-3, critical_slip=1e-3, period=1e-5),
-    _rung(4, 2, 16, omega=1e-6, equilibrium=1e-4, critical_slip=1e-4, period=1e-6),
-    _rung(6, 3, 16, omega=1e-7, equilibrium=1e-5, critical_slip=1e-5, period=1e-7),
-    _rung(6, 4, 16, omega=1e-8, equilibrium=1e-6, critical_slip=1e-6, period=1e-8),
+    _rung(2, 0, 8, omega=2.9e-4, equilibrium=4.7e-4, critical_slip=4.7e-4, period=2.9e-4),
+    _rung(2, 0, 16, omega=2.4e-5, equilibrium=3.5e-5, critical_slip=3.5e-5, period=2.4e-5),
+    _rung(4, 2, 16, omega=3.0e-6, equilibrium=4.1e-7, critical_slip=4.1e-7, period=3.0e-6),
+    _rung(6, 3, 16, omega=7.9e-7, equilibrium=2.9e-8, critical_slip=2.9e-8, period=7.9e-7),
+    _rung(6, 4, 16, omega=3.1e-7, equilibrium=1.8e-9, critical_slip=1.8e-9, period=3.1e-7),
 ), aspect_ratios=(10.0,))
 
 

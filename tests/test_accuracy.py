@@ -6,14 +6,16 @@ use: rigid a/b = 20 and 300 here, the flexible paper case at rigidity 0.3 in the
 """
 
 import json
+from pathlib import Path
 
 import pytest
 
 from dynplate import Discretization, Platelet, critical_slip_length
-from dynplate.accuracy import RIGID_LADDER, Ladder, Rung, refine, starting_rung
+from dynplate.accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Ladder, Rung, refine, starting_rung
 from dynplate.cli import main
 from dynplate.rigid import assemble_rigid_body
-from dynplate.scene import load_scene
+from dynplate.equilibrium import stable_state
+from dynplate.scene import load_scene, with_discretization
 from dynplate.scene import scene_from_toml as load_scene_text
 from integrators import simulate
 
@@ -98,3 +100,22 @@ def test_simulate_records_the_chosen_discretisation(tmp_path):
     stored = load_scene_text(attributes["scene_toml"])
     assert stored.numerics.discretization() == Discretization(
         attributes["resolution"], attributes["nodes_per_panel"], attributes["joint_levels"])
+
+
+@pytest.mark.slow
+def test_equilibrium_tolerance_met_for_held_out_flexible_rigidity_0_3(capsys, tmp_path):
+    """The paper case (a/b 10, slip 8) at rigidity 0.3 (calibrated at rigidity 1), its [numerics]
+    discretisation removed: phi_c and n0(-1) within T = 1e-4 (relative) of the finest flexible rung."""
+    tolerance = 1e-4
+    paper = Path("examples/scenes/flexible_graphene.toml").read_text()
+    free = tmp_path / "scene.toml"
+    free.write_text(paper.replace("resolution = 4\njoint_levels = 2\n", ""))
+    overrides = ("platelet.rigidity=0.3",)
+    record = run_json(capsys, ["equilibrium", str(free), "--set", overrides[0], "--tolerance",
+                               str(tolerance), "--json"])
+    finest = with_discretization(load_scene(free, overrides), FLEXIBLE_LADDER.rungs[-1].discretization)
+    reference = stable_state(finest)
+    assert record["converged"] and record["discretization_choice"] == "tolerance"
+    assert record["error_estimate"] <= tolerance
+    for key in ("phi_c", "deflection"):
+        assert abs(record[key] / reference[key] - 1) < tolerance
