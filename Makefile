@@ -4,7 +4,7 @@ PYTHON ?= python3
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: run test test-slow bench convergence sweep studies clean
+.PHONY: run test test-slow bench calibrate convergence sweep studies clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -30,12 +30,17 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(PY) -m pytest -m slow -q
 
-## bench: accuracy-versus-time tables of the rigid BIM and of a flexible right-hand side, and whole
-## commands timed now and at the baseline revision side by side
+## bench: accuracy-versus-time tables of the rigid BIM and of a flexible right-hand side, whole
+## commands timed now and at the baseline revision side by side, and outputs/accuracy_cost.png
 bench: $(STAMP)
 	$(PY) examples/benchmark_bim.py
 	$(PY) examples/benchmark_flexible.py
 	$(PY) examples/benchmark_speed.py
+	$(PY) examples/accuracy_cost.py
+
+## calibrate: the errors of the accuracy ladder (dynplate/accuracy.py) against much finer runs
+calibrate: $(STAMP)
+	$(PY) examples/accuracy_calibration.py
 
 ## convergence: observed orders of Omega(0) with resolution
 convergence: $(STAMP)

@@ -7,9 +7,11 @@ Panels (outputs/accuracy_cost.png, and a table printed for each):
    1e-10 (two or more rungs and the a-posteriori estimate), whose error is below T.
 3. The paper's flexible equilibrium (a/b = 10, slip 8, rigidity 0.1): n0(-1) on the flexible rungs.
 4. A flexible tumbling orbit (a/b = 10, no slip, rigidity 1): the period from the quasi-static states
-   (the direct mode's equilibrium at every angle of an adaptive trapezoidal rule, quadrature to 1e-9).
+   (the direct mode's equilibrium at every angle of an adaptive trapezoidal rule, quadrature to 1e-7),
+   on the first two flexible rungs against the third (whose own error is ~3e-6).
 Errors are against the next finer rung than any timed one. Times are warm (the layout compiled once
-before timing). Run (about 15 minutes on 2 cores):  .venv/bin/python examples/accuracy_cost.py
+before timing) except for the orbit (one call each, compilation included). A faster tabulated mode
+is not built yet. Run (about 15 minutes on 2 cores):  .venv/bin/python examples/accuracy_cost.py
 """
 
 import platform
@@ -87,13 +89,20 @@ def rigid_critical_slip() -> dict[str, list]:
     return {"each rung": rows, "--tolerance T": requested}
 
 
-def on_flexible_rungs(scene, evaluate, title: str, rungs: int) -> dict[str, list]:
+def first(function, *args) -> tuple[object, float]:
+    """(result, seconds) of one call, compilation included (for jobs of many seconds)."""
+    start = time.perf_counter()
+    result = function(*args)
+    return result, time.perf_counter() - start
+
+
+def on_flexible_rungs(scene, evaluate, title: str, rungs: int, timing=warm) -> dict[str, list]:
     """evaluate(scene) -> value on the first ``rungs`` flexible rungs, against the next one."""
     reference = evaluate(with_discretization(scene, FLEXIBLE_LADDER.rungs[rungs].discretization))
     rows = []
     for rung in FLEXIBLE_LADDER.rungs[:rungs]:
         d = rung.discretization
-        value, seconds = warm(evaluate, with_discretization(scene, d))
+        value, seconds = timing(evaluate, with_discretization(scene, d))
         rows.append((f"res {d.resolution} p {d.nodes_per_panel} jl {d.joint_levels}",
                      abs(value / reference - 1), seconds))
     print_rows(title, rows)
@@ -126,8 +135,8 @@ def main() -> None:
         paper, lambda s: stable_state(s)["deflection"], "flexible equilibrium n0(-1), rigidity 0.1", 3)))
     tumbling = load_scene("examples/scenes/flexible_tumbling.toml")
     panels.append(("flexible orbit period, rigidity 1 (relative)", on_flexible_rungs(
-        tumbling, lambda s: quasi_static_period(s, tolerance=1e-9)["period"],
-        "flexible tumbling period, rigidity 1", 2)))
+        tumbling, lambda s: quasi_static_period(s, tolerance=1e-7)["period"],
+        "flexible tumbling period, rigidity 1 (one call, compilation included)", 2, first)))
     plot(panels)
 
 
