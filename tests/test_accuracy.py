@@ -8,13 +8,15 @@ use: rigid a/b = 20 and 300 here, the flexible paper case at rigidity 0.3 in the
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, critical_slip_length
 from dynplate.accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Ladder, Rung, refine, starting_rung
 from dynplate.cli import main
+from dynplate.coupling import CoupledProblem
 from dynplate.rigid import assemble_rigid_body
-from dynplate.equilibrium import stable_state
+from dynplate.equilibrium import initial_rate_to_tolerance, quasi_static_period, stable_state
 from dynplate.scene import load_scene, with_discretization
 from dynplate.scene import scene_from_toml as load_scene_text
 from integrators import simulate
@@ -61,7 +63,8 @@ def test_critical_slip_tolerance_met_at_held_out_aspect_ratio_20(capsys):
     tolerance = 1e-7
     record = run_json(capsys, ["critical-slip", "--aspect-ratio", "20", "--tolerance", str(tolerance),
                                "--json"])
-    fine = critical_slip_length(Platelet("graphene", 20.0), RIGID_LADDER.rungs[-1].discretization).slip_over_b
+    # Resolution 12 / joint_levels 7: calibrated error 1e-11 to 2e-11 at a/b = 10 and 30.
+    fine = critical_slip_length(Platelet("graphene", 20.0), RIGID_LADDER.rungs[-3].discretization).slip_over_b
     assert record["converged"] and record["discretization_choice"] == "tolerance"
     assert abs(record["slip_over_b"] / fine - 1) < tolerance
     assert record["error_estimate"] <= tolerance and len(record["rungs"]) >= 2
@@ -73,7 +76,7 @@ def test_omega_tolerance_met_at_held_out_aspect_ratio_300(capsys):
     record = run_json(capsys, ["omega", "--aspect-ratio", "300", "--slip-length", "0.003", "--tolerance",
                                str(tolerance), "--json"])
     platelet = Platelet("graphene", 300.0, slip_length=0.003)
-    body = assemble_rigid_body(platelet, RIGID_LADDER.rungs[-2].discretization)
+    body = assemble_rigid_body(platelet, RIGID_LADDER.rungs[-3].discretization)  # error ~1e-13 there
     fine = body.law(body.factor(platelet.slip_length)).omega_zero
     assert record["converged"] and abs(record["omega"] - fine) < tolerance
     assert record["error_estimate"] <= tolerance
@@ -119,3 +122,48 @@ def test_equilibrium_tolerance_met_for_held_out_flexible_rigidity_0_3(capsys, tm
     assert record["error_estimate"] <= tolerance
     for key in ("phi_c", "deflection"):
         assert abs(record[key] / reference[key] - 1) < tolerance
+
+
+def _free_grid(tmp_path: Path, scene: str) -> Path:
+    """A copy of an example scene without its [numerics] discretisation (so a tolerance chooses it)."""
+    lines = [line for line in Path(scene).read_text().splitlines()
+             if not line.startswith(("resolution", "joint_levels", "nodes_per_panel"))]
+    path = tmp_path / Path(scene).name
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.slow
+def test_period_tolerance_covers_quadrature_and_discretisation(capsys, tmp_path):
+    """The flexible tumbling scene (rigidity 1, no slip) at T = 1e-3: the estimate adds the quadrature's
+    (held to T/4) to the rungs' difference, and the period is within T of the next finer rung's."""
+    tolerance = 1e-3
+    free = _free_grid(tmp_path, "examples/scenes/flexible_tumbling.toml")
+    record = run_json(capsys, ["period", str(free), "--tolerance", str(tolerance), "--json"])
+    assert record["converged"] and record["discretization_choice"] == "tolerance"
+    assert record["quadrature_error_estimate"] <= tolerance / 4
+    assert record["error_estimate"] <= tolerance
+    finer = next(i for i, rung in enumerate(FLEXIBLE_LADDER.rungs)
+                 if rung.discretization.resolution == record["resolution"]
+                 and rung.discretization.joint_levels == record["joint_levels"]
+                 and rung.discretization.nodes_per_panel == record["nodes_per_panel"]) + 1
+    reference = quasi_static_period(with_discretization(load_scene(free),
+                                                        FLEXIBLE_LADDER.rungs[finer].discretization),
+                                    tolerance=1e-6)
+    assert abs(record["period"] / reference["period"] - 1) < tolerance
+
+
+@pytest.mark.slow
+def test_flexible_trajectory_grid_is_chosen_by_omega_at_phi0(tmp_path):
+    """What simulate does with numerics.tolerance on a flexible scene: Omega at phi0 with the
+    quasi-static shape, within T (absolute) of the finest flexible rung's."""
+    tolerance = 1e-4
+    scene = load_scene(_free_grid(tmp_path, "examples/scenes/flexible_tumbling.toml"),
+                       (f"numerics.tolerance={tolerance}",))
+    refinement = initial_rate_to_tolerance(scene)
+    assert refinement.converged and refinement.error_estimate <= tolerance
+    problem = CoupledProblem(scene.platelet.platelet(), FLEXIBLE_LADDER.rungs[-1].discretization,
+                             scene.model)
+    finest = problem.solve(scene.platelet.rigidity, np.zeros(problem.grid.size), scene.run.phi0,
+                           find_phi=False, omega_slope=1.0)
+    assert finest.converged and abs(refinement.result - finest.omega) < tolerance

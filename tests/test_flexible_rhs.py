@@ -63,6 +63,7 @@ def test_newton_krylov_takes_over_where_the_fixed_point_fails():
     assert np.all(np.isfinite(np.asarray(rate.theta)))
 
 
+@pytest.mark.slow  # 25 s cold: a 640-node coupled problem compiled for this test alone
 def test_equilibrium_tolerance_clears_the_rounding_floor_of_finer_grids():
     """640 surface nodes: the coupled map's output jitters by ~1e-10 in theta (rounding), so a tolerance
     below that would report no equilibrium at a converged state (it did, at 1e-11). The equilibrium of
