@@ -14,6 +14,7 @@ before timing) except for the orbit (one call each, compilation included). A fas
 is not built yet. Run (about 15 minutes on 2 cores):  .venv/bin/python examples/accuracy_cost.py
 """
 
+import os
 import platform
 import time
 from pathlib import Path
@@ -115,11 +116,11 @@ def plot(panels: list[tuple[str, dict[str, list]]]) -> None:
         for label, rows in curves.items():
             errors = [max(row[1], 1e-16) for row in rows]
             axis.loglog([row[2] for row in rows], errors, "o-", label=label)
-        axis.set(title=title, xlabel="warm wall time (s)", ylabel="error")
+        axis.set(title=title, xlabel="wall time (s)", ylabel="error")
         axis.grid(True, which="both", alpha=0.3)
         axis.legend(fontsize=8)
-    figure.suptitle(f"dynplate {dp.__version__}, JAX {jax.__version__} on {platform.processor() or 'cpu'}"
-                    f" ({jax.devices()[0].platform}), {platform.node()}", fontsize=9)
+    figure.suptitle(f"dynplate {dp.__version__}, JAX {jax.__version__} on {jax.devices()[0].platform}, "
+                    f"{os.cpu_count()} cores {platform.machine()}, {platform.node()}", fontsize=9)
     figure.tight_layout()
     FIGURE.parent.mkdir(exist_ok=True)
     figure.savefig(FIGURE, dpi=120)

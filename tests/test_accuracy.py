@@ -149,7 +149,7 @@ def test_period_tolerance_covers_quadrature_and_discretisation(capsys, tmp_path)
                  and rung.discretization.nodes_per_panel == record["nodes_per_panel"]) + 1
     reference = quasi_static_period(with_discretization(load_scene(free),
                                                         FLEXIBLE_LADDER.rungs[finer].discretization),
-                                    tolerance=1e-6)
+                                    tolerance=tolerance / 20)
     assert abs(record["period"] / reference["period"] - 1) < tolerance
 
 
