@@ -19,8 +19,6 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
-import numpy as np
-
 from .platelet import Discretization
 
 Result = TypeVar("Result")
@@ -45,6 +43,8 @@ class Ladder:
     def expected_error(self, index: int, quantity: str, aspect_ratio: float) -> float:
         """Calibrated error of rung ``index``, interpolated linearly in log a/b between the
         calibration aspect ratios (the end values outside them)."""
+        import numpy as np  # here, not at import: the command line loads this module before parsing
+
         errors = self.rungs[index].expected_error[quantity]
         if len(errors) == 1:
             return errors[0]
@@ -91,6 +91,18 @@ FLEXIBLE_LADDER = Ladder((
 ), aspect_ratios=(10.0,))
 
 
+def discretization_fields(discretization: Discretization) -> dict:
+    """``resolution``, ``nodes_per_panel`` and ``joint_levels`` of a record."""
+    return {"resolution": discretization.resolution, "nodes_per_panel": discretization.nodes_per_panel,
+            "joint_levels": discretization.joint_levels}
+
+
+def fixed_record(discretization: Discretization, explicit: bool) -> dict:
+    """The accuracy fields of a result computed on a given discretisation (no tolerance applied)."""
+    return {"error_estimate": None, "discretization_choice": "explicit" if explicit else "default",
+            **discretization_fields(discretization)}
+
+
 @dataclass(frozen=True)
 class Refinement(Generic[Result]):
     """The outcome of :func:`refine`.
@@ -112,10 +124,8 @@ class Refinement(Generic[Result]):
 
     def record(self) -> dict:
         """JSON-ready summary: the chosen discretisation, the estimate and the rungs tried."""
-        d = self.discretization
         return {"error_estimate": self.error_estimate, "discretization_choice": "tolerance",
-                "resolution": d.resolution, "nodes_per_panel": d.nodes_per_panel,
-                "joint_levels": d.joint_levels, "rungs": list(self.rungs),
+                **discretization_fields(self.discretization), "rungs": list(self.rungs),
                 "tolerance_met": self.converged, "tolerance_message": self.message}
 
 
@@ -161,8 +171,7 @@ def refine(
         result = evaluate(rung.discretization)
         values = headline(result)
         d = rung.discretization
-        rungs.append({"resolution": d.resolution, "nodes_per_panel": d.nodes_per_panel,
-                      "joint_levels": d.joint_levels, "values": None if values is None else list(values),
+        rungs.append({**discretization_fields(d), "values": None if values is None else list(values),
                       "wall_time_s": time.perf_counter() - began})
         if values is None or not all(math.isfinite(v) for v in values):
             return Refinement(result, d, estimate, False, f"no result at resolution {d.resolution}, "

@@ -15,16 +15,11 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from .limits import (
-    DEFAULT_JOINT_LEVELS,
-    DEFAULT_NODES_PER_PANEL,
-    DEFAULT_PERIOD_TOLERANCE,
-    DEFAULT_RESOLUTION,
-    TOLERANCE_RANGE,
-)
+from .accuracy import fixed_record
+from .limits import DEFAULT_JOINT_LEVELS, DEFAULT_NODES_PER_PANEL, DEFAULT_PERIOD_TOLERANCE, DEFAULT_RESOLUTION
 from .platelet import Discretization, Platelet
 from .platelet import enable_float64 as _float64_only
-from .validation import ComputationError, ParameterError, check_period_options, check_real
+from .validation import ComputationError, ParameterError, check_period_options, check_real, check_tolerance
 
 
 def _add_discretization(parser: argparse.ArgumentParser, headline: str) -> None:
@@ -132,27 +127,26 @@ def _discretization(args: argparse.Namespace) -> Discretization:
         DEFAULT_JOINT_LEVELS if args.joint_levels is None else _integer(args.joint_levels))
 
 
+def _explicit(args: argparse.Namespace) -> bool:
+    """A discretisation value was given on the command line."""
+    return any(getattr(args, key) is not None for key in ("resolution", "nodes_per_panel", "joint_levels"))
+
+
 def _tolerance(args: argparse.Namespace) -> float | None:
     """The requested accuracy, None when not given or when an explicit discretisation overrides it."""
     if args.tolerance is None:
         return None
-    tolerance = check_real("tolerance", args.tolerance, minimum=TOLERANCE_RANGE[0], maximum=TOLERANCE_RANGE[1])
-    explicit = any(getattr(args, key) is not None for key in ("resolution", "nodes_per_panel", "joint_levels"))
-    return None if explicit else tolerance
+    tolerance = check_tolerance("tolerance", args.tolerance)
+    return None if _explicit(args) else tolerance
 
 
-def _choice(args: argparse.Namespace) -> str:
-    return "explicit" if any(getattr(args, key) is not None for key in
-                             ("resolution", "nodes_per_panel", "joint_levels")) else "default"
+def _scene(args: argparse.Namespace):
+    """The scene file with its --set overrides and --tolerance."""
+    from .scene import load_scene, with_tolerance
 
-
-def _with_scene_tolerance(scene, tolerance: float | None):
-    if tolerance is None:
-        return scene
-    from dataclasses import replace
-
-    tolerance = check_real("tolerance", tolerance, minimum=TOLERANCE_RANGE[0], maximum=TOLERANCE_RANGE[1])
-    return replace(scene, numerics=replace(scene.numerics, tolerance=tolerance))
+    scene = load_scene(args.scene, tuple(args.set))
+    return with_tolerance(scene, None if args.tolerance is None else check_tolerance("tolerance",
+                                                                                      args.tolerance))
 
 
 def _emit(record: dict, as_json: bool) -> None:
@@ -167,12 +161,6 @@ def _emit(record: dict, as_json: bool) -> None:
         print(f"{key:<{width}}  {text}")
 
 
-def _discretization_record(discretization: Discretization, choice: str) -> dict:
-    return {"resolution": discretization.resolution, "nodes_per_panel": discretization.nodes_per_panel,
-            "joint_levels": discretization.joint_levels, "discretization_choice": choice,
-            "error_estimate": None}
-
-
 def _omega(args: argparse.Namespace) -> dict:
     phi = check_real("phi", args.phi)
     aspect = 1.0 if args.shape == "circle" and args.aspect_ratio is None else args.aspect_ratio
@@ -184,7 +172,7 @@ def _omega(args: argparse.Namespace) -> dict:
     start = time.perf_counter()
     if tolerance is None:
         result = rotation_rate(platelet, phi, discretization)
-        accuracy = {**_discretization_record(discretization, _choice(args)), "tolerance": args.tolerance}
+        accuracy = {**fixed_record(discretization, _explicit(args)), "tolerance": args.tolerance}
     else:
         refinement = rotation_rate_to_tolerance(platelet, phi, tolerance)
         result, accuracy = refinement.result, {**refinement.record(), "tolerance": tolerance,
@@ -217,7 +205,7 @@ def _critical_slip(args: argparse.Namespace) -> dict:
     if tolerance is None:
         result = (critical_slip_length(platelet, discretization) if math.isinf(rigidity) else
                   flexible_critical_slip_length(platelet, rigidity, discretization))
-        accuracy = {**_discretization_record(discretization, _choice(args)), "tolerance": args.tolerance}
+        accuracy = {**fixed_record(discretization, _explicit(args)), "tolerance": args.tolerance}
         converged = result.converged
     else:
         refinement = (critical_slip_to_tolerance(platelet, tolerance) if math.isinf(rigidity) else
@@ -284,9 +272,7 @@ def _analyze(args: argparse.Namespace) -> dict:
 
 
 def _equilibrium(args: argparse.Namespace) -> dict:
-    from .scene import load_scene
-
-    scene = _with_scene_tolerance(load_scene(args.scene, tuple(args.set)), args.tolerance)
+    scene = _scene(args)
     enable_float64()
     from .equilibrium import stable_state
 
@@ -301,9 +287,7 @@ def _equilibrium(args: argparse.Namespace) -> dict:
 
 
 def _period(args: argparse.Namespace) -> dict:
-    from .scene import load_scene
-
-    scene = _with_scene_tolerance(load_scene(args.scene, tuple(args.set)), args.tolerance)
+    scene = _scene(args)
     check_period_options(args.points, args.tolerance or DEFAULT_PERIOD_TOLERANCE)
     enable_float64()
     from .equilibrium import quasi_static_period

@@ -16,7 +16,6 @@ must reproduce, at a fraction of the cost.
 
 import math
 import time
-from dataclasses import replace
 from collections.abc import Callable
 
 import jax.numpy as jnp
@@ -24,7 +23,7 @@ import numpy as np
 
 from scipy.optimize import brentq
 
-from .accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Refinement, refine
+from .accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Refinement, fixed_record, refine
 from .analysis import CriticalSlip, critical_slip_length, rotation_rate
 from .coupling import CONTINUATION_START, CoupledProblem, continuation, rigidity_ladder
 from .limits import DEFAULT_PERIOD_TOLERANCE
@@ -32,7 +31,7 @@ from .model import BeamModel
 from .platelet import Discretization, Platelet
 from .periodic import periodic_mean
 from .rigid import assemble_rigid_body
-from .scene import Scene, with_discretization
+from .scene import Scene, with_discretization, with_tolerance
 from .validation import ParameterError, check_integer, check_period_options, check_real
 from .vector_field import FlexibleField, FlexibleState, observe_flexible
 
@@ -59,11 +58,9 @@ def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
 
 def _fixed(scene: Scene) -> dict:
     """The accuracy fields of a record computed on the scene's own discretisation."""
-    d = scene.numerics.discretization()
-    choice = "explicit" if scene.numerics.explicit_discretization else "default"
-    return {"error_estimate": None, "discretization_choice": choice, "resolution": d.resolution,
-            "nodes_per_panel": d.nodes_per_panel, "joint_levels": d.joint_levels,
-            "tolerance": scene.numerics.tolerance}
+    numerics = scene.numerics
+    return {**fixed_record(numerics.discretization(), numerics.explicit_discretization),
+            "tolerance": numerics.tolerance}
 
 
 def _stable_state(scene: Scene, progress: Callable | None) -> dict:
@@ -130,8 +127,7 @@ def quasi_static_period(scene: Scene, *, points: int = 32, tolerance: float | No
     (relative), ``points`` used, ``status``, the discretisation, and the ``phi``, ``omega`` and
     ``deflection`` samples.
     """
-    if tolerance is not None:
-        scene = replace(scene, numerics=replace(scene.numerics, tolerance=tolerance))
+    scene = with_tolerance(scene, tolerance)
     tolerance = scene.numerics.tolerance
     if not scene.numerics.refines:
         return {**_fixed(scene), **_period_on_grid(scene, points, tolerance or DEFAULT_PERIOD_TOLERANCE,

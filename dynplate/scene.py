@@ -50,11 +50,10 @@ from .limits import (
     DEFAULT_JOINT_LEVELS,
     DEFAULT_NODES_PER_PANEL,
     DEFAULT_RESOLUTION,
-    TOLERANCE_RANGE,
 )
 from .model import BeamModel
 from .platelet import Discretization, Platelet
-from .validation import ParameterError, check_integer, check_real
+from .validation import ParameterError, check_integer, check_real, check_tolerance
 
 
 @dataclass(frozen=True)
@@ -124,8 +123,7 @@ class NumericsSection:
     def __post_init__(self) -> None:
         self.discretization()
         if self.tolerance is not None:
-            object.__setattr__(self, "tolerance", check_real(
-                "numerics.tolerance", self.tolerance, minimum=TOLERANCE_RANGE[0], maximum=TOLERANCE_RANGE[1]))
+            object.__setattr__(self, "tolerance", check_tolerance("numerics.tolerance", self.tolerance))
         object.__setattr__(self, "rtol", check_real("numerics.rtol", self.rtol, minimum=1e-14,
                                                     maximum=1e-2))
         object.__setattr__(self, "atol", check_real("numerics.atol", self.atol, minimum=1e-16,
@@ -276,6 +274,13 @@ def with_discretization(scene: Scene, discretization: Discretization) -> Scene:
     return replace(scene, numerics=replace(scene.numerics, resolution=discretization.resolution,
                                            joint_levels=discretization.joint_levels,
                                            nodes_per_panel=discretization.nodes_per_panel))
+
+
+def with_tolerance(scene: Scene, tolerance: float | None) -> Scene:
+    """The scene with ``numerics.tolerance`` replaced (unchanged for None), checked."""
+    if tolerance is None:
+        return scene
+    return replace(scene, numerics=replace(scene.numerics, tolerance=tolerance))
 
 
 def scene_from_toml(text: str) -> Scene:

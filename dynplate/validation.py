@@ -74,13 +74,19 @@ def check_integer(name: str, value: object, *, minimum: int, maximum: int | None
 def check_period_options(points: object, tolerance: object) -> tuple[int, float]:
     """The initial number of angles (even, in PERIOD_POINTS_RANGE) and the relative tolerance of a
     quasi-static period (in TOLERANCE_RANGE)."""
-    from .limits import PERIOD_POINTS_RANGE, TOLERANCE_RANGE
+    from .limits import PERIOD_POINTS_RANGE
 
     points = check_integer("points", points, minimum=PERIOD_POINTS_RANGE[0], maximum=PERIOD_POINTS_RANGE[1])
     if points % 2:
         raise ParameterError(f"points = {points} must be even (the error estimate uses every other one)")
-    return points, check_real("tolerance", tolerance, minimum=TOLERANCE_RANGE[0],
-                              maximum=TOLERANCE_RANGE[1])
+    return points, check_tolerance("tolerance", tolerance)
+
+
+def check_tolerance(name: str, value: object) -> float:
+    """A requested accuracy, in TOLERANCE_RANGE."""
+    from .limits import TOLERANCE_RANGE
+
+    return check_real(name, value, minimum=TOLERANCE_RANGE[0], maximum=TOLERANCE_RANGE[1])
 
 
 def check_choice(name: str, value: object, choices: Iterable[str]) -> str:

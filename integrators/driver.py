@@ -50,6 +50,7 @@ from dynplate.deformation import centerline
 from dynplate.hdf5 import Trajectory, TrajectoryWriter, read_trajectory
 from dynplate.platelet import require_float64
 from dynplate.rigid import assemble_rigid_body
+from dynplate.accuracy import discretization_fields, fixed_record
 from dynplate.equilibrium import initial_rate_to_tolerance
 from dynplate.scene import Scene, scene_to_toml, with_discretization
 from dynplate.validation import ComputationError, ParameterError
@@ -409,21 +410,16 @@ def _resolve_discretization(scene: Scene) -> tuple[Scene, dict]:
     and the attributes that record the choice (``discretization_choice``, ``tolerance``,
     ``error_estimate`` of Omega at phi0, ``tolerance_rungs`` as JSON)."""
     numerics = scene.numerics
-    d = numerics.discretization()
-    fixed = {"discretization_choice": "explicit" if numerics.explicit_discretization else "default",
-             "resolution": d.resolution, "nodes_per_panel": d.nodes_per_panel,
-             "joint_levels": d.joint_levels}
     if not numerics.refines:
-        return scene, fixed
+        fixed = fixed_record(numerics.discretization(), numerics.explicit_discretization)
+        return scene, {k: v for k, v in fixed.items() if v is not None}
     refinement = initial_rate_to_tolerance(scene)
     if not refinement.converged:
         raise ComputationError(f"numerics.tolerance = {numerics.tolerance:g}: {refinement.message}")
-    record = refinement.record()
     return with_discretization(scene, refinement.discretization), {
         "discretization_choice": "tolerance", "tolerance": numerics.tolerance,
-        "error_estimate": record["error_estimate"], "resolution": record["resolution"],
-        "nodes_per_panel": record["nodes_per_panel"], "joint_levels": record["joint_levels"],
-        "tolerance_rungs": json.dumps(record["rungs"])}
+        "error_estimate": refinement.error_estimate, **discretization_fields(refinement.discretization),
+        "tolerance_rungs": json.dumps(refinement.rungs)}
 
 
 def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None) -> Trajectory:
