@@ -2,7 +2,8 @@
 revision, side by side in one run (issue: speed), with the values they print.
 
 The baseline is checked out into a temporary git worktree and run with the same virtual environment
-(run from its folder, so that its package is the one imported). Each command runs twice in a fresh process: the first call may
+(run from its folder, so that its package is the one imported); `--tolerance` jobs have no baseline
+peer (printed as nan). Each command runs twice in a fresh process: the first call may
 fill JAX's persistent compilation cache (this tree only; `dynplate.compilation_cache`), the second is
 what a user sees from then on. The cache of this tree lives in a temporary folder, so the first call
 really is the first. Run:
@@ -32,9 +33,13 @@ JOBS = [
     ("equilibrium, paper case (rigidity 0.1)", ["equilibrium", "examples/scenes/flexible_graphene.toml", "--json"],
      "deflection"),
     ("period, flexible tumbling", ["period", "examples/scenes/flexible_tumbling.toml", "--json"], "period"),
+    *((f"critical-slip a/b={a} --tolerance 1e-9",
+       ["critical-slip", "--aspect-ratio", str(a), "--tolerance", "1e-9", "--json"], "slip_over_b")
+      for a in (30, 100, 1000)),
     ("--help", ["--help"], None),
     ("bad input (omega --aspect-ratio 1)", ["omega", "--aspect-ratio", "1"], None),
 ]
+NOW_ONLY = {name for name, arguments, _ in JOBS if "--tolerance" in arguments}  # no peer in the baseline
 QUICK = {"critical-slip a/b=100 (default)", "omega a/b=1000, lambda=b (default)", "--help",
          "bad input (omega --aspect-ratio 1)"}
 
@@ -73,6 +78,9 @@ def main() -> None:
             for name, arguments, key in jobs:
                 times, values = {}, {}
                 for label, (tree, environment) in trees.items():
+                    if label == "baseline" and name in NOW_ONLY:
+                        times[label], values[label] = (float("nan"), float("nan")), None
+                        continue
                     first, record = run(tree, arguments, environment)
                     second, record = run(tree, arguments, environment)
                     times[label] = (first, second)
