@@ -64,3 +64,23 @@ def test_critical_slip_stops_on_a_non_finite_omega(monkeypatch):
     result = critical_slip_length(Platelet("graphene", 10.0), Discretization(resolution=2, joint_levels=0))
     assert not result.converged and np.isnan(result.slip_length)
     assert "not finite" in result.message
+
+
+def test_newton_on_the_folded_system_equals_a_bracketing_solve_on_the_full_one():
+    """The fast path (Newton in the slip length on the quarter-folded system) against the path it
+    replaced (Brent's method on Omega(0) of the whole system): lambda_c to 1e-10 relative."""
+    from scipy.optimize import brentq
+
+    from dynplate.rigid import assemble_rigid_body
+
+    platelet, discretization = Platelet("graphene", 10.0), Discretization(resolution=3, joint_levels=1)
+    full = assemble_rigid_body(platelet, discretization, with_slip=True, symmetric=False)
+
+    def omega_zero(slip: float) -> float:
+        return float(full.free_motion(full.factor(slip), 0.0).omega)
+
+    b = platelet.half_thickness
+    reference = brentq(omega_zero, 0.5 * b, 1.5 * b, xtol=1e-16, rtol=1e-14)
+    newton = critical_slip_length(platelet, discretization)
+    assert newton.converged
+    assert newton.slip_length == pytest.approx(reference, rel=1e-10)
