@@ -227,6 +227,12 @@ def _critical_slip(args: argparse.Namespace) -> dict:
     }
 
 
+# Trajectory attributes echoed in the JSON where the run has them (accuracy, quasi-static mode).
+SUMMARY_EXTRAS = ("discretization_choice", "tolerance", "error_estimate", "quasi_static", "table_points",
+                  "table_tolerance", "table_error_estimate", "table_shape_error_estimate",
+                  "table_wall_time_s")
+
+
 def _summary(trajectory) -> dict:
     attributes = trajectory.attributes
     return {
@@ -239,6 +245,7 @@ def _summary(trajectory) -> dict:
         "steps": int(trajectory.t.size),
         "t_final": float(trajectory.t[-1]) if trajectory.t.size else None,
         "phi_final": float(trajectory.phi[-1]) if trajectory.t.size else None,
+        **{key: attributes[key] for key in SUMMARY_EXTRAS if key in attributes},
         "wall_time_s": attributes.get("wall_time_s"),
     }
 

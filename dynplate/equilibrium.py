@@ -10,7 +10,9 @@ started from the extrapolated previous solutions.
 :func:`quasi_static_period`: the tumbling period T = 2 int_0^pi dphi / |Omega(phi)| (a full turn; the
 body is symmetric under phi -> phi + pi) by the trapezoidal rule on a uniform grid of quasi-static
 states, refined until its error estimate meets the requested tolerance (:mod:`dynplate.periodic`:
-near the critical slip a fixed grid can be off by per cent). It is what a trajectory of the same scene
+near the critical slip a fixed grid can be off by per cent), each state solved ten times tighter than
+that tolerance (:func:`dynplate.tabulation.sample_tolerance`; the samples' own error is the floor of
+the estimate). It is what a trajectory of the same scene
 must reproduce, at a fraction of the cost.
 """
 
@@ -18,7 +20,6 @@ import math
 import time
 from collections.abc import Callable
 
-import jax.numpy as jnp
 import numpy as np
 
 from scipy.optimize import brentq
@@ -33,7 +34,7 @@ from .periodic import periodic_mean
 from .rigid import assemble_rigid_body
 from .scene import Scene, with_discretization, with_tolerance
 from .validation import ParameterError, check_integer, check_period_options, check_real
-from .vector_field import FlexibleField, FlexibleState, observe_flexible
+from .tabulation import NoQuasiStaticState, QuasiStaticSampler, sample_tolerance
 
 
 def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
@@ -104,10 +105,6 @@ class _NoShape(Exception):
     """No quasi-static shape at phi = 0 for a slip length of the root solve (message carried)."""
 
 
-class _NoPeriod(Exception):
-    """A quasi-static state was not found, or Omega changed sign: no period (message carried)."""
-
-
 def quasi_static_period(scene: Scene, *, points: int = 32, tolerance: float | None = None,
                         max_points: int = 2048) -> dict:
     """Full-turn tumbling period of the scene's flexible platelet from the quasi-static Omega(phi).
@@ -159,49 +156,28 @@ def _period_on_grid(scene: Scene, points: int, tolerance: float, max_points: int
     platelet = scene.platelet.platelet()
     rigidity = scene.platelet.rigidity
     problem = CoupledProblem(platelet, scene.numerics.discretization(), scene.model)
-    field = FlexibleField(problem.body)
-    args = (jnp.asarray(platelet.slip_length, dtype=float), jnp.asarray(rigidity, dtype=float))
-    first = problem.solve(rigidity, np.zeros(problem.grid.size), 0.0, find_phi=False, omega_slope=1.0)
-    found: dict[float, tuple[np.ndarray, float, float]] = {}  # phi -> (theta, Omega, n0(-1))
-
-    def sample(angles: np.ndarray) -> np.ndarray:
-        known = sorted(found)
-        for phi in angles:
-            left = max((p for p in known if p < phi), default=None)
-            theta = first.theta if left is None else found[left][0]
-            state, omega, _ = observe_flexible(field, FlexibleState(jnp.asarray(phi, dtype=float),
-                                                                    jnp.asarray(theta)), args)
-            omega = float(omega)
-            if not np.isfinite(omega):
-                raise _NoPeriod(f"no quasi-static shape found at phi = {phi:.6g}")
-            theta = np.asarray(state.theta)
-            found[float(phi)] = (theta, omega, problem.deflection(theta))
-            known.append(float(phi))
-            known.sort()
-        return np.array([1.0 / abs(found[float(phi)][1]) for phi in angles])
-
     record = {"rigidity": rigidity, "slip_length": platelet.slip_length}
-    period, estimate, status, converged, used = None, None, "converged", False, 0
+    period, estimate, status, converged, used, sampler = None, None, "converged", False, 0, None
     try:
-        if not first.converged:
-            raise _NoPeriod(f"no quasi-static shape at phi = 0: {first.status}")
-        mean = periodic_mean(sample, math.pi, initial_points=points, tolerance=tolerance,
-                             max_points=max_points)
-        omegas = np.array([found[float(phi)][1] for phi in mean.angles])
+        sampler = QuasiStaticSampler(problem, rigidity, platelet.slip_length, sample_tolerance(tolerance))
+        mean = periodic_mean(lambda angles: 1.0 / np.abs(sampler.sample(angles)), math.pi,
+                             initial_points=points, tolerance=tolerance, max_points=max_points)
+        omegas = sampler.sample(mean.angles)
         if not (np.all(omegas < 0) or np.all(omegas > 0)):
-            raise _NoPeriod("Omega changes sign: the platelet aligns (see dynplate equilibrium); no period")
+            raise NoQuasiStaticState("Omega changes sign: the platelet aligns (see dynplate equilibrium); "
+                                     "no period")
         period, estimate, used, converged = 2.0 * math.pi * mean.value, mean.error_estimate / mean.value, \
             mean.points, mean.converged
         if not converged:
             status = (f"quadrature not converged: estimated relative error {estimate:.2g} > tolerance "
                       f"{tolerance:g} with {used} points (max_points {max_points})")
-    except _NoPeriod as error:
+    except NoQuasiStaticState as error:
         status = str(error)
-    phis = sorted(found)
+    phis = np.array(sorted(sampler.found) if sampler is not None else [])
     return {"converged": converged, "period": period, "error_estimate": estimate, "points": used,
             "quadrature_tolerance": tolerance, "status": status, **record,
-            "phi": phis, "omega": [found[p][1] for p in phis],
-            "deflection": [found[p][2] for p in phis],
+            "phi": phis.tolist(), "omega": sampler.sample(phis).tolist() if phis.size else [],
+            "deflection": sampler.deflections(phis).tolist() if phis.size else [],
             "wall_time_s": time.perf_counter() - start}
 
 

@@ -13,6 +13,10 @@ Schema (all arrays with time as the leading axis, resizable, flushed after every
     /trajectory/coupling_residual   (n,) float64  flexible: last change of theta in that equilibrium
     /trajectory/coupling_newton     (n,) bool     flexible: Newton-Krylov took over from the fixed point
     /events/half_turn_times   (k,) float64   times at which phi crossed phi0 -+ j pi
+    /quasi_static_table/phi, omega, theta, deflection   tabulated flexible runs only: the table the run
+                                       interpolated (angles k pi / N; Omega*, theta* (N, M), n0(-1));
+                                       the shapes' coupling_residual is then the table's theta error
+                                       estimate and coupling_iterations 0
     attributes of /:
         outcome          "running" while the run goes; then "aligned", "tumbling", "incomplete"
                          (t_end reached without a verdict), "failed" or "interrupted"
@@ -21,6 +25,9 @@ Schema (all arrays with time as the leading axis, resizable, flushed after every
         period           full-revolution period (outcome tumbling), else absent
         revolutions      full revolutions completed
         bretherton       B of the rigid body (Omega = -1/2 + (B/2) cos 2 phi)
+        quasi_static     flexible runs: "direct" or "tabulated" (then also table_points,
+                         table_tolerance, table_error_estimate (Omega, absolute),
+                         table_shape_error_estimate (theta, radians), table_wall_time_s)
         scene_toml       the fully resolved scene (dynplate.scene.scene_to_toml)
         dynplate_version, jax_version, diffrax_version, h5py_version
         num_steps, num_accepted_steps, num_rejected_steps, segments   solver statistics
@@ -125,6 +132,15 @@ class TrajectoryWriter:
 
     def append_half_turn(self, time: float) -> None:
         self._append(self._file["events/half_turn_times"], np.asarray([time], dtype=float))
+        self._file.flush()
+
+    def write_table(self, angles: np.ndarray, omega: np.ndarray, theta: np.ndarray,
+                    deflection: np.ndarray) -> None:
+        """The quasi-static table of a tabulated run (written once, before the steps)."""
+        group = self._file.create_group("quasi_static_table")
+        for name, values in (("phi", angles), ("omega", omega), ("theta", theta),
+                             ("deflection", deflection)):
+            group.create_dataset(name, data=np.asarray(values, dtype=float))
         self._file.flush()
 
     def set_attributes(self, attributes: dict) -> None:

@@ -21,3 +21,4 @@ JOINT_LEVELS_RANGE = (0, 20)
 PERIOD_POINTS_RANGE = (8, 4096)  # initial quasi-static angles of `dynplate period`
 TOLERANCE_RANGE = (1e-14, 1e-1)  # a requested accuracy (--tolerance, numerics.tolerance)
 DEFAULT_PERIOD_TOLERANCE = 1e-8  # of the period quadrature on a fixed grid
+QUASI_STATIC_MODES = ("direct", "tabulated")  # how a flexible trajectory meets its quasi-static shape

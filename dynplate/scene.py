@@ -28,6 +28,9 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     atol = 1e-12
     max_steps = 100000        # accepted + rejected steps over the whole run
     chunks = 50               # the run is written to disk (and the progress bar moves) this often
+    quasi_static = "direct"   # flexible trajectories: "direct" solves the quasi-static shape in every
+                              # right-hand side; "tabulated" tabulates Omega*(phi), theta*(phi) once
+                              # and interpolates them (dynplate.tabulation)
 
     [model]                   # flexible bodies only
     tension = true            # axial tension l in the beam
@@ -50,6 +53,7 @@ from .limits import (
     DEFAULT_JOINT_LEVELS,
     DEFAULT_NODES_PER_PANEL,
     DEFAULT_RESOLUTION,
+    QUASI_STATIC_MODES,
 )
 from .model import BeamModel
 from .platelet import Discretization, Platelet
@@ -119,9 +123,13 @@ class NumericsSection:
     atol: float = 1e-12
     max_steps: int = 100000
     chunks: int = 50
+    quasi_static: str = "direct"
 
     def __post_init__(self) -> None:
         self.discretization()
+        if self.quasi_static not in QUASI_STATIC_MODES:
+            raise ParameterError(f"numerics.quasi_static = {self.quasi_static!r}: choose one of "
+                                 f"{', '.join(repr(m) for m in QUASI_STATIC_MODES)}")
         if self.tolerance is not None:
             object.__setattr__(self, "tolerance", check_tolerance("numerics.tolerance", self.tolerance))
         object.__setattr__(self, "rtol", check_real("numerics.rtol", self.rtol, minimum=1e-14,
@@ -179,7 +187,7 @@ _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio =
     "layers": (int, float), "max_revolutions": (int, float), "resolution": (int, float),
     "joint_levels": (int, float), "nodes_per_panel": (int, float), "max_steps": (int, float),
     "chunks": (int, float), "tension": (bool,), "torque_density": (bool,), "boundary": (str,),
-    "equations": (str,),
+    "equations": (str,), "quasi_static": (str,),
 }
 
 

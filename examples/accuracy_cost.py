@@ -6,17 +6,22 @@ Panels (outputs/accuracy_cost.png, and a table printed for each):
 2. lambda_c / b at a/b = 30: each rung (Newton in the slip length), and ``--tolerance`` T = 1e-5 ...
    1e-10 (two or more rungs and the a-posteriori estimate), whose error is below T.
 3. The paper's flexible equilibrium (a/b = 10, slip 8, rigidity 0.1): n0(-1) on the flexible rungs.
-4. A flexible tumbling orbit (a/b = 10, no slip, rigidity 1): the period from the quasi-static states
-   (the direct mode's equilibrium at every angle of an adaptive trapezoidal rule, quadrature to 1e-7),
-   on the first two flexible rungs against the third (whose own error is ~3e-6).
+4. A flexible tumbling orbit (a/b = 10, no slip, rigidity 1), the period by three methods: from the
+   quasi-static states (an equilibrium at every angle of an adaptive trapezoidal rule, quadrature to
+   1e-7), a tabulated trajectory of three revolutions (``quasi_static = "tabulated"``, table to 1e-9,
+   rtol 1e-10) on the first two flexible rungs, and a direct trajectory (the equilibrium in every
+   right-hand side) of one revolution at rtol 1e-6 on the first rung; all against the quasi-static
+   period on the third rung (whose own error is ~6e-7).
 Errors are against the next finer rung than any timed one. Times are warm (the layout compiled once
-before timing) except for the orbit (one call each, compilation included). A faster tabulated mode
-is not built yet. Run (about 15 minutes on 2 cores):  .venv/bin/python examples/accuracy_cost.py
+before timing) except for the orbit (one call each, compilation included).
+Run (about 20 minutes on 2 cores):  .venv/bin/python examples/accuracy_cost.py
 """
 
 import os
 import platform
+import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import jax
@@ -33,6 +38,7 @@ from dynplate.accuracy import FLEXIBLE_LADDER, RIGID_LADDER  # noqa: E402
 from dynplate.analysis import critical_slip_length, critical_slip_to_tolerance  # noqa: E402
 from dynplate.equilibrium import quasi_static_period, stable_state  # noqa: E402
 from dynplate.scene import load_scene, with_discretization  # noqa: E402
+from integrators import simulate  # noqa: E402
 
 FIGURE = Path("outputs/accuracy_cost.png")
 
@@ -97,9 +103,12 @@ def first(function, *args) -> tuple[object, float]:
     return result, time.perf_counter() - start
 
 
-def on_flexible_rungs(scene, evaluate, title: str, rungs: int, timing=warm) -> dict[str, list]:
-    """evaluate(scene) -> value on the first ``rungs`` flexible rungs, against the next one."""
-    reference = evaluate(with_discretization(scene, FLEXIBLE_LADDER.rungs[rungs].discretization))
+def on_flexible_rungs(scene, evaluate, title: str, rungs: int, timing=warm,
+                      reference: float | None = None) -> list[tuple[str, float, float]]:
+    """evaluate(scene) -> value on the first ``rungs`` flexible rungs, against ``reference`` (default:
+    the value on the next rung)."""
+    if reference is None:
+        reference = evaluate(with_discretization(scene, FLEXIBLE_LADDER.rungs[rungs].discretization))
     rows = []
     for rung in FLEXIBLE_LADDER.rungs[:rungs]:
         d = rung.discretization
@@ -107,7 +116,36 @@ def on_flexible_rungs(scene, evaluate, title: str, rungs: int, timing=warm) -> d
         rows.append((f"res {d.resolution} p {d.nodes_per_panel} jl {d.joint_levels}",
                      abs(value / reference - 1), seconds))
     print_rows(title, rows)
-    return {"direct (equilibrium at each state)": rows}
+    return rows
+
+
+def trajectory_period(scene, *, quasi_static: str, rtol: float, revolutions: int) -> float:
+    """The mean period of a trajectory of the scene (written to a temporary file)."""
+    scene = replace(scene, numerics=replace(scene.numerics, quasi_static=quasi_static, rtol=rtol,
+                                            atol=rtol / 100),
+                    run=replace(scene.run, max_revolutions=revolutions, t_end=50.0 * revolutions))
+    with tempfile.TemporaryDirectory() as folder:
+        trajectory = simulate(scene, Path(folder) / "orbit.h5")
+    if trajectory.outcome != "tumbling":
+        raise RuntimeError(f"orbit run: {trajectory.outcome}: {trajectory.message}")
+    return trajectory.period
+
+
+def flexible_orbit(scene) -> dict[str, list]:
+    reference = quasi_static_period(with_discretization(scene, FLEXIBLE_LADDER.rungs[2].discretization),
+                                    tolerance=1e-7)["period"]
+    title = "flexible tumbling period, rigidity 1 (one call, compilation included)"
+    return {
+        "quasi-static period (trapezoid)": on_flexible_rungs(
+            scene, lambda s: quasi_static_period(s, tolerance=1e-7)["period"], f"{title}: quasi-static",
+            2, first, reference),
+        "tabulated trajectory, 3 revolutions": on_flexible_rungs(
+            scene, lambda s: trajectory_period(s, quasi_static="tabulated", rtol=1e-10, revolutions=3),
+            f"{title}: tabulated trajectory", 2, first, reference),
+        "direct trajectory, 1 revolution": on_flexible_rungs(
+            scene, lambda s: trajectory_period(s, quasi_static="direct", rtol=1e-6, revolutions=1),
+            f"{title}: direct trajectory", 1, first, reference),
+    }
 
 
 def plot(panels: list[tuple[str, dict[str, list]]]) -> None:
@@ -132,12 +170,11 @@ def main() -> None:
     panels = [("Omega(0), a/b = 100, slip = b (absolute)", rigid_omega()),
               ("lambda_c / b, a/b = 30 (relative)", rigid_critical_slip())]
     paper = load_scene("examples/scenes/flexible_graphene.toml")
-    panels.append(("flexible equilibrium n0(-1), paper case (relative)", on_flexible_rungs(
-        paper, lambda s: stable_state(s)["deflection"], "flexible equilibrium n0(-1), rigidity 0.1", 3)))
-    tumbling = load_scene("examples/scenes/flexible_tumbling.toml")
-    panels.append(("flexible orbit period, rigidity 1 (relative)", on_flexible_rungs(
-        tumbling, lambda s: quasi_static_period(s, tolerance=1e-7)["period"],
-        "flexible tumbling period, rigidity 1 (one call, compilation included)", 2, first)))
+    panels.append(("flexible equilibrium n0(-1), paper case (relative)", {
+        "direct (equilibrium at each state)": on_flexible_rungs(
+            paper, lambda s: stable_state(s)["deflection"], "flexible equilibrium n0(-1), rigidity 0.1", 3)}))
+    panels.append(("flexible orbit period, rigidity 1 (relative)",
+                   flexible_orbit(load_scene("examples/scenes/flexible_tumbling.toml"))))
     plot(panels)
 
 

@@ -52,7 +52,17 @@ from dynplate.platelet import require_float64
 from dynplate.rigid import assemble_rigid_body
 from dynplate.accuracy import discretization_fields, fixed_record
 from dynplate.equilibrium import initial_rate_to_tolerance
-from dynplate.scene import Scene, scene_to_toml, with_discretization
+from dynplate.scene import Scene, scene_to_toml, with_discretization, with_tolerance
+from dynplate.tabulation import (
+    DEFAULT_TABLE_TOLERANCE,
+    NoQuasiStaticState,
+    QuasiStaticTable,
+    TrigInterpolant,
+    interpolate_shapes,
+    tabulate,
+    tabulated_observation,
+    tabulated_rhs,
+)
 from dynplate.validation import ComputationError, ParameterError
 from dynplate.vector_field import (
     FlexibleField,
@@ -95,6 +105,9 @@ class System(eqx.Module):
         re-equilibrated at its phi and the coupling diagnostics of that equilibrium, without the shape
         sensitivity that only the time step needs, so saved output, events and the stability check
         cost one equilibrium each (rigid: diagnostics None).
+    flexible : y is a FlexibleState (the direct quasi-static mode).
+    shapes, shape_error : the tabulated quasi-static mode's theta*(phi) interpolant (y is then phi,
+        integrated with the table's Omega*(phi) as args) and its error estimate; None otherwise.
     The rigid functions are module-level and the flexible ones a pytree holding the body
     (:class:`~dynplate.vector_field.FlexibleField`), so compilations are keyed on the problem's sizes
     and switches: a second run of the same scene compiles nothing.
@@ -104,6 +117,8 @@ class System(eqx.Module):
     observe: Callable
     args: object
     flexible: bool = eqx.field(static=True)
+    shapes: TrigInterpolant | None = None
+    shape_error: jax.Array | None = None
 
     def phi(self, y):
         return y.phi if self.flexible else y
@@ -232,10 +247,11 @@ def _versions() -> dict:
             "h5py_version": h5py.__version__}
 
 
-def _prepare(scene: Scene) -> tuple[System, object, dict]:
+def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, object, dict]:
     """The system to integrate, its initial state and the attributes that describe it.
 
-    Raises ComputationError when a flexible platelet has no quasi-static shape at run.phi0.
+    Raises ComputationError when a flexible platelet has no quasi-static shape at run.phi0 (direct
+    mode) or its quasi-static table cannot be made to tolerance (tabulated mode).
     """
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
@@ -246,6 +262,13 @@ def _prepare(scene: Scene) -> tuple[System, object, dict]:
     if scene.platelet.is_rigid:
         return System(rigid_rhs, rigid_observation, field_, False), _scalar(scene.run.phi0), attributes
     problem = CoupledProblem(platelet, discretization, scene.model)
+    attributes["beam_nodes"] = problem.grid.size
+    if scene.numerics.quasi_static == "tabulated":
+        table = _table(scene, problem, progress)
+        system = System(tabulated_rhs, tabulated_observation, table.omega_interpolant(), False,
+                        table.theta_interpolant(), _scalar(table.theta_error_estimate))
+        return system, _scalar(scene.run.phi0), {**attributes, **table.record(), "_grid": problem.grid,
+                                                 "_table": table}
     start = problem.solve(scene.platelet.rigidity, np.zeros(problem.grid.size), scene.run.phi0,
                           find_phi=False, omega_slope=1.0)
     if not start.converged:
@@ -254,8 +277,31 @@ def _prepare(scene: Scene) -> tuple[System, object, dict]:
     flexible = FlexibleField(problem.body)
     args = (_scalar(platelet.slip_length), _scalar(scene.platelet.rigidity))
     y0 = FlexibleState(_scalar(scene.run.phi0), jnp.asarray(start.theta))
-    attributes["beam_nodes"] = problem.grid.size
-    return System(flexible, flexible.observe, args, True), y0, {**attributes, "_grid": problem.grid}
+    return System(flexible, flexible.observe, args, True), y0, {**attributes, "_grid": problem.grid,
+                                                                "quasi_static": "direct"}
+
+
+def _table_tolerance(scene: Scene) -> float:
+    """What the quasi-static table is held to: a quarter of ``numerics.tolerance`` (the discretisation
+    gets the rest, :func:`_resolve_discretization`), else ``DEFAULT_TABLE_TOLERANCE``."""
+    tolerance = scene.numerics.tolerance
+    return DEFAULT_TABLE_TOLERANCE if tolerance is None else tolerance / 4
+
+
+def _table(scene: Scene, problem: CoupledProblem, progress: Progress | None) -> QuasiStaticTable:
+    """The scene's quasi-static table. Raises ComputationError where it cannot be made to tolerance."""
+    rigidity, tolerance = scene.platelet.rigidity, _table_tolerance(scene)
+    report = None if progress is None else (lambda fraction, text: progress(0.0, text))
+    try:
+        table = tabulate(problem, rigidity, problem.platelet.slip_length, tolerance=tolerance,
+                         progress=report)
+    except NoQuasiStaticState as error:
+        raise ComputationError(f"numerics.quasi_static = 'tabulated': {error} (rigidity {rigidity:g}); the "
+                               "manifold must exist at every orientation, use 'direct' otherwise") from None
+    if not table.converged:
+        raise ComputationError(f"numerics.quasi_static = 'tabulated': {table.status}; loosen "
+                               "numerics.tolerance or use 'direct'")
+    return table
 
 
 def _centerlines(grid, thetas: np.ndarray) -> np.ndarray:
@@ -313,6 +359,21 @@ def _flexible_failure(system: System, y, step: float) -> str:
             "step of it")
 
 
+def _append_shapes(writer: TrajectoryWriter, system: System, grid, phis: np.ndarray, states,
+                   diagnostics) -> None:
+    """The shapes of saved rows, where the body bends: re-equilibrated ones with their coupling
+    diagnostics (direct mode), or the table's interpolated ones, with no iterations and the table's
+    shape error estimate as the residual (tabulated mode)."""
+    if system.flexible:
+        writer.append_shapes(states.theta, _centerlines(grid, states.theta), diagnostics.iterations,
+                             diagnostics.residual, diagnostics.newton)
+    elif system.shapes is not None:
+        thetas = np.asarray(interpolate_shapes(system.shapes, jnp.asarray(phis, dtype=jnp.float64)))
+        count = phis.size
+        writer.append_shapes(thetas, _centerlines(grid, thetas), np.zeros(count, dtype=int),
+                             np.full(count, float(system.shape_error)), np.zeros(count, dtype=bool))
+
+
 def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _RunState,
                progress: Progress | None, grid) -> dict:
     """The segment loop. Returns the outcome attributes."""
@@ -345,9 +406,7 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
                                    for tree in (states, diagnostics))
         phis = np.asarray(system.phi(states))
         writer.append_steps(ts, phis, omegas)
-        if system.flexible:
-            writer.append_shapes(states.theta, _centerlines(grid, states.theta), diagnostics.iterations,
-                                 diagnostics.residual, diagnostics.newton)
+        _append_shapes(writer, system, grid, phis, states, diagnostics)
         state.segments += 1
         state.steps += int(segment.num_steps)
         state.accepted += int(segment.num_accepted_steps)
@@ -408,12 +467,16 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
 def _resolve_discretization(scene: Scene) -> tuple[Scene, dict]:
     """The scene with the discretisation its ``numerics.tolerance`` calls for (unless it fixes one),
     and the attributes that record the choice (``discretization_choice``, ``tolerance``,
-    ``error_estimate`` of Omega at phi0, ``tolerance_rungs`` as JSON)."""
+    ``error_estimate`` of Omega at phi0, ``tolerance_rungs`` as JSON). A tabulated flexible run gives
+    three quarters of the tolerance to the discretisation and a quarter to its table."""
     numerics = scene.numerics
     if not numerics.refines:
         fixed = fixed_record(numerics.discretization(), numerics.explicit_discretization)
         return scene, {k: v for k, v in fixed.items() if v is not None}
-    refinement = initial_rate_to_tolerance(scene)
+    tabulated = scene.numerics.quasi_static == "tabulated" and not scene.platelet.is_rigid
+    # a tabulated run leaves a quarter of the tolerance to its table (_table_tolerance)
+    refinement = initial_rate_to_tolerance(
+        with_tolerance(scene, 0.75 * numerics.tolerance) if tabulated else scene)
     if not refinement.converged:
         raise ComputationError(f"numerics.tolerance = {numerics.tolerance:g}: {refinement.message}")
     return with_discretization(scene, refinement.discretization), {
@@ -441,21 +504,19 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
         raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
                              f"(a slender region to bend); got {scene.platelet.shape!r}")
     scene, accuracy = _resolve_discretization(scene)
-    system, y0, described = _prepare(scene)
+    system, y0, described = _prepare(scene, progress)
     phi0 = scene.run.phi0
     attributes = {"scene_toml": scene_to_toml(scene), **_versions(), **accuracy,
                   **{k: v for k, v in described.items() if not k.startswith("_")}}
     state = _RunState(t=0.0, y=y0, level=phi0)
-    grid = described.get("_grid")
+    grid, table = described.get("_grid"), described.get("_table")
     with TrajectoryWriter(path, attributes, beam_nodes=None if grid is None else grid.size) as writer:
         _, omega0, diagnostics0 = _observe(system, y0)
         writer.append_steps(np.array([0.0]), np.array([phi0]), np.array([float(omega0)]))
-        if system.flexible:
-            theta0 = np.asarray(y0.theta)[None]
-            writer.append_shapes(theta0, _centerlines(grid, theta0),
-                                 *(np.asarray(leaf)[None] for leaf in (diagnostics0.iterations,
-                                                                       diagnostics0.residual,
-                                                                       diagnostics0.newton)))
+        _append_shapes(writer, system, grid, np.array([phi0]),
+                       *jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[None], (y0, diagnostics0)))
+        if table is not None:
+            writer.write_table(table.angles, table.omega, table.theta, table.deflection)
 
         def finish(outcome: dict) -> None:
             writer.set_attributes({**outcome, "num_steps": state.steps,

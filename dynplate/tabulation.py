@@ -1,0 +1,232 @@
+"""The quasi-static manifold of a flexible platelet, tabulated once and interpolated spectrally.
+
+The quasi-static shape theta*(phi) and the rotation rate Omega*(phi) depend on the orientation alone,
+and both are smooth and pi-periodic (a half turn maps the body bent with theta even in s onto
+itself). They are therefore found once on N equally spaced angles in [0, pi), each equilibrium
+started from its left neighbour's (continuation in phi, :class:`QuasiStaticSampler`), and
+interpolated by the trigonometric polynomial through those samples (:class:`TrigInterpolant`), which
+converges geometrically in N for an analytic function.
+
+Error control: the interpolant of every other sample (N/2 angles) is evaluated at the other half
+and compared with the samples there. Under geometric convergence that difference is the error of the
+coarser interpolant, so it bounds the error of the finer one conservatively; N is doubled (only the
+new midpoints are solved) until the estimate meets the tolerance for Omega and for theta (both
+absolute: Omega in units of the shear rate, theta in radians). The table is what
+``[numerics] quasi_static = "tabulated"`` integrates instead of solving the equilibrium in every
+right-hand-side evaluation (``"direct"``, the default and the reference the tests hold this against).
+"""
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from .coupling import CONTINUATION_START, CoupledProblem, continuation, rigidity_ladder
+from .vector_field import EQUILIBRIUM_TOLERANCE, FlexibleField, FlexibleState, observe_flexible
+
+DEFAULT_TABLE_TOLERANCE = 1e-9
+INITIAL_TABLE_POINTS = 16
+MAX_TABLE_POINTS = 512
+# Each tabulated equilibrium is solved ten times tighter than the table's tolerance (the samples'
+# own error is the floor of the interpolation error: with the trajectory's 1e-9 the estimate stalls
+# at 1e-9 on the 96-node grid, with 1e-12 it reaches 8e-13), and never below 1e-12. On fine grids the
+# coupled map's rounding floor, measured at 1e-11 to 1e-10 on 600-1100 surface nodes
+# (vector_field.EQUILIBRIUM_TOLERANCE), bounds what a table can reach there.
+SAMPLE_TOLERANCE_RANGE = (1e-12, EQUILIBRIUM_TOLERANCE)
+
+
+def sample_tolerance(tolerance: float) -> float:
+    """The equilibrium tolerance of the samples of a table held to ``tolerance``."""
+    return float(np.clip(tolerance / 10, *SAMPLE_TOLERANCE_RANGE))
+
+
+class TrigInterpolant(eqx.Module):
+    """f(phi) = a_0 + sum_k [a_k cos(2 k phi) + b_k sin(2 k phi)], k = 1 .. N/2: the pi-periodic
+    trigonometric polynomial through N equally spaced samples (final class; a pytree, so one
+    compilation serves every table of the same size). Values may carry trailing axes (a shape)."""
+
+    cosines: Float[Array, "K ..."]
+    sines: Float[Array, "K ..."]
+
+    def __call__(self, phi: Float[Array, ""]) -> Float[Array, "..."]:
+        k = jnp.arange(self.cosines.shape[0], dtype=jnp.float64)
+        weights_c, weights_s = jnp.cos(2.0 * k * phi), jnp.sin(2.0 * k * phi)
+        return jnp.tensordot(weights_c, self.cosines, axes=1) + jnp.tensordot(weights_s, self.sines, axes=1)
+
+    def derivative(self, phi: Float[Array, ""]) -> Float[Array, "..."]:
+        k = jnp.arange(self.cosines.shape[0], dtype=jnp.float64)
+        return (jnp.tensordot(-2.0 * k * jnp.sin(2.0 * k * phi), self.cosines, axes=1)
+                + jnp.tensordot(2.0 * k * jnp.cos(2.0 * k * phi), self.sines, axes=1))
+
+
+def trig_interpolant(samples: np.ndarray) -> TrigInterpolant:
+    """The interpolant through ``samples`` (N, ...) at the angles k pi / N, k = 0 .. N-1. For even N
+    the Nyquist term is a cosine alone (the symmetric choice), so the interpolant is real."""
+    samples = np.asarray(samples, dtype=float)
+    count = samples.shape[0]
+    spectrum = np.fft.rfft(samples, axis=0) / count
+    cosines, sines = 2.0 * spectrum.real, -2.0 * spectrum.imag
+    cosines[0], sines[0] = spectrum[0].real, 0.0
+    if count % 2 == 0:
+        cosines[-1], sines[-1] = spectrum[-1].real, 0.0
+    return TrigInterpolant(jnp.asarray(cosines), jnp.asarray(sines))
+
+
+def interpolation_error(samples: np.ndarray) -> float:
+    """Largest |difference| between the interpolant of the even-indexed samples, evaluated at the odd
+    angles, and the samples there: the error of the N/2-point interpolant (conservative for N)."""
+    samples = np.asarray(samples, dtype=float)
+    coarse = trig_interpolant(samples[::2])
+    midpoints = (np.arange(1, samples.shape[0], 2) * math.pi / samples.shape[0])
+    predicted = np.asarray(jax.vmap(coarse)(jnp.asarray(midpoints)))
+    return float(np.max(np.abs(predicted - samples[1::2])))
+
+
+class NoQuasiStaticState(Exception):
+    """No quasi-static shape at some orientation (message carried)."""
+
+
+@dataclass
+class QuasiStaticSampler:
+    """Quasi-static states of one flexible scene at orientations given in ascending order, each shape
+    started from the nearest solved one on its left (the first, at phi = 0, from the flat shape, by
+    continuation in rigidity from 10 where the direct start fails). One compilation of the
+    observation serves every angle (``equilibrium_tolerance``: see
+    :class:`~dynplate.vector_field.FlexibleField`)."""
+
+    problem: CoupledProblem
+    rigidity: float
+    slip_length: float
+    equilibrium_tolerance: float = EQUILIBRIUM_TOLERANCE
+    found: dict[float, tuple[np.ndarray, float, float]] = field(default_factory=dict)
+    _field: FlexibleField = field(init=False)
+    _start: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self._field = FlexibleField(self.problem.body, tolerance=self.equilibrium_tolerance)
+        first = self.problem.solve(self.rigidity, np.zeros(self.problem.grid.size), 0.0, find_phi=False,
+                                   omega_slope=1.0)
+        if not first.converged and self.rigidity < CONTINUATION_START:
+            path = continuation(self.problem, rigidity_ladder(self.rigidity), 0.0, 1.0, find_phi=False)
+            first, first.converged = path.final, path.reached
+        if not first.converged:
+            raise NoQuasiStaticState(f"no quasi-static shape at phi = 0: {first.status}")
+        self._start = first.theta
+
+    @property
+    def args(self) -> tuple[Array, Array]:
+        return (jnp.asarray(self.slip_length, dtype=float), jnp.asarray(self.rigidity, dtype=float))
+
+    def sample(self, angles: np.ndarray) -> np.ndarray:
+        """Omega at ``angles`` (ascending), solving the states not yet known."""
+        for phi in (float(p) for p in angles):
+            if phi in self.found:
+                continue
+            left = max((p for p in self.found if p < phi), default=None)
+            theta = self._start if left is None else self.found[left][0]
+            state, omega, _ = observe_flexible(self._field, FlexibleState(jnp.asarray(phi, dtype=float),
+                                                                          jnp.asarray(theta)), self.args)
+            omega = float(omega)
+            if not np.isfinite(omega):
+                raise NoQuasiStaticState(
+                    f"no quasi-static shape found at phi = {phi:.6g} to the equilibrium tolerance "
+                    f"{self.equilibrium_tolerance:g} (a tolerance below the coupled map's rounding floor, "
+                    "1e-11 to 1e-10 on fine grids, is never met)")
+            theta = np.asarray(state.theta)
+            self.found[phi] = (theta, omega, self.problem.deflection(theta))
+        return np.array([self.found[float(p)][1] for p in angles])
+
+    def thetas(self, angles: np.ndarray) -> np.ndarray:
+        return np.stack([self.found[float(p)][0] for p in angles])
+
+    def deflections(self, angles: np.ndarray) -> np.ndarray:
+        return np.array([self.found[float(p)][2] for p in angles])
+
+
+@dataclass(frozen=True)
+class QuasiStaticTable:
+    """Omega*, theta* and n0(-1) on ``angles`` = k pi / N (ascending), with the interpolation error
+    estimates (absolute) and whether they met ``tolerance``."""
+
+    angles: np.ndarray
+    omega: np.ndarray
+    theta: np.ndarray
+    deflection: np.ndarray
+    omega_error_estimate: float
+    theta_error_estimate: float
+    tolerance: float
+    converged: bool
+    status: str
+    wall_time_s: float
+
+    @property
+    def points(self) -> int:
+        return int(self.angles.size)
+
+    def omega_interpolant(self) -> TrigInterpolant:
+        return trig_interpolant(self.omega)
+
+    def theta_interpolant(self) -> TrigInterpolant:
+        return trig_interpolant(self.theta)
+
+    def record(self) -> dict:
+        """The table's description as flat attributes (HDF5, JSON)."""
+        return {"quasi_static": "tabulated", "table_points": self.points,
+                "table_tolerance": self.tolerance, "table_error_estimate": self.omega_error_estimate,
+                "table_shape_error_estimate": self.theta_error_estimate,
+                "table_wall_time_s": self.wall_time_s}
+
+
+def tabulate(problem: CoupledProblem, rigidity: float, slip_length: float, *,
+             tolerance: float = DEFAULT_TABLE_TOLERANCE, initial_points: int = INITIAL_TABLE_POINTS,
+             max_points: int = MAX_TABLE_POINTS, progress=None) -> QuasiStaticTable:
+    """The quasi-static table of ``problem`` at ``rigidity``, refined by doubling from
+    ``initial_points`` angles until both interpolation error estimates are at most ``tolerance`` or
+    ``max_points`` would be exceeded (``converged`` false then, with the estimates in ``status``).
+
+    Raises :class:`NoQuasiStaticState` when some angle has no quasi-static shape.
+    """
+    start = time.perf_counter()
+    sampler = QuasiStaticSampler(problem, rigidity, slip_length, sample_tolerance(tolerance))
+    angles = np.arange(initial_points) * math.pi / initial_points
+    sampler.sample(angles)
+    while True:
+        omega, theta = sampler.sample(angles), sampler.thetas(angles)
+        omega_error, theta_error = interpolation_error(omega), interpolation_error(theta)
+        converged = omega_error <= tolerance and theta_error <= tolerance
+        if progress is not None:
+            progress(min(1.0, math.log2(angles.size / initial_points + 1) / 6),
+                     f"table: {angles.size} angles, error {omega_error:.2g}")
+        if converged or 2 * angles.size > max_points:
+            break
+        midpoints = angles + 0.5 * math.pi / angles.size
+        sampler.sample(midpoints)
+        angles = np.stack([angles, midpoints], axis=1).reshape(-1)
+    status = ("converged" if converged else
+              f"interpolation error estimates Omega {omega_error:.2g}, theta {theta_error:.2g} exceed the "
+              f"tolerance {tolerance:g} with {angles.size} angles (max_points {max_points})")
+    return QuasiStaticTable(angles, omega, theta, sampler.deflections(angles), omega_error, theta_error,
+                            tolerance, converged, status, time.perf_counter() - start)
+
+
+def tabulated_rhs(t: Float[Array, ""], phi: Float[Array, ""], omega: TrigInterpolant) -> Float[Array, ""]:
+    """dphi/dt = Omega*(phi) from the table's interpolant; ``t`` is unused (steady flow)."""
+    del t
+    return omega(phi)
+
+
+def tabulated_observation(t: Float[Array, ""], phi: Float[Array, ""], omega: TrigInterpolant):
+    """(phi, Omega*(phi), None): the counterpart of :meth:`FlexibleField.observe` for a table (the
+    shapes of saved rows come from the theta interpolant)."""
+    return phi, tabulated_rhs(t, phi, omega), None
+
+
+@eqx.filter_jit
+def interpolate_shapes(theta: TrigInterpolant, phis: Float[Array, " n"]) -> Float[Array, "n M"]:
+    """theta*(phi) at every angle of ``phis`` from the table's interpolant."""
+    return jax.vmap(theta)(phis)

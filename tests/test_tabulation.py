@@ -1,0 +1,109 @@
+"""The tabulated quasi-static manifold (dynplate.tabulation) against what it replaces: the
+trigonometric interpolant against exact functions, the table against the direct equilibrium at
+orientations off its grid, and a tabulated trajectory against the quasi-static period and the
+direct stable state."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from dynplate.coupling import CoupledProblem
+from dynplate.equilibrium import quasi_static_period, stable_state
+from dynplate.hdf5 import read_trajectory
+from dynplate.scene import scene_from_dict
+from dynplate.tabulation import interpolation_error, sample_tolerance, tabulate, trig_interpolant
+from dynplate.vector_field import FlexibleField, FlexibleState, observe_flexible
+from integrators import simulate
+
+TUMBLING = {  # a/b = 10, no slip, rigidity 1, 96 surface nodes (the flexible smoke-test grid)
+    "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
+    "run": {"t_end": 200.0, "phi0": 0.0, "max_revolutions": 2},
+    "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8, "rtol": 1e-12, "atol": 1e-14,
+                 "chunks": 4, "quasi_static": "tabulated", "tolerance": 4e-11},
+}
+OFF_GRID = np.array([0.0123, 0.4567, 1.3, 2.2, 3.0])
+
+
+def _exact(phi):
+    return 0.3 + np.cos(2 * phi) - 0.2 * np.sin(4 * phi) + 0.05 * np.cos(6 * phi)
+
+
+def test_trig_interpolant_reproduces_a_trigonometric_polynomial():
+    angles = np.arange(8) * math.pi / 8
+    interpolant = trig_interpolant(np.stack([_exact(angles), 2 * _exact(angles)], axis=1))
+    phis = jnp.linspace(-4.0, 4.0, 41)
+    values = np.asarray(jax.vmap(interpolant)(phis))
+    np.testing.assert_allclose(values[:, 0], _exact(np.asarray(phis)), atol=1e-14)
+    np.testing.assert_allclose(values[:, 1], 2 * _exact(np.asarray(phis)), atol=1e-14)
+    slope = np.asarray(jax.vmap(interpolant.derivative)(phis))[:, 0]
+    expected = (-2 * np.sin(2 * phis) - 0.8 * np.cos(4 * phis) - 0.3 * np.sin(6 * phis))
+    np.testing.assert_allclose(slope, expected, atol=1e-13)
+
+
+@pytest.mark.parametrize("points", [8, 16, 32, 64])
+def test_interpolation_error_estimate_bounds_the_true_error(points):
+    # 1 / (1 - 0.6 cos 2 phi): analytic, its coefficients of cos 2k phi decay like 3^-k, so the
+    # N/2-point interpolant (harmonics up to N/4) is off by about 3^(-N/4)
+    function = lambda phi: 1.0 / (1.0 - 0.6 * np.cos(2 * phi))  # noqa: E731
+    samples = function(np.arange(points) * math.pi / points)
+    fine = np.linspace(0.0, math.pi, 2001)
+    true = np.max(np.abs(np.asarray(jax.vmap(trig_interpolant(samples))(jnp.asarray(fine)))
+                         - function(fine)))
+    estimate = interpolation_error(samples)
+    assert true <= estimate or estimate < 1e-14
+    assert 3.0 ** (-points / 4) / 10 < estimate < 5 * 3.0 ** (-points / 4) or estimate < 1e-14
+
+
+@pytest.fixture(scope="module")
+def tumbling_table():
+    scene = scene_from_dict(TUMBLING)
+    problem = CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
+    return scene, problem, tabulate(problem, 1.0, 0.0, tolerance=1e-11)
+
+
+def test_table_equals_the_direct_equilibrium_off_its_grid(tumbling_table):
+    _, problem, table = tumbling_table
+    assert table.converged and table.omega_error_estimate <= 1e-11
+    # the direct equilibrium to 1e-12, the table's own sample tolerance (one compilation for both)
+    field = FlexibleField(problem.body, tolerance=sample_tolerance(1e-11))
+    assert field.tolerance == 1e-12
+    args = (jnp.asarray(0.0), jnp.asarray(1.0))
+    omega, theta = table.omega_interpolant(), table.theta_interpolant()
+    for phi in OFF_GRID:
+        state, direct, _ = observe_flexible(field, FlexibleState(jnp.asarray(phi), theta(phi)), args)
+        assert abs(float(omega(phi)) - float(direct)) < 2e-12
+        assert float(jnp.max(jnp.abs(theta(phi) - state.theta))) < 2e-12
+    assert np.all(table.omega < 0)  # tumbling: no root
+
+
+@pytest.mark.slow
+def test_tabulated_run_has_the_quasi_static_period(tumbling_table, tmp_path):
+    scene, _, _ = tumbling_table
+    trajectory = simulate(scene, tmp_path / "tabulated.h5")
+    assert trajectory.outcome == "tumbling" and trajectory.revolutions == 2
+    attributes = trajectory.attributes
+    assert attributes["quasi_static"] == "tabulated"
+    assert attributes["table_error_estimate"] <= 1e-11 and attributes["table_points"] >= 32
+    reference = quasi_static_period(scene, tolerance=1e-11)["period"]  # quadrature to 1e-11
+    assert trajectory.period == pytest.approx(reference, rel=1e-10)
+    # shapes recorded at every step, the table itself in the file
+    assert trajectory.theta.shape[0] == trajectory.t.size and np.all(np.isfinite(trajectory.centerline))
+    with __import__("h5py").File(tmp_path / "tabulated.h5") as file:
+        assert file["quasi_static_table/theta"].shape == (attributes["table_points"], trajectory.theta.shape[1])
+    assert read_trajectory(tmp_path / "tabulated.h5").outcome == "tumbling"
+
+
+@pytest.mark.slow
+def test_tabulated_run_aligns_at_the_direct_stable_state(tmp_path):
+    # a/b = 10, slip 8, rigidity 1 (aligns); the direct stable state (continuation in rigidity,
+    # Anderson on theta and phi together) against the root the tabulated trajectory settles on
+    scene = scene_from_dict({**TUMBLING, "platelet": {**TUMBLING["platelet"], "slip_length": 8.0},
+                             "run": {"t_end": 400.0, "phi0": 0.0, "steady_tolerance": 1e-12}})
+    direct = stable_state(scene)
+    trajectory = simulate(scene, tmp_path / "aligned.h5")
+    assert trajectory.outcome == "aligned"
+    assert trajectory.phi_c == pytest.approx(direct["phi_c"], abs=1e-10)
+    assert trajectory.theta[-1] is not None
