@@ -55,11 +55,18 @@ def test_slip_derivative_of_omega_from_the_same_factors(pair):
         pytest.skip("no double layer assembled")
     slip = platelet.slip_length
     omega, derivative = folded.omega_zero(folded.factor(slip))
-    step = 1e-4 * slip
-    above = folded.omega_zero(folded.factor(slip + step))[0]
-    below = folded.omega_zero(folded.factor(slip - step))[0]
-    # second-order difference: truncation ~ (step / slip)^2 relative; rounding ~1e-16 / step
-    assert derivative == pytest.approx((above - below) / (2 * step), rel=1e-7, abs=1e-10)
+
+    def central(step: float) -> float:
+        above = folded.omega_zero(folded.factor(slip + step))[0]
+        below = folded.omega_zero(folded.factor(slip - step))[0]
+        return (above - below) / (2 * step)
+
+    # Richardson-extrapolated central differences, truncation ~ (step / slip)^4. A small step is
+    # rounding-bound here: at a/b = 1000 the plain difference with step 1e-4 slip scatters by 1e-7
+    # relative between two roundings of the same Omega (measured), so the step stays at 1e-3 slip.
+    step = 1e-3 * slip
+    difference = (4 * central(step) - central(2 * step)) / 3
+    assert derivative == pytest.approx(difference, rel=2e-8, abs=1e-10)
     if platelet.shape == "circle":
         assert abs(derivative) < 1e-13  # Omega = -1/2 at every slip length
     else:
