@@ -32,6 +32,9 @@ from .vector_field import EQUILIBRIUM_TOLERANCE, FlexibleField, FlexibleState, o
 DEFAULT_TABLE_TOLERANCE = 1e-9
 INITIAL_TABLE_POINTS = 16
 MAX_TABLE_POINTS = 512
+# On doubling the angles twice in a row, an unresolved estimate that does not fall below this
+# fraction of the last one means the sampled manifold is not smooth.
+STALL_RATIO = 0.5
 # Each tabulated equilibrium is solved ten times tighter than the table's tolerance (the samples'
 # own error is the floor of the interpolation error: with the trajectory's 1e-9 the estimate stalls
 # at 1e-9 on the 96-node grid, with 1e-12 it reaches 8e-13), and never below 1e-12. On fine grids the
@@ -187,7 +190,8 @@ def tabulate(problem: CoupledProblem, rigidity: float, slip_length: float, *,
              max_points: int = MAX_TABLE_POINTS, progress=None) -> QuasiStaticTable:
     """The quasi-static table of ``problem`` at ``rigidity``, refined by doubling from
     ``initial_points`` angles until both interpolation error estimates are at most ``tolerance`` or
-    ``max_points`` would be exceeded (``converged`` false then, with the estimates in ``status``).
+    ``max_points`` would be exceeded, or the estimate stops falling as the angles double
+    (``converged`` false then, with the estimates and the reason in ``status``).
 
     Raises :class:`NoQuasiStaticState` when some angle has no quasi-static shape.
     """
@@ -195,21 +199,35 @@ def tabulate(problem: CoupledProblem, rigidity: float, slip_length: float, *,
     sampler = QuasiStaticSampler(problem, rigidity, slip_length, sample_tolerance(tolerance))
     angles = np.arange(initial_points) * math.pi / initial_points
     sampler.sample(angles)
+    previous, stalls = math.inf, 0
     while True:
         omega, theta = sampler.sample(angles), sampler.thetas(angles)
         omega_error, theta_error = interpolation_error(omega), interpolation_error(theta)
-        converged = omega_error <= tolerance and theta_error <= tolerance
+        error = max(omega_error, theta_error)
+        converged = error <= tolerance
         if progress is not None:
             progress(min(1.0, math.log2(angles.size / initial_points + 1) / 6),
                      f"table: {angles.size} angles, error {omega_error:.2g}")
-        if converged or 2 * angles.size > max_points:
+        status = (f"interpolation error estimates Omega {omega_error:.2g}, theta {theta_error:.2g} exceed "
+                  f"the tolerance {tolerance:g} with {angles.size} angles")
+        # A smooth manifold's estimate falls geometrically once resolved; one that does not fall by
+        # half on two doublings in a row, far above the samples' own accuracy, has a jump (a switch
+        # between solution branches, or a fold) that more angles cannot resolve.
+        stalled = error > STALL_RATIO * previous and error > 100 * sampler.equilibrium_tolerance
+        stalls = stalls + 1 if stalled else 0
+        if not converged and stalls == 2:
+            status += (" and do not fall as the angles double (from "
+                       f"{previous:.2g}): the quasi-static shape is not a smooth function of phi here "
+                       "(it jumps between solution branches or folds)")
             break
+        if converged or 2 * angles.size > max_points:
+            status += f" (max_points {max_points})"
+            break
+        previous = error
         midpoints = angles + 0.5 * math.pi / angles.size
         sampler.sample(midpoints)
         angles = np.stack([angles, midpoints], axis=1).reshape(-1)
-    status = ("converged" if converged else
-              f"interpolation error estimates Omega {omega_error:.2g}, theta {theta_error:.2g} exceed the "
-              f"tolerance {tolerance:g} with {angles.size} angles (max_points {max_points})")
+    status = "converged" if converged else status
     return QuasiStaticTable(angles, omega, theta, sampler.deflections(angles), omega_error, theta_error,
                             tolerance, converged, status, time.perf_counter() - start)
 

@@ -15,6 +15,7 @@ from dynplate.equilibrium import quasi_static_period, stable_state
 from dynplate.hdf5 import read_trajectory
 from dynplate.scene import scene_from_dict
 from dynplate.tabulation import interpolation_error, sample_tolerance, tabulate, trig_interpolant
+from dynplate.validation import ComputationError
 from dynplate.vector_field import FlexibleField, FlexibleState, observe_flexible
 from integrators import simulate
 
@@ -107,3 +108,15 @@ def test_tabulated_run_aligns_at_the_direct_stable_state(tmp_path):
     assert trajectory.outcome == "aligned"
     assert trajectory.phi_c == pytest.approx(direct["phi_c"], abs=1e-10)
     assert trajectory.theta[-1] is not None
+
+
+@pytest.mark.slow
+def test_a_manifold_that_jumps_is_refused_before_the_run(tmp_path):
+    # the paper case (slip 8, rigidity 0.1): continuation in phi meets another solution branch, the
+    # estimate stays ~1 as the angles double, and the run is refused with that reason, nothing written
+    scene = scene_from_dict({**TUMBLING, "platelet": {**TUMBLING["platelet"], "slip_length": 8.0,
+                                                      "rigidity": 0.1},
+                             "numerics": {k: v for k, v in TUMBLING["numerics"].items() if k != "tolerance"}})
+    with pytest.raises(ComputationError, match="not a smooth function of phi"):
+        simulate(scene, tmp_path / "jump.h5")
+    assert not (tmp_path / "jump.h5").exists()
