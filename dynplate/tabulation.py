@@ -125,13 +125,14 @@ class QuasiStaticSampler:
     def args(self) -> tuple[Array, Array]:
         return (jnp.asarray(self.slip_length, dtype=float), jnp.asarray(self.rigidity, dtype=float))
 
-    def sample(self, angles: np.ndarray) -> np.ndarray:
-        """Omega at ``angles`` (ascending), solving the states not yet known."""
-        for phi in (float(p) for p in angles):
+    def sample(self, angles: np.ndarray, guesses: np.ndarray | None = None) -> np.ndarray:
+        """Omega at ``angles`` (ascending), solving the states not yet known, each from its row of
+        ``guesses`` (angles x M) where given, else from the known states on its left
+        (:meth:`continued`)."""
+        for k, phi in enumerate(float(p) for p in angles):
             if phi in self.found:
                 continue
-            left = max((p for p in self.found if p < phi), default=None)
-            theta = self._start if left is None else self.found[left][0]
+            theta = self.continued(phi) if guesses is None else guesses[k]
             state, omega, _ = observe_flexible(self._field, FlexibleState(jnp.asarray(phi, dtype=float),
                                                                           jnp.asarray(theta)), self.args)
             omega = float(omega)
@@ -143,6 +144,17 @@ class QuasiStaticSampler:
             theta = np.asarray(state.theta)
             self.found[phi] = (theta, omega, self.problem.deflection(theta))
         return np.array([self.found[float(p)][1] for p in angles])
+
+    def continued(self, phi: float) -> np.ndarray:
+        """The starting shape at ``phi``: linear extrapolation from the two nearest known states on
+        its left (the nearest alone, or the phi = 0 start, where there are fewer)."""
+        left = sorted(p for p in self.found if p < phi)[-2:]
+        if not left:
+            return self._start
+        if len(left) == 1:
+            return self.found[left[0]][0]
+        (far, near), (theta_far, theta_near) = left, (self.found[p][0] for p in left)
+        return theta_near + (phi - near) / (near - far) * (theta_near - theta_far)
 
     def thetas(self, angles: np.ndarray) -> np.ndarray:
         return np.stack([self.found[float(p)][0] for p in angles])
@@ -225,7 +237,9 @@ def tabulate(problem: CoupledProblem, rigidity: float, slip_length: float, *,
             break
         previous = error
         midpoints = angles + 0.5 * math.pi / angles.size
-        sampler.sample(midpoints)
+        # start each new shape from the present table's interpolant (off by about its estimate)
+        sampler.sample(midpoints, np.asarray(interpolate_shapes(trig_interpolant(theta),
+                                                                jnp.asarray(midpoints))))
         angles = np.stack([angles, midpoints], axis=1).reshape(-1)
     status = "converged" if converged else status
     return QuasiStaticTable(angles, omega, theta, sampler.deflections(angles), omega_error, theta_error,
