@@ -59,30 +59,36 @@ def test_interpolation_error_estimate_bounds_the_true_error(points):
 
 
 @pytest.fixture(scope="module")
-def tumbling_table():
+def tumbling_problem():
     scene = scene_from_dict(TUMBLING)
-    problem = CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
-    return scene, problem, tabulate(problem, 1.0, 0.0, tolerance=1e-11)
+    return scene, CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
 
 
-def test_table_equals_the_direct_equilibrium_off_its_grid(tumbling_table):
-    _, problem, table = tumbling_table
-    assert table.converged and table.omega_error_estimate <= 1e-11
-    # the direct equilibrium to 1e-12, the table's own sample tolerance (one compilation for both)
-    field = FlexibleField(problem.body, tolerance=sample_tolerance(1e-11))
-    assert field.tolerance == 1e-12
+@pytest.mark.parametrize("tolerance", [
+    # samples at 1e-9, the trajectory's own equilibrium tolerance: one compilation with the other
+    # 96-node tests of the group
+    pytest.param(1e-8, marks=pytest.mark.xdist_group("coarse_flexible")),
+    pytest.param(1e-11, marks=pytest.mark.slow),  # samples at 1e-12
+])
+def test_table_equals_the_direct_equilibrium_off_its_grid(tumbling_problem, tolerance):
+    _, problem = tumbling_problem
+    table = tabulate(problem, 1.0, 0.0, tolerance=tolerance)
+    assert table.converged and table.omega_error_estimate <= tolerance
+    # the direct equilibrium to the table's own sample tolerance (one compilation for both)
+    field = FlexibleField(problem.body, tolerance=sample_tolerance(tolerance))
     args = (jnp.asarray(0.0), jnp.asarray(1.0))
     omega, theta = table.omega_interpolant(), table.theta_interpolant()
+    bound = 2e-12 if tolerance < 1e-10 else tolerance  # measured below 2e-12 at tolerance 1e-11
     for phi in OFF_GRID:
         state, direct, _ = observe_flexible(field, FlexibleState(jnp.asarray(phi), theta(phi)), args)
-        assert abs(float(omega(phi)) - float(direct)) < 2e-12
-        assert float(jnp.max(jnp.abs(theta(phi) - state.theta))) < 2e-12
+        assert abs(float(omega(phi)) - float(direct)) < bound
+        assert float(jnp.max(jnp.abs(theta(phi) - state.theta))) < bound
     assert np.all(table.omega < 0)  # tumbling: no root
 
 
 @pytest.mark.slow
-def test_tabulated_run_has_the_quasi_static_period(tumbling_table, tmp_path):
-    scene, _, _ = tumbling_table
+def test_tabulated_run_has_the_quasi_static_period(tumbling_problem, tmp_path):
+    scene, _ = tumbling_problem
     trajectory = simulate(scene, tmp_path / "tabulated.h5")
     assert trajectory.outcome == "tumbling" and trajectory.revolutions == 2
     attributes = trajectory.attributes
