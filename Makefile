@@ -24,11 +24,11 @@ run: $(STAMP)
 
 ## test: the fast test suite (what CI runs)
 test: $(STAMP)
-	$(PY) -m pytest -m "not slow" -q -n 2 --dist loadgroup
+	$(PY) -m pytest -m "not slow" -q -n 2
 
 ## test-slow: convergence studies marked slow
 test-slow: $(STAMP)
-	$(PY) -m pytest -m slow -q -n 2 --dist loadgroup
+	$(PY) -m pytest -m slow -q -n 2
 
 ## bench: accuracy-versus-time tables of the rigid BIM and of a flexible right-hand side, whole
 ## commands timed now and at the baseline revision side by side, and outputs/accuracy_cost.png

@@ -36,20 +36,29 @@ JOBS = [
     *((f"critical-slip a/b={a} --tolerance 1e-9",
        ["critical-slip", "--aspect-ratio", str(a), "--tolerance", "1e-9", "--json"], "slip_over_b")
       for a in (30, 100, 1000)),
+    ("simulate flexible tumbling, tabulated, 3 rev",
+     ["simulate", "examples/scenes/flexible_tumbling.toml", "-o", "{output}", "--set",
+      "numerics.quasi_static=tabulated", "--set", "numerics.rtol=1e-10", "--set", "numerics.atol=1e-12",
+      "--json"], "period"),
     ("--help", ["--help"], None),
     ("bad input (omega --aspect-ratio 1)", ["omega", "--aspect-ratio", "1"], None),
 ]
-NOW_ONLY = {name for name, arguments, _ in JOBS if "--tolerance" in arguments}  # no peer in the baseline
+# no peer in the baseline: --tolerance and the tabulated mode are newer
+NOW_ONLY = {name for name, arguments, _ in JOBS
+            if "--tolerance" in arguments or "numerics.quasi_static=tabulated" in arguments}
 QUICK = {"critical-slip a/b=100 (default)", "omega a/b=1000, lambda=b (default)", "--help",
          "bad input (omega --aspect-ratio 1)"}
 
 
 def run(tree: Path, arguments: list[str], environment: dict) -> tuple[float, dict | None]:
-    """Wall time of one `python -m dynplate.cli ...` in a new process, and its JSON output if any."""
-    start = time.perf_counter()
-    completed = subprocess.run([sys.executable, "-m", "dynplate.cli", *arguments], cwd=tree, env=environment,
-                               capture_output=True, text=True)
-    elapsed = time.perf_counter() - start
+    """Wall time of one `python -m dynplate.cli ...` in a new process, and its JSON output if any
+    (an argument ``{output}`` becomes a fresh file path in a temporary folder)."""
+    with tempfile.TemporaryDirectory() as folder:
+        arguments = [a.replace("{output}", str(Path(folder) / "out.h5")) for a in arguments]
+        start = time.perf_counter()
+        completed = subprocess.run([sys.executable, "-m", "dynplate.cli", *arguments], cwd=tree,
+                                   env=environment, capture_output=True, text=True)
+        elapsed = time.perf_counter() - start
     try:
         return elapsed, json.loads(completed.stdout.strip().splitlines()[-1])
     except (json.JSONDecodeError, IndexError):

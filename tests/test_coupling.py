@@ -112,7 +112,7 @@ def test_flexible_critical_slip_tends_to_rigid_and_grows_with_flexibility(capsys
     assert "rigidity" in capsys.readouterr().err
 
 
-@pytest.mark.xdist_group("coarse_flexible")  # shares the 96-node observation's compilation
+@pytest.mark.slow  # 41 s; make test keeps the period's quadrature check near the critical slip
 def test_period_command_tends_to_the_rigid_period(tmp_path, capsys):
     """A stiff platelet's quasi-static period is the rigid 4 pi / sqrt(1 - B^2): the quadrature is
     refined from 48 angles to its tolerance 1e-8 (192 used), and flexibility at rigidity 1e4 moves the

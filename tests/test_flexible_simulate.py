@@ -16,10 +16,6 @@ from dynplate.scene import scene_from_dict
 from dynplate.vector_field import FlexibleState
 from integrators import simulate
 
-# Both tests share the module's first run, and the 96-node observation compiled for it serves the
-# other tests of this group: keep them on one xdist worker (make test: --dist loadgroup).
-pytestmark = pytest.mark.xdist_group("coarse_flexible")
-
 SCENE = {
     "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
     "run": {"t_end": 1.0, "phi0": 0.0},

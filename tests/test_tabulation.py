@@ -65,9 +65,7 @@ def tumbling_problem():
 
 
 @pytest.mark.parametrize("tolerance", [
-    # samples at 1e-9, the trajectory's own equilibrium tolerance: one compilation with the other
-    # 96-node tests of the group
-    pytest.param(1e-8, marks=pytest.mark.xdist_group("coarse_flexible")),
+    1e-8,  # samples at 1e-9, the trajectory's own equilibrium tolerance
     pytest.param(1e-11, marks=pytest.mark.slow),  # samples at 1e-12
 ])
 def test_table_equals_the_direct_equilibrium_off_its_grid(tumbling_problem, tolerance):
