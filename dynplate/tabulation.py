@@ -132,15 +132,18 @@ class QuasiStaticSampler:
         for k, phi in enumerate(float(p) for p in angles):
             if phi in self.found:
                 continue
-            theta = self.continued(phi) if guesses is None else guesses[k]
-            state, omega, _ = observe_flexible(self._field, FlexibleState(jnp.asarray(phi, dtype=float),
-                                                                          jnp.asarray(theta)), self.args)
-            omega = float(omega)
-            if not np.isfinite(omega):
-                raise NoQuasiStaticState(
-                    f"no quasi-static shape found at phi = {phi:.6g} to the equilibrium tolerance "
-                    f"{self.equilibrium_tolerance:g} (a tolerance below the coupled map's rounding floor, "
-                    "1e-11 to 1e-10 on fine grids, is never met)")
+            starts = [self.continued(phi)] if guesses is None else [guesses[k], self.continued(phi)]
+            for theta in starts:  # the given guess, then the continuation from the left
+                state, omega, _ = observe_flexible(self._field, FlexibleState(
+                    jnp.asarray(phi, dtype=float), jnp.asarray(theta)), self.args)
+                omega = float(omega)
+                if np.isfinite(omega):
+                    break
+            else:
+                floor = (" (below the coupled map's rounding floor on fine grids, 1e-11 to 1e-10)"
+                         if self.equilibrium_tolerance < 1e-10 else "")
+                raise NoQuasiStaticState(f"no quasi-static shape found at phi = {phi:.6g} to the equilibrium "
+                                         f"tolerance {self.equilibrium_tolerance:g}{floor}")
             theta = np.asarray(state.theta)
             self.found[phi] = (theta, omega, self.problem.deflection(theta))
         return np.array([self.found[float(p)][1] for p in angles])
@@ -238,8 +241,7 @@ def tabulate(problem: CoupledProblem, rigidity: float, slip_length: float, *,
         previous = error
         midpoints = angles + 0.5 * math.pi / angles.size
         # start each new shape from the present table's interpolant (off by about its estimate)
-        sampler.sample(midpoints, np.asarray(interpolate_shapes(trig_interpolant(theta),
-                                                                jnp.asarray(midpoints))))
+        sampler.sample(midpoints, interpolate_shapes(trig_interpolant(theta), midpoints))
         angles = np.stack([angles, midpoints], axis=1).reshape(-1)
     status = "converged" if converged else status
     return QuasiStaticTable(angles, omega, theta, sampler.deflections(angles), omega_error, theta_error,
@@ -258,7 +260,10 @@ def tabulated_observation(t: Float[Array, ""], phi: Float[Array, ""], omega: Tri
     return phi, tabulated_rhs(t, phi, omega), None
 
 
-@eqx.filter_jit
-def interpolate_shapes(theta: TrigInterpolant, phis: Float[Array, " n"]) -> Float[Array, "n M"]:
-    """theta*(phi) at every angle of ``phis`` from the table's interpolant."""
-    return jax.vmap(theta)(phis)
+def interpolate_shapes(theta: TrigInterpolant, phis: np.ndarray) -> np.ndarray:
+    """theta*(phi) (n, M) at every angle of ``phis`` from the table's interpolant, in numpy: the
+    number of angles changes from call to call (saved rows per segment), which would compile a jitted
+    version anew each time."""
+    phis = np.asarray(phis, dtype=float)
+    harmonics = 2.0 * np.arange(theta.cosines.shape[0]) * phis[:, None]
+    return np.cos(harmonics) @ np.asarray(theta.cosines) + np.sin(harmonics) @ np.asarray(theta.sines)

@@ -306,9 +306,18 @@ def _table(scene: Scene, problem: CoupledProblem, progress: Progress | None) -> 
 
 def _centerlines(grid, thetas: np.ndarray) -> np.ndarray:
     """Body-frame centerlines (steps, 2M, 2) from theta at the beam nodes: left half, then the right
-    half by symmetry (x0 odd)."""
-    left = np.asarray(jax.vmap(lambda theta: centerline(grid, theta))(jnp.asarray(thetas)))
+    half by symmetry (x0 odd). The rows are padded to a power of two so that the few sizes this
+    meets compile once each, not once per segment's row count."""
+    count = thetas.shape[0]
+    padded = np.zeros((max(8, 1 << (count - 1).bit_length()), thetas.shape[1]))
+    padded[:count] = thetas
+    left = np.asarray(_centerline_rows(grid, jnp.asarray(padded)))[:count]
     return np.concatenate([left, -left[:, ::-1]], axis=1)
+
+
+@eqx.filter_jit
+def _centerline_rows(grid, thetas):
+    return jax.vmap(lambda theta: centerline(grid, theta))(thetas)
 
 
 def _wrap_angle(phi: float) -> float:
@@ -368,7 +377,7 @@ def _append_shapes(writer: TrajectoryWriter, system: System, grid, phis: np.ndar
         writer.append_shapes(states.theta, _centerlines(grid, states.theta), diagnostics.iterations,
                              diagnostics.residual, diagnostics.newton)
     elif system.shapes is not None:
-        thetas = np.asarray(interpolate_shapes(system.shapes, jnp.asarray(phis, dtype=jnp.float64)))
+        thetas = interpolate_shapes(system.shapes, phis)
         count = phis.size
         writer.append_shapes(thetas, _centerlines(grid, thetas), np.zeros(count, dtype=int),
                              np.full(count, float(system.shape_error)), np.zeros(count, dtype=bool))

@@ -5,6 +5,7 @@ direct stable state."""
 
 import math
 
+import h5py
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -96,8 +97,9 @@ def test_tabulated_run_has_the_quasi_static_period(tumbling_problem, tmp_path):
     assert trajectory.period == pytest.approx(reference, rel=1e-10)
     # shapes recorded at every step, the table itself in the file
     assert trajectory.theta.shape[0] == trajectory.t.size and np.all(np.isfinite(trajectory.centerline))
-    with __import__("h5py").File(tmp_path / "tabulated.h5") as file:
-        assert file["quasi_static_table/theta"].shape == (attributes["table_points"], trajectory.theta.shape[1])
+    with h5py.File(tmp_path / "tabulated.h5") as file:
+        table_shape = file["quasi_static_table/theta"].shape
+    assert table_shape == (attributes["table_points"], trajectory.theta.shape[1])
     assert read_trajectory(tmp_path / "tabulated.h5").outcome == "tumbling"
 
 
