@@ -21,7 +21,6 @@ import time
 from dataclasses import dataclass, field
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -30,6 +29,9 @@ from .coupling import CONTINUATION_START, CoupledProblem, continuation, rigidity
 from .vector_field import EQUILIBRIUM_TOLERANCE, FlexibleField, FlexibleState, observe_flexible
 
 DEFAULT_TABLE_TOLERANCE = 1e-9
+# With numerics.tolerance T, a tabulated run holds its table to this share of T and the
+# discretisation (chosen by Omega at phi0) to the rest.
+TABLE_SHARE = 0.25
 INITIAL_TABLE_POINTS = 16
 MAX_TABLE_POINTS = 512
 # On doubling the angles twice in a row, an unresolved estimate that does not fall below this
@@ -61,6 +63,14 @@ class TrigInterpolant(eqx.Module):
         weights_c, weights_s = jnp.cos(2.0 * k * phi), jnp.sin(2.0 * k * phi)
         return jnp.tensordot(weights_c, self.cosines, axes=1) + jnp.tensordot(weights_s, self.sines, axes=1)
 
+    def at(self, phis: np.ndarray) -> np.ndarray:
+        """The interpolant at every angle of ``phis`` (n, ...), in numpy: callers pass varying numbers
+        of angles (saved rows per segment, midpoints), which would compile a jitted version anew each
+        time."""
+        harmonics = 2.0 * np.arange(self.cosines.shape[0]) * np.asarray(phis, dtype=float)[:, None]
+        return (np.tensordot(np.cos(harmonics), np.asarray(self.cosines), axes=1)
+                + np.tensordot(np.sin(harmonics), np.asarray(self.sines), axes=1))
+
     def derivative(self, phi: Float[Array, ""]) -> Float[Array, "..."]:
         k = jnp.arange(self.cosines.shape[0], dtype=jnp.float64)
         return (jnp.tensordot(-2.0 * k * jnp.sin(2.0 * k * phi), self.cosines, axes=1)
@@ -84,10 +94,8 @@ def interpolation_error(samples: np.ndarray) -> float:
     """Largest |difference| between the interpolant of the even-indexed samples, evaluated at the odd
     angles, and the samples there: the error of the N/2-point interpolant (conservative for N)."""
     samples = np.asarray(samples, dtype=float)
-    coarse = trig_interpolant(samples[::2])
-    midpoints = (np.arange(1, samples.shape[0], 2) * math.pi / samples.shape[0])
-    predicted = np.asarray(jax.vmap(coarse)(jnp.asarray(midpoints)))
-    return float(np.max(np.abs(predicted - samples[1::2])))
+    midpoints = np.arange(1, samples.shape[0], 2) * math.pi / samples.shape[0]
+    return float(np.max(np.abs(trig_interpolant(samples[::2]).at(midpoints) - samples[1::2])))
 
 
 class NoQuasiStaticState(Exception):
@@ -241,7 +249,7 @@ def tabulate(problem: CoupledProblem, rigidity: float, slip_length: float, *,
         previous = error
         midpoints = angles + 0.5 * math.pi / angles.size
         # start each new shape from the present table's interpolant (off by about its estimate)
-        sampler.sample(midpoints, interpolate_shapes(trig_interpolant(theta), midpoints))
+        sampler.sample(midpoints, trig_interpolant(theta).at(midpoints))
         angles = np.stack([angles, midpoints], axis=1).reshape(-1)
     status = "converged" if converged else status
     return QuasiStaticTable(angles, omega, theta, sampler.deflections(angles), omega_error, theta_error,
@@ -258,12 +266,3 @@ def tabulated_observation(t: Float[Array, ""], phi: Float[Array, ""], omega: Tri
     """(phi, Omega*(phi), None): the counterpart of :meth:`FlexibleField.observe` for a table (the
     shapes of saved rows come from the theta interpolant)."""
     return phi, tabulated_rhs(t, phi, omega), None
-
-
-def interpolate_shapes(theta: TrigInterpolant, phis: np.ndarray) -> np.ndarray:
-    """theta*(phi) (n, M) at every angle of ``phis`` from the table's interpolant, in numpy: the
-    number of angles changes from call to call (saved rows per segment), which would compile a jitted
-    version anew each time."""
-    phis = np.asarray(phis, dtype=float)
-    harmonics = 2.0 * np.arange(theta.cosines.shape[0]) * phis[:, None]
-    return np.cos(harmonics) @ np.asarray(theta.cosines) + np.sin(harmonics) @ np.asarray(theta.sines)

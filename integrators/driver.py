@@ -55,10 +55,10 @@ from dynplate.equilibrium import initial_rate_to_tolerance
 from dynplate.scene import Scene, scene_to_toml, with_discretization, with_tolerance
 from dynplate.tabulation import (
     DEFAULT_TABLE_TOLERANCE,
+    TABLE_SHARE,
     NoQuasiStaticState,
     QuasiStaticTable,
     TrigInterpolant,
-    interpolate_shapes,
     tabulate,
     tabulated_observation,
     tabulated_rhs,
@@ -282,10 +282,10 @@ def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, ob
 
 
 def _table_tolerance(scene: Scene) -> float:
-    """What the quasi-static table is held to: a quarter of ``numerics.tolerance`` (the discretisation
-    gets the rest, :func:`_resolve_discretization`), else ``DEFAULT_TABLE_TOLERANCE``."""
+    """What the quasi-static table is held to: its ``TABLE_SHARE`` of ``numerics.tolerance`` (the
+    discretisation gets the rest, :func:`_resolve_discretization`), else ``DEFAULT_TABLE_TOLERANCE``."""
     tolerance = scene.numerics.tolerance
-    return DEFAULT_TABLE_TOLERANCE if tolerance is None else tolerance / 4
+    return DEFAULT_TABLE_TOLERANCE if tolerance is None else TABLE_SHARE * tolerance
 
 
 def _table(scene: Scene, problem: CoupledProblem, progress: Progress | None) -> QuasiStaticTable:
@@ -377,7 +377,7 @@ def _append_shapes(writer: TrajectoryWriter, system: System, grid, phis: np.ndar
         writer.append_shapes(states.theta, _centerlines(grid, states.theta), diagnostics.iterations,
                              diagnostics.residual, diagnostics.newton)
     elif system.shapes is not None:
-        thetas = interpolate_shapes(system.shapes, phis)
+        thetas = system.shapes.at(phis)
         count = phis.size
         writer.append_shapes(thetas, _centerlines(grid, thetas), np.zeros(count, dtype=int),
                              np.full(count, float(system.shape_error)), np.zeros(count, dtype=bool))
@@ -483,9 +483,9 @@ def _resolve_discretization(scene: Scene) -> tuple[Scene, dict]:
         fixed = fixed_record(numerics.discretization(), numerics.explicit_discretization)
         return scene, {k: v for k, v in fixed.items() if v is not None}
     tabulated = scene.numerics.quasi_static == "tabulated" and not scene.platelet.is_rigid
-    # a tabulated run leaves a quarter of the tolerance to its table (_table_tolerance)
+    # a tabulated run leaves its TABLE_SHARE of the tolerance to the table (_table_tolerance)
     refinement = initial_rate_to_tolerance(
-        with_tolerance(scene, 0.75 * numerics.tolerance) if tabulated else scene)
+        with_tolerance(scene, (1 - TABLE_SHARE) * numerics.tolerance) if tabulated else scene)
     if not refinement.converged:
         raise ComputationError(f"numerics.tolerance = {numerics.tolerance:g}: {refinement.message}")
     return with_discretization(scene, refinement.discretization), {
