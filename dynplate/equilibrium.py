@@ -162,17 +162,18 @@ def _period_on_grid(scene: Scene, points: int, tolerance: float, max_points: int
         sampler = QuasiStaticSampler(problem, rigidity, platelet.slip_length, sample_tolerance(tolerance))
         mean = periodic_mean(lambda angles: 1.0 / np.abs(sampler.sample(angles)), math.pi,
                              initial_points=points, tolerance=tolerance, max_points=max_points)
-        omegas = sampler.sample(mean.angles)
-        if not (np.all(omegas < 0) or np.all(omegas > 0)):
-            raise NoQuasiStaticState("Omega changes sign: the platelet aligns (see dynplate equilibrium); "
-                                     "no period")
-        period, estimate, used, converged = 2.0 * math.pi * mean.value, mean.error_estimate / mean.value, \
-            mean.points, mean.converged
-        if not converged:
-            status = (f"quadrature not converged: estimated relative error {estimate:.2g} > tolerance "
-                      f"{tolerance:g} with {used} points (max_points {max_points})")
     except NoQuasiStaticState as error:
         status = str(error)
+    else:
+        omegas = sampler.sample(mean.angles)
+        if not (np.all(omegas < 0) or np.all(omegas > 0)):
+            status = "Omega changes sign: the platelet aligns (see dynplate equilibrium); no period"
+        else:
+            period, estimate, used, converged = (2.0 * math.pi * mean.value, mean.error_estimate / mean.value,
+                                                 mean.points, mean.converged)
+            if not converged:
+                status = (f"quadrature not converged: estimated relative error {estimate:.2g} > tolerance "
+                          f"{tolerance:g} with {used} points (max_points {max_points})")
     phis = np.array(sorted(sampler.found) if sampler is not None else [])
     return {"converged": converged, "period": period, "error_estimate": estimate, "points": used,
             "quadrature_tolerance": tolerance, "status": status, **record,
