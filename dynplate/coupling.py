@@ -1,5 +1,5 @@
-"""Fluid-structure coupling at fixed orientation (paper Sec. III, Steps 2-4), the stable state, and
-continuation in rigidity.
+"""Fluid-structure coupling at fixed orientation (paper Sec. III, Steps 2-4) and the stable state at
+one rigidity (branch tracking in rigidity: :mod:`dynplate.branch`).
 
 One coupled map (Steps 2 and 3): theta -> surface bent to theta -> BIM traction and Omega at phi ->
 loads (Eqs. 6-8) -> beam (:mod:`dynplate.beam`) -> new theta. Its fixed point is the quasi-static shape
@@ -7,16 +7,8 @@ at phi. The plain fixed-point iteration can oscillate or diverge as the rigidity
 acceleration (type II, with damping) converges where it does not. The stable state solves the fixed
 point and Omega(phi) = 0 together: phi is updated by a secant step on Omega inside the same accelerated
 iteration (a Newton step in phi with the rigid body's slope dOmega/dphi).
-
-Continuation (Sec. III): from rigid downward through a list of rigidities, the initial shape
-extrapolated from the last two (linear) or three (quadratic) solutions in 1/rigidity; a failed step is
-retried with half the step. When steps shrink below ``min_step`` the run stops and says why:
-``loss of equilibrium`` when the iteration was contracting ever more slowly (the linearised map's
-dominant multiplier approaching 1 from below: the branch folds or ends), otherwise ``iteration failed``.
 """
 
-import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import equinox as eqx
@@ -43,7 +35,6 @@ from .stokes.solve import (
 from .stokes.symmetry import NodeSymmetry, point_symmetry
 
 CONTINUATION_START = 10.0
-STEPS_PER_DECADE = 4
 DEFAULT_TOLERANCE = 1e-10
 DEFAULT_MAX_ITERATIONS = 60
 ANDERSON_MEMORY = 5
@@ -133,7 +124,6 @@ class CoupledState:
     iterations: int
     residual: float
     status: str
-    multiplier: float = float("nan")
 
 
 class _Anderson:
@@ -204,117 +194,21 @@ class CoupledProblem:
                              "to update phi")
         anderson = _Anderson(ANDERSON_MEMORY, beta)
         x = np.concatenate([theta0, [phi0]])
-        residual_norms: list[float] = []
         omega = float("nan")
         for iteration in range(1, max_iterations + 1):
             theta_new, omega, status = self.evaluate(x[:-1], x[-1], rigidity, slip_length)
             if status != COUPLING_OK:
                 return self._state(rigidity, x, omega, False, iteration, np.inf,
-                                   f"iteration failed: {COUPLING_MESSAGES[status]}", residual_norms)
+                                   f"iteration failed: {COUPLING_MESSAGES[status]}")
             phi_new = x[-1] - omega / omega_slope if find_phi else x[-1]
             g = np.concatenate([theta_new, [phi_new]])
             size = float(np.max(np.abs(g - x)))
-            residual_norms.append(size)
             if size < tolerance * (1.0 + np.max(np.abs(x[:-1]))) and (not find_phi or abs(omega) < tolerance):
-                return self._state(rigidity, g, omega, True, iteration, size, "converged", residual_norms)
+                return self._state(rigidity, g, omega, True, iteration, size, "converged")
             x = anderson.next(x, g)
-        return self._state(rigidity, x, omega, False, max_iterations, residual_norms[-1],
-                           f"iteration failed: no convergence in {max_iterations} iterations",
-                           residual_norms)
+        return self._state(rigidity, x, omega, False, max_iterations, size,
+                           f"iteration failed: no convergence in {max_iterations} iterations")
 
-    def _state(self, rigidity, x, omega, converged, iterations, residual, status, norms) -> CoupledState:
-        multiplier = float("nan")
-        if len(norms) >= 3 and norms[-2] > 0:
-            multiplier = norms[-1] / norms[-2]
+    def _state(self, rigidity, x, omega, converged, iterations, residual, status) -> CoupledState:
         return CoupledState(rigidity, x[:-1].copy(), float(x[-1]), omega, self.deflection(x[:-1]),
-                            converged, iterations, float(residual), status, multiplier)
-
-
-def _extrapolate(history: list[CoupledState], rigidity: float) -> tuple[np.ndarray, float]:
-    """Initial (theta, phi) at ``rigidity`` by polynomial extrapolation in 1/rigidity of the last
-    two or three solutions (paper Sec. III)."""
-    points = history[-3:]
-    if len(points) == 1:
-        return points[0].theta, points[0].phi
-    inverse = np.array([1.0 / p.rigidity for p in points])
-    target = 1.0 / rigidity
-    weights = np.array([np.prod([(target - inverse[m]) / (inverse[k] - inverse[m])
-                                 for m in range(len(points)) if m != k]) for k in range(len(points))])
-    theta = sum(w * p.theta for w, p in zip(weights, points))
-    phi = sum(w * p.phi for w, p in zip(weights, points))
-    return theta, float(phi)
-
-
-def rigidity_ladder(target: float) -> list[float]:
-    """Rigidities from 10 down to ``target`` (just ``target`` when it is 10 or more); the last entry
-    is ``target`` itself."""
-    if target >= CONTINUATION_START:
-        return [target]
-    count = max(2, math.ceil(STEPS_PER_DECADE * math.log10(CONTINUATION_START / target)) + 1)
-    ladder = [float(value) for value in np.geomspace(CONTINUATION_START, target, count)]
-    ladder[-1] = float(target)
-    return ladder
-
-
-@dataclass
-class Continuation:
-    """The result of a continuation in rigidity.
-
-    states : the converged states in order, then (where the branch stopped short) the last failed
-        state, whose ``status`` says why.
-    reached : every requested rigidity was solved; ``final`` is then the state at the last one.
-    """
-
-    states: list[CoupledState]
-    reached: bool
-
-    @property
-    def final(self) -> CoupledState:
-        return self.states[-1]
-
-    @property
-    def converged_states(self) -> list[CoupledState]:
-        return [state for state in self.states if state.converged]
-
-
-def continuation(problem: CoupledProblem, rigidities: list[float], rigid_phi: float, omega_slope: float,
-                 *, min_step_ratio: float = 1e-3, progress: Callable | None = None,
-                 find_phi: bool = True, slip_length: float | None = None) -> Continuation:
-    """Stable states for decreasing ``rigidities``, starting from the rigid flat body at ``rigid_phi``
-    (``find_phi=False``: quasi-static shapes at the fixed orientation ``rigid_phi`` instead;
-    ``slip_length`` overrides the platelet's).
-    """
-    history: list[CoupledState] = []
-    start = CoupledState(np.inf, np.zeros(problem.grid.size), rigid_phi, 0.0, 0.0, True, 0, 0.0, "rigid")
-    targets = sorted(rigidities, reverse=True)
-    k = 0
-    while k < len(targets):
-        rigidity = targets[k]
-        guess_theta, guess_phi = _extrapolate(history, rigidity) if history else (start.theta, start.phi)
-        state = problem.solve(rigidity, guess_theta, guess_phi, find_phi=find_phi,
-                              omega_slope=omega_slope, slip_length=slip_length)
-        if not state.converged:
-            state = problem.solve(rigidity, guess_theta, guess_phi, find_phi=find_phi,
-                                  omega_slope=omega_slope, beta=0.5, slip_length=slip_length)
-        if state.converged:
-            history.append(state)
-            k += 1
-            if progress is not None:
-                progress(k / len(targets), f"rigidity {rigidity:g}: phi_c {state.phi:.6f}")
-            continue
-        # Retry with a smaller step in 1/rigidity toward the target.
-        last = history[-1].rigidity if history else None
-        if last is None:
-            history.append(state)
-            return Continuation(history, False)
-        middle = 2.0 / (1.0 / last + 1.0 / rigidity)
-        if abs(1.0 / middle - 1.0 / last) < min_step_ratio * (1.0 / last):
-            folding = np.isfinite(state.multiplier) and 0.9 < state.multiplier < 1.0
-            state.status = ("loss of equilibrium: the iteration contracts ever more slowly "
-                            f"(multiplier {state.multiplier:.3f}); the branch folds or ends below "
-                            f"rigidity {last:g}" if folding else
-                            f"{state.status}; steps in 1/rigidity exhausted below rigidity {last:g}")
-            history.append(state)
-            return Continuation(history, False)
-        targets.insert(k, middle)
-    return Continuation(history, True)
+                            converged, iterations, float(residual), status)

@@ -1,9 +1,11 @@
 """Orbits of a platelet found directly (no time integration), with the coupled quasi-static shape.
 
-:func:`stable_state`: the root of Omega(phi), by continuation in rigidity from the rigid body. For a
-rigid scene this is the rigid phi_c (B > 1). For a finite rigidity the continuation runs through
-rigidities spaced geometrically (4 per decade) from 10 down to the scene's value (paper Sec. III), each
-started from the extrapolated previous solutions.
+:func:`stable_state`: the root of Omega(phi), on the branch that starts at the rigid body. For a
+rigid scene this is the rigid phi_c (B > 1). For a finite rigidity the branch is tracked by
+pseudo-arclength continuation from rigidity 10 down to the scene's value (:mod:`dynplate.branch`;
+paper Sec. III continues in rigidity too): a state on another branch is never returned, and where the
+branch folds before the requested rigidity the record says so, with the fold's rigidity (sigma_c),
+phi_c and n0(-1).
 
 :func:`flexible_critical_slip_length`: the slip at which Omega(phi = 0) = 0 with the quasi-static shape.
 
@@ -26,7 +28,8 @@ from scipy.optimize import brentq
 
 from .accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Refinement, fixed_record, refine
 from .analysis import CriticalSlip, critical_slip_length, rotation_rate
-from .coupling import CONTINUATION_START, CoupledProblem, continuation, rigidity_ladder
+from .branch import track_branch
+from .coupling import CONTINUATION_START, CoupledProblem
 from .limits import DEFAULT_PERIOD_TOLERANCE
 from .model import BeamModel
 from .platelet import Discretization, Platelet
@@ -83,22 +86,26 @@ def _stable_state(scene: Scene, progress: Callable | None) -> dict:
         return {**record, "converged": True, "phi_c": rigid_phi, "deflection": 0.0, "status": "rigid",
                 "wall_time_s": time.perf_counter() - start}
     problem = CoupledProblem(platelet, discretization, scene.model)
-    path = continuation(problem, rigidity_ladder(scene.platelet.rigidity), rigid_phi,
-                        law.slope_at_aligned_angle, progress=progress)
-    final = path.final
-    converged = path.converged_states
-    return {
+    branch = track_branch(problem, [scene.platelet.rigidity], rigid_phi, law.slope_at_aligned_angle,
+                          progress=progress)
+    final = branch.final
+    record = {
         **record,
-        "converged": path.reached,
-        "phi_c": final.phi if path.reached else None,
-        "deflection": final.deflection if path.reached else None,
-        "status": final.status,
+        "converged": branch.reached,
+        "phi_c": final.phi if final else None,
+        "deflection": final.deflection if final else None,
+        "status": "converged" if branch.reached else branch.message,
+        "branch_status": branch.status,
         "rigid_phi_c": rigid_phi,
-        "continuation": [{"rigidity": s.rigidity, "phi_c": s.phi, "deflection": s.deflection,
-                          "iterations": s.iterations} for s in converged],
-        "last_converged_rigidity": converged[-1].rigidity if converged else None,
-        "wall_time_s": time.perf_counter() - start,
+        "branch": [{"rigidity": p.rigidity, "phi_c": p.phi, "deflection": p.deflection,
+                    "arclength": p.arclength, "iterations": p.iterations} for p in branch.points],
+        "rejected_steps": branch.rejected_steps,
+        "lowest_rigidity_reached": min(p.rigidity for p in branch.points) if branch.points else None,
     }
+    if branch.fold is not None:
+        record.update(fold_rigidity=branch.fold.rigidity, fold_phi_c=branch.fold.phi,
+                      fold_deflection=branch.fold.deflection)
+    return {**record, "wall_time_s": time.perf_counter() - start}
 
 
 class _NoShape(Exception):
@@ -197,7 +204,8 @@ def flexible_critical_slip_length(
     this criterion is exact; for a flexible body Omega(phi) is even only to first order in the
     deflection, so it locates the fold to that order (the paper finds lambda_c by bisecting on the
     outcome of trajectories instead). Each root-solve step is one coupled fixed point at phi = 0, warm
-    started from the previous shape (by continuation in rigidity from 10 at phi = 0 where that fails);
+    started from the previous shape (by tracking the branch in rigidity from 10 at phi = 0 where that
+    fails, :func:`dynplate.branch.track_branch`);
     one compilation serves all slip lengths.
     """
     rigidity = check_real("rigidity", rigidity, minimum=0.0, minimum_inclusive=False)
@@ -215,14 +223,15 @@ def flexible_critical_slip_length(
         state = problem.solve(rigidity, shape_guess, 0.0, find_phi=False, omega_slope=1.0,
                               slip_length=slip_length)
         if not state.converged and rigidity < CONTINUATION_START:
-            # Low rigidity: reach the shape by continuation in rigidity at phi = 0 (paper Sec. III).
-            path = continuation(problem, rigidity_ladder(rigidity), 0.0, 1.0, find_phi=False,
-                                slip_length=slip_length)
-            state = path.final
-            state.converged = path.reached
-        if not state.converged:
+            # Low rigidity: reach the shape by tracking its branch in rigidity at phi = 0 (Sec. III).
+            branch = track_branch(problem, [rigidity], 0.0, 1.0, find_phi=False, slip_length=slip_length)
+            if not branch.reached:
+                raise _NoShape(f"no quasi-static shape at phi = 0, slip_length = {slip_length:g}: "
+                               f"{branch.message}")
+            state = branch.final
+        elif not state.converged:
             raise _NoShape(f"no quasi-static shape at phi = 0, slip_length = {slip_length:g}: "
-                            f"{state.status}")
+                           f"{state.status}")
         shape_guess = state.theta
         return state.omega
 

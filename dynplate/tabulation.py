@@ -25,7 +25,8 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from .coupling import CONTINUATION_START, CoupledProblem, continuation, rigidity_ladder
+from .branch import track_branch
+from .coupling import CONTINUATION_START, CoupledProblem
 from .vector_field import EQUILIBRIUM_TOLERANCE, FlexibleField, FlexibleState, observe_flexible
 
 DEFAULT_TABLE_TOLERANCE = 1e-9
@@ -106,7 +107,7 @@ class NoQuasiStaticState(Exception):
 class QuasiStaticSampler:
     """Quasi-static states of one flexible scene at orientations given in ascending order, each shape
     started from the nearest solved one on its left (the first, at phi = 0, from the flat shape, by
-    continuation in rigidity from 10 where the direct start fails). One compilation of the
+    its branch tracked in rigidity from 10 where the direct start fails). One compilation of the
     observation serves every angle (``equilibrium_tolerance``: see
     :class:`~dynplate.vector_field.FlexibleField`)."""
 
@@ -123,9 +124,12 @@ class QuasiStaticSampler:
         first = self.problem.solve(self.rigidity, np.zeros(self.problem.grid.size), 0.0, find_phi=False,
                                    omega_slope=1.0)
         if not first.converged and self.rigidity < CONTINUATION_START:
-            path = continuation(self.problem, rigidity_ladder(self.rigidity), 0.0, 1.0, find_phi=False)
-            first, first.converged = path.final, path.reached
-        if not first.converged:
+            branch = track_branch(self.problem, [self.rigidity], 0.0, 1.0, find_phi=False,
+                                  slip_length=self.slip_length)
+            if not branch.reached:
+                raise NoQuasiStaticState(f"no quasi-static shape at phi = 0: {branch.message}")
+            first = branch.final
+        elif not first.converged:
             raise NoQuasiStaticState(f"no quasi-static shape at phi = 0: {first.status}")
         self._start = first.theta
 

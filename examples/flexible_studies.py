@@ -6,10 +6,10 @@
 - Fig. 8: with and without the torque density q, and with q's sign reversed alone (the experiment
   behind the README's argument about the paper's sign of q; it breaks the half-body torque balance).
 - Fig. 11: full edge boundary conditions (Eq. 10) against free ends (Eq. 16), a/b = 10 and 100.
-- The lowest rigidity reached by continuation (the paper reports sigma_c ~ 0.09 for a/b = 10,
+- The lowest rigidity reached by branch tracking (the paper reports sigma_c ~ 0.09 for a/b = 10,
   lambda-tilde = 8).
 
-Each curve is one continuation from rigidity 10 (dynplate.coupling.continuation). Run:
+Each curve is one branch tracked from rigidity 10 (dynplate.branch.track_branch). Run:
     .venv/bin/python examples/flexible_studies.py [--quick]
 """
 
@@ -22,7 +22,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import dynplate as dp  # noqa: E402
-from dynplate.coupling import CoupledProblem, continuation  # noqa: E402
+from dynplate.branch import Branch, track_branch  # noqa: E402
+from dynplate.coupling import CoupledProblem  # noqa: E402
 from dynplate.model import BeamModel  # noqa: E402
 
 OUTPUT = Path("outputs")
@@ -30,30 +31,25 @@ RIGIDITIES = [10.0, 5.0, 2.0, 1.0, 0.5, 0.3, 0.2, 0.15, 0.1, 0.08, 0.06, 0.05]
 
 
 def branch(aspect: float, slip: float, model: BeamModel, discretization: dp.Discretization,
-           rigidities=RIGIDITIES):
+           rigidities=RIGIDITIES) -> Branch:
     platelet = dp.Platelet("graphene", aspect, slip_length=slip)
     body = dp.assemble_rigid_body(platelet, discretization)
     law = body.law(body.factor(slip))
     problem = CoupledProblem(platelet, discretization, model)
-    return continuation(problem, rigidities, law.aligned_angle, law.slope_at_aligned_angle).states, \
-        law.aligned_angle
+    return track_branch(problem, rigidities, law.aligned_angle, law.slope_at_aligned_angle)
 
 
-def table(title: str, states) -> None:
+def table(title: str, tracked: Branch) -> None:
     print(f"\n{title}")
-    print(f"{'rigidity':>10} {'n0(-1)':>12} {'phi_c':>10} {'iterations':>10}  status")
-    for state in states:
-        print(f"{state.rigidity:>10.4g} {state.deflection:>12.6f} {state.phi:>10.6f} {state.iterations:>10d}"
-              f"  {state.status}")
-
-
-def converged(states):
-    return [s for s in states if s.converged]
+    print(f"{'rigidity':>10} {'n0(-1)':>12} {'phi_c':>10} {'iterations':>10}")
+    for state in tracked.stops:
+        print(f"{state.rigidity:>10.4g} {state.deflection:>12.6f} {state.phi:>10.6f} {state.iterations:>10d}")
+    print(f"  branch: {tracked.message}")
 
 
 def compare(axes, label_a, states_a, label_b, states_b):
     for label, states, style in ((label_a, states_a, "-o"), (label_b, states_b, "--s")):
-        good = converged(states)
+        good = states.stops
         inverse = [1.0 / s.rigidity for s in good]
         axes[0].plot(inverse, [s.deflection for s in good], style, ms=4, label=label)
         axes[1].plot(inverse, [s.phi for s in good], style, ms=4, label=label)
@@ -65,8 +61,8 @@ def compare(axes, label_a, states_a, label_b, states_b):
 
 
 def relative_difference(states_a, states_b, rigidity):
-    a = {s.rigidity: s for s in converged(states_a)}
-    b = {s.rigidity: s for s in converged(states_b)}
+    a = {s.rigidity: s for s in states_a.stops}
+    b = {s.rigidity: s for s in states_b.stops}
     if rigidity not in a or rigidity not in b:
         return float("nan"), float("nan")
     return (abs(b[rigidity].deflection / a[rigidity].deflection - 1.0),
@@ -85,10 +81,10 @@ def main() -> None:
     levels = [(2, 0), (3, 1), (4, 2)] + ([] if quick else [(6, 4)])
     values = []
     for resolution, joint in levels:
-        states, _ = branch(10.0, 8.0, BeamModel(), dp.Discretization(resolution=resolution,
-                                                                     joint_levels=joint),
-                           rigidities=[10.0, 1.0, 0.3, 0.1])
-        values.append(states[-1].deflection if states[-1].converged else float("nan"))
+        tracked = branch(10.0, 8.0, BeamModel(), dp.Discretization(resolution=resolution,
+                                                                   joint_levels=joint),
+                         rigidities=[10.0, 1.0, 0.3, 0.1])
+        values.append(tracked.final.deflection if tracked.reached else float("nan"))
     print("\nFig. 4(c): n0(-1) at rigidity 0.1, a/b = 10, lambda-tilde = 8")
     for (resolution, joint), value in zip(levels, values):
         print(f"  resolution {resolution}, joint_levels {joint}: n0(-1) = {value:.8f} "
@@ -118,8 +114,8 @@ def main() -> None:
                               "free ends", (100.0, 0.8, BeamModel(boundary="free"))),
     }
     for name, (label_a, args_a, label_b, args_b) in cases.items():
-        states_a, _ = branch(*args_a, base)
-        states_b, _ = branch(*args_b, base)
+        states_a = branch(*args_a, base)
+        states_b = branch(*args_b, base)
         table(f"{name}: {label_a}", states_a)
         table(f"{name}: {label_b}", states_b)
         for rigidity in (1.0, 0.1):

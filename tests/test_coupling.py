@@ -1,7 +1,8 @@
 """Coupled fluid-structure equilibrium: rigid limit (check b), exact balance at the fixed point,
-continuation and the equilibrium command."""
+branch tracking in rigidity and the equilibrium command."""
 
 import json
+import math
 
 import jax.numpy as jnp
 import numpy as np
@@ -10,7 +11,8 @@ import pytest
 from dynplate import BeamModel, Discretization, Platelet, assemble_rigid_body
 from dynplate.beam import half_body_balance, solve_beam
 from dynplate.cli import main
-from dynplate.coupling import CoupledProblem, CoupledState, _extrapolate, continuation, rigidity_ladder
+from dynplate.branch import track_branch
+from dynplate.coupling import COUPLING_OK, CoupledProblem, CoupledState
 from dynplate.deformation import deformed_surface
 from dynplate.loads import beam_loads
 
@@ -61,25 +63,24 @@ def test_fixed_point_balances_the_half_body(problem):
     assert float(jnp.abs(force).max()) < 1e-8 and abs(float(torque)) < 1e-8
 
 
-def test_extrapolation_is_exact_for_polynomials_in_inverse_rigidity():
-    theta = lambda x: np.array([1.0 + 2 * x + 3 * x**2])  # noqa: E731
-    history = [CoupledState(r, theta(1 / r), 0.1 + 1 / r, 0, 0, True, 0, 0, "") for r in (4.0, 2.0, 1.0)]
-    guess, phi = _extrapolate(history, 0.5)
-    assert guess == pytest.approx(theta(2.0)) and phi == pytest.approx(0.1 + 2.0)
-
-
-def test_rigidity_ladder():
-    ladder = rigidity_ladder(0.1)
-    assert ladder[0] == 10.0 and ladder[-1] == 0.1 and len(ladder) == 9
-    assert rigidity_ladder(50.0) == [50.0]
-
-
-def test_continuation_reaches_a_flexible_state(problem):
+def test_branch_reaches_the_requested_rigidities(problem):
+    """The tracked branch passes every requested rigidity, and the state there is the coupled solution
+    at that rigidity (the same as a direct solve from the flat shape, where that converges)."""
     coupled, rigid_phi, slope = problem
-    path = continuation(coupled, [10.0, 1.0, 0.3], rigid_phi, slope)
-    assert path.reached and [state.rigidity for state in path.states] == [10.0, 1.0, 0.3]
-    deflections = [abs(state.deflection) for state in path.states]
-    assert all(state.converged for state in path.states) and deflections[0] < deflections[1] < deflections[2]
+    branch = track_branch(coupled, [1.0, 0.3], rigid_phi, slope)
+    assert branch.reached and branch.status == "reached" and branch.fold is None
+    assert [stop.rigidity for stop in branch.stops] == [1.0, 0.3]
+    for stop in branch.stops:
+        direct = coupled.solve(stop.rigidity, np.zeros(coupled.grid.size), rigid_phi, find_phi=True,
+                               omega_slope=slope)
+        assert direct.converged
+        assert stop.phi == pytest.approx(direct.phi, abs=1e-9)
+        np.testing.assert_allclose(stop.theta, direct.theta, atol=1e-9)
+    rigidities = [point.rigidity for point in branch.points]
+    arclengths = [point.arclength for point in branch.points]
+    assert rigidities[0] == 10.0 and np.all(np.diff(rigidities) < 0) and np.all(np.diff(arclengths) > 0)
+    deflections = [abs(stop.deflection) for stop in branch.stops]
+    assert deflections[0] < deflections[1]
 
 
 def test_equilibrium_command(tmp_path, capsys):
@@ -89,7 +90,8 @@ def test_equilibrium_command(tmp_path, capsys):
     assert main(["equilibrium", str(scene), "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
     assert record["converged"] is True and record["phi_c"] < record["rigid_phi_c"]
-    assert record["deflection"] < 0
+    assert record["deflection"] < 0 and record["branch_status"] == "reached"
+    assert record["branch"][0]["rigidity"] == 10.0 and "fold_rigidity" not in record
     assert main(["equilibrium", str(scene), "--set", "platelet.slip_length=0.01", "--json"]) == 1
     assert "tumbles" in json.loads(capsys.readouterr().out)["status"]
 
@@ -146,29 +148,37 @@ def test_phi_update_is_a_newton_step(problem):
         coupled.solve(0.3, start, rigid_phi, find_phi=True, omega_slope=0.0)
 
 
-class _FailingBelow:
-    """A stand-in coupled problem whose solve converges only at rigidities >= ``limit``."""
+class _Folding:
+    """A stand-in coupled problem with a known fold: one beam node, the fixed point of
+    theta -> theta + c (mu_f - mu - theta^2) (mu = ln 1/rigidity), so the branch theta = sqrt(mu_f - mu)
+    started at rigidity 10 turns back at rigidity exp(-mu_f)."""
 
-    def __init__(self, limit):
-        self.limit, self.grid = limit, type("Grid", (), {"size": 3})()
+    fold_mu = 1.0
+    grid = type("Grid", (), {"size": 1})()
+
+    def evaluate(self, theta, phi, rigidity, slip_length=None):
+        return theta + 0.3 * (self.fold_mu + math.log(rigidity) - theta ** 2), 0.0, COUPLING_OK
+
+    def deflection(self, theta):
+        return float(theta[0])
 
     def solve(self, rigidity, theta, phi, **options):
-        ok = rigidity >= self.limit
-        return CoupledState(rigidity, theta, phi, 0.0, 0.0, ok, 1, 0.0 if ok else 1.0,
-                            "converged" if ok else "iteration failed: test", 0.95)
+        root = math.sqrt(self.fold_mu + math.log(rigidity))
+        return CoupledState(rigidity, np.array([root]), phi, 0.0, root, True, 1, 0.0, "converged")
 
 
-def test_continuation_says_whether_it_reached_the_target():
-    """Success is a flag carried by the continuation, not an equality of floats; the ladder ends on
-    the target exactly."""
-    ladder = rigidity_ladder(0.1)
-    assert ladder[-1] == 0.1
-    reached = continuation(_FailingBelow(0.0), ladder, 0.3, -1.0)
-    assert reached.reached and reached.final.rigidity == 0.1
-    stopped = continuation(_FailingBelow(0.5), ladder, 0.3, -1.0)
-    assert not stopped.reached and not stopped.final.converged
-    assert "loss of equilibrium" in stopped.final.status
-    assert min(state.rigidity for state in stopped.converged_states) >= 0.5
+def test_branch_tracking_locates_a_fold_and_refuses_past_it():
+    """A requested rigidity beyond the fold is not reached; the fold is found where it is (to 1e-6
+    relative, the issue asks 1e-3) and the branch's points all solve the equations."""
+    stand_in = _Folding()
+    branch = track_branch(stand_in, [0.1], 0.0, 1.0, find_phi=False)
+    assert not branch.reached and branch.status == "folded" and branch.final is None
+    assert branch.fold.rigidity == pytest.approx(math.exp(-stand_in.fold_mu), rel=1e-6)
+    assert "folds at rigidity" in branch.message
+    for point in branch.points:
+        assert point.theta[0] ** 2 == pytest.approx(stand_in.fold_mu - point.mu, abs=1e-8)
+    # Steps that land far from their prediction are refused: the accepted ones never jump.
+    assert all(abs(b.theta[0] - a.theta[0]) < 0.6 for a, b in zip(branch.points, branch.points[1:]))
 
 
 @pytest.fixture
