@@ -236,3 +236,66 @@ def test_half_turn_folded_coupled_map_equals_the_full_one(slip_length):
         assert all(state.converged for state in states)
         assert states[1].deflection == pytest.approx(states[0].deflection, abs=1e-10)
         assert states[1].phi == pytest.approx(states[0].phi, abs=1e-10)
+
+
+@pytest.mark.slow  # about 3 min: two branches from rigidity 10 to 0.01
+def test_branch_to_low_rigidity_is_continuous_and_independent_of_the_step():
+    """Check a of the low-rigidity issue at the paper case (a/b 10, slip 8; resolution 3, joint_levels 1):
+    from rigidity 10 to 0.01 the branch never jumps (n0(-1) stays negative and grows in size, phi_c
+    falls, both monotone along the branch: the fixed-ladder continuation jumped to n0(-1) = +0.51 at
+    resolution 4), and halving the largest allowed step changes no reported state beyond the
+    equilibrium tolerance."""
+    discretization = Discretization(resolution=3, joint_levels=1)
+    body = assemble_rigid_body(PLATELET, discretization)
+    law = body.law(body.factor(PLATELET.slip_length))
+    coupled = CoupledProblem(PLATELET, discretization, BeamModel())
+    stops = [0.1, 0.03, 0.01]
+    branches = [track_branch(coupled, stops, law.aligned_angle, law.slope_at_aligned_angle,
+                             max_step=max_step) for max_step in (0.5, 0.25)]
+    for branch in branches:
+        assert branch.reached, branch.message
+        deflections = np.array([point.deflection for point in branch.points])
+        angles = np.array([point.phi for point in branch.points])
+        assert np.all(deflections < 0) and np.all(np.diff(deflections) < 0) and np.all(np.diff(angles) < 0)
+    for coarse, fine in zip(*(branch.stops for branch in branches)):
+        assert coarse.rigidity == fine.rigidity
+        assert coarse.phi == pytest.approx(fine.phi, abs=1e-9)
+        assert coarse.deflection == pytest.approx(fine.deflection, abs=1e-9)
+    assert branches[0].stops[-1].deflection == pytest.approx(-0.0768, abs=1e-3)
+
+
+@pytest.mark.slow  # about 40 s
+def test_fixed_orientation_branch_folds_where_its_jacobian_is_singular():
+    """Check b: the quasi-static shape at phi = 0 of a/b = 10 at the rigid critical slip (the branch the
+    flexible lambda_c needs) turns back at rigidity 0.0395 (0.0394966 here; 0.0395011 at resolution 3,
+    joint_levels 1). There the Jacobian dG/dtheta - I of the coupled equations is singular (its smallest
+    singular value falls from 1 at rigidity 10 to ~3e-6, and its determinant changes sign between the
+    points on either side), and the points on both sides satisfy the coupled equations."""
+    from dynplate.analysis import critical_slip_length
+    from dynplate.extended_system import extended_jacobian
+
+    tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+    slip = critical_slip_length(Platelet("graphene", 10.0), tiny).slip_length
+    coupled = CoupledProblem(Platelet("graphene", 10.0, slip_length=slip), tiny, BeamModel())
+    branch = track_branch(coupled, [0.01], 0.0, 1.0, find_phi=False)
+    assert branch.status == "folded" and not branch.reached
+    assert branch.fold.rigidity == pytest.approx(0.0394966, rel=1e-4)
+    m = coupled.grid.size
+    pinned = jnp.zeros(m + 2).at[-1].set(1.0)
+
+    def jacobian(point):
+        x = jnp.concatenate([jnp.asarray(point.theta), jnp.array([point.phi, point.mu])])
+        return np.asarray(extended_jacobian(coupled.body, x, x, pinned, jnp.asarray(slip),
+                                            jnp.asarray(1.0), False))[:m, :m]
+
+    def smallest_singular_value(point):
+        return np.linalg.svd(jacobian(point), compute_uv=False)[-1]
+
+    assert smallest_singular_value(branch.points[0]) > 0.5
+    assert smallest_singular_value(branch.fold) < 1e-4
+    before, after = branch.points[-3], branch.points[-1]
+    assert before.mu < branch.fold.mu and after.mu < branch.fold.mu and after.deflection > before.deflection
+    assert np.sign(np.linalg.det(jacobian(before))) != np.sign(np.linalg.det(jacobian(after)))
+    for point in (before, after):
+        theta, _, status = coupled.evaluate(point.theta, 0.0, point.rigidity, slip)
+        assert status == 0 and np.abs(theta - point.theta).max() < 1e-9
