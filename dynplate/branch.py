@@ -11,13 +11,18 @@ arclength s in the metric |dx|^2 = mean(dtheta^2) + dphi^2 + dmu^2. It starts at
 (sigma = 10, where the coupled iteration converges from the flat shape) and runs toward smaller
 rigidity.
 
-Predictor: the secant through the last two points, extended by the step ds. Corrector: the fixed point
-of the coupled map together with Omega = 0 and the pseudo-arclength condition <d, x - x_pred> = 0
-(d the secant's unit direction), all solved by one Anderson-accelerated iteration (the extended
-system stays regular at a fold, where mu alone cannot parametrise the branch). Step control: a step
+Predictor: the secant through the last two points (at the start, the chord to a state 1e-3 further
+in mu), extended by the step ds. Corrector: the fixed point of the coupled map together with
+Omega = 0 and the pseudo-arclength condition <d, x - x_pred> = 0 (d the secant's unit direction): the
+extended system of :mod:`dynplate.extended_system`, regular at a fold, where mu alone cannot
+parametrise the branch. It is solved by Anderson-accelerated fixed-point iteration while that
+converges within ``ANDERSON_ITERATIONS`` maps (cheap: one coupled map per iteration), and by
+Newton-Krylov from the first step where it does not (at low rigidity dG/dtheta has an eigenvalue of
+size ~1/rigidity: -42 at rigidity 0.03 on the paper case). Step control: a step
 whose corrected point lies farther than ``MAX_CORRECTION`` * ds from its prediction, or whose corrector
 does not converge, is rejected and retried with half the step, never accepted; easy steps grow by
-``STEP_GROWTH`` up to ``max_step``.
+``STEP_GROWTH`` up to ``max_step``, and a Newton corrector that needs more than ``SLOW_NEWTON``
+steps halves the next one.
 
 Folds: mu(s) has a maximum (the secant's mu component changes sign). Its location is refined by
 fitting a parabola through the three points around the maximum and correcting at its vertex until
@@ -38,21 +43,24 @@ from .coupling import (
     COUPLING_OK,
     CONTINUATION_START,
     DEFAULT_TOLERANCE,
+    AndersonMixing,
     CoupledProblem,
-    _Anderson,
 )
 from .extended_system import newton_step
 
+# Steps in arclength (mu = ln 1/rigidity dominates it: 0.5 is about a fifth of a decade).
 INITIAL_STEP = 0.25
 TANGENT_STEP = 1e-3
 MAX_STEP = 0.5
 MIN_STEP = 1e-4
+# Largest accepted distance of a corrected point from its prediction, in step lengths.
 MAX_CORRECTION = 0.2
 STEP_GROWTH = 1.5
 MAX_STEPS = 400
 ANDERSON_ITERATIONS = 20
 NEWTON_ITERATIONS = 10
 SLOW_NEWTON = 5
+# Fold location: refinement stops when mu moves by less than this (relative rigidity change).
 FOLD_TOLERANCE = 1e-5
 
 
@@ -146,7 +154,7 @@ class _Tracker:
 
     def anderson(self, prediction: np.ndarray, direction: np.ndarray):
         m = self.size
-        anderson = _Anderson(ANDERSON_MEMORY, 1.0)
+        anderson = AndersonMixing(ANDERSON_MEMORY, 1.0)
         x = prediction.copy()
         for iteration in range(1, ANDERSON_ITERATIONS + 1):
             rigidity = math.exp(-x[m + 1])

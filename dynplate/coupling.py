@@ -126,7 +126,7 @@ class CoupledState:
     status: str
 
 
-class _Anderson:
+class AndersonMixing:
     """Anderson acceleration (type II) of x -> G(x), with damping ``beta``."""
 
     def __init__(self, memory: int, beta: float):
@@ -192,7 +192,7 @@ class CoupledProblem:
         if find_phi and not (np.isfinite(omega_slope) and omega_slope != 0.0):
             raise ValueError(f"omega_slope = {omega_slope!r}: a finite, nonzero dOmega/dphi is needed "
                              "to update phi")
-        anderson = _Anderson(ANDERSON_MEMORY, beta)
+        anderson = AndersonMixing(ANDERSON_MEMORY, beta)
         x = np.concatenate([theta0, [phi0]])
         omega = float("nan")
         for iteration in range(1, max_iterations + 1):
