@@ -236,7 +236,7 @@ def test_half_turn_folded_coupled_map_equals_the_full_one(slip_length):
         assert states[1].phi == pytest.approx(states[0].phi, abs=1e-10)
 
 
-@pytest.mark.slow  # about 3 min: two branches from rigidity 10 to 0.01
+@pytest.mark.slow  # 7 min (measured with the cores shared): two branches from rigidity 10 to 0.01
 def test_branch_to_low_rigidity_is_continuous_and_independent_of_the_step():
     """Check a of the low-rigidity issue at the paper case (a/b 10, slip 8; resolution 3, joint_levels 1):
     from rigidity 10 to 0.01 the branch never jumps (n0(-1) stays negative and grows in size, phi_c
