@@ -46,7 +46,7 @@ from .coupling import (
     AndersonMixing,
     CoupledProblem,
 )
-from .extended_system import newton_step
+from .extended_system import metric_weights, newton_step
 
 # Steps in arclength (mu = ln 1/rigidity dominates it: 0.5 is about a fifth of a decade).
 INITIAL_STEP = 0.25
@@ -113,10 +113,12 @@ class _Tracker:
     slip_length: float | None
     tolerance: float
     size: int = field(init=False)
+    weights: np.ndarray = field(init=False)
     newton_only: bool = False
 
     def __post_init__(self) -> None:
         self.size = self.problem.grid.size
+        self.weights = np.asarray(metric_weights(self.size))
 
     @property
     def slip_length_value(self) -> float:
@@ -129,8 +131,8 @@ class _Tracker:
         return math.sqrt(self.dot(x, x))
 
     def dot(self, a: np.ndarray, b: np.ndarray) -> float:
-        m = self.size
-        return float(a[:m] @ b[:m] / m + a[m:] @ b[m:])
+        """<a, b>_W, the metric of :func:`dynplate.extended_system.metric_weights`."""
+        return float(np.sum(self.weights * a * b))
 
     def correct(self, prediction: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray | None, float, int, str]:
         """Solve the extended system from ``prediction`` with <direction, x - prediction> = 0: the
@@ -301,28 +303,22 @@ def _locate_fold(tracker: _Tracker, a: BranchPoint, b: BranchPoint, c: BranchPoi
     """The turning point (maximum of mu along the branch) near b, from the bracketing points a, c."""
     triple = [a, b, c]
     for _ in range(20):
-        s = np.array([p.arclength for p in triple])
-        xs = [tracker.vector(p.theta, p.phi, p.mu) for p in triple]
-        mus = np.array([p.mu for p in triple])
-        curvature, slope, _ = np.polyfit(s - s[1], mus, 2)
-        if curvature >= 0.0:
+        offsets = np.array([p.arclength for p in triple]) - b.arclength
+        # A parabola in arclength through the three states (every component; mu is the last).
+        curvature, slope, value = np.polyfit(offsets, np.stack([tracker.vector(p.theta, p.phi, p.mu)
+                                                                for p in triple]), 2)
+        if curvature[-1] >= 0.0:
             break
-        vertex = s[1] - slope / (2.0 * curvature)
-        # Quadratic (Lagrange) interpolation of the whole state at the vertex, and its direction.
-        weights = [np.prod([(vertex - s[j]) / (s[k] - s[j]) for j in range(3) if j != k]) for k in range(3)]
-        prediction = sum(w * x for w, x in zip(weights, xs))
-        derivative = sum(
-            sum(np.prod([(vertex - s[j]) / (s[k] - s[j]) for j in range(3) if j not in (k, i)])
-                / (s[k] - s[i]) for i in range(3) if i != k) * x for k, x in enumerate(xs))
-        direction = derivative / tracker.norm(derivative)
-        x, omega, iterations, _ = tracker.correct(prediction, direction)
+        vertex = -slope[-1] / (2.0 * curvature[-1])
+        derivative = 2.0 * curvature * vertex + slope
+        x, omega, iterations, _ = tracker.correct(curvature * vertex**2 + slope * vertex + value,
+                                                  derivative / tracker.norm(derivative))
         if x is None:
             break
-        point = tracker.point(x, omega, vertex, iterations)
+        point = tracker.point(x, omega, b.arclength + vertex, iterations)
         moved = abs(point.mu - b.mu)
-        triple = sorted([p for p in triple if p is not b] + [point, b], key=lambda p: p.arclength)
-        best = max(range(len(triple)), key=lambda k: triple[k].mu)
-        best = min(max(best, 1), len(triple) - 2)
+        triple = sorted(triple + [point], key=lambda p: p.arclength)
+        best = min(max(max(range(4), key=lambda k: triple[k].mu), 1), 2)
         triple = triple[best - 1:best + 2]
         b = triple[1]
         if moved < FOLD_TOLERANCE:
