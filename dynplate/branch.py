@@ -47,6 +47,7 @@ from .coupling import (
     CoupledProblem,
 )
 from .extended_system import metric_weights, newton_step
+from .validation import ParameterError, check_real
 
 # Steps in arclength (mu = ln 1/rigidity dominates it: 0.5 is about a fifth of a decade).
 INITIAL_STEP = 0.25
@@ -204,7 +205,10 @@ def track_branch(problem: CoupledProblem, stop_rigidities: list[float], phi0: fl
 
     ``omega_slope`` ~ dOmega/dphi with its sign (the rigid body's), used by the corrector's phi update.
     """
-    stops = sorted((float(r) for r in stop_rigidities), reverse=True)
+    if not stop_rigidities:
+        raise ParameterError("stop_rigidities = []: give at least one rigidity to reach")
+    stops = sorted((check_real("stop_rigidities", r, minimum=0.0, minimum_inclusive=False)
+                    for r in stop_rigidities), reverse=True)
     start_rigidity = max(start_rigidity, stops[0])
     tracker = _Tracker(problem, find_phi, omega_slope, slip_length, tolerance)
     m = tracker.size

@@ -11,6 +11,7 @@ import pytest
 from dynplate import BeamModel, Discretization, Platelet, assemble_rigid_body
 from dynplate.beam import half_body_balance, solve_beam
 from dynplate.cli import main
+from dynplate.validation import ParameterError
 from dynplate.branch import track_branch
 from dynplate.coupling import COUPLING_OK, CoupledProblem, CoupledState
 from dynplate.deformation import deformed_surface
@@ -175,6 +176,9 @@ def test_branch_tracking_locates_a_fold_and_refuses_past_it():
     assert "folds at rigidity" in branch.message
     for point in branch.points:
         assert point.theta[0] ** 2 == pytest.approx(stand_in.fold_mu - point.mu, abs=1e-8)
+    for bad in ([], [0.0], [float("nan")]):
+        with pytest.raises(ParameterError, match="stop_rigidities"):
+            track_branch(stand_in, bad, 0.0, 1.0, find_phi=False)
     # Steps that land far from their prediction are refused: the accepted ones never jump.
     assert all(abs(b.theta[0] - a.theta[0]) < 0.6 for a, b in zip(branch.points, branch.points[1:]))
 
