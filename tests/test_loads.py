@@ -7,6 +7,7 @@ import pytest
 
 from dynplate import Discretization, Platelet, assemble_rigid_body
 from dynplate.beam_grid import beam_grid
+from dynplate.flat_loads import flat_loads as centre_loads
 from dynplate.loads import beam_loads, half_body_fluid_load
 
 
@@ -34,23 +35,13 @@ def test_half_body_load_equals_the_direct_surface_integral():
     assert float(torque) == pytest.approx(direct_torque, abs=1e-12)
 
 
-def centre_ratio(loads, grid) -> float:
-    """q'/g_n extrapolated to s = 0 from the two beam nodes nearest the centre (the ratio is even in s,
-    so r(s) = r(0) + c s^2 there)."""
-    ratio = np.asarray(loads.torque_density_slope[-2:] / loads.normal[-2:])
-    s_squared = np.asarray(grid.s[-2:]) ** 2
-    return float(ratio[1] - (ratio[0] - ratio[1]) * s_squared[1] / (s_squared[0] - s_squared[1]))
-
-
 @pytest.mark.parametrize(("aspect", "expected"), [(10.0, -0.3401), (100.0, -0.1101)])
 def test_torque_density_slope_to_normal_load_ratio_at_the_centre(aspect, expected):
-    """Rigid flat platelet, no slip, phi = 0: q'(s)/g_n(s) as s -> 0 (both vanish like s), the README's
+    """Rigid flat platelet, no slip, phi = 0: q'(s)/g_n(s) as s -> 0 (both vanish like s; q''(0)/g_n'(0) from the last panel's polynomial), the README's
     -0.3401 (a/b = 10) and -0.1101 (a/b = 100) to the 1e-4 claimed (paper: 0.45 and 0.09, with its
     signs; see README). The default and resolution 8 / joint_levels 6 agree to 1.9e-5 and 2.4e-7
     (measured)."""
-    ratios = []
-    for discretization in (Discretization(), Discretization(resolution=8, joint_levels=6)):
-        _, grid, _, loads, _ = flat_loads(aspect, 0.0, 0.0, discretization)
-        ratios.append(centre_ratio(loads, grid))
+    ratios = [centre_loads(Platelet("graphene", aspect), discretization, phi=0.0).centre_ratio
+              for discretization in (Discretization(), Discretization(resolution=8, joint_levels=6))]
     assert ratios[0] == pytest.approx(ratios[1], rel=4e-5)
     assert ratios[1] == pytest.approx(expected, rel=1e-4)
