@@ -13,10 +13,17 @@ import math
 import sys
 import time
 from collections.abc import Sequence
+from functools import partial
 from pathlib import Path
 
 from .accuracy import fixed_record
-from .limits import DEFAULT_JOINT_LEVELS, DEFAULT_NODES_PER_PANEL, DEFAULT_PERIOD_TOLERANCE, DEFAULT_RESOLUTION
+from .limits import (
+    CRITICAL_SLIP_METHODS,
+    DEFAULT_JOINT_LEVELS,
+    DEFAULT_NODES_PER_PANEL,
+    DEFAULT_PERIOD_TOLERANCE,
+    DEFAULT_RESOLUTION,
+)
 from .platelet import Discretization, Platelet
 from .platelet import enable_float64 as _float64_only
 from .validation import ComputationError, ParameterError, check_period_options, check_real, check_tolerance
@@ -65,6 +72,11 @@ def _parser() -> argparse.ArgumentParser:
     critical.add_argument("--layers", type=float, default=1, help="graphene layers n >= 1")
     critical.add_argument("--rigidity", type=float, default=float("inf"),
                           help="sigma-tilde > 0 for a flexible platelet (default inf: rigid)")
+    critical.add_argument("--method", choices=CRITICAL_SLIP_METHODS, default="omega",
+                          help="omega (default): root of Omega(phi = 0) with the shape at phi = 0; "
+                               "trajectory: the slip separating aligning from non-aligning "
+                               "quasi-static trajectories from phi0 = 0 (the paper's definition; "
+                               "bisection to --tolerance/4, default width 1e-4)")
     _add_discretization(critical, "lambda_c (relative)")
 
     simulate = commands.add_parser("simulate", help="integrate phi(t) for a scene, write an HDF5 trajectory")
@@ -200,24 +212,37 @@ def _critical_slip(args: argparse.Namespace) -> dict:
     enable_float64()
     from .analysis import critical_slip_length, critical_slip_to_tolerance
     from .equilibrium import flexible_critical_slip_length, flexible_critical_slip_to_tolerance
+    from .phase_line import trajectory_critical_slip_length, trajectory_critical_slip_to_tolerance
 
     start = time.perf_counter()
+    if args.method == "trajectory":
+        fixed = partial(trajectory_critical_slip_length, platelet, rigidity)
+        refined = partial(trajectory_critical_slip_to_tolerance, platelet, rigidity)
+    elif math.isinf(rigidity):
+        fixed, refined = partial(critical_slip_length, platelet), partial(critical_slip_to_tolerance, platelet)
+    else:
+        fixed = partial(flexible_critical_slip_length, platelet, rigidity)
+        refined = partial(flexible_critical_slip_to_tolerance, platelet, rigidity)
     if tolerance is None:
-        result = (critical_slip_length(platelet, discretization) if math.isinf(rigidity) else
-                  flexible_critical_slip_length(platelet, rigidity, discretization))
+        result = fixed(discretization)
         accuracy = {**fixed_record(discretization, _explicit(args)), "tolerance": args.tolerance}
         converged = result.converged
     else:
-        refinement = (critical_slip_to_tolerance(platelet, tolerance) if math.isinf(rigidity) else
-                      flexible_critical_slip_to_tolerance(platelet, rigidity, tolerance))
+        refinement = refined(tolerance)
         result, accuracy = refinement.result, {**refinement.record(), "tolerance": tolerance}
         converged = result.converged and refinement.converged
+    if args.method == "trajectory":
+        details = {"bracket": [result.low, result.high], "relative_width": result.relative_width,
+                   "outcomes": [o.record() for o in result.outcomes]}
+    else:
+        details = {"omega_residual": result.omega_residual}
     return {
         "slip_length": result.slip_length,
         "slip_over_b": result.slip_over_b,
         "converged": converged,
         "message": result.message,
-        "omega_residual": result.omega_residual,
+        "method": args.method,
+        **details,
         "evaluations": result.evaluations,
         "aspect_ratio": platelet.aspect_ratio,
         "layers": platelet.layers,

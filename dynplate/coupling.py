@@ -12,6 +12,7 @@ iteration (a Newton step in phi with the rigid body's slope dOmega/dphi).
 from dataclasses import dataclass, field
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -78,13 +79,9 @@ def flexible_body(shape: BodyShape, model: BeamModel, *, slip: bool, symmetric: 
                         near_panel_count(rigid_surface(shape), spare=1))
 
 
-def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):
-    """One coupled map (Steps 2 and 3): (theta, phi) -> (theta_new, Omega, status).
-
-    ``status`` (int): ``COUPLING_OK``, or why the result is unusable (``COUPLING_MESSAGES``): the beam's
-    Newton iteration failed, the bent surface left a pair on the smooth rule too close (near-field
-    margin), or something was not finite. Pure and traceable (forward-mode differentiable).
-    """
+def coupled_loads(body: FlexibleBody, theta, phi, slip_length):
+    """Step 2 and the loads of Eqs. (6-8): the surface bent to ``theta`` at ``phi`` -> (Loads, Omega,
+    near-field margin). Pure and traceable."""
     surface = deformed_surface(body.shape, body.grid, theta)
     gradient = shear_gradient_in_body_frame(phi)
     if body.symmetry is None:
@@ -97,18 +94,29 @@ def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):
         factorization = factorize(half_mobility_matrix(surface, body.symmetry, operators, slip_length,
                                                        slip=body.slip))
         motion = solve_half_mobility(surface, body.symmetry, factorization, gradient)
-    loads = beam_loads(body.grid, surface, motion.traction, theta)
+    return beam_loads(body.grid, surface, motion.traction, theta), motion.omega, operators.near_field.margin
+
+
+def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):
+    """One coupled map (Steps 2 and 3): (theta, phi) -> (theta_new, Omega, status).
+
+    ``status`` (int): ``COUPLING_OK``, or why the result is unusable (``COUPLING_MESSAGES``): the beam's
+    Newton iteration failed, the bent surface left a pair on the smooth rule too close (near-field
+    margin), or something was not finite. Pure and traceable (forward-mode differentiable).
+    """
+    loads, omega, margin = coupled_loads(body, theta, phi, slip_length)
     beam = solve_beam(body.grid, loads, rigidity, body.model)
-    finite = jnp.all(jnp.isfinite(beam.theta)) & jnp.isfinite(motion.omega)
+    finite = jnp.all(jnp.isfinite(beam.theta)) & jnp.isfinite(omega)
     status = jnp.where(~finite, NOT_FINITE,
                        jnp.where(~beam.converged, BEAM_NOT_CONVERGED,
-                                 jnp.where(operators.near_field.margin < FAR_FIELD_MARGIN,
+                                 jnp.where(margin < FAR_FIELD_MARGIN,
                                            QUADRATURE_UNRESOLVED, COUPLING_OK))).astype(jnp.int32)
-    return beam.theta, motion.omega, status
+    return beam.theta, omega, status
 
 
 # The coupled map, compiled once per panel layout and model (the body is a traced argument).
 coupled_map = eqx.filter_jit(coupled_step)
+_coupled_loads = eqx.filter_jit(coupled_loads)
 
 
 @dataclass
@@ -178,6 +186,13 @@ class CoupledProblem:
         theta_new, omega, status = coupled_map(self.body, jnp.asarray(theta), jnp.asarray(phi),
                                                jnp.asarray(slip), jnp.asarray(rigidity))
         return np.asarray(theta_new), float(omega), int(status)
+
+    def loads(self, theta: np.ndarray, phi: float, slip_length: float | None = None):
+        """The beam loads (:class:`~dynplate.loads.Loads`, numpy leaves) on the shape ``theta`` at
+        ``phi``."""
+        slip = self.platelet.slip_length if slip_length is None else slip_length
+        loads, _, _ = _coupled_loads(self.body, jnp.asarray(theta), jnp.asarray(phi), jnp.asarray(slip))
+        return jax.tree_util.tree_map(np.asarray, loads)
 
     def deflection(self, theta: np.ndarray) -> float:
         return float(deflection(self.grid, jnp.asarray(theta)))

@@ -22,3 +22,4 @@ PERIOD_POINTS_RANGE = (8, 4096)  # initial quasi-static angles of `dynplate peri
 TOLERANCE_RANGE = (1e-14, 1e-1)  # a requested accuracy (--tolerance, numerics.tolerance)
 DEFAULT_PERIOD_TOLERANCE = 1e-8  # of the period quadrature on a fixed grid
 QUASI_STATIC_MODES = ("direct", "tabulated")  # how a flexible trajectory meets its quasi-static shape
+CRITICAL_SLIP_METHODS = ("omega", "trajectory")  # critical-slip: Omega(phi = 0) root, or trajectory outcomes

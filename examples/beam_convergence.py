@@ -37,10 +37,17 @@ def end_value(grid, solution) -> float:
     return -float(jnp.asarray(grid.weights) @ solution.slope)
 
 
+def polynomial_solution(length: float):
+    """Eq. (14)'s exact solution on [-L, 0]: (c, k) with d3theta/ds3 = c s^3 + a3 s and
+    theta(s) = c s^6/120 + a3 s^4/24 + k s^2/2, theta'(-L) = a1, theta''(-L) = a2."""
+    s = -length
+    return np.linalg.solve([[s**5 / 20, s], [s**4 / 4, 1.0]], [A1 - A3 * s**3 / 6, A2 - A3 * s**2 / 2])
+
+
 def polynomial_error(grid) -> float:
     length = grid.slender_half_length
     s = -length
-    c, k = np.linalg.solve([[s**5 / 20, s], [s**4 / 4, 1.0]], [A1 - A3 * s**3 / 6, A2 - A3 * s**2 / 2])
+    c, k = polynomial_solution(length)
     exact = c * s**6 / 120 + A3 * s**4 / 24 + k * s**2 / 2
     nodes = jnp.asarray(grid.s)
     solution = solve_beam(grid, loads_for(-(c * nodes**3 + A3 * nodes), grid, A1, A2), jnp.asarray(1.0),
@@ -60,8 +67,8 @@ def smooth_error(grid) -> float:
     return abs(end_value(grid, solution) - exact)
 
 
-def main() -> None:
-    dp.enable_float64()
+def draw(axis) -> None:
+    """Fig. 3(c) on ``axis``, printing its table."""
     rows = []
     print(f"{'panels':>6} {'nodes':>6} {'mean spacing':>13} {'Eq. 14 error':>13} {'sin 3s error':>13}")
     for resolution in (2, 3, 4, 6, 8):
@@ -71,13 +78,18 @@ def main() -> None:
         rows.append((spacing, polynomial_error(grid), smooth_error(grid)))
         print(f"{grid.size // 6:>6d} {grid.size:>6d} {spacing:>13.4e} {rows[-1][1]:>13.2e} {rows[-1][2]:>13.2e}")
     spacing, polynomial, smooth = map(np.array, zip(*rows))
-    figure, axis = plt.subplots(figsize=(5, 4), constrained_layout=True)
     axis.loglog(spacing, np.maximum(polynomial, 1e-17), "o-", label="Eq. (14) load (exact)")
     axis.loglog(spacing, np.maximum(smooth, 1e-17), "s-", label=r"$\theta''' = \sin 3s$")
     axis.loglog(spacing, 0.1 * spacing**2, "k--", label=r"$\Delta s^2$ (paper's scheme)")
     axis.set_xlabel(r"mean node spacing $\Delta s$")
     axis.set_ylabel(r"error of $\theta(-L)$")
     axis.legend(fontsize=8)
+
+
+def main() -> None:
+    dp.enable_float64()
+    figure, axis = plt.subplots(figsize=(5, 4), constrained_layout=True)
+    draw(axis)
     Path("outputs").mkdir(exist_ok=True)
     figure.savefig("outputs/fig3c_beam_convergence.png", dpi=120)
     plt.close(figure)
