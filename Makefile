@@ -4,7 +4,7 @@ PYTHON ?= python3
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: run test test-slow bench calibrate convergence sweep studies clean
+.PHONY: run test test-slow bench calibrate convergence sweep studies figures clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -55,6 +55,13 @@ studies: $(STAMP)
 	$(PY) examples/beam_convergence.py
 	$(PY) examples/critical_slip_flexible.py
 	$(PY) examples/flexible_studies.py
+
+## figures: every figure of the paper the model makes: outputs/figures/figN.png and claims.md (README
+## "Paper figures"; FIGURES=2,7,10 for some of them, FIGURE_FLAGS=--quick for a smoke run)
+FIGURES      ?=
+FIGURE_FLAGS ?=
+figures: $(STAMP)
+	$(PY) examples/paper_figures.py $(if $(FIGURES),--only $(FIGURES),) $(FIGURE_FLAGS)
 
 clean:
 	rm -rf $(VENV) .pytest_cache

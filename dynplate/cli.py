@@ -67,7 +67,8 @@ def _parser() -> argparse.ArgumentParser:
     _add_discretization(omega, "Omega (absolute, in units of the shear rate)")
 
     critical = commands.add_parser(
-        "critical-slip", help="rigid-limit critical slip length lambda_c (Omega(0) = 0) of graphene")
+        "critical-slip", help="critical slip length lambda_c of graphene: rigid (Omega(0) = 0) or flexible "
+                              "(--rigidity; --method omega or trajectory)")
     critical.add_argument("--aspect-ratio", type=float, required=True, help="a/b > 1")
     critical.add_argument("--layers", type=float, default=1, help="graphene layers n >= 1")
     critical.add_argument("--rigidity", type=float, default=float("inf"),

@@ -51,7 +51,8 @@ class PhaseLineOutcome:
 
     outcome : aligned / tumbling / failed.  phi_c : the stable angle (aligned; it may lie almost a half
     turn from phi0, where the platelet aligns after passing the compressional quadrant).  phi_lost :
-    where no shape was found (failed).  samples : (phi, Omega*) marched.
+    where no shape was found (failed).  samples : (phi, Omega*) marched.  theta_c : the stable shape
+    (aligned; the shape solved nearest to phi_c, within the root solve's 1e-13).
     """
 
     slip_length: float
@@ -61,6 +62,7 @@ class PhaseLineOutcome:
     message: str
     samples: tuple[np.ndarray, np.ndarray]
     wall_time_s: float
+    theta_c: np.ndarray | None = None
 
     @property
     def aligns(self) -> bool:
@@ -85,6 +87,9 @@ class _Marcher:
             return float(self.sampler.sample(np.array([phi]), known[nearest][0][None])[0])
         return float(self.sampler.sample(np.array([phi]))[0])
 
+    def shape_near(self, phi: float) -> np.ndarray:
+        return self.sampler.found[min(self.sampler.found, key=lambda p: abs(p - phi))][0]
+
 
 def phase_line_outcome(problem: CoupledProblem, rigidity: float, slip_length: float, *, phi0: float = 0.0,
                        step: float = DEFAULT_STEP,
@@ -95,9 +100,11 @@ def phase_line_outcome(problem: CoupledProblem, rigidity: float, slip_length: fl
     omegas: list[float] = []
 
     def done(outcome: str, message: str, phi_c=None, lost=None) -> PhaseLineOutcome:
+        shape = None if phi_c is None else marcher.shape_near(phi_c)
         return PhaseLineOutcome(slip_length, outcome, phi_c, lost, message,
-                                (np.array(phis), np.array(omegas)), time.perf_counter() - start)
+                                (np.array(phis), np.array(omegas)), time.perf_counter() - start, shape)
 
+    marcher = None
     try:
         marcher = _Marcher(problem, rigidity, slip_length, tolerance)
         phis.append(phi0)

@@ -31,8 +31,9 @@ RIGIDITIES = [10.0, 5.0, 2.0, 1.0, 0.5, 0.3, 0.2, 0.15, 0.1, 0.08, 0.06, 0.05]
 
 
 def branch(aspect: float, slip: float, model: BeamModel, discretization: dp.Discretization,
-           rigidities=RIGIDITIES) -> Branch:
-    platelet = dp.Platelet("graphene", aspect, slip_length=slip)
+           rigidities=RIGIDITIES, layers: int = 1) -> Branch:
+    """The stable state's branch from rigidity 10 through ``rigidities`` (tracked, dynplate.branch)."""
+    platelet = dp.Platelet("graphene", aspect, layers, slip_length=slip)
     body = dp.assemble_rigid_body(platelet, discretization)
     law = body.law(body.factor(slip))
     problem = CoupledProblem(platelet, discretization, model)
