@@ -40,6 +40,28 @@ def test_critical_slip_json(capsys):
     assert record["slip_length"] == pytest.approx(0.0812245627005394, rel=1e-6)
 
 
+def test_critical_slip_by_trajectory_outcomes_json(capsys):
+    """--method trajectory on a stiff platelet (96 nodes): the bracket holds the rigid root of the same
+    discretisation (0.8121611), and every outcome is listed."""
+    grid = ["--resolution", "2", "--joint-levels", "0", "--nodes-per-panel", "8"]
+    rigid = run_json(capsys, ["critical-slip", "--aspect-ratio", "10", *grid, "--json"])
+    record = run_json(capsys, ["critical-slip", "--aspect-ratio", "10", "--rigidity", "1000", "--method",
+                               "trajectory", *grid, "--json"])
+    assert record["converged"] is True and record["method"] == "trajectory"
+    low, high = record["bracket"]
+    assert low <= rigid["slip_length"] <= high and record["relative_width"] <= 1e-4
+    assert len(record["outcomes"]) == record["evaluations"] >= 10
+    assert {o["outcome"] for o in record["outcomes"]} == {"aligned", "tumbling"}
+
+
+def test_unknown_critical_slip_method_is_refused_by_name(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["critical-slip", "--aspect-ratio", "10", "--method", "bisect"])
+    assert stop.value.code == 2
+    error = capsys.readouterr().err
+    assert "--method" in error and "trajectory" in error
+
+
 def test_readable_table(capsys):
     assert main(["omega", "--shape", "circle", "--resolution", "2"]) == 0
     out = capsys.readouterr().out
