@@ -16,8 +16,9 @@ the last (:class:`~dynplate.tabulation.QuasiStaticSampler`), until
   sqrt(lambda - lambda_c)), so this search is what resolves the bifurcation;
 - a half turn (plus two steps, to see a maximum at the wrap) is covered: ``tumbling`` (its period is
   ``dynplate period``'s business: near lambda_c the bottleneck needs far finer sampling than a march);
-- a shape is not found: ``failed`` (the platelet loses its quasi-static shape there, e.g. buckling in
-  the compressional quadrant at low rigidity), with the angle, counted as not aligning.
+- a shape is not found even at step/64 beyond the last one: ``failed`` (the platelet loses its
+  quasi-static shape there, e.g. buckling in the compressional quadrant at low rigidity), with the
+  angle, counted as not aligning.
 
 This is the outcome :func:`integrators.simulate` reaches from the same phi0 (tested against it on
 both sides of lambda_c), at the cost of one equilibrium per step instead of a time integration.
@@ -43,6 +44,7 @@ DEFAULT_STEP = math.pi / 32
 DEFAULT_EQUILIBRIUM_TOLERANCE = 1e-10
 DEFAULT_RELATIVE_WIDTH = 1e-4
 MAX_EXPANSIONS = 8
+MAX_STEP_HALVINGS_FACTOR = 64  # a shape not found is retried at half the step, down to step/64
 
 
 @dataclass(frozen=True)
@@ -112,13 +114,22 @@ def phase_line_outcome(problem: CoupledProblem, rigidity: float, slip_length: fl
     except NoQuasiStaticState as error:
         return done("failed", str(error), lost=phi0)
     direction = 1.0 if omegas[0] > 0.0 else -1.0
-    steps = math.ceil(math.pi / step) + 2
+    position, current = phi0, step
+    end = phi0 + direction * (math.pi + 2 * step)
     try:
-        for k in range(1, steps + 1):
-            phi = phi0 + direction * k * step
-            omegas.append(marcher.omega(phi))
+        while direction * (end - position) > 0.0:
+            phi = position + direction * current
+            try:
+                omega = marcher.omega(phi)
+            except NoQuasiStaticState:
+                if current <= step / MAX_STEP_HALVINGS_FACTOR:
+                    raise
+                current /= 2.0  # a shape too far from its start: come closer before calling it lost
+                continue
             phis.append(phi)
-            if omegas[-1] * direction <= 0.0:  # crossed a zero against the motion: a stable state
+            omegas.append(omega)
+            position, current = phi, min(step, 2.0 * current)
+            if omega * direction <= 0.0:  # crossed a zero against the motion: a stable state
                 root = brentq(marcher.omega, min(phis[-2], phi), max(phis[-2], phi), xtol=1e-13)
                 return done("aligned", "Omega* changes sign", phi_c=root)
             if direction < 0.0 and len(omegas) >= 3 and omegas[-2] > max(omegas[-1], omegas[-3]):
@@ -130,8 +141,9 @@ def phase_line_outcome(problem: CoupledProblem, rigidity: float, slip_length: fl
                     return done("aligned", f"Omega* has a positive maximum {-search.fun:.3g} at phi = "
                                 f"{search.x:.6g}", phi_c=root)
     except NoQuasiStaticState as error:
-        return done("failed", f"the quasi-static shape is lost moving from phi0 = {phi0:g}: {error}",
-                    lost=phi0 + direction * len(phis) * step)
+        return done("failed", f"the quasi-static shape is lost moving from phi0 = {phi0:g} (last shape at "
+                    f"phi = {position:.6g}, none {step / MAX_STEP_HALVINGS_FACTOR:.2g} beyond): {error}",
+                    lost=position + direction * current)
     return done("tumbling", f"no zero of Omega* in a half turn from phi0 = {phi0:g}")
 
 
