@@ -38,6 +38,9 @@ OUTPUT = Path("outputs/figures")
 RIGIDITIES = [10.0, 5.0, 2.0, 1.0, 0.5, 0.3, 0.2, 0.15, 0.1]
 GRAPHENE_MODULUS_PA = (2.3e11, 7.0e11)  # B of Eq. (12), paper Sec. II B (its Ref. 38)
 CLAIMS: list[tuple[str, str, str, str]] = []
+# Fig. 9's nine bisections on outcomes run on 96 surface nodes unless --fine: lambda_c there is 1e-4
+# from converged, and the flexible shifts are differences on one grid.
+TRAJECTORY_GRID = dp.Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
 
 
 def claim(figure: str, quantity: str, paper: str, ours: str) -> None:
@@ -138,7 +141,7 @@ def fig4(discretization) -> None:
     axes[2].set(xlabel="surface nodes N", ylabel=r"$n_0(-1)$ at $\tilde\sigma = 0.1$", title="(c)")
     axes[2].legend(fontsize=8)
     save(figure, "4")
-    claim("4", "n0(-1) at rigidity 0.1 (a/b 10, slip 8)", "|n0(-1)| ~ 0.073",
+    claim("4", "n0(-1) at rigidity 0.1 (a/b 10, slip 8)", "abs(n0(-1)) ~ 0.073",
           f"{values[-1]:.7f} (N = {counts[-1]}); N = {counts[0]}: {values[0]:.7f}")
     claim("4", "grid needed for n0(-1)", "N >= 72 (of its 120)",
           f"change from N = {counts[1]} to {counts[-1]}: {abs(values[1] - values[-1]):.1e}")
@@ -403,19 +406,40 @@ def main() -> None:
     discretization = (dp.Discretization(resolution=4, joint_levels=2) if args.fine else
                       dp.Discretization(resolution=2, joint_levels=0, nodes_per_panel=8) if args.quick
                       else dp.Discretization(resolution=3, joint_levels=1))
-    timings = []
+    previous = _read_claims(OUTPUT / "claims.md")
     for number in chosen:
         start = time.perf_counter()
         print(f"Fig. {number}:", flush=True)
-        FIGURES[number](discretization)
-        timings.append((number, time.perf_counter() - start))
-        print(f"  wrote {OUTPUT}/fig{number}.png ({timings[-1][1]:.0f} s)", flush=True)
-    lines = ["| figure | quantity | paper | dynplate |", "|---|---|---|---|"]
-    lines += [f"| {f} | {q} | {p} | {o} |" for f, q, p, o in CLAIMS]
-    lines += ["", "| figure | wall time (s, 2 cores) |", "|---|---|"]
-    lines += [f"| {n} | {t:.0f} |" for n, t in timings]
-    (OUTPUT / "claims.md").write_text("\n".join(lines) + "\n")
+        figure_discretization = (TRAJECTORY_GRID if number == "9" and not args.fine else discretization)
+        FIGURES[number](figure_discretization)
+        previous[number] = ([row for row in CLAIMS if row[0] == number], time.perf_counter() - start)
+        _write_claims(OUTPUT / "claims.md", previous)
+        print(f"  wrote {OUTPUT}/fig{number}.png ({previous[number][1]:.0f} s)", flush=True)
     print(f"wrote {OUTPUT}/claims.md")
+
+
+def _read_claims(path: Path) -> dict:
+    """Rows and times of figures made before (kept for those not remade now)."""
+    made: dict = {}
+    if not path.exists():
+        return made
+    claims, times = path.read_text().split("\n\n", 1)
+    for line in claims.splitlines()[2:]:
+        figure, quantity, paper, ours = (cell.strip() for cell in line.strip("|").split(" | "))
+        made.setdefault(figure, ([], 0.0))[0].append((figure, quantity, paper, ours))
+    for line in times.splitlines()[2:]:
+        figure, seconds = (cell.strip() for cell in line.strip("|").split(" | "))
+        made[figure] = (made.get(figure, ([], 0.0))[0], float(seconds))
+    return made
+
+
+def _write_claims(path: Path, made: dict) -> None:
+    order = sorted(made, key=int)
+    lines = ["| figure | quantity | paper | dynplate |", "|---|---|---|---|"]
+    lines += [f"| {f} | {q} | {p} | {o} |" for n in order for f, q, p, o in made[n][0]]
+    lines += ["", "| figure | wall time (s, 2 cores) |", "|---|---|"]
+    lines += [f"| {n} | {made[n][1]:.0f} |" for n in order]
+    path.write_text("\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":
