@@ -302,11 +302,12 @@ def fig9(discretization) -> None:
         line, = axes[0].plot(inverse, values, "o-", label=f"a/b = {aspect:g}: Omega(phi=0) root")
         points = []
         for rigidity in trajectory_rigidities:
-            result = trajectory_critical_slip_length(platelet, rigidity, discretization, relative_width=1e-3)
+            result = trajectory_critical_slip_length(platelet, rigidity, discretization, relative_width=1e-4)
             change = result.slip_length / rigid.slip_length - 1
             claim("9", f"lambda_c a/b by trajectories, a/b = {aspect:g}, rigidity {rigidity:g}",
                   "+10% at a/b 100, rigidity 0.01" if aspect == 100 else "slow increase",
-                  f"{result.slip_over_b:.6f} ({100 * change:+.3f}% vs rigid {rigid.slip_over_b:.6f})"
+                  f"{result.slip_over_b:.6f} ({100 * change:+.3f}% vs rigid {rigid.slip_over_b:.6f}; "
+                  f"bracket width {result.relative_width:.0e})"
                   if result.converged else f"none: {result.message[:120]}")
             if result.converged:
                 points.append((1 / rigidity, result.slip_length))
