@@ -4,7 +4,7 @@ paper's quantitative claim beside ours for each figure (the README's tables).
 
     .venv/bin/python examples/paper_figures.py [--only 2,7,10] [--fine]
 
-Resolution 3 / joint_levels 1 by default (n0(-1) at the paper case within 2e-6 of resolution 6),
+Resolution 3 / joint_levels 1 by default (n0(-1) at the paper case within 2e-7 of resolution 6),
 ``--fine`` uses resolution 4 / joint_levels 2. Branches are tracked from rigidity 10
 (dynplate.branch); loads on flat bodies come from dynplate.flat_loads; lambda_c from dynplate.equilibrium
 (Omega(phi = 0) root) and dynplate.phase_line (trajectory outcomes, the paper's definition).
