@@ -293,12 +293,12 @@ def fig9(discretization) -> None:
     for aspect in (10.0, 50.0, 100.0):
         platelet = dp.Platelet("graphene", aspect)
         rigid = dp.critical_slip_length(platelet, discretization)
-        inverse, values = [0.0], [rigid.slip_length]
+        inverse, values = [0.0], [rigid.slip_over_b]
         for rigidity in omega_rigidities:
             result = flexible_critical_slip_length(platelet, rigidity, discretization)
             if result.converged:
                 inverse.append(1 / rigidity)
-                values.append(result.slip_length)
+                values.append(result.slip_over_b)
         line, = axes[0].plot(inverse, values, "o-", label=f"a/b = {aspect:g}: Omega(phi=0) root")
         points = []
         for rigidity in trajectory_rigidities:
@@ -310,13 +310,13 @@ def fig9(discretization) -> None:
                   f"bracket width {result.relative_width:.0e})"
                   if result.converged else f"none: {result.message[:120]}")
             if result.converged:
-                points.append((1 / rigidity, result.slip_length))
+                points.append((1 / rigidity, result.slip_over_b))
                 aligned = [o for o in result.outcomes if o.aligns and o.slip_length == result.high]
                 if aspect == 50.0 and rigidity == 0.01 and aligned:
                     shape_state = (aligned[0], result.high)
         if points:
             axes[0].plot(*zip(*points), "x", ms=9, color=line.get_color(), label=f"a/b = {aspect:g}: trajectories")
-    axes[0].set(xlabel=r"$1/\tilde\sigma$", ylabel=r"$\tilde\lambda_c$", yscale="log", title="(a)")
+    axes[0].set(xlabel=r"$1/\tilde\sigma$", ylabel=r"$\lambda_c/b = \tilde\lambda_c\, a/b$", title="(a)")
     axes[0].legend(fontsize=7)
     if shape_state is not None:
         outcome, slip = shape_state
