@@ -21,6 +21,7 @@ must reproduce, at a fraction of the cost.
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
@@ -211,9 +212,7 @@ def flexible_critical_slip_length(
     rigidity = check_real("rigidity", rigidity, minimum=0.0, minimum_inclusive=False)
     start = time.perf_counter()
     b = platelet.half_thickness
-    with_slip = Platelet(platelet.shape, platelet.aspect_ratio, platelet.layers, b,
-                         platelet.corner_radius_angstrom)
-    problem = CoupledProblem(with_slip, discretization, model or BeamModel())
+    problem = CoupledProblem(replace(platelet, slip_length=b), discretization, model or BeamModel())
     shape_guess = np.zeros(problem.grid.size)
     evaluations = 0
 

@@ -27,7 +27,7 @@ both sides of lambda_c), at the cost of one equilibrium per step instead of a ti
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
@@ -97,6 +97,7 @@ def phase_line_outcome(problem: CoupledProblem, rigidity: float, slip_length: fl
                        step: float = DEFAULT_STEP,
                        tolerance: float = DEFAULT_EQUILIBRIUM_TOLERANCE) -> PhaseLineOutcome:
     """The outcome of the quasi-static trajectory of ``problem`` from ``phi0`` (module docstring)."""
+    step = check_real("step", step, minimum=0.0, maximum=math.pi / 2, minimum_inclusive=False)
     start = time.perf_counter()
     phis: list[float] = []
     omegas: list[float] = []
@@ -236,9 +237,9 @@ def trajectory_critical_slip_length(
         return OutcomeCriticalSlip(rigid.slip_length, rigid.slip_over_b, rigid.slip_length,
                                    rigid.slip_length, True, "rigid: the roots +-phi_c merge at phi = 0, "
                                    "solved directly")
-    slipping = Platelet(platelet.shape, platelet.aspect_ratio, platelet.layers, platelet.half_thickness,
-                        platelet.corner_radius_angstrom)  # any slip > 0: the double layer is assembled
-    problem = CoupledProblem(slipping, discretization, model or BeamModel())
+    # any slip > 0 assembles the double layer; each outcome passes its own slip length
+    problem = CoupledProblem(replace(platelet, slip_length=platelet.half_thickness), discretization,
+                             model or BeamModel())
     return bisect_outcomes(lambda slip: phase_line_outcome(problem, rigidity, slip), rigid.slip_length,
                            platelet.half_thickness, relative_width=relative_width, progress=progress)
 

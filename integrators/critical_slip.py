@@ -75,20 +75,25 @@ def trajectory_outcome(platelet: Platelet, rigidity: float, slip_length: float,
     """Run one trajectory from phi0 = 0 (tabulated quasi-static mode, direct where the table fails)."""
     start = time.perf_counter()
     model = model or BeamModel()
-    modes = ("rigid",) if math.isinf(rigidity) else ("tabulated", "direct")
+    flexible = not math.isinf(rigidity)
     refusal = ""
     with tempfile.TemporaryDirectory(prefix="dynplate-critical-") as folder:
-        for k, mode in enumerate(modes):
+        def run(mode: str):
+            return simulate(_scene(platelet, rigidity, slip_length, discretization, model, mode),
+                            Path(folder) / f"{mode}.h5")
+
+        mode = "tabulated" if flexible else "rigid"
+        try:
             try:
-                run = simulate(_scene(platelet, rigidity, slip_length, discretization, model, mode),
-                               Path(folder) / f"run{k}.h5")
+                trajectory = run(mode)
             except ComputationError as error:
-                if mode == "tabulated":
-                    refusal = f"tabulated mode refused ({error}); "
-                    continue
-                return TrajectoryOutcome(slip_length, "failed", None, None, mode, refusal + str(error),
-                                         time.perf_counter() - start)
-            message = refusal + str(run.attributes.get("message", ""))
-            return TrajectoryOutcome(slip_length, run.outcome, run.phi_c, run.period, mode, message,
+                if not flexible:
+                    raise
+                refusal, mode = f"tabulated mode refused ({error}); ", "direct"
+                trajectory = run(mode)
+        except ComputationError as error:
+            return TrajectoryOutcome(slip_length, "failed", None, None, mode, refusal + str(error),
                                      time.perf_counter() - start)
-    raise AssertionError("unreachable: the last mode returns")
+    message = refusal + str(trajectory.attributes.get("message", ""))
+    return TrajectoryOutcome(slip_length, trajectory.outcome, trajectory.phi_c, trajectory.period, mode,
+                             message, time.perf_counter() - start)
