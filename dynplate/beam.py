@@ -20,8 +20,21 @@ Edge piece s in [-1, -L] (rigid): N(-L) + F_E(-L) = 0 and M(-L) + T_E(-L) = 0 gi
 with theta(0) = 0 and theta even. The paper prints B theta''' + l theta' + g_n + q' = 0,
 B theta''(-L) = -q(-L) + F_E,n and l(-L) = F_E,s; our q' and l terms and the last two conditions carry the
 opposite sign, and the tangential balance keeps the V theta' term the paper drops. What decides it is
-the exact force and torque balance of the half body, which these equations satisfy to rounding
-(:func:`half_body_balance`, tested) and the printed ones do not.
+the exact force and torque balance of the half body, which these equations satisfy (at the coupled
+fixed point, to the BIM's accuracy: 1e-8 and below, :func:`half_body_balance`, tested) and the printed
+ones do not.
+
+Centre anchoring. These are four conditions for a problem of order four (theta''' and l'), with
+theta(0) = 0; a fifth holds too: the body is symmetric under the half turn, which maps the moment M(0)
+that the right half exerts on the left onto the one the left exerts on the right, so M(0) = -M(0) = 0,
+i.e. theta'(0) = 0. The five are consistent exactly where the loads leave the half body torque-free on
+the solved shape (at the fixed point). Shooting from the edge with all three edge conditions amplifies
+any misfit, however small, by the growing mode of B theta''' = l theta', ~exp(L sqrt(l / B)) toward the
+centre (1e4 at rigidity 0.008 on the paper case, where the coupled map then jumps between shapes and
+the beam's Newton iteration fails). So the full model imposes theta'(0) = 0 in place of the edge shear
+condition B theta''(-L) = q(-L) - F_E,n, whose misfit is returned (``edge_residual``; zero at the fixed
+point to the BIM's accuracy): the problem is then well conditioned at any rigidity. The variants below
+keep the three edge conditions (shooting), as the paper's formulation does.
 
 Model variants (static switches, :class:`~dynplate.model.BeamModel`): ``tension`` off sets l = 0;
 ``torque_density`` off sets q = 0 everywhere; ``boundary="free"`` uses the free ends of Eq. (16),
@@ -29,8 +42,8 @@ theta' = theta'' = 0 at -L (and l(-L) = 0); ``boundary="unloaded"`` drops the ed
 end consistent with the torque density (M = V = l = 0 at -L, so B theta''(-L) = q(-L));
 ``equations="printed"`` uses the paper's printed signs (Eqs. 9-10, A5-A7) instead of ours, to show what
 they would give; ``equations="reversed_torque_density"`` keeps ours but reverses the sign of q alone
-(q, q' and q(-L)). Each variant except the full model breaks the half-body balance by the load it
-drops or misplaces; the residual is returned so that the size of the neglect is always visible.
+(q, q' and q(-L)). Each variant breaks the half-body balance by the load it drops or misplaces; the
+residual is returned so that the size of the neglect is always visible.
 
 Discretisation: spectral elements on the BIM face panels (:mod:`dynplate.beam_grid`); u = theta''' is
 the unknown, and theta'', theta', theta follow by exact cumulative integration. Without tension the
@@ -51,7 +64,9 @@ NEWTON_TOLERANCE = 1e-13
 
 
 class BeamSolution(eqx.Module):
-    """theta, theta' (slope), theta'' (bend) at the beam nodes, tension l and shear V; Newton status."""
+    """theta, theta' (slope), theta'' (bend) at the beam nodes, tension l and shear V; Newton status;
+    edge_residual = B theta''(-L) - (q(-L) - F_E,n), the edge shear misfit of the centre-anchored full
+    model (0 for the variants, which impose that condition)."""
 
     theta: Float[Array, " M"]
     slope: Float[Array, " M"]
@@ -61,6 +76,7 @@ class BeamSolution(eqx.Module):
     converged: Float[Array, ""]
     iterations: Float[Array, ""]
     residual: Float[Array, ""]
+    edge_residual: Float[Array, ""]
 
 
 def _integrate_profile(grid: BeamGrid, u, first_end, second_end):
@@ -84,18 +100,26 @@ def solve_beam(grid: BeamGrid, loads: Loads, rigidity: Float[Array, ""], model: 
     sign = -1.0 if model.equations == "printed" else 1.0
     if model.boundary == "full":
         first_end = loads.edge_torque / rigidity
-        second_end = sign * (q_edge - loads.edge_force_n) / rigidity
+        edge_bend = sign * (q_edge - loads.edge_force_n) / rigidity
         tension_end = -sign * loads.edge_force_s
     elif model.boundary == "unloaded":  # the edges carry no load: M(-L) = V(-L) = l(-L) = 0
         first_end = jnp.zeros(())
-        second_end = sign * q_edge / rigidity
+        edge_bend = sign * q_edge / rigidity
         tension_end = jnp.zeros(())
     else:
-        first_end = second_end = tension_end = jnp.zeros(())
+        first_end = edge_bend = tension_end = jnp.zeros(())
+    centre_anchored = model == BeamModel()  # the complete model; each variant keeps the edge conditions
     cumulative = jnp.asarray(grid.cumulative)
+    centre_row = jnp.asarray(grid.right_end) @ cumulative  # f -> int_{-L}^0 f as the profile integrates
+
+    def second_end(u):
+        if not centre_anchored:
+            return edge_bend
+        # theta'(0) = 0, i.e. M(0) = 0, read at s = 0 as the solution's theta'(0) is.
+        return -(first_end + centre_row @ (cumulative @ u)) / jnp.sum(centre_row)
 
     def profile(u):
-        theta, first, second = _integrate_profile(grid, u, first_end, second_end)
+        theta, first, second = _integrate_profile(grid, u, first_end, second_end(u))
         shear = rigidity * second - q
         if model.tension:
             bending_term = 0.0 if model.equations == "printed" else shear * first
@@ -111,6 +135,16 @@ def solve_beam(grid: BeamGrid, loads: Loads, rigidity: Float[Array, ""], model: 
     u = (sign * q_slope - loads.normal) / rigidity  # exact without tension
     iterations = jnp.asarray(0)
     if model.tension:
+        # Newton starts from the linear problem with the tension of the loads alone (the bending term
+        # V theta' dropped), much closer to the root at low rigidity than the tension-free u.
+        load_tension = tension_end - cumulative @ loads.tangential
+
+        def linear_residual(v):
+            _, first, _ = _integrate_profile(grid, v, first_end, second_end(v))
+            return v - (sign * (q_slope + load_tension * first) - loads.normal) / rigidity
+
+        u = u - jnp.linalg.solve(jax.jacfwd(linear_residual)(u), linear_residual(u))
+
         def step(carry):
             u, k, _ = carry
             r = residual(u)
@@ -125,7 +159,8 @@ def solve_beam(grid: BeamGrid, loads: Loads, rigidity: Float[Array, ""], model: 
     final = jnp.max(jnp.abs(residual(u)))
     theta, first, second, tension, shear = profile(u)
     converged = final <= 1e3 * NEWTON_TOLERANCE * (1.0 + jnp.max(jnp.abs(u)))
-    return BeamSolution(theta, first, second, tension, shear, converged, iterations, final)
+    edge_residual = rigidity * (second_end(u) - edge_bend)
+    return BeamSolution(theta, first, second, tension, shear, converged, iterations, final, edge_residual)
 
 
 def half_body_balance(grid: BeamGrid, loads: Loads, solution: BeamSolution,

@@ -17,8 +17,10 @@ Omega = 0 and the pseudo-arclength condition <d, x - x_pred> = 0 (d the secant's
 extended system of :mod:`dynplate.extended_system`, regular at a fold, where mu alone cannot
 parametrise the branch. It is solved by Anderson-accelerated fixed-point iteration while that
 converges within ``ANDERSON_ITERATIONS`` maps (cheap: one coupled map per iteration), and by
-Newton-Krylov from the first step where it does not (at low rigidity dG/dtheta has an eigenvalue of
-size ~1/rigidity: -42 at rigidity 0.03 on the paper case). Step control: a step
+Newton-Krylov from the first step where it does not (where dG/dtheta has an eigenvalue beyond the
+unit circle: on the paper case its largest is -0.39 at rigidity 0.1, -0.72 at 0.03 and -1.02 at 0.001,
+96 nodes; before the beam was anchored at the centre it grew like exp(L sqrt(l / sigma)), -42 at 0.03).
+A Newton iterate stopped by a small correction is verified by one more map. Step control: a step
 whose corrected point lies farther than ``MAX_CORRECTION`` * ds from its prediction, or whose corrector
 does not converge, is rejected and retried with half the step, never accepted; easy steps grow by
 ``STEP_GROWTH`` up to ``max_step``, and a Newton corrector that needs more than ``SLOW_NEWTON``
@@ -63,6 +65,9 @@ NEWTON_ITERATIONS = 10
 SLOW_NEWTON = 5
 # Fold location: refinement stops when mu moves by less than this (relative rigidity change).
 FOLD_TOLERANCE = 1e-5
+# A Newton iterate stopped by a small correction is accepted where its residual is below this times
+# the tolerance (rounding in a fine grid's map, ~1e-10 at 640 nodes, cannot reach 1e-10 itself).
+CORRECTION_ACCEPTANCE = 1e3
 
 
 @dataclass
@@ -145,8 +150,8 @@ class _Tracker:
             x, omega, iterations, message = self.anderson(prediction, direction)
             if x is not None:
                 return x, omega, iterations, message
-            # The fixed point has stopped working (it meets an eigenvalue of dG/dtheta of size
-            # ~1/rigidity as the rigidity falls): Newton from here on.
+            # The fixed point has stopped working (an eigenvalue of dG/dtheta beyond the unit circle):
+            # Newton from here on.
             self.newton_only = True
         x, omega, newton_iterations, message = self.newton(prediction, direction)
         return x, omega, iterations + newton_iterations, message
@@ -184,11 +189,26 @@ class _Tracker:
             if bool(step.solved):
                 return np.asarray(x), float(step.omega), iteration, "converged"
             if correction < self.tolerance:
-                return np.asarray(step.x), float(step.omega), iteration, "converged"
+                return self.verified(np.asarray(step.x), iteration)
             if correction > previous:  # diverging: the prediction lies outside Newton's basin
                 return None, float("nan"), iteration, "Newton-Krylov diverged (its correction grew)"
             x, previous = step.x, correction
         return None, float("nan"), NEWTON_ITERATIONS, f"Newton-Krylov: no convergence in {NEWTON_ITERATIONS} steps"
+
+    def verified(self, x: np.ndarray, iterations: int):
+        """Accept a Newton iterate that stopped on the size of its correction only if the map there is
+        usable and its residual within ``CORRECTION_ACCEPTANCE`` x tolerance (a huge Jacobian, e.g.
+        through a beam solve at the edge of convergence, also makes the correction tiny)."""
+        m = self.size
+        theta_new, omega, status = self.problem.evaluate(x[:m], x[m], math.exp(-x[m + 1]), self.slip_length)
+        change = float(np.max(np.abs(theta_new - x[:m])))
+        bound = CORRECTION_ACCEPTANCE * self.tolerance
+        if (status == COUPLING_OK and change < bound * (1.0 + float(np.max(np.abs(x[:m]))))
+                and (not self.find_phi or abs(omega) < bound)):
+            return x, omega, iterations, "converged"
+        reason = COUPLING_MESSAGES[status] if status != COUPLING_OK else (
+            f"residual {max(change, abs(omega)):.2e} where the correction stalled")
+        return None, float("nan"), iterations, f"Newton-Krylov stalled: {reason}"
 
     def point(self, x: np.ndarray, omega: float, arclength: float, iterations: int) -> BranchPoint:
         m = self.size
@@ -271,6 +291,25 @@ def track_branch(problem: CoupledProblem, stop_rigidities: list[float], phi0: fl
         elif distance < 0.25 * MAX_CORRECTION * step and (not tracker.newton_only or iterations <= 3):
             step = min(step * STEP_GROWTH, max_step)
     return Branch(points, reached, False, None, "failed", f"{MAX_STEPS} steps taken", rejected)
+
+
+def solve_state(problem: CoupledProblem, rigidity: float, theta0: np.ndarray, phi0: float,
+                omega_slope: float, *, find_phi: bool = True, slip_length: float | None = None,
+                tolerance: float = DEFAULT_TOLERANCE) -> BranchPoint | None:
+    """The equilibrium at one ``rigidity`` nearest the start (theta0, phi0) by the branch corrector
+    with mu held fixed (Anderson, then Newton-Krylov where the fixed point fails); None where neither
+    converges. With ``find_phi=False`` phi stays at phi0 (the quasi-static shape there)."""
+    rigidity = check_real("rigidity", rigidity, minimum=0.0, minimum_inclusive=False)
+    tracker = _Tracker(problem, find_phi, omega_slope, slip_length, tolerance)
+    start = tracker.vector(np.asarray(theta0, dtype=float), phi0, -math.log(rigidity))
+    pinned = np.zeros_like(start)
+    pinned[-1] = 1.0
+    x, omega, iterations, _ = tracker.correct(start, pinned)
+    if x is None:
+        return None
+    point = tracker.point(x, omega, 0.0, iterations)
+    point.rigidity = rigidity
+    return point
 
 
 def _initial_direction(tracker: _Tracker, start: np.ndarray) -> np.ndarray | None:

@@ -9,9 +9,9 @@ Unknowns x = (theta, phi, mu) with mu = ln(1 / rigidity); M + 2 equations
 with <a, b>_W = mean(a_theta b_theta) + a_phi b_phi + a_mu b_mu, the metric of the branch's arclength.
 The system stays regular through a turning point in mu. One Newton step solves J dx = -F by GMRES
 (:mod:`dynplate.krylov`) whose products are forward-mode derivatives (JVPs) of F: it converges where
-the fixed-point iteration, at low rigidity, meets an eigenvalue of dG/dtheta of size ~1/rigidity.
-That eigenvalue also amplifies the map's rounding in F, so the iteration may also stop on the size
-of its correction (the error of x), which stays at rounding where |F| cannot.
+the fixed-point iteration meets an eigenvalue of dG/dtheta beyond the unit circle. The iteration may
+also stop on the size of its correction (the error of x), which stays at rounding where the map's
+rounding keeps |F| above the tolerance; the caller verifies such an iterate's residual.
 Compiled once per panel layout and model (the body is a traced argument; ``find_phi`` is static).
 """
 

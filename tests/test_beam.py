@@ -79,14 +79,26 @@ def paper_case():
     return grid, beam_loads(grid, body.surface, motion.traction, jnp.zeros(grid.size))
 
 
-@pytest.mark.parametrize("rigidity", [10.0, 0.1])
-def test_full_model_balances_the_half_body_exactly(paper_case, rigidity):
+@pytest.mark.parametrize("rigidity", [10.0, 0.1, 0.001])
+def test_full_model_leaves_only_the_edge_shear_misfit_unbalanced(paper_case, rigidity):
+    """The full model imposes M(0) = 0 (theta'(0) = 0, point symmetry) in place of the edge shear
+    condition B theta''(-L) = q(-L) - F_E,n, which holds only where the loads balance the half body's
+    torque on the solved shape (at the coupled fixed point; test_coupling). Here the rigid flat body's
+    loads are placed on a bent shape, so the misfit e = edge_residual is nonzero, and it is the only
+    load left unbalanced: the half-body residuals are the force e n(-L) and its moment (measured to
+    1e-4 relative, the polynomial representation of theta'' at the edge). Shooting from the edge
+    instead amplifies any such misfit by ~exp(L sqrt(l / B)) toward the centre (1e4 at rigidity 0.008)."""
     grid, loads = paper_case
     solution = solve_beam(grid, loads, jnp.asarray(rigidity), BeamModel())
     force, torque = half_body_balance(grid, loads, solution, jnp.asarray(rigidity))
     assert bool(solution.converged)
-    # measured 2.8e-11 (force) and 2.5e-11 (torque) at rigidity 1: rounding in loads of size ~1
-    assert float(jnp.abs(force).max()) < 3e-10 and abs(float(torque)) < 3e-10
+    assert abs(float(jnp.asarray(grid.right_end) @ solution.slope)) < 1e-12
+    x0_end, theta_end = (np.asarray(v) for v in end_state(grid, solution.theta))
+    misfit = float(solution.edge_residual) * np.array([np.sin(theta_end), np.cos(theta_end)])
+    assert abs(float(solution.edge_residual)) > 1e-4
+    np.testing.assert_allclose(np.asarray(force), misfit, rtol=1e-3, atol=1e-12)
+    moment = x0_end[0] * misfit[1] - x0_end[1] * misfit[0]
+    assert float(torque) == pytest.approx(moment, rel=1e-3)
 
 
 @pytest.mark.parametrize(("model", "broken"), [

@@ -62,6 +62,7 @@ def test_fixed_point_balances_the_half_body(problem):
     np.testing.assert_allclose(solution.theta, state.theta, atol=1e-9)
     force, torque = half_body_balance(coupled.grid, loads, solution, jnp.asarray(0.3))
     assert float(jnp.abs(force).max()) < 1e-8 and abs(float(torque)) < 1e-8
+    assert abs(float(solution.edge_residual)) < 1e-8  # the edge shear condition holds there too
 
 
 def test_branch_reaches_the_requested_rigidities(problem):

@@ -44,11 +44,13 @@ def test_shape_rate_is_the_derivative_of_the_equilibrium_shape():
 
 
 def test_newton_krylov_takes_over_where_the_fixed_point_fails():
-    """No slip, rigidity 0.1, phi = 1.2: from a start 10% off the equilibrium the fixed-point iteration
-    contracts slower than the switch-over rate (it oscillates and diverges here), yet the right-hand
-    side returns the Omega of the Anderson-accelerated solve and a finite shape rate."""
+    """No slip, rigidity 0.01, phi = 2.6 (compressional quadrant): from a start 10% off the equilibrium
+    the fixed-point iteration contracts slower than the switch-over rate (it diverges here), yet the
+    right-hand side returns the Omega of the Anderson-accelerated solve and a finite shape rate. (At
+    rigidity 0.1, phi = 1.2, the case used before the beam was anchored at the centre, the fixed point
+    now contracts by 0.05 per map.)"""
     problem = CoupledProblem(PLATELET, TINY, BeamModel())
-    rigidity, phi = 0.1, 1.2
+    rigidity, phi = 0.01, 2.6
     state = problem.solve(rigidity, np.zeros(problem.grid.size), phi, find_phi=False, omega_slope=1.0)
     assert state.converged
     iterates = [0.9 * state.theta]
