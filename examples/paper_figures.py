@@ -8,7 +8,8 @@ Resolution 3 / joint_levels 1 by default (n0(-1) at the paper case within 2e-7 o
 ``--fine`` uses resolution 4 / joint_levels 2. Branches are tracked from rigidity 10
 (dynplate.branch); loads on flat bodies come from dynplate.flat_loads; lambda_c from dynplate.equilibrium
 (Omega(phi = 0) root) and dynplate.phase_line (trajectory outcomes, the paper's definition).
-Fig. 1 is a sketch; every other figure (2-13) is made. Times on 2 cores are in the README.
+Fig. 1 is a sketch; every other figure (2-13) is made, and ``--only branch`` the README's branch diagram
+(outputs/figures/branch.png). Times on 2 cores are in the README.
 """
 
 import argparse
@@ -30,7 +31,9 @@ from dynplate.deformation import centerline  # noqa: E402
 from dynplate.equilibrium import flexible_critical_slip_length  # noqa: E402
 from dynplate.flat_loads import flat_loads  # noqa: E402
 from dynplate.model import BeamModel  # noqa: E402
-from dynplate.phase_line import trajectory_critical_slip_length  # noqa: E402
+from dynplate.branch import track_branch  # noqa: E402
+from dynplate.phase_line import phase_line_outcome, trajectory_critical_slip_length  # noqa: E402
+from dynplate.stability import manifold_slope  # noqa: E402
 from dynplate.thin_plate import PAPER_C1, thin_plate_traction  # noqa: E402
 from flexible_studies import branch  # noqa: E402
 
@@ -387,8 +390,61 @@ def fig13(discretization) -> None:
             "n0(-1) increases with n")
 
 
+def branch_diagram(discretization) -> None:
+    """Not a paper figure: the states of the paper case (a/b 10, slip 8) against 1/rigidity down to
+    0.001, the stable branch from phi_c and the unstable one from pi - phi_c, each with its manifold
+    slope dOmega*/dphi (dynplate.stability), and where trajectories from the flat shape at phi0 = 0 go."""
+    platelet = dp.Platelet("graphene", 10.0, slip_length=8.0)
+    problem = CoupledProblem(platelet, discretization, BeamModel())
+    rigid = dp.assemble_rigid_body(platelet, discretization)
+    law = rigid.law(rigid.factor(8.0))
+    stops = [10.0, 3.0, 1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001]
+    figure, axes = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
+    ends = []
+    for label, phi0, slope0, style in (("stable (phi_c)", law.aligned_angle, law.slope_at_aligned_angle, "-"),
+                                       ("unstable (pi - phi_c)", math.pi - law.aligned_angle,
+                                        -law.slope_at_aligned_angle, "--")):
+        tracked = track_branch(problem, stops, phi0, slope0)
+        inverse = [1.0 / p.rigidity for p in tracked.points]
+        axes[0].plot(inverse, [p.deflection for p in tracked.points], style, label=label)
+        axes[1].plot(inverse, [p.phi for p in tracked.points], style, label=label)
+        slopes = [(p.rigidity, manifold_slope(problem, p)) for p in tracked.stops]
+        last = tracked.points[-1]
+        if not tracked.reached:
+            for axis, value in ((axes[0], last.deflection), (axes[1], last.phi)):
+                axis.plot(1.0 / last.rigidity, value, "kx", ms=9)
+        ends.append((label, tracked, slopes, last))
+        signs = ", ".join(f"{r:g}: {s:+.4f}" for r, s in slopes)
+        claim("branch", f"dOmega*/dphi along the {label} branch", "-",
+              f"{signs} ({'stable' if all(s < 0 for _, s in slopes) else 'unstable' if all(s > 0 for _, s in slopes) else 'mixed'})")
+    (_, stable, _, _), (_, saddle, _, saddle_last) = ends
+    stable_last = stable.final if stable.reached else stable.points[-1]
+    claim("branch", "lowest rigidity with a stable state (sigma_c)", "sigma_c ~ 0.09",
+          "none above 0.001: the stable branch reaches 0.001 without a fold "
+          f"(n0(-1) = {stable_last.deflection:.5f}, phi_c = {stable_last.phi:.5f})" if stable.reached
+          else f"branch {stable.status} at rigidity {stable_last.rigidity:.5g}: {stable.message[:100]}")
+    claim("branch", "unstable state (pi - phi_c) at low rigidity", "-",
+          f"{saddle.status} at rigidity {saddle_last.rigidity:.5g} (n0(-1) = {saddle_last.deflection:.4f}, "
+          f"phi = {saddle_last.phi:.4f}): {saddle.message[:110]}")
+    outcomes = []
+    for rigidity in (0.01, 0.003, 0.001):
+        outcome = phase_line_outcome(problem, rigidity, 8.0)
+        outcomes.append(f"{rigidity:g}: {outcome.outcome}" + (f" at phi_c = {outcome.phi_c:.6f}"
+                                                              if outcome.aligns else f" ({outcome.message[:60]})"))
+    claim("branch", "trajectory from the flat shape at phi0 = 0", "-", "; ".join(outcomes))
+    axes[0].axvline(1 / 0.09, color="C3", ls=":", label="paper sigma_c ~ 0.09")
+    axes[1].axvline(1 / 0.09, color="C3", ls=":")
+    axes[0].set(xscale="log", xlabel=r"$1/\tilde\sigma$", ylabel=r"$n_0(-1)$",
+                title="a/b = 10, slip 8: states (x: end of a branch)")
+    axes[1].set(xscale="log", xlabel=r"$1/\tilde\sigma$", ylabel=r"$\phi$ of the state")
+    axes[0].legend(fontsize=7)
+    figure.suptitle("Branch diagram of the paper case (dynplate; solid: stable, dashed: unstable)")
+    figure.savefig(OUTPUT / "branch.png", dpi=110)
+    plt.close(figure)
+
+
 FIGURES = {"2": fig2, "3": fig3, "4": fig4, "5": fig5, "6": fig6, "7": fig7, "8": fig8, "9": fig9,
-           "10": fig10, "11": fig11, "12": fig12, "13": fig13}
+           "10": fig10, "11": fig11, "12": fig12, "13": fig13, "branch": branch_diagram}
 
 
 def main() -> None:
@@ -415,7 +471,7 @@ def main() -> None:
         FIGURES[number](figure_discretization)
         previous[number] = ([row for row in CLAIMS if row[0] == number], time.perf_counter() - start)
         _write_claims(OUTPUT / "claims.md", previous)
-        print(f"  wrote {OUTPUT}/fig{number}.png ({previous[number][1]:.0f} s)", flush=True)
+        print(f"  wrote {OUTPUT}/{'branch' if number == 'branch' else 'fig' + number}.png ({previous[number][1]:.0f} s)", flush=True)
     print(f"wrote {OUTPUT}/claims.md")
 
 
@@ -435,7 +491,7 @@ def _read_claims(path: Path) -> dict:
 
 
 def _write_claims(path: Path, made: dict) -> None:
-    order = sorted(made, key=int)
+    order = sorted(made, key=lambda n: (not n.isdigit(), int(n) if n.isdigit() else 0))
     lines = ["| figure | quantity | paper | dynplate |", "|---|---|---|---|"]
     lines += [f"| {f} | {q} | {p} | {o} |" for n in order for f, q, p, o in made[n][0]]
     lines += ["", "| figure | wall time (s, 2 cores) |", "|---|---|"]

@@ -117,12 +117,35 @@ def test_tabulated_run_aligns_at_the_direct_stable_state(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_manifold_that_jumps_is_refused_before_the_run(tmp_path):
-    # the paper case (slip 8, rigidity 0.1): continuation in phi meets another solution branch, the
-    # estimate stays ~1 as the angles double, and the run is refused with that reason, nothing written
-    scene = scene_from_dict({**TUMBLING, "platelet": {**TUMBLING["platelet"], "slip_length": 8.0,
-                                                      "rigidity": 0.1},
-                             "numerics": {k: v for k, v in TUMBLING["numerics"].items() if k != "tolerance"}})
+def test_a_manifold_that_jumps_is_refused_before_the_run(tmp_path, monkeypatch):
+    """A quasi-static shape that jumps at phi = 1 (injected: 0.05 added to theta beyond it; before the
+    beam was anchored at the centre, the paper case at rigidity 0.1 did this by itself): the estimate
+    stops falling as the angles double, and the run is refused with that reason, nothing written."""
+    import dynplate.tabulation as tabulation
+
+    original = tabulation.observe_flexible
+
+    def jumping(field, state, args):
+        observed, omega, diagnostics = original(field, state, args)
+        jump = jnp.where(state.phi > 1.0, 0.05, 0.0)
+        return type(observed)(observed.phi, observed.theta + jump), omega, diagnostics
+
+    monkeypatch.setattr(tabulation, "observe_flexible", jumping)
+    scene = scene_from_dict({**TUMBLING, "numerics": {k: v for k, v in TUMBLING["numerics"].items()
+                                                      if k != "tolerance"}})
     with pytest.raises(ComputationError, match="not a smooth function of phi"):
         simulate(scene, tmp_path / "jump.h5")
     assert not (tmp_path / "jump.h5").exists()
+
+
+@pytest.mark.slow
+def test_paper_case_table_is_refused_where_the_compressional_quadrant_has_no_shape(tmp_path):
+    """The paper case (slip 8, rigidity 0.1): the table needs every orientation, but continued in phi
+    the shape is lost in the compressional quadrant (at phi = 2.55; the unstable state at pi - phi_c
+    is bent to n0(-1) = -0.64 there and its branch ends at rigidity 0.0993): refused with that reason
+    before the run, nothing written (a direct-mode run from phi0 = 0 aligns without going there)."""
+    scene = scene_from_dict({**TUMBLING, "platelet": {**TUMBLING["platelet"], "slip_length": 8.0,
+                                                      "rigidity": 0.1}})
+    with pytest.raises(ComputationError, match="no quasi-static shape found at phi = 2.5"):
+        simulate(scene, tmp_path / "paper.h5")
+    assert not (tmp_path / "paper.h5").exists()
