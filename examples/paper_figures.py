@@ -145,7 +145,7 @@ def fig4(discretization) -> None:
     axes[2].legend(fontsize=8)
     save(figure, "4")
     claim("4", "n0(-1) at rigidity 0.1 (a/b 10, slip 8)", "abs(n0(-1)) ~ 0.073",
-          f"{values[-1]:.7f} (N = {counts[-1]}); N = {counts[0]}: {values[0]:.7f}")
+          "; ".join(f"N = {n}: {v:.7f}" for n, v in zip(counts, values)))
     claim("4", "grid needed for n0(-1)", "N >= 72 (of its 120)",
           f"change from N = {counts[1]} to {counts[-1]}: {abs(values[1] - values[-1]):.1e}")
 
