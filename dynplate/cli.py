@@ -83,6 +83,8 @@ def _parser() -> argparse.ArgumentParser:
     simulate = commands.add_parser("simulate", help="integrate phi(t) for a scene, write an HDF5 trajectory")
     simulate.add_argument("scene", help="scene file (TOML), see examples/scenes/")
     simulate.add_argument("-o", "--output", default=None, help="HDF5 file to create (default: [output] file)")
+    simulate.add_argument("--resume", default=None, metavar="OUT.h5",
+                          help="continue the interrupted, failed or killed run in this file (same scene)")
     simulate.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                           help="override a scene value, e.g. --set platelet.slip_length=0.5 (repeatable)")
     simulate.add_argument("--json", action="store_true", help="print the outcome as one JSON object")
@@ -280,9 +282,15 @@ def _simulate(args: argparse.Namespace) -> dict:
     from .scene import load_scene
 
     scene = load_scene(args.scene, tuple(args.set))
-    output = args.output or scene.output.file
-    if Path(output).exists():
-        raise ParameterError(f"output file {output!r} exists; choose another -o or remove it")
+    if args.resume is not None and args.output is not None:
+        raise ParameterError(f"--resume {args.resume!r} and -o {args.output!r}: a resumed run continues "
+                             "in its own file; give one of them")
+    output = args.resume or args.output or scene.output.file
+    if args.resume is not None and not Path(output).is_file():
+        raise ParameterError(f"--resume {output!r}: no such trajectory file")
+    if args.resume is None and Path(output).exists():
+        raise ParameterError(f"output file {output!r} exists; choose another -o, remove it, or "
+                             f"continue it with --resume {output}")
     enable_float64()
     from integrators import simulate
 
@@ -290,7 +298,7 @@ def _simulate(args: argparse.Namespace) -> dict:
 
     bar = ProgressBar(f"simulate {Path(args.scene).name}")
     try:
-        trajectory = simulate(scene, output, progress=bar)
+        trajectory = simulate(scene, output, progress=bar, resume=args.resume is not None)
     finally:
         bar.close()
     return {**_summary(trajectory), "file": str(output)}

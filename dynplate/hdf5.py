@@ -1,6 +1,10 @@
 """HDF5 trajectory files: written as the run goes, read back into what ``simulate`` returns.
 
-Schema (all arrays with time as the leading axis, resizable, flushed after every append)::
+Files are written in SWMR mode (HDF5 single writer, multiple readers: ``libver="latest"``), so a run's
+file can be opened at any instant while the run goes, and after a kill; read them with
+:func:`read_trajectory` (which opens with ``swmr=True``; plain ``h5py.File(path)`` refuses a file whose
+writer is running or was killed). Schema (all arrays with time as the leading axis, resizable, flushed
+after every append)::
 
     /trajectory/t        (n,)  float64   time (1 / shear rate)
     /trajectory/phi      (n,)  float64   orientation angle phi (radians, anticlockwise from e_x)
@@ -32,10 +36,13 @@ Schema (all arrays with time as the leading axis, resizable, flushed after every
         dynplate_version, jax_version, diffrax_version, h5py_version
         num_steps, num_accepted_steps, num_rejected_steps, segments   solver statistics
         wall_time_s
+        resumed_at       JSON list of the times at which ``simulate --resume`` continued the run
 A file whose outcome is still "running" was cut off (the process was killed): every step up to the last
-flush is there.
+flush is there, and ``dynplate simulate SCENE --resume FILE`` continues it (:meth:`TrajectoryWriter.reopen`
+drops a row that a kill left half written, so every per-step dataset has the same length again).
 """
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,6 +51,26 @@ import numpy as np
 
 TRAJECTORY_FIELDS = ("t", "phi", "omega")
 COUPLING_FIELDS = {"coupling_iterations": "i8", "coupling_residual": "f8", "coupling_newton": "?"}
+SHAPE_FIELDS = ("theta", "centerline", *COUPLING_FIELDS)
+# Outcomes of a run that ended by itself: a file holding one of them cannot be resumed.
+FINISHED_OUTCOMES = ("aligned", "tumbling", "incomplete")
+# Attributes that describe one outcome; cleared when a run is resumed.
+OUTCOME_ATTRIBUTES = ("phi_c", "period", "omega_slope", "revolutions")
+
+
+@dataclass
+class SavedState:
+    """The last complete row of a trajectory file, where a resumed run continues: time, phi, the
+    shape (flexible direct runs), the half-turn times so far and the steps taken (from the file's
+    statistics where the run ended by itself, else the rows saved)."""
+
+    t: float
+    phi: float
+    theta: np.ndarray | None
+    half_turn_times: list[float]
+    phi_at_last_half_turn: float | None
+    steps: int
+    wall_time_s: float
 
 
 @dataclass
@@ -88,7 +115,7 @@ class TrajectoryWriter:
     def __init__(self, path: str | Path, attributes: dict, *, beam_nodes: int | None = None):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = h5py.File(self.path, "w-")
+        self._file = h5py.File(self.path, "w-", libver="latest")
         group = self._file.create_group("trajectory")
         for name in TRAJECTORY_FIELDS:
             group.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
@@ -103,6 +130,56 @@ class TrajectoryWriter:
         self._file.create_group("events").create_dataset(
             "half_turn_times", shape=(0,), maxshape=(None,), dtype="f8", chunks=(64,))
         self.set_attributes({"outcome": "running", "message": "run in progress", **attributes})
+
+    @classmethod
+    def reopen(cls, path: str | Path) -> "TrajectoryWriter":
+        """Continue an existing trajectory file. A killed SWMR writer leaves the file marked open for
+        writing (readable with ``swmr=True``, not writable), so its contents are copied into a fresh
+        file that replaces it; every per-step dataset is cut to the rows all of them hold (a kill
+        between two appends leaves one row half written) and half turns after the last kept time are
+        dropped. Call :meth:`stream` once the attributes are set."""
+        path = Path(path)
+        fresh = path.with_name(path.name + ".resuming")
+        with _open_for_reading(path) as source, h5py.File(fresh, "w", libver="latest") as target:
+            for name in source:
+                source.copy(source[name], target, name)
+            for key, value in source.attrs.items():
+                target.attrs[key] = value
+        os.replace(fresh, path)
+        writer = cls.__new__(cls)
+        writer.path = path
+        writer._file = h5py.File(path, "r+", libver="latest")
+        group = writer._file["trajectory"]
+        names = [n for n in (*TRAJECTORY_FIELDS, *SHAPE_FIELDS) if n in group]
+        rows = min(group[n].shape[0] for n in names)
+        for name in names:
+            group[name].resize((rows,) + group[name].shape[1:])
+        last_t = float(group["t"][rows - 1]) if rows else -np.inf
+        half_turns = writer._file["events/half_turn_times"]
+        half_turns.resize((int(np.sum(half_turns[...] <= last_t)),))
+        writer._file.flush()
+        return writer
+
+    def saved_state(self) -> SavedState:
+        group = self._file["trajectory"]
+        rows = group["t"].shape[0]
+        attributes = self._file.attrs
+        steps = int(attributes["num_steps"]) if "num_steps" in attributes else max(rows - 1, 0)
+        t = group["t"][...]
+        half_turns = [float(x) for x in self._file["events/half_turn_times"][...]]
+        crossing = (float(group["phi"][int(np.argmin(np.abs(t - half_turns[-1])))]) if half_turns
+                    else None)
+        return SavedState(float(t[-1]), float(group["phi"][rows - 1]),
+                          group["theta"][rows - 1] if "theta" in group else None, half_turns, crossing,
+                          steps, float(attributes.get("wall_time_s", 0.0)))
+
+    def attribute(self, name: str, default=None):
+        return _plain(self._file.attrs.get(name, default))
+
+    def stream(self) -> None:
+        """Enter SWMR mode (single writer, multiple readers): from here on a reader can open the file
+        at any instant, and a killed run leaves it readable. No new dataset or group after this."""
+        self._file.swmr_mode = True
 
     def __enter__(self) -> "TrajectoryWriter":
         return self
@@ -164,12 +241,29 @@ def _plain(value):
     return value
 
 
+def _open_for_reading(path: str | Path) -> h5py.File:
+    """A trajectory file opened for reading while a run may still write it (SWMR), or one written
+    before files were SWMR (plain)."""
+    try:
+        return h5py.File(path, "r", swmr=True)
+    except OSError:
+        return h5py.File(path, "r")
+
+
+def read_attributes(path: str | Path) -> tuple[dict, int]:
+    """The root attributes of a trajectory file and the number of steps it holds (cheap: no arrays)."""
+    with _open_for_reading(path) as file:
+        rows = file["trajectory/t"].shape[0] if "trajectory/t" in file else 0
+        return {key: _plain(value) for key, value in file.attrs.items()}, rows
+
+
 def read_trajectory(path: str | Path) -> Trajectory:
-    """Read a trajectory file written by :class:`TrajectoryWriter` (complete or cut off)."""
-    with h5py.File(path, "r") as file:
+    """Read a trajectory file written by :class:`TrajectoryWriter` (complete, cut off, or still being
+    written)."""
+    with _open_for_reading(path) as file:
         arrays = {name: file["trajectory"][name][...] for name in TRAJECTORY_FIELDS}
         half_turns = file["events/half_turn_times"][...]
         attributes = {key: _plain(value) for key, value in file.attrs.items()}
         shapes = {name: file["trajectory"][name][...] if name in file["trajectory"] else None
-                  for name in ("theta", "centerline", *COUPLING_FIELDS)}
+                  for name in SHAPE_FIELDS}
     return Trajectory(arrays["t"], arrays["phi"], arrays["omega"], half_turns, attributes, **shapes)

@@ -47,7 +47,15 @@ import optimistix as optx
 import dynplate
 from dynplate.coupling import COUPLING_MESSAGES, CoupledProblem
 from dynplate.deformation import centerline
-from dynplate.hdf5 import Trajectory, TrajectoryWriter, read_trajectory
+from dynplate.hdf5 import (
+    FINISHED_OUTCOMES,
+    OUTCOME_ATTRIBUTES,
+    SavedState,
+    Trajectory,
+    TrajectoryWriter,
+    read_attributes,
+    read_trajectory,
+)
 from dynplate.platelet import require_float64
 from dynplate.rigid import assemble_rigid_body
 from dynplate.accuracy import discretization_fields, fixed_record
@@ -494,7 +502,8 @@ def _resolve_discretization(scene: Scene) -> tuple[Scene, dict]:
         "tolerance_rungs": json.dumps(refinement.rungs)}
 
 
-def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None) -> Trajectory:
+def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None,
+             resume: bool = False) -> Trajectory:
     """Integrate the scene's platelet from phi0, writing the trajectory to ``path`` (HDF5) as it goes.
 
     Returns the :class:`~dynplate.hdf5.Trajectory` read back from the finished file. Raises
@@ -503,29 +512,52 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
     flexible platelet has no quasi-static shape at phi0 (nothing is written then). An exception during
     the run (or Ctrl-C) is re-raised after the file records outcome ``failed`` (or ``interrupted``)
     with every step so far.
+
+    ``resume=True`` continues the run in the existing ``path`` (interrupted, failed, or killed with
+    its outcome still "running") from its last complete row: same time, phi, shape and half turns, the
+    new steps appended. Raises :class:`~dynplate.validation.ParameterError` if the file does not
+    exist, was written for another scene, or holds a finished run.
     """
     start = time.perf_counter()
     require_float64()
     path = Path(path)
-    if path.exists():
+    if resume:
+        _check_resumable(path)
+    elif path.exists():
         raise FileExistsError(f"output file {str(path)!r} exists; choose another path or remove it")
     if not scene.platelet.is_rigid and scene.platelet.shape != "graphene":
         raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
                              f"(a slender region to bend); got {scene.platelet.shape!r}")
     scene, accuracy = _resolve_discretization(scene)
+    if resume:
+        _check_same_scene(path, scene_to_toml(scene))
     system, y0, described = _prepare(scene, progress)
     phi0 = scene.run.phi0
     attributes = {"scene_toml": scene_to_toml(scene), **_versions(), **accuracy,
                   **{k: v for k, v in described.items() if not k.startswith("_")}}
     state = _RunState(t=0.0, y=y0, level=phi0)
     grid, table = described.get("_grid"), described.get("_table")
-    with TrajectoryWriter(path, attributes, beam_nodes=None if grid is None else grid.size) as writer:
-        _, omega0, diagnostics0 = _observe(system, y0)
-        writer.append_steps(np.array([0.0]), np.array([phi0]), np.array([float(omega0)]))
-        _append_shapes(writer, system, grid, np.array([phi0]),
-                       *jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[None], (y0, diagnostics0)))
-        if table is not None:
-            writer.write_table(table.angles, table.omega, table.theta, table.deflection)
+    if resume:
+        writer = TrajectoryWriter.reopen(path)
+        saved = writer.saved_state()
+        state = _resumed_state(system, y0, phi0, saved)
+        start -= saved.wall_time_s
+        resumed_at = json.loads(writer.attribute("resumed_at", "[]")) + [saved.t]
+        writer.set_attributes({**{key: None for key in OUTCOME_ATTRIBUTES}, "outcome": "running",
+                               "message": f"run in progress (resumed at t = {saved.t:g})",
+                               "resumed_at": json.dumps(resumed_at)})
+    else:
+        writer = TrajectoryWriter(path, attributes, beam_nodes=None if grid is None else grid.size)
+    with writer:
+        if not resume:
+            _, omega0, diagnostics0 = _observe(system, y0)
+            writer.append_steps(np.array([0.0]), np.array([phi0]), np.array([float(omega0)]))
+            _append_shapes(writer, system, grid, np.array([phi0]),
+                           *jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[None], (y0, diagnostics0)))
+            if table is not None:
+                writer.write_table(table.angles, table.omega, table.theta, table.deflection)
+
+        writer.stream()
 
         def finish(outcome: dict) -> None:
             writer.set_attributes({**outcome, "num_steps": state.steps,
@@ -545,3 +577,40 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
             raise
         finish(outcome)
     return read_trajectory(path)
+
+
+def _check_resumable(path: Path) -> None:
+    """Refuse, before any work, a file that is missing, unreadable or holds a finished run."""
+    if not path.is_file():
+        raise ParameterError(f"--resume {str(path)!r}: no such trajectory file")
+    try:
+        attributes, rows = read_attributes(path)
+    except OSError as error:
+        raise ParameterError(f"--resume {str(path)!r}: not a readable HDF5 trajectory ({error})") from None
+    if rows == 0:
+        raise ParameterError(f"--resume {str(path)!r}: the file holds no saved step to continue from")
+    outcome = attributes.get("outcome", "")
+    if outcome in FINISHED_OUTCOMES:
+        raise ParameterError(f"--resume {str(path)!r}: its run has finished (outcome {outcome!r}); "
+                             "nothing to continue")
+
+
+def _check_same_scene(path: Path, scene_toml: str) -> None:
+    recorded = str(read_attributes(path)[0].get("scene_toml", ""))
+    if recorded != scene_toml:
+        first = next((f"{a!r} in the file, {b!r} now" for a, b in
+                      zip(recorded.splitlines(), scene_toml.splitlines()) if a != b), "different length")
+        raise ParameterError(f"--resume {str(path)!r}: the file was written for another scene "
+                             f"(first difference: {first}); resume with the scene that wrote it")
+
+
+def _resumed_state(system: System, y0, phi0: float, saved: SavedState) -> _RunState:
+    """The run state at the file's last complete row. The half-turn level is the last crossing
+    (phi0 + j pi, j from the row saved at that crossing), or phi0 before any."""
+    level = phi0
+    if saved.phi_at_last_half_turn is not None:  # the row at a crossing lies on its level
+        level = phi0 + math.pi * round((saved.phi_at_last_half_turn - phi0) / math.pi)
+    y = (FlexibleState(_scalar(saved.phi), jnp.asarray(saved.theta)) if system.flexible
+         else _scalar(saved.phi))
+    return _RunState(t=saved.t, y=y, level=level, half_turns=list(saved.half_turn_times),
+                     steps=saved.steps)

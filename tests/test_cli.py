@@ -119,6 +119,12 @@ def test_simulate_analyze_plot(tmp_path, capsys):
     # never overwrite: a second run to the same file is refused before any work
     assert main(["simulate", str(scene), "-o", str(output)]) == 2
     assert "exists" in capsys.readouterr().err
+    # a finished run cannot be resumed; --resume with -o is ambiguous
+    grid = ["--set", "numerics.resolution=3", "--set", "run.max_revolutions=1"]
+    assert main(["simulate", str(scene), "--resume", str(output), *grid]) == 2
+    assert "has finished (outcome 'tumbling')" in capsys.readouterr().err
+    assert main(["simulate", str(scene), "--resume", str(output), "-o", str(output)]) == 2
+    assert "give one of them" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(("argv", "named"), [
@@ -126,6 +132,7 @@ def test_simulate_analyze_plot(tmp_path, capsys):
     (["simulate", "SCENE", "--set", "platelet.slip=1"], "unknown key(s) platelet.slip"),
     (["simulate", "SCENE", "--set", "platelet.slip_length=-1"], "platelet.slip_length = -1"),
     (["analyze", "missing.h5"], "does not exist"),
+    (["simulate", "SCENE", "--resume", "missing.h5"], "--resume 'missing.h5': no such trajectory file"),
 ])
 def test_simulate_and_analyze_reject_bad_input(capsys, argv, named):
     scene = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "aligned_graphene.toml"
