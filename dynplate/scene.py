@@ -218,6 +218,9 @@ def scene_from_dict(data: dict) -> Scene:
     if unknown:
         raise ParameterError(f"unknown section(s) {', '.join(f'[{s}]' for s in unknown)}; valid sections: "
                              f"{', '.join(f'[{s}]' for s in _SECTION_TYPES)}")
+    for name, table in data.items():
+        if not isinstance(table, dict):
+            raise ParameterError(f"[{name}] = {table!r}: a section must be a table of key = value lines")
     for section, keys in REQUIRED.items():
         for key in keys:
             if key not in data.get(section, {}):
@@ -243,15 +246,22 @@ def _parse_override(text: str) -> tuple[str, str, object]:
 def load_scene(path: str | Path, overrides: tuple[str, ...] = ()) -> Scene:
     """Read a TOML scene file, apply ``section.key=value`` overrides, validate."""
     path = Path(path)
+    if path.is_dir():
+        raise ParameterError(f"scene file {str(path)!r} is a directory; give a TOML file")
     if not path.is_file():
         raise ParameterError(f"scene file {str(path)!r} does not exist")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as error:
+        raise ParameterError(f"scene file {str(path)!r} is not UTF-8 text: {error}") from None
     except tomllib.TOMLDecodeError as error:
         raise ParameterError(f"scene file {str(path)!r} is not valid TOML: {error}") from None
     for text in overrides:
         section, key, value = _parse_override(text)
-        data.setdefault(section, {})[key] = value
+        table = data.setdefault(section, {})
+        if not isinstance(table, dict):
+            raise ParameterError(f"--set {text!r}: [{section}] in the scene file is {table!r}, not a table")
+        table[key] = value
     return scene_from_dict(data)
 
 
