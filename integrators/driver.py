@@ -163,7 +163,10 @@ def _segment(system: System, t0, t1, y0, dt0, level_down, level_up, budget, rtol
     def crossing_up(t, y, args, **kwargs):
         return system.phi(y) - level_up
 
-    event = diffrax.Event((crossing_down, crossing_up), optx.Newton(rtol=ROOT_TOLERANCE, atol=ROOT_TOLERANCE))
+    # phi - level carries rounding of |level| eps (1.3e-13 after 91 revolutions), so an absolute
+    # tolerance of 1e-13 on it was never met there and the root find ended long runs: scale it.
+    tolerance = ROOT_TOLERANCE * (1.0 + jnp.maximum(jnp.abs(level_down), jnp.abs(level_up)))
+    event = diffrax.Event((crossing_down, crossing_up), optx.Newton(rtol=ROOT_TOLERANCE, atol=tolerance))
     controller = BudgetedController(
         diffrax.PIDController(rtol=rtol, atol=atol, pcoeff=0.3, icoeff=0.4, norm=system.error_norm,
                               dtmin=dtmin, force_dtmin=False), budget)
@@ -241,6 +244,11 @@ class _RunState:
     rejected: int = 0
     segments: int = 0
     dt: float = INITIAL_STEP
+    # the integrated state's phi is the run's phi minus this (a whole number of half turns)
+    offset: float = 0.0
+
+    def phi(self, system: "System") -> float:
+        return float(system.phi(self.y)) + self.offset
 
 
 def _scalar(value: float) -> jax.Array:
@@ -353,9 +361,9 @@ def _first_unusable_row(omegas: np.ndarray, states) -> int | None:
     return int(rows[0]) if rows.size else None
 
 
-def _flexible_failure(system: System, y, step: float) -> str:
-    """Why no step beyond the flexible state ``y`` was accepted: the right-hand side's diagnosis a
-    little beyond its phi (``step`` in time, in the direction it rotates)."""
+def _flexible_failure(system: System, y, step: float, offset: float) -> str:
+    """Why no step beyond the flexible state ``y`` (phi - ``offset``) was accepted: the right-hand
+    side's diagnosis a little beyond its phi (``step`` in time, in the direction it rotates)."""
     phi = float(system.phi(y))
     omega = float(_observe(system, y)[1])
     ahead = system.with_phi(y, _scalar(phi + (omega if np.isfinite(omega) else 0.0) * step))
@@ -363,7 +371,7 @@ def _flexible_failure(system: System, y, step: float) -> str:
     if not bool(diagnosis.found):
         code = int(diagnosis.diagnostics.status)
         reason = COUPLING_MESSAGES.get(code, "the coupled iteration did not converge")
-        return (f"no quasi-static shape was found just beyond phi = {phi:.6g} ({reason}): the "
+        return (f"no quasi-static shape was found just beyond phi = {phi + offset:.6g} ({reason}): the "
                 "equilibrium ceases to exist there or the coupled iteration cannot reach it "
                 "(continuation in rigidity with `dynplate equilibrium` tells which)")
     residual = float(diagnosis.sensitivity_residual)
@@ -395,6 +403,7 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
                progress: Progress | None, grid) -> dict:
     """The segment loop. Returns the outcome attributes."""
     run, numerics = scene.run, scene.numerics
+    phi0 = run.phi0
     chunk = run.t_end / numerics.chunks
     dtmin = MIN_STEP_FRACTION * run.t_end
     args = dict(rtol=_scalar(numerics.rtol), atol=_scalar(numerics.atol), dtmin=_scalar(dtmin))
@@ -405,9 +414,11 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
             return {"outcome": "failed", **_revolutions_summary(state),
                     "message": f"step budget numerics.max_steps = {numerics.max_steps} exhausted at "
                                f"t = {state.t:g}"}
+        # state.y holds phi - offset (within a half turn of phi0), so the crossing levels are always
+        # phi0 -+ pi in the integrated coordinate
+        level = state.level - state.offset
         segment = _segment(system, _scalar(state.t), _scalar(boundary), state.y, _scalar(state.dt),
-                           _scalar(state.level - math.pi), _scalar(state.level + math.pi),
-                           jnp.asarray(budget), **args)
+                           _scalar(level - math.pi), _scalar(level + math.pi), jnp.asarray(budget), **args)
         # Real steps only: drop the padding (inf) and the zero-length row diffrax repeats at t1 when
         # an event is armed but does not occur.
         ts = np.asarray(segment.ts)
@@ -421,7 +432,7 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
             ts, omegas = ts[keep], omegas[keep]
             states, diagnostics = (jax.tree_util.tree_map(lambda leaf: leaf[keep], tree)
                                    for tree in (states, diagnostics))
-        phis = np.asarray(system.phi(states))
+        phis = np.asarray(system.phi(states)) + state.offset
         writer.append_steps(ts, phis, omegas)
         _append_shapes(writer, system, grid, phis, states, diagnostics)
         state.segments += 1
@@ -434,7 +445,7 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         if unusable is not None:
             return {"outcome": "failed", **_revolutions_summary(state),
                     "message": f"a non-finite Omega or shape was computed for the step after t = "
-                               f"{state.t:g} (phi = {float(system.phi(state.y)):.6g}); the run stops there "
+                               f"{state.t:g} (phi = {state.phi(system):.6g}); the run stops there "
                                "with every step before it kept"}
         result = segment.result
         if result == diffrax.RESULTS.max_steps_reached and state.steps < numerics.max_steps:
@@ -443,12 +454,16 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
             message = (f"diffrax stopped at t = {state.t:g}: {diffrax.RESULTS[result]} "
                        f"(numerics.max_steps = {numerics.max_steps})")
             if system.flexible and result == diffrax.RESULTS.dt_min_reached:
-                message += "; " + _flexible_failure(system, state.y, 10 * dtmin)
+                message += "; " + _flexible_failure(system, state.y, 10 * dtmin, state.offset)
             return {"outcome": "failed", "message": message, **_revolutions_summary(state)}
         if bool(segment.crossed_down) or bool(segment.crossed_up):
             state.level += -math.pi if bool(segment.crossed_down) else math.pi
-            # exactly on the level (the root find put it there)
-            state.y = system.with_phi(state.y, _scalar(state.level))
+            # Exactly on the level (the root find put it there), shifted back by the half turn just
+            # made: Omega and the shape are pi-periodic in phi, and |phi| stays below pi, so neither
+            # the step control (relative to |phi|) nor the crossing's root find loses digits as the
+            # turns add up (before, 1000 revolutions drifted by 4e-10 per revolution at rtol 1e-10).
+            state.offset = state.level - phi0
+            state.y = system.with_phi(state.y, _scalar(phi0))
             state.half_turns.append(state.t)
             writer.append_half_turn(state.t)
             if len(state.half_turns) >= 2 * run.max_revolutions:
@@ -456,7 +471,7 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
                         **_revolutions_summary(state)}
         elif omegas.size and abs(omegas[-1]) < run.steady_tolerance:
             slope = _slope(system, state.y)
-            phi = float(system.phi(state.y))
+            phi = state.phi(system)
             if not np.isfinite(slope):
                 return {"outcome": "failed", **_revolutions_summary(state),
                         "message": f"|Omega| < {run.steady_tolerance:g} at phi = {phi:.6g}, but dOmega/dphi "
@@ -610,7 +625,8 @@ def _resumed_state(system: System, y0, phi0: float, saved: SavedState) -> _RunSt
     level = phi0
     if saved.phi_at_last_half_turn is not None:  # the row at a crossing lies on its level
         level = phi0 + math.pi * round((saved.phi_at_last_half_turn - phi0) / math.pi)
-    y = (FlexibleState(_scalar(saved.phi), jnp.asarray(saved.theta)) if system.flexible
-         else _scalar(saved.phi))
+    offset = level - phi0
+    phi = _scalar(saved.phi - offset)
+    y = FlexibleState(phi, jnp.asarray(saved.theta)) if system.flexible else phi
     return _RunState(t=saved.t, y=y, level=level, half_turns=list(saved.half_turn_times),
-                     steps=saved.steps)
+                     steps=saved.steps, offset=offset)
