@@ -40,6 +40,7 @@ def test_critical_slip_json(capsys):
     assert record["slip_length"] == pytest.approx(0.0812245627005394, rel=1e-6)
 
 
+@pytest.mark.slow  # about 45 s: bisection on trajectory outcomes through the CLI
 def test_critical_slip_by_trajectory_outcomes_json(capsys):
     """--method trajectory on a stiff platelet (96 nodes): the bracket holds the rigid root of the same
     discretisation (0.8121611), and every outcome is listed."""

@@ -38,6 +38,7 @@ def test_estimate_bounds_the_error_and_unconverged_is_reported():
         periodic_mean(integrand, math.pi, initial_points=7, tolerance=1e-8, max_points=64)
 
 
+@pytest.mark.slow  # about 40 s on 2 cores (flexible quasi-static states near lambda_c)
 def test_quasi_static_period_near_the_critical_slip():
     """A stiff platelet (rigidity 1e4, the rigid law to ~1e-7) at the slip where B = 0.995: the period
     meets its tolerance against 4 pi / sqrt(1 - B^2), and a budget too small for it is reported as

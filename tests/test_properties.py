@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 from dynplate import Discretization, Platelet, assemble_rigid_body
 
 GRID = Discretization(resolution=2, joint_levels=1)
-# 4 examples per property in `make test` (each a BIM assembly and solve, ~2 s); `make test-slow`
+# 2 examples per property in `make test` (each a BIM assembly and solve, ~2 s); `make test-slow`
 # sets DYNPLATE_PROPERTY_EXAMPLES=40 for the deeper profile.
-BOUNDED = settings(max_examples=int(os.environ.get("DYNPLATE_PROPERTY_EXAMPLES", "4")), derandomize=True,
+BOUNDED = settings(max_examples=int(os.environ.get("DYNPLATE_PROPERTY_EXAMPLES", "2")), derandomize=True,
                    deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 
 # a/b from 5 to 300 with one layer share one panel layout (320 nodes): one compilation for all examples

@@ -60,6 +60,7 @@ def test_interrupted_run_resumes_to_the_uninterrupted_period(tmp_path, uninterru
     assert resumed.attributes["num_steps"] > cut.attributes["num_steps"]
 
 
+@pytest.mark.slow  # subprocesses that each compile the run: about a minute
 def test_killed_run_stays_readable_and_resumes(tmp_path):
     """`dynplate simulate` killed with SIGKILL at random moments of a long run (60 revolutions in
     400 chunks): each time the file opens, its datasets agree in length to within the row being
@@ -115,6 +116,7 @@ def test_resume_refuses_a_finished_run_and_another_scene(tmp_path, uninterrupted
     assert read_trajectory(cut).outcome == "interrupted"  # refusals leave the file untouched
 
 
+@pytest.mark.slow  # a table and two flexible runs: about a minute
 def test_flexible_tabulated_run_resumes_to_the_integrator_tolerance(tmp_path):
     """Flexible (tabulated) run interrupted after a revolution: the resumed period equals the
     uninterrupted one to the integrator tolerance (rtol 1e-8; measured 5e-10)."""

@@ -36,6 +36,7 @@ def test_stiff_platelet_has_the_rigid_stable_and_unstable_states(setting):
     assert manifold_slope(problem, unstable) == pytest.approx(-law.slope_at_aligned_angle, abs=1e-4)
 
 
+@pytest.mark.slow  # Newton-Krylov from far starts: about 40 s
 def test_low_rigidity_state_is_stable_and_the_search_finds_nothing_spurious(setting):
     """Rigidity 0.003: the state reached from the flat shape at the rigid phi_c is stable (measured
     slope -0.5625); starts far from it (the shape x4 at phi0 = 1.2, where Newton-Krylov once stalled on
