@@ -29,7 +29,6 @@ test: $(STAMP)
 ## test-slow: convergence studies marked slow
 test-slow: $(STAMP)
 	$(PY) -m pytest -m slow -q -n 2
-	DYNPLATE_PROPERTY_EXAMPLES=40 $(PY) -m pytest -q -n 2 tests/test_properties.py
 
 ## bench: accuracy-versus-time tables of the rigid BIM and of a flexible right-hand side, whole
 ## commands timed now and at the baseline revision side by side, and outputs/accuracy_cost.png

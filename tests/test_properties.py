@@ -6,15 +6,17 @@ import math
 import os
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dynplate import Discretization, Platelet, assemble_rigid_body
 
 GRID = Discretization(resolution=2, joint_levels=1)
-# 2 examples per property in `make test` (each a BIM assembly and solve, ~2 s); `make test-slow`
-# sets DYNPLATE_PROPERTY_EXAMPLES=40 for the deeper profile.
-BOUNDED = settings(max_examples=int(os.environ.get("DYNPLATE_PROPERTY_EXAMPLES", "2")), derandomize=True,
+# Each example is a BIM assembly and several solves (~8 s on 2 cores): the properties run in
+# `make test-slow`, 40 examples each (DYNPLATE_PROPERTY_EXAMPLES overrides).
+pytestmark = pytest.mark.slow
+BOUNDED = settings(max_examples=int(os.environ.get("DYNPLATE_PROPERTY_EXAMPLES", "40")), derandomize=True,
                    deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 
 # a/b from 5 to 300 with one layer share one panel layout (320 nodes): one compilation for all examples
