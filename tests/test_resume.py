@@ -128,3 +128,19 @@ def test_flexible_tabulated_run_resumes_to_the_integrator_tolerance(tmp_path):
     assert resumed.outcome == whole.outcome == "tumbling"
     assert resumed.period == pytest.approx(whole.period, rel=1e-8)
     assert resumed.theta.shape[0] == resumed.t.size
+
+
+@pytest.mark.slow  # a second rigid body (graphene with slip) to assemble: about 15 s
+def test_aligning_run_resumes_to_the_same_phi_c(tmp_path):
+    """A rigid graphene platelet that aligns (a/b 10, slip 8), interrupted on its way: resumed, it
+    settles at the uninterrupted run's phi_c (asserted to 1e-9 relative)."""
+    spec = {"platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 8.0},
+            "run": {"t_end": 200.0}, "numerics": {"resolution": 4, "joint_levels": 2, "chunks": 100}}
+    whole = simulate(scene_from_dict(spec), tmp_path / "whole.h5")
+    path = tmp_path / "cut.h5"
+    with pytest.raises(KeyboardInterrupt):
+        simulate(scene_from_dict(spec), path, progress=_interrupt_after(4.0))
+    assert read_trajectory(path).outcome == "interrupted"
+    resumed = simulate(scene_from_dict(spec), path, resume=True)
+    assert resumed.outcome == whole.outcome == "aligned"
+    assert resumed.phi_c == pytest.approx(whole.phi_c, rel=1e-9)
