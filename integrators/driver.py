@@ -163,10 +163,8 @@ def _segment(system: System, t0, t1, y0, dt0, level_down, level_up, budget, rtol
     def crossing_up(t, y, args, **kwargs):
         return system.phi(y) - level_up
 
-    # phi - level carries rounding of |level| eps (1.3e-13 after 91 revolutions), so an absolute
-    # tolerance of 1e-13 on it was never met there and the root find ended long runs: scale it.
-    tolerance = ROOT_TOLERANCE * (1.0 + jnp.maximum(jnp.abs(level_down), jnp.abs(level_up)))
-    event = diffrax.Event((crossing_down, crossing_up), optx.Newton(rtol=ROOT_TOLERANCE, atol=tolerance))
+    # the levels are phi0 -+ pi (phi is shifted back each half turn), so phi - level keeps its digits
+    event = diffrax.Event((crossing_down, crossing_up), optx.Newton(rtol=ROOT_TOLERANCE, atol=ROOT_TOLERANCE))
     controller = BudgetedController(
         diffrax.PIDController(rtol=rtol, atol=atol, pcoeff=0.3, icoeff=0.4, norm=system.error_norm,
                               dtmin=dtmin, force_dtmin=False), budget)

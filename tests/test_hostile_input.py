@@ -10,7 +10,6 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-import dynplate.cli as cli
 from dynplate.cli import main
 from dynplate.scene import Scene, load_scene
 from dynplate.validation import ParameterError
@@ -183,7 +182,3 @@ def test_random_command_line_exits_2_with_a_named_error(capsys, monkeypatch, com
     assert status == 2, (argv, error)
     assert "error" in error and "Traceback" not in error
     assert hostile.lstrip("-").replace("-", "_") in error.replace("-", "_") or hostile in error, (argv, error)
-
-
-def test_cli_module_is_importable_without_jax_work():
-    assert callable(cli.main)
