@@ -10,6 +10,7 @@ variants choose the discretisation for a requested accuracy (:mod:`dynplate.accu
 A root solve that meets a non-finite Omega stops with ``converged = False`` and says where.
 """
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,6 +21,7 @@ from .accuracy import RIGID_LADDER, Refinement, refine
 from .bretherton import BrethertonLaw
 from .platelet import Discretization, Platelet
 from .rigid import SymmetricRigidBody, assemble_rigid_body
+from .stokes.health import SolveHealth
 
 
 class _Unusable(Exception):
@@ -36,6 +38,7 @@ class RotationRate:
     traction : (N, 2) fluid traction on the body, body frame, at the nodes ``nodes`` (N, 2) with
         outward normals ``normals`` and arclength weights ``weights``.
     quadrature_resolved : every far pair passed the near-field check.
+    health : residual, condition estimate and rounding error of Omega (:mod:`dynplate.stokes.health`).
     """
 
     omega: float
@@ -46,6 +49,7 @@ class RotationRate:
     normals: np.ndarray
     weights: np.ndarray
     quadrature_resolved: bool
+    health: SolveHealth
 
 
 def rotation_rate(
@@ -66,6 +70,7 @@ def rotation_rate(
         normals=np.asarray(surface.node_normals),
         weights=np.asarray(surface.node_weights),
         quadrature_resolved=body.quadrature_resolved,
+        health=body.health(factorization, platelet.slip_length),
     )
 
 
@@ -81,6 +86,9 @@ class CriticalSlip:
 
     slip_length : lambda_c / a.    slip_over_b : lambda_c / b.
     converged : the root solve met its tolerance;  message : why not, otherwise.
+    health : the health of the last solve at the root (:mod:`dynplate.stokes.health`; None where there
+        is no root or for a flexible body);  rounding_error : the relative rounding error of lambda_c
+        it implies, rounding_error(Omega) / (lambda_c |dOmega(0)/d(slip)|).
     """
 
     slip_length: float
@@ -90,6 +98,8 @@ class CriticalSlip:
     omega_residual: float
     message: str
     wall_time_s: float
+    health: SolveHealth | None = None
+    rounding_error: float = float("nan")
 
 
 def _newton_in_bracket(evaluate: Callable[[float], tuple[float, float]], low: float, high: float,
@@ -157,11 +167,13 @@ def critical_slip_length(
             expansions += 1
         root, converged = _newton_in_bracket(omega_at_zero, low, high, omega_low, omega_high,
                                              relative_tolerance)
-        residual = omega_at_zero(root)[0]
+        residual, slope = omega_at_zero(root)
     except _Unusable as error:
         return result(float("nan"), False, float("nan"), f"root solve stopped: {error}")
     message = "converged" if converged else "Newton root solve did not meet its tolerance in 60 steps"
-    return result(float(root), converged, residual, message)
+    health = body.health(body.factor(root), root)
+    return dataclasses.replace(result(float(root), converged, residual, message), health=health,
+                               rounding_error=float(health.rounding_error) / (abs(slope) * root))
 
 
 def rotation_rate_to_tolerance(platelet: Platelet, phi: float, tolerance: float) -> Refinement[RotationRate]:

@@ -185,6 +185,8 @@ def _omega(args: argparse.Namespace) -> dict:
     from .analysis import rotation_rate, rotation_rate_to_tolerance
 
     start = time.perf_counter()
+    from .stokes.health import health_record
+
     if tolerance is None:
         result = rotation_rate(platelet, phi, discretization)
         accuracy = {**fixed_record(discretization, _explicit(args)), "tolerance": args.tolerance}
@@ -204,6 +206,7 @@ def _omega(args: argparse.Namespace) -> dict:
         **accuracy,
         "nodes": int(result.nodes.shape[0]),
         "quadrature_resolved": result.quadrature_resolved,
+        **health_record(result.health, tolerance, "Omega"),
         "wall_time_s": time.perf_counter() - start,
     }
 
@@ -213,9 +216,10 @@ def _critical_slip(args: argparse.Namespace) -> dict:
     discretization, tolerance = _discretization(args), _tolerance(args)
     rigidity = check_real("rigidity", args.rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     enable_float64()
-    from .analysis import critical_slip_length, critical_slip_to_tolerance
+    from .analysis import CriticalSlip, critical_slip_length, critical_slip_to_tolerance
     from .equilibrium import flexible_critical_slip_length, flexible_critical_slip_to_tolerance
     from .phase_line import trajectory_critical_slip_length, trajectory_critical_slip_to_tolerance
+    from .stokes.health import health_record
 
     start = time.perf_counter()
     if args.method == "trajectory":
@@ -239,6 +243,8 @@ def _critical_slip(args: argparse.Namespace) -> dict:
                    "outcomes": [o.record() for o in result.outcomes]}
     else:
         details = {"omega_residual": result.omega_residual}
+    if isinstance(result, CriticalSlip) and result.health is not None:
+        details |= health_record(result.health, tolerance, "lambda_c (relative)", result.rounding_error)
     return {
         "slip_length": result.slip_length,
         "slip_over_b": result.slip_over_b,
@@ -258,7 +264,7 @@ def _critical_slip(args: argparse.Namespace) -> dict:
 # Trajectory attributes echoed in the JSON where the run has them (accuracy, quasi-static mode).
 SUMMARY_EXTRAS = ("discretization_choice", "tolerance", "error_estimate", "quasi_static", "table_points",
                   "table_tolerance", "table_error_estimate", "table_shape_error_estimate",
-                  "table_wall_time_s")
+                  "table_wall_time_s", "solve_residual", "condition_estimate", "rounding_error_estimate")
 
 
 def _summary(trajectory) -> dict:
@@ -274,6 +280,7 @@ def _summary(trajectory) -> dict:
         "t_final": float(trajectory.t[-1]) if trajectory.t.size else None,
         "phi_final": float(trajectory.phi[-1]) if trajectory.t.size else None,
         **{key: attributes[key] for key in SUMMARY_EXTRAS if key in attributes},
+        "warnings": json.loads(attributes.get("warnings", "[]")),
         "wall_time_s": attributes.get("wall_time_s"),
     }
 

@@ -30,6 +30,7 @@ from scipy.optimize import brentq
 from .accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Refinement, fixed_record, refine
 from .analysis import CriticalSlip, critical_slip_length, rotation_rate
 from .branch import track_branch
+from .coupled_health import coupled_health
 from .coupling import CONTINUATION_START, CoupledProblem
 from .limits import DEFAULT_PERIOD_TOLERANCE
 from .model import BeamModel
@@ -37,6 +38,7 @@ from .platelet import Discretization, Platelet
 from .periodic import periodic_mean
 from .rigid import assemble_rigid_body
 from .scene import Scene, with_discretization, with_tolerance
+from .stokes.health import health_record
 from .validation import ParameterError, check_integer, check_period_options, check_real
 from .tabulation import NoQuasiStaticState, QuasiStaticSampler, sample_tolerance
 
@@ -73,10 +75,13 @@ def _stable_state(scene: Scene, progress: Callable | None) -> dict:
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
     body = assemble_rigid_body(platelet, discretization)
-    law = body.law(body.factor(platelet.slip_length))
+    factorization = body.factor(platelet.slip_length)
+    law = body.law(factorization)
+    health = health_record(body.health(factorization, platelet.slip_length), scene.numerics.tolerance,
+                           "Omega of the flat body")
     record = {"rigidity": scene.platelet.rigidity, "slip_length": platelet.slip_length,
               "aspect_ratio": platelet.aspect_ratio, "layers": platelet.layers,
-              "rigid_bretherton": law.bretherton}
+              "rigid_bretherton": law.bretherton, **health}
     if not law.aligns:
         return {**record, "converged": False, "phi_c": None, "deflection": None,
                 "status": f"no stable state: the rigid body tumbles (B = {law.bretherton:.6g} <= 1), so "
@@ -106,6 +111,10 @@ def _stable_state(scene: Scene, progress: Callable | None) -> dict:
     if branch.fold is not None:
         record.update(fold_rigidity=branch.fold.rigidity, fold_phi_c=branch.fold.phi,
                       fold_deflection=branch.fold.deflection)
+    if final is not None:
+        coupled = coupled_health(problem, final.rigidity, final.theta, final.phi,
+                                 tolerance=scene.numerics.tolerance).record()
+        record.update({**coupled, "warnings": health["warnings"] + coupled["warnings"]})
     return {**record, "wall_time_s": time.perf_counter() - start}
 
 

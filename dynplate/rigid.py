@@ -41,6 +41,7 @@ from .stokes.solve import (
     solve_odd_resistance,
     solve_resistance_torque,
 )
+from .stokes.health import SolveHealth, solve_health
 from .stokes.symmetry import EVEN, ODD, NodeSymmetry, quarter_symmetry, unfold
 
 UNIT_FLOWS = np.array([
@@ -116,6 +117,29 @@ def _omega_zero_at(surface, symmetry, systems: FoldedSystems, slip_length):
 _symmetric_resistance = jax.jit(solve_odd_resistance)
 
 
+def _omega_headline(size: int):
+    return jnp.zeros(size).at[-1].set(1.0)
+
+
+@jax.jit(static_argnames="slip")
+def _full_health(surface, operators, factorization: Factorization, slip_length, slip: bool) -> SolveHealth:
+    """Health of Omega(0) from the whole system (rhs: the shear at phi = 0)."""
+    matrix = mobility_matrix(surface, operators, slip_length, slip=slip)
+    gradient = shear_gradient_in_body_frame(jnp.asarray(0.0))
+    rhs = jnp.concatenate([-(surface.nodes @ gradient.T).reshape(-1), jnp.zeros(3)])
+    return solve_health(matrix, factorization, rhs, _omega_headline(rhs.shape[0]))
+
+
+@jax.jit
+def _odd_health(surface, symmetry, systems: FoldedSystems, factorization: SymmetricFactorization,
+                slip_length) -> SolveHealth:
+    """Health of Omega_E1 (= Omega(0) + 1/2) from the odd system."""
+    flow = jnp.array([[0.0, 0.5], [0.5, 0.0]])
+    rhs = jnp.concatenate([-(surface.nodes[symmetry.region] @ flow.T).reshape(-1), jnp.zeros(1)])
+    return solve_health(systems.odd_base + slip_length * systems.odd_slip, factorization.odd, rhs,
+                        _omega_headline(rhs.shape[0]))
+
+
 @dataclass(frozen=True)
 class AbstractRigidBody(abc.ABC):
     """An assembled rigid platelet: its panelled shape, surface and layer potentials. Build with
@@ -148,6 +172,11 @@ class AbstractRigidBody(abc.ABC):
         """The responses to the unit flows W, E1, E2 that a trajectory superposes."""
 
     @abc.abstractmethod
+    def health(self, factorization, slip_length: float) -> SolveHealth:
+        """Residual, condition estimate and rounding error of Omega (:mod:`dynplate.stokes.health`) of
+        the system ``factorization`` factors at ``slip_length``."""
+
+    @abc.abstractmethod
     def rotational_resistance(self, slip_length: float) -> float:
         """Torque on the body rotating at unit rate in quiescent fluid (negative: it resists)."""
 
@@ -174,6 +203,10 @@ class FullRigidBody(AbstractRigidBody):
 
     def field(self, factorization: Factorization) -> RigidField:
         return rigid_field(self.surface, factorization)
+
+    def health(self, factorization: Factorization, slip_length: float) -> SolveHealth:
+        return _full_health(self.surface, self.operators, factorization, jnp.asarray(slip_length, dtype=float),
+                            slip=self.with_slip)
 
     def rotational_resistance(self, slip_length: float) -> float:
         torque, _ = _resistance(self.surface, self.operators, jnp.asarray(slip_length),
@@ -224,6 +257,10 @@ class SymmetricRigidBody(AbstractRigidBody):
         omega_e1, _, traction_e1, traction_e2 = self._responses(factorization)
         return RigidField(jnp.stack([jnp.asarray(-0.5), omega_e1, jnp.asarray(0.0)]),
                           jnp.stack([jnp.zeros_like(traction_e1), traction_e1, traction_e2]))
+
+    def health(self, factorization: SymmetricFactorization, slip_length: float) -> SolveHealth:
+        return _odd_health(self.surface, self.symmetry, self.systems, factorization,
+                           jnp.asarray(slip_length, dtype=float))
 
     def rotational_resistance(self, slip_length: float) -> float:
         self._check_slip(slip_length)

@@ -60,6 +60,7 @@ from dynplate.platelet import require_float64
 from dynplate.rigid import assemble_rigid_body
 from dynplate.accuracy import discretization_fields, fixed_record
 from dynplate.equilibrium import initial_rate_to_tolerance
+from dynplate.stokes.health import health_record
 from dynplate.scene import Scene, scene_to_toml, with_discretization, with_tolerance
 from dynplate.tabulation import (
     DEFAULT_TABLE_TOLERANCE,
@@ -272,7 +273,10 @@ def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, ob
     body = assemble_rigid_body(platelet, discretization)
     factorization = body.factor(platelet.slip_length)
     field_ = body.field(factorization)
-    attributes = {"bretherton": body.law(factorization).bretherton}
+    health = health_record(body.health(factorization, platelet.slip_length), scene.numerics.tolerance,
+                           "Omega of the flat body")
+    attributes = {"bretherton": body.law(factorization).bretherton, **health,
+                  "warnings": json.dumps(health["warnings"])}
     if scene.platelet.is_rigid:
         return System(rigid_rhs, rigid_observation, field_, False), _scalar(scene.run.phi0), attributes
     problem = CoupledProblem(platelet, discretization, scene.model)

@@ -275,6 +275,7 @@ def test_fixed_orientation_branch_folds_where_its_jacobian_is_singular():
     singular value falls from 1 at rigidity 10 to ~3e-6, and its determinant changes sign between the
     points on either side), and the points on both sides satisfy the coupled equations."""
     from dynplate.analysis import critical_slip_length
+    from dynplate.coupled_health import coupled_health
     from dynplate.extended_system import extended_jacobian
 
     tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
@@ -296,6 +297,13 @@ def test_fixed_orientation_branch_folds_where_its_jacobian_is_singular():
 
     assert smallest_singular_value(branch.points[0]) > 0.5
     assert smallest_singular_value(branch.fold) < 1e-4
+    # The health report's Arnoldi estimate sees the fold (measured 4.9e-5 against the dense 3.7e-5).
+    health = coupled_health(coupled, branch.fold.rigidity, branch.fold.theta, 0.0, find_phi=False,
+                            slip_length=slip)
+    assert smallest_singular_value(branch.fold) <= health.jacobian_singular_value < 1e-4
+    assert any("near-singular" in warning for warning in health.warnings)
+    assert coupled_health(coupled, branch.points[0].rigidity, branch.points[0].theta, 0.0, find_phi=False,
+                          slip_length=slip).warnings == []
     before, after = branch.points[-3], branch.points[-1]
     assert before.mu < branch.fold.mu and after.mu < branch.fold.mu and after.deflection > before.deflection
     assert np.sign(np.linalg.det(jacobian(before))) != np.sign(np.linalg.det(jacobian(after)))

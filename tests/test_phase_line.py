@@ -14,6 +14,7 @@ from integrators.critical_slip import trajectory_outcome
 COARSE = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)  # 96 surface nodes
 
 
+@pytest.mark.slow  # 46 s; the fast suite's trajectory outcomes are in test_phase_line_outcome_is_...
 def test_trajectory_critical_slip_of_a_stiff_platelet_is_the_rigid_root():
     """Rigidity 1e3: the bisection on outcomes brackets the rigid lambda_c (measured: 0.8121606 against
     0.8121611, width 8.5e-6)."""
