@@ -4,7 +4,7 @@ PYTHON ?= python3
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: run test test-slow bench calibrate convergence sweep studies figures clean
+.PHONY: run test test-slow hardcases bench calibrate convergence sweep studies figures clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,11 @@ test: $(STAMP)
 ## test-slow: convergence studies marked slow
 test-slow: $(STAMP)
 	$(PY) -m pytest -m slow -q -n 2
+
+## hardcases: the hard-case table, fast and slow cases (tests/hard_cases; about 4 min on 2 cores),
+## printed and written to outputs/hard_cases.md
+hardcases: $(STAMP)
+	$(PY) -m pytest tests/hard_cases -m "" -q -n 2 --hard-case-table outputs/hard_cases.md
 
 ## bench: accuracy-versus-time tables of the rigid BIM and of a flexible right-hand side, whole
 ## commands timed now and at the baseline revision side by side, and outputs/accuracy_cost.png
