@@ -70,6 +70,7 @@ def test_critical_slip_tolerance_met_at_held_out_aspect_ratio_20(capsys):
     assert record["error_estimate"] <= tolerance and len(record["rungs"]) >= 2
 
 
+@pytest.mark.slow  # 33 s; the fast suite keeps the held-out lambda_c check at a/b = 20
 def test_omega_tolerance_met_at_held_out_aspect_ratio_300(capsys):
     """Omega(0) with slip lambda = 0.9 b (near the critical slip), absolute tolerance 1e-10."""
     tolerance = 1e-10

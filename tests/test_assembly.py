@@ -90,7 +90,7 @@ def test_near_field_check_passes_with_the_chosen_panel_count(thin_body):
     assert float(operators.near_field.margin) >= FAR_FIELD_MARGIN
 
 
-@pytest.mark.parametrize("aspect_ratio", [10.0, 1000.0])
+@pytest.mark.parametrize("aspect_ratio", [pytest.param(10.0, marks=pytest.mark.slow), 1000.0])
 def test_chosen_near_panel_count_loses_no_accuracy(aspect_ratio):
     """Omega with the fewest graded panels that pass the margin equals Omega with four more, to rounding
     (with slip, the most demanding case: measured <= 1.3e-15 relative)."""

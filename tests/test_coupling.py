@@ -194,6 +194,7 @@ def fresh_compilations():
     jax.clear_caches()
 
 
+@pytest.mark.slow  # 28 s: caches cleared, so the coupled map and the CLI run compile afresh
 def test_unresolved_quadrature_has_its_own_status_and_exits_1(tmp_path, capsys, monkeypatch,
                                                               fresh_compilations):
     """With every value finite, a near-field margin below FAR_FIELD_MARGIN (forced here by raising the
@@ -218,7 +219,7 @@ def test_unresolved_quadrature_has_its_own_status_and_exits_1(tmp_path, capsys, 
     assert json.loads(captured.out)["outcome"] == "failed"
 
 
-@pytest.mark.parametrize("slip_length", [0.0, 8.0])
+@pytest.mark.parametrize("slip_length", [pytest.param(0.0, marks=pytest.mark.slow), 8.0])
 def test_half_turn_folded_coupled_map_equals_the_full_one(slip_length):
     """The coupled map on the left half (the bent body's symmetry x -> -x) against the whole system:
     Omega to 1e-12, the new shape to 1e-9 (measured 5e-16 and 6e-11 at 640 nodes; rounding that the

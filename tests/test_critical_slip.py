@@ -17,7 +17,8 @@ LAYERS_AT_10 = {1: (0.812245627005394, 2.3e-9), 2: (1.1552147746279744, 6.8e-9),
                 3: (1.4485533766906173, 1.0e-8)}
 
 
-@pytest.mark.parametrize("aspect", sorted(SINGLE_LAYER))
+@pytest.mark.parametrize("aspect", [a if a == 10.0 else pytest.param(a, marks=pytest.mark.slow)
+                                    for a in sorted(SINGLE_LAYER)])
 def test_single_layer_critical_slip_is_pinned(aspect):
     value, measured_error = SINGLE_LAYER[aspect]
     result = critical_slip_length(Platelet("graphene", aspect))

@@ -25,6 +25,7 @@ TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
 SENSITIVITY_TOLERANCE = 1e-10  # tight enough for the finite-difference check below
 
 
+@pytest.mark.slow  # 38 s: finite differences of equilibria solved to 1e-13
 def test_shape_rate_is_the_derivative_of_the_equilibrium_shape():
     problem = CoupledProblem(PLATELET, TINY, BeamModel())
     rigidity, phi = 0.3, 0.1

@@ -35,7 +35,8 @@ def test_half_body_load_equals_the_direct_surface_integral():
     assert float(torque) == pytest.approx(direct_torque, abs=1e-12)
 
 
-@pytest.mark.parametrize(("aspect", "expected"), [(10.0, -0.3401), (100.0, -0.1101)])
+@pytest.mark.parametrize(("aspect", "expected"), [(10.0, -0.3401),
+                                                  pytest.param(100.0, -0.1101, marks=pytest.mark.slow)])
 def test_torque_density_slope_to_normal_load_ratio_at_the_centre(aspect, expected):
     """Rigid flat platelet, no slip, phi = 0: q'(s)/g_n(s) as s -> 0 (both vanish like s; q''(0)/g_n'(0) from the last panel's polynomial), the README's
     -0.3401 (a/b = 10) and -0.1101 (a/b = 100) to the 1e-4 claimed (paper: 0.45 and 0.09, with its

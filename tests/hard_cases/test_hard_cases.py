@@ -34,7 +34,8 @@ def bretherton(aspect, slip, discretization=GRID) -> float:
 
 
 @pytest.mark.parametrize("aspect", [pytest.param(10.0, marks=pytest.mark.slow),
-                                    pytest.param(100.0, marks=pytest.mark.slow), 1000.0,
+                                    pytest.param(100.0, marks=pytest.mark.slow),
+                                    pytest.param(1000.0, marks=pytest.mark.slow),
                                     pytest.param(5000.0, marks=pytest.mark.slow)],
                          ids=lambda a: f"rigid a/b={a:g}")
 def test_thin_rigid_bodies_tumble_with_a_converged_bretherton_parameter(aspect, hard_case):
@@ -146,7 +147,8 @@ def test_near_circle_keeps_jeffery(tmp_path, hard_case):
     """Ellipse of axis ratio 1 + 1e-6: B = (r^2 - 1) / (r^2 + 1) ~ 1e-6 to 1e-12 absolute, and the
     period 2 pi (r + 1/r) from a trajectory (measured 1.3e-16 and 2e-11)."""
     ratio = 1.0 + 1e-6
-    trajectory = simulate(rigid_scene(ratio, 0.0, shape="ellipse", t_end=100.0, max_revolutions=2),
+    trajectory = simulate(rigid_scene(ratio, 0.0, shape="ellipse", t_end=100.0, max_revolutions=2,
+                                      numerics={"resolution": 4}),
                           tmp_path / "circle.h5")
     exact_b = (ratio ** 2 - 1) / (ratio ** 2 + 1)
     error_b = abs(trajectory.attributes["bretherton"] - exact_b)
