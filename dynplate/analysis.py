@@ -10,10 +10,9 @@ variants choose the discretisation for a requested accuracy (:mod:`dynplate.accu
 A root solve that meets a non-finite Omega stops with ``converged = False`` and says where.
 """
 
-import dataclasses
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -171,8 +170,8 @@ def critical_slip_length(
     except _Unusable as error:
         return result(float("nan"), False, float("nan"), f"root solve stopped: {error}")
     message = "converged" if converged else "Newton root solve did not meet its tolerance in 60 steps"
-    health = body.health(body.factor(root), root)
-    return dataclasses.replace(result(float(root), converged, residual, message), health=health,
+    health = body.health_at(root)
+    return replace(result(float(root), converged, residual, message), health=health,
                                rounding_error=float(health.rounding_error) / (abs(slope) * root))
 
 

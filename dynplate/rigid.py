@@ -34,6 +34,8 @@ from .stokes.solve import (
     factorize,
     fold_systems,
     mobility_matrix,
+    mobility_rhs,
+    odd_rhs,
     shear_gradient_in_body_frame,
     solve_even,
     solve_mobility,
@@ -124,20 +126,26 @@ def _omega_headline(size: int):
 @jax.jit(static_argnames="slip")
 def _full_health(surface, operators, factorization: Factorization, slip_length, slip: bool) -> SolveHealth:
     """Health of Omega(0) from the whole system (rhs: the shear at phi = 0)."""
-    matrix = mobility_matrix(surface, operators, slip_length, slip=slip)
-    gradient = shear_gradient_in_body_frame(jnp.asarray(0.0))
-    rhs = jnp.concatenate([-(surface.nodes @ gradient.T).reshape(-1), jnp.zeros(3)])
-    return solve_health(matrix, factorization, rhs, _omega_headline(rhs.shape[0]))
+    rhs = mobility_rhs(surface, shear_gradient_in_body_frame(jnp.asarray(0.0)))
+    return solve_health(mobility_matrix(surface, operators, slip_length, slip=slip), factorization, rhs,
+                        _omega_headline(rhs.shape[0]))
+
+
+def _odd_health(surface, symmetry, systems: FoldedSystems, odd: Factorization, slip_length) -> SolveHealth:
+    """Health of Omega_E1 (= Omega(0) + 1/2) from the odd system's factors ``odd``."""
+    rhs = odd_rhs(surface, symmetry)
+    return solve_health(systems.odd_base + slip_length * systems.odd_slip, odd, rhs,
+                        _omega_headline(rhs.shape[0]))
+
+
+_factored_odd_health = jax.jit(_odd_health)
 
 
 @jax.jit
-def _odd_health(surface, symmetry, systems: FoldedSystems, factorization: SymmetricFactorization,
-                slip_length) -> SolveHealth:
-    """Health of Omega_E1 (= Omega(0) + 1/2) from the odd system."""
-    flow = jnp.array([[0.0, 0.5], [0.5, 0.0]])
-    rhs = jnp.concatenate([-(surface.nodes[symmetry.region] @ flow.T).reshape(-1), jnp.zeros(1)])
-    return solve_health(systems.odd_base + slip_length * systems.odd_slip, factorization.odd, rhs,
-                        _omega_headline(rhs.shape[0]))
+def _odd_health_at(surface, symmetry, systems: FoldedSystems, slip_length) -> SolveHealth:
+    """:func:`_odd_health` factoring the odd system alone (what a root solve in the slip length needs)."""
+    odd = factorize(systems.odd_base + slip_length * systems.odd_slip)
+    return _odd_health(surface, symmetry, systems, odd, slip_length)
 
 
 @dataclass(frozen=True)
@@ -259,8 +267,12 @@ class SymmetricRigidBody(AbstractRigidBody):
                           jnp.stack([jnp.zeros_like(traction_e1), traction_e1, traction_e2]))
 
     def health(self, factorization: SymmetricFactorization, slip_length: float) -> SolveHealth:
-        return _odd_health(self.surface, self.symmetry, self.systems, factorization,
-                           jnp.asarray(slip_length, dtype=float))
+        return _factored_odd_health(self.surface, self.symmetry, self.systems, factorization.odd,
+                                    jnp.asarray(slip_length, dtype=float))
+
+    def health_at(self, slip_length: float) -> SolveHealth:
+        """:meth:`health` at ``slip_length``, factoring only the odd system (as :meth:`omega_zero_at`)."""
+        return _odd_health_at(self.surface, self.symmetry, self.systems, jnp.asarray(slip_length, dtype=float))
 
     def rotational_resistance(self, slip_length: float) -> float:
         self._check_slip(slip_length)

@@ -51,7 +51,7 @@ def test_rounding_estimate_follows_the_true_rounding_error_of_omega(aspect, slip
     assert float(health.residual) < 1e-15
 
 
-def test_full_and_folded_systems_report_the_same_health():
+def test_full_and_folded_systems_both_report_a_healthy_solve():
     platelet = Platelet("graphene", 10.0, slip_length=0.05)
     folded = assemble_rigid_body(platelet, TINY)
     full = assemble_rigid_body(platelet, TINY, symmetric=False)

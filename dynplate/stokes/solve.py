@@ -117,15 +117,17 @@ class MobilitySolution(eqx.Module):
     omega: Float[Array, ""]
 
 
+def mobility_rhs(surface: Surface, velocity_gradient: Float[Array, "2 2"]) -> Float[Array, " 2N+3"]:
+    """Right-hand side of :func:`mobility_matrix` for the linear flow ``velocity_gradient``."""
+    return jnp.concatenate([-background_velocity(surface, velocity_gradient).reshape(-1), jnp.zeros(3)])
+
+
 def solve_mobility(
     surface: Surface, factorization: Factorization, velocity_gradient: Float[Array, "2 2"]
 ) -> MobilitySolution:
     """Free (force- and torque-free) body in the linear flow ``velocity_gradient`` (body frame)."""
     count = surface.nodes.shape[0]
-    rhs = jnp.concatenate(
-        [-background_velocity(surface, velocity_gradient).reshape(-1), jnp.zeros(3)]
-    )
-    z = factorization.solve(rhs)
+    z = factorization.solve(mobility_rhs(surface, velocity_gradient))
     return MobilitySolution(z[: 2 * count].reshape(count, 2), z[2 * count : 2 * count + 2], z[-1])
 
 
@@ -218,14 +220,17 @@ def _strain_velocity(points: Float[Array, "T 2"], flow: Float[Array, "2 2"]) -> 
     return points @ flow.T
 
 
+def odd_rhs(surface: Surface, symmetry: NodeSymmetry) -> Float[Array, " 2T+1"]:
+    """Right-hand side of the odd system: the unit flow E1 = [[0, 1/2], [1/2, 0]] on the quarter."""
+    flow = jnp.array([[0.0, 0.5], [0.5, 0.0]])
+    return jnp.concatenate([-_strain_velocity(surface.nodes[symmetry.region], flow).reshape(-1), jnp.zeros(1)])
+
+
 def solve_odd(surface: Surface, symmetry: NodeSymmetry, odd: Factorization,
               slip_derivative: Float[Array, "2T+1 2T+1"]) -> OddResponse:
     """Solve the odd system (factors ``odd``, derivative A1 in the slip length) for the unit flow
-    E1 = [[0, 1/2], [1/2, 0]]; dz/d(slip) = -A^-1 A1 z from the same LU factors."""
-    flow = jnp.array([[0.0, 0.5], [0.5, 0.0]])
-    rhs = jnp.concatenate([-_strain_velocity(surface.nodes[symmetry.region], flow).reshape(-1),
-                           jnp.zeros(1)])
-    z = odd.solve(rhs)
+    E1; dz/d(slip) = -A^-1 A1 z from the same LU factors."""
+    z = odd.solve(odd_rhs(surface, symmetry))
     dz = -odd.solve(slip_derivative @ z)
     return OddResponse(z[-1], dz[-1], z[:-1].reshape(-1, 2))
 
