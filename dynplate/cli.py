@@ -280,7 +280,8 @@ def _summary(trajectory) -> dict:
         "t_final": float(trajectory.t[-1]) if trajectory.t.size else None,
         "phi_final": float(trajectory.phi[-1]) if trajectory.t.size else None,
         **{key: attributes[key] for key in SUMMARY_EXTRAS if key in attributes},
-        "warnings": json.loads(attributes.get("warnings", "[]")),
+        "branch_jumps": trajectory.branch_jumps,
+        "warnings": trajectory.warnings,
         "wall_time_s": attributes.get("wall_time_s"),
     }
 

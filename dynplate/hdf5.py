@@ -16,6 +16,9 @@ after every append)::
                                                   steps that found the shape at that step
     /trajectory/coupling_residual   (n,) float64  flexible: last change of theta in that equilibrium
     /trajectory/coupling_newton     (n,) bool     flexible: Newton-Krylov took over from the fixed point
+    /trajectory/s, centerline_s, component  flexible: the node coordinates of theta (M beam nodes, s <
+                                       0) and of the centerline (2M: s, then -s reversed; components
+                                       0 = e_s0, 1 = e_n0)
     /events/half_turn_times   (k,) float64   times at which phi crossed phi0 -+ j pi
     /quasi_static_table/phi, omega, theta, deflection   tabulated flexible runs only: the table the run
                                        interpolated (angles k pi / N; Omega*, theta* (N, M), n0(-1));
@@ -37,11 +40,21 @@ after every append)::
         num_steps, num_accepted_steps, num_rejected_steps, segments   solver statistics
         wall_time_s
         resumed_at       JSON list of the times at which ``simulate --resume`` continued the run
+        solve_residual, condition_estimate, rounding_error_estimate, warnings (JSON list)   the
+                         flat body's BIM health (:mod:`dynplate.stokes.health`)
+        branch_jumps     flexible direct runs whose shape jumped to another branch: JSON list of
+                         {t, phi, shape_jump, step_change} (:func:`integrators.driver.branch_jumps`)
+Every dataset has ``units`` (CF style; "1": nondimensional, CONVENTIONS.md) and ``long_name``; ``t``,
+``half_turn_times``, the node coordinates and the table's ``phi`` are HDF5 dimension scales attached to
+the datasets they index, so netCDF readers name every axis:
+``xarray.open_dataset(path, group="trajectory", engine="h5netcdf")`` is a Dataset indexed by t.
+Files written before the scales (no ``s``, no ``units``) read back the same.
 A file whose outcome is still "running" was cut off (the process was killed): every step up to the last
 flush is there, and ``dynplate simulate SCENE --resume FILE`` continues it (:meth:`TrajectoryWriter.reopen`
 drops a row that a kill left half written, so every per-step dataset has the same length again).
 """
 
+import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,6 +69,26 @@ SHAPE_FIELDS = ("theta", "centerline", *COUPLING_FIELDS)
 FINISHED_OUTCOMES = ("aligned", "tumbling", "incomplete")
 # Attributes that describe one outcome; cleared when a run is resumed.
 OUTCOME_ATTRIBUTES = ("phi_c", "period", "omega_slope", "revolutions")
+# (units, long_name) of every dataset, CF style (units "1": nondimensional, CONVENTIONS.md: lengths by
+# the half-length a, times by 1 / shear rate, rates by the shear rate).
+DESCRIPTIONS = {
+    "t": ("1", "time t times the shear rate"),
+    "phi": ("rad", "orientation phi of the body axis, anticlockwise from the flow direction e_x"),
+    "omega": ("1", "rotation rate Omega = dphi/dt over the shear rate"),
+    "theta": ("rad", "tangent angle theta of the centerline at the beam nodes (clockwise from e_s0)"),
+    "centerline": ("1", "centerline x0 = (s0, n0) in units of the half-length a, body frame"),
+    "coupling_iterations": ("1", "coupled maps or Newton steps of the quasi-static equilibrium"),
+    "coupling_residual": ("rad", "last change of theta in the quasi-static equilibrium"),
+    "coupling_newton": ("1", "1 where Newton-Krylov took over from the fixed point"),
+    "s": ("1", "arclength s of the beam nodes (left half, s < 0) in units of a"),
+    "centerline_s": ("1", "arclength s of the centerline nodes (both halves) in units of a"),
+    "component": ("1", "body-frame component: 0 along e_s0, 1 along e_n0"),
+    "half_turn_times": ("1", "times (times the shear rate) at which phi crossed phi0 -+ j pi"),
+    "deflection": ("1", "deflection n0(-1) of the tabulated shape in units of a"),
+}
+# Dimensions of the per-step datasets after the leading time axis (their coordinates are datasets
+# of the same group, HDF5 dimension scales, so that netCDF readers name every axis).
+TRAILING_DIMENSIONS = {"theta": ("s",), "centerline": ("centerline_s", "component")}
 
 
 @dataclass
@@ -108,18 +141,34 @@ class Trajectory:
     def message(self) -> str:
         return str(self.attributes.get("message", ""))
 
+    @property
+    def branch_jumps(self) -> list[dict]:
+        """Where a flexible run's quasi-static shape jumped to another branch (t, phi, shape_jump,
+        step_change; empty when it stayed on one)."""
+        return json.loads(self.attributes.get("branch_jumps", "[]"))
+
+    @property
+    def warnings(self) -> list[str]:
+        return json.loads(self.attributes.get("warnings", "[]"))
+
 
 class TrajectoryWriter:
     """Append-as-you-go writer. Use as a context manager; never overwrites an existing file."""
 
-    def __init__(self, path: str | Path, attributes: dict, *, beam_nodes: int | None = None):
+    def __init__(self, path: str | Path, attributes: dict, *, beam_s: np.ndarray | None = None):
+        """``beam_s``: the beam nodes' arclength s (flexible bodies; None for a rigid one)."""
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = h5py.File(self.path, "w-", libver="latest")
         group = self._file.create_group("trajectory")
         for name in TRAJECTORY_FIELDS:
             group.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
-        if beam_nodes is not None:
+        if beam_s is not None:
+            beam_s = np.asarray(beam_s, dtype=float)
+            beam_nodes = beam_s.size
+            group.create_dataset("s", data=beam_s)
+            group.create_dataset("centerline_s", data=np.concatenate([beam_s, -beam_s[::-1]]))
+            group.create_dataset("component", data=np.array([0, 1], dtype="i8"))
             group.create_dataset("theta", shape=(0, beam_nodes), maxshape=(None, beam_nodes), dtype="f8",
                                  chunks=(64, beam_nodes))
             group.create_dataset("centerline", shape=(0, 2 * beam_nodes, 2),
@@ -129,6 +178,7 @@ class TrajectoryWriter:
                 group.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(1024,))
         self._file.create_group("events").create_dataset(
             "half_turn_times", shape=(0,), maxshape=(None,), dtype="f8", chunks=(64,))
+        _describe(self._file)
         self.set_attributes({"outcome": "running", "message": "run in progress", **attributes})
 
     @classmethod
@@ -141,10 +191,11 @@ class TrajectoryWriter:
         path = Path(path)
         fresh = path.with_name(path.name + ".resuming")
         with _open_for_reading(path) as source, h5py.File(fresh, "w", libver="latest") as target:
-            for name in source:
-                source.copy(source[name], target, name)
+            for name in source:  # without the attributes: the dimension scales' references would
+                source.copy(source[name], target, name, without_attrs=True)  # point into the old file
             for key, value in source.attrs.items():
                 target.attrs[key] = value
+            _describe(target)
         os.replace(fresh, path)
         writer = cls.__new__(cls)
         writer.path = path
@@ -216,8 +267,9 @@ class TrajectoryWriter:
         """The quasi-static table of a tabulated run (written once, before the steps)."""
         group = self._file.create_group("quasi_static_table")
         for name, values in (("phi", angles), ("omega", omega), ("theta", theta),
-                             ("deflection", deflection)):
+                             ("deflection", deflection), ("s", self._file["trajectory/s"][...])):
             group.create_dataset(name, data=np.asarray(values, dtype=float))
+        _describe(self._file)
         self._file.flush()
 
     def set_attributes(self, attributes: dict) -> None:
@@ -231,6 +283,32 @@ class TrajectoryWriter:
     def close(self) -> None:
         if self._file.id.valid:
             self._file.close()
+
+
+def _describe(file: h5py.File) -> None:
+    """Units, long names and dimension scales (time, beam nodes, components; the table's angles),
+    so that netCDF readers (h5netcdf, xarray) see named, labelled dimensions. Idempotent: also run on
+    a copied file, whose copies carry no scale references."""
+    for group_name, coordinate in (("trajectory", "t"), ("events", "half_turn_times"),
+                                   ("quasi_static_table", "phi")):
+        if group_name not in file:
+            continue
+        group = file[group_name]
+        for name, dataset in group.items():
+            units, long_name = DESCRIPTIONS.get(name, ("1", name))
+            dataset.attrs["units"], dataset.attrs["long_name"] = units, long_name
+        scales = [coordinate, *(n for n in ("s", "centerline_s", "component") if n in group)]
+        for name in scales:
+            if not group[name].is_scale:
+                group[name].make_scale(name)
+        for name, dataset in group.items():
+            if name in scales:
+                continue
+            trailing = TRAILING_DIMENSIONS.get(name, ("s",) if group_name == "quasi_static_table" else ())
+            axes = (coordinate, *trailing)[: dataset.ndim]
+            for axis, scale in enumerate(axes):
+                if not dataset.dims[axis]:
+                    dataset.dims[axis].attach_scale(group[scale])
 
 
 def _plain(value):

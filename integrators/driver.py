@@ -92,6 +92,16 @@ SEGMENT_STEPS = 4096
 # First step size of a run (in 1/shear rate); the controller adapts it within a few steps. Later
 # segments start from the step the controller last proposed.
 INITIAL_STEP = 1e-3
+# A saved flexible row lies on another branch of quasi-static shapes than the one integrated to it
+# (a branch jump) when its re-equilibrated shape differs from the integrated one by more than
+# JUMP_FRACTION of the shape's change over the step and by more than a floor, JUMP_FLOOR or
+# JUMP_RTOL_FACTOR x rtol if larger (both relative to 1 + max |theta|). The floor sits above the
+# equilibrium tolerance 1e-9, so a shape that stops changing at a steady state is not one (its
+# difference over change reached 0.49 there, at 6e-9), and above the integration error (measured at
+# most 9.8e-6 at rtol 1e-4, 4.2e-9 at rtol 1e-7, at most 0.025 of the step's change).
+JUMP_FRACTION = 0.5
+JUMP_FLOOR = 1e-6
+JUMP_RTOL_FACTOR = 10.0
 
 
 class SegmentResult(eqx.Module):
@@ -245,6 +255,8 @@ class _RunState:
     dt: float = INITIAL_STEP
     # the integrated state's phi is the run's phi minus this (a whole number of half turns)
     offset: float = 0.0
+    # branch jumps of a flexible run's quasi-static shape (:func:`branch_jumps`)
+    jumps: list[dict] = field(default_factory=list)
 
     def phi(self, system: "System") -> float:
         return float(system.phi(self.y)) + self.offset
@@ -363,6 +375,40 @@ def _first_unusable_row(omegas: np.ndarray, states) -> int | None:
     return int(rows[0]) if rows.size else None
 
 
+def branch_jumps(previous: np.ndarray, integrated: np.ndarray, observed: np.ndarray, ts: np.ndarray,
+                 phis: np.ndarray, floor: float = JUMP_FLOOR) -> list[dict]:
+    """The branch jumps among a segment's saved flexible rows (see ``JUMP_FRACTION``).
+
+    ``integrated`` (rows, M) are the shapes the integrator carried to the rows, ``observed`` the
+    shapes re-equilibrated from them at the rows' phi, ``previous`` the (observed) shape the segment
+    started from. Along one branch the two differ by the integration error, a small part of the
+    shape's change over the step; a re-equilibration that lands on another branch (the carried one
+    folded away, or the iteration was drawn to a neighbour) differs by the distance between the
+    branches. The integrated shape then stays that far off for the rest of the segment, so a run of
+    flagged rows is one jump, reported at its first row: t, phi, the shape's jump and its change over
+    the step (both relative to 1 + max |theta|). ``floor``: the smallest difference that counts.
+    """
+    if observed.shape[0] == 0:
+        return []
+    scale = 1.0 + np.max(np.abs(observed), axis=1)
+    defect = np.max(np.abs(observed - integrated), axis=1) / scale
+    before = np.concatenate([previous[None], observed[:-1]])
+    change = np.max(np.abs(observed - before), axis=1) / scale
+    flagged = (defect > floor) & (defect > JUMP_FRACTION * change)
+    first = flagged & ~np.concatenate([[False], flagged[:-1]])
+    return [{"t": float(ts[k]), "phi": float(phis[k]), "shape_jump": float(defect[k]),
+             "step_change": float(change[k])} for k in np.flatnonzero(first)]
+
+
+def _jump_warning(jumps: list[dict]) -> str:
+    first = jumps[0]
+    return (f"{len(jumps)} branch jump(s) of the quasi-static shape, the first at t = {first['t']:.6g}, "
+            f"phi = {first['phi']:.6g} (shape jump {first['shape_jump']:.2g} relative to 1 + max |theta|): "
+            "the run left the branch it followed there, where that branch folds away or the iteration "
+            "was drawn to a neighbouring one; rows after it lie on another branch (branch_jumps lists "
+            "them all; check the shapes there, or continue in rigidity with `dynplate equilibrium`)")
+
+
 def _flexible_failure(system: System, y, step: float, offset: float) -> str:
     """Why no step beyond the flexible state ``y`` (phi - ``offset``) was accepted: the right-hand
     side's diagnosis a little beyond its phi (``step`` in time, in the direction it rotates)."""
@@ -379,9 +425,9 @@ def _flexible_failure(system: System, y, step: float, offset: float) -> str:
     residual = float(diagnosis.sensitivity_residual)
     if not np.isfinite(residual) or residual > system.rhs.sensitivity_tolerance:
         return (f"the shape sensitivity solve (GMRES on (I - dG/dtheta) v = dG/dphi) did not converge "
-                f"just beyond phi = {phi:.6g} (relative residual {residual:.3g}, tolerance "
+                f"just beyond phi = {phi + offset:.6g} (relative residual {residual:.3g}, tolerance "
                 f"{system.rhs.sensitivity_tolerance:g}); the quasi-static shape itself was found")
-    return (f"steps were rejected down to the minimum just beyond phi = {phi:.6g}, where the quasi-static "
+    return (f"steps were rejected down to the minimum just beyond phi = {phi + offset:.6g}, where the quasi-static "
             "shape and its sensitivity are both found: the right-hand side failed within the minimum "
             "step of it")
 
@@ -435,6 +481,10 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
             states, diagnostics = (jax.tree_util.tree_map(lambda leaf: leaf[keep], tree)
                                    for tree in (states, diagnostics))
         phis = np.asarray(system.phi(states)) + state.offset
+        if system.flexible:
+            integrated = np.asarray(segment.states.theta)[finite][: ts.size]
+            state.jumps += branch_jumps(np.asarray(state.y.theta), integrated, np.asarray(states.theta),
+                                        ts, phis, max(JUMP_FLOOR, JUMP_RTOL_FACTOR * numerics.rtol))
         writer.append_steps(ts, phis, omegas)
         _append_shapes(writer, system, grid, phis, states, diagnostics)
         state.segments += 1
@@ -558,13 +608,14 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
         writer = TrajectoryWriter.reopen(path)
         saved = writer.saved_state()
         state = _resumed_state(system, y0, phi0, saved)
+        state.jumps = json.loads(writer.attribute("branch_jumps", "[]"))
         start -= saved.wall_time_s
         resumed_at = json.loads(writer.attribute("resumed_at", "[]")) + [saved.t]
         writer.set_attributes({**{key: None for key in OUTCOME_ATTRIBUTES}, "outcome": "running",
                                "message": f"run in progress (resumed at t = {saved.t:g})",
                                "resumed_at": json.dumps(resumed_at)})
     else:
-        writer = TrajectoryWriter(path, attributes, beam_nodes=None if grid is None else grid.size)
+        writer = TrajectoryWriter(path, attributes, beam_s=None if grid is None else np.asarray(grid.s))
     with writer:
         if not resume:
             _, omega0, diagnostics0 = _observe(system, y0)
@@ -577,6 +628,12 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
         writer.stream()
 
         def finish(outcome: dict) -> None:
+            if state.jumps:  # labelled wherever the run ends: outcome message, warnings, the list
+                outcome = {**outcome, "branch_jumps": json.dumps(state.jumps),
+                           "warnings": json.dumps(json.loads(attributes["warnings"])
+                                                  + [_jump_warning(state.jumps)]),
+                           "message": f"{outcome['message']}; {len(state.jumps)} branch jump(s) of the "
+                                      "quasi-static shape (see warnings and branch_jumps)"}
             writer.set_attributes({**outcome, "num_steps": state.steps,
                                    "num_accepted_steps": state.accepted,
                                    "num_rejected_steps": state.rejected, "segments": state.segments,

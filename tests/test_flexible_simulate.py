@@ -27,11 +27,12 @@ SCENE = {
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
     scene = scene_from_dict(SCENE)
-    return scene, simulate(scene, tmp_path_factory.mktemp("flexible") / "first.h5")
+    path = tmp_path_factory.mktemp("flexible") / "first.h5"
+    return scene, simulate(scene, path), path
 
 
 def test_flexible_run_records_quasi_static_shapes(first_run):
-    scene, trajectory = first_run
+    scene, trajectory, _ = first_run
     assert trajectory.outcome == "incomplete" and "increase run.t_end" in trajectory.message
     steps = trajectory.t.size
     assert steps >= 3 and np.all(np.diff(trajectory.t) > 0)
@@ -47,10 +48,40 @@ def test_flexible_run_records_quasi_static_shapes(first_run):
     assert direct.converged
     np.testing.assert_allclose(trajectory.theta[-1], direct.theta, atol=1e-8)
     assert trajectory.omega[-1] == pytest.approx(direct.omega, abs=1e-9)
+    assert trajectory.branch_jumps == []
+
+
+def test_flexible_file_opens_in_xarray_with_named_node_dimensions(first_run):
+    import xarray as xr
+
+    _, trajectory, path = first_run
+    with xr.open_dataset(path, group="trajectory", engine="h5netcdf") as steps:
+        assert steps.theta.dims == ("t", "s") and steps.centerline.dims == ("t", "centerline_s", "component")
+        np.testing.assert_array_equal(steps.theta.values, trajectory.theta)
+        np.testing.assert_array_equal(steps.t.values, trajectory.t)
+        assert steps.centerline.attrs["units"] == "1" and steps.s.attrs["units"] == "1"
+
+
+def test_branch_jumps_flag_a_shape_that_leaves_the_integrated_branch():
+    """The detector on synthetic rows: shapes along a smooth branch, integrated to 1e-9, have no jump;
+    an observed branch 0.05 away from row 6 on (the integrated shape staying on the old one) is one
+    jump at row 6, not one per row; a shape that stops changing (a steady state) is none."""
+    phis = np.linspace(0.0, -0.5, 12)
+    nodes = np.linspace(0.0, 1.0, 9)
+    branch = 0.1 * np.sin(2.0 * phis)[:, None] * nodes[None, :]
+    ts = np.arange(1.0, 13.0)
+    start = np.zeros(9)
+    assert driver.branch_jumps(start, branch + 1e-9, branch, ts, phis) == []
+    other = branch + 0.05 * (np.arange(12) >= 6)[:, None]
+    jumps = driver.branch_jumps(start, branch, other, ts, phis)
+    assert [jump["t"] for jump in jumps] == [7.0] and jumps[0]["phi"] == phis[6]
+    assert jumps[0]["shape_jump"] == pytest.approx(0.05 / (1.0 + np.abs(other[6]).max()))
+    steady = np.tile(branch[-1], (12, 1))
+    assert driver.branch_jumps(branch[-1], steady + 1e-10, steady, ts, phis) == []
 
 
 def test_second_run_of_the_same_scene_compiles_nothing(first_run, tmp_path, caplog):
-    scene, trajectory = first_run
+    scene, trajectory, _ = first_run
     jax.config.update("jax_log_compiles", True)
     try:
         with caplog.at_level(logging.WARNING, logger="jax._src.interpreters.pxla"):
@@ -80,14 +111,44 @@ def test_failure_diagnosis_names_the_sensitivity_solve(first_run, monkeypatch):
     monkeypatch.setattr(vector_field, "coupled_map", derivative_lost_beyond)
     jax.clear_caches()
     try:
-        scene, _ = first_run
+        scene, _, _ = first_run
         system, y0, _ = driver._prepare(scene)
         state = eqx.tree_at(lambda s: s.phi, y0, jnp.asarray(-0.0199999))
-        message = driver._flexible_failure(system, state, 1e-3)
+        message = driver._flexible_failure(system, state, 1e-3, 0.0)
         assert "shape sensitivity solve" in message and "did not converge" in message
         assert "no quasi-static shape" not in message
-        fine = driver._flexible_failure(system, FlexibleState(jnp.asarray(0.1), y0.theta), -1e-3)
+        fine = driver._flexible_failure(system, FlexibleState(jnp.asarray(0.1), y0.theta), -1e-3, 0.0)
         assert "both found" in fine
     finally:
         monkeypatch.undo()
         jax.clear_caches()
+
+
+@pytest.mark.slow  # about 30 s: the injection recompiles the right-hand side and the observation
+def test_a_branch_jump_along_the_orbit_is_labelled(first_run, tmp_path, monkeypatch):
+    """Beyond half the first run's final phi the coupled map's shapes are moved by 0.01 (injected:
+    a second branch the run jumps to). The run goes on, and its file and outcome label the jump at
+    that phi: outcome message, warnings and branch_jumps."""
+    import dynplate.vector_field as vector_field
+
+    _, plain, _ = first_run
+    assert plain.branch_jumps == [] and plain.warnings == []
+    where = 0.5 * float(plain.phi[-1])
+    original = vector_field.coupled_map
+
+    def second_branch_beyond(body, theta, phi, slip_length, rigidity):
+        new, omega, status = original(body, theta, phi, slip_length, rigidity)
+        return new + jnp.where(phi < where, 0.01, 0.0), omega, status
+
+    monkeypatch.setattr(vector_field, "coupled_map", second_branch_beyond)
+    jax.clear_caches()
+    try:
+        jumped = simulate(scene_from_dict(SCENE), tmp_path / "jumped.h5")
+    finally:
+        monkeypatch.undo()
+        jax.clear_caches()
+    assert jumped.outcome == plain.outcome and "1 branch jump(s)" in jumped.message
+    (jump,) = jumped.branch_jumps
+    rows = np.flatnonzero(jumped.phi < where)
+    assert jump["t"] == jumped.t[rows[0]] and jump["shape_jump"] > 5e-3
+    assert any("branch jump" in warning for warning in jumped.warnings)

@@ -34,6 +34,7 @@ def test_flexible_platelet_tumbles_with_the_quasi_static_period(tmp_path):
     flexible = scene()
     trajectory = simulate(flexible, tmp_path / "tumbling.h5")
     assert trajectory.outcome == "tumbling" and trajectory.revolutions == 2
+    assert trajectory.branch_jumps == []  # one branch all along: no false jump
     assert np.all(np.isfinite(trajectory.omega)) and np.all(trajectory.omega < 0)
     # Coupling diagnostics of every saved equilibrium: the fixed point sufficed at rigidity 1.
     assert trajectory.coupling_iterations.shape == trajectory.t.shape
