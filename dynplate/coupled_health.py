@@ -6,12 +6,19 @@ fixed point and the torque-free rotation rate; :mod:`dynplate.coupling`). Report
 
     coupled_residual           max |G - theta| and |Omega| at the state (one coupled map);
     jacobian_singular_value    an estimate of the smallest singular value of dF/d(theta, phi): that of
-                               the Hessenberg matrix of ARNOLDI_STEPS Arnoldi steps on forward-mode
-                               derivatives (JVPs) of F. J V_k = V_{k+1} H_k makes it an upper bound of
+                               the Hessenberg matrix of ARNOLDI_STEPS Arnoldi steps on derivatives of F
+                               along the basis vectors. J V_k = V_{k+1} H_k makes it an upper bound of
                                the true value, which it approaches as the steps grow; it falls toward 0
                                at a fold of the equilibrium (tested against the dense Jacobian);
     coupled_error_estimate     coupled_residual / jacobian_singular_value, the first-order error of the
                                state the residual leaves.
+
+The derivatives are forward differences of the coupled map, step DIFFERENCE_STEP (1 + max |theta|)
+along unit vectors, through the compiled map the branch tracker already runs (forward-mode derivatives
+needed a program of their own: 17 s to compile and 0.75 s per product on the paper scene's grid,
+against 0.3 s per map). The map's rounding is ~1e-14, so the differences keep about 8 digits: the
+estimate agreed with the forward-mode one to 1.7e-7 relative (10 steps) and with the dense Jacobian to
+3.5e-9 (steps spanning the space).
 
 A warning is raised when the singular value is below SINGULAR_WARNING (the state is at or near a fold:
 neighbouring rigidities or orientations may have no state, or a different one) or when the error
@@ -21,30 +28,22 @@ estimate exceeds the tolerance asked for.
 import math
 from dataclasses import dataclass
 
-import equinox as eqx
-import jax
-import jax.numpy as jnp
 import numpy as np
 
-from .coupling import CoupledProblem, coupled_step
+from .coupling import COUPLING_MESSAGES, COUPLING_OK, CoupledProblem
 
 ARNOLDI_STEPS = 10
 SINGULAR_WARNING = 1e-3
 INVARIANCE = 1e-8  # relative size of the new direction below which the Krylov space is taken as invariant
+DIFFERENCE_STEP = 1e-7
 
 
-@eqx.filter_jit
-def _residual_and_derivative(body, x, v, slip_length, rigidity, find_phi: bool):
-    """F and its derivative along v; without ``find_phi`` phi is held and F = G - theta alone (whose
-    derivative in v's last, phi component is then dropped)."""
-    def residual(y):
-        new, omega, _ = coupled_step(body, y[:-1], y[-1], slip_length, rigidity)
-        return jnp.concatenate([new - y[:-1], omega[None]])
-
-    if find_phi:
-        return jax.jvp(residual, (x,), (v,))
-    value, derivative = jax.jvp(residual, (x,), (jnp.concatenate([v, jnp.zeros(1)]),))
-    return value, derivative[:-1]
+def _residual(problem: CoupledProblem, x: np.ndarray, rigidity: float, slip_length: float,
+              find_phi: bool) -> tuple[np.ndarray, int]:
+    """F at x = (theta, phi) (without ``find_phi``: G - theta alone) and the coupled map's status."""
+    new, omega, status = problem.evaluate(x[:-1], x[-1], rigidity, slip_length)
+    value = new - x[:-1]
+    return (np.concatenate([value, [omega]]) if find_phi else value), status
 
 
 @dataclass(frozen=True)
@@ -53,8 +52,8 @@ class CoupledHealth:
 
     fixed_point_residual: float
     omega_residual: float
-    jacobian_singular_value: float
-    coupled_error_estimate: float
+    jacobian_singular_value: float | None  # None where the coupled map fails next to the state
+    coupled_error_estimate: float | None
     warnings: list[str]
 
     def record(self) -> dict:
@@ -69,20 +68,25 @@ def coupled_health(problem: CoupledProblem, rigidity: float, theta: np.ndarray, 
     """Health of the state (``theta``, ``phi``) of ``problem`` at ``rigidity`` (module docstring);
     ``find_phi=False``: of the shape at the fixed orientation ``phi`` (the Jacobian dG/dtheta - I, what
     a trajectory's quasi-static shape needs). ``slip_length`` overrides the platelet's."""
-    x = jnp.concatenate([jnp.asarray(theta), jnp.asarray([phi])])
-    slip = jnp.asarray(problem.platelet.slip_length if slip_length is None else slip_length)
-    stiffness = jnp.asarray(rigidity)
+    x = np.concatenate([np.asarray(theta, dtype=float), [phi]])
+    slip = problem.platelet.slip_length if slip_length is None else slip_length
     size = x.shape[0] if find_phi else x.shape[0] - 1
     steps = min(steps, size)
+    value, status = _residual(problem, x, rigidity, slip, find_phi)
+    fixed_point = float(np.max(np.abs(value[:-1] if find_phi else value)))
+    omega = float(abs(value[-1])) if find_phi else 0.0
+    step = DIFFERENCE_STEP * (1.0 + float(np.max(np.abs(x[:-1]))))
     start = np.cos(np.arange(size) * 1.3 + 0.4)  # fixed, not aligned with any symmetry of the grid
     basis = [start / np.linalg.norm(start)]
     hessenberg = np.zeros((steps + 1, steps))
-    value = None
-    for k in range(steps):
-        value_k, w = _residual_and_derivative(problem.body, x, jnp.asarray(basis[k]), slip, stiffness,
-                                                    find_phi)
-        value = np.asarray(value_k) if value is None else value
-        w = np.asarray(w)
+    usable = status == COUPLING_OK
+    for k in range(steps if usable else 0):
+        direction = basis[k] if find_phi else np.concatenate([basis[k], [0.0]])
+        shifted, status = _residual(problem, x + step * direction, rigidity, slip, find_phi)
+        if status != COUPLING_OK:
+            usable = False
+            break
+        w = (shifted - value) / step
         vectors = np.array(basis)
         for _ in range(2):  # classical Gram-Schmidt against the whole basis, twice (J is near -I: each
             coefficients = vectors @ w  # new direction is small, so orthogonality must be restored)
@@ -97,9 +101,11 @@ def coupled_health(problem: CoupledProblem, rigidity: float, theta: np.ndarray, 
             hessenberg = hessenberg[: k + 1, : k + 1]
             break
         basis.append(w / norm)
+    if not usable:
+        return CoupledHealth(fixed_point, omega, None, None, [
+            f"coupled health not evaluated: the coupled map fails at or next to the state "
+            f"({COUPLING_MESSAGES[status]})"])
     singular = float(np.linalg.svd(hessenberg, compute_uv=False)[-1])
-    fixed_point = float(np.max(np.abs(value[:-1])))
-    omega = float(abs(value[-1])) if find_phi else 0.0
     error = max(fixed_point, omega) / singular if singular > 0.0 else math.inf
     warnings = []
     if not (math.isfinite(singular) and singular >= SINGULAR_WARNING):

@@ -104,8 +104,9 @@ def dense_smallest_singular_value(problem, rigidity, theta, phi):
 def test_coupled_singular_value_estimate_bounds_the_dense_one():
     """The Arnoldi estimate is an upper bound of the smallest singular value of d(G - theta, Omega) /
     d(theta, phi), exact once the steps span the space (17 here); measured at the paper case with
-    rigidity 0.1: 0.4696 from 10 steps. (At the phi = 0 fold it falls to 4.9e-5, dense 3.7e-5: slow
-    test in test_coupling.py.)"""
+    rigidity 0.1: 0.41436 from 10 steps (forward differences; forward-mode derivatives gave the same to
+    1.7e-7), 0.39134 from 17, the dense value to 3.5e-9. (At the phi = 0 fold it falls to 4.9e-5, dense
+    3.7e-5: slow test in test_coupling.py.)"""
     problem = CoupledProblem(Platelet("graphene", 10.0, slip_length=0.8), TINY, BeamModel())
     state = problem.solve(0.1, np.zeros(problem.grid.size), 0.27, find_phi=True, omega_slope=-0.6,
                           tolerance=1e-12)
