@@ -24,6 +24,7 @@ from .limits import (
     DEFAULT_PERIOD_TOLERANCE,
     DEFAULT_RESOLUTION,
 )
+from .physical import physical_results
 from .platelet import Discretization, Platelet
 from .platelet import enable_float64 as _float64_only
 from .validation import ComputationError, ParameterError, check_period_options, check_real, check_tolerance
@@ -280,6 +281,8 @@ def _summary(trajectory) -> dict:
         "t_final": float(trajectory.t[-1]) if trajectory.t.size else None,
         "phi_final": float(trajectory.phi[-1]) if trajectory.t.size else None,
         **{key: attributes[key] for key in SUMMARY_EXTRAS if key in attributes},
+        **({"physical": physical_results(json.loads(attributes["physical"]), phi_c=trajectory.phi_c,
+                                         period=trajectory.period)} if "physical" in attributes else {}),
         "branch_jumps": trajectory.branch_jumps,
         "warnings": trajectory.warnings,
         "wall_time_s": attributes.get("wall_time_s"),
@@ -332,6 +335,9 @@ def _equilibrium(args: argparse.Namespace) -> dict:
         result = stable_state(scene, progress=bar)
     finally:
         bar.close()
+    if scene.physical is not None:
+        result["physical"] = scene.physical.results(phi_c=result.get("phi_c"),
+                                                    deflection=result.get("deflection"))
     return result
 
 
@@ -341,7 +347,10 @@ def _period(args: argparse.Namespace) -> dict:
     enable_float64()
     from .equilibrium import quasi_static_period
 
-    return quasi_static_period(scene, points=args.points)
+    result = quasi_static_period(scene, points=args.points)
+    if scene.physical is not None:
+        result["physical"] = scene.physical.results(period=result.get("period"))
+    return result
 
 
 def _plot(args: argparse.Namespace) -> dict:

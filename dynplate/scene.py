@@ -41,6 +41,13 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
 
     [output]
     file = "outputs/trajectory.h5"   # used when the CLI gets no -o
+
+    [physical]                # instead of platelet.aspect_ratio, layers, slip_length (and rigidity,
+    length = "2 um"           # unless "inf"): strings with units, dynplate.physical
+    layers = 1
+    slip_length = "60 nm"
+    viscosity = "1 mPa s"
+    shear_rate = "1e4 1/s"
 """
 
 import math
@@ -56,6 +63,7 @@ from .limits import (
     QUASI_STATIC_MODES,
 )
 from .model import BeamModel
+from .physical import PhysicalScene, resolve_physical
 from .platelet import Discretization, Platelet
 from .validation import ParameterError, check_integer, check_real, check_tolerance
 
@@ -170,13 +178,17 @@ class OutputSection:
 
 @dataclass(frozen=True)
 class Scene:
-    """A complete, validated description of one run."""
+    """A complete, validated description of one run. ``physical``: the ``[physical]`` section it was
+    given in, resolved (:mod:`dynplate.physical`); the platelet section then holds its nondimensional
+    values, which alone define the run (``physical`` is left out of comparisons and of
+    :func:`scene_to_toml`)."""
 
     platelet: PlateletSection = field(default_factory=PlateletSection)
     run: RunSection = field(default_factory=RunSection)
     numerics: NumericsSection = field(default_factory=NumericsSection)
     model: BeamModel = field(default_factory=BeamModel)
     output: OutputSection = field(default_factory=OutputSection)
+    physical: PhysicalScene | None = field(default=None, compare=False)
 
 
 REQUIRED = {"platelet": ("shape", "slip_length"), "run": ("t_end",)}
@@ -212,15 +224,50 @@ def _section_from_table(name: str, table: object):
         raise ParameterError(message if message.startswith(f"{name}.") else f"{name}.{message}") from None
 
 
+# The [platelet] keys that [physical] sets (a scene gives them in one style only).
+PHYSICAL_KEYS = ("aspect_ratio", "slip_length", "layers")
+
+
+def _with_physical(data: dict) -> tuple[dict, PhysicalScene]:
+    """The scene data with the [platelet] values that its [physical] section implies."""
+    platelet = data.get("platelet", {})
+    mixed = [key for key in PHYSICAL_KEYS if key in platelet]
+    if mixed:
+        raise ParameterError(f"[physical] and platelet.{', platelet.'.join(mixed)} both given: a scene "
+                             "gives the platelet's size and slip either in physical units ([physical]) or "
+                             "nondimensionally ([platelet]), not both")
+    rigidity = platelet.get("rigidity")
+    if rigidity is not None and not (isinstance(rigidity, str) and rigidity.strip().lower() in ("inf", "infinity")
+                                     or rigidity == math.inf):
+        raise ParameterError(f"platelet.rigidity = {rigidity!r} with [physical]: only \"inf\" (a rigid "
+                             "body) may be given there; physical.bending_rigidity sets a flexible one")
+    shape = platelet.get("shape")
+    if not isinstance(shape, str):
+        raise ParameterError(f"platelet.shape = {shape!r}: required with [physical] (graphene, ellipse)")
+    corner = platelet.get("corner_radius_angstrom", DEFAULT_CORNER_RADIUS_ANGSTROM)
+    physical = resolve_physical(data["physical"], shape,
+                                corner if isinstance(corner, (int, float)) else DEFAULT_CORNER_RADIUS_ANGSTROM)
+    implied = {"aspect_ratio": physical.aspect_ratio, "slip_length": physical.slip_length}
+    if shape == "graphene":
+        implied["layers"] = data["physical"].get("layers", 1)
+    if rigidity is None:
+        implied["rigidity"] = physical.rigidity
+    rest = {key: value for key, value in data.items() if key != "physical"}
+    return {**rest, "platelet": {**platelet, **implied}}, physical
+
+
 def scene_from_dict(data: dict) -> Scene:
     """Validate a nested dict (parsed TOML) into a :class:`Scene`."""
-    unknown = sorted(set(data) - set(_SECTION_TYPES))
+    unknown = sorted(set(data) - set(_SECTION_TYPES) - {"physical"})
     if unknown:
         raise ParameterError(f"unknown section(s) {', '.join(f'[{s}]' for s in unknown)}; valid sections: "
-                             f"{', '.join(f'[{s}]' for s in _SECTION_TYPES)}")
+                             f"{', '.join(f'[{s}]' for s in (*_SECTION_TYPES, 'physical'))}")
     for name, table in data.items():
         if not isinstance(table, dict):
             raise ParameterError(f"[{name}] = {table!r}: a section must be a table of key = value lines")
+    physical = None
+    if "physical" in data:
+        data, physical = _with_physical(data)
     for section, keys in REQUIRED.items():
         for key in keys:
             if key not in data.get(section, {}):
@@ -228,7 +275,7 @@ def scene_from_dict(data: dict) -> Scene:
     if data["platelet"].get("shape") != "circle" and "aspect_ratio" not in data["platelet"]:
         raise ParameterError("missing required key platelet.aspect_ratio (a/b > 1; omit only for a circle)")
     sections = {name: _section_from_table(name, data.get(name, {})) for name in _SECTION_TYPES}
-    return Scene(**sections)
+    return Scene(**sections, physical=physical)
 
 
 def _parse_override(text: str) -> tuple[str, str, object]:
@@ -279,6 +326,8 @@ def scene_to_toml(scene: Scene) -> str:
     """The fully resolved scene as TOML text (reads back to an equal Scene)."""
     lines = []
     for name, section in asdict(scene).items():
+        if name == "physical":
+            continue
         lines.append(f"[{name}]")
         for key, value in section.items():
             if value is not None:

@@ -600,6 +600,8 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
         _check_same_scene(path, scene_to_toml(scene))
     system, y0, described = _prepare(scene, progress)
     phi0 = scene.run.phi0
+    if scene.physical is not None:  # the inputs in physical units and what they resolved to
+        accuracy = {**accuracy, "physical": json.dumps(scene.physical.record())}
     attributes = {"scene_toml": scene_to_toml(scene), **_versions(), **accuracy,
                   **{k: v for k, v in described.items() if not k.startswith("_")}}
     state = _RunState(t=0.0, y=y0, level=phi0)

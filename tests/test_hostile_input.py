@@ -24,9 +24,12 @@ SECTIONS = {
                  "chunks", "quasi_static"],
     "model": ["tension", "torque_density", "boundary", "equations"],
     "output": ["file"],
+    "physical": ["length", "layers", "thickness", "slip_length", "viscosity", "shear_rate",
+                 "bending_rigidity", "temperature", "depth"],
 }
 HOSTILE_STRINGS = ["nan", "inf", "-inf", "1e400", "2 um", "\u221e", "", " ", "graphene", "ellipse", "\x00",
-                   "\ud7ff\u00e9\u4e2d", "../../etc/passwd", "a" * 300]
+                   "\ud7ff\u00e9\u4e2d", "../../etc/passwd", "a" * 300, "8 Pa", "1 mPa s", "1e4 1/s",
+                   "25 degC", "2**100000 m", "1j m", "((", "-2 um", "nan nm", "0 nm"]
 values = st.one_of(
     st.booleans(), st.integers(min_value=-10**30, max_value=10**30),
     st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(HOSTILE_STRINGS),
