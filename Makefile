@@ -4,7 +4,7 @@ PYTHON ?= python3
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: run test test-slow hardcases bench calibrate convergence sweep studies figures clean
+.PHONY: run test test-slow hardcases bench calibrate convergence sweep phase-diagram studies figures clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -54,6 +54,12 @@ convergence: $(STAMP)
 ## sweep: period and phi_c across slip lengths (outputs/orbit_sweep.png)
 sweep: $(STAMP)
 	$(PY) examples/orbit_sweep.py
+
+## phase-diagram: the rigid aligned/tumbling map over a/b and lambda/b on a 2-worker Dask cluster
+## (examples/sweeps/phase_diagram.toml; outputs/phase_diagram.nc and .png)
+phase-diagram: $(STAMP)
+	$(VENV)/bin/dynplate sweep examples/sweeps/phase_diagram.toml -o outputs/phase_diagram.nc --workers 2 --json
+	$(VENV)/bin/dynplate plot-sweep outputs/phase_diagram.nc -o outputs/phase_diagram.png --json
 
 ## studies: flexible-platelet studies against the paper's claims (about 40 min; figures in outputs/)
 studies: $(STAMP)

@@ -27,7 +27,8 @@ from .limits import (
 from .physical import physical_results
 from .platelet import Discretization, Platelet
 from .platelet import enable_float64 as _float64_only
-from .validation import ComputationError, ParameterError, check_period_options, check_real, check_tolerance
+from .validation import (ComputationError, ParameterError, check_integer, check_period_options, check_real,
+                         check_tolerance)
 
 
 def _add_discretization(parser: argparse.ArgumentParser, headline: str) -> None:
@@ -119,6 +120,23 @@ def _parser() -> argparse.ArgumentParser:
     plot = commands.add_parser("plot", help="plot phi(t) and Omega(phi) of a trajectory file")
     plot.add_argument("trajectory", help="HDF5 file written by dynplate simulate")
     plot.add_argument("-o", "--output", required=True, help="PNG file to write")
+
+    sweep = commands.add_parser("sweep", help="run a task over a grid of scene values on Dask, write NetCDF")
+    sweep.add_argument("sweep", help="sweep file (TOML): task, base scene, [axes]; see examples/sweeps/")
+    sweep.add_argument("-o", "--output", required=True, help="NetCDF file to write (continued if it holds "
+                                                             "the same sweep)")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="a running distributed scheduler, e.g. tcp://host:8786 (default: a local cluster)")
+    sweep.add_argument("--workers", type=int, default=2,
+                       help="local cluster worker processes (default 2; 0: run the points in this process)")
+    sweep.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
+    plot_sweep = commands.add_parser("plot-sweep", help="phase diagram (two axes) or curves (one) of a sweep")
+    plot_sweep.add_argument("sweep_file", help="NetCDF file written by dynplate sweep")
+    plot_sweep.add_argument("-o", "--output", required=True, help="PNG file to write")
+    plot_sweep.add_argument("--no-critical-curve", action="store_true",
+                            help="skip the critical slip curve lambda_c(a/b) on a phase diagram")
+    plot_sweep.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
 
@@ -363,8 +381,30 @@ def _plot(args: argparse.Namespace) -> dict:
     return {"figure": str(path)}
 
 
+def _sweep(args: argparse.Namespace) -> dict:
+    from .sweep import load_sweep, run_sweep
+
+    sweep = load_sweep(args.sweep)
+    workers = check_integer("--workers", args.workers, minimum=0, maximum=1024)
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise ParameterError("--scheduler '': give an address such as tcp://127.0.0.1:8786")
+    enable_float64()
+    return run_sweep(sweep, args.output, workers=workers, scheduler=args.scheduler,
+                     progress=sys.stderr.isatty())
+
+
+def _plot_sweep(args: argparse.Namespace) -> dict:
+    if not Path(args.sweep_file).is_file():
+        raise ParameterError(f"sweep file {args.sweep_file!r} does not exist")
+    enable_float64()
+    from .sweep_plot import plot_sweep
+
+    return plot_sweep(args.sweep_file, args.output, draw_critical=not args.no_critical_curve)
+
+
 COMMANDS = {"omega": _omega, "critical-slip": _critical_slip, "simulate": _simulate,
-            "analyze": _analyze, "plot": _plot, "equilibrium": _equilibrium, "period": _period}
+            "analyze": _analyze, "plot": _plot, "equilibrium": _equilibrium, "period": _period,
+            "sweep": _sweep, "plot-sweep": _plot_sweep}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

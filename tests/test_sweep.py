@@ -1,0 +1,119 @@
+"""Sweeps (issue 11, items 3-4, checks b-d): a 2-worker LocalCluster equals the serial run point by
+point, a re-run skips the points already in OUT, a failing point is recorded, not fatal, xarray reads
+the NetCDF, and the phase diagram's boundary lies on the critical-slip curve to the grid spacing."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import dynplate.sweep as sweep_module
+from dynplate.analysis import critical_slip_length
+from dynplate.cli import main
+from dynplate.platelet import Discretization, Platelet
+from dynplate.sweep import load_sweep, run_point, run_sweep
+from dynplate.validation import ParameterError
+
+TINY = 'resolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n'
+
+
+def sweep_file(tmp_path, axes: str, task: str = "omega", name: str = "sweep.toml"):
+    path = tmp_path / name
+    path.write_text(f'task = "{task}"\n[base.platelet]\nshape = "graphene"\naspect_ratio = 10.0\n'
+                    f'slip_length = 0.0\n[base.run]\nt_end = 100.0\n[base.numerics]\n{TINY}[axes]\n{axes}')
+    return path
+
+
+def test_local_cluster_equals_the_serial_run(tmp_path):
+    """Two points on a real 2-worker distributed.LocalCluster, each equal (to the bit) to run_point
+    called here, and the file opens in xarray with the axis as its coordinate."""
+    sweep = load_sweep(sweep_file(tmp_path, '"platelet.slip_over_b" = [0.3, 3.0]\n'))
+    summary = run_sweep(sweep, tmp_path / "cluster.nc", workers=2, progress=False)
+    assert summary["computed"] == 2 and summary["failed"] == 0
+    with xr.open_dataset(tmp_path / "cluster.nc", engine="h5netcdf") as result:
+        assert list(result.indexes) == ["platelet.slip_over_b"]
+        np.testing.assert_array_equal(result["platelet.slip_over_b"].values, [0.3, 3.0])
+        for k, (index, tables) in enumerate(sweep.points()):
+            serial = run_point("omega", tables)
+            assert result.outcome.values[k] == serial["outcome"]
+            assert result.bretherton.values[k] == serial["bretherton"]
+            assert result.omega.values[k] == serial["omega"]
+        assert list(result.outcome.values) == ["tumbling", "aligned"]  # lambda_c/b = 0.81 between them
+        assert result.phi_c.attrs["units"] == "rad" and "sweep_toml" in result.attrs
+
+
+def test_rerun_skips_done_points_and_a_failing_point_is_recorded(tmp_path, monkeypatch):
+    """Serial sweep of four points where one raises (injected): recorded as failed with its message,
+    the others done. A killed sweep is mimicked by blanking one done point in OUT: the re-run
+    computes that one and the failed one (retried), skips the rest, and a different sweep is refused."""
+    original = sweep_module._TASK_FUNCTIONS["omega"]
+
+    def failing_at_30(tables, path):
+        if tables["platelet"]["aspect_ratio"] == 30.0:
+            raise RuntimeError("injected failure")
+        return original(tables, path)
+
+    monkeypatch.setitem(sweep_module._TASK_FUNCTIONS, "omega", failing_at_30)
+    path = sweep_file(tmp_path, '"platelet.aspect_ratio" = [10.0, 20.0, 30.0, 40.0]\n'
+                                '"platelet.slip_over_b" = [3.0]\n')
+    out = tmp_path / "sweep.nc"
+    first = run_sweep(load_sweep(path), out, workers=0, progress=False)
+    assert first["computed"] == 4 and first["failed"] == 1
+    with xr.open_dataset(out, engine="h5netcdf") as result:
+        outcomes = list(result.outcome.values[:, 0])
+        assert outcomes == ["aligned", "aligned", "failed", "aligned"]
+        assert "RuntimeError: injected failure" in result.message.values[2, 0]
+        kept = result.bretherton.values.copy()
+        partial = result.load()
+    partial["outcome"].values[1, 0] = ""  # as if killed before this point was written
+    partial.to_netcdf(out, engine="h5netcdf")
+    monkeypatch.setitem(sweep_module._TASK_FUNCTIONS, "omega", original)
+    second = run_sweep(load_sweep(path), out, workers=0, progress=False)
+    assert second["computed"] == 2 and second["skipped"] == 2 and second["failed"] == 0
+    with xr.open_dataset(out, engine="h5netcdf") as result:
+        assert list(result.outcome.values[:, 0]) == ["aligned"] * 4
+        np.testing.assert_array_equal(result.bretherton.values[[0, 1, 3]], kept[[0, 1, 3]])
+    other = sweep_file(tmp_path, '"platelet.aspect_ratio" = [10.0]\n', name="other.toml")
+    with pytest.raises(ParameterError, match="holds another sweep"):
+        run_sweep(load_sweep(other), out, workers=0, progress=False)
+
+
+@pytest.mark.parametrize("axes, named", [
+    ('"platelet.slip_length" = []\n', "give at least one value"),
+    ('"platelet.slip_length" = { geomspace = [0, 1, 3] }\n', "geomspace needs start and stop > 0"),
+    ('"platelet.slip_length" = { logspace = [0, 1, 3] }\n', "give a list of values"),
+    ('"slip_length" = [0.1]\n', "name a scene key"),
+    ('"platelet.slip_length" = [-1.0]\n', "sweep point (platelet.slip_length = -1.0)"),
+    ('"platelet.colour" = [1.0]\n', "unknown key(s) platelet.colour"),
+])
+def test_bad_sweep_files_are_named_before_any_work(tmp_path, axes, named):
+    with pytest.raises(ParameterError) as error:
+        load_sweep(sweep_file(tmp_path, axes))
+    assert named in str(error.value)
+    assert main(["sweep", str(sweep_file(tmp_path, axes)), "-o", str(tmp_path / "x.nc")]) == 2
+
+
+def test_phase_diagram_boundary_lies_on_the_critical_curve(tmp_path, capsys):
+    """A 3 x 6 sweep (a/b = 10, 30, 100; lambda/b geometric from 0.3 to 3) and its plot: in each
+    column the last tumbling and the first aligned slip bracket lambda_c/b of critical-slip at that
+    a/b, so the boundary lies on the curve to the grid spacing."""
+    path = sweep_file(tmp_path, '"platelet.aspect_ratio" = [10.0, 30.0, 100.0]\n'
+                                '"platelet.slip_over_b" = { geomspace = [0.3, 3.0, 6] }\n')
+    out = tmp_path / "phase.nc"
+    assert main(["sweep", str(path), "-o", str(out), "--workers", "0", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["computed"] == 18
+    with xr.open_dataset(out, engine="h5netcdf") as result:
+        slips = result["platelet.slip_over_b"].values
+        for k, aspect in enumerate(result["platelet.aspect_ratio"].values):
+            outcome = list(result.outcome.values[k])
+            first_aligned = outcome.index("aligned")
+            assert outcome[:first_aligned] == ["tumbling"] * first_aligned and first_aligned > 0
+            assert set(outcome[first_aligned:]) == {"aligned"}
+            critical = critical_slip_length(Platelet("graphene", float(aspect)),
+                                            Discretization(resolution=2, joint_levels=0, nodes_per_panel=8))
+            assert slips[first_aligned - 1] < critical.slip_over_b <= slips[first_aligned]
+    figure = tmp_path / "phase.png"
+    assert main(["plot-sweep", str(out), "-o", str(figure), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert figure.stat().st_size > 10_000 and len(record["critical_curve"]["platelet.slip_over_b"]) == 24
