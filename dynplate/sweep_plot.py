@@ -11,6 +11,9 @@ import numpy as np
 from .validation import ParameterError
 
 CRITICAL_POINTS = 24  # aspect ratios on the critical curve (geometric over the axis' range)
+LABELS = {"platelet.aspect_ratio": "aspect ratio a/b", "platelet.slip_over_b": "slip length lambda/b",
+          "platelet.slip_length": "slip length lambda/a", "platelet.rigidity": "rigidity sigma-tilde",
+          "platelet.layers": "layers n"}
 
 
 def _geometric(values: np.ndarray) -> bool:
@@ -60,10 +63,10 @@ def plot_sweep(path: str | Path, output: str | Path, *, draw_critical: bool = Tr
         top.set_ylabel("phi_c (degrees)")
         bottom.plot(x, dataset["period"].values, "s-", color="C3")
         bottom.set_ylabel("period x shear rate")
-        bottom.set_xlabel(key)
+        bottom.set_xlabel(LABELS.get(key, key))
         if _geometric(x):
             bottom.set_xscale("log")
-        top.set_title(dataset.attrs.get("title", "dynplate sweep"))
+        top.set_title(f"dynplate sweep ({dataset.attrs['task']})")
     elif len(axes) == 2:
         x_key, y_key = axes
         if y_key == "platelet.aspect_ratio":
@@ -72,7 +75,7 @@ def plot_sweep(path: str | Path, output: str | Path, *, draw_critical: bool = Tr
         order = (x_key, y_key)
         grid = {name: dataset[name].transpose(*order).values for name in ("phi_c", "period")}
         outcome = dataset["outcome"].transpose(*order).values.astype(str)
-        figure, ax = plt.subplots(figsize=(7.5, 5.5))
+        figure, ax = plt.subplots(figsize=(8.5, 5.5))
         aligned = np.ma.masked_where(outcome != "aligned", np.degrees(grid["phi_c"]))
         tumbling = np.ma.masked_where(outcome != "tumbling", grid["period"])
         first = ax.pcolormesh(x, y, aligned.T, shading="nearest", cmap="viridis")
@@ -88,8 +91,8 @@ def plot_sweep(path: str | Path, output: str | Path, *, draw_critical: bool = Tr
             ax.set_xscale("log")
         if _geometric(y):
             ax.set_yscale("log")
-        ax.set_xlabel(x_key)
-        ax.set_ylabel(y_key)
+        ax.set_xlabel(LABELS.get(x_key, x_key))
+        ax.set_ylabel(LABELS.get(y_key, y_key))
         if (draw_critical and x_key == "platelet.aspect_ratio"
                 and y_key in ("platelet.slip_over_b", "platelet.slip_length")):
             aspects = (np.geomspace(x.min(), x.max(), CRITICAL_POINTS) if _geometric(x)
@@ -99,7 +102,7 @@ def plot_sweep(path: str | Path, output: str | Path, *, draw_critical: bool = Tr
             ax.plot(aspects, curve, "k--", lw=1.2, label="critical slip lambda_c (critical-slip)")
             ax.legend(loc="lower right")
             record["critical_curve"] = {"aspect_ratio": aspects.tolist(), y_key: curve.tolist()}
-        ax.set_title(dataset.attrs.get("title", "dynplate sweep"))
+        ax.set_title(f"{dataset.attrs['task']}: aligned (phi_c) or tumbling (period)")
     else:
         raise ParameterError(f"plot-sweep draws one or two axes; this sweep has {len(axes)}: {', '.join(axes)}")
     figure.tight_layout()
