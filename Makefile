@@ -24,11 +24,11 @@ run: $(STAMP)
 
 ## test: the fast test suite (what CI runs)
 test: $(STAMP)
-	$(PY) -m pytest -m "not slow" -q -n 2
+	$(PY) -m pytest -m "not slow" -q -n 2 --dist loadgroup
 
 ## test-slow: convergence studies marked slow
 test-slow: $(STAMP)
-	$(PY) -m pytest -m slow -q -n 2
+	$(PY) -m pytest -m slow -q -n 2 --dist loadgroup
 
 ## hardcases: the hard-case table, fast and slow cases (tests/hard_cases; about 4 min on 2 cores),
 ## printed and written to outputs/hard_cases.md

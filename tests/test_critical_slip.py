@@ -27,6 +27,7 @@ def test_single_layer_critical_slip_is_pinned(aspect):
     assert result.slip_over_b == pytest.approx(value, rel=10 * measured_error)
 
 
+@pytest.mark.slow  # 28 s; the hard cases pin lambda_c on two grids in the fast set
 def test_critical_slip_is_resolved_at_the_default_discretisation():
     """a/b = 100, the worst case: default against resolution 8 / joint_levels 6, measured 1.4e-8
     relative (the issue's floor is 1e-4)."""

@@ -16,6 +16,10 @@ from dynplate.scene import scene_from_dict
 from dynplate.vector_field import FlexibleState
 from integrators import simulate
 
+# One worker runs the whole module (make test uses --dist loadgroup): the trajectory of the module
+# fixture is computed once, not once on each worker (75 s each).
+pytestmark = pytest.mark.xdist_group("flexible_simulate")
+
 SCENE = {
     "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
     "run": {"t_end": 1.0, "phi0": 0.0},

@@ -26,6 +26,7 @@ def test_trajectory_critical_slip_of_a_stiff_platelet_is_the_rigid_root():
     assert {o.outcome for o in result.outcomes} == {"aligned", "tumbling"}
 
 
+@pytest.mark.slow  # 45 s
 def test_phase_line_outcome_is_the_time_integrated_outcome():
     """Rigidity 1, a/b = 10, 1% below and above lambda_c and in the narrow window between the fold of
     the stable state (lambda_c = 0.081217 by outcomes) and the root of Omega*(0) (0.081221): there

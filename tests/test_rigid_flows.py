@@ -50,7 +50,7 @@ THIN_BODY_TORQUES = {
 }
 
 
-@pytest.mark.parametrize("slip_length", sorted(THIN_BODY_TORQUES))
+@pytest.mark.parametrize("slip_length", [0.0, pytest.param(0.05, marks=pytest.mark.slow)])  # 27 s
 def test_thin_body_rotational_torque_tends_to_flat_plate(slip_length):
     """Torque on a thin body rotating at unit rate in quiescent fluid -> 2 pi a^2 as b/a -> 0
     (Sherwood & Meeten's flat plate, paper Sec. III A), with and without slip; each value pinned at

@@ -114,6 +114,18 @@ def test_phase_diagram_boundary_lies_on_the_critical_curve(tmp_path, capsys):
                                             Discretization(resolution=2, joint_levels=0, nodes_per_panel=8))
             assert slips[first_aligned - 1] < critical.slip_over_b <= slips[first_aligned]
     figure = tmp_path / "phase.png"
-    assert main(["plot-sweep", str(out), "-o", str(figure), "--json"]) == 0
-    record = json.loads(capsys.readouterr().out)
-    assert figure.stat().st_size > 10_000 and len(record["critical_curve"]["platelet.slip_over_b"]) == 24
+    assert main(["plot-sweep", str(out), "-o", str(figure), "--no-critical-curve", "--json"]) == 0
+    assert figure.stat().st_size > 10_000 and "critical_curve" not in json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.slow  # 24 critical slips: 15 s
+def test_phase_diagram_plot_draws_the_critical_curve(tmp_path, capsys):
+    path = sweep_file(tmp_path, '"platelet.aspect_ratio" = [10.0, 100.0]\n"platelet.slip_over_b" = [0.5, 2.0]\n')
+    out = tmp_path / "phase.nc"
+    assert main(["sweep", str(path), "-o", str(out), "--workers", "0"]) == 0
+    assert main(["plot-sweep", str(out), "-o", str(tmp_path / "phase.png"), "--json"]) == 0
+    curve = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["critical_curve"]
+    assert len(curve["platelet.slip_over_b"]) == 24 and curve["aspect_ratio"][0] == 10.0
+    tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+    assert curve["platelet.slip_over_b"][-1] == pytest.approx(
+        critical_slip_length(Platelet("graphene", 100.0), tiny).slip_over_b, rel=1e-12)
