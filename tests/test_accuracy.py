@@ -59,6 +59,7 @@ def run_json(capsys, argv) -> dict:
     return json.loads(capsys.readouterr().out)
 
 
+@pytest.mark.slow  # 39 s; the ladder is tested fast above and by test_simulate_records_the_chosen_discretisation
 def test_critical_slip_tolerance_met_at_held_out_aspect_ratio_20(capsys):
     tolerance = 1e-7
     record = run_json(capsys, ["critical-slip", "--aspect-ratio", "20", "--tolerance", str(tolerance),
@@ -70,7 +71,7 @@ def test_critical_slip_tolerance_met_at_held_out_aspect_ratio_20(capsys):
     assert record["error_estimate"] <= tolerance and len(record["rungs"]) >= 2
 
 
-@pytest.mark.slow  # 33 s; the fast suite keeps the held-out lambda_c check at a/b = 20
+@pytest.mark.slow  # 33 s
 def test_omega_tolerance_met_at_held_out_aspect_ratio_300(capsys):
     """Omega(0) with slip lambda = 0.9 b (near the critical slip), absolute tolerance 1e-10."""
     tolerance = 1e-10

@@ -50,7 +50,8 @@ def test_single_layer_near_a_straight_panel(distance, x0):
     assert float(single[0, 0].sum()) == pytest.approx(expected, rel=1e-13, abs=1e-15)
 
 
-@pytest.fixture(scope="module", params=[10.0, 1000.0], ids=["a/b=10", "a/b=1000"])
+@pytest.fixture(scope="module", params=[10.0, pytest.param(1000.0, marks=pytest.mark.slow)],
+                ids=["a/b=10", "a/b=1000"])  # a/b = 1000: 45 s of assembly in the slow set
 def thin_body(request):
     surface = rigid_surface(build_shape(Platelet("graphene", request.param)))
     assemble = jax.jit(assemble_operators, static_argnames="near_panels")

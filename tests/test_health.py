@@ -101,6 +101,7 @@ def dense_smallest_singular_value(problem, rigidity, theta, phi):
     return np.linalg.svd(jacobian, compute_uv=False)[-1]
 
 
+@pytest.mark.slow  # 28 s: the dense Jacobian compiles M + 2 forward derivatives
 def test_coupled_singular_value_estimate_bounds_the_dense_one():
     """The Arnoldi estimate is an upper bound of the smallest singular value of d(G - theta, Omega) /
     d(theta, phi), exact once the steps span the space (17 here); measured at the paper case with

@@ -10,7 +10,7 @@ def jeffery_omega(ratio, phi):
     return -(ratio**2 * np.sin(phi) ** 2 + np.cos(phi) ** 2) / (ratio**2 + 1)
 
 
-@pytest.mark.parametrize("ratio", [2.0, 5.0, 10.0, 20.0])
+@pytest.mark.parametrize("ratio", [2.0, 5.0, 10.0, pytest.param(20.0, marks=pytest.mark.slow)])
 def test_jeffery_no_slip_ellipse(ratio):
     body = assemble_rigid_body(Platelet("ellipse", ratio))
     factorization = body.factor(0.0)

@@ -19,7 +19,9 @@ BODIES = [
 IDS = ["graphene a/b=10", "graphene n=3", "graphene a/b=1000", "ellipse", "slip circle"]
 
 
-@pytest.fixture(scope="module", params=range(len(BODIES)), ids=IDS)
+# a/b = 1000 (22 s of assembly) in the slow set; the fold itself is the same code at every a/b
+@pytest.fixture(scope="module", ids=IDS, params=[pytest.param(k, marks=pytest.mark.slow) if k == 2 else k
+                                                 for k in range(len(BODIES))])
 def pair(request):
     platelet, discretization = BODIES[request.param]
     full = assemble_rigid_body(platelet, discretization, symmetric=False)
