@@ -5,6 +5,13 @@ is a forward-mode derivative (JVP) of the coupled map: the dimension is the numb
 to a few hundred), so the Krylov basis is kept whole (no restarts) and the iteration stops as soon as
 the residual is small. Unlike ``jax.scipy.sparse.linalg.gmres`` it returns the residual it reached, so
 the caller can tell a converged solve from one that is not.
+
+Why not a library (measured by ``examples/benchmark_krylov.py`` on the sensitivity system of the
+paper's case, side by side, 2026-12-15): ``lineax.GMRES`` (restart 40) took 7.0 times as long on 96
+surface nodes and 16.4 times on 640 (1.43 against 0.20 s, 50.3 against 3.07 s): it runs whole restart
+cycles of products where this one stops after the 4 that reach the tolerance. ``jax.scipy``'s gmres
+cannot take the operator at all: it transposes it (``lax.custom_linear_solve``), and the coupled map's
+JVP holds while loops that JAX cannot transpose.
 """
 
 from collections.abc import Callable

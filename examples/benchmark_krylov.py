@@ -5,7 +5,9 @@
 The system is the one every flexible right-hand side solves: at the paper's case (a/b 10, lambda/a 0.8,
 rigidity 0.1, its stable state) on 96 and 640 surface nodes, the products JVPs of the coupled map.
 Each solver runs compiled (one program: the JVP operator and the solver), warm, best of three; the
-printed residual |b - A x| / |b| is recomputed outside the solvers.
+printed residual |b - A x| / |b| is recomputed outside the solvers. jax.scipy's gmres cannot take this
+operator: it wraps the solve in lax.custom_linear_solve, which transposes the operator, and the coupled
+map's JVP holds while loops (the beam's iteration) that JAX cannot transpose; the script says so.
 
     .venv/bin/python examples/benchmark_krylov.py
 """
@@ -79,7 +81,11 @@ def main() -> None:
                 x, products = solve(operator, rhs)
                 return x, products, jnp.linalg.norm(rhs - operator(x)) / jnp.linalg.norm(rhs)
 
-            jax.block_until_ready(run(theta, phi, slip, rigidity))
+            try:
+                jax.block_until_ready(run(theta, phi, slip, rigidity))
+            except ValueError as error:  # jax.scipy's gmres transposes the operator (custom_linear_solve)
+                print(f"{name:>10} | {label:<30} | cannot run: {str(error).splitlines()[0][:80]}")
+                continue
             best = np.inf
             for _ in range(3):
                 start = time.perf_counter()
@@ -89,8 +95,8 @@ def main() -> None:
             shown = "-" if int(products) < 0 else str(int(products))
             print(f"{name:>10} | {label:<30} | {best:13.4f} | {shown:>8} | {float(residual):9.2e}")
         ours = times["dynplate.krylov.gmres"]
-        print(f"{'':>10} | ratios to dynplate.krylov.gmres: "
-              + ", ".join(f"{k.split('.')[0]} {v / ours:.2f}" for k, v in times.items()))
+        print(f"{'':>10} | time / dynplate.krylov.gmres: "
+              + ", ".join(f"{k} {v / ours:.2f}" for k, v in times.items()))
 
 
 if __name__ == "__main__":
