@@ -69,8 +69,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", default=DEFAULT_BASELINE, help="git revision to compare with")
     parser.add_argument("--quick", action="store_true", help="only the fast jobs")
+    parser.add_argument("--only", action="append", default=[], metavar="TEXT",
+                        help="only the jobs whose name contains TEXT (repeatable)")
     options = parser.parse_args()
-    jobs = [job for job in JOBS if not options.quick or job[0] in QUICK]
+    jobs = [job for job in JOBS if (not options.quick or job[0] in QUICK)
+            and (not options.only or any(text in job[0] for text in options.only))]
     with tempfile.TemporaryDirectory() as scratch:
         baseline = Path(scratch) / "baseline"
         subprocess.run(["git", "worktree", "add", "--detach", str(baseline), options.baseline], cwd=ROOT,
