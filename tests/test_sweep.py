@@ -129,3 +129,59 @@ def test_phase_diagram_plot_draws_the_critical_curve(tmp_path, capsys):
     tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
     assert curve["platelet.slip_over_b"][-1] == pytest.approx(
         critical_slip_length(Platelet("graphene", 100.0), tiny).slip_over_b, rel=1e-12)
+
+
+def test_every_task_fills_its_variables(tmp_path):
+    """One point per task, serial: critical-slip gives lambda_c (equal to the direct call),
+    equilibrium phi_c (rigid graphene above lambda_c), simulate a trajectory file per point with the
+    Jeffery period of an r = 2 ellipse."""
+    tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+    critical = run_sweep(load_sweep(sweep_file(tmp_path, '"platelet.aspect_ratio" = [10.0]\n',
+                                               task="critical-slip", name="c.toml")),
+                         tmp_path / "c.nc", workers=0, progress=False)
+    equilibrium = run_sweep(load_sweep(sweep_file(tmp_path, '"platelet.slip_over_b" = [3.0]\n',
+                                                  task="equilibrium", name="e.toml")),
+                            tmp_path / "e.nc", workers=0, progress=False)
+    assert critical["failed"] == equilibrium["failed"] == 0
+    with xr.open_dataset(tmp_path / "c.nc", engine="h5netcdf") as result:
+        assert result.critical_slip_over_b.values[0] == pytest.approx(
+            critical_slip_length(Platelet("graphene", 10.0), tiny).slip_over_b, rel=1e-12)
+    with xr.open_dataset(tmp_path / "e.nc", engine="h5netcdf") as result:
+        assert result.outcome.values[0] == "aligned" and 0.0 < result.phi_c.values[0] < 0.3
+    path = tmp_path / "s.toml"
+    path.write_text('task = "simulate"\n[base.platelet]\nshape = "ellipse"\naspect_ratio = 2.0\n'
+                    'slip_length = 0.0\n[base.run]\nt_end = 40.0\nmax_revolutions = 1\n'
+                    f'[base.numerics]\n{TINY}[axes]\n"run.phi0" = [0.0]\n')
+    simulated = run_sweep(load_sweep(path), tmp_path / "s.nc", workers=0, progress=False)
+    assert simulated["failed"] == 0 and (tmp_path / "s.points" / "point-0.h5").is_file()
+    with xr.open_dataset(tmp_path / "s.nc", engine="h5netcdf") as result:
+        assert result.outcome.values[0] == "tumbling"
+        assert result.period.values[0] == pytest.approx(2 * np.pi * 2.5, rel=1e-6)
+
+
+@pytest.mark.slow  # a sweep process killed with SIGKILL after its first points, then run again
+def test_sweep_killed_with_sigkill_is_continued(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path = sweep_file(tmp_path, '"platelet.slip_over_b" = { geomspace = [0.3, 30, 20] }\n')
+    out = tmp_path / "killed.nc"
+    command = [sys.executable, "-m", "dynplate.cli", "sweep", str(path), "-o", str(out), "--workers", "0"]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while time.time() < deadline and process.poll() is None:
+        if out.exists():
+            with xr.open_dataset(out, engine="h5netcdf") as partial:
+                done = int((partial.outcome.values != "").sum())
+            if 0 < done < 20:
+                process.send_signal(signal.SIGKILL)
+                break
+        time.sleep(0.2)
+    process.wait()
+    assert 0 < done < 20, "the sweep finished before it could be killed"
+    summary = run_sweep(load_sweep(path), out, workers=0, progress=False)
+    assert summary["skipped"] >= done and summary["computed"] == 20 - summary["skipped"]
+    with xr.open_dataset(out, engine="h5netcdf") as result:
+        assert set(result.outcome.values) == {"aligned", "tumbling"}
