@@ -41,6 +41,24 @@ def test_local_cluster_equals_the_serial_run(tmp_path):
             assert result.omega.values[k] == serial["omega"]
         assert list(result.outcome.values) == ["tumbling", "aligned"]  # lambda_c/b = 0.81 between them
         assert result.phi_c.attrs["units"] == "rad" and "sweep_toml" in result.attrs
+    assert main(["plot-sweep", str(tmp_path / "cluster.nc"), "-o", str(tmp_path / "curves.png")]) == 0
+    assert (tmp_path / "curves.png").stat().st_size > 10_000  # one axis: the curves
+
+
+@pytest.mark.slow  # a second cluster: 30 s
+def test_running_scheduler_is_used_through_the_command_line(tmp_path, capsys):
+    """--scheduler ADDRESS: the points go to a cluster started outside dynplate (here a LocalCluster
+    of 2 workers standing in for `dask scheduler` and `dask worker`), same results as serial."""
+    from distributed import LocalCluster
+
+    path = sweep_file(tmp_path, '"platelet.slip_over_b" = [0.3, 3.0]\n')
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
+        assert main(["sweep", str(path), "-o", str(tmp_path / "remote.nc"), "--scheduler",
+                     cluster.scheduler_address, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["computed"] == 2
+    with xr.open_dataset(tmp_path / "remote.nc", engine="h5netcdf") as result:
+        for k, (_, tables) in enumerate(load_sweep(path).points()):
+            assert result.bretherton.values[k] == run_point("omega", tables)["bretherton"]
 
 
 def test_rerun_skips_done_points_and_a_failing_point_is_recorded(tmp_path, monkeypatch):
