@@ -121,6 +121,16 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("trajectory", help="HDF5 file written by dynplate simulate")
     plot.add_argument("-o", "--output", required=True, help="PNG file to write")
 
+    brownian = commands.add_parser(
+        "brownian", help="steady orientation distribution of a Brownian rigid platelet (Fokker-Planck)")
+    brownian.add_argument("scene", help="scene file (TOML); rigid platelets for now")
+    brownian.add_argument("--peclet", type=float, default=None,
+                          help="rotary Peclet number shear rate / D_r (default: from the scene's "
+                               "[physical] temperature and depth)")
+    brownian.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                          help="override a scene value (repeatable)")
+    brownian.add_argument("--json", action="store_true", help="print one JSON object")
+
     sweep = commands.add_parser("sweep", help="run a task over a grid of scene values on Dask, write NetCDF")
     sweep.add_argument("sweep", help="sweep file (TOML): task, base scene, [axes]; see examples/sweeps/")
     sweep.add_argument("-o", "--output", required=True, help="NetCDF file to write (continued if it holds "
@@ -381,6 +391,38 @@ def _plot(args: argparse.Namespace) -> dict:
     return {"figure": str(path)}
 
 
+def _brownian(args: argparse.Namespace) -> dict:
+    from .scene import load_scene
+
+    scene = load_scene(args.scene, tuple(args.set))
+    if not scene.platelet.is_rigid:
+        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g}: the Brownian statistics "
+                             "are rigid-only so far; set platelet.rigidity = \"inf\"")
+    if args.peclet is not None:
+        check_real("--peclet", args.peclet, minimum=1e-4, maximum=1e9)
+    elif scene.physical is None or not {"temperature_K", "depth_m"} <= set(scene.physical.record()):
+        raise ParameterError("--peclet is required unless the scene's [physical] section gives temperature "
+                             "and depth (the body's extent along the vorticity), from which Pe follows")
+    enable_float64()
+    from .brownian import fourier_solution, physical_peclet
+    from .rigid import assemble_rigid_body
+
+    start = time.perf_counter()
+    platelet = scene.platelet.platelet()
+    body = assemble_rigid_body(platelet, scene.numerics.discretization())
+    factorization = body.factor(platelet.slip_length)
+    law = body.law(factorization)
+    resistance = -body.rotational_resistance(platelet.slip_length)
+    peclet = args.peclet if args.peclet is not None else physical_peclet(scene.physical.record(), resistance)
+    statistics = fourier_solution(law.bretherton, peclet)
+    record = {**statistics.record(), "rotational_resistance": resistance,
+              "aspect_ratio": platelet.aspect_ratio, "slip_length": platelet.slip_length,
+              "phi_c": law.aligned_angle if law.aligns else None}
+    if scene.physical is not None:
+        record["physical"] = scene.physical.results(phi_c=record["phi_c"])
+    return {**record, "wall_time_s": time.perf_counter() - start}
+
+
 def _sweep(args: argparse.Namespace) -> dict:
     from .sweep import load_sweep, run_sweep
 
@@ -404,7 +446,7 @@ def _plot_sweep(args: argparse.Namespace) -> dict:
 
 COMMANDS = {"omega": _omega, "critical-slip": _critical_slip, "simulate": _simulate,
             "analyze": _analyze, "plot": _plot, "equilibrium": _equilibrium, "period": _period,
-            "sweep": _sweep, "plot-sweep": _plot_sweep}
+            "sweep": _sweep, "plot-sweep": _plot_sweep, "brownian": _brownian}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,112 @@
+"""Brownian orientation statistics (issue 12, item 1, check a): the steady Fokker-Planck density of
+a rigid platelet by Fourier-Galerkin against the flux quadrature, and its limits: small B (first
+order, derived in dynplate.brownian's tests below), Pe -> infinity below B = 1 (Jeffery's density),
+B > 1 (concentrated at phi_c), B = 1 (the Pe^(-1/3) boundary layer); and the `brownian` command."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from dynplate.brownian import BOLTZMANN, fourier_solution, quadrature_solution
+from dynplate.cli import main
+from dynplate.validation import ParameterError
+
+
+@pytest.mark.parametrize("bretherton", [0.5, 1.0, 1.5])
+@pytest.mark.parametrize("peclet", [1.0, 10.0, 100.0])
+def test_fourier_and_quadrature_solutions_agree(bretherton, peclet):
+    """Measured: at most 7.3e-13 of the peak density."""
+    statistics = fourier_solution(bretherton, peclet)
+    phi, psi = quadrature_solution(bretherton, peclet)
+    assert np.max(np.abs(statistics.density(phi) - psi)) <= 1e-10 * psi.max()
+    assert np.trapezoid(np.append(psi, psi[0]), np.append(phi, math.pi)) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_small_bretherton_parameter_first_order():
+    """psi = 1/pi + B psi_1: with Omega = -1/2 + (B/2) cos 2phi and D = 1/Pe, psi_1 = a cos 2phi +
+    b sin 2phi solves d/dphi(-psi_1/2 + cos 2phi / (2 pi)) = D psi_1'' for a = 1/(pi (1 + 16 D^2)),
+    b = 4 D a, so <cos 2phi> = (B/2) Pe^2 / (Pe^2 + 16) and <sin 2phi> = 2 B Pe / (Pe^2 + 16), up to
+    O(B^3) (measured relative 8.8e-10 and 4.9e-11 at B = 1e-4)."""
+    for peclet in (0.3, 3.0, 30.0):
+        b = 1e-4
+        statistics = fourier_solution(b, peclet)
+        assert statistics.mean_cos_2phi == pytest.approx(0.5 * b * peclet ** 2 / (peclet ** 2 + 16), rel=1e-7)
+        assert statistics.mean_sin_2phi == pytest.approx(2 * b * peclet / (peclet ** 2 + 16), rel=1e-7)
+
+
+def test_large_peclet_below_one_gives_the_jeffery_density():
+    """B < 1, Pe -> infinity: psi -> sqrt(1 - B^2) / (pi (1 - B cos 2phi)) (time spent at each angle
+    ~ 1/|Omega|), <cos 2phi> -> (1 - sqrt(1 - B^2)) / B (measured 5.5e-10 off at Pe = 1e6)."""
+    b = 0.9
+    statistics = fourier_solution(b, 1e6)
+    phi = np.linspace(0.0, math.pi, 50)
+    jeffery = math.sqrt(1 - b * b) / (math.pi * (1 - b * np.cos(2 * phi)))
+    np.testing.assert_allclose(statistics.density(phi), jeffery, rtol=1e-4)  # measured 5e-5: O(1/Pe) where |Omega| is least
+    assert statistics.mean_cos_2phi == pytest.approx((1 - math.sqrt(1 - b * b)) / b, abs=1e-8)
+    assert statistics.mean_rotation_rate == pytest.approx(-0.5 * math.sqrt(1 - b * b), rel=1e-6)
+
+
+@pytest.mark.parametrize("bretherton", [1.2, 2.0])
+def test_above_one_the_density_concentrates_at_phi_c(bretherton):
+    phi_c = 0.5 * math.acos(1 / bretherton)
+    statistics = fourier_solution(bretherton, 1e6)
+    assert statistics.most_probable_phi == pytest.approx(phi_c, abs=1e-6)
+    assert statistics.mean_cos_2phi == pytest.approx(1 / bretherton, rel=1e-9)
+    assert abs(statistics.mean_rotation_rate) < 1e-12  # exponentially rare escapes over the barrier
+
+
+def test_at_one_the_boundary_layer_scales_as_the_inverse_cube_root():
+    """B = 1: 1 - <cos 2phi> and the mean rotation rate -(1 - <cos 2phi>)/2 fall as Pe^(-1/3)
+    (measured slopes -0.3333332 and -0.33333333 per decade from Pe = 1e4 to 1e6)."""
+    pecl = np.array([1e4, 1e5, 1e6])
+    gap = np.array([1 - fourier_solution(1.0, p).mean_cos_2phi for p in pecl])
+    rates = np.array([fourier_solution(1.0, p).mean_rotation_rate for p in pecl])
+    np.testing.assert_allclose(np.diff(np.log(gap)) / np.log(10.0), -1 / 3, atol=1e-5)
+    np.testing.assert_allclose(rates, -0.5 * gap, rtol=1e-12)
+
+
+@pytest.mark.parametrize("bretherton", [-0.5, 0.5, 1.0, 3.0])
+def test_every_peclet_number_is_finite(bretherton):
+    """Pe from 1e-2 to 1e6 without overflow; the moments stay in [-1, 1] and the mean rotation rate is
+    -1/2 + (B/2) <cos 2phi>."""
+    for peclet in np.geomspace(1e-2, 1e6, 9):
+        s = fourier_solution(bretherton, peclet)
+        values = [s.mean_cos_2phi, s.mean_sin_2phi, s.mean_cos_4phi, s.mean_sin_4phi]
+        assert all(math.isfinite(v) and abs(v) <= 1 + 1e-12 for v in values)
+        assert s.mean_rotation_rate == -0.5 + 0.5 * bretherton * s.mean_cos_2phi
+
+
+@pytest.mark.parametrize("peclet", [0.0, -1.0, math.nan, math.inf])
+def test_bad_peclet_number_is_named(peclet):
+    with pytest.raises(ParameterError, match="peclet"):
+        fourier_solution(0.5, peclet)
+
+
+SCENE = ('[platelet]\nshape = "graphene"\nrigidity = "inf"\n{platelet}[run]\nt_end = 1.0\n'
+         '[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n{physical}')
+
+
+def test_brownian_command_prints_its_contract(tmp_path, capsys):
+    """Nondimensional scene with --peclet; the physical twin (a = 1 um, depth 2 um, 298.15 K, 1 mPa s,
+    1e3 1/s) takes Pe = shear rate zeta_r eta a^2 depth / (k T) itself."""
+    scene = tmp_path / "scene.toml"
+    scene.write_text(SCENE.format(platelet="aspect_ratio = 4000.0\nslip_length = 0.06\n", physical=""))
+    assert main(["brownian", str(scene), "--peclet", "1e3", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    for key in ("peclet", "bretherton", "rotational_resistance", "mean_cos_2phi", "mean_sin_2phi",
+                "mean_cos_4phi", "mean_sin_4phi", "most_probable_phi", "mean_rotation_rate"):
+        assert math.isfinite(record[key]), key
+    expected = fourier_solution(record["bretherton"], 1e3)
+    assert record["mean_cos_2phi"] == expected.mean_cos_2phi and record["rotational_resistance"] > 0
+    physical = tmp_path / "physical.toml"
+    physical.write_text(SCENE.format(platelet="", physical=(
+        '[physical]\nlength = "2 um"\nlayers = 1\nslip_length = "60 nm"\nviscosity = "1 mPa s"\n'
+        'shear_rate = "1e3 1/s"\ntemperature = "298.15 K"\ndepth = "2 um"\n')))
+    assert main(["brownian", str(physical), "--json"]) == 0
+    twin = json.loads(capsys.readouterr().out)
+    zeta = twin["rotational_resistance"] * 1e-3 * (1e-6) ** 2 * 2e-6
+    assert twin["peclet"] == pytest.approx(1e3 * zeta / (BOLTZMANN * 298.15), rel=1e-12)
+    assert twin["rotational_resistance"] == pytest.approx(record["rotational_resistance"], rel=1e-12)
+    assert main(["brownian", str(scene), "--json"]) == 2  # no Pe and no physical inputs to make one
