@@ -145,6 +145,65 @@ def _wrap(phi: float) -> float:
     return (phi + math.pi / 2) % math.pi - math.pi / 2
 
 
+def barrier(bretherton: float) -> float | None:
+    """Height Delta V of the drift potential V (V' = -Omega) from the stable root phi_c up to the
+    unstable one -phi_c, B > 1: Delta V = sqrt(B^2 - 1)/2 - arccos(1/B)/2 (None for B <= 1: no
+    barrier, the platelet tumbles)."""
+    if bretherton <= 1.0:
+        return None
+    return 0.5 * math.sqrt(bretherton ** 2 - 1.0) - 0.5 * math.acos(1.0 / bretherton)
+
+
+def critical_peclet(bretherton: float) -> float | None:
+    """dynplate's critical Peclet number 1 / Delta V (:func:`barrier`): above it thermal escapes over
+    the barrier, at a rate ~ exp(-Pe Delta V) (Kramers), become rare and the platelet stays aligned;
+    below it they are frequent and it turns on average. None for B <= 1."""
+    height = barrier(bretherton)
+    return None if height is None else 1.0 / height
+
+
+def order_parameter(statistics: OrientationStatistics) -> float:
+    """The 2D nematic order parameter S = |<e^{2i phi}>| = sqrt(<cos 2phi>^2 + <sin 2phi>^2) (0:
+    isotropic, 1: perfectly aligned)."""
+    return math.hypot(statistics.mean_cos_2phi, statistics.mean_sin_2phi)
+
+
+def peclet_sweep(bretherton: float, peclets: np.ndarray) -> dict:
+    """Order parameter and mean rotation rate at each Pe (and the critical Pe), as plain lists."""
+    solutions = [fourier_solution(bretherton, float(p)) for p in peclets]
+    return {"peclet": [float(p) for p in peclets], "order_parameter": [order_parameter(s) for s in solutions],
+            "mean_cos_2phi": [s.mean_cos_2phi for s in solutions],
+            "mean_rotation_rate": [s.mean_rotation_rate for s in solutions],
+            "critical_peclet": critical_peclet(bretherton)}
+
+
+def plot_peclet_sweep(sweep: dict, bretherton: float, output) -> None:
+    """Order parameter and mean rotation rate against Pe, the critical Pe marked (B > 1)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
+    top.semilogx(sweep["peclet"], sweep["order_parameter"], "o-", label="order parameter S")
+    top.semilogx(sweep["peclet"], sweep["mean_cos_2phi"], "--", label="<cos 2 phi>")
+    top.set_ylabel("order")
+    top.legend()
+    bottom.semilogx(sweep["peclet"], sweep["mean_rotation_rate"], "s-", color="C3")
+    bottom.axhline(-0.5 * math.sqrt(max(0.0, 1 - bretherton ** 2)), color="0.5", lw=0.8,
+                   label="deterministic mean rate")
+    bottom.set_ylabel("mean rotation rate / shear rate")
+    bottom.set_xlabel("rotary Peclet number Pe")
+    for axis in (top, bottom):
+        if sweep["critical_peclet"] is not None:
+            axis.axvline(sweep["critical_peclet"], color="k", ls=":", label="critical Pe = 1 / Delta V")
+    bottom.legend()
+    top.set_title(f"Brownian platelet, B = {bretherton:.6g}")
+    figure.tight_layout()
+    figure.savefig(output, dpi=130)
+    plt.close(figure)
+
+
 def quadrature_solution(bretherton: float, peclet: float, angles: int = 256,
                         nodes: int = 400) -> tuple[np.ndarray, np.ndarray]:
     """(phi, psi) on ``angles`` equally spaced angles of [0, pi), from the flux quadrature (module

@@ -127,6 +127,10 @@ def _parser() -> argparse.ArgumentParser:
     brownian.add_argument("--peclet", type=float, default=None,
                           help="rotary Peclet number shear rate / D_r (default: from the scene's "
                                "[physical] temperature and depth)")
+    brownian.add_argument("--peclet-sweep", type=float, nargs=3, default=None, metavar=("START", "STOP", "COUNT"),
+                          help="also the order parameter and mean rotation rate at COUNT Pe from START to "
+                               "STOP (geometric), plotted to -o")
+    brownian.add_argument("-o", "--output", default=None, help="PNG of the Pe sweep")
     brownian.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                           help="override a scene value (repeatable)")
     brownian.add_argument("--json", action="store_true", help="print one JSON object")
@@ -398,13 +402,22 @@ def _brownian(args: argparse.Namespace) -> dict:
     if not scene.platelet.is_rigid:
         raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g}: the Brownian statistics "
                              "are rigid-only so far; set platelet.rigidity = \"inf\"")
+    if args.peclet_sweep is not None:
+        start, stop, count = args.peclet_sweep
+        check_real("--peclet-sweep START", start, minimum=1e-4, maximum=1e9)
+        check_real("--peclet-sweep STOP", stop, minimum=start, maximum=1e9)
+        check_integer("--peclet-sweep COUNT", count, minimum=2, maximum=10000)
+        if args.output is None:
+            raise ParameterError("--peclet-sweep needs -o OUT.png for its plot")
     if args.peclet is not None:
         check_real("--peclet", args.peclet, minimum=1e-4, maximum=1e9)
     elif scene.physical is None or not {"temperature_K", "depth_m"} <= set(scene.physical.record()):
         raise ParameterError("--peclet is required unless the scene's [physical] section gives temperature "
                              "and depth (the body's extent along the vorticity), from which Pe follows")
     enable_float64()
-    from .brownian import fourier_solution, physical_peclet
+    import numpy as np
+
+    from .brownian import critical_peclet, fourier_solution, peclet_sweep, physical_peclet, plot_peclet_sweep
     from .rigid import assemble_rigid_body
 
     start = time.perf_counter()
@@ -417,7 +430,14 @@ def _brownian(args: argparse.Namespace) -> dict:
     statistics = fourier_solution(law.bretherton, peclet)
     record = {**statistics.record(), "rotational_resistance": resistance,
               "aspect_ratio": platelet.aspect_ratio, "slip_length": platelet.slip_length,
-              "phi_c": law.aligned_angle if law.aligns else None}
+              "phi_c": law.aligned_angle if law.aligns else None,
+              "critical_peclet": critical_peclet(law.bretherton)}
+    if args.peclet_sweep is not None:
+        start, stop, count = args.peclet_sweep
+        sweep = peclet_sweep(law.bretherton, np.geomspace(start, stop, int(count)))
+        Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+        plot_peclet_sweep(sweep, law.bretherton, args.output)
+        record["peclet_sweep"] = {**sweep, "figure": args.output}
     if scene.physical is not None:
         record["physical"] = scene.physical.results(phi_c=record["phi_c"])
     return {**record, "wall_time_s": time.perf_counter() - start}

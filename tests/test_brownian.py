@@ -110,3 +110,34 @@ def test_brownian_command_prints_its_contract(tmp_path, capsys):
     assert twin["peclet"] == pytest.approx(1e3 * zeta / (BOLTZMANN * 298.15), rel=1e-12)
     assert twin["rotational_resistance"] == pytest.approx(record["rotational_resistance"], rel=1e-12)
     assert main(["brownian", str(scene), "--json"]) == 2  # no Pe and no physical inputs to make one
+
+
+def test_escapes_over_the_barrier_follow_kramers():
+    """B > 1: the mean rotation rate is minus pi times the escape rate over the barrier Delta V =
+    sqrt(B^2 - 1)/2 - arccos(1/B)/2 of V (V' = -Omega; checked against the integral of Omega between the
+    roots), so ln |<Omega>| falls with slope -Delta V in Pe (Kramers, prefactor independent of Pe): the
+    measured slope between Pe = 200 and 400 at B = 1.25 is within 1% of it. The critical Pe is 1/Delta V."""
+    from scipy.integrate import quad
+
+    from dynplate.brownian import barrier, critical_peclet
+
+    b = 1.25
+    phi_c = 0.5 * math.acos(1 / b)
+    height = quad(lambda phi: -0.5 + 0.5 * b * math.cos(2 * phi), -phi_c, phi_c, epsabs=1e-14)[0]
+    assert barrier(b) == pytest.approx(height, rel=1e-12) and critical_peclet(b) == 1 / barrier(b)
+    assert barrier(1.0) is None and critical_peclet(0.5) is None
+    rates = [abs(fourier_solution(b, p).mean_rotation_rate) for p in (200.0, 400.0)]
+    assert (math.log(rates[1]) - math.log(rates[0])) / 200.0 == pytest.approx(-height, rel=1e-2)
+
+
+def test_peclet_sweep_plot(tmp_path, capsys):
+    scene = tmp_path / "scene.toml"
+    scene.write_text(SCENE.format(platelet="aspect_ratio = 10.0\nslip_length = 8.0\n", physical=""))
+    figure = tmp_path / "pe.png"
+    assert main(["brownian", str(scene), "--peclet", "100", "--peclet-sweep", "0.1", "1e5", "13", "-o",
+                 str(figure), "--json"]) == 0
+    sweep = json.loads(capsys.readouterr().out)["peclet_sweep"]
+    order = np.array(sweep["order_parameter"])
+    assert figure.stat().st_size > 10_000 and np.all(np.diff(order) > 0) and order[-1] > 0.999
+    assert sweep["peclet"][0] < sweep["critical_peclet"] < sweep["peclet"][-1]
+    assert main(["brownian", str(scene), "--peclet", "1", "--peclet-sweep", "1", "10", "3", "--json"]) == 2
