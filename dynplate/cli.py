@@ -334,6 +334,13 @@ def _simulate(args: argparse.Namespace) -> dict:
     if args.resume is None and Path(output).exists():
         raise ParameterError(f"output file {output!r} exists; choose another -o, remove it, or "
                              f"continue it with --resume {output}")
+    if scene.run.peclet is not None:  # Brownian: Langevin paths (integrators.langevin)
+        if args.resume is not None:
+            raise ParameterError("--resume: a Brownian run (run.peclet) cannot be continued; run it again")
+        enable_float64()
+        from integrators.langevin import simulate_brownian_scene
+
+        return simulate_brownian_scene(scene, output)
     enable_float64()
     from integrators import simulate
 

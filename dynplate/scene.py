@@ -17,6 +17,10 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     t_end = 200.0             # final time > 0                          (required)
     max_revolutions = 3       # a tumbling run stops after this many full turns
     steady_tolerance = 1e-10  # |Omega| below this (at a stable root) means aligned
+    peclet = 100.0            # Brownian run (rigid): Langevin paths at this rotary Peclet number
+    realisations = 256        # ... how many, from this seed, with this fixed step
+    seed = 0
+    brownian_dt = 0.01
 
     [numerics]
     tolerance = 1e-8          # requested accuracy of the headline result (dynplate.accuracy); omit for
@@ -102,12 +106,27 @@ class PlateletSection:
 
 @dataclass(frozen=True)
 class RunSection:
+    """``peclet``: rotary Peclet number of a Brownian run (None: deterministic); its Langevin paths
+    (integrators.langevin) use ``realisations``, ``seed`` and the fixed step ``brownian_dt``."""
+
     phi0: float = 0.0
     t_end: float = 200.0
     max_revolutions: int = 3
     steady_tolerance: float = 1e-10
+    peclet: float | None = None
+    realisations: int = 256
+    seed: int = 0
+    brownian_dt: float = 0.01
 
     def __post_init__(self) -> None:
+        if self.peclet is not None:
+            object.__setattr__(self, "peclet", check_real("run.peclet", self.peclet, minimum=1e-4,
+                                                          maximum=1e9))
+        object.__setattr__(self, "realisations", check_integer("run.realisations", self.realisations,
+                                                               minimum=2, maximum=10**6))
+        object.__setattr__(self, "seed", check_integer("run.seed", self.seed, minimum=0, maximum=2**31 - 1))
+        object.__setattr__(self, "brownian_dt", check_real("run.brownian_dt", self.brownian_dt, minimum=1e-6,
+                                                           maximum=1.0))
         object.__setattr__(self, "phi0", check_real("run.phi0", self.phi0))
         object.__setattr__(self, "t_end", check_real("run.t_end", self.t_end, minimum=0.0,
                                                      minimum_inclusive=False))
@@ -198,7 +217,7 @@ _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio =
     "shape": (str,), "file": (str,), "rigidity": (int, float, str),
     "layers": (int, float), "max_revolutions": (int, float), "resolution": (int, float),
     "joint_levels": (int, float), "nodes_per_panel": (int, float), "max_steps": (int, float),
-    "chunks": (int, float), "tension": (bool,), "torque_density": (bool,), "boundary": (str,),
+    "chunks": (int, float), "realisations": (int, float), "seed": (int, float), "tension": (bool,), "torque_density": (bool,), "boundary": (str,),
     "equations": (str,), "quasi_static": (str,),
 }
 
@@ -224,6 +243,7 @@ def _section_from_table(name: str, table: object):
         raise ParameterError(message if message.startswith(f"{name}.") else f"{name}.{message}") from None
 
 
+BROWNIAN_RUN_KEYS = ("realisations", "seed", "brownian_dt")
 # The [platelet] keys that [physical] sets (a scene gives them in one style only).
 PHYSICAL_KEYS = ("aspect_ratio", "slip_length", "layers")
 
@@ -330,6 +350,8 @@ def scene_to_toml(scene: Scene) -> str:
             continue
         lines.append(f"[{name}]")
         for key, value in section.items():
+            if name == "run" and section["peclet"] is None and key in BROWNIAN_RUN_KEYS:
+                continue  # a deterministic run's text stays what it was before Brownian runs existed
             if value is not None:
                 lines.append(f"{key} = {_toml_value(value)}")
         lines.append("")

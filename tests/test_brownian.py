@@ -141,3 +141,32 @@ def test_peclet_sweep_plot(tmp_path, capsys):
     assert figure.stat().st_size > 10_000 and np.all(np.diff(order) > 0) and order[-1] > 0.999
     assert sweep["peclet"][0] < sweep["critical_peclet"] < sweep["peclet"][-1]
     assert main(["brownian", str(scene), "--peclet", "1", "--peclet-sweep", "1", "10", "3", "--json"]) == 2
+
+
+def test_langevin_paths_match_the_fokker_planck_solution(tmp_path, capsys):
+    """`simulate` of a scene with run.peclet: 128 Langevin paths (diffrax ShARK, fixed seed) of a
+    B = 1.25 platelet (a/b 10, lambda/a 8) at Pe = 30; after the burn-in their moments and mean
+    rotation rate lie within 4 standard errors of the Fokker-Planck values (measured within 1 with 256
+    paths), the histogram of phi mod pi within 4 of the density's bin probabilities, and xarray opens
+    the file with t and realisation as coordinates."""
+    import xarray as xr
+
+    scene = tmp_path / "brownian.toml"
+    scene.write_text(SCENE.format(platelet="aspect_ratio = 10.0\nslip_length = 8.0\n", physical="")
+                     .replace("t_end = 1.0", "t_end = 100.0\npeclet = 30.0\nrealisations = 128\nseed = 7\n"
+                                             "brownian_dt = 0.05"))
+    out = tmp_path / "brownian.h5"
+    assert main(["simulate", str(scene), "-o", str(out), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    for key in ("mean_cos_2phi", "mean_sin_2phi", "mean_cos_4phi", "mean_sin_4phi", "mean_rotation_rate"):
+        assert abs(record[key] - record["fokker_planck"][key]) < 4 * record[key + "_error"], key
+    with xr.open_dataset(out, group="brownian", engine="h5netcdf") as paths:
+        assert paths.phi.dims == ("t", "realisation") and paths.phi.shape[1] == 128
+        phi = np.mod(paths.phi.values[paths.t.values >= 10.0], np.pi)
+    density = fourier_solution(record["bretherton"], 30.0)
+    edges = np.linspace(0.0, np.pi, 13)
+    fine = np.linspace(0.0, np.pi, 12 * 64, endpoint=False) + np.pi / (12 * 128)
+    expected = density.density(fine).reshape(12, 64).mean(axis=1) * np.pi / 12
+    per_path = np.stack([np.histogram(phi[:, k], edges)[0] / phi.shape[0] for k in range(phi.shape[1])])
+    error = per_path.std(axis=0, ddof=1) / np.sqrt(per_path.shape[0])
+    assert np.all(np.abs(per_path.mean(axis=0) - expected) < 4 * error + 1e-12)
