@@ -135,6 +135,13 @@ def _parser() -> argparse.ArgumentParser:
                           help="override a scene value (repeatable)")
     brownian.add_argument("--json", action="store_true", help="print one JSON object")
 
+    rheology = commands.add_parser(
+        "rheology", help="stresslet and intrinsic viscosity of a dilute suspension of rigid platelets")
+    rheology.add_argument("scene", help="scene file (TOML); rigid platelets, deterministic motion so far")
+    rheology.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                          help="override a scene value (repeatable)")
+    rheology.add_argument("--json", action="store_true", help="print one JSON object")
+
     sweep = commands.add_parser("sweep", help="run a task over a grid of scene values on Dask, write NetCDF")
     sweep.add_argument("sweep", help="sweep file (TOML): task, base scene, [axes]; see examples/sweeps/")
     sweep.add_argument("-o", "--output", required=True, help="NetCDF file to write (continued if it holds "
@@ -450,6 +457,26 @@ def _brownian(args: argparse.Namespace) -> dict:
     return {**record, "wall_time_s": time.perf_counter() - start}
 
 
+def _rheology(args: argparse.Namespace) -> dict:
+    from .scene import load_scene
+
+    scene = load_scene(args.scene, tuple(args.set))
+    if not scene.platelet.is_rigid:
+        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g}: the rheology is rigid-only "
+                             "so far; set platelet.rigidity = \"inf\"")
+    enable_float64()
+    from .rheology import deterministic_rheology, stresslet_law
+    from .rigid import assemble_rigid_body
+
+    start = time.perf_counter()
+    platelet = scene.platelet.platelet()
+    body = assemble_rigid_body(platelet, scene.numerics.discretization())
+    bretherton = body.law(body.factor(platelet.slip_length)).bretherton
+    rheology = deterministic_rheology(stresslet_law(body, platelet.slip_length), bretherton)
+    return {**rheology.record(), "bretherton": bretherton, "aspect_ratio": platelet.aspect_ratio,
+            "slip_length": platelet.slip_length, "wall_time_s": time.perf_counter() - start}
+
+
 def _sweep(args: argparse.Namespace) -> dict:
     from .sweep import load_sweep, run_sweep
 
@@ -473,7 +500,8 @@ def _plot_sweep(args: argparse.Namespace) -> dict:
 
 COMMANDS = {"omega": _omega, "critical-slip": _critical_slip, "simulate": _simulate,
             "analyze": _analyze, "plot": _plot, "equilibrium": _equilibrium, "period": _period,
-            "sweep": _sweep, "plot-sweep": _plot_sweep, "brownian": _brownian}
+            "sweep": _sweep, "plot-sweep": _plot_sweep, "brownian": _brownian,
+            "rheology": _rheology}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
