@@ -52,6 +52,11 @@ def _add_scene_tolerance(parser: argparse.ArgumentParser, headline: str) -> None
                              "the discretisation is chosen to meet it unless the scene fixes it")
 
 
+def _add_overrides(command: argparse.ArgumentParser) -> None:
+    command.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                         help="override a scene value, e.g. --set platelet.slip_length=0.5 (repeatable)")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dynplate",
@@ -87,8 +92,7 @@ def _parser() -> argparse.ArgumentParser:
     simulate.add_argument("-o", "--output", default=None, help="HDF5 file to create (default: [output] file)")
     simulate.add_argument("--resume", default=None, metavar="OUT.h5",
                           help="continue the interrupted, failed or killed run in this file (same scene)")
-    simulate.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                          help="override a scene value, e.g. --set platelet.slip_length=0.5 (repeatable)")
+    _add_overrides(simulate)
     simulate.add_argument("--json", action="store_true", help="print the outcome as one JSON object")
 
     analyze = commands.add_parser("analyze", help="outcome, phi_c or period of a trajectory file")
@@ -98,8 +102,7 @@ def _parser() -> argparse.ArgumentParser:
     equilibrium = commands.add_parser(
         "equilibrium", help="stable state of a (flexible) platelet: phi_c, shape and deflection")
     equilibrium.add_argument("scene", help="scene file (TOML) with a finite platelet.rigidity")
-    equilibrium.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                             help="override a scene value (repeatable)")
+    _add_overrides(equilibrium)
     _add_scene_tolerance(equilibrium, "phi_c and n0(-1)")
     equilibrium.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -113,8 +116,7 @@ def _parser() -> argparse.ArgumentParser:
                         help="requested relative accuracy of the period (overrides numerics.tolerance): "
                              "quadrature and, unless the scene fixes it, discretisation; without it, "
                              f"the quadrature alone to {DEFAULT_PERIOD_TOLERANCE:g} on the scene's grid")
-    period.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                        help="override a scene value (repeatable)")
+    _add_overrides(period)
     period.add_argument("--json", action="store_true", help="print one JSON object")
 
     plot = commands.add_parser("plot", help="plot phi(t) and Omega(phi) of a trajectory file")
@@ -131,15 +133,13 @@ def _parser() -> argparse.ArgumentParser:
                           help="also the order parameter and mean rotation rate at COUNT Pe from START to "
                                "STOP (geometric), plotted to -o")
     brownian.add_argument("-o", "--output", default=None, help="PNG of the Pe sweep")
-    brownian.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                          help="override a scene value (repeatable)")
+    _add_overrides(brownian)
     brownian.add_argument("--json", action="store_true", help="print one JSON object")
 
     rheology = commands.add_parser(
         "rheology", help="stresslet and intrinsic viscosity of a dilute suspension of rigid platelets")
     rheology.add_argument("scene", help="scene file (TOML); rigid platelets, deterministic motion so far")
-    rheology.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                          help="override a scene value (repeatable)")
+    _add_overrides(rheology)
     rheology.add_argument("--json", action="store_true", help="print one JSON object")
 
     sweep = commands.add_parser("sweep", help="run a task over a grid of scene values on Dask, write NetCDF")
