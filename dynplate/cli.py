@@ -471,8 +471,9 @@ def _rheology(args: argparse.Namespace) -> dict:
     start = time.perf_counter()
     platelet = scene.platelet.platelet()
     body = assemble_rigid_body(platelet, scene.numerics.discretization())
-    bretherton = body.law(body.factor(platelet.slip_length)).bretherton
-    rheology = deterministic_rheology(stresslet_law(body, platelet.slip_length), bretherton)
+    factorization = body.factor(platelet.slip_length)
+    bretherton = body.law(factorization).bretherton
+    rheology = deterministic_rheology(stresslet_law(body, factorization, platelet.slip_length), bretherton)
     return {**rheology.record(), "bretherton": bretherton, "aspect_ratio": platelet.aspect_ratio,
             "slip_length": platelet.slip_length, "wall_time_s": time.perf_counter() - start}
 

@@ -63,18 +63,19 @@ def _stresslet(surface, traction, slip_length: float):
     return 0.5 * (moment + moment.T) - (velocity + velocity.T)
 
 
-def stresslet_law(body: AbstractRigidBody, slip_length: float) -> StressletLaw:
-    """The stresslets of ``body`` at ``slip_length`` from one factorisation (module docstring)."""
-    field = body.field(body.factor(slip_length))
+def stresslet_law(body: AbstractRigidBody, factorization, slip_length: float) -> StressletLaw:
+    """The stresslets of ``body`` from its system ``factorization`` factored at ``slip_length`` (the
+    one its Bretherton law comes from; module docstring)."""
+    field = body.field(factorization)
     responses = [_stresslet(body.surface, traction, slip_length) for traction in field.traction_responses]
     x, n, w = body.surface.nodes, body.surface.node_normals, body.surface.weights.reshape(-1)
     area = 0.5 * float(jnp.sum(w * jnp.sum(x * n, axis=1)))
     return StressletLaw(np.asarray(jnp.stack(responses)), area)
 
 
-def stresslet_at(body: AbstractRigidBody, slip_length: float, phi: float) -> np.ndarray:
+def stresslet_at(body: AbstractRigidBody, factorization, slip_length: float, phi: float) -> np.ndarray:
     """S (2, 2), lab frame, from a direct solve of the free body at ``phi`` (no superposition)."""
-    motion = body.free_motion(body.factor(slip_length), phi)
+    motion = body.free_motion(factorization, phi)
     c, s = np.cos(phi), np.sin(phi)
     rotation = np.array([[c, -s], [s, c]])
     return rotation @ np.asarray(_stresslet(body.surface, motion.traction, slip_length)) @ rotation.T

@@ -21,7 +21,7 @@ from dynplate.rheology import deterministic_rheology, stresslet_at, stresslet_la
 def test_disk_intrinsic_viscosity(slip):
     """Measured to the last digits printed (1e-15) on resolution 3, and on 2."""
     body = assemble_rigid_body(Platelet("circle", None, slip_length=slip), Discretization(resolution=2))
-    law = stresslet_law(body, slip)
+    law = stresslet_law(body, body.factor(slip), slip)
     assert law.area == pytest.approx(np.pi, rel=1e-14)
     phi = np.array([0.0, 0.4, 1.3])
     np.testing.assert_allclose(law.intrinsic_viscosity(phi), 2 * (1 + 2 * slip) / (1 + 4 * slip), rtol=1e-10)
@@ -31,9 +31,10 @@ def test_disk_intrinsic_viscosity(slip):
 def test_two_solve_stresslet_equals_a_direct_solve_at_any_angle():
     platelet = Platelet("graphene", 10.0, slip_length=0.3)
     body = assemble_rigid_body(platelet, Discretization(resolution=2, joint_levels=0, nodes_per_panel=8))
-    law = stresslet_law(body, 0.3)
+    factorization = body.factor(0.3)
+    law = stresslet_law(body, factorization, 0.3)
     for phi in (0.0, 0.3, -1.1, 2.5):
-        direct = stresslet_at(body, 0.3, phi)
+        direct = stresslet_at(body, factorization, 0.3, phi)
         np.testing.assert_allclose(law.lab(phi), direct, atol=1e-12 * np.abs(direct).max())
 
 
@@ -44,8 +45,9 @@ def test_tumbling_time_average_equals_the_fokker_planck_average_at_large_peclet(
     tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
     for slip in (0.0, 0.8):
         body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=slip), tiny)
-        law = stresslet_law(body, slip)
-        bretherton = body.law(body.factor(slip)).bretherton
+        factorization = body.factor(slip)
+        law = stresslet_law(body, factorization, slip)
+        bretherton = body.law(factorization).bretherton
         rheology = deterministic_rheology(law, bretherton)
         if bretherton < 1:
             density = fourier_solution(bretherton, 1e6)
