@@ -1,29 +1,35 @@
-"""Orientation statistics of a Brownian rigid platelet in shear (issue 12, item 1): the steady
-Fokker-Planck equation on the orientation circle,
+"""Orientation statistics of a Brownian platelet in shear (issue 12, item 1): the steady Fokker-Planck
+equation on the orientation circle,
 
-    d/dphi (Omega(phi) psi) = Pe^-1 d^2 psi / dphi^2,    Omega(phi) = -1/2 + (B/2) cos 2phi,
+    d/dphi (Omega(phi) psi) = Pe^-1 d^2 psi / dphi^2,
 
 with psi pi-periodic (phi and phi + pi are one orientation), int_0^pi psi dphi = 1, and the rotary
 Peclet number Pe = shear rate / D_r (D_r the rotary diffusivity kT / zeta_r; times in 1/shear rate, so
-the diffusion coefficient is 1/Pe). zeta_r is the rotational resistance of the same body with its slip
-from the BIM (torque per unit rotation rate, per unit depth in 2D: eta a^2 times the nondimensional
-``rotational_resistance``, 2 pi for a flat plate without slip), so in physical units
-Pe = shear rate x zeta_r x depth / (k T) (:func:`physical_peclet`).
+the diffusion coefficient is 1/Pe). The drift Omega(phi) (:class:`Drift`) is a pi-periodic
+trigonometric polynomial: -1/2 + (B/2) cos 2phi for a rigid platelet (B from the BIM), Omega*(phi)
+of the quasi-static table for a flexible one (the interpolant through its samples, held to the
+table's tolerance; D_r then is the flat body's, the thermal couple's bending neglected). zeta_r is
+the rotational resistance of the body with its slip from the BIM (torque per unit rotation rate, per
+unit depth in 2D: eta a^2 times the nondimensional ``rotational_resistance``, 2 pi for a flat plate
+without slip), so in physical units Pe = shear rate x zeta_r x depth / (k T) (:func:`physical_peclet`).
 
 Two solutions, which agree to 1e-10 (tested):
 
-- Fourier-Galerkin (:func:`fourier_solution`): psi = sum_k c_k e^{2ikphi}. The drift couples only
-  neighbouring modes, so mode k != 0 obeys the tridiagonal equation
-      2ik [-c_k / 2 + (B/4)(c_{k-1} + c_{k+1})] + (4k^2 / Pe) c_k = 0,
-  and c_0 = 1/pi normalises; a banded solve over |k| <= K, K doubled until the last modes are below
-  rounding. No exponential appears, so any Pe (1e-2 to 1e6 and beyond) is free of overflow; at large Pe
-  with B > 1 the density is a peak of width ~ (Pe |Omega'(phi_c)|)^(-1/2) and K grows like its inverse.
+- Fourier-Galerkin (:func:`fourier_solution`): psi = sum_k c_k e^{2ikphi}, Omega = sum_m w_m e^{2imphi}
+  (|m| <= M). Mode k != 0 obeys
+      2ik sum_m w_m c_{k-m} + (4k^2 / Pe) c_k = 0,
+  a banded system of bandwidth M over |k| <= K (tridiagonal for a rigid platelet), with the row k = 0
+  replaced by c_0 = 1/pi (normalisation); K doubled until the last modes are below rounding. No
+  exponential appears, so any Pe (1e-2 to 1e6 and beyond) is free of overflow; at large Pe in an
+  aligning drift the density is a peak of width ~ (Pe |Omega'(phi_c)|)^(-1/2) and K grows like its
+  inverse.
 - Quadrature (:func:`quadrature_solution`): the constant probability flux J = Omega psi - psi'/Pe gives
       psi(phi) proportional to int_0^pi exp(Pe [V(phi - u) - V(phi)]) du,  V' = -Omega,
   evaluated in logarithms (the exponent's maximum taken out per phi), Gauss-Legendre in u.
 
 Moments: <cos 2phi> = pi Re c_1, <sin 2phi> = -pi Im c_1, <cos 4phi> = pi Re c_2,
-<sin 4phi> = -pi Im c_2, and the mean rotation rate <Omega> = -1/2 + (B/2) <cos 2phi> exactly.
+<sin 4phi> = -pi Im c_2, and the mean rotation rate <Omega> = pi sum_m w_m c_{-m} exactly
+(-1/2 + (B/2) <cos 2phi> for a rigid platelet).
 """
 
 import math
@@ -31,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import solve_banded
+from scipy.optimize import brentq
 
 from .validation import ParameterError, check_real
 
@@ -38,15 +45,84 @@ MIN_MODES = 16
 MAX_MODES = 2 ** 20
 MODE_TOLERANCE = 1e-17  # |c_k| / c_0 below which the last modes count as resolved
 PECLET_RANGE = (1e-4, 1e9)
+ROOT_SAMPLES = 256  # plus 64 per drift harmonic: the grid on which Omega's sign changes are found
+
+
+@dataclass(frozen=True)
+class Drift:
+    """Omega(phi) = a_0 + sum_{m=1}^{M} [a_m cos 2m phi + b_m sin 2m phi] (``cosines`` a_0..a_M,
+    ``sines`` b_0..b_M with b_0 = 0), with the Bretherton constant B of a rigid platelet's drift (None
+    for a tabulated one)."""
+
+    cosines: np.ndarray
+    sines: np.ndarray
+    bretherton: float | None = None
+
+    @classmethod
+    def rigid(cls, bretherton: float) -> "Drift":
+        """-1/2 + (B/2) cos 2phi."""
+        return cls(np.array([-0.5, 0.5 * bretherton]), np.zeros(2), float(bretherton))
+
+    @classmethod
+    def tabulated(cls, cosines, sines) -> "Drift":
+        """A trigonometric interpolant's coefficients (:class:`dynplate.trigonometric.TrigInterpolant`)."""
+        cosines, sines = np.asarray(cosines, dtype=float), np.asarray(sines, dtype=float)
+        if cosines.ndim != 1 or cosines.shape != sines.shape or not np.all(np.isfinite(cosines + sines)):
+            raise ParameterError("a tabulated drift needs finite cosine and sine coefficients of one length")
+        return cls(cosines, sines)
+
+    @property
+    def harmonics(self) -> int:
+        return self.cosines.size - 1
+
+    @property
+    def complex_coefficients(self) -> np.ndarray:
+        """w_0..w_M of Omega = sum_m w_m e^{2imphi} (w_{-m} = conj w_m)."""
+        w = 0.5 * (self.cosines - 1j * self.sines)
+        w[0] = self.cosines[0]
+        return w
+
+    def roots(self) -> tuple[list[float], list[float]]:
+        """The stable (Omega from + to -) and unstable roots of Omega in [0, pi), refined by Brent."""
+        phi = np.linspace(0.0, math.pi, ROOT_SAMPLES + 64 * self.harmonics + 1)
+        values = self(phi)
+        stable, unstable = [], []
+        for i in np.nonzero(np.sign(values[:-1]) != np.sign(values[1:]))[0]:
+            if values[i] == 0.0 and i > 0:
+                continue  # counted with the interval that ends on it
+            root = brentq(lambda angle: float(self(angle)), phi[i], phi[i + 1], xtol=1e-15, rtol=1e-15)
+            (stable if values[i] > 0 else unstable).append(root % math.pi)
+        return stable, unstable
+
+    def stable_roots(self) -> list[float]:
+        """The angles where the platelet rests without noise, in (-pi/2, pi/2]."""
+        return [_wrap(root) for root in self.roots()[0]]
+
+    def __call__(self, phi) -> np.ndarray:
+        harmonics = 2.0 * np.arange(self.cosines.size) * np.asarray(phi, dtype=float)[..., None]
+        return np.cos(harmonics) @ self.cosines + np.sin(harmonics) @ self.sines
+
+    def potential(self, phi) -> np.ndarray:
+        """V(phi) with V' = -Omega and V(0) = 0 (not periodic: V(phi + pi) = V(phi) - pi a_0)."""
+        m = np.arange(1, self.cosines.size)
+        harmonics = 2.0 * m * np.asarray(phi, dtype=float)[..., None]
+        return (-self.cosines[0] * np.asarray(phi, dtype=float)
+                - np.sin(harmonics) @ (self.cosines[1:] / (2 * m))
+                + (np.cos(harmonics) - 1.0) @ (self.sines[1:] / (2 * m)))
+
+
+def _as_drift(drift: "Drift | float") -> Drift:
+    return drift if isinstance(drift, Drift) else Drift.rigid(check_real("bretherton", drift, minimum=-1e6,
+                                                                          maximum=1e6))
 
 
 @dataclass(frozen=True)
 class OrientationStatistics:
-    """The steady orientation distribution of a rigid platelet: its Fourier coefficients c_0..c_K
-    (c_{-k} = conj(c_k)), the moments and the most probable angle."""
+    """The steady orientation distribution: its Fourier coefficients c_0..c_K (c_{-k} = conj(c_k)),
+    the moments and the most probable angle (``bretherton`` None for a tabulated drift)."""
 
     peclet: float
-    bretherton: float
+    bretherton: float | None
     coefficients: np.ndarray
     mean_cos_2phi: float
     mean_sin_2phi: float
@@ -92,46 +168,52 @@ def physical_peclet(record: dict, rotational_resistance: float) -> float:
     return record["shear_rate_per_s"] * zeta / (BOLTZMANN * record["temperature_K"])
 
 
-def _check(bretherton: float, peclet: float) -> tuple[float, float]:
-    bretherton = check_real("bretherton", bretherton, minimum=-1e6, maximum=1e6)
-    peclet = check_real("peclet", peclet, minimum=PECLET_RANGE[0], maximum=PECLET_RANGE[1])
-    return bretherton, peclet
+def _check_peclet(peclet: float) -> float:
+    return check_real("peclet", peclet, minimum=PECLET_RANGE[0], maximum=PECLET_RANGE[1])
 
 
-def _modes(bretherton: float, peclet: float, count: int) -> np.ndarray:
-    """c_0..c_K of the Galerkin system truncated at |k| <= K = count (c_{K+1} = 0)."""
-    k = np.arange(1, count + 1)
-    # Unknowns c_1..c_K (the negative modes are their conjugates, and c_0 = 1/pi is known):
-    # (B/4)(2ik) c_{k-1} + (-ik + 4k^2/Pe) c_k + (B/4)(2ik) c_{k+1} = 0.
-    off = 0.5j * bretherton * k
-    banded = np.zeros((3, count), dtype=complex)
-    banded[0, 1:] = off[:-1]          # superdiagonal: row k-1's c_k term
-    banded[1] = -1j * k + 4.0 * k ** 2 / peclet
-    banded[2, :-1] = off[1:]          # subdiagonal: row k+1's c_k term
-    rhs = np.zeros(count, dtype=complex)
-    rhs[0] = -off[0] / math.pi        # row 1's c_0 term moved to the right
-    return np.concatenate([[1.0 / math.pi], solve_banded((1, 1), banded, rhs)])
+def _modes(drift: Drift, peclet: float, count: int) -> np.ndarray:
+    """c_0..c_K of the Galerkin system truncated at |k| <= K = count (module docstring): all 2K + 1
+    modes in one banded solve (bandwidth M), whose solution has c_{-k} = conj(c_k)."""
+    bands = drift.harmonics
+    w = drift.complex_coefficients
+    k = np.arange(-count, count + 1)
+    banded = np.zeros((2 * bands + 1, k.size), dtype=complex)
+    for m in range(-bands, bands + 1):  # a[i, i - m] = 2ik w_m, stored at banded[M + m, i - m]
+        weight = w[m] if m >= 0 else np.conj(w[-m])
+        rows = np.arange(max(0, m), min(k.size, k.size + m))
+        banded[bands + m, rows - m] = 2j * k[rows] * weight
+    banded[bands, :] += 4.0 * k ** 2 / peclet
+    for m in range(-bands, bands + 1):  # the row k = 0 is c_0 = 1 / pi
+        column = count - m
+        if 0 <= column < k.size:
+            banded[bands + m, column] = 1.0 if m == 0 else 0.0
+    rhs = np.zeros(k.size, dtype=complex)
+    rhs[count] = 1.0 / math.pi
+    return solve_banded((bands, bands), banded, rhs)[count:]
 
 
-def fourier_solution(bretherton: float, peclet: float) -> OrientationStatistics:
-    """The steady distribution by Fourier-Galerkin (module docstring)."""
-    bretherton, peclet = _check(bretherton, peclet)
-    count = MIN_MODES
+def fourier_solution(drift: "Drift | float", peclet: float) -> OrientationStatistics:
+    """The steady distribution by Fourier-Galerkin (module docstring) for ``drift`` (a :class:`Drift`,
+    or a rigid platelet's Bretherton constant B)."""
+    drift, peclet = _as_drift(drift), _check_peclet(peclet)
+    count = max(MIN_MODES, 4 * drift.harmonics)
     while True:
-        coefficients = _modes(bretherton, peclet, count)
+        coefficients = _modes(drift, peclet, count)
         tail = np.max(np.abs(coefficients[-max(4, count // 8):]))
         if tail <= MODE_TOLERANCE * coefficients[0].real or count >= MAX_MODES:
             break
         count *= 2
-    return _statistics(bretherton, peclet, coefficients)
+    return _statistics(drift, peclet, coefficients)
 
 
-def _statistics(bretherton: float, peclet: float, coefficients: np.ndarray) -> OrientationStatistics:
+def _statistics(drift: Drift, peclet: float, coefficients: np.ndarray) -> OrientationStatistics:
     c1, c2 = coefficients[1], coefficients[2]
-    mean_cos = math.pi * c1.real
-    stats = OrientationStatistics(peclet, bretherton, coefficients, mean_cos, -math.pi * c1.imag,
-                                  math.pi * c2.real, -math.pi * c2.imag, -0.5 + 0.5 * bretherton * mean_cos,
-                                  0.0)
+    w = drift.complex_coefficients
+    mean_rate = math.pi * (w[0].real * coefficients[0].real
+                           + 2.0 * np.sum(w[1:] * np.conj(coefficients[1:w.size])).real)
+    stats = OrientationStatistics(peclet, drift.bretherton, coefficients, math.pi * c1.real, -math.pi * c1.imag,
+                                  math.pi * c2.real, -math.pi * c2.imag, float(mean_rate), 0.0)
     grid, density = stats.density_on_grid(4 * coefficients.size + 64)
     k = int(np.argmax(density))
     left, middle, right = density[k - 1], density[k], density[(k + 1) % grid.size]
@@ -145,21 +227,48 @@ def _wrap(phi: float) -> float:
     return (phi + math.pi / 2) % math.pi - math.pi / 2
 
 
-def barrier(bretherton: float) -> float | None:
-    """Height Delta V of the drift potential V (V' = -Omega) from the stable root phi_c up to the
-    unstable one -phi_c, B > 1: Delta V = sqrt(B^2 - 1)/2 - arccos(1/B)/2 (None for B <= 1: no
-    barrier, the platelet tumbles)."""
-    if bretherton <= 1.0:
+def barrier(drift: "Drift | float") -> float | None:
+    """Height Delta V of the drift potential V (V' = -Omega) that a platelet resting at a stable root
+    climbs to escape: the lower of the two climbs to the neighbouring unstable roots. For a rigid
+    platelet with B > 1 that is from phi_c back to -phi_c, Delta V = sqrt(B^2 - 1)/2 - arccos(1/B)/2.
+    None where Omega has no root (no barrier, the platelet tumbles); the smallest over the wells where
+    it has several."""
+    drift = _as_drift(drift)
+    if drift.bretherton is not None:
+        b = drift.bretherton
+        return None if abs(b) <= 1.0 else 0.5 * math.sqrt(b * b - 1.0) - 0.5 * math.acos(1.0 / abs(b))
+    stable, unstable = drift.roots()
+    if not stable or not unstable:
         return None
-    return 0.5 * math.sqrt(bretherton ** 2 - 1.0) - 0.5 * math.acos(1.0 / bretherton)
+    heights = []
+    for root in stable:
+        below = max((u for u in unstable if u < root), default=max(unstable) - math.pi)
+        above = min((u for u in unstable if u > root), default=min(unstable) + math.pi)
+        low = float(drift.potential(root))
+        heights.append(min(float(drift.potential(below)) - low, float(drift.potential(above)) - low))
+    return min(heights)
 
 
-def critical_peclet(bretherton: float) -> float | None:
+def critical_peclet(drift: "Drift | float") -> float | None:
     """dynplate's critical Peclet number 1 / Delta V (:func:`barrier`): above it thermal escapes over
     the barrier, at a rate ~ exp(-Pe Delta V) (Kramers), become rare and the platelet stays aligned;
-    below it they are frequent and it turns on average. None for B <= 1."""
-    height = barrier(bretherton)
+    below it they are frequent and it turns on average. None where there is no barrier."""
+    height = barrier(drift)
     return None if height is None else 1.0 / height
+
+
+DETERMINISTIC_RATE_SAMPLES = 4096
+
+
+def deterministic_rate(drift: "Drift | float") -> float:
+    """The mean rotation rate without noise: 0 where Omega has a root (the platelet aligns), else
+    pi / int_0^pi dphi / Omega (the trapezoidal rule, spectral for the periodic integrand); for a
+    rigid platelet -sqrt(1 - B^2) / 2."""
+    drift = _as_drift(drift)
+    values = drift(np.arange(DETERMINISTIC_RATE_SAMPLES) * math.pi / DETERMINISTIC_RATE_SAMPLES)
+    if np.any(np.sign(values) != np.sign(values[0])) or np.any(values == 0.0):
+        return 0.0
+    return float(1.0 / np.mean(1.0 / values))
 
 
 def order_parameter(statistics: OrientationStatistics) -> float:
@@ -168,16 +277,18 @@ def order_parameter(statistics: OrientationStatistics) -> float:
     return math.hypot(statistics.mean_cos_2phi, statistics.mean_sin_2phi)
 
 
-def peclet_sweep(bretherton: float, peclets: np.ndarray) -> dict:
-    """Order parameter and mean rotation rate at each Pe (and the critical Pe), as plain lists."""
-    solutions = [fourier_solution(bretherton, float(p)) for p in peclets]
+def peclet_sweep(drift: "Drift | float", peclets: np.ndarray) -> dict:
+    """Order parameter and mean rotation rate at each Pe (and the critical Pe and the deterministic
+    mean rate), as plain lists."""
+    drift = _as_drift(drift)
+    solutions = [fourier_solution(drift, float(p)) for p in peclets]
     return {"peclet": [float(p) for p in peclets], "order_parameter": [order_parameter(s) for s in solutions],
             "mean_cos_2phi": [s.mean_cos_2phi for s in solutions],
             "mean_rotation_rate": [s.mean_rotation_rate for s in solutions],
-            "critical_peclet": critical_peclet(bretherton)}
+            "critical_peclet": critical_peclet(drift), "deterministic_rate": deterministic_rate(drift)}
 
 
-def plot_peclet_sweep(sweep: dict, bretherton: float, output) -> None:
+def plot_peclet_sweep(sweep: dict, title: str, output) -> None:
     """Order parameter and mean rotation rate against Pe, the critical Pe marked (B > 1)."""
     import matplotlib
 
@@ -190,34 +301,29 @@ def plot_peclet_sweep(sweep: dict, bretherton: float, output) -> None:
     top.set_ylabel("order")
     top.legend()
     bottom.semilogx(sweep["peclet"], sweep["mean_rotation_rate"], "s-", color="C3")
-    bottom.axhline(-0.5 * math.sqrt(max(0.0, 1 - bretherton ** 2)), color="0.5", lw=0.8,
-                   label="deterministic mean rate")
+    bottom.axhline(sweep["deterministic_rate"], color="0.5", lw=0.8, label="deterministic mean rate")
     bottom.set_ylabel("mean rotation rate / shear rate")
     bottom.set_xlabel("rotary Peclet number Pe")
     for axis in (top, bottom):
         if sweep["critical_peclet"] is not None:
             axis.axvline(sweep["critical_peclet"], color="k", ls=":", label="critical Pe = 1 / Delta V")
     bottom.legend()
-    top.set_title(f"Brownian platelet, B = {bretherton:.6g}")
+    top.set_title(f"Brownian platelet, {title}")
     figure.tight_layout()
     figure.savefig(output, dpi=130)
     plt.close(figure)
 
 
-def quadrature_solution(bretherton: float, peclet: float, angles: int = 256,
+def quadrature_solution(drift: "Drift | float", peclet: float, angles: int = 256,
                         nodes: int = 400) -> tuple[np.ndarray, np.ndarray]:
     """(phi, psi) on ``angles`` equally spaced angles of [0, pi), from the flux quadrature (module
     docstring; ``nodes`` Gauss-Legendre nodes in u), normalised by the trapezoidal rule (spectral for
     the periodic psi). For moderate Pe (the integrand's peaks must be resolved by ``nodes``)."""
-    bretherton, peclet = _check(bretherton, peclet)
+    drift, peclet = _as_drift(drift), _check_peclet(peclet)
     phi = np.linspace(0.0, math.pi, angles, endpoint=False)
     x, w = np.polynomial.legendre.leggauss(nodes)
     u, weights = 0.5 * math.pi * (x + 1.0), 0.5 * math.pi * w
-
-    def potential(angle):  # V with V' = -Omega
-        return 0.5 * angle - 0.25 * bretherton * np.sin(2.0 * angle)
-
-    exponent = peclet * (potential(phi[:, None] - u[None, :]) - potential(phi)[:, None])
+    exponent = peclet * (drift.potential(phi[:, None] - u[None, :]) - drift.potential(phi)[:, None])
     top = exponent.max(axis=1, keepdims=True)
     log_psi = top[:, 0] + np.log(np.exp(exponent - top) @ weights)
     log_psi -= log_psi.max()

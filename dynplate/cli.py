@@ -124,8 +124,9 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("-o", "--output", required=True, help="PNG file to write")
 
     brownian = commands.add_parser(
-        "brownian", help="steady orientation distribution of a Brownian rigid platelet (Fokker-Planck)")
-    brownian.add_argument("scene", help="scene file (TOML); rigid platelets for now")
+        "brownian", help="steady orientation distribution of a Brownian platelet (Fokker-Planck)")
+    brownian.add_argument("scene", help="scene file (TOML); a flexible platelet's drift is its quasi-static "
+                                        "table's Omega*(phi)")
     brownian.add_argument("--peclet", type=float, default=None,
                           help="rotary Peclet number shear rate / D_r (default: from the scene's "
                                "[physical] temperature and depth)")
@@ -137,8 +138,20 @@ def _parser() -> argparse.ArgumentParser:
     brownian.add_argument("--json", action="store_true", help="print one JSON object")
 
     rheology = commands.add_parser(
-        "rheology", help="stresslet and intrinsic viscosity of a dilute suspension of rigid platelets")
-    rheology.add_argument("scene", help="scene file (TOML); rigid platelets, deterministic motion so far")
+        "rheology", help="stresslet, intrinsic viscosity and normal stress coefficient of a dilute suspension "
+                         "of rigid platelets, deterministic or Brownian")
+    rheology.add_argument("scene", help="scene file (TOML); rigid platelets")
+    rheology.add_argument("--peclet", type=float, default=None,
+                          help="Brownian: average over the Fokker-Planck density at this Pe, with the "
+                               "Brownian stress (default: deterministic, or from [physical] temperature "
+                               "and depth where the scene gives them)")
+    rheology.add_argument("--peclet-sweep", type=float, nargs=3, default=None, metavar=("START", "STOP", "COUNT"),
+                          help="also [eta] and the normal stress coefficient at COUNT Pe (geometric), "
+                               "plotted to -o")
+    rheology.add_argument("--slip-sweep", type=float, nargs=3, default=None, metavar=("START", "STOP", "COUNT"),
+                          help="also [eta] and the normal stress coefficient at COUNT slip lengths lambda/a "
+                               "(geometric; Brownian too with a Pe), plotted to -o")
+    rheology.add_argument("-o", "--output", default=None, help="PNG of the sweep")
     _add_overrides(rheology)
     rheology.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -411,71 +424,87 @@ def _plot(args: argparse.Namespace) -> dict:
 
 def _brownian(args: argparse.Namespace) -> dict:
     from .scene import load_scene
+    from .suspension import check_peclet, check_sweep
 
     scene = load_scene(args.scene, tuple(args.set))
-    if not scene.platelet.is_rigid:
-        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g}: the Brownian statistics "
-                             "are rigid-only so far; set platelet.rigidity = \"inf\"")
-    if args.peclet_sweep is not None:
-        start, stop, count = args.peclet_sweep
-        check_real("--peclet-sweep START", start, minimum=1e-4, maximum=1e9)
-        check_real("--peclet-sweep STOP", stop, minimum=start, maximum=1e9)
-        check_integer("--peclet-sweep COUNT", count, minimum=2, maximum=10000)
-        if args.output is None:
-            raise ParameterError("--peclet-sweep needs -o OUT.png for its plot")
-    if args.peclet is not None:
-        check_real("--peclet", args.peclet, minimum=1e-4, maximum=1e9)
-    elif scene.physical is None or not {"temperature_K", "depth_m"} <= set(scene.physical.record()):
-        raise ParameterError("--peclet is required unless the scene's [physical] section gives temperature "
-                             "and depth (the body's extent along the vorticity), from which Pe follows")
+    check_sweep("--peclet-sweep", args.peclet_sweep, 1e-4, 1e9, args.output)
+    check_peclet(scene, args.peclet)
     enable_float64()
     import numpy as np
 
-    from .brownian import critical_peclet, fourier_solution, peclet_sweep, physical_peclet, plot_peclet_sweep
-    from .rigid import assemble_rigid_body
+    from .brownian import critical_peclet, fourier_solution, peclet_sweep, plot_peclet_sweep
+    from .suspension import scene_drift, scene_peclet
 
     start = time.perf_counter()
-    platelet = scene.platelet.platelet()
-    body = assemble_rigid_body(platelet, scene.numerics.discretization())
-    factorization = body.factor(platelet.slip_length)
-    law = body.law(factorization)
-    resistance = -body.rotational_resistance(platelet.slip_length)
-    peclet = args.peclet if args.peclet is not None else physical_peclet(scene.physical.record(), resistance)
-    statistics = fourier_solution(law.bretherton, peclet)
-    record = {**statistics.record(), "rotational_resistance": resistance,
-              "aspect_ratio": platelet.aspect_ratio, "slip_length": platelet.slip_length,
-              "phi_c": law.aligned_angle if law.aligns else None,
-              "critical_peclet": critical_peclet(law.bretherton)}
+    drift = scene_drift(scene)
+    peclet = scene_peclet(scene, args.peclet, drift.resistance)
+    statistics = fourier_solution(drift.drift, peclet)
+    record = {**statistics.record(), **drift.record, "critical_peclet": critical_peclet(drift.drift)}
     if args.peclet_sweep is not None:
-        start, stop, count = args.peclet_sweep
-        sweep = peclet_sweep(law.bretherton, np.geomspace(start, stop, int(count)))
+        low, high, count = args.peclet_sweep
+        sweep = peclet_sweep(drift.drift, np.geomspace(low, high, int(count)))
+        bretherton = drift.record["bretherton"]
+        title = (f"B = {bretherton:.6g}" if bretherton is not None
+                 else f"rigidity {scene.platelet.rigidity:g} (quasi-static table)")
         Path(args.output).parent.mkdir(parents=True, exist_ok=True)
-        plot_peclet_sweep(sweep, law.bretherton, args.output)
+        plot_peclet_sweep(sweep, title, args.output)
         record["peclet_sweep"] = {**sweep, "figure": args.output}
     if scene.physical is not None:
-        record["physical"] = scene.physical.results(phi_c=record["phi_c"])
+        record["physical"] = scene.physical.results(phi_c=record["phi_c"], peclet=peclet)
     return {**record, "wall_time_s": time.perf_counter() - start}
 
 
 def _rheology(args: argparse.Namespace) -> dict:
     from .scene import load_scene
+    from .suspension import check_peclet, check_sweep
 
     scene = load_scene(args.scene, tuple(args.set))
-    if not scene.platelet.is_rigid:
-        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g}: the rheology is rigid-only "
-                             "so far; set platelet.rigidity = \"inf\"")
+    check_sweep("--peclet-sweep", args.peclet_sweep, 1e-4, 1e9, args.output)
+    check_sweep("--slip-sweep", args.slip_sweep, 1e-8, 1e8, args.output)
+    if args.peclet_sweep is not None and args.slip_sweep is not None:
+        raise ParameterError("--peclet-sweep and --slip-sweep: give one sweep per call")
+    physical = scene.physical.record() if scene.physical is not None else {}
+    brownian = args.peclet is not None or {"temperature_K", "depth_m"} <= set(physical)
+    if brownian:
+        check_peclet(scene, args.peclet)
     enable_float64()
-    from .rheology import deterministic_rheology, stresslet_law
-    from .rigid import assemble_rigid_body
+    import numpy as np
+
+    from .brownian import fourier_solution, order_parameter
+    from .rheology import brownian_rheology, deterministic_rheology
+    from .rheology_plot import plot_peclet_rheology, plot_slip_rheology
+    from .suspension import peclet_rheology_sweep, scene_drift, scene_peclet, slip_rheology_sweep
 
     start = time.perf_counter()
-    platelet = scene.platelet.platelet()
-    body = assemble_rigid_body(platelet, scene.numerics.discretization())
-    factorization = body.factor(platelet.slip_length)
-    bretherton = body.law(factorization).bretherton
-    rheology = deterministic_rheology(stresslet_law(body, factorization, platelet.slip_length), bretherton)
-    return {**rheology.record(), "bretherton": bretherton, "aspect_ratio": platelet.aspect_ratio,
-            "slip_length": platelet.slip_length, "wall_time_s": time.perf_counter() - start}
+    drift = scene_drift(scene, rigid_only="the rheology")
+    law = drift.stresslet_law()
+    bretherton = drift.record["bretherton"]
+    record = dict(drift.record)
+    if brownian:
+        peclet = scene_peclet(scene, args.peclet, drift.resistance)
+        statistics = fourier_solution(drift.drift, peclet)
+        rheology = brownian_rheology(law, statistics)
+        record |= {"order_parameter": order_parameter(statistics), "mean_cos_2phi": statistics.mean_cos_2phi,
+                   "mean_sin_2phi": statistics.mean_sin_2phi}
+    else:
+        rheology = deterministic_rheology(law, bretherton)
+    record |= rheology.record()
+    title = f"a/b = {record['aspect_ratio']:g}, lambda/a = {record['slip_length']:g}"
+    if args.peclet_sweep is not None:
+        low, high, count = args.peclet_sweep
+        sweep = peclet_rheology_sweep(drift, np.geomspace(low, high, int(count)))
+        record["peclet_sweep"] = {**sweep, "figure": plot_peclet_rheology(sweep, title, args.output)}
+    if args.slip_sweep is not None:
+        low, high, count = args.slip_sweep
+        sweep = slip_rheology_sweep(scene, np.geomspace(low, high, int(count)), rheology.peclet)
+        title = f"a/b = {record['aspect_ratio']:g}" + ("" if rheology.peclet is None else
+                                                       f", Pe = {rheology.peclet:.3g}")
+        record["slip_sweep"] = {**sweep, "figure": plot_slip_rheology(sweep, title, args.output)}
+    if scene.physical is not None:
+        record["physical"] = scene.physical.results(
+            phi_c=record["phi_c"], peclet=rheology.peclet, intrinsic_viscosity=rheology.intrinsic_viscosity,
+            normal_stress_coefficient=rheology.normal_stress_coefficient)
+    return {**record, "wall_time_s": time.perf_counter() - start}
 
 
 def _sweep(args: argparse.Namespace) -> dict:

@@ -152,12 +152,23 @@ class PhysicalScene:
 
 
 def physical_results(record: dict, *, phi_c: float | None = None, period: float | None = None,
-                     deflection: float | None = None) -> dict:
+                     deflection: float | None = None, peclet: float | None = None,
+                     intrinsic_viscosity: float | None = None,
+                     normal_stress_coefficient: float | None = None) -> dict:
     """The resolved section (``record``, :meth:`PhysicalScene.record`) with the results given in
-    physical units: ``phi_c_deg``, ``period_s`` (period / gamma-dot), ``deflection_nm`` (n0(-1) a)."""
+    physical units: ``phi_c_deg``, ``period_s`` (period / gamma-dot), ``deflection_nm`` (n0(-1) a),
+    ``rotary_diffusivity_per_s`` (D_r = gamma-dot / Pe), and per unit area fraction phi_a of platelets
+    the suspension's viscosity increment ``viscosity_increment_Pa_s`` (eta [eta]: the suspension's
+    viscosity is eta + phi_a times it) and first normal stress difference
+    ``normal_stress_difference_Pa`` (eta gamma-dot times the coefficient)."""
+    shear_rate, viscosity = record["shear_rate_per_s"], record["viscosity_Pa_s"]
     out = {"phi_c_deg": None if phi_c is None else math.degrees(phi_c),
-           "period_s": None if period is None else period / record["shear_rate_per_s"],
-           "deflection_nm": None if deflection is None else deflection * record["half_length_m"] * 1e9}
+           "period_s": None if period is None else period / shear_rate,
+           "deflection_nm": None if deflection is None else deflection * record["half_length_m"] * 1e9,
+           "rotary_diffusivity_per_s": None if peclet is None else shear_rate / peclet,
+           "viscosity_increment_Pa_s": None if intrinsic_viscosity is None else viscosity * intrinsic_viscosity,
+           "normal_stress_difference_Pa": (None if normal_stress_coefficient is None
+                                           else viscosity * shear_rate * normal_stress_coefficient)}
     return {**record, **{key: value for key, value in out.items() if value is not None}}
 
 

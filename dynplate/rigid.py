@@ -116,7 +116,10 @@ def _omega_zero_at(surface, symmetry, systems: FoldedSystems, slip_length):
     return odd.omega - 0.5, odd.omega_slip_derivative
 
 
-_symmetric_resistance = jax.jit(solve_odd_resistance)
+@jax.jit
+def _symmetric_resistance(surface, symmetry, systems: FoldedSystems, slip_length):
+    torque, traction = solve_odd_resistance(surface, symmetry, systems, slip_length)
+    return torque, unfold(traction, symmetry, ODD, surface.nodes.shape[0])
 
 
 def _omega_headline(size: int):
@@ -185,8 +188,13 @@ class AbstractRigidBody(abc.ABC):
         the system ``factorization`` factors at ``slip_length``."""
 
     @abc.abstractmethod
+    def rotation_response(self, slip_length: float) -> tuple[float, np.ndarray]:
+        """Torque (negative: it resists) and traction (N, 2) of the body rotating at unit rate in
+        quiescent fluid, force-free."""
+
     def rotational_resistance(self, slip_length: float) -> float:
         """Torque on the body rotating at unit rate in quiescent fluid (negative: it resists)."""
+        return self.rotation_response(slip_length)[0]
 
     def law(self, factorization) -> BrethertonLaw:
         """Omega(phi) = -1/2 + (B/2) cos 2 phi of this doubly symmetric body, from Omega(0)."""
@@ -216,10 +224,11 @@ class FullRigidBody(AbstractRigidBody):
         return _full_health(self.surface, self.operators, factorization, jnp.asarray(slip_length, dtype=float),
                             slip=self.with_slip)
 
-    def rotational_resistance(self, slip_length: float) -> float:
-        torque, _ = _resistance(self.surface, self.operators, jnp.asarray(slip_length),
-                                slip=self.with_slip and slip_length > 0.0)
-        return float(torque)
+    def rotation_response(self, slip_length: float) -> tuple[float, np.ndarray]:
+        self._check_slip(slip_length)
+        torque, traction = _resistance(self.surface, self.operators, jnp.asarray(slip_length, dtype=float),
+                                       slip=self.with_slip and slip_length > 0.0)
+        return float(torque), np.asarray(traction)
 
 
 @dataclass(frozen=True)
@@ -274,10 +283,11 @@ class SymmetricRigidBody(AbstractRigidBody):
         """:meth:`health` at ``slip_length``, factoring only the odd system (as :meth:`omega_zero_at`)."""
         return _odd_health_at(self.surface, self.symmetry, self.systems, jnp.asarray(slip_length, dtype=float))
 
-    def rotational_resistance(self, slip_length: float) -> float:
+    def rotation_response(self, slip_length: float) -> tuple[float, np.ndarray]:
         self._check_slip(slip_length)
-        return float(_symmetric_resistance(self.surface, self.symmetry, self.systems,
-                                           jnp.asarray(slip_length, dtype=float)))
+        torque, traction = _symmetric_resistance(self.surface, self.symmetry, self.systems,
+                                                 jnp.asarray(slip_length, dtype=float))
+        return float(torque), np.asarray(traction)
 
 
 RigidBody = AbstractRigidBody  # the type every rigid solver returns

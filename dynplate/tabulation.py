@@ -20,13 +20,14 @@ import math
 import time
 from dataclasses import dataclass, field
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
 from .branch import track_branch
 from .coupling import CONTINUATION_START, CoupledProblem
+from .trigonometric import TrigInterpolant, interpolation_error, trig_interpolant
+from .validation import ComputationError
 from .vector_field import EQUILIBRIUM_TOLERANCE, FlexibleField, FlexibleState, observe_flexible
 
 DEFAULT_TABLE_TOLERANCE = 1e-9
@@ -49,54 +50,6 @@ SAMPLE_TOLERANCE_RANGE = (1e-12, EQUILIBRIUM_TOLERANCE)
 def sample_tolerance(tolerance: float) -> float:
     """The equilibrium tolerance of the samples of a table held to ``tolerance``."""
     return float(np.clip(tolerance / 10, *SAMPLE_TOLERANCE_RANGE))
-
-
-class TrigInterpolant(eqx.Module):
-    """f(phi) = a_0 + sum_k [a_k cos(2 k phi) + b_k sin(2 k phi)], k = 1 .. N/2: the pi-periodic
-    trigonometric polynomial through N equally spaced samples (final class; a pytree, so one
-    compilation serves every table of the same size). Values may carry trailing axes (a shape)."""
-
-    cosines: Float[Array, "K ..."]
-    sines: Float[Array, "K ..."]
-
-    def __call__(self, phi: Float[Array, ""]) -> Float[Array, "..."]:
-        k = jnp.arange(self.cosines.shape[0], dtype=jnp.float64)
-        weights_c, weights_s = jnp.cos(2.0 * k * phi), jnp.sin(2.0 * k * phi)
-        return jnp.tensordot(weights_c, self.cosines, axes=1) + jnp.tensordot(weights_s, self.sines, axes=1)
-
-    def at(self, phis: np.ndarray) -> np.ndarray:
-        """The interpolant at every angle of ``phis`` (n, ...), in numpy: callers pass varying numbers
-        of angles (saved rows per segment, midpoints), which would compile a jitted version anew each
-        time."""
-        harmonics = 2.0 * np.arange(self.cosines.shape[0]) * np.asarray(phis, dtype=float)[:, None]
-        return (np.tensordot(np.cos(harmonics), np.asarray(self.cosines), axes=1)
-                + np.tensordot(np.sin(harmonics), np.asarray(self.sines), axes=1))
-
-    def derivative(self, phi: Float[Array, ""]) -> Float[Array, "..."]:
-        k = jnp.arange(self.cosines.shape[0], dtype=jnp.float64)
-        return (jnp.tensordot(-2.0 * k * jnp.sin(2.0 * k * phi), self.cosines, axes=1)
-                + jnp.tensordot(2.0 * k * jnp.cos(2.0 * k * phi), self.sines, axes=1))
-
-
-def trig_interpolant(samples: np.ndarray) -> TrigInterpolant:
-    """The interpolant through ``samples`` (N, ...) at the angles k pi / N, k = 0 .. N-1. For even N
-    the Nyquist term is a cosine alone (the symmetric choice), so the interpolant is real."""
-    samples = np.asarray(samples, dtype=float)
-    count = samples.shape[0]
-    spectrum = np.fft.rfft(samples, axis=0) / count
-    cosines, sines = 2.0 * spectrum.real, -2.0 * spectrum.imag
-    cosines[0], sines[0] = spectrum[0].real, 0.0
-    if count % 2 == 0:
-        cosines[-1], sines[-1] = spectrum[-1].real, 0.0
-    return TrigInterpolant(jnp.asarray(cosines), jnp.asarray(sines))
-
-
-def interpolation_error(samples: np.ndarray) -> float:
-    """Largest |difference| between the interpolant of the even-indexed samples, evaluated at the odd
-    angles, and the samples there: the error of the N/2-point interpolant (conservative for N)."""
-    samples = np.asarray(samples, dtype=float)
-    midpoints = np.arange(1, samples.shape[0], 2) * math.pi / samples.shape[0]
-    return float(np.max(np.abs(trig_interpolant(samples[::2]).at(midpoints) - samples[1::2])))
 
 
 class NoQuasiStaticState(Exception):
@@ -258,6 +211,30 @@ def tabulate(problem: CoupledProblem, rigidity: float, slip_length: float, *,
     status = "converged" if converged else status
     return QuasiStaticTable(angles, omega, theta, sampler.deflections(angles), omega_error, theta_error,
                             tolerance, converged, status, time.perf_counter() - start)
+
+
+def table_tolerance(scene) -> float:
+    """What a scene's quasi-static table is held to: its ``TABLE_SHARE`` of ``numerics.tolerance`` (the
+    discretisation gets the rest), else ``DEFAULT_TABLE_TOLERANCE``."""
+    tolerance = scene.numerics.tolerance
+    return DEFAULT_TABLE_TOLERANCE if tolerance is None else TABLE_SHARE * tolerance
+
+
+def scene_table(scene, problem: CoupledProblem, progress=None) -> QuasiStaticTable:
+    """The quasi-static table of ``scene`` (a :class:`~dynplate.scene.Scene`, flexible) on ``problem``,
+    to :func:`table_tolerance`. Raises ComputationError where it cannot be made to tolerance."""
+    rigidity, tolerance = scene.platelet.rigidity, table_tolerance(scene)
+    try:
+        table = tabulate(problem, rigidity, problem.platelet.slip_length, tolerance=tolerance,
+                         progress=progress)
+    except NoQuasiStaticState as error:
+        raise ComputationError(f"the quasi-static table: {error} (rigidity {rigidity:g}); the manifold must "
+                               "exist at every orientation (use numerics.quasi_static = 'direct' for a "
+                               "trajectory)") from None
+    if not table.converged:
+        raise ComputationError(f"the quasi-static table: {table.status}; loosen numerics.tolerance (or "
+                               "use numerics.quasi_static = 'direct' for a trajectory)")
+    return table
 
 
 def tabulated_rhs(t: Float[Array, ""], phi: Float[Array, ""], omega: TrigInterpolant) -> Float[Array, ""]:

@@ -63,15 +63,12 @@ from dynplate.equilibrium import initial_rate_to_tolerance
 from dynplate.stokes.health import health_record
 from dynplate.scene import Scene, scene_to_toml, with_discretization, with_tolerance
 from dynplate.tabulation import (
-    DEFAULT_TABLE_TOLERANCE,
     TABLE_SHARE,
-    NoQuasiStaticState,
-    QuasiStaticTable,
-    TrigInterpolant,
-    tabulate,
+    scene_table,
     tabulated_observation,
     tabulated_rhs,
 )
+from dynplate.trigonometric import TrigInterpolant
 from dynplate.validation import ComputationError, ParameterError
 from dynplate.vector_field import (
     FlexibleField,
@@ -294,7 +291,8 @@ def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, ob
     problem = CoupledProblem(platelet, discretization, scene.model)
     attributes["beam_nodes"] = problem.grid.size
     if scene.numerics.quasi_static == "tabulated":
-        table = _table(scene, problem, progress)
+        report = None if progress is None else (lambda fraction, text: progress(0.0, text))
+        table = scene_table(scene, problem, report)
         system = System(tabulated_rhs, tabulated_observation, table.omega_interpolant(), False,
                         table.theta_interpolant(), _scalar(table.theta_error_estimate))
         return system, _scalar(scene.run.phi0), {**attributes, **table.record(), "_grid": problem.grid,
@@ -309,29 +307,6 @@ def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, ob
     y0 = FlexibleState(_scalar(scene.run.phi0), jnp.asarray(start.theta))
     return System(flexible, flexible.observe, args, True), y0, {**attributes, "_grid": problem.grid,
                                                                 "quasi_static": "direct"}
-
-
-def _table_tolerance(scene: Scene) -> float:
-    """What the quasi-static table is held to: its ``TABLE_SHARE`` of ``numerics.tolerance`` (the
-    discretisation gets the rest, :func:`_resolve_discretization`), else ``DEFAULT_TABLE_TOLERANCE``."""
-    tolerance = scene.numerics.tolerance
-    return DEFAULT_TABLE_TOLERANCE if tolerance is None else TABLE_SHARE * tolerance
-
-
-def _table(scene: Scene, problem: CoupledProblem, progress: Progress | None) -> QuasiStaticTable:
-    """The scene's quasi-static table. Raises ComputationError where it cannot be made to tolerance."""
-    rigidity, tolerance = scene.platelet.rigidity, _table_tolerance(scene)
-    report = None if progress is None else (lambda fraction, text: progress(0.0, text))
-    try:
-        table = tabulate(problem, rigidity, problem.platelet.slip_length, tolerance=tolerance,
-                         progress=report)
-    except NoQuasiStaticState as error:
-        raise ComputationError(f"numerics.quasi_static = 'tabulated': {error} (rigidity {rigidity:g}); the "
-                               "manifold must exist at every orientation, use 'direct' otherwise") from None
-    if not table.converged:
-        raise ComputationError(f"numerics.quasi_static = 'tabulated': {table.status}; loosen "
-                               "numerics.tolerance or use 'direct'")
-    return table
 
 
 def _centerlines(grid, thetas: np.ndarray) -> np.ndarray:
@@ -558,7 +533,7 @@ def _resolve_discretization(scene: Scene) -> tuple[Scene, dict]:
         fixed = fixed_record(numerics.discretization(), numerics.explicit_discretization)
         return scene, {k: v for k, v in fixed.items() if v is not None}
     tabulated = scene.numerics.quasi_static == "tabulated" and not scene.platelet.is_rigid
-    # a tabulated run leaves its TABLE_SHARE of the tolerance to the table (_table_tolerance)
+    # a tabulated run leaves its TABLE_SHARE of the tolerance to the table (tabulation.table_tolerance)
     refinement = initial_rate_to_tolerance(
         with_tolerance(scene, (1 - TABLE_SHARE) * numerics.tolerance) if tabulated else scene)
     if not refinement.converged:

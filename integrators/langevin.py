@@ -1,7 +1,10 @@
-"""Stochastic orientation trajectories of a Brownian rigid platelet (issue 12, item 2): the Langevin
+"""Stochastic orientation trajectories of a Brownian platelet (issue 12, item 2): the Langevin
 equation
 
-    dphi = Omega(phi) dt + sqrt(2 / Pe) dW,    Omega = -1/2 + (B/2) cos 2phi (B from the BIM),
+    dphi = Omega(phi) dt + sqrt(2 / Pe) dW,
+
+Omega = -1/2 + (B/2) cos 2phi for a rigid platelet (B from the BIM), Omega*(phi) of the quasi-static
+table for a flexible one (:class:`dynplate.brownian.Drift`, evaluated as a trigonometric polynomial),
 
 integrated with diffrax's ShARK (strong order 1.5 for additive noise, fixed step ``dt``) on a
 ``VirtualBrownianTree`` per realisation (keys split from one recorded seed, so a run is reproducible
@@ -25,15 +28,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from dynplate.brownian import Drift
+from dynplate.trigonometric import TrigInterpolant
+
 BROWNIAN_TREE_TOLERANCE_FRACTION = 0.5  # the tree resolves the Brownian path to this fraction of dt
 
 
 @eqx.filter_jit
-def _paths(bretherton, peclet, phi0s, keys, t_start, t_stop, dt: float, ts):
+def _paths(omega: TrigInterpolant, peclet, phi0s, keys, t_start, t_stop, dt: float, ts):
     """phi at ``ts`` of every realisation (one per key and start angle); ``dt`` static (it sets the
     depth of the Brownian trees)."""
     def one(key, phi0):
-        drift = diffrax.ODETerm(lambda t, phi, args: -0.5 + 0.5 * bretherton * jnp.cos(2.0 * phi))
+        drift = diffrax.ODETerm(lambda t, phi, args: omega(phi))
         noise = diffrax.VirtualBrownianTree(t_start, t_stop, tol=BROWNIAN_TREE_TOLERANCE_FRACTION * dt,
                                             shape=(), key=key, levy_area=diffrax.SpaceTimeLevyArea)
         diffusion = diffrax.ControlTerm(lambda t, phi, args: jnp.sqrt(2.0 / peclet), noise)
@@ -51,20 +57,24 @@ class LangevinRun:
     attributes: dict
 
 
-def simulate_langevin(bretherton: float, peclet: float, path: str | Path, *, realisations: int = 256,
+def simulate_langevin(drift: Drift | float, peclet: float, path: str | Path, *, realisations: int = 256,
                       t_end: float = 200.0, dt: float = 0.01, saves: int = 200, seed: int = 0,
                       phi0: float = 0.0, chunks: int = 10, attributes: dict | None = None) -> LangevinRun:
-    """Integrate ``realisations`` Langevin paths to ``t_end`` and write them to ``path`` (HDF5, new
-    file) chunk by chunk (each chunk continues the paths from where the last one ended, with its own
-    Brownian trees from keys split off the seed)."""
+    """Integrate ``realisations`` Langevin paths of ``drift`` (a :class:`~dynplate.brownian.Drift`, or a
+    rigid platelet's B) to ``t_end`` and write them to ``path`` (HDF5, new file) chunk by chunk (each
+    chunk continues the paths from where the last one ended, with its own Brownian trees from keys
+    split off the seed)."""
     start = time.perf_counter()
+    drift = drift if isinstance(drift, Drift) else Drift.rigid(drift)
+    omega = TrigInterpolant(jnp.asarray(drift.cosines), jnp.asarray(drift.sines))
     path = Path(path)
     if path.exists():
         raise FileExistsError(f"output file {str(path)!r} exists; choose another path or remove it")
     times = np.linspace(0.0, t_end, saves + 1)
     per_chunk = max(1, math.ceil(saves / chunks))
     keys = jax.random.split(jax.random.PRNGKey(seed), realisations * chunks).reshape(chunks, realisations, -1)
-    meta = {"bretherton": bretherton, "peclet": peclet, "realisations": realisations, "dt": dt,
+    described = {"bretherton": drift.bretherton} if drift.bretherton is not None else {}
+    meta = {**described, "drift_cosines": drift.cosines, "drift_sines": drift.sines, "peclet": peclet, "realisations": realisations, "dt": dt,
             "seed": seed, "solver": "diffrax.ShARK, VirtualBrownianTree (SpaceTimeLevyArea)",
             "phi0": phi0, "outcome": "running", **(attributes or {})}
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -91,7 +101,7 @@ def simulate_langevin(bretherton: float, peclet: float, path: str | Path, *, rea
             segment = times[done: min(done + per_chunk, saves) + 1]
             if segment.size < 2:
                 break
-            phis = np.asarray(_paths(jnp.asarray(bretherton), jnp.asarray(peclet), current, keys[chunk],
+            phis = np.asarray(_paths(omega, jnp.asarray(peclet), current, keys[chunk],
                                      jnp.asarray(segment[0]), jnp.asarray(segment[-1]), dt,
                                      jnp.asarray(segment[1:])))
             _append(group, segment[1:], phis.T)
@@ -132,30 +142,27 @@ def path_statistics(run: LangevinRun, burn_in: float) -> dict:
 
 
 def simulate_brownian_scene(scene, path: str | Path) -> dict:
-    """The scene's Langevin run (``[run] peclet``; rigid platelets): B from the BIM, paths to
-    ``path``, and the summary: the paths' moments after a burn-in of t_end / 10 with their standard
-    errors beside the Fokker-Planck values (:func:`dynplate.brownian.fourier_solution`)."""
+    """The scene's Langevin run (``[run] peclet``): the drift from the BIM (rigid) or the quasi-static
+    table (flexible, :func:`dynplate.suspension.scene_drift`), paths to ``path``, and the summary: the
+    paths' moments after a burn-in of t_end / 10 with their standard errors beside the Fokker-Planck
+    values (:func:`dynplate.brownian.fourier_solution`)."""
     from dynplate.brownian import fourier_solution
-    from dynplate.rigid import assemble_rigid_body
     from dynplate.scene import scene_to_toml
-    from dynplate.validation import ParameterError
+    from dynplate.suspension import scene_drift
 
-    if not scene.platelet.is_rigid:
-        raise ParameterError(f"run.peclet with platelet.rigidity = {scene.platelet.rigidity:g}: Brownian "
-                             "runs are rigid-only so far; set platelet.rigidity = \"inf\"")
     run = scene.run
-    platelet = scene.platelet.platelet()
-    body = assemble_rigid_body(platelet, scene.numerics.discretization())
-    bretherton = body.law(body.factor(platelet.slip_length)).bretherton
+    drift = scene_drift(scene)
+    described = {key: value for key, value in drift.record.items() if value is not None}
     saves = max(10, min(10000, round(run.t_end / max(run.brownian_dt, run.t_end / 2000))))
-    result = simulate_langevin(bretherton, run.peclet, path, realisations=run.realisations, t_end=run.t_end,
+    result = simulate_langevin(drift.drift, run.peclet, path, realisations=run.realisations, t_end=run.t_end,
                                dt=run.brownian_dt, saves=saves, seed=run.seed, phi0=run.phi0,
                                chunks=scene.numerics.chunks if scene.numerics.chunks <= saves else saves,
-                               attributes={"scene_toml": scene_to_toml(scene)})
+                               attributes={"scene_toml": scene_to_toml(scene), **described})
     statistics = path_statistics(result, run.t_end / 10)
-    density = fourier_solution(bretherton, run.peclet)
-    return {"outcome": "brownian", "file": str(path), "peclet": run.peclet, "bretherton": bretherton,
-            "realisations": run.realisations, "seed": run.seed, **statistics,
+    density = fourier_solution(drift.drift, run.peclet)
+    return {"outcome": "brownian", "file": str(path), "peclet": run.peclet,
+            "bretherton": drift.record["bretherton"], "realisations": run.realisations, "seed": run.seed,
+            **statistics,
             "fokker_planck": {key: value for key, value in density.record().items()
                               if key.startswith("mean_")},
             "wall_time_s": result.attributes.get("wall_time_s")}

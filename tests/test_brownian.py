@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from dynplate.brownian import BOLTZMANN, fourier_solution, quadrature_solution
+from dynplate.brownian import BOLTZMANN, Drift, barrier, deterministic_rate, fourier_solution, quadrature_solution
 from dynplate.cli import main
 from dynplate.validation import ParameterError
 
@@ -75,7 +75,7 @@ def test_every_peclet_number_is_finite(bretherton):
         s = fourier_solution(bretherton, peclet)
         values = [s.mean_cos_2phi, s.mean_sin_2phi, s.mean_cos_4phi, s.mean_sin_4phi]
         assert all(math.isfinite(v) and abs(v) <= 1 + 1e-12 for v in values)
-        assert s.mean_rotation_rate == -0.5 + 0.5 * bretherton * s.mean_cos_2phi
+        assert s.mean_rotation_rate == pytest.approx(-0.5 + 0.5 * bretherton * s.mean_cos_2phi, abs=1e-15)
 
 
 @pytest.mark.parametrize("peclet", [0.0, -1.0, math.nan, math.inf])
@@ -119,7 +119,7 @@ def test_escapes_over_the_barrier_follow_kramers():
     measured slope between Pe = 200 and 400 at B = 1.25 is within 1% of it. The critical Pe is 1/Delta V."""
     from scipy.integrate import quad
 
-    from dynplate.brownian import barrier, critical_peclet
+    from dynplate.brownian import critical_peclet
 
     b = 1.25
     phi_c = 0.5 * math.acos(1 / b)
@@ -170,3 +170,109 @@ def test_langevin_paths_match_the_fokker_planck_solution(tmp_path, capsys):
     per_path = np.stack([np.histogram(phi[:, k], edges)[0] / phi.shape[0] for k in range(phi.shape[1])])
     error = per_path.std(axis=0, ddof=1) / np.sqrt(per_path.shape[0])
     assert np.all(np.abs(per_path.mean(axis=0) - expected) < 4 * error + 1e-12)
+
+
+# A non-sinusoidal drift with two roots (an aligning platelet whose Omega has higher harmonics, as a
+# flexible platelet's quasi-static Omega*(phi) does).
+SKEWED = dict(cosines=[-0.5, 0.6, 0.15, -0.04], sines=[0.0, 0.1, -0.05, 0.02])
+
+
+@pytest.mark.parametrize("peclet", [1.0, 10.0, 100.0])
+def test_a_general_drift_by_fourier_and_by_quadrature(peclet):
+    """The banded Galerkin solve of a drift with three harmonics against the flux quadrature: the
+    densities agree to 1e-10 of the peak (measured 4e-13), and the mean rotation rate pi sum w_m c_-m
+    equals the quadrature's int Omega psi dphi."""
+    drift = Drift.tabulated(**SKEWED)
+    statistics = fourier_solution(drift, peclet)
+    phi, psi = quadrature_solution(drift, peclet)
+    assert np.max(np.abs(statistics.density(phi) - psi)) <= 1e-10 * psi.max()
+    assert statistics.mean_rotation_rate == pytest.approx(np.mean(drift(phi) * psi) * math.pi, abs=1e-10)
+    assert statistics.bretherton is None and statistics.record()["bretherton"] is None
+
+
+def test_the_general_barrier_and_rate_reduce_to_the_rigid_closed_forms():
+    """A rigid drift entered as plain coefficients (no B attached) goes through the root finding and
+    the potential: its barrier, stable root and deterministic rate equal the closed forms to 1e-12."""
+    for b in (0.4, 0.95, 1.2, 3.0, -2.0):
+        rigid = Drift.rigid(b)
+        plain = Drift.tabulated(rigid.cosines, rigid.sines)
+        if abs(b) > 1:
+            assert barrier(plain) == pytest.approx(barrier(b), rel=1e-12)
+            (root,) = plain.stable_roots()
+            expected = 0.5 * math.acos(1 / b) if b > 0 else 0.5 * math.acos(1 / b) - math.pi
+            assert math.cos(2 * root) == pytest.approx(math.cos(2 * expected), abs=1e-12)
+            assert deterministic_rate(plain) == 0.0
+        else:
+            assert barrier(plain) is None and plain.stable_roots() == []
+            assert deterministic_rate(plain) == pytest.approx(-0.5 * math.sqrt(1 - b * b), rel=1e-12)
+
+
+def test_kramers_escapes_over_a_general_barrier():
+    """The skewed drift: ln |<Omega>| falls with slope -Delta V in Pe, Delta V from its potential
+    between its roots (the lower of the two climbs), within 1% between Pe = 100 and 200 (measured
+    0.2%; by Pe = 400 the rate, 6e-16, is below rounding)."""
+    drift = Drift.tabulated(**SKEWED)
+    height = barrier(drift)
+    stable, unstable = drift.roots()
+    assert len(stable) == len(unstable) == 1 and 0 < height < 1
+    rates = [abs(fourier_solution(drift, p).mean_rotation_rate) for p in (100.0, 200.0)]
+    assert (math.log(rates[1]) - math.log(rates[0])) / 100.0 == pytest.approx(-height, rel=1e-2)
+
+
+FLEXIBLE = ('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 0.0\nrigidity = 1.0\n[run]\nt_end = 1.0\n'
+            '[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n')
+
+
+def test_flexible_platelet_brownian_statistics(tmp_path, capsys):
+    """A flexible platelet (a/b 10, no slip, rigidity 1): the drift is its quasi-static table's
+    Omega*(phi) (bretherton null, the table described, held to 1e-9); its mean rotation rate differs
+    from the flat body's rigid drift's (measured by 2.2e-4 at Pe = 1e6, against the table's 1e-9); at
+    Pe = 1e6 it is the deterministic one of the table, -pi / int_0^pi dphi / |Omega*|, to 1e-5."""
+    scene = tmp_path / "flexible.toml"
+    scene.write_text(FLEXIBLE)
+    assert main(["brownian", str(scene), "--peclet", "1e6", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["bretherton"] is None and record["quasi_static"] == "tabulated"
+    assert record["table_error_estimate"] <= 1e-9 and record["critical_peclet"] is None
+    assert main(["brownian", str(scene), "--peclet", "1e6", "--set", "platelet.rigidity=inf", "--json"]) == 0
+    rigid = json.loads(capsys.readouterr().out)
+    assert abs(record["mean_rotation_rate"] - rigid["mean_rotation_rate"]) > 1e-5
+    from dynplate.scene import load_scene
+    from dynplate.suspension import scene_drift
+
+    drift = scene_drift(load_scene(scene)).drift
+    assert record["mean_rotation_rate"] == pytest.approx(deterministic_rate(drift), rel=1e-5)
+
+
+def test_flexible_mean_rate_at_large_peclet_is_the_quasi_static_period(tmp_path, capsys):
+    """Two paths, one answer: the flexible platelet's Fokker-Planck mean rotation rate at Pe = 1e6
+    (drift from the quasi-static table) against -2 pi / T with T from `dynplate period` (its own
+    quadrature of 1 / |Omega*| at directly solved angles), to 1e-5 (the O(1/Pe) Brownian correction)."""
+    scene = tmp_path / "flexible.toml"
+    scene.write_text(FLEXIBLE)
+    assert main(["brownian", str(scene), "--peclet", "1e6", "--json"]) == 0
+    rate = json.loads(capsys.readouterr().out)["mean_rotation_rate"]
+    assert main(["period", str(scene), "--json"]) == 0
+    period = json.loads(capsys.readouterr().out)["period"]
+    assert rate == pytest.approx(-2 * math.pi / period, rel=1e-5)
+
+
+@pytest.mark.slow
+def test_flexible_langevin_paths_match_the_fokker_planck_solution(tmp_path, capsys):
+    """`simulate` of the flexible scene with run.peclet = 30: 128 paths with the table's drift; moments
+    and mean rotation rate within 4 standard errors of the Fokker-Planck values with the same drift
+    (measured within 1.5), and the drift's coefficients in the file (25 s)."""
+    import h5py
+
+    scene = tmp_path / "flexible.toml"
+    scene.write_text(FLEXIBLE.replace("t_end = 1.0", "t_end = 100.0\npeclet = 30.0\nrealisations = 128\n"
+                                                     "seed = 3\nbrownian_dt = 0.05"))
+    out = tmp_path / "flexible.h5"
+    assert main(["simulate", str(scene), "-o", str(out), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["bretherton"] is None
+    for key in ("mean_cos_2phi", "mean_sin_2phi", "mean_cos_4phi", "mean_sin_4phi", "mean_rotation_rate"):
+        assert abs(record[key] - record["fokker_planck"][key]) < 4 * record[key + "_error"], key
+    with h5py.File(out, "r") as file:
+        assert file.attrs["quasi_static"] == "tabulated" and file.attrs["drift_cosines"].size > 8
+        assert "bretherton" not in file.attrs

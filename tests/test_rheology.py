@@ -13,7 +13,13 @@ import pytest
 
 from dynplate import Discretization, Platelet, assemble_rigid_body
 from dynplate.brownian import fourier_solution
-from dynplate.rheology import deterministic_rheology, stresslet_at, stresslet_law
+from dynplate.rheology import (
+    StressletLaw,
+    brownian_rheology,
+    deterministic_rheology,
+    stresslet_at,
+    stresslet_law,
+)
 
 
 @pytest.mark.parametrize("slip", [0.0, 0.1, pytest.param(1.0, marks=pytest.mark.slow),
@@ -73,3 +79,213 @@ def test_rheology_command(tmp_path, capsys):
     assert record["intrinsic_viscosity"] == pytest.approx(2 * 3 / 5, rel=1e-10)
     assert record["peclet"] is None and record["particle_area"] == pytest.approx(np.pi, rel=1e-12)
     assert record["stresslet_xy"] == pytest.approx(1.2 * np.pi, rel=1e-10)
+
+
+TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+
+
+def _disturbance(surface, traction, slip_length, points):
+    """The BIM's disturbance velocity -S[f] + D[u_sl] at ``points`` off the surface (the exterior
+    representation of dynplate.stokes.solve's integral equation; the rigid motion's double layer
+    vanishes outside), by the panels' own quadrature (exact to rounding at these distances)."""
+    import jax.numpy as jnp
+
+    from dynplate.stokes.kernels import double_layer_kernel, single_layer_kernel
+
+    x, n = np.asarray(surface.nodes), np.asarray(surface.node_normals)
+    t, w = np.asarray(surface.node_tangents), np.asarray(surface.node_weights)
+    slip_velocity = slip_length * np.sum(traction * t, axis=1)[:, None] * t
+    r = x[None] - points[:, None]
+    single = np.asarray(single_layer_kernel(jnp.asarray(r)))
+    double = np.asarray(double_layer_kernel(jnp.asarray(r), jnp.asarray(np.broadcast_to(n, r.shape))))
+    return (-np.einsum("pnij,nj,n->pi", single, traction, w)
+            + np.einsum("pnij,nj,n->pi", double, slip_velocity, w))
+
+
+def _far_field_modes(surface, traction, slip_length, radius, count=64):
+    """The cos 2theta and sin 2theta modes of r u_r on the circle of ``radius``."""
+    theta = np.arange(count) * 2 * np.pi / count
+    direction = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    radial = radius * np.sum(_disturbance(surface, traction, slip_length, radius * direction) * direction, 1)
+    return np.array([2 * np.mean(radial * np.cos(2 * theta)), 2 * np.mean(radial * np.sin(2 * theta))])
+
+
+def test_the_stresslet_is_the_far_field_coefficient_of_the_bim_velocity():
+    """Check c: far from a force- and torque-free body the disturbance is the stresslet's,
+    u_r = -(n . S . n) / (2 pi r) + O(r^-3) (the point symmetry removes the r^-2 terms), so the cos 2theta
+    and sin 2theta modes of r u_r tend to -(S_xx - S_yy) / (4 pi) and -S_xy / (2 pi). Two Richardson
+    steps from r = 50, 100, 200 give them to 1e-10 of |S| (measured 1e-14), for the free body with
+    slip at two angles and for the rotating body (its rotlet is tangential)."""
+    import jax.numpy as jnp
+
+    from dynplate.rheology import _stresslet
+
+    slip = 0.8
+    body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=slip), TINY)
+    factorization = body.factor(slip)
+    tractions = [np.asarray(body.free_motion(factorization, phi).traction) for phi in (0.3, -1.0)]
+    for traction in [*tractions, body.rotation_response(slip)[1]]:
+        stresslet = np.asarray(_stresslet(body.surface, jnp.asarray(traction), slip))
+        expected = np.array([-(stresslet[0, 0] - stresslet[1, 1]) / (4 * np.pi), -stresslet[0, 1] / (2 * np.pi)])
+        modes = [_far_field_modes(body.surface, traction, slip, r) for r in (50.0, 100.0, 200.0)]
+        once = [(4 * fine - coarse) / 3 for coarse, fine in zip(modes, modes[1:])]
+        extrapolated = (16 * once[1] - once[0]) / 15
+        np.testing.assert_allclose(extrapolated, expected, atol=1e-10 * np.abs(stresslet).max())
+        assert np.max(np.abs(modes[0] - expected)) > 1e-6 * np.abs(stresslet).max()  # the r^-3 terms are there
+
+
+def test_the_rotation_stresslet_obeys_reciprocity():
+    """The stresslet of the unit-rate rotation is s_rot (e_1 e_2 + e_2 e_1) with s_rot = -zeta_r B / 2
+    (reciprocal theorem: the couple-strain coupling is the strain-rotation one). Without slip it holds
+    to rounding (measured 2e-11 on 192 nodes, 4e-13 on 384); with slip to the discretisation error,
+    falling with the grid (measured 2.4e-7, 2.9e-8, 2.6e-9 on 192, 384, 640 nodes)."""
+    errors = {}
+    for slip in (0.0, 0.8):
+        for resolution, levels in ((2, 0), (3, 1)):
+            body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=slip),
+                                       Discretization(resolution=resolution, joint_levels=levels))
+            factorization = body.factor(slip)
+            law = stresslet_law(body, factorization, slip)
+            bretherton = body.law(factorization).bretherton
+            assert abs(law.rotation[0, 0]) + abs(law.rotation[1, 1]) < 1e-12 * abs(law.rotation[0, 1])
+            assert law.rotation[0, 1] == pytest.approx(law.rotation[1, 0], rel=1e-14)
+            errors[slip, resolution] = abs(law.rotation[0, 1] / (-0.5 * law.resistance * bretherton) - 1)
+    assert errors[0.0, 2] < 1e-10 and errors[0.0, 3] < 1e-12
+    assert errors[0.8, 2] < 1e-6 and errors[0.8, 3] < errors[0.8, 2] / 4
+
+
+def test_brownian_stress_of_a_disk_vanishes():
+    """A disk's rotation drives no stresslet, so its Brownian [eta] is the deterministic slip-disk value at
+    every Pe."""
+    slip = 0.3
+    body = assemble_rigid_body(Platelet("circle", None, slip_length=slip), Discretization(resolution=2))
+    law = stresslet_law(body, body.factor(slip), slip)
+    for peclet in (0.01, 1.0, 1e4):
+        rheology = brownian_rheology(law, fourier_solution(0.0, peclet))
+        assert rheology.intrinsic_viscosity == pytest.approx(2 * (1 + 2 * slip) / (1 + 4 * slip), rel=1e-10)
+        assert np.abs(rheology.brownian_stresslet).max() < 1e-12
+
+
+def test_brownian_stress_against_its_definition_and_the_small_b_formula():
+    """The thermal couple's stresslet from the moments equals its definition -(1/Pe) int S_rot psi' dphi
+    evaluated on a grid (psi' spectrally) to 1e-12; with s_rot = -zeta_r B / 2 and the first-order
+    moments in B (tests/test_brownian.py) its [eta] part is 2 zeta_r B^2 / ((Pe^2 + 16) A_p) and its
+    normal stress part zeta_r B^2 Pe / ((Pe^2 + 16) A_p), to O(B^2) relative."""
+    body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=0.8), TINY)
+    factorization = body.factor(0.8)
+    law = stresslet_law(body, factorization, 0.8)
+    bretherton = body.law(factorization).bretherton
+    for peclet in (0.5, 3.0, 40.0):
+        statistics = fourier_solution(bretherton, peclet)
+        phi, psi = statistics.density_on_grid(4 * statistics.coefficients.size + 64)
+        k = np.fft.fftfreq(phi.size, d=1.0 / phi.size) * 2
+        slope = np.real(np.fft.ifft(1j * k * np.fft.fft(psi)))
+        direct = -np.einsum("k,kij->ij", slope, law.rotation_lab(phi)) * (np.pi / phi.size) / peclet
+        rheology = brownian_rheology(law, statistics)
+        np.testing.assert_allclose(rheology.brownian_stresslet, direct, atol=1e-12 * np.abs(direct).max())
+    small = StressletLaw(law.responses, np.array([[0.0, -0.5 * 2.5 * 1e-3], [-0.5 * 2.5 * 1e-3, 0.0]]),
+                         2.5, 0.7)
+    for peclet in (0.3, 3.0, 30.0):
+        record = brownian_rheology(small, fourier_solution(1e-3, peclet)).record()
+        scale = 2.5 * 1e-6 / ((peclet ** 2 + 16) * 0.7)
+        assert record["brownian_intrinsic_viscosity"] == pytest.approx(2 * scale, rel=1e-5)
+        assert record["brownian_normal_stress_coefficient"] == pytest.approx(scale * peclet, rel=1e-5)
+
+
+def test_brownian_rheology_tends_to_the_deterministic_one():
+    """Pe = 1e6: the Fokker-Planck average with the Brownian stress equals the deterministic [eta] and
+    normal stress coefficient (time average when tumbling, phi_c when aligned) to 1e-4; the Brownian part
+    is O(1/Pe). The tumbling platelet's normal stress coefficient, zero on the orbit, is O(1/Pe) too
+    (measured 182 / Pe from Pe = 1e4 to 1e7), so it is held to 1e-3 absolute. At Pe = 0.01 the Brownian stress is finite (zeta_r B^2 / 8 / A_p as Pe -> 0, small B)
+    and raises [eta]."""
+    for slip in (0.0, 0.8):
+        body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=slip), TINY)
+        factorization = body.factor(slip)
+        law = stresslet_law(body, factorization, slip)
+        bretherton = body.law(factorization).bretherton
+        deterministic = deterministic_rheology(law, bretherton)
+        brownian = brownian_rheology(law, fourier_solution(bretherton, 1e6))
+        assert brownian.intrinsic_viscosity == pytest.approx(deterministic.intrinsic_viscosity, rel=1e-4)
+        assert brownian.normal_stress_coefficient == pytest.approx(deterministic.normal_stress_coefficient,
+                                                                   rel=1e-4, abs=1e-3)
+        assert abs(brownian.record()["brownian_intrinsic_viscosity"]) < 1e-4
+        slow = brownian_rheology(law, fourier_solution(bretherton, 0.01)).record()
+        assert slow["brownian_intrinsic_viscosity"] > 0.1 * slow["intrinsic_viscosity"] > 0
+
+
+def test_rheology_command_brownian_sweeps_and_physical_units(tmp_path, capsys):
+    """`rheology --peclet` prints the contract with the Brownian parts; a [physical] scene with
+    temperature and depth is Brownian by itself, with the viscosity increment eta [eta] in Pa s;
+    --peclet-sweep and --slip-sweep draw their plots, the slip sweep's B crossing 1 where the
+    deterministic [eta] drops; bad options are named."""
+    import json
+
+    from dynplate.cli import main
+
+    scene = tmp_path / "platelet.toml"
+    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.8\n'
+                     'rigidity = "inf"\n[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\n'
+                     'nodes_per_panel = 8\n')
+    assert main(["rheology", str(scene), "--peclet", "30", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    for key in ("intrinsic_viscosity", "particle_area", "normal_stress_coefficient", "peclet",
+                "stresslet_xx", "stresslet_xy", "stresslet_yy", "brownian_intrinsic_viscosity",
+                "order_parameter"):
+        assert np.isfinite(record[key]), key
+    assert record["peclet"] == 30.0 and record["motion"].startswith("Brownian")
+    figure = tmp_path / "pe.png"
+    assert main(["rheology", str(scene), "--peclet-sweep", "0.1", "1e4", "7", "-o", str(figure), "--json"]) == 0
+    sweep = json.loads(capsys.readouterr().out)["peclet_sweep"]
+    assert figure.stat().st_size > 10_000 and len(sweep["intrinsic_viscosity"]) == 7
+    assert sweep["intrinsic_viscosity"][-1] == pytest.approx(sweep["deterministic_intrinsic_viscosity"],
+                                                             rel=1e-2)
+    figure = tmp_path / "slip.png"
+    assert main(["rheology", str(scene), "--slip-sweep", "0.01", "10", "6", "-o", str(figure), "--json"]) == 0
+    sweep = json.loads(capsys.readouterr().out)["slip_sweep"]
+    bretherton = np.array(sweep["bretherton"])
+    assert figure.stat().st_size > 10_000 and bretherton[0] < 1 < bretherton[-1]
+    assert sweep["intrinsic_viscosity"][-1] < sweep["intrinsic_viscosity"][0]
+    physical = tmp_path / "physical.toml"
+    physical.write_text('[platelet]\nshape = "graphene"\nrigidity = "inf"\n[physical]\nlength = "20 nm"\n'
+                        'layers = 1\nslip_length = "5 nm"\nviscosity = "1 mPa s"\nshear_rate = "1e6 1/s"\n'
+                        'temperature = "300 K"\ndepth = "20 nm"\n[run]\nt_end = 1.0\n'
+                        '[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n')
+    assert main(["rheology", str(physical), "--json"]) == 0
+    twin = json.loads(capsys.readouterr().out)
+    assert twin["peclet"] > 0 and twin["physical"]["viscosity_increment_Pa_s"] == pytest.approx(
+        1e-3 * twin["intrinsic_viscosity"], rel=1e-12)
+    assert twin["physical"]["rotary_diffusivity_per_s"] == pytest.approx(1e6 / twin["peclet"], rel=1e-12)
+    for bad in (["--peclet", "-1"], ["--slip-sweep", "1", "10", "3"],
+                ["--slip-sweep", "1", "10", "3", "--peclet-sweep", "1", "10", "3", "-o", "x.png"]):
+        assert main(["rheology", str(scene), *bad, "--json"]) == 2, bad
+
+
+def test_time_average_along_a_simulated_trajectory_equals_the_fokker_planck_average(tmp_path, capsys):
+    """Check d, on a trajectory: `simulate` a tumbling platelet (a/b 10, no slip) to the HDF5 file, take
+    [eta](phi(t)) along its saved rows over one revolution between recorded half turns (a cubic spline
+    in t, integrated exactly), and compare with the Fokker-Planck average with the Brownian stress at
+    Pe = 1e6: equal to 1e-4 (measured 4.9e-8, the spline through the rows and the O(1/Pe^2) gap of
+    1.5e-8 together)."""
+    import h5py
+    from scipy.interpolate import CubicSpline
+
+    from dynplate.cli import main
+
+    scene = tmp_path / "tumbling.toml"
+    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\n'
+                     'rigidity = "inf"\n[run]\nt_end = 2000.0\nmax_revolutions = 2\n[numerics]\nresolution = 2\n'
+                     'joint_levels = 0\nnodes_per_panel = 8\nrtol = 1e-10\natol = 1e-12\n')
+    out = tmp_path / "tumbling.h5"
+    assert main(["simulate", str(scene), "-o", str(out), "--json"]) == 0
+    capsys.readouterr()
+    with h5py.File(out, "r") as file:
+        t, phi = file["trajectory/t"][...], file["trajectory/phi"][...]
+        turns = file["events/half_turn_times"][...]
+    body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=0.0), TINY)
+    factorization = body.factor(0.0)
+    law = stresslet_law(body, factorization, 0.0)
+    inside = (t >= turns[0] - 2.0) & (t <= turns[2] + 2.0)
+    spline = CubicSpline(t[inside], law.intrinsic_viscosity(phi[inside]))
+    along = spline.integrate(turns[0], turns[2]) / (turns[2] - turns[0])
+    brownian = brownian_rheology(law, fourier_solution(body.law(factorization).bretherton, 1e6))
+    assert along == pytest.approx(brownian.intrinsic_viscosity, rel=1e-4)

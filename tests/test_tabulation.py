@@ -15,7 +15,8 @@ from dynplate.coupling import CoupledProblem
 from dynplate.equilibrium import quasi_static_period, stable_state
 from dynplate.hdf5 import read_trajectory
 from dynplate.scene import scene_from_dict
-from dynplate.tabulation import interpolation_error, sample_tolerance, tabulate, trig_interpolant
+from dynplate.tabulation import sample_tolerance, tabulate
+from dynplate.trigonometric import interpolation_error, trig_interpolant
 from dynplate.validation import ComputationError
 from dynplate.vector_field import FlexibleField, FlexibleState, observe_flexible
 from integrators import simulate

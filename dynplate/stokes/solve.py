@@ -244,14 +244,15 @@ def solve_even(surface: Surface, symmetry: NodeSymmetry, factorization: Symmetri
 
 
 def solve_odd_resistance(surface: Surface, symmetry: NodeSymmetry, systems: FoldedSystems,
-                         slip_length: Float[Array, ""]) -> Float[Array, ""]:
-    """Torque on the body rotating at unit rate in quiescent fluid (the rotation is odd: folded)."""
+                         slip_length: Float[Array, ""]) -> tuple[Float[Array, ""], Float[Array, "T 2"]]:
+    """Torque and traction (on the quarter ``symmetry.region``) of the body rotating at unit rate in
+    quiescent fluid (the rotation is odd: folded)."""
     matrix = (systems.odd_base + slip_length * systems.odd_slip)[:-1, :-1]
     quarter = symmetry.region
     x, y = surface.nodes[quarter, 0], surface.nodes[quarter, 1]
     traction = jnp.linalg.solve(matrix, jnp.stack([-y, x], axis=-1).reshape(-1)).reshape(-1, 2)
     w = surface.node_weights[quarter]
-    return 4.0 * jnp.sum(w * (x * traction[:, 1] - y * traction[:, 0]))
+    return 4.0 * jnp.sum(w * (x * traction[:, 1] - y * traction[:, 0])), traction
 
 
 # A body symmetric under the half turn x -> -x (a bent quasi-static platelet in shear): every linear
