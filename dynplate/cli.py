@@ -139,8 +139,9 @@ def _parser() -> argparse.ArgumentParser:
 
     rheology = commands.add_parser(
         "rheology", help="stresslet, intrinsic viscosity and normal stress coefficient of a dilute suspension "
-                         "of rigid platelets, deterministic or Brownian")
-    rheology.add_argument("scene", help="scene file (TOML); rigid platelets")
+                         "of platelets, deterministic or Brownian")
+    rheology.add_argument("scene", help="scene file (TOML); a flexible platelet's stresslets are those of its "
+                                        "quasi-static table's bent shapes")
     rheology.add_argument("--peclet", type=float, default=None,
                           help="Brownian: average over the Fokker-Planck density at this Pe, with the "
                                "Brownian stress (default: deterministic, or from [physical] temperature "
@@ -463,6 +464,10 @@ def _rheology(args: argparse.Namespace) -> dict:
     check_sweep("--slip-sweep", args.slip_sweep, 1e-8, 1e8, args.output)
     if args.peclet_sweep is not None and args.slip_sweep is not None:
         raise ParameterError("--peclet-sweep and --slip-sweep: give one sweep per call")
+    if args.slip_sweep is not None and not scene.platelet.is_rigid:
+        raise ParameterError(f"--slip-sweep with platelet.rigidity = {scene.platelet.rigidity:g}: the slip "
+                             "sweep is rigid-only (a flexible one needs a quasi-static table per slip "
+                             "length; run `dynplate rheology` per slip length, or `dynplate sweep`)")
     physical = scene.physical.record() if scene.physical is not None else {}
     brownian = args.peclet is not None or {"temperature_K", "depth_m"} <= set(physical)
     if brownian:
@@ -471,24 +476,21 @@ def _rheology(args: argparse.Namespace) -> dict:
     import numpy as np
 
     from .brownian import fourier_solution, order_parameter
-    from .rheology import brownian_rheology, deterministic_rheology
     from .rheology_plot import plot_peclet_rheology, plot_slip_rheology
     from .suspension import peclet_rheology_sweep, scene_drift, scene_peclet, slip_rheology_sweep
 
     start = time.perf_counter()
-    drift = scene_drift(scene, rigid_only="the rheology")
-    law = drift.stresslet_law()
-    bretherton = drift.record["bretherton"]
+    drift = scene_drift(scene)
     record = dict(drift.record)
+    statistics = None
     if brownian:
-        peclet = scene_peclet(scene, args.peclet, drift.resistance)
-        statistics = fourier_solution(drift.drift, peclet)
-        rheology = brownian_rheology(law, statistics)
+        statistics = fourier_solution(drift.drift, scene_peclet(scene, args.peclet, drift.resistance))
         record |= {"order_parameter": order_parameter(statistics), "mean_cos_2phi": statistics.mean_cos_2phi,
                    "mean_sin_2phi": statistics.mean_sin_2phi}
-    else:
-        rheology = deterministic_rheology(law, bretherton)
+    rheology = drift.rheology(statistics)
     record |= rheology.record()
+    if drift.table is not None:
+        record["stresslet_error_estimate"] = drift.bent_stresslets.error_estimate
     title = f"a/b = {record['aspect_ratio']:g}, lambda/a = {record['slip_length']:g}"
     if args.peclet_sweep is not None:
         low, high, count = args.peclet_sweep

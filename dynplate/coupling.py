@@ -79,9 +79,9 @@ def flexible_body(shape: BodyShape, model: BeamModel, *, slip: bool, symmetric: 
                         near_panel_count(rigid_surface(shape), spare=1))
 
 
-def coupled_loads(body: FlexibleBody, theta, phi, slip_length):
-    """Step 2 and the loads of Eqs. (6-8): the surface bent to ``theta`` at ``phi`` -> (Loads, Omega,
-    near-field margin). Pure and traceable."""
+def bent_free_motion(body: FlexibleBody, theta, phi, slip_length):
+    """Step 2: the free body bent to ``theta`` at ``phi`` in the shear -> (its surface, the
+    MobilitySolution with the traction at every node, near-field margin). Pure and traceable."""
     surface = deformed_surface(body.shape, body.grid, theta)
     gradient = shear_gradient_in_body_frame(phi)
     if body.symmetry is None:
@@ -94,7 +94,14 @@ def coupled_loads(body: FlexibleBody, theta, phi, slip_length):
         factorization = factorize(half_mobility_matrix(surface, body.symmetry, operators, slip_length,
                                                        slip=body.slip))
         motion = solve_half_mobility(surface, body.symmetry, factorization, gradient)
-    return beam_loads(body.grid, surface, motion.traction, theta), motion.omega, operators.near_field.margin
+    return surface, motion, operators.near_field.margin
+
+
+def coupled_loads(body: FlexibleBody, theta, phi, slip_length):
+    """Step 2 and the loads of Eqs. (6-8): the surface bent to ``theta`` at ``phi`` -> (Loads, Omega,
+    near-field margin). Pure and traceable."""
+    surface, motion, margin = bent_free_motion(body, theta, phi, slip_length)
+    return beam_loads(body.grid, surface, motion.traction, theta), motion.omega, margin
 
 
 def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):

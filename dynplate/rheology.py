@@ -48,7 +48,7 @@ from .rigid import AbstractRigidBody
 SERIES_SAMPLES = 8  # angles k pi / 8: exact for the degree-2 trigonometric polynomials in 2 phi
 
 
-def _to_lab(phi: np.ndarray, body: np.ndarray) -> np.ndarray:
+def to_lab(phi: np.ndarray, body: np.ndarray) -> np.ndarray:
     c, s = np.cos(phi), np.sin(phi)
     rotation = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
     return rotation @ body @ np.swapaxes(rotation, -1, -2)
@@ -64,7 +64,7 @@ def _series(function) -> tuple[np.ndarray, np.ndarray]:
     return cosines, sines
 
 
-def _average(cosines: np.ndarray, sines: np.ndarray, statistics: OrientationStatistics) -> np.ndarray:
+def psi_average(cosines: np.ndarray, sines: np.ndarray, statistics: OrientationStatistics) -> np.ndarray:
     """< sum_k a_k cos 2k phi + b_k sin 2k phi >_psi from psi's coefficients (<e^{2ik phi}> = pi c_-k)."""
     moments = np.pi * statistics.coefficients[: cosines.shape[0]]
     return np.tensordot(moments.real, cosines, axes=1) - np.tensordot(moments.imag, sines, axes=1)
@@ -85,12 +85,12 @@ class StressletLaw:
         phi = np.asarray(phi, dtype=float)
         body = (self.responses[0] + np.cos(2 * phi)[..., None, None] * self.responses[1]
                 + np.sin(2 * phi)[..., None, None] * self.responses[2])
-        return _to_lab(phi, body)
+        return to_lab(phi, body)
 
     def rotation_lab(self, phi: float | np.ndarray) -> np.ndarray:
         """S_rot (..., 2, 2) in the lab frame: the stresslet per unit rotation rate."""
         phi = np.asarray(phi, dtype=float)
-        return _to_lab(phi, np.broadcast_to(self.rotation, phi.shape + (2, 2)))
+        return to_lab(phi, np.broadcast_to(self.rotation, phi.shape + (2, 2)))
 
     def intrinsic_viscosity(self, phi) -> np.ndarray:
         return self.lab(phi)[..., 0, 1] / self.area
@@ -100,7 +100,7 @@ class StressletLaw:
         return (stress[..., 0, 0] - stress[..., 1, 1]) / self.area
 
 
-def _stresslet(surface, traction, slip_length: float):
+def body_stresslet(surface, traction, slip_length: float):
     """S (2, 2) of the traction (N, 2) on ``surface``, both in the body frame (module docstring)."""
     x, n = surface.nodes, surface.node_normals
     t = surface.tangent.reshape(-1, 2)
@@ -115,9 +115,9 @@ def stresslet_law(body: AbstractRigidBody, factorization, slip_length: float) ->
     """The stresslets of ``body`` from its system ``factorization`` factored at ``slip_length`` (the
     one its Bretherton law comes from; module docstring)."""
     field = body.field(factorization)
-    responses = [_stresslet(body.surface, traction, slip_length) for traction in field.traction_responses]
+    responses = [body_stresslet(body.surface, traction, slip_length) for traction in field.traction_responses]
     torque, traction = body.rotation_response(slip_length)
-    rotation = _stresslet(body.surface, jnp.asarray(traction), slip_length)
+    rotation = body_stresslet(body.surface, jnp.asarray(traction), slip_length)
     x, n, w = body.surface.nodes, body.surface.node_normals, body.surface.weights.reshape(-1)
     area = 0.5 * float(jnp.sum(w * jnp.sum(x * n, axis=1)))
     return StressletLaw(np.asarray(jnp.stack(responses)), np.asarray(rotation), -torque, area)
@@ -128,7 +128,7 @@ def stresslet_at(body: AbstractRigidBody, factorization, slip_length: float, phi
     motion = body.free_motion(factorization, phi)
     c, s = np.cos(phi), np.sin(phi)
     rotation = np.array([[c, -s], [s, c]])
-    return rotation @ np.asarray(_stresslet(body.surface, motion.traction, slip_length)) @ rotation.T
+    return rotation @ np.asarray(body_stresslet(body.surface, motion.traction, slip_length)) @ rotation.T
 
 
 ORBIT_POINTS = 4096  # trapezoidal points over a half turn (spectral for the periodic integrand)
@@ -181,12 +181,17 @@ def deterministic_rheology(law: StressletLaw, bretherton: float) -> SuspensionRh
     return SuspensionRheology(stresslet, np.zeros((2, 2)), law.area, None, motion)
 
 
+def brownian_stress(law: StressletLaw, statistics: OrientationStatistics) -> np.ndarray:
+    """The thermal couple's stresslet (1/Pe) < dS_rot / dphi >_psi (module docstring)."""
+    cosines, sines = _series(law.rotation_lab)
+    k = 2.0 * np.arange(cosines.shape[0])[:, None, None]
+    return psi_average(k * sines, -k * cosines, statistics) / statistics.peclet
+
+
 def brownian_rheology(law: StressletLaw, statistics: OrientationStatistics) -> SuspensionRheology:
     """The psi-average of the free body's stresslet plus the thermal couple's (module docstring), at
     the Peclet number of ``statistics`` (the steady distribution of this body's drift)."""
-    hydrodynamic = _average(*_series(law.lab), statistics)
-    cosines, sines = _series(law.rotation_lab)
-    k = 2.0 * np.arange(cosines.shape[0])[:, None, None]
-    brownian = _average(k * sines, -k * cosines, statistics) / statistics.peclet
+    hydrodynamic = psi_average(*_series(law.lab), statistics)
+    brownian = brownian_stress(law, statistics)
     return SuspensionRheology(hydrodynamic + brownian, brownian, law.area, statistics.peclet,
                               "Brownian (Fokker-Planck average)")

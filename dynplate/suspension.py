@@ -5,6 +5,7 @@ the thermal couple's bending is neglected), the Peclet number asked for or impli
 ``[physical]`` temperature and depth, and the rigid body's stresslet law."""
 
 from dataclasses import dataclass
+from functools import cached_property
 
 from .brownian import PECLET_RANGE, Drift, physical_peclet
 from .rheology import StressletLaw, stresslet_law
@@ -15,7 +16,8 @@ from .validation import ParameterError, check_integer, check_real
 
 @dataclass(frozen=True)
 class SceneDrift:
-    """A scene's drift, rotational resistance (> 0) and what describes them (JSON fields)."""
+    """A scene's drift, rotational resistance (> 0) and what describes them (JSON fields); for a
+    flexible platelet also its coupled problem and quasi-static table."""
 
     drift: Drift
     resistance: float
@@ -23,10 +25,33 @@ class SceneDrift:
     factorization: object
     slip_length: float
     record: dict
+    problem: object = None
+    table: object = None
 
-    def stresslet_law(self) -> StressletLaw:
-        """The stresslets of the (flat, rigid) body at the scene's slip length."""
+    @cached_property
+    def flat_law(self) -> StressletLaw:
+        """The stresslets of the flat, rigid body at the scene's slip length."""
         return stresslet_law(self.body, self.factorization, self.slip_length)
+
+    @cached_property
+    def bent_stresslets(self):
+        """The stresslets of the table's bent shapes (flexible scenes only)."""
+        from .flexible_rheology import tabulated_stresslet
+
+        return tabulated_stresslet(self.problem, self.table, self.slip_length)
+
+    def rheology(self, statistics=None):
+        """The suspension's rheology: deterministic (``statistics`` None) or averaged over the
+        Fokker-Planck density ``statistics`` of this drift."""
+        from .rheology import brownian_rheology, deterministic_rheology
+
+        if self.table is not None:
+            from .flexible_rheology import tabulated_rheology
+
+            return tabulated_rheology(self.bent_stresslets, self.drift, self.flat_law, statistics)
+        if statistics is None:
+            return deterministic_rheology(self.flat_law, self.drift.bretherton)
+        return brownian_rheology(self.flat_law, statistics)
 
 
 def check_peclet(scene: Scene, peclet: float | None) -> None:
@@ -55,12 +80,9 @@ def scene_peclet(scene: Scene, peclet: float | None, resistance: float) -> float
     return peclet if peclet is not None else physical_peclet(scene.physical.record(), resistance)
 
 
-def scene_drift(scene: Scene, *, rigid_only: str | None = None) -> SceneDrift:
+def scene_drift(scene: Scene) -> SceneDrift:
     """The scene's drift: B from the BIM for a rigid platelet, the quasi-static table for a flexible
-    one. ``rigid_only`` (a description of the use) refuses flexible scenes with a named error."""
-    if rigid_only is not None and not scene.platelet.is_rigid:
-        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g}: {rigid_only} is rigid-only "
-                             "so far; set platelet.rigidity = \"inf\"")
+    one."""
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
     body = assemble_rigid_body(platelet, discretization)
@@ -76,24 +98,24 @@ def scene_drift(scene: Scene, *, rigid_only: str | None = None) -> SceneDrift:
         from .coupling import CoupledProblem
         from .tabulation import scene_table
 
-        table = scene_table(scene, CoupledProblem(platelet, discretization, scene.model))
+        problem = CoupledProblem(platelet, discretization, scene.model)
+        table = scene_table(scene, problem)
         interpolant = table.omega_interpolant()
         drift = Drift.tabulated(interpolant.cosines, interpolant.sines)
         stable = drift.stable_roots()
         record |= {"bretherton": None, "rigidity": scene.platelet.rigidity,
                    "phi_c": stable[0] if len(stable) == 1 else None, **table.record()}
+        return SceneDrift(drift, resistance, body, factorization, platelet.slip_length, record, problem, table)
     return SceneDrift(drift, resistance, body, factorization, platelet.slip_length, record)
 
 
 def peclet_rheology_sweep(scene_drift: SceneDrift, peclets) -> dict:
-    """[eta] (total and the Brownian part) and the normal stress coefficient at each Pe of ``peclets``
-    (rigid), beside the deterministic values and the critical Pe, as plain lists."""
+    """[eta] (total and the Brownian part) and the normal stress coefficient at each Pe of ``peclets``,
+    beside the deterministic values and the critical Pe, as plain lists."""
     from .brownian import critical_peclet, fourier_solution
-    from .rheology import brownian_rheology, deterministic_rheology
 
-    law = scene_drift.stresslet_law()
-    rows = [brownian_rheology(law, fourier_solution(scene_drift.drift, float(p))).record() for p in peclets]
-    deterministic = deterministic_rheology(law, scene_drift.drift.bretherton)
+    rows = [scene_drift.rheology(fourier_solution(scene_drift.drift, float(p))).record() for p in peclets]
+    deterministic = scene_drift.rheology()
     return {"peclet": [float(p) for p in peclets], **_columns(rows),
             "deterministic_intrinsic_viscosity": deterministic.intrinsic_viscosity,
             "deterministic_normal_stress_coefficient": deterministic.normal_stress_coefficient,

@@ -118,14 +118,14 @@ def test_the_stresslet_is_the_far_field_coefficient_of_the_bim_velocity():
     slip at two angles and for the rotating body (its rotlet is tangential)."""
     import jax.numpy as jnp
 
-    from dynplate.rheology import _stresslet
+    from dynplate.rheology import body_stresslet
 
     slip = 0.8
     body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=slip), TINY)
     factorization = body.factor(slip)
     tractions = [np.asarray(body.free_motion(factorization, phi).traction) for phi in (0.3, -1.0)]
     for traction in [*tractions, body.rotation_response(slip)[1]]:
-        stresslet = np.asarray(_stresslet(body.surface, jnp.asarray(traction), slip))
+        stresslet = np.asarray(body_stresslet(body.surface, jnp.asarray(traction), slip))
         expected = np.array([-(stresslet[0, 0] - stresslet[1, 1]) / (4 * np.pi), -stresslet[0, 1] / (2 * np.pi)])
         modes = [_far_field_modes(body.surface, traction, slip, r) for r in (50.0, 100.0, 200.0)]
         once = [(4 * fine - coarse) / 3 for coarse, fine in zip(modes, modes[1:])]
@@ -289,3 +289,47 @@ def test_time_average_along_a_simulated_trajectory_equals_the_fokker_planck_aver
     along = spline.integrate(turns[0], turns[2]) / (turns[2] - turns[0])
     brownian = brownian_rheology(law, fourier_solution(body.law(factorization).bretherton, 1e6))
     assert along == pytest.approx(brownian.intrinsic_viscosity, rel=1e-4)
+
+
+FLEXIBLE_SCENE = ('[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\nrigidity = {rigidity}\n'
+                  '[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n')
+
+
+def test_flexible_rheology_on_the_quasi_static_manifold(tmp_path, capsys):
+    """A flexible platelet's stresslet from each bent shape of its table (`rheology` of a flexible
+    scene): the tumbling [eta] tends to the rigid one as rigidity^-2 and the normal stress coefficient,
+    which the rigid orbit averages to zero, as 1/rigidity (measured gaps 2.05e-3, 2.03e-5, 2.03e-7 and
+    coefficients -1.5e-3, -1.88e-4, -1.88e-5 at rigidity 1, 10, 100: the ratios from 10 to 100 held to
+    100 and 10 within 5%); the Brownian average at Pe = 1e6 equals the deterministic one to 1e-4; the
+    flat shape's stresslet equals the rigid law's at any angle to 1e-12."""
+    import json
+
+    import jax.numpy as jnp
+
+    from dynplate.cli import main
+    from dynplate.flexible_rheology import _bent_stresslets
+    from dynplate.rheology import to_lab
+    from dynplate.scene import load_scene
+    from dynplate.suspension import scene_drift
+
+    def rheology(rigidity, *extra):
+        path = tmp_path / f"flexible_{rigidity}.toml"
+        path.write_text(FLEXIBLE_SCENE.format(rigidity=rigidity))
+        assert main(["rheology", str(path), *extra, "--json"]) == 0
+        return json.loads(capsys.readouterr().out)
+
+    rigid = rheology('"inf"')
+    records = {rigidity: rheology(rigidity) for rigidity in (10.0, 100.0)}
+    gaps = {k: r["intrinsic_viscosity"] - rigid["intrinsic_viscosity"] for k, r in records.items()}
+    assert gaps[10.0] / gaps[100.0] == pytest.approx(100.0, rel=0.05)
+    assert (records[10.0]["normal_stress_coefficient"] / records[100.0]["normal_stress_coefficient"]
+            == pytest.approx(10.0, rel=0.05))
+    assert abs(records[100.0]["normal_stress_coefficient"]) > 1e-6 > abs(rigid["normal_stress_coefficient"])
+    assert records[10.0]["motion"].startswith("tumbling") and records[10.0]["stresslet_error_estimate"] < 1e-6
+    brownian = rheology(10.0, "--peclet", "1e6")
+    assert brownian["intrinsic_viscosity"] == pytest.approx(records[10.0]["intrinsic_viscosity"], rel=1e-4)
+    stiff = scene_drift(load_scene(tmp_path / "flexible_10.0.toml"))
+    phis = np.array([0.0, 0.7, -1.2])
+    flat = np.asarray(_bent_stresslets(stiff.problem.body, jnp.zeros((3, stiff.problem.grid.size)),
+                                       jnp.asarray(phis), jnp.asarray(0.0)))
+    np.testing.assert_allclose(to_lab(phis, flat), stiff.flat_law.lab(phis), atol=1e-12 * np.abs(flat).max())

@@ -1,0 +1,87 @@
+"""The dilute suspension of flexible platelets on their quasi-static manifold: the stresslet of each
+bent shape theta*(phi) of the quasi-static table (:mod:`dynplate.tabulation`), from the BIM traction
+on that shape (:func:`dynplate.coupling.bent_free_motion`) and the stresslet of
+:mod:`dynplate.rheology`, interpolated in phi like the table itself.
+
+As in the quasi-static model (paper Sec. III), the surface moves rigidly at each instant: the shape's
+own rate of change, Omega d(theta*)/dphi, adds nothing to the traction or to the stresslet. The
+particle area is the flat body's (the beam is inextensible). Averages: at the stable angle where the
+drift Omega*(phi) has one, else over the orbit weighted by 1 / |Omega*| (deterministic); over the
+Fokker-Planck density of the same drift (Brownian), with the thermal couple's stresslet of the flat
+body (the approximation that also takes D_r from the flat body; exact as the deflection goes to 0).
+"""
+
+from dataclasses import dataclass
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from .brownian import Drift, OrientationStatistics
+from .coupling import CoupledProblem, bent_free_motion
+from .rheology import ORBIT_POINTS, StressletLaw, SuspensionRheology, brownian_stress, psi_average, to_lab
+from .tabulation import QuasiStaticTable
+from .trigonometric import interpolation_error, trig_interpolant
+
+
+@eqx.filter_jit
+def _bent_stresslets(body, thetas, phis, slip_length):
+    """Body-frame stresslets (n, 2, 2) of the free bodies bent to ``thetas`` (n, M) at ``phis``."""
+    from jax import lax
+
+    from .rheology import body_stresslet
+
+    def one(carry, inputs):
+        theta, phi = inputs
+        surface, motion, _ = bent_free_motion(body, theta, phi, slip_length)
+        return carry, body_stresslet(surface, motion.traction, slip_length)
+
+    return lax.scan(one, None, (thetas, phis))[1]
+
+
+@dataclass(frozen=True)
+class TabulatedStresslet:
+    """Lab-frame stresslets at the table's angles, their pi-periodic interpolant's coefficients
+    (k = 0 .. N/2, 2, 2) and its interpolation error estimate (absolute, :mod:`dynplate.trigonometric`)."""
+
+    angles: np.ndarray
+    samples: np.ndarray
+    cosines: np.ndarray
+    sines: np.ndarray
+    error_estimate: float
+
+    def at(self, phi) -> np.ndarray:
+        harmonics = 2.0 * np.arange(self.cosines.shape[0]) * np.asarray(phi, dtype=float)[..., None]
+        return (np.tensordot(np.cos(harmonics), self.cosines, axes=1)
+                + np.tensordot(np.sin(harmonics), self.sines, axes=1))
+
+
+def tabulated_stresslet(problem: CoupledProblem, table: QuasiStaticTable, slip_length: float
+                        ) -> TabulatedStresslet:
+    """The stresslet of every bent shape of ``table`` (one compiled BIM solve per angle)."""
+    body_frame = np.asarray(_bent_stresslets(problem.body, jnp.asarray(table.theta), jnp.asarray(table.angles),
+                                             jnp.asarray(slip_length, dtype=float)))
+    samples = to_lab(table.angles, body_frame)
+    interpolant = trig_interpolant(samples)
+    return TabulatedStresslet(table.angles, samples, np.asarray(interpolant.cosines),
+                              np.asarray(interpolant.sines), interpolation_error(samples))
+
+
+def tabulated_rheology(stresslet: TabulatedStresslet, drift: Drift, flat: StressletLaw,
+                       statistics: OrientationStatistics | None = None) -> SuspensionRheology:
+    """Deterministic (``statistics`` None) or Brownian rheology of the flexible platelet (module
+    docstring); ``flat`` gives the particle area and the thermal couple's stresslet."""
+    if statistics is None:
+        stable = drift.stable_roots()
+        if stable:
+            mean, motion = stresslet.at(stable[0]), "aligned (the quasi-static shape at phi_c)"
+        else:
+            phi = np.arange(ORBIT_POINTS) * np.pi / ORBIT_POINTS
+            weights = 1.0 / np.abs(drift(phi))
+            mean = np.einsum("k,kij->ij", weights, stresslet.at(phi)) / weights.sum()
+            motion = "tumbling (time average over the orbit of quasi-static shapes)"
+        return SuspensionRheology(mean, np.zeros((2, 2)), flat.area, None, motion)
+    brownian = brownian_stress(flat, statistics)
+    hydrodynamic = psi_average(stresslet.cosines, stresslet.sines, statistics)
+    return SuspensionRheology(hydrodynamic + brownian, brownian, flat.area, statistics.peclet,
+                              "Brownian (Fokker-Planck average over quasi-static shapes)")
