@@ -4,7 +4,7 @@ PYTHON ?= python3
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: run test test-slow hardcases bench calibrate convergence sweep phase-diagram studies figures clean
+.PHONY: run test test-slow hardcases bench calibrate convergence sweep phase-diagram rheology-figures studies figures clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -60,6 +60,12 @@ sweep: $(STAMP)
 phase-diagram: $(STAMP)
 	$(VENV)/bin/dynplate sweep examples/sweeps/phase_diagram.toml -o outputs/phase_diagram.nc --workers 2 --json
 	$(VENV)/bin/dynplate plot-sweep outputs/phase_diagram.nc -o outputs/phase_diagram.png --json
+
+## rheology-figures: [eta] and N1 of a dilute suspension against Pe (aligned graphene, a/b 10, lambda/a 8)
+## and against the slip length (a/b 10, Pe 100): docs/rheology_peclet.png, docs/rheology_slip.png (20 s)
+rheology-figures: $(STAMP)
+	$(VENV)/bin/dynplate rheology examples/scenes/aligned_graphene.toml --peclet-sweep 0.01 1e5 29 -o docs/rheology_peclet.png --json
+	$(VENV)/bin/dynplate rheology examples/scenes/tumbling_graphene.toml --peclet 100 --slip-sweep 0.005 20 25 -o docs/rheology_slip.png --json
 
 ## studies: flexible-platelet studies against the paper's claims (about 40 min; figures in outputs/)
 studies: $(STAMP)
