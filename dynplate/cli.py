@@ -270,18 +270,23 @@ def _critical_slip(args: argparse.Namespace) -> dict:
     discretization, tolerance = _discretization(args), _tolerance(args)
     rigidity = check_real("rigidity", args.rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     enable_float64()
-    from .analysis import CriticalSlip, critical_slip_length, critical_slip_to_tolerance
-    from .equilibrium import flexible_critical_slip_length, flexible_critical_slip_to_tolerance
-    from .phase_line import trajectory_critical_slip_length, trajectory_critical_slip_to_tolerance
+    from .analysis import CriticalSlip
     from .stokes.health import health_record
 
     start = time.perf_counter()
+    # each method imports only its own solvers (the rigid one needs neither diffrax nor optimistix)
     if args.method == "trajectory":
+        from .phase_line import trajectory_critical_slip_length, trajectory_critical_slip_to_tolerance
+
         fixed = partial(trajectory_critical_slip_length, platelet, rigidity)
         refined = partial(trajectory_critical_slip_to_tolerance, platelet, rigidity)
     elif math.isinf(rigidity):
+        from .analysis import critical_slip_length, critical_slip_to_tolerance
+
         fixed, refined = partial(critical_slip_length, platelet), partial(critical_slip_to_tolerance, platelet)
     else:
+        from .equilibrium import flexible_critical_slip_length, flexible_critical_slip_to_tolerance
+
         fixed = partial(flexible_critical_slip_length, platelet, rigidity)
         refined = partial(flexible_critical_slip_to_tolerance, platelet, rigidity)
     if tolerance is None:
