@@ -52,6 +52,11 @@ def _add_scene_tolerance(parser: argparse.ArgumentParser, headline: str) -> None
                              "the discretisation is chosen to meet it unless the scene fixes it")
 
 
+def _add_sweep(command: argparse.ArgumentParser, option: str, text: str) -> None:
+    command.add_argument(option, type=float, nargs=3, default=None, metavar=("START", "STOP", "COUNT"),
+                         help=f"also {text} (geometric), plotted to -o")
+
+
 def _add_overrides(command: argparse.ArgumentParser) -> None:
     command.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                          help="override a scene value, e.g. --set platelet.slip_length=0.5 (repeatable)")
@@ -130,9 +135,8 @@ def _parser() -> argparse.ArgumentParser:
     brownian.add_argument("--peclet", type=float, default=None,
                           help="rotary Peclet number shear rate / D_r (default: from the scene's "
                                "[physical] temperature and depth)")
-    brownian.add_argument("--peclet-sweep", type=float, nargs=3, default=None, metavar=("START", "STOP", "COUNT"),
-                          help="also the order parameter and mean rotation rate at COUNT Pe from START to "
-                               "STOP (geometric), plotted to -o")
+    _add_sweep(brownian, "--peclet-sweep", "the order parameter and mean rotation rate at COUNT Pe from START "
+                                           "to STOP")
     brownian.add_argument("-o", "--output", default=None, help="PNG of the Pe sweep")
     _add_overrides(brownian)
     brownian.add_argument("--json", action="store_true", help="print one JSON object")
@@ -146,12 +150,9 @@ def _parser() -> argparse.ArgumentParser:
                           help="Brownian: average over the Fokker-Planck density at this Pe, with the "
                                "Brownian stress (default: deterministic, or from [physical] temperature "
                                "and depth where the scene gives them)")
-    rheology.add_argument("--peclet-sweep", type=float, nargs=3, default=None, metavar=("START", "STOP", "COUNT"),
-                          help="also [eta] and the normal stress coefficient at COUNT Pe (geometric), "
-                               "plotted to -o")
-    rheology.add_argument("--slip-sweep", type=float, nargs=3, default=None, metavar=("START", "STOP", "COUNT"),
-                          help="also [eta] and the normal stress coefficient at COUNT slip lengths lambda/a "
-                               "(geometric; Brownian too with a Pe), plotted to -o")
+    _add_sweep(rheology, "--peclet-sweep", "[eta] and the normal stress coefficient at COUNT Pe")
+    _add_sweep(rheology, "--slip-sweep", "[eta] and the normal stress coefficient at COUNT slip lengths lambda/a "
+                                         "(Brownian too with a Pe)")
     rheology.add_argument("-o", "--output", default=None, help="PNG of the sweep")
     _add_overrides(rheology)
     rheology.add_argument("--json", action="store_true", help="print one JSON object")

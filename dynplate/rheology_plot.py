@@ -17,7 +17,14 @@ def _figure():
     return plt, figure, top, bottom
 
 
-def _save(plt, figure, output) -> str:
+def _finish(plt, figure, top, bottom, xlabel: str, title: str, output) -> str:
+    """Labels, legends and title; the figure written to ``output``."""
+    top.set_ylabel("intrinsic viscosity [eta]")
+    bottom.set_ylabel("first normal stress coefficient")
+    bottom.set_xlabel(xlabel)
+    top.legend(fontsize=8)
+    bottom.legend(fontsize=8)
+    top.set_title(f"dilute suspension, {title}")
     Path(output).parent.mkdir(parents=True, exist_ok=True)
     figure.tight_layout()
     figure.savefig(output, dpi=130)
@@ -39,13 +46,7 @@ def plot_peclet_rheology(sweep: dict, title: str, output) -> str:
         for axis in (top, bottom):
             axis.axvspan(sweep["critical_peclet"], max(peclet), color="C1", alpha=0.12,
                          label="aligned (Pe > critical Pe)")
-    top.set_ylabel("intrinsic viscosity [eta]")
-    bottom.set_ylabel("first normal stress coefficient")
-    bottom.set_xlabel("rotary Peclet number Pe")
-    top.legend(fontsize=8)
-    bottom.legend(fontsize=8)
-    top.set_title(f"dilute suspension, {title}")
-    return _save(plt, figure, output)
+    return _finish(plt, figure, top, bottom, "rotary Peclet number Pe", title, output)
 
 
 def plot_slip_rheology(sweep: dict, title: str, output) -> str:
@@ -66,10 +67,4 @@ def plot_slip_rheology(sweep: dict, title: str, output) -> str:
         for axis in (top, bottom):
             axis.axvspan(edge, slip.max(), color="C1", alpha=0.12, label="aligned (B > 1)")
     top.axhline(0.0, color="k", lw=0.6)
-    top.set_ylabel("intrinsic viscosity [eta]")
-    bottom.set_ylabel("first normal stress coefficient")
-    bottom.set_xlabel("slip length lambda / a")
-    top.legend(fontsize=8)
-    bottom.legend(fontsize=8)
-    top.set_title(f"dilute suspension, {title}")
-    return _save(plt, figure, output)
+    return _finish(plt, figure, top, bottom, "slip length lambda / a", title, output)

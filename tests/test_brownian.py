@@ -180,7 +180,7 @@ SKEWED = dict(cosines=[-0.5, 0.6, 0.15, -0.04], sines=[0.0, 0.1, -0.05, 0.02])
 @pytest.mark.parametrize("peclet", [1.0, 10.0, 100.0])
 def test_a_general_drift_by_fourier_and_by_quadrature(peclet):
     """The banded Galerkin solve of a drift with three harmonics against the flux quadrature: the
-    densities agree to 1e-10 of the peak (measured 4e-13), and the mean rotation rate pi sum w_m c_-m
+    densities agree to 1e-10 of the peak (measured 5.1e-14), and the mean rotation rate pi sum w_m c_-m
     equals the quadrature's int Omega psi dphi."""
     drift = Drift.tabulated(**SKEWED)
     statistics = fourier_solution(drift, peclet)
@@ -210,7 +210,7 @@ def test_the_general_barrier_and_rate_reduce_to_the_rigid_closed_forms():
 def test_kramers_escapes_over_a_general_barrier():
     """The skewed drift: ln |<Omega>| falls with slope -Delta V in Pe, Delta V from its potential
     between its roots (the lower of the two climbs), within 1% between Pe = 100 and 200 (measured
-    0.2%; by Pe = 400 the rate, 6e-16, is below rounding)."""
+    0.19%; by Pe = 400 the rate, 6e-16, is below rounding)."""
     drift = Drift.tabulated(**SKEWED)
     height = barrier(drift)
     stable, unstable = drift.roots()
@@ -247,14 +247,15 @@ def test_flexible_platelet_brownian_statistics(tmp_path, capsys):
 def test_flexible_mean_rate_at_large_peclet_is_the_quasi_static_period(tmp_path, capsys):
     """Two paths, one answer: the flexible platelet's Fokker-Planck mean rotation rate at Pe = 1e6
     (drift from the quasi-static table) against -2 pi / T with T from `dynplate period` (its own
-    quadrature of 1 / |Omega*| at directly solved angles), to 1e-5 (the O(1/Pe) Brownian correction)."""
+    quadrature of 1 / |Omega*| at directly solved angles), to 1e-7 (measured 9.6e-9: the Brownian
+    correction and the two quadratures' tolerances)."""
     scene = tmp_path / "flexible.toml"
     scene.write_text(FLEXIBLE)
     assert main(["brownian", str(scene), "--peclet", "1e6", "--json"]) == 0
     rate = json.loads(capsys.readouterr().out)["mean_rotation_rate"]
     assert main(["period", str(scene), "--json"]) == 0
     period = json.loads(capsys.readouterr().out)["period"]
-    assert rate == pytest.approx(-2 * math.pi / period, rel=1e-5)
+    assert rate == pytest.approx(-2 * math.pi / period, rel=1e-7)
 
 
 @pytest.mark.slow

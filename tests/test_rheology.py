@@ -21,6 +21,15 @@ from dynplate.rheology import (
     stresslet_law,
 )
 
+TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+
+
+def _graphene_law(slip: float):
+    """(body, factorization, stresslet law, B) of graphene a/b 10 on the 96-node grid."""
+    body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=slip), TINY)
+    factorization = body.factor(slip)
+    return body, factorization, stresslet_law(body, factorization, slip), body.law(factorization).bretherton
+
 
 @pytest.mark.parametrize("slip", [0.0, 0.1, pytest.param(1.0, marks=pytest.mark.slow),
                                   pytest.param(10.0, marks=pytest.mark.slow)])
@@ -48,12 +57,8 @@ def test_tumbling_time_average_equals_the_fokker_planck_average_at_large_peclet(
     """A tumbling graphene platelet (a/b 10, no slip): [eta] averaged over the orbit with the time
     spent at each angle equals its average over the Fokker-Planck density at Pe = 1e6 to 1e-4 (the
     Brownian stress, O(1/Pe), is not in either); an aligned one's is [eta] at phi_c."""
-    tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
     for slip in (0.0, 0.8):
-        body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=slip), tiny)
-        factorization = body.factor(slip)
-        law = stresslet_law(body, factorization, slip)
-        bretherton = body.law(factorization).bretherton
+        _, _, law, bretherton = _graphene_law(slip)
         rheology = deterministic_rheology(law, bretherton)
         if bretherton < 1:
             density = fourier_solution(bretherton, 1e6)
@@ -79,9 +84,6 @@ def test_rheology_command(tmp_path, capsys):
     assert record["intrinsic_viscosity"] == pytest.approx(2 * 3 / 5, rel=1e-10)
     assert record["peclet"] is None and record["particle_area"] == pytest.approx(np.pi, rel=1e-12)
     assert record["stresslet_xy"] == pytest.approx(1.2 * np.pi, rel=1e-10)
-
-
-TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
 
 
 def _disturbance(surface, traction, slip_length, points):
@@ -171,10 +173,7 @@ def test_brownian_stress_against_its_definition_and_the_small_b_formula():
     evaluated on a grid (psi' spectrally) to 1e-12; with s_rot = -zeta_r B / 2 and the first-order
     moments in B (tests/test_brownian.py) its [eta] part is 2 zeta_r B^2 / ((Pe^2 + 16) A_p) and its
     normal stress part zeta_r B^2 Pe / ((Pe^2 + 16) A_p), to O(B^2) relative."""
-    body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=0.8), TINY)
-    factorization = body.factor(0.8)
-    law = stresslet_law(body, factorization, 0.8)
-    bretherton = body.law(factorization).bretherton
+    _, _, law, bretherton = _graphene_law(0.8)
     for peclet in (0.5, 3.0, 40.0):
         statistics = fourier_solution(bretherton, peclet)
         phi, psi = statistics.density_on_grid(4 * statistics.coefficients.size + 64)
@@ -196,13 +195,10 @@ def test_brownian_rheology_tends_to_the_deterministic_one():
     """Pe = 1e6: the Fokker-Planck average with the Brownian stress equals the deterministic [eta] and
     normal stress coefficient (time average when tumbling, phi_c when aligned) to 1e-4; the Brownian part
     is O(1/Pe). The tumbling platelet's normal stress coefficient, zero on the orbit, is O(1/Pe) too
-    (measured 182 / Pe from Pe = 1e4 to 1e7), so it is held to 1e-3 absolute. At Pe = 0.01 the Brownian stress is finite (zeta_r B^2 / 8 / A_p as Pe -> 0, small B)
-    and raises [eta]."""
+    (measured 182 / Pe from Pe = 1e4 to 1e7), so it is held to 1e-3 absolute. At Pe = 0.01 the Brownian
+    stress is finite (zeta_r B^2 / 8 / A_p as Pe -> 0, small B) and raises [eta]."""
     for slip in (0.0, 0.8):
-        body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=slip), TINY)
-        factorization = body.factor(slip)
-        law = stresslet_law(body, factorization, slip)
-        bretherton = body.law(factorization).bretherton
+        _, _, law, bretherton = _graphene_law(slip)
         deterministic = deterministic_rheology(law, bretherton)
         brownian = brownian_rheology(law, fourier_solution(bretherton, 1e6))
         assert brownian.intrinsic_viscosity == pytest.approx(deterministic.intrinsic_viscosity, rel=1e-4)
@@ -281,9 +277,7 @@ def test_time_average_along_a_simulated_trajectory_equals_the_fokker_planck_aver
     with h5py.File(out, "r") as file:
         t, phi = file["trajectory/t"][...], file["trajectory/phi"][...]
         turns = file["events/half_turn_times"][...]
-    body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=0.0), TINY)
-    factorization = body.factor(0.0)
-    law = stresslet_law(body, factorization, 0.0)
+    body, factorization, law, _ = _graphene_law(0.0)
     inside = (t >= turns[0] - 2.0) & (t <= turns[2] + 2.0)
     spline = CubicSpline(t[inside], law.intrinsic_viscosity(phi[inside]))
     along = spline.integrate(turns[0], turns[2]) / (turns[2] - turns[0])
