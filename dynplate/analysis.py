@@ -10,6 +10,7 @@ variants choose the discretisation for a requested accuracy (:mod:`dynplate.accu
 A root solve that meets a non-finite Omega stops with ``converged = False`` and says where.
 """
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -119,18 +120,48 @@ def _newton_in_bracket(evaluate: Callable[[float], tuple[float, float]], low: fl
     return x, False
 
 
+WARM_START_STEPS = 6  # Newton steps from a guess before the bracketed search takes over
+
+
+def _newton_from(evaluate: Callable[[float], tuple[float, float]], guess: float, relative_tolerance: float
+                 ) -> tuple[float, float, float] | None:
+    """Plain Newton from ``guess`` (a root found on a coarser grid): (root, f, f') at the last
+    evaluation, or None when a step leaves slip > 0 or the steps do not converge. Steps that stop
+    shrinking (by half) have reached f's rounding floor: the point with the smallest |f| is the root."""
+    x, previous, best = guess, math.inf, None
+    for _ in range(WARM_START_STEPS):
+        value, slope = evaluate(x)
+        if not slope > 0.0:
+            return None
+        if best is None or abs(value) < abs(best[1]):
+            best = (x, value, slope)
+        step = -value / slope
+        if not x + step > 0.0:
+            return None
+        if abs(step) <= relative_tolerance * abs(x + step):
+            return x + step, value, slope
+        if abs(step) > 0.5 * previous:
+            return best
+        x, previous = x + step, abs(step)
+    return None
+
+
 def critical_slip_length(
     platelet: Platelet,
     discretization: Discretization = Discretization(),
     *,
     relative_tolerance: float = 1e-12,
+    guess: float | None = None,
 ) -> CriticalSlip:
     """Slip length at which the rigid ``platelet`` stops rotating at phi = 0 (its own slip_length is
     ignored).
 
     One assembly of the quarter-folded system (:class:`~dynplate.rigid.SymmetricRigidBody`); each step
     of the root solve factors the odd system at a new slip length and takes dOmega(0)/d(slip) from the
-    same factors, so Newton's method converges in a few steps (safeguarded by the bracket)."""
+    same factors, so Newton's method converges in a few steps (safeguarded by the bracket). With a
+    ``guess`` (lambda_c / a from a coarser grid) Newton starts there, and the bracketed search runs
+    only if those steps fail; the residual is then Omega(0) at the last Newton point, a step of at most
+    the tolerance away."""
     start = time.perf_counter()
     body: SymmetricRigidBody = assemble_rigid_body(platelet, discretization, with_slip=True)
     evaluations = 0
@@ -150,6 +181,13 @@ def critical_slip_length(
                             time.perf_counter() - start)
 
     try:
+        warm = None if guess is None else _newton_from(omega_at_zero, guess, relative_tolerance)
+        if warm is not None:
+            root, residual, slope = warm
+            health = body.health_at(root)
+            return replace(result(float(root), True, residual, "converged (Newton from the coarser grid's "
+                                  "root)"), health=health,
+                           rounding_error=float(health.rounding_error) / (abs(slope) * root))
         low, (omega_low, _) = 0.0, omega_at_zero(0.0)
         if omega_low >= 0.0:
             return result(0.0, True, omega_low, "Omega(0) >= 0 without slip: the body aligns at any slip")
@@ -184,7 +222,15 @@ def rotation_rate_to_tolerance(platelet: Platelet, phi: float, tolerance: float)
 
 def critical_slip_to_tolerance(platelet: Platelet, tolerance: float) -> Refinement[CriticalSlip]:
     """:func:`critical_slip_length` on the cheapest rung of the rigid ladder whose lambda_c is
-    estimated to be within ``tolerance`` (relative) of the converged value."""
-    return refine(lambda d: critical_slip_length(platelet, d),
-                  lambda r: (r.slip_over_b,) if r.converged else None,
+    estimated to be within ``tolerance`` (relative) of the converged value; each rung after the first
+    starts Newton from the root of the one before."""
+    roots: list[float] = []
+
+    def on_rung(discretization: Discretization) -> CriticalSlip:
+        found = critical_slip_length(platelet, discretization, guess=roots[-1] if roots else None)
+        if found.converged and found.slip_length > 0.0:
+            roots.append(found.slip_length)
+        return found
+
+    return refine(on_rung, lambda r: (r.slip_over_b,) if r.converged else None,
                   RIGID_LADDER, "critical_slip", tolerance, platelet.aspect_ratio)

@@ -61,12 +61,13 @@ def _node_symmetry(points: np.ndarray, region: np.ndarray, operations: tuple, to
     scale = np.abs(points).max()
     if len(operations) * region.size != points.shape[0]:
         raise ValueError("the surface's nodes do not split into mirror-image regions")
+    from scipy.spatial import cKDTree  # nearest nodes in O(N log N), not an N x N distance table
+
+    tree = cKDTree(points)
     images = []
     for operation in operations:
-        mapped = points[region] @ np.asarray(operation).T
-        distance = np.linalg.norm(mapped[:, None, :] - points[None, :, :], axis=-1)
-        nearest = np.argmin(distance, axis=1)
-        if distance[np.arange(region.size), nearest].max() > tolerance * scale:
+        distance, nearest = tree.query(points[region] @ np.asarray(operation).T)
+        if distance.max() > tolerance * scale:
             raise ValueError("the surface is not mirror-symmetric under the group's operations")
         images.append(nearest)
     images = np.stack(images)
