@@ -41,10 +41,13 @@ def test_free_slip_circle_rotates_with_half_the_vorticity(slip_circle):
     assert np.abs(np.asarray(motion.translation)).max() < 1e-14  # measured 1e-16
 
 
-# |T| / 2 pi at the default discretisation, and its measured change to resolution 8 / joint_levels 6.
+# |T| / 2 pi at the default discretisation, and its measured change to resolution 8 / joint_levels 6
+# (without slip: measured with the own panel's product integration, 0, 6.7e-15, 1.3e-15; the values
+# moved by 1.1e-14, 1.5e-14, 1.6e-14 from those of the graded own-panel rule, whose weights were off by
+# 2e-12 of the largest: the new values equal resolution 8 / joint_levels 6 to rounding).
 THIN_BODY_TORQUES = {
-    0.0: {10.0: (1.0556890862688533, 5e-16), 100.0: (1.0051420724376228, 3e-15),
-          1000.0: (1.0005101321429395, 1.2e-14)},
+    0.0: {10.0: (1.0556890862688424, 3e-16), 100.0: (1.0051420724376081, 6.7e-15),
+          1000.0: (1.000510132142923, 1.3e-15)},
     0.05: {10.0: (0.9883876419267054, 3.1e-11), 100.0: (0.9926805967097622, 1.1e-10),
            1000.0: (0.999059220930634, 3.0e-11)},
 }

@@ -17,7 +17,7 @@ from jaxtyping import Array, Float, Int
 from ..geometry.panels import Surface, panel_index_of_nodes
 from ..legendre import gauss_legendre, legendre_values
 from .kernels import double_layer_kernel, single_layer_kernel
-from .quadrature import DEFAULT_LEVELS, closest_parameter, graded_fractions, near_weights
+from .quadrature import DEFAULT_LEVELS, closest_parameter, graded_fractions, near_weights, own_panel_weights
 
 DEFAULT_NEAR_PANELS = 8
 NEAR_LEVELS = 10
@@ -103,23 +103,22 @@ def _smooth_blocks(surface: Surface, targets: Int[Array, " T"]
 
 def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int,
                  with_double_layer: bool, targets: Int[Array, " T"]):
-    """Graded-rule weights (T, K, p, 2, 2) for every target and each of its near panels.
+    """Near-field weights (T, K, p, 2, 2) for every target and each of its near panels.
 
-    A target's own panel (log singularity at a node) is graded ``levels`` deep; other near panels,
-    whose kernels are only nearly singular, ``NEAR_LEVELS`` deep (4^-10 ~ 1e-6 of the panel, far below
-    the smallest target distance in panel units, ~1e-3 at a/b = 1e4).
+    A target's own panel (log singularity at a node) by product integration
+    (:func:`~dynplate.stokes.quadrature.own_panel_weights`); other near panels, whose kernels are only
+    nearly singular, by the graded rule min(``levels``, ``NEAR_LEVELS``) deep (4^-10 ~ 1e-6 of the
+    panel, far below the smallest target distance in panel units, ~1e-3 at a/b = 1e4).
     """
     panel_count, order, _ = surface.points.shape
-    own_rule = graded_fractions(levels, order)
     near_rule = graded_fractions(min(levels, NEAR_LEVELS), order)
     node_panel = jnp.asarray(panel_index_of_nodes(panel_count, order))
     reference_nodes = jnp.asarray(gauss_legendre(order)[0])
-    node_parameter = jnp.tile(reference_nodes, panel_count)
+    node_in_panel = jnp.tile(jnp.arange(order), panel_count)
 
     def one_target(args):
-        target, own_panel, own_parameter, panels = args
-        own = near_weights(surface.coefficients[own_panel], target, own_parameter, jnp.asarray(True),
-                           *own_rule, with_double_layer)
+        target, own_panel, own_node, panels = args
+        own = own_panel_weights(surface.coefficients[own_panel], own_node, with_double_layer)
 
         def one_panel(panel):
             coefficients = surface.coefficients[panel]
@@ -133,7 +132,7 @@ def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int
         return jnp.where(is_own, own[0], single), jnp.where(is_own, own[1], double)
 
     single, double = jax.lax.map(
-        one_target, (surface.nodes[targets], node_panel[targets], node_parameter[targets], near.panels),
+        one_target, (surface.nodes[targets], node_panel[targets], node_in_panel[targets], near.panels),
         batch_size=batch_size)
     # (T, K, 2, 2, p) -> (T, K, p, 2, 2)
     return jnp.moveaxis(single, -1, 2), jnp.moveaxis(double, -1, 2)
