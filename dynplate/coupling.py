@@ -24,7 +24,7 @@ from .geometry.shapes import BodyShape, build_shape
 from .loads import beam_loads
 from .model import BeamModel
 from .platelet import Discretization, Platelet, require_float64
-from .stokes.assembly import FAR_FIELD_MARGIN, assemble_operators, near_panel_count
+from .stokes.assembly import FAR_FIELD_MARGIN, assemble_operators, near_levels, near_panel_count
 from .stokes.solve import (
     factorize,
     half_mobility_matrix,
@@ -61,6 +61,7 @@ class FlexibleBody(eqx.Module):
     shape : panelled profile; grid : beam grid on its face panels; model : beam variant (static);
     slip : include the double layer (slip_length > 0; static); near_panels : graded panels per target,
     chosen on the undeformed surface with one spare (:func:`dynplate.stokes.assembly.near_panel_count`);
+    near_levels : their grading depth, likewise with one spare level (:func:`~dynplate.stokes.assembly.near_levels`);
     symmetry : the half-turn symmetry x -> -x of every shape bent with theta even (the left half and
     its images), or None to solve the whole system (the reference the folded one is tested against).
     """
@@ -71,12 +72,15 @@ class FlexibleBody(eqx.Module):
     model: BeamModel = eqx.field(static=True)
     slip: bool = eqx.field(static=True)
     near_panels: int = eqx.field(static=True)
+    near_levels: int = eqx.field(static=True)
 
 
 def flexible_body(shape: BodyShape, model: BeamModel, *, slip: bool, symmetric: bool = True) -> FlexibleBody:
     symmetry = point_symmetry(shape.material_s, shape.material_eta) if symmetric else None
-    return FlexibleBody(shape, beam_grid(shape), symmetry, model, slip,
-                        near_panel_count(rigid_surface(shape), spare=1))
+    surface = rigid_surface(shape)
+    near_panels = near_panel_count(surface, spare=1)
+    return FlexibleBody(shape, beam_grid(shape), symmetry, model, slip, near_panels,
+                        near_levels(surface, near_panels, spare=1))
 
 
 def bent_free_motion(body: FlexibleBody, theta, phi, slip_length):
@@ -85,11 +89,13 @@ def bent_free_motion(body: FlexibleBody, theta, phi, slip_length):
     surface = deformed_surface(body.shape, body.grid, theta)
     gradient = shear_gradient_in_body_frame(phi)
     if body.symmetry is None:
-        operators = assemble_operators(surface, near_panels=body.near_panels, with_double_layer=body.slip)
+        operators = assemble_operators(surface, near_panels=body.near_panels, levels=body.near_levels,
+                                       with_double_layer=body.slip)
         factorization = factorize(mobility_matrix(surface, operators, slip_length, slip=body.slip))
         motion = solve_mobility(surface, factorization, gradient)
     else:  # the left half's rows only, folded with the half turn (2x less quadrature, 8x less LU)
-        operators = assemble_operators(surface, near_panels=body.near_panels, with_double_layer=body.slip,
+        operators = assemble_operators(surface, near_panels=body.near_panels, levels=body.near_levels,
+                                       with_double_layer=body.slip,
                                        targets=body.symmetry.region)
         factorization = factorize(half_mobility_matrix(surface, body.symmetry, operators, slip_length,
                                                        slip=body.slip))

@@ -25,7 +25,7 @@ from jaxtyping import Array, Float
 from .bretherton import BrethertonLaw
 from .geometry import BodyShape, Surface, build_shape, rigid_surface
 from .platelet import Discretization, Platelet, require_float64
-from .stokes.assembly import FAR_FIELD_MARGIN, BoundaryOperators, assemble_operators, near_panel_count
+from .stokes.assembly import FAR_FIELD_MARGIN, BoundaryOperators, assemble_operators, near_levels, near_panel_count
 from .stokes.solve import (
     Factorization,
     MobilitySolution,
@@ -309,10 +309,12 @@ def assemble_rigid_body(
     surface = rigid_surface(shape)
     slip = platelet.has_slip if with_slip is None else bool(with_slip)
     near_panels = near_panel_count(surface)
+    levels = near_levels(surface, near_panels)
     if not symmetric:
-        operators = _assemble(surface, near_panels=near_panels, with_double_layer=slip)
+        operators = _assemble(surface, near_panels=near_panels, levels=levels, with_double_layer=slip)
         return FullRigidBody(shape, surface, operators, slip)
     symmetry = quarter_symmetry(surface)
-    operators = _assemble(surface, near_panels=near_panels, with_double_layer=slip, targets=symmetry.region)
+    operators = _assemble(surface, near_panels=near_panels, levels=levels, with_double_layer=slip,
+                          targets=symmetry.region)
     systems = _fold(surface, symmetry, operators, slip=slip)
     return SymmetricRigidBody(shape, surface, operators, slip, symmetry, systems)

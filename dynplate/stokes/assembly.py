@@ -8,6 +8,8 @@ and panel far apart, and the graded-rule weights of :mod:`dynplate.stokes.quadra
 ``near_panels`` panels nearest to each target (its own panel always among them).
 """
 
+import math
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -17,10 +19,14 @@ from jaxtyping import Array, Float, Int
 from ..geometry.panels import Surface, panel_index_of_nodes
 from ..legendre import gauss_legendre, legendre_values
 from .kernels import double_layer_kernel, single_layer_kernel
-from .quadrature import DEFAULT_LEVELS, closest_parameter, graded_fractions, near_weights, own_panel_weights
+from .quadrature import GRADING_RATIO, closest_parameter, graded_fractions, near_weights, own_panel_weights
 
 DEFAULT_NEAR_PANELS = 8
 NEAR_LEVELS = 10
+# Grading levels beyond the fewest that make the last sub-interval no longer than the target's
+# distance (:func:`near_levels`): measured, one extra level already gives the 10-level weights to
+# 1.1e-15 of the largest (graphene a/b 10 / 30 / 1000 and the 96-node grid).
+NEAR_LEVEL_MARGIN = 2
 # Far pairs must lie at least this many panel lengths from the panel centre for the smooth rule.
 # Measured by examples/near_field_margin.py (graphene a/b = 10, 100, 1000 and an ellipse r = 5, with
 # and without slip, Omega against 12 graded panels per target): the margins these panel layouts give
@@ -87,6 +93,39 @@ def near_panel_count(surface: Surface, spare: int = 0) -> int:
     return min(count + spare, panel_count)
 
 
+@jax.jit
+def _near_distance_ratios(surface: Surface, panels: Int[Array, "N K"]) -> Float[Array, "N K"]:
+    """(distance of each node to each of its near panels) / (that panel's length); inf on its own."""
+    order = surface.points.shape[1]
+    reference_nodes = jnp.asarray(gauss_legendre(order)[0])
+    node_panel = jnp.asarray(panel_index_of_nodes(surface.points.shape[0], order))
+
+    def ratios(target, own, near):
+        def one(panel):
+            coefficients = surface.coefficients[panel]
+            nearest = jnp.argmin(jnp.sum((surface.points[panel] - target) ** 2, axis=-1))
+            t_star = closest_parameter(coefficients, target, reference_nodes[nearest])
+            distance = jnp.linalg.norm(legendre_values(t_star, order) @ coefficients - target)
+            return jnp.where(panel == own, jnp.inf, distance / surface.panel_lengths[panel])
+
+        return jax.vmap(one)(near)
+
+    return jax.vmap(ratios)(surface.nodes, node_panel, panels)
+
+
+def near_levels(surface: Surface, near_panels: int, spare: int = 0) -> int:
+    """Grading depth for the near panels other than a target's own: the fewest levels k with
+    4^-k <= d / L over every such target-panel pair (d the target's distance to the panel, L the
+    panel's length), plus ``NEAR_LEVEL_MARGIN`` and ``spare`` (room for a body that will deform), in
+    [3, ``NEAR_LEVELS``]. Evaluated eagerly (the depth is static), compiled once per panel layout."""
+    with jax.ensure_compile_time_eval():
+        smallest = float(jnp.min(_near_distance_ratios(surface, near_field(surface, near_panels).panels)))
+    if not np.isfinite(smallest) or smallest <= 0.0:
+        return NEAR_LEVELS
+    needed = math.ceil(math.log(1.0 / smallest) / math.log(1.0 / GRADING_RATIO)) if smallest < 1.0 else 0
+    return int(min(NEAR_LEVELS, max(3, needed + NEAR_LEVEL_MARGIN + spare)))
+
+
 def _smooth_blocks(surface: Surface, targets: Int[Array, " T"]
                    ) -> tuple[Float[Array, "T N 2 2"], Float[Array, "T N 2 2"]]:
     """Plain Gauss-rule blocks for every target-source node pair, zero where source = target."""
@@ -107,11 +146,12 @@ def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int
 
     A target's own panel (log singularity at a node) by product integration
     (:func:`~dynplate.stokes.quadrature.own_panel_weights`); other near panels, whose kernels are only
-    nearly singular, by the graded rule min(``levels``, ``NEAR_LEVELS``) deep (4^-10 ~ 1e-6 of the
-    panel, far below the smallest target distance in panel units, ~1e-3 at a/b = 1e4).
+    nearly singular, by the graded rule ``levels`` deep (:func:`near_levels` chooses it from the
+    targets' distances; at most ``NEAR_LEVELS``: 4^-10 ~ 1e-6 of the panel, far below the smallest
+    target distance in panel units, ~1e-3 at a/b = 1e4).
     """
     panel_count, order, _ = surface.points.shape
-    near_rule = graded_fractions(min(levels, NEAR_LEVELS), order)
+    near_rule = graded_fractions(levels, order)
     node_panel = jnp.asarray(panel_index_of_nodes(panel_count, order))
     reference_nodes = jnp.asarray(gauss_legendre(order)[0])
     node_in_panel = jnp.tile(jnp.arange(order), panel_count)
@@ -151,7 +191,7 @@ def assemble_operators(
     surface: Surface,
     *,
     near_panels: int = DEFAULT_NEAR_PANELS,
-    levels: int = DEFAULT_LEVELS,
+    levels: int = NEAR_LEVELS,
     batch_size: int = 16,
     with_double_layer: bool = True,
     targets: Int[Array, " T"] | None = None,
@@ -181,7 +221,7 @@ def apply_operators(
     double_density: Float[Array, "N 2"],
     *,
     near_panels: int = DEFAULT_NEAR_PANELS,
-    levels: int = DEFAULT_LEVELS,
+    levels: int = NEAR_LEVELS,
     batch_size: int = 16,
 ) -> tuple[Float[Array, "N 2"], Float[Array, "N 2"]]:
     """Apply form of S and D: the same kernels and weights as :func:`assemble_operators`, summed
