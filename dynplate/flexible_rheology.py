@@ -16,21 +16,26 @@ from dataclasses import dataclass
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
+from jax import lax
 
 from .brownian import Drift, OrientationStatistics
 from .coupling import CoupledProblem, bent_free_motion
-from .rheology import ORBIT_POINTS, StressletLaw, SuspensionRheology, brownian_stress, psi_average, to_lab
+from .rheology import (
+    ORBIT_POINTS,
+    StressletLaw,
+    SuspensionRheology,
+    body_stresslet,
+    brownian_stress,
+    psi_average,
+    to_lab,
+)
 from .tabulation import QuasiStaticTable
-from .trigonometric import interpolation_error, trig_interpolant
+from .trigonometric import TrigInterpolant, interpolation_error, trig_interpolant
 
 
 @eqx.filter_jit
 def _bent_stresslets(body, thetas, phis, slip_length):
     """Body-frame stresslets (n, 2, 2) of the free bodies bent to ``thetas`` (n, M) at ``phis``."""
-    from jax import lax
-
-    from .rheology import body_stresslet
-
     def one(carry, inputs):
         theta, phi = inputs
         surface, motion, _ = bent_free_motion(body, theta, phi, slip_length)
@@ -41,19 +46,16 @@ def _bent_stresslets(body, thetas, phis, slip_length):
 
 @dataclass(frozen=True)
 class TabulatedStresslet:
-    """Lab-frame stresslets at the table's angles, their pi-periodic interpolant's coefficients
-    (k = 0 .. N/2, 2, 2) and its interpolation error estimate (absolute, :mod:`dynplate.trigonometric`)."""
+    """Lab-frame stresslets at the table's angles, their pi-periodic interpolant and its
+    interpolation error estimate (absolute, :mod:`dynplate.trigonometric`)."""
 
     angles: np.ndarray
     samples: np.ndarray
-    cosines: np.ndarray
-    sines: np.ndarray
+    interpolant: TrigInterpolant
     error_estimate: float
 
     def at(self, phi) -> np.ndarray:
-        harmonics = 2.0 * np.arange(self.cosines.shape[0]) * np.asarray(phi, dtype=float)[..., None]
-        return (np.tensordot(np.cos(harmonics), self.cosines, axes=1)
-                + np.tensordot(np.sin(harmonics), self.sines, axes=1))
+        return self.interpolant.at(np.atleast_1d(phi)).reshape(np.shape(phi) + (2, 2))
 
 
 def tabulated_stresslet(problem: CoupledProblem, table: QuasiStaticTable, slip_length: float
@@ -62,9 +64,7 @@ def tabulated_stresslet(problem: CoupledProblem, table: QuasiStaticTable, slip_l
     body_frame = np.asarray(_bent_stresslets(problem.body, jnp.asarray(table.theta), jnp.asarray(table.angles),
                                              jnp.asarray(slip_length, dtype=float)))
     samples = to_lab(table.angles, body_frame)
-    interpolant = trig_interpolant(samples)
-    return TabulatedStresslet(table.angles, samples, np.asarray(interpolant.cosines),
-                              np.asarray(interpolant.sines), interpolation_error(samples))
+    return TabulatedStresslet(table.angles, samples, trig_interpolant(samples), interpolation_error(samples))
 
 
 def tabulated_rheology(stresslet: TabulatedStresslet, drift: Drift, flat: StressletLaw,
@@ -82,6 +82,7 @@ def tabulated_rheology(stresslet: TabulatedStresslet, drift: Drift, flat: Stress
             motion = "tumbling (time average over the orbit of quasi-static shapes)"
         return SuspensionRheology(mean, np.zeros((2, 2)), flat.area, None, motion)
     brownian = brownian_stress(flat, statistics)
-    hydrodynamic = psi_average(stresslet.cosines, stresslet.sines, statistics)
+    hydrodynamic = psi_average(np.asarray(stresslet.interpolant.cosines), np.asarray(stresslet.interpolant.sines),
+                               statistics)
     return SuspensionRheology(hydrodynamic + brownian, brownian, flat.area, statistics.peclet,
                               "Brownian (Fokker-Planck average over quasi-static shapes)")

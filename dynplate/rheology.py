@@ -44,6 +44,7 @@ import numpy as np
 
 from .brownian import OrientationStatistics
 from .rigid import AbstractRigidBody
+from .trigonometric import trig_interpolant
 
 SERIES_SAMPLES = 8  # angles k pi / 8: exact for the degree-2 trigonometric polynomials in 2 phi
 
@@ -56,12 +57,8 @@ def to_lab(phi: np.ndarray, body: np.ndarray) -> np.ndarray:
 
 def _series(function) -> tuple[np.ndarray, np.ndarray]:
     """Cosine and sine coefficients (k = 0 .. 4, 2, 2) in 2k phi of a lab-frame stresslet law."""
-    samples = function(np.arange(SERIES_SAMPLES) * np.pi / SERIES_SAMPLES)
-    spectrum = np.fft.rfft(samples, axis=0) / SERIES_SAMPLES
-    cosines, sines = 2.0 * spectrum.real, -2.0 * spectrum.imag
-    cosines[0], sines[0] = spectrum[0].real, 0.0
-    cosines[-1], sines[-1] = spectrum[-1].real, 0.0
-    return cosines, sines
+    interpolant = trig_interpolant(function(np.arange(SERIES_SAMPLES) * np.pi / SERIES_SAMPLES))
+    return np.asarray(interpolant.cosines), np.asarray(interpolant.sines)
 
 
 def psi_average(cosines: np.ndarray, sines: np.ndarray, statistics: OrientationStatistics) -> np.ndarray:
