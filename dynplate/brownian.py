@@ -36,8 +36,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solve_banded
-from scipy.optimize import brentq
 
 from .validation import ParameterError, check_real
 
@@ -84,6 +82,8 @@ class Drift:
 
     def roots(self) -> tuple[list[float], list[float]]:
         """The stable (Omega from + to -) and unstable roots of Omega in [0, pi), refined by Brent."""
+        from scipy.optimize import brentq  # here: the command line checks its input before scipy loads
+
         phi = np.linspace(0.0, math.pi, ROOT_SAMPLES + 64 * self.harmonics + 1)
         values = self(phi)
         stable, unstable = [], []
@@ -175,6 +175,8 @@ def _check_peclet(peclet: float) -> float:
 def _modes(drift: Drift, peclet: float, count: int) -> np.ndarray:
     """c_0..c_K of the Galerkin system truncated at |k| <= K = count (module docstring): all 2K + 1
     modes in one banded solve (bandwidth M), whose solution has c_{-k} = conj(c_k)."""
+    from scipy.linalg import solve_banded
+
     bands = drift.harmonics
     w = drift.complex_coefficients
     k = np.arange(-count, count + 1)

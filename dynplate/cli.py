@@ -431,10 +431,10 @@ def _plot(args: argparse.Namespace) -> dict:
 
 def _brownian(args: argparse.Namespace) -> dict:
     from .scene import load_scene
-    from .suspension import check_peclet, check_sweep
+    from .suspension import PECLET_RANGE, check_peclet, check_sweep
 
     scene = load_scene(args.scene, tuple(args.set))
-    check_sweep("--peclet-sweep", args.peclet_sweep, 1e-4, 1e9, args.output)
+    check_sweep("--peclet-sweep", args.peclet_sweep, *PECLET_RANGE, args.output)
     check_peclet(scene, args.peclet)
     enable_float64()
     import numpy as np
@@ -463,10 +463,10 @@ def _brownian(args: argparse.Namespace) -> dict:
 
 def _rheology(args: argparse.Namespace) -> dict:
     from .scene import load_scene
-    from .suspension import check_peclet, check_sweep
+    from .suspension import PECLET_RANGE, check_peclet, check_sweep
 
     scene = load_scene(args.scene, tuple(args.set))
-    check_sweep("--peclet-sweep", args.peclet_sweep, 1e-4, 1e9, args.output)
+    check_sweep("--peclet-sweep", args.peclet_sweep, *PECLET_RANGE, args.output)
     check_sweep("--slip-sweep", args.slip_sweep, 1e-8, 1e8, args.output)
     if args.peclet_sweep is not None and args.slip_sweep is not None:
         raise ParameterError("--peclet-sweep and --slip-sweep: give one sweep per call")

@@ -6,12 +6,15 @@ the thermal couple's bending is neglected), the Peclet number asked for or impli
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 from .brownian import PECLET_RANGE, Drift, physical_peclet
-from .rheology import StressletLaw, stresslet_law
-from .rigid import AbstractRigidBody, assemble_rigid_body
 from .scene import Scene
 from .validation import ParameterError, check_integer, check_real
+
+if TYPE_CHECKING:  # the solvers load when first used: the checks below run before JAX is imported
+    from .rheology import StressletLaw
+    from .rigid import AbstractRigidBody
 
 
 @dataclass(frozen=True)
@@ -21,7 +24,7 @@ class SceneDrift:
 
     drift: Drift
     resistance: float
-    body: AbstractRigidBody
+    body: "AbstractRigidBody"
     factorization: object
     slip_length: float
     record: dict
@@ -29,8 +32,10 @@ class SceneDrift:
     table: object = None
 
     @cached_property
-    def flat_law(self) -> StressletLaw:
+    def flat_law(self) -> "StressletLaw":
         """The stresslets of the flat, rigid body at the scene's slip length."""
+        from .rheology import stresslet_law
+
         return stresslet_law(self.body, self.factorization, self.slip_length)
 
     @cached_property
@@ -83,6 +88,8 @@ def scene_peclet(scene: Scene, peclet: float | None, resistance: float) -> float
 def scene_drift(scene: Scene) -> SceneDrift:
     """The scene's drift: B from the BIM for a rigid platelet, the quasi-static table for a flexible
     one."""
+    from .rigid import assemble_rigid_body
+
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
     body = assemble_rigid_body(platelet, discretization)
@@ -127,7 +134,8 @@ def slip_rheology_sweep(scene: Scene, slips, peclet: float | None) -> dict:
     slip length of ``slips`` (lambda / a), with B there (B > 1: aligned), as plain lists. One body,
     assembled with the double layer, factored per slip length."""
     from .brownian import fourier_solution
-    from .rheology import brownian_rheology, deterministic_rheology
+    from .rheology import brownian_rheology, deterministic_rheology, stresslet_law
+    from .rigid import assemble_rigid_body
 
     platelet = scene.platelet.platelet()
     body = assemble_rigid_body(platelet, scene.numerics.discretization(), with_slip=True)

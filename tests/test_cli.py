@@ -139,3 +139,21 @@ def test_simulate_and_analyze_reject_bad_input(capsys, argv, named):
     scene = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "aligned_graphene.toml"
     assert main([str(scene) if a == "SCENE" else a for a in argv]) == 2
     assert named in capsys.readouterr().err
+
+
+def test_bad_input_is_refused_before_jax_loads(tmp_path):
+    """Issue 8 target 6: a command's bad input is named before anything heavy is imported (JAX,
+    scipy's solvers), so the error comes in a fraction of a second."""
+    import subprocess
+    import sys
+
+    scene = tmp_path / "scene.toml"
+    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 0.0\n'
+                     'rigidity = "inf"\n[run]\nt_end = 1.0\n')
+    for argv in (["omega", "--aspect-ratio", "1"], ["brownian", str(scene), "--peclet", "-1"],
+                 ["rheology", str(scene), "--slip-sweep", "1", "10", "3"]):
+        code = ("import sys\nfrom dynplate.cli import main\nstatus = main(%r)\n"
+                "heavy = [m for m in ('jax', 'scipy.linalg', 'scipy.optimize') if m in sys.modules]\n"
+                "print(status, heavy)" % (argv,))
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        assert out.stdout.split("\n")[0] == "2 []", (argv, out.stdout, out.stderr)
