@@ -93,33 +93,29 @@ def near_panel_count(surface: Surface, spare: int = 0) -> int:
     return min(count + spare, panel_count)
 
 
-@jax.jit
-def _near_distance_ratios(surface: Surface, panels: Int[Array, "N K"]) -> Float[Array, "N K"]:
-    """(distance of each node to each of its near panels) / (that panel's length); inf on its own."""
-    order = surface.points.shape[1]
-    reference_nodes = jnp.asarray(gauss_legendre(order)[0])
-    node_panel = jnp.asarray(panel_index_of_nodes(surface.points.shape[0], order))
-
-    def ratios(target, own, near):
-        def one(panel):
-            coefficients = surface.coefficients[panel]
-            nearest = jnp.argmin(jnp.sum((surface.points[panel] - target) ** 2, axis=-1))
-            t_star = closest_parameter(coefficients, target, reference_nodes[nearest])
-            distance = jnp.linalg.norm(legendre_values(t_star, order) @ coefficients - target)
-            return jnp.where(panel == own, jnp.inf, distance / surface.panel_lengths[panel])
-
-        return jax.vmap(one)(near)
-
-    return jax.vmap(ratios)(surface.nodes, node_panel, panels)
+NEAR_LEVEL_SAMPLES = 65  # points per panel (ends included) at which near_levels measures distances
 
 
 def near_levels(surface: Surface, near_panels: int, spare: int = 0) -> int:
     """Grading depth for the near panels other than a target's own: the fewest levels k with
     4^-k <= d / L over every such target-panel pair (d the target's distance to the panel, L the
     panel's length), plus ``NEAR_LEVEL_MARGIN`` and ``spare`` (room for a body that will deform), in
-    [3, ``NEAR_LEVELS``]. Evaluated eagerly (the depth is static), compiled once per panel layout."""
+    [3, ``NEAR_LEVELS``]. Evaluated eagerly in numpy (the depth is static; nothing is compiled): d is
+    measured at ``NEAR_LEVEL_SAMPLES`` points of each panel, its ends included (exact for a neighbour,
+    whose closest point is its end; the margin covers the sampling elsewhere)."""
     with jax.ensure_compile_time_eval():
-        smallest = float(jnp.min(_near_distance_ratios(surface, near_field(surface, near_panels).panels)))
+        coefficients = np.asarray(surface.coefficients)
+        nodes, lengths = np.asarray(surface.nodes), np.asarray(surface.panel_lengths)
+        centres = np.asarray(_panel_centres(surface))
+    panel_count, order, _ = coefficients.shape
+    basis = np.polynomial.legendre.legvander(np.linspace(-1.0, 1.0, NEAR_LEVEL_SAMPLES), order - 1)
+    samples = np.einsum("sl,plc->psc", basis, coefficients)  # (P, S, 2)
+    metric = np.linalg.norm(nodes[:, None, :] - centres[None], axis=-1) / lengths[None]
+    panels = np.argsort(metric, axis=1)[:, :near_panels]  # near_field's choice
+    own = np.asarray(panel_index_of_nodes(panel_count, order))[:, None]
+    distance = np.linalg.norm(samples[panels] - nodes[:, None, None, :], axis=-1).min(axis=-1)
+    ratio = np.where(panels == own, np.inf, distance / lengths[panels])
+    smallest = float(ratio.min())
     if not np.isfinite(smallest) or smallest <= 0.0:
         return NEAR_LEVELS
     needed = math.ceil(math.log(1.0 / smallest) / math.log(1.0 / GRADING_RATIO)) if smallest < 1.0 else 0
