@@ -29,6 +29,7 @@ class BeamGrid(eqx.Module):
     half_thickness : (M,) h at the beam nodes.
     face_beam_index, face_sign : (F,) for every face surface node (``face_nodes``), its beam node and sign(s).
     left_edge_nodes : surface-node indices of the edge region s < -L.
+    nodes_per_panel : Gauss nodes per panel (the polynomial degree + 1 on each).
     """
 
     s: np.ndarray
@@ -46,10 +47,27 @@ class BeamGrid(eqx.Module):
     left_edge_nodes: np.ndarray
     slender_half_length: float = eqx.field(static=True)
     corner_radius: float = eqx.field(static=True)
+    nodes_per_panel: int = eqx.field(static=True)
 
     @property
     def size(self) -> int:
         return self.s.size
+
+    def interpolate(self, values: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """The piecewise polynomial through ``values`` (M,) at this grid's nodes, evaluated at the
+        points ``s`` in [-L, 0] (numpy): each point in the panel that holds it, by that panel's Lagrange
+        interpolant (exact for polynomials of degree < nodes_per_panel on each panel). How a shape found
+        on one grid starts the solve on another."""
+        order = self.nodes_per_panel
+        nodes = np.asarray(self.s).reshape(-1, order)
+        last_node = gauss_legendre(order)[0][-1]
+        centres = 0.5 * (nodes[:, 0] + nodes[:, -1])
+        halves = 0.5 * (nodes[:, -1] - nodes[:, 0]) / last_node
+        edges = np.append(centres - halves, centres[-1] + halves[-1])
+        panel = np.clip(np.searchsorted(edges, s) - 1, 0, centres.size - 1)
+        t = (np.asarray(s) - centres[panel]) / halves[panel]
+        basis = np.polynomial.legendre.legvander(t, order - 1) @ coefficients_matrix(order)
+        return np.einsum("ij,ij->i", basis, np.asarray(values).reshape(-1, order)[panel])
 
 
 def _panel_operators(order: int):
@@ -119,4 +137,5 @@ def beam_grid(shape: BodyShape) -> BeamGrid:
         face_beam_index=face_beam_index, face_sign=face_sign,
         left_edge_nodes=edge[flat_s[edge] < 0],
         slender_half_length=shape.slender_half_length, corner_radius=shape.corner_radius,
+        nodes_per_panel=order,
     )

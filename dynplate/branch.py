@@ -49,6 +49,7 @@ from .coupling import (
     CoupledProblem,
 )
 from .extended_system import metric_weights, newton_step
+from .platelet import Discretization
 from .validation import ParameterError, check_real
 
 # Steps in arclength (mu = ln 1/rigidity dominates it: 0.5 is about a fifth of a decade).
@@ -95,7 +96,9 @@ class Branch:
     points : accepted points in arclength order; stops : the states at the requested rigidities
     (``stop_rigidities``) the branch reached, in order; reached : every stop was reached; fold : the
     located turning point, where the branch folded before the last stop; status : "reached",
-    "folded" or "failed", with ``message``; rejected_steps : steps refused by the step control.
+    "folded" or "failed", with ``message``; rejected_steps : steps refused by the step control;
+    tracked_on : the coarser grid the points between the stops were tracked on
+    (:mod:`dynplate.two_grid`), None where it is the problem's own.
     """
 
     points: list[BranchPoint]
@@ -105,6 +108,7 @@ class Branch:
     status: str
     message: str
     rejected_steps: int = 0
+    tracked_on: Discretization | None = None
 
     @property
     def final(self) -> BranchPoint | None:

@@ -27,7 +27,7 @@ import numpy as np
 
 from scipy.optimize import brentq
 
-from .accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Refinement, fixed_record, refine
+from .accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Refinement, discretization_fields, fixed_record, refine
 from .analysis import CriticalSlip, critical_slip_length, rotation_rate
 from .branch import track_branch
 from .coupled_health import coupled_health
@@ -41,6 +41,7 @@ from .scene import Scene, with_discretization, with_tolerance
 from .stokes.health import health_record
 from .validation import ParameterError, check_integer, check_period_options, check_real
 from .tabulation import NoQuasiStaticState, QuasiStaticSampler, sample_tolerance
+from .two_grid import track_two_grid
 
 
 def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
@@ -92,8 +93,8 @@ def _stable_state(scene: Scene, progress: Callable | None) -> dict:
         return {**record, "converged": True, "phi_c": rigid_phi, "deflection": 0.0, "status": "rigid",
                 "wall_time_s": time.perf_counter() - start}
     problem = CoupledProblem(platelet, discretization, scene.model)
-    branch = track_branch(problem, [scene.platelet.rigidity], rigid_phi, law.slope_at_aligned_angle,
-                          progress=progress)
+    branch = track_two_grid(problem, [scene.platelet.rigidity], rigid_phi, law.slope_at_aligned_angle,
+                            progress=progress)
     final = branch.final
     record = {
         **record,
@@ -106,6 +107,7 @@ def _stable_state(scene: Scene, progress: Callable | None) -> dict:
         "branch": [{"rigidity": p.rigidity, "phi_c": p.phi, "deflection": p.deflection,
                     "arclength": p.arclength, "iterations": p.iterations} for p in branch.points],
         "rejected_steps": branch.rejected_steps,
+        "branch_tracked_on": None if branch.tracked_on is None else discretization_fields(branch.tracked_on),
         "lowest_rigidity_reached": min(p.rigidity for p in branch.points) if branch.points else None,
     }
     if branch.fold is not None:

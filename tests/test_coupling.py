@@ -92,6 +92,7 @@ def test_equilibrium_command(tmp_path, capsys):
     assert record["converged"] is True and record["phi_c"] < record["rigid_phi_c"]
     assert record["deflection"] < 0 and record["branch_status"] == "reached"
     assert record["branch"][0]["rigidity"] == 10.0 and "fold_rigidity" not in record
+    assert record["branch_tracked_on"] == {"resolution": 2, "nodes_per_panel": 8, "joint_levels": 0}
     assert main(["equilibrium", str(scene), "--set", "platelet.slip_length=0.01", "--json"]) == 1
     assert "tumbles" in json.loads(capsys.readouterr().out)["status"]
 
