@@ -78,17 +78,22 @@ RIGID_LADDER = Ladder((
 ), aspect_ratios=(10.0, 30.0, 100.0, 1000.0))
 
 # Flexible platelets (the beam grid follows the surface panels), measured at a/b = 10 against
-# resolution 8 / joint_levels 5: the paper case at rigidity 1 (equilibrium: the larger of the relative
-# errors of phi_c and n0(-1)) and the tumbling platelet without slip at phi = 0.3 (Omega relative, used
-# for the period and, as an upper bound with |Omega| < 1, for Omega absolute). Omega converges slowly
-# on the last rungs (7.9e-7, 3.1e-7): a period tolerance below ~1e-6 may run out of ladder.
+# resolution 14 / 8 nodes per panel / joint_levels 8 (examples/accuracy_calibration.py --flexible):
+# the paper case at rigidity 1 and 0.1 (equilibrium: the largest of the relative errors of phi_c and
+# n0(-1)) and the tumbling platelet without slip at phi = 0.3 (Omega relative, used for the period and,
+# as an upper bound with |Omega| < 1, for Omega absolute). Each rung is 6-10 times more accurate than
+# the one before. 8-node panels: per coupled map they cost 2-4 times less than 16-node panels of the
+# same accuracy (the flexible error comes from the panel size, not the order: e.g. 544 nodes of 8
+# give n0(-1) to 1.5e-7 at 45-60 ms a map, 640 of 16 to 4.3e-7 at 137 ms).
 FLEXIBLE_LADDER = Ladder((
-    _rung(2, 0, 8, omega=2.9e-4, equilibrium=4.7e-4, critical_slip=4.7e-4, period=2.9e-4),
-    _rung(2, 0, 16, omega=2.4e-5, equilibrium=3.5e-5, critical_slip=3.5e-5, period=2.4e-5),
-    _rung(4, 2, 16, omega=3.0e-6, equilibrium=4.1e-7, critical_slip=4.1e-7, period=3.0e-6),
-    _rung(6, 3, 16, omega=7.9e-7, equilibrium=2.9e-8, critical_slip=2.9e-8, period=7.9e-7),
-    _rung(6, 4, 16, omega=3.1e-7, equilibrium=1.8e-9, critical_slip=1.8e-9, period=3.1e-7),
-), aspect_ratios=(10.0,))
+    _rung(2, 0, 8, omega=4.7e-5, equilibrium=4.5e-4, critical_slip=4.5e-4, period=4.7e-5),
+    _rung(3, 1, 8, omega=4.2e-6, equilibrium=6.5e-5, critical_slip=6.5e-5, period=4.2e-6),
+    _rung(4, 2, 8, omega=4.8e-7, equilibrium=5.7e-6, critical_slip=5.7e-6, period=4.8e-7),
+    _rung(6, 3, 8, omega=4.2e-8, equilibrium=6.0e-7, critical_slip=6.0e-7, period=4.2e-8),
+    _rung(6, 4, 8, omega=1.0e-8, equilibrium=1.5e-7, critical_slip=1.5e-7, period=1.0e-8),
+    _rung(8, 5, 8, omega=1.3e-9, equilibrium=2.1e-8, critical_slip=2.1e-8, period=1.3e-9),
+    _rung(10, 6, 8, omega=2.0e-10, equilibrium=3.3e-9, critical_slip=3.3e-9, period=2.0e-10),
+    _rung(12, 7, 8, omega=3.1e-11, equilibrium=5.7e-10, critical_slip=5.7e-10, period=3.1e-11)), aspect_ratios=(10.0,))
 
 
 def discretization_fields(discretization: Discretization) -> dict:

@@ -4,13 +4,15 @@ discretisation, for the quantities ``--tolerance`` controls.
 Rigid (a/b = 10, 30, 100, 1000; a/b = 20 and 300 are held out for the tests): Omega(0) with slip
 lambda = b (absolute, in units of the shear rate) and lambda_c/b (relative), against resolution 24,
 joint_levels 11. Flexible (paper case a/b = 10, slip 8, rigidity 1; tumbling a/b = 10 without slip,
-rigidity 1, at phi = 0.3): phi_c, n0(-1) and Omega (relative), against the finest flexible rung's
-successor. Prints one table per quantity: the maximum over the cases is what the ladder's
-``expected_error`` records. Run (about 10 minutes):
-    .venv/bin/python examples/accuracy_calibration.py
+rigidity 1, at phi = 0.3; the paper case at its rigidity 0.1 too): phi_c, n0(-1) and Omega
+(relative), against the finest flexible rung's successor. Prints one table per quantity: the maximum
+over the cases is what the ladder's ``expected_error`` records. Run (about 10 minutes; ``--flexible``:
+the flexible table alone, about 5):
+    .venv/bin/python examples/accuracy_calibration.py [--flexible]
 """
 
 import dataclasses
+import sys
 
 import numpy as np
 
@@ -26,7 +28,7 @@ from dynplate.rigid import assemble_rigid_body  # noqa: E402
 from dynplate.scene import load_scene  # noqa: E402
 
 RIGID_REFERENCE = dp.Discretization(resolution=24, nodes_per_panel=16, joint_levels=11)
-FLEXIBLE_REFERENCE = dp.Discretization(resolution=8, nodes_per_panel=16, joint_levels=5)
+FLEXIBLE_REFERENCE = dp.Discretization(resolution=14, nodes_per_panel=8, joint_levels=8)
 ASPECT_RATIOS = (10, 30, 100, 1000)
 
 
@@ -37,15 +39,18 @@ def rigid_values(aspect_ratio: float, discretization: dp.Discretization) -> tupl
     return float(omega), critical_slip_length(platelet, discretization).slip_over_b
 
 
-def flexible_values(discretization: dp.Discretization) -> tuple[float, float, float]:
-    scene = load_scene("examples/scenes/flexible_graphene.toml", ("platelet.rigidity=1.0",))
-    scene = dataclasses.replace(scene, numerics=dataclasses.replace(
-        scene.numerics, resolution=discretization.resolution, joint_levels=discretization.joint_levels,
-        nodes_per_panel=discretization.nodes_per_panel))
-    state = stable_state(scene)
+def flexible_values(discretization: dp.Discretization) -> tuple[float, ...]:
+    states = []
+    for rigidity in (1.0, 0.1):
+        scene = load_scene("examples/scenes/flexible_graphene.toml", (f"platelet.rigidity={rigidity}",))
+        scene = dataclasses.replace(scene, numerics=dataclasses.replace(
+            scene.numerics, resolution=discretization.resolution, joint_levels=discretization.joint_levels,
+            nodes_per_panel=discretization.nodes_per_panel))
+        states.append(stable_state(scene))
     problem = CoupledProblem(dp.Platelet("graphene", 10.0), discretization, dp.BeamModel())
-    tumbling = problem.solve(1.0, np.zeros(problem.grid.size), 0.3, find_phi=False, omega_slope=1.0)
-    return state["phi_c"], state["deflection"], tumbling.omega
+    tumbling = problem.solve(1.0, np.zeros(problem.grid.size), 0.3, find_phi=False, omega_slope=1.0,
+                             tolerance=1e-12)
+    return (*(s[k] for s in states for k in ("phi_c", "deflection")), tumbling.omega)
 
 
 def table(title: str, ladder, errors: np.ndarray, columns: list[str]) -> None:
@@ -58,6 +63,17 @@ def table(title: str, ladder, errors: np.ndarray, columns: list[str]) -> None:
 
 
 def main() -> None:
+    if "--flexible" not in sys.argv[1:]:
+        rigid_tables()
+    reference = np.array(flexible_values(FLEXIBLE_REFERENCE))
+    values = np.array([flexible_values(rung.discretization) for rung in FLEXIBLE_LADDER.rungs])
+    d = FLEXIBLE_REFERENCE
+    table(f"flexible, relative to resolution {d.resolution} / {d.nodes_per_panel} nodes per panel / joint_levels "
+          f"{d.joint_levels}", FLEXIBLE_LADDER.rungs, np.abs(values / reference - 1),
+          ["phi_c s=1", "n0(-1) s=1", "phi_c s=.1", "n0(-1) s=.1", "Omega(0.3)"])
+
+
+def rigid_tables() -> None:
     references = {a: rigid_values(a, RIGID_REFERENCE) for a in ASPECT_RATIOS}
     rows = [[rigid_values(a, rung.discretization) for a in ASPECT_RATIOS] for rung in RIGID_LADDER.rungs]
     omega_errors = np.array([[abs(v[0] - references[a][0]) for v, a in zip(row, ASPECT_RATIOS)]
@@ -67,11 +83,6 @@ def main() -> None:
     columns = [f"a/b={a}" for a in ASPECT_RATIOS]
     table("|Omega(0) - reference|, slip lambda = b", RIGID_LADDER.rungs, omega_errors, columns)
     table("|lambda_c / reference - 1|", RIGID_LADDER.rungs, slip_errors, columns)
-
-    reference = np.array(flexible_values(FLEXIBLE_REFERENCE))
-    values = np.array([flexible_values(rung.discretization) for rung in FLEXIBLE_LADDER.rungs])
-    table("flexible, relative to resolution 8 / joint_levels 5", FLEXIBLE_LADDER.rungs,
-          np.abs(values / reference - 1), ["phi_c", "n0(-1)", "Omega(0.3)"])
 
 
 if __name__ == "__main__":

@@ -112,9 +112,7 @@ def test_equilibrium_tolerance_met_for_held_out_flexible_rigidity_0_3(capsys, tm
     """The paper case (a/b 10, slip 8) at rigidity 0.3 (calibrated at rigidity 1), its [numerics]
     discretisation removed: phi_c and n0(-1) within T = 1e-4 (relative) of the finest flexible rung."""
     tolerance = 1e-4
-    paper = Path("examples/scenes/flexible_graphene.toml").read_text()
-    free = tmp_path / "scene.toml"
-    free.write_text(paper.replace("resolution = 4\njoint_levels = 2\n", ""))
+    free = _free_grid(tmp_path, "examples/scenes/flexible_graphene.toml")
     overrides = ("platelet.rigidity=0.3",)
     record = run_json(capsys, ["equilibrium", str(free), "--set", overrides[0], "--tolerance",
                                str(tolerance), "--json"])

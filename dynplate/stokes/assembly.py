@@ -27,6 +27,11 @@ NEAR_LEVELS = 10
 # distance (:func:`near_levels`): measured, one extra level already gives the 10-level weights to
 # 1.1e-15 of the largest (graphene a/b 10 / 30 / 1000 and the 96-node grid).
 NEAR_LEVEL_MARGIN = 2
+# Gauss points per graded sub-interval: the panel's order, but at least this many. Each sub-interval's
+# rule converges like 3^(-2 points) (:mod:`dynplate.stokes.quadrature`): 8 points (8-node panels) left a
+# floor of 3e-9 relative in a flexible platelet's Omega (a/b 10, no slip; 12 points move it by 3e-10 and
+# agree with 16 to 1.4e-13, and with the 16-node panels' limit), at 1.4 times the cost of a coupled map.
+MIN_GRADED_POINTS = 12
 # Far pairs must lie at least this many panel lengths from the panel centre for the smooth rule.
 # Measured by examples/near_field_margin.py (graphene a/b = 10, 100, 1000 and an ellipse r = 5, with
 # and without slip, Omega against 12 graded panels per target): the margins these panel layouts give
@@ -147,7 +152,7 @@ def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int
     target distance in panel units, ~1e-3 at a/b = 1e4).
     """
     panel_count, order, _ = surface.points.shape
-    near_rule = graded_fractions(levels, order)
+    near_rule = graded_fractions(levels, max(order, MIN_GRADED_POINTS))
     node_panel = jnp.asarray(panel_index_of_nodes(panel_count, order))
     reference_nodes = jnp.asarray(gauss_legendre(order)[0])
     node_in_panel = jnp.tile(jnp.arange(order), panel_count)

@@ -5,8 +5,9 @@ Far pairs use the panel's own Gauss-Legendre rule (spectrally accurate once the 
 one panel length away). A target on or near a panel (its own panel, the neighbours, and, for a thin body,
 the panels of the opposite face only 2b away) instead gets a composite Gauss rule on sub-intervals graded
 geometrically (ratio 1/4) toward the parameter t* of the closest point on the panel: each sub-interval
-then lies at least about its own length from the (complex) kernel singularity, so its ``order``-point
-Gauss rule converges like 3^(-2 order) whatever the target distance, and for a target on the panel
+then lies at least about its own length from the (complex) kernel singularity, so its Gauss rule (the
+panel's ``order`` points, at least ``MIN_GRADED_POINTS`` of :mod:`dynplate.stokes.assembly`)
+converges like 3^(-2 points) whatever the target distance, and for a target on the panel
 (t* a node) the log singularity is integrated down to an interval of width 4^(-levels). The density and
 the geometry are the panel's interpolating polynomials; distance vectors are formed from Legendre divided
 differences (:func:`dynplate.legendre.legendre_divided_differences`) so that no cancellation occurs as
