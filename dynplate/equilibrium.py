@@ -3,7 +3,8 @@
 :func:`stable_state`: the root of Omega(phi), on the branch that starts at the rigid body. For a
 rigid scene this is the rigid phi_c (B > 1). For a finite rigidity the branch is tracked by
 pseudo-arclength continuation from rigidity 10 down to the scene's value (:mod:`dynplate.branch`;
-paper Sec. III continues in rigidity too): a state on another branch is never returned, and where the
+paper Sec. III continues in rigidity too), on the coarse grid with the final state corrected on the
+scene's (:mod:`dynplate.two_grid`): a state on another branch is never returned, and where the
 branch folds before the requested rigidity the record says so, with the fold's rigidity (sigma_c),
 phi_c and n0(-1).
 
