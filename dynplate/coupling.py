@@ -24,6 +24,7 @@ from .geometry.shapes import BodyShape, build_shape
 from .loads import beam_loads
 from .model import BeamModel
 from .platelet import Discretization, Platelet, require_float64
+from .program_cache import persistent_jit
 from .stokes.assembly import FAR_FIELD_MARGIN, assemble_operators, near_levels, near_panel_count
 from .stokes.solve import (
     factorize,
@@ -128,8 +129,8 @@ def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):
 
 
 # The coupled map, compiled once per panel layout and model (the body is a traced argument).
-coupled_map = eqx.filter_jit(coupled_step)
-_coupled_loads = eqx.filter_jit(coupled_loads)
+coupled_map = persistent_jit(coupled_step)
+_coupled_loads = persistent_jit(coupled_loads)
 
 
 @dataclass

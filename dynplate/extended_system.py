@@ -22,6 +22,7 @@ from jaxtyping import Array, Float
 
 from .coupling import COUPLING_OK, FlexibleBody, coupled_step
 from .krylov import KrylovSolution, gmres
+from .program_cache import persistent_jit
 
 NEWTON_KRYLOV_TOLERANCE = 1e-6
 MAX_KRYLOV_DIMENSION = 40
@@ -58,7 +59,7 @@ class NewtonStep(eqx.Module):
     krylov_residual: Float[Array, ""]
 
 
-@eqx.filter_jit
+@persistent_jit(static_argnames="find_phi")
 def newton_step(body: FlexibleBody, x, prediction, direction, slip_length, omega_scale, tolerance,
                 find_phi: bool) -> NewtonStep:
     m = body.grid.size
@@ -87,7 +88,7 @@ def newton_step(body: FlexibleBody, x, prediction, direction, slip_length, omega
                       solution.relative_residual)
 
 
-@eqx.filter_jit
+@persistent_jit(static_argnames="find_phi")
 def extended_jacobian(body: FlexibleBody, x, prediction, direction, slip_length, omega_scale,
                       find_phi: bool) -> Float[Array, "M2 M2"]:
     """The dense Jacobian dF/dx (M + 2 forward-mode derivatives): for checks at small sizes, such as

@@ -17,7 +17,6 @@ import abc
 from dataclasses import dataclass
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -25,6 +24,7 @@ from jaxtyping import Array, Float
 from .bretherton import BrethertonLaw
 from .geometry import BodyShape, Surface, build_shape, rigid_surface
 from .platelet import Discretization, Platelet, require_float64
+from .program_cache import persistent_jit
 from .stokes.assembly import FAR_FIELD_MARGIN, BoundaryOperators, assemble_operators, near_levels, near_panel_count
 from .stokes.solve import (
     Factorization,
@@ -70,36 +70,36 @@ def rigid_field(surface: Surface, factorization: Factorization) -> RigidField:
     return RigidField(jnp.stack([s.omega for s in solutions]), jnp.stack([s.traction for s in solutions]))
 
 
-_assemble = jax.jit(assemble_operators, static_argnames=("near_panels", "levels", "batch_size",
+_assemble = persistent_jit(assemble_operators, static_argnames=("near_panels", "levels", "batch_size",
                                                          "with_double_layer"))
 
 
-@jax.jit(static_argnames="slip")
+@persistent_jit(static_argnames="slip")
 def _factor(surface: Surface, operators: BoundaryOperators, slip_length, slip: bool) -> Factorization:
     return factorize(mobility_matrix(surface, operators, slip_length, slip=slip))
 
 
-@jax.jit
+@persistent_jit
 def _free_body(surface: Surface, factorization: Factorization, phi) -> MobilitySolution:
     return solve_mobility(surface, factorization, shear_gradient_in_body_frame(phi))
 
 
-@jax.jit(static_argnames="slip")
+@persistent_jit(static_argnames="slip")
 def _resistance(surface, operators, slip_length, slip: bool):
     return solve_resistance_torque(surface, operators, slip_length, jnp.asarray(1.0), slip=slip)
 
 
-_fold = jax.jit(fold_systems, static_argnames="slip")
+_fold = persistent_jit(fold_systems, static_argnames="slip")
 
 
-@jax.jit
+@persistent_jit
 def _factor_symmetric(systems: FoldedSystems, slip_length) -> SymmetricFactorization:
     return SymmetricFactorization(factorize(systems.odd_base + slip_length * systems.odd_slip),
                                   factorize(systems.even_base + slip_length * systems.even_slip),
                                   systems.odd_slip)
 
 
-@jax.jit
+@persistent_jit
 def _symmetric_responses(surface, symmetry, factorization: SymmetricFactorization):
     """(Omega_E1, dOmega_E1/d(slip), traction of E1 and of E2 at every node)."""
     odd = solve_odd(surface, symmetry, factorization.odd, factorization.odd_slip_derivative)
@@ -108,7 +108,7 @@ def _symmetric_responses(surface, symmetry, factorization: SymmetricFactorizatio
             unfold(solve_even(surface, symmetry, factorization), symmetry, EVEN, count))
 
 
-@jax.jit
+@persistent_jit
 def _omega_zero_at(surface, symmetry, systems: FoldedSystems, slip_length):
     """(Omega(0), dOmega(0)/d(slip)) from the odd system alone."""
     odd = solve_odd(surface, symmetry, factorize(systems.odd_base + slip_length * systems.odd_slip),
@@ -116,7 +116,7 @@ def _omega_zero_at(surface, symmetry, systems: FoldedSystems, slip_length):
     return odd.omega - 0.5, odd.omega_slip_derivative
 
 
-@jax.jit
+@persistent_jit
 def _symmetric_resistance(surface, symmetry, systems: FoldedSystems, slip_length):
     torque, traction = solve_odd_resistance(surface, symmetry, systems, slip_length)
     return torque, unfold(traction, symmetry, ODD, surface.nodes.shape[0])
@@ -126,7 +126,7 @@ def _omega_headline(size: int):
     return jnp.zeros(size).at[-1].set(1.0)
 
 
-@jax.jit(static_argnames="slip")
+@persistent_jit(static_argnames="slip")
 def _full_health(surface, operators, factorization: Factorization, slip_length, slip: bool) -> SolveHealth:
     """Health of Omega(0) from the whole system (rhs: the shear at phi = 0)."""
     rhs = mobility_rhs(surface, shear_gradient_in_body_frame(jnp.asarray(0.0)))
@@ -141,10 +141,10 @@ def _odd_health(surface, symmetry, systems: FoldedSystems, odd: Factorization, s
                         _omega_headline(rhs.shape[0]))
 
 
-_factored_odd_health = jax.jit(_odd_health)
+_factored_odd_health = persistent_jit(_odd_health)
 
 
-@jax.jit
+@persistent_jit
 def _odd_health_at(surface, symmetry, systems: FoldedSystems, slip_length) -> SolveHealth:
     """:func:`_odd_health` factoring the odd system alone (what a root solve in the slip length needs)."""
     odd = factorize(systems.odd_base + slip_length * systems.odd_slip)

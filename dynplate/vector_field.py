@@ -28,6 +28,7 @@ from jaxtyping import Array, Float
 
 from .coupling import COUPLING_OK, FlexibleBody, coupled_map
 from .krylov import gmres
+from .program_cache import persistent_jit
 from .rigid import RigidField
 
 # Largest Krylov space of the GMRES solves (the beam has tens to a few hundred nodes).
@@ -225,14 +226,14 @@ class FlexibleField(eqx.Module):
         return FlexibleDiagnosis(found, diagnostics, residual)
 
 
-@eqx.filter_jit
+@persistent_jit
 def observe_flexible(field: FlexibleField, state: FlexibleState, args):
     """:meth:`FlexibleField.observe` compiled once per panel layout and model, shared by trajectories
     (saved steps, the stability check) and the quasi-static period."""
     return field.observe(0.0, state, args)
 
 
-@eqx.filter_jit
+@persistent_jit
 def flexible_rate(field: FlexibleField, state: FlexibleState, args) -> FlexibleState:
     """The right-hand side ``field(t, state, args)`` compiled on its own (once per panel layout and
     model), for callers outside a trajectory: checks, benchmarks."""

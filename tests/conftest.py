@@ -1,6 +1,12 @@
 """Test configuration: float64 everywhere and strict dtype promotion (STYLE.md)."""
 
+import os
+
 import jax
+
+# Tests replace functions inside compiled programs (failure injection): an executable stored on disk
+# by an earlier process would not see the replacement (dynplate.program_cache).
+os.environ.setdefault("DYNPLATE_PROGRAM_CACHE", "off")
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_dtype_promotion", "strict")

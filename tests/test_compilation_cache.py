@@ -1,5 +1,8 @@
 """The persistent compilation cache (dynplate.compilation_cache): a second process compiles nothing
-new, the folder is named by the JAX and dynplate versions, and a changed program gets a new entry."""
+new, the folder is named by the JAX and dynplate versions, and a changed program gets a new entry;
+the programs of dynplate.program_cache: a second process loads them instead of tracing, also after
+they were stored again over a full compilation cache, and their keys change with dynplate's source,
+JAX and the arguments."""
 
 import json
 import os
@@ -23,8 +26,21 @@ print(jax.jit(lambda x: x * float(sys.argv[1]))(2.0))
 """
 
 
+LOADED = """
+import json, sys
+from dynplate.cli import main
+from dynplate import program_cache
+main(["omega", "--shape", "circle", "--resolution", "2", "--json"])
+main(["equilibrium", sys.argv[1], "--json"])
+print(json.dumps(program_cache.statistics), file=sys.stderr)
+"""
+FLEXIBLE = ('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 8.0\nrigidity = 3.0\n'
+            '[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n')
+
+
 def run(command: list[str], cache: Path) -> str:
     environment = {**os.environ, "DYNPLATE_CACHE_DIR": str(cache)}
+    environment.pop("DYNPLATE_PROGRAM_CACHE", None)  # the user's setting: programs on disk
     done = subprocess.run(command, capture_output=True, text=True, env=environment, timeout=300)
     assert done.returncode == 0, done.stderr
     return done.stdout
@@ -57,3 +73,53 @@ def test_a_changed_program_is_compiled_anew(tmp_path):
     assert entries(tmp_path) == before
     run([sys.executable, "-c", PROGRAM, "3"], tmp_path)
     assert len(entries(tmp_path) - before) >= 1
+
+
+def test_second_process_loads_the_programs_instead_of_tracing(tmp_path):
+    """A rigid and a flexible command: the second process traces no stored program, loads every one
+    the first stored, and prints the same results (bit for bit)."""
+    scene = tmp_path / "flexible.toml"
+    scene.write_text(FLEXIBLE)
+    cache = tmp_path / "cache"
+    environment = {**os.environ, "DYNPLATE_CACHE_DIR": str(cache)}
+    environment.pop("DYNPLATE_PROGRAM_CACHE", None)
+
+    def process():
+        done = subprocess.run([sys.executable, "-c", LOADED, str(scene)], capture_output=True, text=True,
+                              env=environment, timeout=300)
+        assert done.returncode == 0, done.stderr
+        records = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
+        return (records[0]["omega"], records[1]["phi_c"], records[1]["deflection"],
+                json.loads(done.stderr.splitlines()[-1]))
+
+    *first, counts = process()
+    programs = {path.name for path in cache.rglob("programs/*")}
+    assert counts["stored"] >= 5 and counts["loaded"] == 0 and len(programs) == counts["stored"]
+    *second, reloaded = process()
+    assert reloaded == {"stored": 0, "loaded": counts["stored"]}
+    assert {path.name for path in cache.rglob("programs/*")} == programs
+    assert second == first
+    # Stored again while JAX's compilation cache holds every compiled program (as after an edit of
+    # the source that leaves the programs unchanged), then loaded: a serialised executable failed
+    # here (why the module stores StableHLO).
+    for path in cache.rglob("programs/*"):
+        path.unlink()
+    *stored, counts = process()
+    *third, reloaded = process()
+    assert counts["stored"] == len(programs) and reloaded == {"stored": 0, "loaded": len(programs)}
+    assert stored == third == first
+
+
+def test_program_keys_change_with_the_source_jax_and_the_arguments(monkeypatch):
+    from dynplate import program_cache
+    from dynplate.geometry.body import _surface_of_profile
+
+    signature = ("tree", (), (((4,), "<f8"),))
+    key = _surface_of_profile.key(signature)
+    assert _surface_of_profile.key(signature) == key
+    assert _surface_of_profile.key(("tree", (), (((5,), "<f8"),))) != key
+    monkeypatch.setattr(program_cache, "source_hash", lambda: "edited")
+    assert _surface_of_profile.key(signature) != key
+    monkeypatch.undo()
+    monkeypatch.setattr(jax, "__version__", "0.0.0")
+    assert _surface_of_profile.key(signature) != key

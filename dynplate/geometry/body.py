@@ -4,14 +4,15 @@ Bent bodies (slender region on a bent centerline, rigid edge pieces) are built b
 :func:`dynplate.deformation.deformed_surface`.
 """
 
-import jax
 import jax.numpy as jnp
+
+from ..program_cache import persistent_jit
 
 from .panels import Surface, surface_from_points
 from .shapes import BodyShape
 
 
-@jax.jit
+@persistent_jit
 def _surface_of_profile(material_s, material_eta) -> Surface:
     return surface_from_points(jnp.stack([material_s, material_eta], axis=-1))
 

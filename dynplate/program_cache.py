@@ -1,0 +1,184 @@
+"""Programs kept on disk between processes as exported StableHLO: a later process neither traces nor
+lowers the Python function again.
+
+JAX's persistent compilation cache (:mod:`dynplate.compilation_cache`) spares a second process XLA's
+compilation, but not the tracing and lowering that come before it: for a flexible coupled map 0.7 s
+tracing and 0.4 s lowering, in every process, for every program. A function wrapped by
+:func:`persistent_jit` behaves as ``jax.jit`` (same ``static_argnames``), by
+:func:`persistent_filter_jit` as ``equinox.filter_jit``; once :func:`enable_program_cache` has named a
+folder (the command line does, with the compilation cache), its first trace for an argument signature
+is exported (``jax.export``, serialised StableHLO) and stored there, and a later process deserialises
+it and compiles it through the usual compilation cache: the coupled map's first call in a new process
+takes 0.3 s instead of 1.9 s (measured). The stored form is the lowered program, never an executable:
+on CPU a serialised executable that the compilation cache had served is incomplete (loaded in the next
+process it fails, a fusion "not found"), which is why this module does not store executables.
+
+Key (sha256): the source of every ``.py`` file of the dynplate and integrators packages, the
+function's module and qualified name, the JAX and jaxlib versions, the backend and device kind, the
+float64 switch, the arguments' pytree structure (with every static field), the static arguments
+(pickled) and each array argument's shape and dtype. Changing any source file or JAX gives every
+program a new key, so a program of other code is never loaded (tested); the folder sits inside the
+compilation cache's versioned one (``programs/``) and is deleted with it. A file that cannot be read
+is traced again and rewritten; a program that cannot be exported (a host callback inside) or whose
+static part cannot be pickled (a lambda) is compiled in memory only. Calls under a trace (inside
+another jitted function) and every call while no folder is set go to the plain jitted function.
+"""
+
+import hashlib
+import inspect
+import os
+import pickle
+import tempfile
+from collections.abc import Callable
+from functools import cache
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import numpy as np
+
+_directory: Path | None = None
+# Programs exported and stored, and loaded from disk, in this process (what the tests read).
+statistics = {"stored": 0, "loaded": 0}
+
+
+def enable_program_cache(directory: Path | None) -> None:
+    """Store and load programs in ``directory`` (None: off, the plain jitted functions)."""
+    global _directory
+    _directory = None if directory is None else Path(directory)
+    if _directory is not None:
+        _directory.mkdir(parents=True, exist_ok=True)
+
+
+@cache
+def source_hash() -> str:
+    """sha256 of every .py file of the dynplate and integrators packages (paths and contents)."""
+    digest = hashlib.sha256()
+    root = Path(__file__).resolve().parent.parent
+    for package in ("dynplate", "integrators"):
+        for path in sorted((root / package).rglob("*.py")):
+            digest.update(str(path.relative_to(root)).encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def _environment() -> tuple:
+    import jaxlib
+
+    device = jax.devices()[0]
+    return (source_hash(), jax.__version__, jaxlib.__version__, jax.default_backend(), device.device_kind,
+            bool(jax.config.jax_enable_x64))
+
+
+def _leaf_signature(leaf) -> tuple:
+    if isinstance(leaf, (bool, int, float, complex)):
+        return ("python", type(leaf).__name__)
+    return (tuple(np.shape(leaf)), np.dtype(leaf.dtype).str)
+
+
+class PersistentProgram:
+    """``jax.jit(fun, static_argnames=...)``, or with ``filtered`` ``equinox.filter_jit(fun)`` (every
+    non-array leaf static), whose traced programs persist on disk (module docstring)."""
+
+    def __init__(self, fun: Callable, static_argnames: tuple[str, ...] = (), filtered: bool = False):
+        self._fun = fun
+        self._static_argnames = tuple(static_argnames)
+        self._filtered = filtered
+        self._jitted = eqx.filter_jit(fun) if filtered else jax.jit(fun, static_argnames=self._static_argnames)
+        self._signature = inspect.signature(fun)
+        self._programs: dict = {}
+        self.__wrapped__ = fun
+        self.__doc__ = fun.__doc__
+
+    def __call__(self, *args, **kwargs):
+        if _directory is None:
+            return self._jitted(*args, **kwargs)
+        bound = self._signature.bind(*args, **kwargs)
+        bound.apply_defaults()
+        if self._filtered:
+            dynamic, statics = eqx.partition(dict(bound.arguments), eqx.is_array)
+        else:
+            statics = {name: bound.arguments[name] for name in self._static_argnames}
+            dynamic = {name: value for name, value in bound.arguments.items() if name not in statics}
+        leaves, treedef = jax.tree_util.tree_flatten(dynamic)
+        if any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
+            return self._jitted(*args, **kwargs)
+        try:
+            static_key = pickle.dumps(statics)
+        except (pickle.PicklingError, AttributeError, TypeError):  # e.g. a lambda: not storable
+            return self._jitted(*args, **kwargs)
+        signature = (treedef, static_key, tuple(_leaf_signature(x) for x in leaves))
+        program = self._programs.get(signature)
+        if program is None:
+            program = self._load_or_export(signature, treedef, statics, leaves)
+            self._programs[signature] = program
+        if program is None:  # not exportable: compiled in memory only
+            return self._jitted(*args, **kwargs)
+        return program(*leaves)
+
+    def key(self, signature) -> str:
+        """The file name of the program for an argument signature (module docstring)."""
+        identity = (self._fun.__module__, self._fun.__qualname__, _environment(), signature)
+        return hashlib.sha256(pickle.dumps(identity)).hexdigest()
+
+    def _load_or_export(self, signature, treedef, statics: dict, leaves: list) -> Callable | None:
+        from jax import export
+
+        path = _directory / f"{self.key(signature)}.stablehlo"
+        if path.exists():
+            try:
+                serialized, skeleton = pickle.loads(path.read_bytes())
+                program = _structured(export.deserialize(bytearray(serialized)), skeleton)
+                statistics["loaded"] += 1
+                return program
+            except Exception:  # unreadable or truncated: trace it again and rewrite it
+                pass
+        fun, output = self._fun, {}
+
+        def flat(*values):
+            dynamic = jax.tree_util.tree_unflatten(treedef, values)
+            arguments = eqx.combine(dynamic, statics) if self._filtered else {**dynamic, **statics}
+            leaves_out, output["tree"] = jax.tree_util.tree_flatten(fun(**arguments))
+            return leaves_out
+
+        try:
+            exported = export.export(jax.jit(flat))(*leaves)
+            serialized = exported.serialize()
+        except Exception:  # e.g. a host callback, which export refuses
+            return None
+        # The output's structure travels as a pytree of leaf indices: a pickled PyTreeDef of
+        # equinox modules does not unpickle, their instances do.
+        skeleton = jax.tree_util.tree_unflatten(output["tree"], list(range(output["tree"].num_leaves)))
+        _write_atomically(path, pickle.dumps((bytes(serialized), skeleton)))
+        statistics["stored"] += 1
+        return _structured(exported, skeleton)
+
+
+def _structured(exported, skeleton) -> Callable:
+    """The exported flat program, compiled on its first call, returning the output pytree that
+    ``skeleton`` has the shape of."""
+    tree = jax.tree_util.tree_structure(skeleton)
+    call = jax.jit(exported.call)
+    return lambda *values: jax.tree_util.tree_unflatten(tree, call(*values))
+
+
+def persistent_jit(fun: Callable | None = None, *, static_argnames: tuple[str, ...] | str = ()):
+    """Decorator (bare or with ``static_argnames``): a :class:`PersistentProgram` with ``jax.jit``'s
+    semantics."""
+    names = (static_argnames,) if isinstance(static_argnames, str) else tuple(static_argnames)
+    if fun is None:
+        return lambda f: PersistentProgram(f, names)
+    return PersistentProgram(fun, names)
+
+
+def persistent_filter_jit(fun: Callable) -> PersistentProgram:
+    """Decorator: a :class:`PersistentProgram` with ``equinox.filter_jit``'s semantics (arrays traced,
+    everything else static and part of the key)."""
+    return PersistentProgram(fun, filtered=True)
+
+
+def _write_atomically(path: Path, data: bytes) -> None:
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=".writing-")
+    with os.fdopen(handle, "wb") as file:
+        file.write(data)
+    os.replace(temporary, path)
