@@ -4,8 +4,7 @@ lowers the Python function again.
 JAX's persistent compilation cache (:mod:`dynplate.compilation_cache`) spares a second process XLA's
 compilation, but not the tracing and lowering that come before it: for a flexible coupled map 0.7 s
 tracing and 0.4 s lowering, in every process, for every program. A function wrapped by
-:func:`persistent_jit` behaves as ``jax.jit`` (same ``static_argnames``), by
-:func:`persistent_filter_jit` as ``equinox.filter_jit``; once :func:`enable_program_cache` has named a
+:func:`persistent_jit` behaves as ``jax.jit`` (same ``static_argnames``); once :func:`enable_program_cache` has named a
 folder (the command line does, with the compilation cache), its first trace for an argument signature
 is exported (``jax.export``, serialised StableHLO) and stored there, and a later process deserialises
 it and compiles it through the usual compilation cache: the coupled map's first call in a new process
@@ -20,7 +19,7 @@ float64 switch, the arguments' pytree structure (with every static field), the s
 program a new key, so a program of other code is never loaded (tested); the folder sits inside the
 compilation cache's versioned one (``programs/``) and is deleted with it. A file that cannot be read
 is traced again and rewritten; a program that cannot be exported (a host callback inside) or whose
-static part cannot be pickled (a lambda) is compiled in memory only. Calls under a trace (inside
+static arguments cannot be pickled is compiled in memory only. Calls under a trace (inside
 another jitted function) and every call while no folder is set go to the plain jitted function.
 """
 
@@ -33,7 +32,6 @@ from collections.abc import Callable
 from functools import cache
 from pathlib import Path
 
-import equinox as eqx
 import jax
 import numpy as np
 
@@ -77,14 +75,12 @@ def _leaf_signature(leaf) -> tuple:
 
 
 class PersistentProgram:
-    """``jax.jit(fun, static_argnames=...)``, or with ``filtered`` ``equinox.filter_jit(fun)`` (every
-    non-array leaf static), whose traced programs persist on disk (module docstring)."""
+    """``jax.jit(fun, static_argnames=...)`` whose traced programs persist on disk (module docstring)."""
 
-    def __init__(self, fun: Callable, static_argnames: tuple[str, ...] = (), filtered: bool = False):
+    def __init__(self, fun: Callable, static_argnames: tuple[str, ...] = ()):
         self._fun = fun
         self._static_argnames = tuple(static_argnames)
-        self._filtered = filtered
-        self._jitted = eqx.filter_jit(fun) if filtered else jax.jit(fun, static_argnames=self._static_argnames)
+        self._jitted = jax.jit(fun, static_argnames=self._static_argnames)
         self._signature = inspect.signature(fun)
         self._programs: dict = {}
         self.__wrapped__ = fun
@@ -95,17 +91,14 @@ class PersistentProgram:
             return self._jitted(*args, **kwargs)
         bound = self._signature.bind(*args, **kwargs)
         bound.apply_defaults()
-        if self._filtered:
-            dynamic, statics = eqx.partition(dict(bound.arguments), eqx.is_array)
-        else:
-            statics = {name: bound.arguments[name] for name in self._static_argnames}
-            dynamic = {name: value for name, value in bound.arguments.items() if name not in statics}
+        statics = {name: bound.arguments[name] for name in self._static_argnames}
+        dynamic = {name: value for name, value in bound.arguments.items() if name not in statics}
         leaves, treedef = jax.tree_util.tree_flatten(dynamic)
         if any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
             return self._jitted(*args, **kwargs)
         try:
             static_key = pickle.dumps(statics)
-        except (pickle.PicklingError, AttributeError, TypeError):  # e.g. a lambda: not storable
+        except (pickle.PicklingError, AttributeError, TypeError):  # not storable
             return self._jitted(*args, **kwargs)
         signature = (treedef, static_key, tuple(_leaf_signature(x) for x in leaves))
         program = self._programs.get(signature)
@@ -136,8 +129,7 @@ class PersistentProgram:
         fun, output = self._fun, {}
 
         def flat(*values):
-            dynamic = jax.tree_util.tree_unflatten(treedef, values)
-            arguments = eqx.combine(dynamic, statics) if self._filtered else {**dynamic, **statics}
+            arguments = {**jax.tree_util.tree_unflatten(treedef, values), **statics}
             leaves_out, output["tree"] = jax.tree_util.tree_flatten(fun(**arguments))
             return leaves_out
 
@@ -169,12 +161,6 @@ def persistent_jit(fun: Callable | None = None, *, static_argnames: tuple[str, .
     if fun is None:
         return lambda f: PersistentProgram(f, names)
     return PersistentProgram(fun, names)
-
-
-def persistent_filter_jit(fun: Callable) -> PersistentProgram:
-    """Decorator: a :class:`PersistentProgram` with ``equinox.filter_jit``'s semantics (arrays traced,
-    everything else static and part of the key)."""
-    return PersistentProgram(fun, filtered=True)
 
 
 def _write_atomically(path: Path, data: bytes) -> None:

@@ -43,7 +43,7 @@ def test_single_layer_near_a_straight_panel(distance, x0):
     target = jnp.array([x0, distance])
     fractions, weights = graded_fractions(DEFAULT_LEVELS, ORDER)
     t_star = jnp.asarray(np.clip(x0, -1.0, 1.0))
-    single, _ = near_weights(coefficients, target, t_star, jnp.asarray(False), fractions, weights)
+    single, _ = near_weights(coefficients, target, t_star, fractions, weights)
     log_integral, dyad_integral = log_segment_integrals(x0, distance)
     expected = (-log_integral + dyad_integral) / (4 * np.pi)
     # Unit density: sum the weights over the panel's nodes. Relative error near machine precision.

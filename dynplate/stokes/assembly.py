@@ -85,14 +85,20 @@ def near_field(surface: Surface, near_panels: int = DEFAULT_NEAR_PANELS,
     return NearField(panels[:, :near_panels].astype(jnp.int_), margin)
 
 
+def _centre_distances(surface: Surface) -> np.ndarray:
+    """(N, P) distance of every node to every panel's centre in that panel's lengths (numpy, eager):
+    the metric by which :func:`near_field` chooses a target's near panels."""
+    with jax.ensure_compile_time_eval():
+        centres = np.asarray(_panel_centres(surface))
+        nodes, lengths = np.asarray(surface.nodes), np.asarray(surface.panel_lengths)
+    return np.linalg.norm(nodes[:, None, :] - centres[None], axis=-1) / lengths[None]
+
+
 def near_panel_count(surface: Surface, spare: int = 0) -> int:
     """The fewest graded panels per target that leave every other target-panel pair at least
     ``FAR_FIELD_MARGIN`` panel lengths away on ``surface``, plus ``spare`` (room for a body that will
     deform); at least 3 (own panel and both neighbours). Evaluated eagerly: the count is static."""
-    with jax.ensure_compile_time_eval():
-        centres = np.asarray(_panel_centres(surface))
-        nodes, lengths = np.asarray(surface.nodes), np.asarray(surface.panel_lengths)
-    metric = np.sort(np.linalg.norm(nodes[:, None, :] - centres[None], axis=-1) / lengths[None], axis=1)
+    metric = np.sort(_centre_distances(surface), axis=1)
     panel_count = metric.shape[1]
     count = next((k for k in range(3, panel_count) if metric[:, k].min() >= FAR_FIELD_MARGIN), panel_count)
     return min(count + spare, panel_count)
@@ -111,12 +117,10 @@ def near_levels(surface: Surface, near_panels: int, spare: int = 0) -> int:
     with jax.ensure_compile_time_eval():
         coefficients = np.asarray(surface.coefficients)
         nodes, lengths = np.asarray(surface.nodes), np.asarray(surface.panel_lengths)
-        centres = np.asarray(_panel_centres(surface))
     panel_count, order, _ = coefficients.shape
     basis = np.polynomial.legendre.legvander(np.linspace(-1.0, 1.0, NEAR_LEVEL_SAMPLES), order - 1)
     samples = np.einsum("sl,plc->psc", basis, coefficients)  # (P, S, 2)
-    metric = np.linalg.norm(nodes[:, None, :] - centres[None], axis=-1) / lengths[None]
-    panels = np.argsort(metric, axis=1)[:, :near_panels]  # near_field's choice
+    panels = np.argsort(_centre_distances(surface), axis=1)[:, :near_panels]  # near_field's choice
     own = np.asarray(panel_index_of_nodes(panel_count, order))[:, None]
     distance = np.linalg.norm(samples[panels] - nodes[:, None, None, :], axis=-1).min(axis=-1)
     ratio = np.where(panels == own, np.inf, distance / lengths[panels])
@@ -165,7 +169,7 @@ def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int
             coefficients = surface.coefficients[panel]
             nearest_node = jnp.argmin(jnp.sum((surface.points[panel] - target) ** 2, axis=-1))
             t_star = closest_parameter(coefficients, target, reference_nodes[nearest_node])
-            return near_weights(coefficients, target, t_star, jnp.asarray(False), *near_rule,
+            return near_weights(coefficients, target, t_star, *near_rule,
                                 with_double_layer)
 
         single, double = jax.vmap(one_panel)(panels)

@@ -34,7 +34,7 @@ from functools import lru_cache
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, Bool, Float, Int
+from jaxtyping import Array, Float, Int
 
 from ..legendre import (
     coefficients_matrix,
@@ -86,15 +86,14 @@ def near_weights(
     coefficients: Float[Array, "p 2"],
     target: Float[Array, " 2"],
     t_star: Float[Array, ""],
-    on_panel: Bool[Array, ""],
     fractions: np.ndarray,
     fraction_weights: np.ndarray,
     with_double_layer: bool = True,
 ) -> tuple[Float[Array, "2 2 p"], Float[Array, "2 2 p"]]:
     """Single- and double-layer weights W (2, 2, p) of one panel for one target, graded rule.
 
-    ``(S f)(target) = sum_k W_S[:, :, k] @ f_k`` over the panel's nodes k; likewise for D. ``on_panel``
-    marks a target that is one of the panel's own nodes (then t* is that node and the offset is 0).
+    ``(S f)(target) = sum_k W_S[:, :, k] @ f_k`` over the panel's nodes k; likewise for D. The target
+    is off the panel (a target on its own panel is :func:`own_panel_weights`').
     """
     order = coefficients.shape[0]
     right = 1.0 - t_star
@@ -107,7 +106,7 @@ def near_weights(
     speed = jnp.linalg.norm(velocity, axis=-1)
     normal = jnp.stack([velocity[:, 1], -velocity[:, 0]], axis=-1) / speed[:, None]
     closest = legendre_values(t_star, order) @ coefficients
-    offset = jnp.where(on_panel, 0.0, closest - target)
+    offset = closest - target
     along = (t - t_star)[:, None] * (legendre_divided_differences(t, t_star, order) @ coefficients)
     r = offset + along
     # A zero-length side (t* at an end of the panel) has zero weight; keep its kernel finite.
