@@ -21,6 +21,8 @@ re-equilibrated state, Omega and the coupling diagnostics for saved steps and ev
 body, so one compilation serves every run with the same panel layout and model.
 """
 
+from collections.abc import Callable
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -41,6 +43,14 @@ NEWTON_KRYLOV_TOLERANCE = 1e-4
 # coupled map's rounding floor, measured at 1e-11 to 1e-10 on 600-1100 surface nodes (a tighter
 # tolerance stalls there and reports no equilibrium).
 EQUILIBRIUM_TOLERANCE = 1e-9
+# The shape rate by finite differences of the coupled map (one map each, a third of a forward-mode
+# derivative's cost): step relative to 1 + max |theta|, between the truncation error (~step) and the
+# map's rounding (up to ~1e-10 / step on 1000-node grids), and the relative residual of its solve. The
+# rate only steers the carried shape, which every evaluation re-equilibrates: a relative error of 1e-3
+# costs at most one more fixed-point iteration.
+SHAPE_RATE_STEP = 1e-5
+SHAPE_RATE_TOLERANCE = 1e-3
+SHAPE_RATES = ("difference", "forward")
 
 def _shear_weights(phi: Float[Array, ""]) -> Float[Array, " 3"]:
     return jnp.stack([jnp.ones_like(phi), jnp.cos(2.0 * phi), jnp.sin(2.0 * phi)])
@@ -77,6 +87,20 @@ class CouplingDiagnostics(eqx.Module):
     status: Float[Array, ""]
 
 
+class Equilibrium(eqx.Module):
+    """A quasi-static shape found at one orientation (final class): theta* (the last coupled map's
+    output), the input of that last map (``last_input``, whose image theta* is known exactly: the base
+    point of finite-difference derivatives), Omega there, whether it counts as found, the coupled map
+    (theta, phi) -> (theta_new, Omega, status) and the coupling diagnostics."""
+
+    theta: Float[Array, " M"]
+    last_input: Float[Array, " M"]
+    omega: Float[Array, ""]
+    found: Array
+    mapping: Callable = eqx.field(static=True)
+    diagnostics: CouplingDiagnostics
+
+
 def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity, max_iterations,
                  tolerance):
     """Quasi-static shape theta* at state.phi, from the carried shape.
@@ -87,7 +111,7 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
     solves (I - dG/dtheta) delta = G(theta) - theta by GMRES on JVPs of G (inexact Newton, relative
     residual ``NEWTON_KRYLOV_TOLERANCE``).
 
-    Returns (theta*, Omega, found, mapping, diagnostics) with mapping(theta, phi) the coupled map.
+    Returns an :class:`Equilibrium`.
     """
     def mapping(theta, phi):
         return coupled_map(body, theta, phi, slip_length, rigidity)
@@ -96,23 +120,24 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
         return change <= tolerance * (1.0 + jnp.max(jnp.abs(theta)))
 
     def picard(carry):
-        theta, _, k, change, _, _ = carry
+        theta, _, _, k, change, _, _ = carry
         new, omega, status = mapping(theta, state.phi)
-        return new, omega, k + 1, jnp.max(jnp.abs(new - theta)), change, status
+        return new, theta, omega, k + 1, jnp.max(jnp.abs(new - theta)), change, status
 
     def picard_unfinished(carry):
-        theta, _, k, change, previous, status = carry
+        theta, _, _, k, change, previous, status = carry
         contracting = (k < 3) | (change < PICARD_RATE_LIMIT * previous)
         return (k < max_iterations) & ~small(change, theta) & contracting & (status == COUPLING_OK)
 
     inf = jnp.asarray(jnp.inf)
     ok = jnp.asarray(COUPLING_OK, dtype=jnp.int32)
-    start = (state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, inf, ok)
-    theta_p, omega_p, count_p, change_p, _, status_p = jax.lax.while_loop(picard_unfinished, picard, start)
+    start = (state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, inf, ok)
+    theta_p, input_p, omega_p, count_p, change_p, _, status_p = jax.lax.while_loop(
+        picard_unfinished, picard, start)
     picard_found = (status_p == COUPLING_OK) & small(change_p, theta_p) & jnp.isfinite(omega_p)
 
     def newton_step(carry):
-        theta, _, k, _, _ = carry
+        theta, _, _, k, _, _ = carry
         new, omega, status = mapping(theta, state.phi)
         residual = new - theta
 
@@ -125,28 +150,29 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
 
         # The step's own residual decides convergence; the Krylov solve runs only when it is needed.
         done = small(jnp.max(jnp.abs(residual)), theta) | (status != COUPLING_OK)
-        return (jax.lax.cond(done, lambda _: new, corrected, None), omega, k + 1,
+        return (jax.lax.cond(done, lambda _: new, corrected, None), theta, omega, k + 1,
                 jnp.max(jnp.abs(residual)), status)
 
     def newton_unfinished(carry):
-        theta, _, k, change, status = carry
+        theta, _, _, k, change, status = carry
         return ((k < NEWTON_ITERATIONS) & ~small(change, theta) & (status == COUPLING_OK)
                 & jnp.all(jnp.isfinite(theta)))
 
     def newton(_):
-        theta, omega, count, change, status = jax.lax.while_loop(
-            newton_unfinished, newton_step, (state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, ok))
+        theta, last_input, omega, count, change, status = jax.lax.while_loop(
+            newton_unfinished, newton_step,
+            (state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, ok))
         found = (status == COUPLING_OK) & small(change, theta) & jnp.isfinite(omega)
-        return theta, omega, found, CouplingDiagnostics(count.astype(float), change, jnp.asarray(1.0),
-                                                        status.astype(float))
+        return theta, last_input, omega, found, CouplingDiagnostics(
+            count.astype(float), change, jnp.asarray(1.0), status.astype(float))
 
     def fixed_point(_):
-        return theta_p, omega_p, picard_found, CouplingDiagnostics(count_p.astype(float), change_p,
-                                                                   jnp.asarray(0.0),
-                                                                   status_p.astype(float))
+        return theta_p, input_p, omega_p, picard_found, CouplingDiagnostics(
+            count_p.astype(float), change_p, jnp.asarray(0.0), status_p.astype(float))
 
-    theta_star, omega, found, diagnostics = jax.lax.cond(picard_found, fixed_point, newton, None)
-    return theta_star, omega, found, mapping, diagnostics
+    theta_star, last_input, omega, found, diagnostics = jax.lax.cond(picard_found, fixed_point, newton,
+                                                                     None)
+    return Equilibrium(theta_star, last_input, omega, found, mapping, diagnostics)
 
 
 def rigid_observation(t: Float[Array, ""], phi: Float[Array, ""], field: RigidField):
@@ -171,39 +197,61 @@ class FlexibleField(eqx.Module):
     shape (fixed point of :func:`dynplate.coupling.coupled_step`, else Newton-Krylov), and returns
     dphi/dt = Omega(phi, theta*) and dtheta/dt = (dtheta*/dphi) Omega. The shape's sensitivity comes from
     implicit differentiation of the fixed point theta* = G(theta*, phi):
-    (I - dG/dtheta) v = dG/dphi, solved by GMRES (:mod:`dynplate.krylov`) whose products are
-    forward-mode derivatives (JVPs) of G, to ``sensitivity_tolerance`` (relative residual; the shape
-    rate only steers the carried shape, which every evaluation re-equilibrates, so it need not be as
-    tight as ``tolerance``). Where no equilibrium is found, or the sensitivity solve does not converge,
-    the rates are NaN, which makes diffrax reject the step and retry it smaller (paper Step 4).
+    (I - dG/dtheta) v = dG/dphi, solved by GMRES (:mod:`dynplate.krylov`) to ``sensitivity_tolerance``
+    (relative residual). ``shape_rate`` says how the derivatives of G are taken: "difference" (default)
+    by one-sided differences of G about the last map's input, whose image is known (one map per
+    product, step ``SHAPE_RATE_STEP``), or "forward" by forward-mode derivatives (JVPs, exact, three
+    times the cost; the reference the differences are tested against). The shape rate only steers the
+    carried shape, which every evaluation re-equilibrates, so neither Omega nor phi(t) depends on it
+    beyond the equilibrium's tolerance: it need not be as accurate as ``tolerance``. Where no
+    equilibrium is found, or the sensitivity solve does not converge, the rates are NaN, which makes
+    diffrax reject the step and retry it smaller (paper Step 4).
     """
 
     body: FlexibleBody
     max_iterations: int = eqx.field(static=True, default=40)
     tolerance: float = eqx.field(static=True, default=EQUILIBRIUM_TOLERANCE)
-    sensitivity_tolerance: float = eqx.field(static=True, default=1e-7)
+    sensitivity_tolerance: float = eqx.field(static=True, default=SHAPE_RATE_TOLERANCE)
+    shape_rate: str = eqx.field(static=True, default="difference")
 
-    def _equilibrium(self, state: FlexibleState, args):
+    def __check_init__(self):
+        if self.shape_rate not in SHAPE_RATES:
+            raise ValueError(f"shape_rate = {self.shape_rate!r}: expected one of {SHAPE_RATES}")
+
+    def _equilibrium(self, state: FlexibleState, args) -> Equilibrium:
         return _equilibrium(self.body, state, *args, self.max_iterations, self.tolerance)
 
-    def _sensitivity(self, state: FlexibleState, theta_star, mapping):
-        _, along_phi = jax.jvp(lambda phi: mapping(theta_star, phi)[0], (state.phi,),
-                               (jnp.ones_like(state.phi),))
+    def _sensitivity(self, state: FlexibleState, equilibrium: Equilibrium):
+        def image(theta, phi):
+            return equilibrium.mapping(theta, phi)[0]
 
-        def operator(v):
-            _, applied = jax.jvp(lambda theta: mapping(theta, state.phi)[0], (theta_star,), (v,))
-            return v - applied
+        if self.shape_rate == "forward":
+            theta_star = equilibrium.theta
+            _, along_phi = jax.jvp(lambda phi: image(theta_star, phi), (state.phi,),
+                                   (jnp.ones_like(state.phi),))
+
+            def operator(v):
+                return v - jax.jvp(lambda theta: image(theta, state.phi), (theta_star,), (v,))[1]
+        else:  # about the last map's input x, whose image G(x, phi) = theta* is already known
+            base, image_of_base = equilibrium.last_input, equilibrium.theta
+            step = SHAPE_RATE_STEP * (1.0 + jnp.max(jnp.abs(base)))
+            along_phi = (image(base, state.phi + step) - image_of_base) / step
+
+            def operator(v):
+                scale = step / jnp.maximum(jnp.max(jnp.abs(v)), jnp.finfo(float).tiny)
+                return v - (image(base + scale * v, state.phi) - image_of_base) / scale
 
         return gmres(operator, along_phi, tolerance=self.sensitivity_tolerance,
                      max_iterations=min(self.body.grid.size, MAX_KRYLOV_DIMENSION))
 
     def __call__(self, t, state: FlexibleState, args) -> FlexibleState:
         del t
-        theta_star, omega, found, mapping, _ = self._equilibrium(state, args)
-        sensitivity = self._sensitivity(state, theta_star, mapping)
-        ok = (found & jnp.all(jnp.isfinite(sensitivity.x))
+        equilibrium = self._equilibrium(state, args)
+        sensitivity = self._sensitivity(state, equilibrium)
+        ok = (equilibrium.found & jnp.all(jnp.isfinite(sensitivity.x))
               & (sensitivity.relative_residual <= self.sensitivity_tolerance))
         nan = jnp.asarray(jnp.nan)
+        omega = equilibrium.omega
         return FlexibleState(jnp.where(ok, omega, nan), jnp.where(ok, sensitivity.x * omega, nan))
 
     def observe(self, t, state: FlexibleState, args):
@@ -211,19 +259,19 @@ class FlexibleField(eqx.Module):
         phi and the rotation rate there (NaN where no equilibrium is found), without the shape
         sensitivity; what saved output, events and the stability check need."""
         del t
-        theta_star, value, found, _, diagnostics = self._equilibrium(state, args)
+        equilibrium = self._equilibrium(state, args)
         nan = jnp.asarray(jnp.nan)
-        return (FlexibleState(state.phi, jnp.where(found, theta_star, nan)),
-                jnp.where(found, value, nan), diagnostics)
+        return (FlexibleState(state.phi, jnp.where(equilibrium.found, equilibrium.theta, nan)),
+                jnp.where(equilibrium.found, equilibrium.omega, nan), equilibrium.diagnostics)
 
     def diagnose(self, state: FlexibleState, args) -> FlexibleDiagnosis:
         """What the right-hand side meets at ``state``: equilibrium found or not, and the sensitivity
         solve's residual (NaN where there is no equilibrium to differentiate)."""
-        theta_star, _, found, mapping, diagnostics = self._equilibrium(state, args)
-        sensitivity = self._sensitivity(state, theta_star, mapping)
+        equilibrium = self._equilibrium(state, args)
+        sensitivity = self._sensitivity(state, equilibrium)
         finite = jnp.all(jnp.isfinite(sensitivity.x))
-        residual = jnp.where(found & finite, sensitivity.relative_residual, jnp.nan)
-        return FlexibleDiagnosis(found, diagnostics, residual)
+        residual = jnp.where(equilibrium.found & finite, sensitivity.relative_residual, jnp.nan)
+        return FlexibleDiagnosis(equilibrium.found, equilibrium.diagnostics, residual)
 
 
 @persistent_jit

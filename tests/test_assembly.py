@@ -8,11 +8,12 @@ import pytest
 
 from dynplate import Discretization, Platelet
 from dynplate.geometry import build_shape, rigid_surface
-from dynplate.legendre import coefficients_matrix, gauss_legendre
+from dynplate.legendre import coefficients_matrix, gauss_legendre, legendre_values
 from dynplate.stokes.assembly import (
     FAR_FIELD_MARGIN,
     apply_operators,
     assemble_operators,
+    near_field,
     near_panel_count,
 )
 from dynplate.stokes.solve import factorize, mobility_matrix, shear_gradient_in_body_frame, solve_mobility
@@ -84,6 +85,21 @@ def test_matrix_and_apply_forms_agree(thin_body):
                                atol=1e-13)
     np.testing.assert_allclose(double.reshape(-1), operators.double_layer @ double_density.reshape(-1),
                                atol=1e-12)
+
+
+def test_near_panels_put_the_own_panel_first(thin_body):
+    """The graded rule runs on the near panels after the first only, so the first must be the target's
+    own (product-integrated) panel, the others the nearest by centre distance, each once."""
+    surface, _, _ = thin_body
+    order = surface.points.shape[1]
+    count = near_panel_count(surface)
+    panels = np.asarray(near_field(surface, count).panels)
+    own = np.arange(surface.nodes.shape[0]) // order
+    np.testing.assert_array_equal(panels[:, 0], own)
+    centres = np.asarray(legendre_values(jnp.zeros(()), order) @ surface.coefficients)
+    metric = np.linalg.norm(np.asarray(surface.nodes)[:, None] - centres[None], axis=-1)
+    nearest = np.argsort(metric / np.asarray(surface.panel_lengths)[None], axis=1)[:, :count]
+    np.testing.assert_array_equal(np.sort(panels, axis=1), np.sort(nearest, axis=1))
 
 
 def test_near_field_check_passes_with_the_chosen_panel_count(thin_body):

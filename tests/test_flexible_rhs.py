@@ -13,6 +13,7 @@ from dynplate.model import BeamModel
 from dynplate.coupling import CoupledProblem
 from dynplate.vector_field import (
     PICARD_RATE_LIMIT,
+    SHAPE_RATE_TOLERANCE,
     FlexibleField,
     FlexibleState,
     EQUILIBRIUM_TOLERANCE,
@@ -25,11 +26,33 @@ TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
 SENSITIVITY_TOLERANCE = 1e-10  # tight enough for the finite-difference check below
 
 
+@pytest.mark.parametrize("slip_length, rigidity, phi", [(0.0, 1.0, 0.3), (8.0, 0.1, 2.6)])
+def test_differenced_shape_rate_matches_the_forward_mode_one(slip_length, rigidity, phi):
+    """The default shape rate (differences of the coupled map about its last input) against forward-mode
+    derivatives: Omega is the same number (the equilibrium does not depend on how the rate is taken)
+    and the rate agrees to the solve's tolerance: the error is the relative residual (at most
+    SHAPE_RATE_TOLERANCE = 1e-3) times |(I - dG/dtheta)^-1| (about 1 where G contracts fast), plus the
+    differences' own ~1e-5. Measured 1.05e-3 (no slip, rigidity 1) and 1.4e-4 (slip 8, rigidity 0.1)."""
+    problem = CoupledProblem(PLATELET, TINY, BeamModel())
+    state = problem.solve(rigidity, np.zeros(problem.grid.size), phi, find_phi=False, omega_slope=1.0,
+                          slip_length=slip_length)
+    assert state.converged
+    start = FlexibleState(jnp.asarray(phi), jnp.asarray(0.99 * state.theta))
+    args = (jnp.asarray(slip_length), jnp.asarray(rigidity))
+    differenced = flexible_rate(FlexibleField(problem.body), start, args)
+    forward = flexible_rate(FlexibleField(problem.body, sensitivity_tolerance=SENSITIVITY_TOLERANCE,
+                                          shape_rate="forward"), start, args)
+    assert float(differenced.phi) == float(forward.phi)
+    error = np.abs(np.asarray(differenced.theta - forward.theta)).max() / np.abs(forward.theta).max()
+    print(f"shape rate, differences against forward mode: {error:.2e} relative")
+    assert error < 2 * SHAPE_RATE_TOLERANCE
+
+
 @pytest.mark.slow  # 38 s: finite differences of equilibria solved to 1e-13
 def test_shape_rate_is_the_derivative_of_the_equilibrium_shape():
     problem = CoupledProblem(PLATELET, TINY, BeamModel())
     rigidity, phi = 0.3, 0.1
-    field = FlexibleField(problem.body, sensitivity_tolerance=SENSITIVITY_TOLERANCE)
+    field = FlexibleField(problem.body, sensitivity_tolerance=SENSITIVITY_TOLERANCE, shape_rate="forward")
     start = problem.solve(rigidity, np.zeros(problem.grid.size), phi, find_phi=False, omega_slope=1.0)
     rate = flexible_rate(field, FlexibleState(jnp.asarray(phi), jnp.asarray(start.theta)),
                          (jnp.asarray(PLATELET.slip_length), jnp.asarray(rigidity)))
@@ -59,7 +82,7 @@ def test_newton_krylov_takes_over_where_the_fixed_point_fails():
         iterates.append(problem.evaluate(iterates[-1], phi, rigidity)[0])
     changes = [np.abs(b - a).max() for a, b in zip(iterates[:-1], iterates[1:])]
     assert changes[-1] > PICARD_RATE_LIMIT * changes[-2]
-    field = FlexibleField(problem.body, sensitivity_tolerance=SENSITIVITY_TOLERANCE)
+    field = FlexibleField(problem.body)
     rate = flexible_rate(field, FlexibleState(jnp.asarray(phi), jnp.asarray(iterates[0])),
                          (jnp.asarray(0.0), jnp.asarray(rigidity)))
     assert float(rate.phi) == pytest.approx(state.omega, abs=1e-8)

@@ -2,6 +2,7 @@
 file it writes, the re-equilibrated shapes, and a second run of the same scene that compiles nothing
 (the right-hand side is a pytree holding the body, not a closure compared by identity)."""
 
+import functools
 import logging
 
 import equinox as eqx
@@ -113,6 +114,9 @@ def test_failure_diagnosis_names_the_sensitivity_solve(first_run, monkeypatch):
         return new + poison, omega, status
 
     monkeypatch.setattr(vector_field, "coupled_map", derivative_lost_beyond)
+    # forward-mode shape rates, which meet the poisoned derivative (differences do not see it)
+    monkeypatch.setattr(driver, "FlexibleField", functools.partial(vector_field.FlexibleField,
+                                                                   shape_rate="forward"))
     jax.clear_caches()
     try:
         scene, _, _ = first_run

@@ -44,7 +44,7 @@ FAR_FIELD_MARGIN = 0.79
 class NearField(eqx.Module):
     """Which panels each target treats with the graded rule (final class).
 
-    panels : (N, K) panel indices, nearest first.
+    panels : (N, K) panel indices: the target's own panel, then the others nearest first.
     margin : smallest (distance to panel centre / panel length) among the panels not in ``panels``;
         the smooth rule is trusted when it exceeds ``FAR_FIELD_MARGIN``.
     """
@@ -82,7 +82,13 @@ def near_field(surface: Surface, near_panels: int = DEFAULT_NEAR_PANELS,
     count = min(near_panels + 1, metric.shape[1])
     negative, panels = jax.lax.top_k(-metric, count)
     margin = jnp.min(-negative[:, near_panels]) if count > near_panels else jnp.asarray(jnp.inf)
-    return NearField(panels[:, :near_panels].astype(jnp.int_), margin)
+    panels = panels[:, :near_panels].astype(jnp.int_)
+    # the target's own panel first (the node lies on it, so it is among the nearest; were it not, it
+    # would replace the farthest), the rest in order
+    own = jnp.asarray(panel_index_of_nodes(*surface.points.shape[:2]))[targets][:, None]
+    panels = panels.at[:, -1].set(jnp.where(jnp.any(panels == own, axis=1), panels[:, -1], own[:, 0]))
+    position = jnp.where(panels == own, -1, jnp.arange(near_panels)[None, :])
+    return NearField(jnp.take_along_axis(panels, jnp.argsort(position, axis=1), axis=1), margin)
 
 
 def _centre_distances(surface: Surface) -> np.ndarray:
@@ -172,9 +178,8 @@ def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int
             return near_weights(coefficients, target, t_star, *near_rule,
                                 with_double_layer)
 
-        single, double = jax.vmap(one_panel)(panels)
-        is_own = (panels == own_panel)[:, None, None, None]
-        return jnp.where(is_own, own[0], single), jnp.where(is_own, own[1], double)
+        single, double = jax.vmap(one_panel)(panels[1:])  # the first is the own panel
+        return (jnp.concatenate([own[0][None], single]), jnp.concatenate([own[1][None], double]))
 
     single, double = jax.lax.map(
         one_target, (surface.nodes[targets], node_panel[targets], node_in_panel[targets], near.panels),
