@@ -13,8 +13,8 @@ returns the BIM solution at phi as the same combination of the three responses, 
 O(1) per evaluation. A test checks it against a direct solve at the same phi.
 
 Flexible body. The state is (phi, theta at the beam nodes); every evaluation re-solves the quasi-static
-shape at phi from the carried one (fixed point of the coupled map while it contracts fast, else
-Newton-Krylov) and returns Omega with the shape rate from implicit differentiation
+shape at phi from the carried one (Anderson-accelerated fixed point of the coupled map while it
+contracts, else Newton-Krylov) and returns Omega with the shape rate from implicit differentiation
 (:class:`FlexibleField`, callable as the right-hand side); :meth:`FlexibleField.observe` gives the
 re-equilibrated state, Omega and the coupling diagnostics for saved steps and events, and
 :meth:`FlexibleField.diagnose` says why a right-hand side failed. The field is a pytree holding the
@@ -37,6 +37,8 @@ from .rigid import RigidField
 MAX_KRYLOV_DIMENSION = 40
 # The fixed-point iteration gives way to Newton-Krylov once it contracts slower than this per iteration.
 PICARD_RATE_LIMIT = 0.5
+# Anderson acceleration of the fixed-point iteration: differences of this many past iterates.
+ANDERSON_MEMORY = 5
 NEWTON_ITERATIONS = 12
 NEWTON_KRYLOV_TOLERANCE = 1e-4
 # Change in theta (relative to 1 + max |theta|) at which an equilibrium counts as found: above the
@@ -105,9 +107,11 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
                  tolerance):
     """Quasi-static shape theta* at state.phi, from the carried shape.
 
-    Fixed-point iteration of the coupled map G first (one map per iteration, the cheapest while it
-    contracts fast); once it contracts slower than ``PICARD_RATE_LIMIT`` per iteration, or oscillates
-    and diverges as it does at low rigidity, Newton-Krylov from the carried shape instead: each step
+    Fixed-point iteration of the coupled map G first (one map per iteration), Anderson-accelerated
+    (``ANDERSON_MEMORY`` past iterates; at rigidity 0.1 with slip G has one slowly contracting mode,
+    and the plain iteration took 16-24 maps where this takes 5-7); once it contracts slower than
+    ``PICARD_RATE_LIMIT`` per iteration, or oscillates and diverges as it can at low rigidity,
+    Newton-Krylov from the carried shape instead: each step
     solves (I - dG/dtheta) delta = G(theta) - theta by GMRES on JVPs of G (inexact Newton, relative
     residual ``NEWTON_KRYLOV_TOLERANCE``).
 
@@ -120,19 +124,31 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
         return change <= tolerance * (1.0 + jnp.max(jnp.abs(theta)))
 
     def picard(carry):
-        theta, _, _, k, change, _, _ = carry
-        new, omega, status = mapping(theta, state.phi)
-        return new, theta, omega, k + 1, jnp.max(jnp.abs(new - theta)), change, status
+        x, _, _, _, k, change, _, _, inputs, residuals = carry
+        image, omega, status = mapping(x, state.phi)
+        residual = image - x
+        inputs = jnp.concatenate([inputs[1:], x[None]])
+        residuals = jnp.concatenate([residuals[1:], residual[None]])
+        # Anderson (type II, undamped) over the last min(k, ANDERSON_MEMORY) differences
+        known = (jnp.arange(ANDERSON_MEMORY) >= ANDERSON_MEMORY - k)[:, None]
+        d_input = jnp.where(known, inputs[1:] - inputs[:-1], 0.0)
+        d_residual = jnp.where(known, residuals[1:] - residuals[:-1], 0.0)
+        gamma = jnp.linalg.lstsq(d_residual.T, residual)[0]
+        mixed = x + residual - (d_input + d_residual).T @ gamma
+        return (mixed, x, image, omega, k + 1, jnp.max(jnp.abs(residual)), change, status, inputs,
+                residuals)
 
     def picard_unfinished(carry):
-        theta, _, _, k, change, previous, status = carry
+        _, _, image, _, k, change, previous, status, _, _ = carry
         contracting = (k < 3) | (change < PICARD_RATE_LIMIT * previous)
-        return (k < max_iterations) & ~small(change, theta) & contracting & (status == COUPLING_OK)
+        return (k < max_iterations) & ~small(change, image) & contracting & (status == COUPLING_OK)
 
     inf = jnp.asarray(jnp.inf)
     ok = jnp.asarray(COUPLING_OK, dtype=jnp.int32)
-    start = (state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, inf, ok)
-    theta_p, input_p, omega_p, count_p, change_p, _, status_p = jax.lax.while_loop(
+    history = jnp.zeros((ANDERSON_MEMORY + 1, state.theta.shape[0]))
+    start = (state.theta, state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, inf, ok,
+             history, history)
+    _, input_p, theta_p, omega_p, count_p, change_p, _, status_p, _, _ = jax.lax.while_loop(
         picard_unfinished, picard, start)
     picard_found = (status_p == COUPLING_OK) & small(change_p, theta_p) & jnp.isfinite(omega_p)
 

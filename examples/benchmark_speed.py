@@ -40,12 +40,20 @@ JOBS = [
      ["simulate", "examples/scenes/flexible_tumbling.toml", "-o", "{output}", "--set",
       "numerics.quasi_static=tabulated", "--set", "numerics.rtol=1e-10", "--set", "numerics.atol=1e-12",
       "--json"], "period"),
+    ("simulate flexible tumbling, direct, 1 rev",
+     ["simulate", "examples/scenes/flexible_tumbling.toml", "-o", "{output}", "--set", "run.max_revolutions=1",
+      "--json"], "period"),
+    ("simulate paper case from phi0=0, rtol 1e-6",
+     ["simulate", "examples/scenes/flexible_graphene.toml", "-o", "{output}", "--set", "run.phi0=0",
+      "--set", "numerics.rtol=1e-6", "--set", "numerics.atol=1e-9", "--json"], "phi_c"),
     ("--help", ["--help"], None),
     ("bad input (omega --aspect-ratio 1)", ["omega", "--aspect-ratio", "1"], None),
 ]
-# no peer in the baseline: --tolerance and the tabulated mode are newer
+# no peer in the baseline: --tolerance and the tabulated mode are newer; the aligning paper case took
+# more than 8 minutes a call before this session's direct-mode work (interrupted at t = 4 of about 36)
 NOW_ONLY = {name for name, arguments, _ in JOBS
-            if "--tolerance" in arguments or "numerics.quasi_static=tabulated" in arguments}
+            if "--tolerance" in arguments or "numerics.quasi_static=tabulated" in arguments
+            or "run.phi0=0" in arguments}
 QUICK = {"critical-slip a/b=100 (default)", "omega a/b=1000, lambda=b (default)", "--help",
          "bad input (omega --aspect-ratio 1)"}
 

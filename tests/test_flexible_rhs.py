@@ -103,3 +103,32 @@ def test_equilibrium_tolerance_clears_the_rounding_floor_of_finer_grids():
     assert float(omega) == pytest.approx(state.omega, abs=1e-9)
     assert np.all(np.isfinite(np.asarray(observed.theta)))
     assert float(diagnostics.residual) <= EQUILIBRIUM_TOLERANCE * (1 + np.abs(state.theta).max())
+
+
+def test_accelerated_fixed_point_is_the_tight_equilibrium_in_fewer_maps():
+    """Slip 8, rigidity 0.1 (the paper's case) on 96 nodes, started 1% off the shape: the coupled map
+    has one slowly contracting mode here, so the plain fixed point needs many maps; the Anderson-
+    accelerated one stops in fewer, at the Omega of a solve 1e4 times tighter (to the equilibrium
+    tolerance's 1e-9 relative in theta, on Omega of order 0.1). Measured: 5 maps against 18, Omega
+    1.5e-11 off."""
+    problem = CoupledProblem(Platelet("graphene", 10.0, slip_length=8.0), TINY, BeamModel())
+    rigidity, phi = 0.1, 0.1
+    tight = problem.solve(rigidity, np.zeros(problem.grid.size), phi, find_phi=False, omega_slope=1.0,
+                          tolerance=1e-13, max_iterations=200)
+    assert tight.converged
+    start = 0.99 * tight.theta
+    observed, omega, diagnostics = observe_flexible(
+        FlexibleField(problem.body), FlexibleState(jnp.asarray(phi), jnp.asarray(start)),
+        (jnp.asarray(8.0), jnp.asarray(rigidity)))
+    assert float(diagnostics.newton) == 0.0
+    assert float(omega) == pytest.approx(tight.omega, abs=1e-10)
+    plain, theta = 0, start
+    while True:
+        new = problem.evaluate(theta, phi, rigidity)[0]
+        plain += 1
+        if np.abs(new - theta).max() <= EQUILIBRIUM_TOLERANCE * (1 + np.abs(new).max()) or plain == 100:
+            break
+        theta = new
+    print(f"maps: accelerated {float(diagnostics.iterations):.0f}, plain {plain}; "
+          f"Omega off the tight solve by {abs(float(omega) - tight.omega):.1e}")
+    assert float(diagnostics.iterations) < plain
