@@ -89,11 +89,11 @@ class CouplingDiagnostics(eqx.Module):
     status: Float[Array, ""]
 
 
-class Equilibrium(eqx.Module):
+class QuasiStaticSolution(eqx.Module):
     """A quasi-static shape found at one orientation (final class): theta* (the last coupled map's
     output), the input of that last map (``last_input``, whose image theta* is known exactly: the base
-    point of finite-difference derivatives), Omega there, whether it counts as found, the coupled map
-    (theta, phi) -> (theta_new, Omega, status) and the coupling diagnostics."""
+    point of finite-difference derivatives), Omega at that input, whether it counts as found, the
+    coupled map (theta, phi) -> (theta_new, Omega, status) and the coupling diagnostics."""
 
     theta: Float[Array, " M"]
     last_input: Float[Array, " M"]
@@ -115,7 +115,7 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
     solves (I - dG/dtheta) delta = G(theta) - theta by GMRES on JVPs of G (inexact Newton, relative
     residual ``NEWTON_KRYLOV_TOLERANCE``).
 
-    Returns an :class:`Equilibrium`.
+    Returns a :class:`QuasiStaticSolution`.
     """
     def mapping(theta, phi):
         return coupled_map(body, theta, phi, slip_length, rigidity)
@@ -188,7 +188,7 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
 
     theta_star, last_input, omega, found, diagnostics = jax.lax.cond(picard_found, fixed_point, newton,
                                                                      None)
-    return Equilibrium(theta_star, last_input, omega, found, mapping, diagnostics)
+    return QuasiStaticSolution(theta_star, last_input, omega, found, mapping, diagnostics)
 
 
 def rigid_observation(t: Float[Array, ""], phi: Float[Array, ""], field: RigidField):
@@ -234,10 +234,10 @@ class FlexibleField(eqx.Module):
         if self.shape_rate not in SHAPE_RATES:
             raise ValueError(f"shape_rate = {self.shape_rate!r}: expected one of {SHAPE_RATES}")
 
-    def _equilibrium(self, state: FlexibleState, args) -> Equilibrium:
+    def _equilibrium(self, state: FlexibleState, args) -> QuasiStaticSolution:
         return _equilibrium(self.body, state, *args, self.max_iterations, self.tolerance)
 
-    def _sensitivity(self, state: FlexibleState, equilibrium: Equilibrium):
+    def _sensitivity(self, state: FlexibleState, equilibrium: QuasiStaticSolution):
         def image(theta, phi):
             return equilibrium.mapping(theta, phi)[0]
 

@@ -29,6 +29,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 
 import dynplate as dp  # noqa: E402
 
@@ -156,6 +157,7 @@ def plot(panels: list[tuple[str, dict[str, list]]]) -> None:
             axis.loglog([row[2] for row in rows], errors, "o-", label=label)
         axis.set(title=title, xlabel="wall time (s)", ylabel="error")
         axis.grid(True, which="both", alpha=0.3)
+        axis.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # narrow ranges: labels overlap
         axis.legend(fontsize=8)
     figure.suptitle(f"dynplate {dp.__version__}, JAX {jax.__version__} on {jax.devices()[0].platform}, "
                     f"{os.cpu_count()} cores {platform.machine()}, {platform.node()}", fontsize=9)
