@@ -29,7 +29,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .coupling import COUPLING_OK, FlexibleBody, coupled_map
-from .krylov import KrylovSolution, gmres
+from .krylov import gmres
 from .program_cache import persistent_jit
 from .rigid import RigidField
 
@@ -48,11 +48,10 @@ EQUILIBRIUM_TOLERANCE = 1e-9
 # The shape rate by finite differences of the coupled map (one map each, a third of a forward-mode
 # derivative's cost): step relative to 1 + max |theta|, between the truncation error (~step) and the
 # map's rounding (up to ~1e-10 / step on 1000-node grids), and the relative residual of its solve. The
-# rate only steers the carried shape, which every evaluation re-equilibrates: with 1e-2 instead of
-# 1e-3 (or 1e-7 before) a trajectory's equilibria take as many maps (2.73 against 2.72 per saved step
-# on the tumbling scene), and where G contracts by less than it the solve needs no product at all.
+# rate only steers the carried shape, which every evaluation re-equilibrates: a relative error of 1e-3
+# costs at most one more fixed-point iteration.
 SHAPE_RATE_STEP = 1e-5
-SHAPE_RATE_TOLERANCE = 1e-2
+SHAPE_RATE_TOLERANCE = 1e-3
 SHAPE_RATES = ("difference", "forward")
 
 def _shear_weights(phi: Float[Array, ""]) -> Float[Array, " 3"]:
@@ -94,15 +93,12 @@ class QuasiStaticSolution(eqx.Module):
     """A quasi-static shape found at one orientation (final class): theta* (the last coupled map's
     output), the input of that last map (``last_input``, whose image theta* is known exactly: the base
     point of finite-difference derivatives), Omega at that input, whether it counts as found, the
-    contraction of the first plain fixed-point step (the ratio of the first two changes; inf where
-    fewer than two maps were made or Newton-Krylov found the shape), the coupled map
-    (theta, phi) -> (theta_new, Omega, status) and the coupling diagnostics."""
+    coupled map (theta, phi) -> (theta_new, Omega, status) and the coupling diagnostics."""
 
     theta: Float[Array, " M"]
     last_input: Float[Array, " M"]
     omega: Float[Array, ""]
     found: Array
-    contraction: Float[Array, ""]
     mapping: Callable = eqx.field(static=True)
     diagnostics: CouplingDiagnostics
 
@@ -128,12 +124,9 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
         return change <= tolerance * (1.0 + jnp.max(jnp.abs(theta)))
 
     def picard(carry):
-        x, _, _, _, k, change, _, _, inputs, residuals, first_rate = carry
+        x, _, _, _, k, change, _, _, inputs, residuals = carry
         image, omega, status = mapping(x, state.phi)
         residual = image - x
-        # the second map's input is the first's image (no acceleration yet): the ratio of their
-        # changes is the contraction of G along the start's error
-        first_rate = jnp.where(k == 1, jnp.max(jnp.abs(residual)) / change, first_rate)
         inputs = jnp.concatenate([inputs[1:], x[None]])
         residuals = jnp.concatenate([residuals[1:], residual[None]])
         # Anderson (type II, undamped) over the last min(k, ANDERSON_MEMORY) differences
@@ -143,10 +136,10 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
         gamma = jnp.linalg.lstsq(d_residual.T, residual)[0]
         mixed = x + residual - (d_input + d_residual).T @ gamma
         return (mixed, x, image, omega, k + 1, jnp.max(jnp.abs(residual)), change, status, inputs,
-                residuals, first_rate)
+                residuals)
 
     def picard_unfinished(carry):
-        _, _, image, _, k, change, previous, status, _, _, _ = carry
+        _, _, image, _, k, change, previous, status, _, _ = carry
         contracting = (k < 3) | (change < PICARD_RATE_LIMIT * previous)
         return (k < max_iterations) & ~small(change, image) & contracting & (status == COUPLING_OK)
 
@@ -154,8 +147,8 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
     ok = jnp.asarray(COUPLING_OK, dtype=jnp.int32)
     history = jnp.zeros((ANDERSON_MEMORY + 1, state.theta.shape[0]))
     start = (state.theta, state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, inf, ok,
-             history, history, inf)
-    _, input_p, theta_p, omega_p, count_p, change_p, _, status_p, _, _, rate_p = jax.lax.while_loop(
+             history, history)
+    _, input_p, theta_p, omega_p, count_p, change_p, _, status_p, _, _ = jax.lax.while_loop(
         picard_unfinished, picard, start)
     picard_found = (status_p == COUPLING_OK) & small(change_p, theta_p) & jnp.isfinite(omega_p)
 
@@ -186,16 +179,16 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
             newton_unfinished, newton_step,
             (state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, ok))
         found = (status == COUPLING_OK) & small(change, theta) & jnp.isfinite(omega)
-        return theta, last_input, omega, found, inf, CouplingDiagnostics(
+        return theta, last_input, omega, found, CouplingDiagnostics(
             count.astype(float), change, jnp.asarray(1.0), status.astype(float))
 
     def fixed_point(_):
-        return theta_p, input_p, omega_p, picard_found, rate_p, CouplingDiagnostics(
+        return theta_p, input_p, omega_p, picard_found, CouplingDiagnostics(
             count_p.astype(float), change_p, jnp.asarray(0.0), status_p.astype(float))
 
-    theta_star, last_input, omega, found, rate, diagnostics = jax.lax.cond(
-        picard_found, fixed_point, newton, None)
-    return QuasiStaticSolution(theta_star, last_input, omega, found, rate, mapping, diagnostics)
+    theta_star, last_input, omega, found, diagnostics = jax.lax.cond(picard_found, fixed_point, newton,
+                                                                     None)
+    return QuasiStaticSolution(theta_star, last_input, omega, found, mapping, diagnostics)
 
 
 def rigid_observation(t: Float[Array, ""], phi: Float[Array, ""], field: RigidField):
@@ -263,18 +256,6 @@ class FlexibleField(eqx.Module):
             def operator(v):
                 scale = step / jnp.maximum(jnp.max(jnp.abs(v)), jnp.finfo(float).tiny)
                 return v - (image(base + scale * v, state.phi) - image_of_base) / scale
-
-            # Where G contracts fast, v = dG/dphi + dG/dtheta v ~ dG/dphi to about that contraction
-            # (the first term of the Neumann series), below the tolerance: no Krylov product needed.
-            def neumann(_):
-                return KrylovSolution(along_phi, equilibrium.contraction, jnp.asarray(0))
-
-            def krylov(_):
-                return gmres(operator, along_phi, tolerance=self.sensitivity_tolerance,
-                             max_iterations=min(self.body.grid.size, MAX_KRYLOV_DIMENSION))
-
-            return jax.lax.cond(equilibrium.contraction <= self.sensitivity_tolerance, neumann, krylov,
-                                None)
 
         return gmres(operator, along_phi, tolerance=self.sensitivity_tolerance,
                      max_iterations=min(self.body.grid.size, MAX_KRYLOV_DIMENSION))

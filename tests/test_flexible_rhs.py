@@ -31,10 +31,8 @@ def test_differenced_shape_rate_matches_the_forward_mode_one(slip_length, rigidi
     """The default shape rate (differences of the coupled map about its last input) against forward-mode
     derivatives: Omega is the same number (the equilibrium does not depend on how the rate is taken)
     and the rate agrees to the solve's tolerance: the error is the relative residual (at most
-    SHAPE_RATE_TOLERANCE = 1e-2; where G contracts faster than that, the contraction of the Neumann term
-    the rate then is) times |(I - dG/dtheta)^-1| (about 1 where G contracts fast), plus the
-    differences' own ~1e-5. Measured 6.0e-3 (no slip, rigidity 1: the Neumann term) and 1.4e-4 (slip 8,
-    rigidity 0.1: GMRES)."""
+    SHAPE_RATE_TOLERANCE = 1e-3) times |(I - dG/dtheta)^-1| (about 1 where G contracts fast), plus the
+    differences' own ~1e-5. Measured 1.05e-3 (no slip, rigidity 1) and 1.4e-4 (slip 8, rigidity 0.1)."""
     problem = CoupledProblem(PLATELET, TINY, BeamModel())
     state = problem.solve(rigidity, np.zeros(problem.grid.size), phi, find_phi=False, omega_slope=1.0,
                           slip_length=slip_length)
