@@ -123,3 +123,32 @@ def test_program_keys_change_with_the_source_jax_and_the_arguments(monkeypatch):
     monkeypatch.undo()
     monkeypatch.setattr(jax, "__version__", "0.0.0")
     assert _surface_of_profile.key(signature) != key
+
+
+SEGMENT = """
+import math, sys
+import dynplate.cli  # as the command line starts: equinox's checks without host callbacks
+import dynplate
+dynplate.enable_float64()
+import jax.numpy as jnp
+from dynplate.scene import load_scene
+import integrators.driver as driver
+system, y0, _ = driver._prepare(load_scene(sys.argv[1]))
+s = driver._scalar
+lowered = driver._segment.lower(system, s(0.0), s(1.0), y0, s(0.1), s(-math.pi), s(math.pi),
+                                jnp.asarray(10), rtol=s(1e-5), atol=s(1e-7), dtmin=s(1e-8))
+print("callback" in lowered.as_text())
+"""
+
+
+def test_the_direct_trajectory_segment_can_be_stored():
+    """JAX does not store a program with a host callback in its persistent cache; diffrax's dt0 check
+    put one in every trajectory segment (equinox's error_if), so the direct mode's segment was compiled
+    again in every process. Under the command line's EQX_ON_ERROR it has none."""
+    scene = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "flexible_tumbling.toml"
+    environment = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    environment.pop("EQX_ON_ERROR", None)
+    done = subprocess.run([sys.executable, "-c", SEGMENT, str(scene)], capture_output=True, text=True,
+                          env=environment, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip().splitlines()[-1] == "False"
