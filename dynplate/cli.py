@@ -10,21 +10,13 @@ why; a result with ``converged`` false or a failed run exits 1 too.
 import argparse
 import json
 import math
-import os
 import sys
 import time
 from collections.abc import Sequence
 from functools import partial
 from pathlib import Path
 
-# Equinox's runtime checks (diffrax's, inside our programs) return NaN instead of calling back to the
-# host: JAX never stores a program with a host callback in its persistent cache, and diffrax's dt0
-# check put one in every trajectory segment, which the direct mode then compiled again in every
-# process (9.5 s). Our runs pass throw=False and treat non-finite results as failures with a message.
-# Read by equinox when it is first imported, so set before anything imports it.
-os.environ.setdefault("EQX_ON_ERROR", "nan")
-
-from .accuracy import fixed_record  # noqa: E402
+from .accuracy import fixed_record
 from .limits import (
     CRITICAL_SLIP_METHODS,
     DEFAULT_JOINT_LEVELS,

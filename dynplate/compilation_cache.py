@@ -14,6 +14,9 @@ is invalidated.
   does (a test that replaces a function inside a program must not load the program compiled without
   the replacement).
 
+- Host callbacks: JAX never stores a program that calls back to Python, so enabling the cache also
+  sets ``EQX_ON_ERROR=nan`` (unless set) before equinox is imported: equinox's runtime checks inside
+  diffrax, such as its dt0 check in every trajectory segment, then need no callback.
 Switched on only by the CLI entry point, never when the library is imported (STYLE.md).
 """
 
@@ -23,6 +26,7 @@ from pathlib import Path
 
 OFF = "off"
 PROGRAMS = "programs"  # the executables of dynplate.program_cache
+EQUINOX_ERRORS = "EQX_ON_ERROR"  # "nan" here: equinox's checks without host callbacks (below)
 PROGRAM_SWITCH = "DYNPLATE_PROGRAM_CACHE"  # "off": the executables stay off disk (the tests set it)
 
 
@@ -43,13 +47,19 @@ def cache_directory() -> Path | None:
 def enable_compilation_cache() -> Path | None:
     """Point JAX's persistent cache at :func:`cache_directory` and cache every program (the default
     thresholds skip programs that compile in under a second, most of ours); returns the folder."""
+    directory = cache_directory()
+    if directory is None:
+        return None
+    # Equinox's runtime checks (diffrax's, inside our programs) return NaN instead of calling back to
+    # the host: JAX never stores a program with a host callback, and diffrax's dt0 check put one in
+    # every trajectory segment, which the direct mode then compiled again in every process (9.5 s).
+    # Our runs pass throw=False and treat non-finite results as failures with a message. Equinox reads
+    # it when first imported: the command line calls this before anything imports it.
+    os.environ.setdefault(EQUINOX_ERRORS, "nan")
     import jax
 
     from .program_cache import enable_program_cache
 
-    directory = cache_directory()
-    if directory is None:
-        return None
     directory.mkdir(parents=True, exist_ok=True)
     programs = os.environ.get(PROGRAM_SWITCH, "").strip().lower() != OFF
     enable_program_cache(directory / PROGRAMS if programs else None)

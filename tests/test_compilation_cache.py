@@ -127,9 +127,8 @@ def test_program_keys_change_with_the_source_jax_and_the_arguments(monkeypatch):
 
 SEGMENT = """
 import math, sys
-import dynplate.cli  # as the command line starts: equinox's checks without host callbacks
-import dynplate
-dynplate.enable_float64()
+import dynplate.cli
+dynplate.cli.enable_float64()  # as every computing command starts
 import jax.numpy as jnp
 from dynplate.scene import load_scene
 import integrators.driver as driver
@@ -141,12 +140,13 @@ print("callback" in lowered.as_text())
 """
 
 
-def test_the_direct_trajectory_segment_can_be_stored():
+def test_the_direct_trajectory_segment_can_be_stored(tmp_path):
     """JAX does not store a program with a host callback in its persistent cache; diffrax's dt0 check
     put one in every trajectory segment (equinox's error_if), so the direct mode's segment was compiled
-    again in every process. Under the command line's EQX_ON_ERROR it has none."""
+    again in every process. With the command line's cache set-up (EQX_ON_ERROR=nan) it has none."""
     scene = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "flexible_tumbling.toml"
-    environment = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    environment = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1]),
+                   "DYNPLATE_CACHE_DIR": str(tmp_path)}
     environment.pop("EQX_ON_ERROR", None)
     done = subprocess.run([sys.executable, "-c", SEGMENT, str(scene)], capture_output=True, text=True,
                           env=environment, timeout=300)

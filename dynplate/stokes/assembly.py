@@ -163,13 +163,12 @@ def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int
     """
     panel_count, order, _ = surface.points.shape
     near_rule = graded_fractions(levels, max(order, MIN_GRADED_POINTS))
-    node_panel = jnp.asarray(panel_index_of_nodes(panel_count, order))
     reference_nodes = jnp.asarray(gauss_legendre(order)[0])
     node_in_panel = jnp.tile(jnp.arange(order), panel_count)
 
     def one_target(args):
-        target, own_panel, own_node, panels = args
-        own = own_panel_weights(surface.coefficients[own_panel], own_node, with_double_layer)
+        target, own_node, panels = args
+        own = own_panel_weights(surface.coefficients[panels[0]], own_node, with_double_layer)
 
         def one_panel(panel):
             coefficients = surface.coefficients[panel]
@@ -182,7 +181,7 @@ def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int
         return (jnp.concatenate([own[0][None], single]), jnp.concatenate([own[1][None], double]))
 
     single, double = jax.lax.map(
-        one_target, (surface.nodes[targets], node_panel[targets], node_in_panel[targets], near.panels),
+        one_target, (surface.nodes[targets], node_in_panel[targets], near.panels),
         batch_size=batch_size)
     # (T, K, 2, 2, p) -> (T, K, p, 2, 2)
     return jnp.moveaxis(single, -1, 2), jnp.moveaxis(double, -1, 2)
