@@ -21,7 +21,9 @@ after every append)::
                                        0 = e_s0, 1 = e_n0)
     /events/half_turn_times   (k,) float64   times at which phi crossed phi0 -+ j pi
     /quasi_static_table/phi, omega, theta, deflection   tabulated flexible runs only: the table the run
-                                       interpolated (angles k pi / N; Omega*, theta* (N, M), n0(-1));
+                                       interpolated (angles k pi / N over every orientation, or the
+                                       Chebyshev points of an aligning run's swept interval;
+                                       Omega*, theta* (N, M), n0(-1));
                                        the shapes' coupling_residual is then the table's theta error
                                        estimate and coupling_iterations 0
     attributes of /:
@@ -32,7 +34,8 @@ after every append)::
         period           full-revolution period (outcome tumbling), else absent
         revolutions      full revolutions completed
         bretherton       B of the rigid body (Omega = -1/2 + (B/2) cos 2 phi)
-        quasi_static     flexible runs: "direct" or "tabulated" (then also table_points,
+        quasi_static     flexible runs: "direct" or "tabulated" (then also table_kind: "periodic"
+                         or "interval", with table_lower, table_upper for an interval, table_points,
                          table_tolerance, table_error_estimate (Omega, absolute),
                          table_shape_error_estimate (theta, radians), table_wall_time_s)
         scene_toml       the fully resolved scene (dynplate.scene.scene_to_toml)

@@ -43,6 +43,7 @@ from .validation import check_real
 DEFAULT_STEP = math.pi / 32
 DEFAULT_EQUILIBRIUM_TOLERANCE = 1e-10
 DEFAULT_RELATIVE_WIDTH = 1e-4
+ROOT_TOLERANCE = 1e-13
 MAX_EXPANSIONS = 8
 MAX_STEP_HALVINGS_FACTOR = 64  # a shape not found is retried at half the step, down to step/64
 
@@ -65,6 +66,7 @@ class PhaseLineOutcome:
     samples: tuple[np.ndarray, np.ndarray]
     wall_time_s: float
     theta_c: np.ndarray | None = None
+    beyond: float | None = None
 
     @property
     def aligns(self) -> bool:
@@ -79,8 +81,8 @@ class PhaseLineOutcome:
 class _Marcher:
     """Omega*(phi) at any angle, each shape started from the known one nearest in phi."""
 
-    def __init__(self, problem: CoupledProblem, rigidity: float, slip_length: float, tolerance: float):
-        self.sampler = QuasiStaticSampler(problem, rigidity, slip_length, tolerance)
+    def __init__(self, sampler: QuasiStaticSampler):
+        self.sampler = sampler
 
     def omega(self, phi: float) -> float:
         known = self.sampler.found
@@ -94,22 +96,27 @@ class _Marcher:
 
 
 def phase_line_outcome(problem: CoupledProblem, rigidity: float, slip_length: float, *, phi0: float = 0.0,
-                       step: float = DEFAULT_STEP,
-                       tolerance: float = DEFAULT_EQUILIBRIUM_TOLERANCE) -> PhaseLineOutcome:
-    """The outcome of the quasi-static trajectory of ``problem`` from ``phi0`` (module docstring)."""
+                       step: float = DEFAULT_STEP, tolerance: float = DEFAULT_EQUILIBRIUM_TOLERANCE,
+                       root_tolerance: float = ROOT_TOLERANCE,
+                       sampler: QuasiStaticSampler | None = None) -> PhaseLineOutcome:
+    """The outcome of the quasi-static trajectory of ``problem`` from ``phi0`` (module docstring), phi_c
+    located to ``root_tolerance`` (absolute; a bracket no wider than that gives its secant point, no
+    root solve). ``sampler``: the states to march with and keep (its
+    equilibrium tolerance replaces ``tolerance``; a new one by default)."""
     step = check_real("step", step, minimum=0.0, maximum=math.pi / 2, minimum_inclusive=False)
     start = time.perf_counter()
     phis: list[float] = []
     omegas: list[float] = []
 
-    def done(outcome: str, message: str, phi_c=None, lost=None) -> PhaseLineOutcome:
+    def done(outcome: str, message: str, phi_c=None, lost=None, beyond=None) -> PhaseLineOutcome:
         shape = None if phi_c is None else marcher.shape_near(phi_c)
         return PhaseLineOutcome(slip_length, outcome, phi_c, lost, message,
-                                (np.array(phis), np.array(omegas)), time.perf_counter() - start, shape)
+                                (np.array(phis), np.array(omegas)), time.perf_counter() - start, shape,
+                                beyond)
 
     marcher = None
     try:
-        marcher = _Marcher(problem, rigidity, slip_length, tolerance)
+        marcher = _Marcher(sampler or QuasiStaticSampler(problem, rigidity, slip_length, tolerance))
         phis.append(phi0)
         omegas.append(marcher.omega(phi0))
     except NoQuasiStaticState as error:
@@ -131,16 +138,19 @@ def phase_line_outcome(problem: CoupledProblem, rigidity: float, slip_length: fl
             omegas.append(omega)
             position, current = phi, min(step, 2.0 * current)
             if omega * direction <= 0.0:  # crossed a zero against the motion: a stable state
-                root = brentq(marcher.omega, min(phis[-2], phi), max(phis[-2], phi), xtol=1e-13)
-                return done("aligned", "Omega* changes sign", phi_c=root)
+                if abs(phi - phis[-2]) <= root_tolerance:  # the secant point is as close as asked
+                    root = phis[-2] + (phi - phis[-2]) * omegas[-2] / (omegas[-2] - omega)
+                else:
+                    root = brentq(marcher.omega, min(phis[-2], phi), max(phis[-2], phi), xtol=root_tolerance)
+                return done("aligned", "Omega* changes sign", phi_c=root, beyond=phi)
             if direction < 0.0 and len(omegas) >= 3 and omegas[-2] > max(omegas[-1], omegas[-3]):
                 upper = phis[-3]
                 search = minimize_scalar(lambda p: -marcher.omega(p), bounds=(phi, upper),
                                          method="bounded", options={"xatol": 1e-10})
                 if -search.fun > 0.0:
-                    root = brentq(marcher.omega, search.x, upper, xtol=1e-13)
+                    root = brentq(marcher.omega, search.x, upper, xtol=root_tolerance)
                     return done("aligned", f"Omega* has a positive maximum {-search.fun:.3g} at phi = "
-                                f"{search.x:.6g}", phi_c=root)
+                                f"{search.x:.6g}", phi_c=root, beyond=float(search.x))
     except NoQuasiStaticState as error:
         return done("failed", f"the quasi-static shape is lost moving from phi0 = {phi0:g} (last shape at "
                     f"phi = {position:.6g}, none {step / MAX_STEP_HALVINGS_FACTOR:.2g} beyond): {error}",

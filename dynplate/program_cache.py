@@ -19,7 +19,9 @@ float64 switch, the arguments' pytree structure (with every static field), the s
 program a new key, so a program of other code is never loaded (tested); the folder sits inside the
 compilation cache's versioned one (``programs/``) and is deleted with it. A file that cannot be read
 is traced again and rewritten; a program that cannot be exported (a host callback inside) or whose
-static arguments cannot be pickled is compiled in memory only. Calls under a trace (inside
+static arguments cannot be pickled is compiled in memory only (and not tried again in that process).
+Export's check that every custom call keeps cross-version compatibility is switched off for the
+LAPACK calls (``UNGUARANTEED_LAPACK``): the key pins the jaxlib that lowered the program. Calls under a trace (inside
 another jitted function) and every call while no folder is set go to the plain jitted function.
 """
 
@@ -36,6 +38,12 @@ import jax
 import numpy as np
 
 _directory: Path | None = None
+# LAPACK calls without JAX's cross-version compatibility guarantee, which export refuses unless told
+# (QR in lineax's solves inside diffrax's event root find, SVD in least squares, ...): the key pins
+# jaxlib and the backend, so a stored program is only ever run by the jaxlib that lowered it.
+UNGUARANTEED_LAPACK = tuple(f"lapack_d{name}_ffi" for name in (
+    "geqrf", "geqp3", "orgqr", "ormqr", "gesdd", "gesvd", "syevd", "geev", "gees", "gehrd", "sytrd",
+    "getrf", "potrf", "trsm"))
 # Programs exported and stored, and loaded from disk, in this process (what the tests read).
 statistics = {"stored": 0, "loaded": 0}
 
@@ -75,12 +83,16 @@ def _leaf_signature(leaf) -> tuple:
 
 
 class PersistentProgram:
-    """``jax.jit(fun, static_argnames=...)`` whose traced programs persist on disk (module docstring)."""
+    """``jax.jit(fun, static_argnames=...)`` whose traced programs persist on disk (module docstring);
+    ``filtered``: ``equinox.filter_jit(fun)`` instead, every argument leaf that is not an array static
+    (functions, switches, Python numbers) and part of the key."""
 
-    def __init__(self, fun: Callable, static_argnames: tuple[str, ...] = ()):
+    def __init__(self, fun: Callable, static_argnames: tuple[str, ...] = (), filtered: bool = False):
         self._fun = fun
         self._static_argnames = tuple(static_argnames)
-        self._jitted = jax.jit(fun, static_argnames=self._static_argnames)
+        self._filtered = filtered
+        self._jitted = (_equinox().filter_jit(fun) if filtered
+                        else jax.jit(fun, static_argnames=self._static_argnames))
         self._signature = inspect.signature(fun)
         self._programs: dict = {}
         self.__wrapped__ = fun
@@ -91,8 +103,12 @@ class PersistentProgram:
             return self._jitted(*args, **kwargs)
         bound = self._signature.bind(*args, **kwargs)
         bound.apply_defaults()
-        statics = {name: bound.arguments[name] for name in self._static_argnames}
-        dynamic = {name: value for name, value in bound.arguments.items() if name not in statics}
+        if self._filtered:  # the non-array leaves travel in ``statics``, combined again in the program
+            eqx = _equinox()
+            dynamic, statics = eqx.partition(dict(bound.arguments), eqx.is_array)
+        else:
+            statics = {name: bound.arguments[name] for name in self._static_argnames}
+            dynamic = {name: value for name, value in bound.arguments.items() if name not in statics}
         leaves, treedef = jax.tree_util.tree_flatten(dynamic)
         if any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
             return self._jitted(*args, **kwargs)
@@ -101,13 +117,16 @@ class PersistentProgram:
         except (pickle.PicklingError, AttributeError, TypeError):  # not storable
             return self._jitted(*args, **kwargs)
         signature = (treedef, static_key, tuple(_leaf_signature(x) for x in leaves))
-        program = self._programs.get(signature)
-        if program is None:
-            program = self._load_or_export(signature, treedef, statics, leaves)
-            self._programs[signature] = program
+        if signature not in self._programs:  # None (not exportable) is remembered too
+            self._programs[signature] = self._load_or_export(signature, treedef, statics, leaves)
+        program = self._programs[signature]
         if program is None:  # not exportable: compiled in memory only
             return self._jitted(*args, **kwargs)
         return program(*leaves)
+
+    def lower(self, *args, **kwargs):
+        """The jitted function's lowering (what would be exported), for inspection."""
+        return self._jitted.lower(*args, **kwargs)
 
     def key(self, signature) -> str:
         """The file name of the program for an argument signature (module docstring)."""
@@ -129,12 +148,14 @@ class PersistentProgram:
         fun, output = self._fun, {}
 
         def flat(*values):
-            arguments = {**jax.tree_util.tree_unflatten(treedef, values), **statics}
+            dynamic = jax.tree_util.tree_unflatten(treedef, values)
+            arguments = _equinox().combine(dynamic, statics) if self._filtered else {**dynamic, **statics}
             leaves_out, output["tree"] = jax.tree_util.tree_flatten(fun(**arguments))
             return leaves_out
 
         try:
-            exported = export.export(jax.jit(flat))(*leaves)
+            checks = [export.DisabledSafetyCheck.custom_call(target) for target in UNGUARANTEED_LAPACK]
+            exported = export.export(jax.jit(flat), disabled_checks=checks)(*leaves)
             serialized = exported.serialize()
         except Exception:  # e.g. a host callback, which export refuses
             return None
@@ -144,6 +165,14 @@ class PersistentProgram:
         _write_atomically(path, pickle.dumps((bytes(serialized), skeleton)))
         statistics["stored"] += 1
         return _structured(exported, skeleton)
+
+
+def _equinox():
+    """equinox, imported on first use: importing this module must not import it, since the command
+    line sets EQX_ON_ERROR before equinox is first imported (:mod:`dynplate.compilation_cache`)."""
+    import equinox
+
+    return equinox
 
 
 def _structured(exported, skeleton) -> Callable:
@@ -161,6 +190,12 @@ def persistent_jit(fun: Callable | None = None, *, static_argnames: tuple[str, .
     if fun is None:
         return lambda f: PersistentProgram(f, names)
     return PersistentProgram(fun, names)
+
+
+def persistent_filter_jit(fun: Callable) -> PersistentProgram:
+    """Decorator: a :class:`PersistentProgram` with ``equinox.filter_jit``'s semantics (arrays traced,
+    everything else static), for functions of modules that hold callables (a trajectory's system)."""
+    return PersistentProgram(fun, filtered=True)
 
 
 def _write_atomically(path: Path, data: bytes) -> None:

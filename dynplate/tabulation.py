@@ -25,6 +25,12 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from .branch import track_branch
+from .chebyshev import (
+    ChebyshevInterpolant,
+    chebyshev_interpolant,
+    chebyshev_interpolation_error,
+    chebyshev_points,
+)
 from .coupling import CONTINUATION_START, CoupledProblem
 from .trigonometric import TrigInterpolant, interpolation_error, trig_interpolant
 from .validation import ComputationError
@@ -45,6 +51,10 @@ STALL_RATIO = 0.5
 # coupled map's rounding floor, measured at 1e-11 to 1e-10 on 600-1100 surface nodes
 # (vector_field.EQUILIBRIUM_TOLERANCE), bounds what a table can reach there.
 SAMPLE_TOLERANCE_RANGE = (1e-12, EQUILIBRIUM_TOLERANCE)
+# A new table's first shapes start from the polynomial in phi through the five nearest known states
+# (paper case, 544 nodes: 1e-9 to 7e-6 off, against 7e-5 to 3e-3 by linear interpolation; 4-5 maps each).
+GUESS_STATES = 5
+GUESS_DISTANCE = math.pi / 8  # two steps of the phase-line march (dynplate.trajectory_table)
 
 
 def sample_tolerance(tolerance: float) -> float:
@@ -59,8 +69,9 @@ class NoQuasiStaticState(Exception):
 @dataclass
 class QuasiStaticSampler:
     """Quasi-static states of one flexible scene at orientations given in ascending order, each shape
-    started from the nearest solved one on its left (the first, at phi = 0, from the flat shape, by
-    its branch tracked in rigidity from 10 where the direct start fails). One compilation of the
+    started from a given guess or the nearest solved one on its left (the first, at phi = 0, from the
+    flat shape: the compiled fixed-point iteration, else the host one, else its branch tracked in
+    rigidity from 10). One compilation of the
     observation serves every angle (``equilibrium_tolerance``: see
     :class:`~dynplate.vector_field.FlexibleField`)."""
 
@@ -74,8 +85,15 @@ class QuasiStaticSampler:
 
     def __post_init__(self) -> None:
         self._field = FlexibleField(self.problem.body, tolerance=self.equilibrium_tolerance)
-        first = self.problem.solve(self.rigidity, np.zeros(self.problem.grid.size), 0.0, find_phi=False,
-                                   omega_slope=1.0)
+        flat = np.zeros(self.problem.grid.size)
+        # the compiled solve from the flat shape, kept where its fixed-point iteration converged (as the
+        # host iteration below would; Newton-Krylov from the flat shape could reach another branch)
+        state, omega, diagnostics = self._observe(0.0, flat)
+        if np.isfinite(omega) and float(diagnostics.newton) == 0.0:
+            self._keep(0.0, state, omega)
+            self._start = self.found[0.0][0]
+            return
+        first = self.problem.solve(self.rigidity, flat, 0.0, find_phi=False, omega_slope=1.0)
         if not first.converged and self.rigidity < CONTINUATION_START:
             branch = track_branch(self.problem, [self.rigidity], 0.0, 1.0, find_phi=False,
                                   slip_length=self.slip_length)
@@ -92,16 +110,15 @@ class QuasiStaticSampler:
 
     def sample(self, angles: np.ndarray, guesses: np.ndarray | None = None) -> np.ndarray:
         """Omega at ``angles`` (ascending), solving the states not yet known, each from its row of
-        ``guesses`` (angles x M) where given, else from the known states on its left
+        ``guesses`` (angles x M) where given and finite, else from the known states on its left
         (:meth:`continued`)."""
         for k, phi in enumerate(float(p) for p in angles):
             if phi in self.found:
                 continue
-            starts = [self.continued(phi)] if guesses is None else [guesses[k], self.continued(phi)]
+            guessed = guesses is not None and np.all(np.isfinite(guesses[k]))
+            starts = [guesses[k], self.continued(phi)] if guessed else [self.continued(phi)]
             for theta in starts:  # the given guess, then the continuation from the left
-                state, omega, _ = observe_flexible(self._field, FlexibleState(
-                    jnp.asarray(phi, dtype=float), jnp.asarray(theta)), self.args)
-                omega = float(omega)
+                state, omega, _ = self._observe(phi, theta)
                 if np.isfinite(omega):
                     break
             else:
@@ -109,9 +126,17 @@ class QuasiStaticSampler:
                          if self.equilibrium_tolerance < 1e-10 else "")
                 raise NoQuasiStaticState(f"no quasi-static shape found at phi = {phi:.6g} to the equilibrium "
                                          f"tolerance {self.equilibrium_tolerance:g}{floor}")
-            theta = np.asarray(state.theta)
-            self.found[phi] = (theta, omega, self.problem.deflection(theta))
+            self._keep(phi, state, omega)
         return np.array([self.found[float(p)][1] for p in angles])
+
+    def _observe(self, phi: float, theta: np.ndarray):
+        state, omega, diagnostics = observe_flexible(self._field, FlexibleState(
+            jnp.asarray(phi, dtype=float), jnp.asarray(theta)), self.args)
+        return state, float(omega), diagnostics
+
+    def _keep(self, phi: float, state: FlexibleState, omega: float) -> None:
+        theta = np.asarray(state.theta)
+        self.found[phi] = (theta, omega, self.problem.deflection(theta))
 
     def continued(self, phi: float) -> np.ndarray:
         """The starting shape at ``phi``: linear extrapolation from the two nearest known states on
@@ -124,6 +149,35 @@ class QuasiStaticSampler:
         (far, near), (theta_far, theta_near) = left, (self.found[p][0] for p in left)
         return theta_near + (phi - near) / (near - far) * (theta_near - theta_far)
 
+    def interpolated(self, angles: np.ndarray, *, periodic: bool) -> np.ndarray | None:
+        """Starting shapes at ``angles``: the polynomial in phi through the ``GUESS_STATES`` known states
+        nearest each angle (``periodic``: phi modulo pi, the shape being pi-periodic), or None while
+        none is known. Rows are NaN (no guess: :meth:`sample` continues from the left instead) where
+        the nearest known state is more than ``GUESS_DISTANCE`` away, so that a shape far from every
+        known one is reached by continuation, on its branch."""
+        if not self.found:
+            return None
+        known = np.array(sorted(self.found))
+        shapes = self.thetas(known)
+        angles = np.asarray(angles, dtype=float)
+        if periodic:  # reduced into [0, pi), with copies a period on either side
+            known, order = np.unique(np.mod(known, math.pi), return_index=True)
+            shapes = np.tile(shapes[order], (3, 1))
+            known = np.concatenate([known - math.pi, known, known + math.pi])
+            angles = np.mod(angles, math.pi)
+        count = min(GUESS_STATES, known.size)
+        nearest = np.argsort(np.abs(angles[:, None] - known[None, :]), axis=1, kind="stable")[:, :count]
+        nodes = known[nearest]  # (A, count): Lagrange weights of each angle's nearest states
+        others = nodes[:, :, None] - nodes[:, None, :]  # x_i - x_j
+        np.einsum("aii->ai", others)[...] = 1.0
+        factors = (angles[:, None, None] - nodes[:, None, :]) / others
+        np.einsum("aii->ai", factors)[...] = 1.0
+        weights = np.prod(factors, axis=2)
+        guesses = np.einsum("ak,akm->am", weights, shapes[nearest])
+        far = np.abs(angles - nodes[:, 0]) > GUESS_DISTANCE
+        guesses[far] = np.nan
+        return guesses
+
     def thetas(self, angles: np.ndarray) -> np.ndarray:
         return np.stack([self.found[float(p)][0] for p in angles])
 
@@ -132,9 +186,36 @@ class QuasiStaticSampler:
 
 
 @dataclass(frozen=True)
+class TableLayout:
+    """Where a table's angles lie and how they are interpolated (final class): ``interval`` None for
+    the pi-periodic table (``size`` equally spaced angles in [0, pi), trigonometric), else Chebyshev on
+    [lower, upper] (``size`` + 1 Lobatto points; an aligning trajectory's swept interval). In both the
+    angles of size N are every other angle of 2N, bit for bit, so doubling solves only the new ones."""
+
+    interval: tuple[float, float] | None = None
+
+    def angles(self, size: int) -> np.ndarray:
+        if self.interval is None:
+            return np.arange(size) * math.pi / size
+        return chebyshev_points(*self.interval, size)
+
+    def interpolant(self, samples: np.ndarray) -> TrigInterpolant | ChebyshevInterpolant:
+        if self.interval is None:
+            return trig_interpolant(samples)
+        return chebyshev_interpolant(samples, *self.interval)
+
+    def error(self, samples: np.ndarray) -> float:
+        """The conservative interpolation error estimate (that of the interpolant of every other sample)."""
+        if self.interval is None:
+            return interpolation_error(samples)
+        return chebyshev_interpolation_error(samples, *self.interval)
+
+
+@dataclass(frozen=True)
 class QuasiStaticTable:
-    """Omega*, theta* and n0(-1) on ``angles`` = k pi / N (ascending), with the interpolation error
-    estimates (absolute) and whether they met ``tolerance``."""
+    """Omega*, theta* and n0(-1) on ``angles`` (ascending; :class:`TableLayout`: k pi / N over [0, pi),
+    or Chebyshev points of ``layout.interval``), with the interpolation error estimates (absolute) and
+    whether they met ``tolerance``."""
 
     angles: np.ndarray
     omega: np.ndarray
@@ -146,20 +227,28 @@ class QuasiStaticTable:
     converged: bool
     status: str
     wall_time_s: float
+    layout: TableLayout = TableLayout()
 
     @property
     def points(self) -> int:
         return int(self.angles.size)
 
-    def omega_interpolant(self) -> TrigInterpolant:
-        return trig_interpolant(self.omega)
+    @property
+    def periodic(self) -> bool:
+        return self.layout.interval is None
 
-    def theta_interpolant(self) -> TrigInterpolant:
-        return trig_interpolant(self.theta)
+    def omega_interpolant(self) -> TrigInterpolant | ChebyshevInterpolant:
+        return self.layout.interpolant(self.omega)
+
+    def theta_interpolant(self) -> TrigInterpolant | ChebyshevInterpolant:
+        return self.layout.interpolant(self.theta)
 
     def record(self) -> dict:
         """The table's description as flat attributes (HDF5, JSON)."""
-        return {"quasi_static": "tabulated", "table_points": self.points,
+        interval = {} if self.periodic else {"table_lower": self.layout.interval[0],
+                                              "table_upper": self.layout.interval[1]}
+        return {"quasi_static": "tabulated", "table_kind": "periodic" if self.periodic else "interval",
+                **interval, "table_points": self.points,
                 "table_tolerance": self.tolerance, "table_error_estimate": self.omega_error_estimate,
                 "table_shape_error_estimate": self.theta_error_estimate,
                 "table_wall_time_s": self.wall_time_s}
@@ -168,25 +257,36 @@ class QuasiStaticTable:
 def tabulate(problem: CoupledProblem, rigidity: float, slip_length: float, *,
              tolerance: float = DEFAULT_TABLE_TOLERANCE, initial_points: int = INITIAL_TABLE_POINTS,
              max_points: int = MAX_TABLE_POINTS, progress=None) -> QuasiStaticTable:
-    """The quasi-static table of ``problem`` at ``rigidity``, refined by doubling from
+    """The pi-periodic quasi-static table of ``problem`` at ``rigidity``, refined by doubling from
     ``initial_points`` angles until both interpolation error estimates are at most ``tolerance`` or
     ``max_points`` would be exceeded, or the estimate stops falling as the angles double
     (``converged`` false then, with the estimates and the reason in ``status``).
 
     Raises :class:`NoQuasiStaticState` when some angle has no quasi-static shape.
     """
-    start = time.perf_counter()
     sampler = QuasiStaticSampler(problem, rigidity, slip_length, sample_tolerance(tolerance))
-    angles = np.arange(initial_points) * math.pi / initial_points
-    sampler.sample(angles)
+    return refine_table(sampler, TableLayout(), tolerance=tolerance, initial_size=initial_points,
+                        max_points=max_points, progress=progress)
+
+
+def refine_table(sampler: QuasiStaticSampler, layout: TableLayout, *, tolerance: float, initial_size: int,
+                 max_points: int = MAX_TABLE_POINTS, progress=None) -> QuasiStaticTable:
+    """The table of ``layout`` from ``sampler``'s states, its size doubled from ``initial_size`` until
+    both estimates meet ``tolerance`` (see :func:`tabulate`). The first angles start from the states
+    the sampler already knows where it knows some (:meth:`QuasiStaticSampler.interpolated`), each
+    new one after from the present table's interpolant."""
+    start = time.perf_counter()
+    size = initial_size
+    angles = layout.angles(size)
+    sampler.sample(angles, sampler.interpolated(angles, periodic=layout.interval is None))
     previous, stalls = math.inf, 0
     while True:
         omega, theta = sampler.sample(angles), sampler.thetas(angles)
-        omega_error, theta_error = interpolation_error(omega), interpolation_error(theta)
+        omega_error, theta_error = layout.error(omega), layout.error(theta)
         error = max(omega_error, theta_error)
         converged = error <= tolerance
         if progress is not None:
-            progress(min(1.0, math.log2(angles.size / initial_points + 1) / 6),
+            progress(min(1.0, math.log2(size / initial_size + 1) / 6),
                      f"table: {angles.size} angles, error {omega_error:.2g}")
         status = (f"interpolation error estimates Omega {omega_error:.2g}, theta {theta_error:.2g} exceed "
                   f"the tolerance {tolerance:g} with {angles.size} angles")
@@ -204,13 +304,13 @@ def tabulate(problem: CoupledProblem, rigidity: float, slip_length: float, *,
             status += f" (max_points {max_points})"
             break
         previous = error
-        midpoints = angles + 0.5 * math.pi / angles.size
+        finer = layout.angles(2 * size)
         # start each new shape from the present table's interpolant (off by about its estimate)
-        sampler.sample(midpoints, trig_interpolant(theta).at(midpoints))
-        angles = np.stack([angles, midpoints], axis=1).reshape(-1)
+        sampler.sample(finer[1::2], layout.interpolant(theta).at(finer[1::2]))
+        angles, size = finer, 2 * size
     status = "converged" if converged else status
     return QuasiStaticTable(angles, omega, theta, sampler.deflections(angles), omega_error, theta_error,
-                            tolerance, converged, status, time.perf_counter() - start)
+                            tolerance, converged, status, time.perf_counter() - start, layout)
 
 
 def table_tolerance(scene) -> float:

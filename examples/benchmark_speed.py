@@ -46,6 +46,9 @@ JOBS = [
     ("simulate paper case from phi0=0, rtol 1e-6",
      ["simulate", "examples/scenes/flexible_graphene.toml", "-o", "{output}", "--set", "run.phi0=0",
       "--set", "numerics.rtol=1e-6", "--set", "numerics.atol=1e-9", "--json"], "phi_c"),
+    ("simulate paper case from phi0=0, tabulated",
+     ["simulate", "examples/scenes/flexible_graphene.toml", "-o", "{output}", "--set", "run.phi0=0",
+      "--set", "numerics.quasi_static=tabulated", "--json"], "phi_c"),
     ("--help", ["--help"], None),
     ("bad input (omega --aspect-ratio 1)", ["omega", "--aspect-ratio", "1"], None),
 ]

@@ -57,17 +57,15 @@ from dynplate.hdf5 import (
     read_trajectory,
 )
 from dynplate.platelet import require_float64
+from dynplate.program_cache import persistent_filter_jit
 from dynplate.rigid import assemble_rigid_body
 from dynplate.accuracy import discretization_fields, fixed_record
 from dynplate.equilibrium import initial_rate_to_tolerance
 from dynplate.stokes.health import health_record
 from dynplate.scene import Scene, scene_to_toml, with_discretization, with_tolerance
-from dynplate.tabulation import (
-    TABLE_SHARE,
-    scene_table,
-    tabulated_observation,
-    tabulated_rhs,
-)
+from dynplate.chebyshev import ChebyshevInterpolant
+from dynplate.tabulation import TABLE_SHARE, tabulated_observation, tabulated_rhs
+from dynplate.trajectory_table import trajectory_table
 from dynplate.trigonometric import TrigInterpolant
 from dynplate.validation import ComputationError, ParameterError
 from dynplate.vector_field import (
@@ -99,6 +97,13 @@ INITIAL_STEP = 1e-3
 JUMP_FRACTION = 0.5
 JUMP_FLOOR = 1e-6
 JUMP_RTOL_FACTOR = 10.0
+# The carried shape moves at the differenced shape rate, solved to a relative residual of
+# FlexibleField.sensitivity_tolerance (1e-3; its error measured at 1e-3 and below), so within a segment
+# it drifts from the manifold by up to about that fraction of the shape's path since the segment
+# began: a defect below JUMP_DRIFT_FACTOR x tolerance x that path is drift, not a jump. (Without this
+# allowance the paper case's slow approach to its stable state, rigidity 0.1 on 96 nodes, reported a
+# jump: defect 2.1e-5 against a step change of 4.2e-5, after a path of ~0.02.)
+JUMP_DRIFT_FACTOR = 10.0
 
 
 class SegmentResult(eqx.Module):
@@ -123,7 +128,9 @@ class System(eqx.Module):
         cost one equilibrium each (rigid: diagnostics None).
     flexible : y is a FlexibleState (the direct quasi-static mode).
     shapes, shape_error : the tabulated quasi-static mode's theta*(phi) interpolant (y is then phi,
-        integrated with the table's Omega*(phi) as args) and its error estimate; None otherwise.
+        integrated with the table's Omega*(phi) as args; trigonometric over every orientation, or
+        Chebyshev on an aligning run's swept interval, :mod:`dynplate.trajectory_table`) and its error
+        estimate; None otherwise.
     The rigid functions are module-level and the flexible ones a pytree holding the body
     (:class:`~dynplate.vector_field.FlexibleField`), so compilations are keyed on the problem's sizes
     and switches: a second run of the same scene compiles nothing.
@@ -133,7 +140,7 @@ class System(eqx.Module):
     observe: Callable
     args: object
     flexible: bool = eqx.field(static=True)
-    shapes: TrigInterpolant | None = None
+    shapes: TrigInterpolant | ChebyshevInterpolant | None = None
     shape_error: jax.Array | None = None
 
     def phi(self, y):
@@ -152,7 +159,7 @@ class System(eqx.Module):
         return eqx.tree_at(lambda s: s.phi, y, phi) if self.flexible else phi
 
 
-@eqx.filter_jit
+@persistent_filter_jit
 def _segment(system: System, t0, t1, y0, dt0, level_down, level_up, budget, rtol, atol,
              dtmin) -> SegmentResult:
     """One diffeqsolve from (t0, y0) to t1 or to the first half-turn crossing.
@@ -292,7 +299,7 @@ def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, ob
     attributes["beam_nodes"] = problem.grid.size
     if scene.numerics.quasi_static == "tabulated":
         report = None if progress is None else (lambda fraction, text: progress(0.0, text))
-        table = scene_table(scene, problem, report)
+        table = trajectory_table(scene, problem, report)
         system = System(tabulated_rhs, tabulated_observation, table.omega_interpolant(), False,
                         table.theta_interpolant(), _scalar(table.theta_error_estimate))
         return system, _scalar(scene.run.phi0), {**attributes, **table.record(), "_grid": problem.grid,
@@ -351,7 +358,7 @@ def _first_unusable_row(omegas: np.ndarray, states) -> int | None:
 
 
 def branch_jumps(previous: np.ndarray, integrated: np.ndarray, observed: np.ndarray, ts: np.ndarray,
-                 phis: np.ndarray, floor: float = JUMP_FLOOR) -> list[dict]:
+                 phis: np.ndarray, floor: float = JUMP_FLOOR, drift: float = 0.0) -> list[dict]:
     """The branch jumps among a segment's saved flexible rows (see ``JUMP_FRACTION``).
 
     ``integrated`` (rows, M) are the shapes the integrator carried to the rows, ``observed`` the
@@ -361,7 +368,9 @@ def branch_jumps(previous: np.ndarray, integrated: np.ndarray, observed: np.ndar
     folded away, or the iteration was drawn to a neighbour) differs by the distance between the
     branches. The integrated shape then stays that far off for the rest of the segment, so a run of
     flagged rows is one jump, reported at its first row: t, phi, the shape's jump and its change over
-    the step (both relative to 1 + max |theta|). ``floor``: the smallest difference that counts.
+    the step (both relative to 1 + max |theta|). ``floor``: the smallest difference that counts;
+    ``drift``: the fraction of the shape's path since ``previous`` (summed changes) that the carried
+    shape may drift from the manifold (see ``JUMP_DRIFT_FACTOR``), which does not count either.
     """
     if observed.shape[0] == 0:
         return []
@@ -369,7 +378,7 @@ def branch_jumps(previous: np.ndarray, integrated: np.ndarray, observed: np.ndar
     defect = np.max(np.abs(observed - integrated), axis=1) / scale
     before = np.concatenate([previous[None], observed[:-1]])
     change = np.max(np.abs(observed - before), axis=1) / scale
-    flagged = (defect > floor) & (defect > JUMP_FRACTION * change)
+    flagged = (defect > floor) & (defect > JUMP_FRACTION * change) & (defect > drift * np.cumsum(change))
     first = flagged & ~np.concatenate([[False], flagged[:-1]])
     return [{"t": float(ts[k]), "phi": float(phis[k]), "shape_jump": float(defect[k]),
              "step_change": float(change[k])} for k in np.flatnonzero(first)]
@@ -459,7 +468,8 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         if system.flexible:
             integrated = np.asarray(segment.states.theta)[finite][: ts.size]
             state.jumps += branch_jumps(np.asarray(state.y.theta), integrated, np.asarray(states.theta),
-                                        ts, phis, max(JUMP_FLOOR, JUMP_RTOL_FACTOR * numerics.rtol))
+                                        ts, phis, max(JUMP_FLOOR, JUMP_RTOL_FACTOR * numerics.rtol),
+                                        JUMP_DRIFT_FACTOR * system.rhs.sensitivity_tolerance)
         writer.append_steps(ts, phis, omegas)
         _append_shapes(writer, system, grid, phis, states, diagnostics)
         state.segments += 1

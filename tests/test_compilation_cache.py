@@ -152,3 +152,37 @@ def test_the_direct_trajectory_segment_can_be_stored(tmp_path):
                           env=environment, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.strip().splitlines()[-1] == "False"
+
+
+SEGMENT_STORED = """
+import json, sys
+from dynplate.cli import main
+from dynplate import program_cache
+main(["simulate", sys.argv[1], "-o", sys.argv[2], "--set", "run.max_revolutions=1", "--json"])
+import integrators.driver as driver  # after the command set equinox up (EQX_ON_ERROR)
+print(json.dumps({**program_cache.statistics,
+                  "segment": [program is not None for program in driver._segment._programs.values()]}),
+      file=sys.stderr)
+"""
+
+
+def test_trajectory_segment_is_stored_and_loaded_by_the_next_process(tmp_path):
+    """The trajectory segment (diffeqsolve with its events) is a stored program: export refused it
+    before (the event root find's QR is a LAPACK call without a cross-version guarantee), so every
+    process traced it again (1.5-2 s for a tabulated run, more for the direct mode's)."""
+    scene = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "jeffery_ellipse.toml"
+    environment = {**os.environ, "DYNPLATE_CACHE_DIR": str(tmp_path / "cache")}
+    environment.pop("DYNPLATE_PROGRAM_CACHE", None)
+
+    def process(output: str) -> dict:
+        done = subprocess.run([sys.executable, "-c", SEGMENT_STORED, str(scene), str(tmp_path / output)],
+                              capture_output=True, text=True, env=environment, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        last = [json.loads(stream.strip().splitlines()[-1]) for stream in (done.stderr, done.stdout)]
+        return tuple(last)
+
+    first, first_run = process("first.h5")
+    assert first["segment"] == [True] and first["stored"] >= 1
+    second, second_run = process("second.h5")
+    assert second["segment"] == [True] and second["stored"] == 0 and second["loaded"] == first["stored"]
+    assert second_run["period"] == first_run["period"]

@@ -70,7 +70,8 @@ def test_flexible_file_opens_in_xarray_with_named_node_dimensions(first_run):
 def test_branch_jumps_flag_a_shape_that_leaves_the_integrated_branch():
     """The detector on synthetic rows: shapes along a smooth branch, integrated to 1e-9, have no jump;
     an observed branch 0.05 away from row 6 on (the integrated shape staying on the old one) is one
-    jump at row 6, not one per row; a shape that stops changing (a steady state) is none."""
+    jump at row 6, not one per row; a shape that stops changing (a steady state) is none, and neither
+    is a carried shape that drifts by less than the allowed fraction of its path (``drift``)."""
     phis = np.linspace(0.0, -0.5, 12)
     nodes = np.linspace(0.0, 1.0, 9)
     branch = 0.1 * np.sin(2.0 * phis)[:, None] * nodes[None, :]
@@ -83,6 +84,14 @@ def test_branch_jumps_flag_a_shape_that_leaves_the_integrated_branch():
     assert jumps[0]["shape_jump"] == pytest.approx(0.05 / (1.0 + np.abs(other[6]).max()))
     steady = np.tile(branch[-1], (12, 1))
     assert driver.branch_jumps(branch[-1], steady + 1e-10, steady, ts, phis) == []
+    # the carried shape drifting off by 0.2% of its path (the shape rate's tolerance), while the steps
+    # shrink toward a steady state: drift within the allowance, not a jump; the jump above still is one
+    path = np.cumsum(np.max(np.abs(np.diff(np.vstack([start, branch]), axis=0)), axis=1))
+    slowing = branch[-1] + (branch - branch[-1]) * np.exp(-np.arange(12))[:, None]
+    drifted = slowing + 2e-3 * path[:, None] * nodes[None, :]
+    assert len(driver.branch_jumps(start, drifted, slowing, ts, phis)) == 1  # no allowance: flagged
+    assert driver.branch_jumps(start, drifted, slowing, ts, phis, drift=1e-2) == []
+    assert len(driver.branch_jumps(start, branch, other, ts, phis, drift=1e-2)) == 1
 
 
 def test_second_run_of_the_same_scene_compiles_nothing(first_run, tmp_path, caplog):

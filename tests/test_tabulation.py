@@ -1,7 +1,7 @@
-"""The tabulated quasi-static manifold (dynplate.tabulation) against what it replaces: the
-trigonometric interpolant against exact functions, the table against the direct equilibrium at
-orientations off its grid, and a tabulated trajectory against the quasi-static period and the
-direct stable state."""
+"""The tabulated quasi-static manifold (dynplate.tabulation, dynplate.trajectory_table) against what
+it replaces: the trigonometric interpolant against exact functions, the periodic and the swept-interval
+tables against the direct equilibrium at orientations off their grids, and tabulated trajectories
+against the quasi-static period, the direct stable state and the direct-mode run."""
 
 import math
 
@@ -10,12 +10,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from dynplate.coupling import CoupledProblem
 from dynplate.equilibrium import quasi_static_period, stable_state
 from dynplate.hdf5 import read_trajectory
 from dynplate.scene import scene_from_dict
-from dynplate.tabulation import sample_tolerance, tabulate
+from dynplate.phase_line import phase_line_outcome
+from dynplate.tabulation import NoQuasiStaticState, sample_tolerance, tabulate
+from dynplate.trajectory_table import swept_interval, trajectory_table
 from dynplate.trigonometric import interpolation_error, trig_interpolant
 from dynplate.validation import ComputationError
 from dynplate.vector_field import FlexibleField, FlexibleState, observe_flexible
@@ -28,6 +31,12 @@ TUMBLING = {  # a/b = 10, no slip, rigidity 1, 96 surface nodes (the flexible sm
                  "chunks": 4, "quasi_static": "tabulated", "tolerance": 4e-11},
 }
 OFF_GRID = np.array([0.0123, 0.4567, 1.3, 2.2, 3.0])
+PAPER = {  # the paper's case (slip 8, rigidity 0.1) on the same 96 nodes, from phi0 = 0: it aligns
+    **TUMBLING, "platelet": {**TUMBLING["platelet"], "slip_length": 8.0, "rigidity": 0.1},
+    "run": {"t_end": 200.0, "phi0": 0.0},
+    "numerics": {**{k: v for k, v in TUMBLING["numerics"].items() if k != "tolerance"}, "rtol": 1e-10,
+                 "atol": 1e-12},
+}
 
 
 def _exact(phi):
@@ -76,11 +85,11 @@ def test_table_equals_the_direct_equilibrium_off_its_grid(tumbling_problem, tole
     assert table.converged and table.omega_error_estimate <= tolerance
     # the direct equilibrium to the table's own sample tolerance (one compilation for both)
     field = FlexibleField(problem.body, tolerance=sample_tolerance(tolerance))
-    args = (jnp.asarray(0.0), jnp.asarray(1.0))
+    args = (jnp.asarray(0.0, dtype=float), jnp.asarray(1.0, dtype=float))
     omega, theta = table.omega_interpolant(), table.theta_interpolant()
     bound = 2e-12 if tolerance < 1e-10 else tolerance  # measured below 2e-12 at tolerance 1e-11
     for phi in OFF_GRID:
-        state, direct, _ = observe_flexible(field, FlexibleState(jnp.asarray(phi), theta(phi)), args)
+        state, direct, _ = observe_flexible(field, FlexibleState(jnp.asarray(phi, dtype=float), theta(phi)), args)
         assert abs(float(omega(phi)) - float(direct)) < bound
         assert float(jnp.max(jnp.abs(theta(phi) - state.theta))) < bound
     assert np.all(table.omega < 0)  # tumbling: no root
@@ -139,14 +148,74 @@ def test_a_manifold_that_jumps_is_refused_before_the_run(tmp_path, monkeypatch):
     assert not (tmp_path / "jump.h5").exists()
 
 
-@pytest.mark.slow
-def test_paper_case_table_is_refused_where_the_compressional_quadrant_has_no_shape(tmp_path):
-    """The paper case (slip 8, rigidity 0.1): the table needs every orientation, but continued in phi
-    the shape is lost in the compressional quadrant (at phi = 2.55; the unstable state at pi - phi_c
-    is bent to n0(-1) = -0.64 there and its branch ends at rigidity 0.0993): refused with that reason
-    before the run, nothing written (a direct-mode run from phi0 = 0 aligns without going there)."""
-    scene = scene_from_dict({**TUMBLING, "platelet": {**TUMBLING["platelet"], "slip_length": 8.0,
-                                                      "rigidity": 0.1}})
-    with pytest.raises(ComputationError, match="no quasi-static shape found at phi = 2.5"):
+@pytest.fixture(scope="module")
+def paper_problem():
+    scene = scene_from_dict(PAPER)
+    return scene, CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
+
+
+def test_swept_interval_ends_a_margin_beyond_the_stable_state():
+    assert swept_interval(0.0, 0.27, 0.39) == pytest.approx((0.0, 0.297))  # a tenth of the sweep
+    assert swept_interval(0.0, 0.27, 0.28) == pytest.approx((0.0, 0.28))  # never past `beyond`
+    assert swept_interval(1.0, 0.27, 0.1) == pytest.approx((0.197, 1.0))  # moving down
+    assert swept_interval(0.27, 0.27, 0.4) == pytest.approx((0.27, 0.28))  # starting on it: 2 x 5e-3
+
+
+def test_aligning_table_is_made_on_the_swept_interval_only(paper_problem):
+    """The paper case (slip 8, rigidity 0.1) on 96 nodes from phi0 = 0: a table over every orientation
+    is impossible (the shape is lost at phi = 2.55, test below), the trajectory's interval is
+    tabulated instead; off its grid it equals the direct equilibrium, and its zero the stable state
+    located by a root solve on direct equilibria."""
+    scene, problem = paper_problem
+    table = trajectory_table(scene, problem)
+    assert not table.periodic and table.converged and table.omega_error_estimate <= table.tolerance
+    assert table.record()["table_kind"] == "interval"
+    lower, upper = table.layout.interval
+    root = phase_line_outcome(problem, 0.1, 8.0, phi0=0.0, tolerance=sample_tolerance(table.tolerance))
+    assert root.aligns and lower == 0.0 and root.phi_c < upper <= 1.1 * root.phi_c + 5e-3
+    omega, theta = table.omega_interpolant(), table.theta_interpolant()
+    field = FlexibleField(problem.body, tolerance=sample_tolerance(table.tolerance))
+    args = (jnp.asarray(8.0, dtype=float), jnp.asarray(0.1, dtype=float))
+    for phi in (0.0123, 0.1, 0.2, 0.28):
+        state, direct, _ = observe_flexible(field, FlexibleState(jnp.asarray(phi, dtype=float), theta(phi)), args)
+        assert abs(float(omega(phi)) - float(direct)) < table.tolerance
+        assert float(jnp.max(jnp.abs(theta(phi) - state.theta))) < table.tolerance
+    # the table's zero: its error estimate over |dOmega/dphi| ~ 0.65, 2.5e-11 measured
+    table_root = brentq(lambda phi: float(omega(phi)), 0.2, upper, xtol=1e-15)
+    assert table_root == pytest.approx(root.phi_c, abs=1e-10)
+
+
+def test_a_run_from_an_angle_without_a_shape_is_refused_before_it(tmp_path):
+    scene = scene_from_dict({**PAPER, "run": {"t_end": 200.0, "phi0": 2.7}})
+    with pytest.raises(ComputationError, match="no quasi-static shape found at phi = 2.7"):
         simulate(scene, tmp_path / "paper.h5")
     assert not (tmp_path / "paper.h5").exists()
+
+
+@pytest.mark.slow
+def test_tabulated_paper_case_aligns_where_the_direct_run_does(paper_problem, tmp_path):
+    """Check a of issue 8 for the swept-interval table: the tabulated run's phi_c against the direct
+    mode's (96 nodes, rtol 1e-8) and the stable state by continuation, both to 1e-10. A table over
+    every orientation is refused for this case: continued in phi the shape
+    is lost at phi = 2.55 (the unstable state at pi - phi_c is bent to n0(-1) = -0.64 there and its
+    branch ends at rigidity 0.0993), which a trajectory from phi0 = 0 never reaches."""
+    scene, problem = paper_problem
+    with pytest.raises(NoQuasiStaticState, match="no quasi-static shape found at phi = 2.5"):
+        tabulate(problem, 0.1, 8.0)
+    tabulated = simulate(scene, tmp_path / "tabulated.h5")
+    direct = simulate(scene_from_dict({**PAPER, "numerics": {**PAPER["numerics"], "quasi_static": "direct",
+                                                             "rtol": 1e-8, "atol": 1e-10}}),
+                      tmp_path / "direct.h5")
+    assert tabulated.outcome == direct.outcome == "aligned"
+    assert tabulated.attributes["table_kind"] == "interval"
+    assert direct.attributes.get("branch_jumps") is None  # its slow approach is drift, not a jump
+
+    def settled(trajectory):
+        # a run stops once |Omega| < steady_tolerance (1e-10), up to 1.5e-10 short of its root at
+        # dOmega/dphi = -0.65; one Newton step from the last row removes that (the direct mode cannot
+        # be asked for a smaller |Omega|: its equilibria, at 1e-9, leave Omega a few 1e-10 of noise)
+        return trajectory.phi_c - trajectory.omega[-1] / trajectory.attributes["omega_slope"]
+
+    assert settled(tabulated) == pytest.approx(settled(direct), abs=1e-10)
+    assert settled(tabulated) == pytest.approx(stable_state(scene)["phi_c"], abs=1e-10)
+    assert np.all(np.isfinite(tabulated.theta))
