@@ -322,9 +322,10 @@ def _critical_slip(args: argparse.Namespace) -> dict:
 
 
 # Trajectory attributes echoed in the JSON where the run has them (accuracy, quasi-static mode).
-SUMMARY_EXTRAS = ("discretization_choice", "tolerance", "error_estimate", "quasi_static", "table_points",
-                  "table_tolerance", "table_error_estimate", "table_shape_error_estimate",
-                  "table_wall_time_s", "solve_residual", "condition_estimate", "rounding_error_estimate")
+SUMMARY_EXTRAS = ("discretization_choice", "tolerance", "error_estimate", "quasi_static", "table_kind",
+                  "table_lower", "table_upper", "table_points", "table_tolerance", "table_error_estimate",
+                  "table_shape_error_estimate", "table_wall_time_s", "solve_residual", "condition_estimate",
+                  "rounding_error_estimate")
 
 
 def _summary(trajectory) -> dict:
