@@ -21,8 +21,9 @@ compilation cache's versioned one (``programs/``) and is deleted with it. A file
 is traced again and rewritten; a program that cannot be exported (a host callback inside) or whose
 static arguments cannot be pickled is compiled in memory only (and not tried again in that process).
 Export's check that every custom call keeps cross-version compatibility is switched off for the
-LAPACK calls (``UNGUARANTEED_LAPACK``): the key pins the jaxlib that lowered the program. Calls under a trace (inside
-another jitted function) and every call while no folder is set go to the plain jitted function.
+LAPACK calls (``UNGUARANTEED_LAPACK``): the key pins the jaxlib that lowered the program. Calls under
+a trace (inside another jitted function) and every call while no folder is set go to the plain
+jitted function.
 """
 
 import hashlib

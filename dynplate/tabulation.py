@@ -331,13 +331,19 @@ def scene_table(scene, problem: CoupledProblem, progress=None) -> QuasiStaticTab
         raise ComputationError(f"the quasi-static table: {error} (rigidity {rigidity:g}); the manifold must "
                                "exist at every orientation (use numerics.quasi_static = 'direct' for a "
                                "trajectory)") from None
+    return converged_table(table)
+
+
+def converged_table(table: QuasiStaticTable) -> QuasiStaticTable:
+    """``table``, or ComputationError with its status where it did not reach its tolerance."""
     if not table.converged:
         raise ComputationError(f"the quasi-static table: {table.status}; loosen numerics.tolerance (or "
                                "use numerics.quasi_static = 'direct' for a trajectory)")
     return table
 
 
-def tabulated_rhs(t: Float[Array, ""], phi: Float[Array, ""], omega: TrigInterpolant) -> Float[Array, ""]:
+def tabulated_rhs(t: Float[Array, ""], phi: Float[Array, ""],
+                  omega: TrigInterpolant | ChebyshevInterpolant) -> Float[Array, ""]:
     """dphi/dt = Omega*(phi) from the table's interpolant; ``t`` is unused (steady flow)."""
     del t
     return omega(phi)

@@ -36,6 +36,7 @@ from .tabulation import (
     QuasiStaticSampler,
     QuasiStaticTable,
     TableLayout,
+    converged_table,
     refine_table,
     sample_tolerance,
     table_tolerance,
@@ -46,7 +47,7 @@ MARCH_STEP = math.pi / 16
 # phi_c from the march only places the interval's end, a margin beyond it: it need not be the
 # trajectory's digits (the run finds those on the table), so the bracket's secant point serves
 # (paper case: 0.2586 for 0.2696), checked by the sign of Omega* at the end, which the table samples.
-ROOT_TOLERANCE = MARCH_STEP
+SECANT_ROOT_TOLERANCE = MARCH_STEP
 MARGIN_FRACTION = 0.1
 MINIMUM_MARGIN = 1e-2
 # Chebyshev degree of the first interval table (9 points), doubled until the estimate meets the
@@ -80,24 +81,21 @@ def trajectory_table(scene, problem: CoupledProblem, progress=None) -> QuasiStat
     if progress is not None:
         progress(0.0, "table: marching the phase line")
     outcome = phase_line_outcome(problem, rigidity, slip_length, phi0=phi0, step=MARCH_STEP,
-                                 root_tolerance=ROOT_TOLERANCE, sampler=sampler)
+                                 root_tolerance=SECANT_ROOT_TOLERANCE, sampler=sampler)
     if outcome.outcome == "failed":
         raise ComputationError(f"the quasi-static table: {outcome.message} (rigidity {rigidity:g}); a "
                                "direct-mode run stops at the same angle, with the steps before it kept")
     if outcome.aligns:
         interval = swept_interval(phi0, outcome.phi_c, outcome.beyond)
-        far_end = interval[1] if interval[0] == phi0 else interval[0]
+        far_end = np.array([interval[1] if interval[0] == phi0 else interval[0]])
         # phi_c is the bracket's secant point: where Omega* at the interval's far end has not yet
         # changed sign, the stable state lies beyond it, and the table goes to the sample beyond
-        if sampler.sample(np.array([far_end]), sampler.interpolated(np.array([far_end]), periodic=False))[0] \
-                * math.copysign(1.0, outcome.beyond - phi0) > 0.0:
+        omega_far = sampler.sample(far_end, sampler.interpolated(far_end, periodic=False))[0]
+        if omega_far * math.copysign(1.0, outcome.beyond - phi0) > 0.0:
             interval = (min(phi0, outcome.beyond), max(phi0, outcome.beyond))
         table = refine_table(sampler, TableLayout(interval), tolerance=tolerance,
                              initial_size=INITIAL_INTERVAL_DEGREE, progress=progress)
     else:
         table = refine_table(sampler, TableLayout(), tolerance=tolerance, initial_size=INITIAL_TABLE_POINTS,
                              progress=progress)
-    if not table.converged:
-        raise ComputationError(f"the quasi-static table: {table.status}; loosen numerics.tolerance (or "
-                               "use numerics.quasi_static = 'direct' for a trajectory)")
-    return replace(table, wall_time_s=time.perf_counter() - start)  # the march included
+    return replace(converged_table(table), wall_time_s=time.perf_counter() - start)  # the march included

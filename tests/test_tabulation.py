@@ -158,7 +158,7 @@ def test_swept_interval_ends_a_margin_beyond_the_stable_state():
     assert swept_interval(0.0, 0.27, 0.39) == pytest.approx((0.0, 0.297))  # a tenth of the sweep
     assert swept_interval(0.0, 0.27, 0.28) == pytest.approx((0.0, 0.28))  # never past `beyond`
     assert swept_interval(1.0, 0.27, 0.1) == pytest.approx((0.197, 1.0))  # moving down
-    assert swept_interval(0.27, 0.27, 0.4) == pytest.approx((0.27, 0.28))  # starting on it: 2 x 5e-3
+    assert swept_interval(0.27, 0.27, 0.4) == pytest.approx((0.27, 0.28))  # starting on it: MINIMUM_MARGIN
 
 
 def test_aligning_table_is_made_on_the_swept_interval_only(paper_problem):
