@@ -20,7 +20,7 @@ import numpy as np
 from .accuracy import RIGID_LADDER, Refinement, refine
 from .bretherton import BrethertonLaw
 from .platelet import Discretization, Platelet
-from .rigid import SymmetricRigidBody, assemble_rigid_body
+from .rigid import OddRigidBody, assemble_odd_body, assemble_rigid_body
 from .stokes.health import SolveHealth
 
 
@@ -146,6 +146,12 @@ def _newton_from(evaluate: Callable[[float], tuple[float, float]], guess: float,
     return None
 
 
+# Where Newton starts without a coarser grid's root: lambda_c / b of a graphene platelet in the rigid
+# limit lies at 0.77-0.79 for a/b = 10-1000 (paper Sec. IV A: ~0.83); a start outside the basin falls
+# back to the bracketed search.
+TYPICAL_SLIP_OVER_B = 0.8
+
+
 def critical_slip_length(
     platelet: Platelet,
     discretization: Discretization = Discretization(),
@@ -156,38 +162,43 @@ def critical_slip_length(
     """Slip length at which the rigid ``platelet`` stops rotating at phi = 0 (its own slip_length is
     ignored).
 
-    One assembly of the quarter-folded system (:class:`~dynplate.rigid.SymmetricRigidBody`); each step
-    of the root solve factors the odd system at a new slip length and takes dOmega(0)/d(slip) from the
-    same factors, so Newton's method converges in a few steps (safeguarded by the bracket). With a
-    ``guess`` (lambda_c / a from a coarser grid) Newton starts there, and the bracketed search runs
-    only if those steps fail; the residual is then Omega(0) at the last Newton point, a step of at most
-    the tolerance away."""
+    One assembly of the quarter-folded odd system (:class:`~dynplate.rigid.OddRigidBody`); each step
+    of the root solve factors it at a new slip length and takes dOmega(0)/d(slip) from the same
+    factors, so Newton's method converges in a few steps. It starts at ``guess`` (lambda_c / a from a
+    coarser grid) or, without one, at ``TYPICAL_SLIP_OVER_B`` b; where those steps fail, a search
+    safeguarded by a bracket takes over. The residual is Omega(0) at the last point evaluated (a step
+    of at most the tolerance from the root), and the health is that of the solve nearest the root."""
     start = time.perf_counter()
-    body: SymmetricRigidBody = assemble_rigid_body(platelet, discretization, with_slip=True)
-    evaluations = 0
+    body: OddRigidBody = assemble_odd_body(platelet, discretization)
+    evaluations, solves = 0, []
 
     def omega_at_zero(slip_length: float) -> tuple[float, float]:
         nonlocal evaluations
         evaluations += 1
-        value, slope = body.omega_zero_at(slip_length)
+        solves.append(body.solve_at(slip_length))
+        value, slope = float(solves[-1].omega), float(solves[-1].slope)
         if not (np.isfinite(value) and np.isfinite(slope)):
             raise _Unusable(f"Omega(0) = {value} (not finite) at slip_length = {slip_length:g}")
         return value, slope
 
     b = platelet.half_thickness
 
-    def result(value: float, converged: bool, residual: float, message: str) -> CriticalSlip:
-        return CriticalSlip(value, value / b, converged, evaluations, residual, message,
-                            time.perf_counter() - start)
+    def result(value: float, converged: bool, residual: float, message: str, slope: float = math.nan
+               ) -> CriticalSlip:
+        found = CriticalSlip(value, value / b, converged, evaluations, residual, message,
+                             time.perf_counter() - start)
+        if not (converged and value > 0.0 and solves):
+            return found
+        health = body.health(min(solves, key=lambda solve: abs(float(solve.slip_length) - value)))
+        return replace(found, health=health, rounding_error=float(health.rounding_error) / (abs(slope) * value))
 
+    start_at = TYPICAL_SLIP_OVER_B * b if guess is None else guess
+    start_name = "the coarser grid's root" if guess is not None else f"lambda/b = {TYPICAL_SLIP_OVER_B}"
     try:
-        warm = None if guess is None else _newton_from(omega_at_zero, guess, relative_tolerance)
+        warm = _newton_from(omega_at_zero, start_at, relative_tolerance)
         if warm is not None:
             root, residual, slope = warm
-            health = body.health_at(root)
-            return replace(result(float(root), True, residual, "converged (Newton from the coarser grid's "
-                                  "root)"), health=health,
-                           rounding_error=float(health.rounding_error) / (abs(slope) * root))
+            return result(float(root), True, residual, f"converged (Newton from {start_name})", slope)
         low, (omega_low, _) = 0.0, omega_at_zero(0.0)
         if omega_low >= 0.0:
             return result(0.0, True, omega_low, "Omega(0) >= 0 without slip: the body aligns at any slip")
@@ -208,9 +219,7 @@ def critical_slip_length(
     except _Unusable as error:
         return result(float("nan"), False, float("nan"), f"root solve stopped: {error}")
     message = "converged" if converged else "Newton root solve did not meet its tolerance in 60 steps"
-    health = body.health_at(root)
-    return replace(result(float(root), converged, residual, message), health=health,
-                               rounding_error=float(health.rounding_error) / (abs(slope) * root))
+    return result(float(root), converged, residual, message, slope)
 
 
 def rotation_rate_to_tolerance(platelet: Platelet, phi: float, tolerance: float) -> Refinement[RotationRate]:

@@ -30,8 +30,10 @@ from .stokes.solve import (
     Factorization,
     MobilitySolution,
     FoldedSystems,
+    OddSystem,
     SymmetricFactorization,
     factorize,
+    fold_odd_system,
     fold_systems,
     mobility_matrix,
     mobility_rhs,
@@ -94,9 +96,9 @@ _fold = persistent_jit(fold_systems, static_argnames="slip")
 
 @persistent_jit
 def _factor_symmetric(systems: FoldedSystems, slip_length) -> SymmetricFactorization:
-    return SymmetricFactorization(factorize(systems.odd_base + slip_length * systems.odd_slip),
+    return SymmetricFactorization(factorize(systems.odd.at(slip_length)),
                                   factorize(systems.even_base + slip_length * systems.even_slip),
-                                  systems.odd_slip)
+                                  systems.odd.slip)
 
 
 @persistent_jit
@@ -106,14 +108,6 @@ def _symmetric_responses(surface, symmetry, factorization: SymmetricFactorizatio
     count = surface.nodes.shape[0]
     return (odd.omega, odd.omega_slip_derivative, unfold(odd.traction, symmetry, ODD, count),
             unfold(solve_even(surface, symmetry, factorization), symmetry, EVEN, count))
-
-
-@persistent_jit
-def _omega_zero_at(surface, symmetry, systems: FoldedSystems, slip_length):
-    """(Omega(0), dOmega(0)/d(slip)) from the odd system alone."""
-    odd = solve_odd(surface, symmetry, factorize(systems.odd_base + slip_length * systems.odd_slip),
-                    systems.odd_slip)
-    return odd.omega - 0.5, odd.omega_slip_derivative
 
 
 @persistent_jit
@@ -134,21 +128,11 @@ def _full_health(surface, operators, factorization: Factorization, slip_length, 
                         _omega_headline(rhs.shape[0]))
 
 
-def _odd_health(surface, symmetry, systems: FoldedSystems, odd: Factorization, slip_length) -> SolveHealth:
+@persistent_jit
+def _odd_health(surface, symmetry, system: OddSystem, odd: Factorization, slip_length) -> SolveHealth:
     """Health of Omega_E1 (= Omega(0) + 1/2) from the odd system's factors ``odd``."""
     rhs = odd_rhs(surface, symmetry)
-    return solve_health(systems.odd_base + slip_length * systems.odd_slip, odd, rhs,
-                        _omega_headline(rhs.shape[0]))
-
-
-_factored_odd_health = persistent_jit(_odd_health)
-
-
-@persistent_jit
-def _odd_health_at(surface, symmetry, systems: FoldedSystems, slip_length) -> SolveHealth:
-    """:func:`_odd_health` factoring the odd system alone (what a root solve in the slip length needs)."""
-    odd = factorize(systems.odd_base + slip_length * systems.odd_slip)
-    return _odd_health(surface, symmetry, systems, odd, slip_length)
+    return solve_health(system.at(slip_length), odd, rhs, _omega_headline(rhs.shape[0]))
 
 
 @dataclass(frozen=True)
@@ -258,15 +242,6 @@ class SymmetricRigidBody(AbstractRigidBody):
         omega_e1, derivative, _, _ = self._responses(factorization)
         return float(omega_e1) - 0.5, float(derivative)
 
-    def omega_zero_at(self, slip_length: float) -> tuple[float, float]:
-        """Omega(0) and dOmega(0)/d(slip) at ``slip_length``, factoring only the odd system (what a root
-        solve in the slip length needs). Needs the double layer (``with_slip``)."""
-        if not self.with_slip:
-            raise ValueError("omega_zero_at needs the double layer: assemble with with_slip=True")
-        value, derivative = _omega_zero_at(self.surface, self.symmetry, self.systems,
-                                           jnp.asarray(slip_length, dtype=float))
-        return float(value), float(derivative)
-
     def law(self, factorization: SymmetricFactorization) -> BrethertonLaw:
         return BrethertonLaw(self.omega_zero(factorization)[0])
 
@@ -276,12 +251,8 @@ class SymmetricRigidBody(AbstractRigidBody):
                           jnp.stack([jnp.zeros_like(traction_e1), traction_e1, traction_e2]))
 
     def health(self, factorization: SymmetricFactorization, slip_length: float) -> SolveHealth:
-        return _factored_odd_health(self.surface, self.symmetry, self.systems, factorization.odd,
-                                    jnp.asarray(slip_length, dtype=float))
-
-    def health_at(self, slip_length: float) -> SolveHealth:
-        """:meth:`health` at ``slip_length``, factoring only the odd system (as :meth:`omega_zero_at`)."""
-        return _odd_health_at(self.surface, self.symmetry, self.systems, jnp.asarray(slip_length, dtype=float))
+        return _odd_health(self.surface, self.symmetry, self.systems.odd, factorization.odd,
+                           jnp.asarray(slip_length, dtype=float))
 
     def rotation_response(self, slip_length: float) -> tuple[float, np.ndarray]:
         self._check_slip(slip_length)
@@ -291,6 +262,71 @@ class SymmetricRigidBody(AbstractRigidBody):
 
 
 RigidBody = AbstractRigidBody  # the type every rigid solver returns
+
+
+class OddSolve(eqx.Module):
+    """The odd system solved at one slip length (final class): ``omega`` = Omega(0), ``slope`` =
+    dOmega(0)/d(slip), and the LU ``factorization`` the health of that solve is estimated from."""
+
+    omega: Float[Array, ""]
+    slope: Float[Array, ""]
+    factorization: Factorization
+    slip_length: Float[Array, ""]
+
+
+@persistent_jit(static_argnames=("near_panels", "levels"))
+def _assemble_odd(surface: Surface, symmetry: NodeSymmetry, near_panels: int, levels: int):
+    """The quarter's rows of S and D folded into the odd system in one program (the even class is
+    never formed), and the near-field margin."""
+    operators = assemble_operators(surface, near_panels=near_panels, levels=levels, with_double_layer=True,
+                                   targets=symmetry.region)
+    return fold_odd_system(surface, symmetry, operators, slip=True), operators.near_field.margin
+
+
+@persistent_jit
+def _solve_odd_at(surface, symmetry, system: OddSystem, slip_length) -> OddSolve:
+    factorization = factorize(system.at(slip_length))
+    odd = solve_odd(surface, symmetry, factorization, system.slip)
+    return OddSolve(odd.omega - 0.5, odd.omega_slip_derivative, factorization, slip_length)
+
+
+@dataclass(frozen=True)
+class OddRigidBody:
+    """The odd (E1) class alone of a doubly symmetric rigid platelet, with the double layer (final
+    class; build with :func:`assemble_odd_body`): Omega(0) and dOmega(0)/d(slip) at any slip length from
+    one LU of the (2T + 1)^2 odd system each, what a root in the slip length needs. Its system is
+    :class:`SymmetricRigidBody`'s odd one (tested)."""
+
+    shape: BodyShape
+    surface: Surface
+    symmetry: NodeSymmetry
+    system: OddSystem
+    margin: float
+
+    def solve_at(self, slip_length: float) -> OddSolve:
+        """Omega(0), dOmega(0)/d(slip) and the factors at ``slip_length`` (lambda/a)."""
+        return _solve_odd_at(self.surface, self.symmetry, self.system, jnp.asarray(slip_length, dtype=float))
+
+    def health(self, solve: OddSolve) -> SolveHealth:
+        """Residual, condition estimate and rounding error of Omega(0) of the solve ``solve``, from its
+        factors (no new factorisation)."""
+        return _odd_health(self.surface, self.symmetry, self.system, solve.factorization, solve.slip_length)
+
+    @property
+    def quadrature_resolved(self) -> bool:
+        return self.margin >= FAR_FIELD_MARGIN
+
+
+def assemble_odd_body(platelet: Platelet, discretization: Discretization = Discretization()) -> OddRigidBody:
+    """Assemble the odd system of ``platelet`` (undeformed, with the double layer; its slip length is
+    not used). Raises RuntimeError when JAX is not in float64."""
+    require_float64()
+    shape = build_shape(platelet, discretization)
+    surface = rigid_surface(shape)
+    near_panels = near_panel_count(surface)
+    symmetry = quarter_symmetry(surface)
+    system, margin = _assemble_odd(surface, symmetry, near_panels, near_levels(surface, near_panels))
+    return OddRigidBody(shape, surface, symmetry, system, float(margin))
 
 
 def assemble_rigid_body(

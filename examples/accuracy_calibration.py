@@ -24,7 +24,7 @@ from dynplate.accuracy import FLEXIBLE_LADDER, RIGID_LADDER  # noqa: E402
 from dynplate.analysis import critical_slip_length  # noqa: E402
 from dynplate.coupling import CoupledProblem  # noqa: E402
 from dynplate.equilibrium import stable_state  # noqa: E402
-from dynplate.rigid import assemble_rigid_body  # noqa: E402
+from dynplate.rigid import assemble_odd_body  # noqa: E402
 from dynplate.scene import load_scene  # noqa: E402
 
 RIGID_REFERENCE = dp.Discretization(resolution=24, nodes_per_panel=16, joint_levels=11)
@@ -34,8 +34,7 @@ ASPECT_RATIOS = (10, 30, 100, 1000)
 
 def rigid_values(aspect_ratio: float, discretization: dp.Discretization) -> tuple[float, float]:
     platelet = dp.Platelet("graphene", aspect_ratio)
-    body = assemble_rigid_body(platelet, discretization, with_slip=True)
-    omega = body.omega_zero_at(platelet.half_thickness)[0]
+    omega = assemble_odd_body(platelet, discretization).solve_at(platelet.half_thickness).omega
     return float(omega), critical_slip_length(platelet, discretization).slip_over_b
 
 

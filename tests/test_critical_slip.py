@@ -4,11 +4,13 @@ The values are pinned at about ten times their measured discretisation error (th
 default discretisation to resolution 8 / joint_levels 6, README validation table).
 """
 
+import equinox as eqx
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, critical_slip_length
-from dynplate.rigid import SymmetricRigidBody
+from dynplate.rigid import OddRigidBody, assemble_odd_body, assemble_rigid_body
 
 # lambda_c / b at the default discretisation, and its measured change to resolution 8 / joint_levels 6.
 SINGLE_LAYER = {10.0: (0.812245627005394, 2.3e-9), 20.0: (0.7905864187325248, 4.3e-9),
@@ -53,16 +55,17 @@ def test_critical_slip_reports_failure_for_a_body_that_never_aligns():
 
 
 def test_critical_slip_stops_on_a_non_finite_omega(monkeypatch):
-    """A NaN Omega(0) (here injected at slip_length > 0) ends the root solve with converged = False and
-    a message, instead of a ValueError from the bracket search."""
-    real = SymmetricRigidBody.omega_zero_at
+    """A NaN Omega(0) (here injected at the second slip length) ends the root solve with converged =
+    False and a message, instead of a ValueError from the bracket search."""
+    real = OddRigidBody.solve_at
     calls = []
 
     def poisoned(self, slip_length):
         calls.append(1)
-        return real(self, slip_length) if len(calls) == 1 else (float("nan"), 1.0)
+        solve = real(self, slip_length)
+        return solve if len(calls) == 1 else eqx.tree_at(lambda s: s.omega, solve, jnp.asarray(np.nan))
 
-    monkeypatch.setattr(SymmetricRigidBody, "omega_zero_at", poisoned)
+    monkeypatch.setattr(OddRigidBody, "solve_at", poisoned)
     result = critical_slip_length(Platelet("graphene", 10.0), Discretization(resolution=2, joint_levels=0))
     assert not result.converged and np.isnan(result.slip_length)
     assert "not finite" in result.message
@@ -91,18 +94,35 @@ def test_newton_on_the_folded_system_equals_a_bracketing_solve_on_the_full_one()
 @pytest.mark.parametrize("aspect", [30.0, 1000.0])
 def test_newton_from_a_coarser_root_equals_the_bracketed_search(aspect):
     """Issue 8 check a: the warm start (Newton from the coarser rung's root, as critical_slip_to_tolerance
-    climbs the ladder) gives the bracketed search's lambda_c to 1e-10 relative (measured 4.8e-14 at a/b
-    30 and 9.3e-12 at a/b 1000, where |Omega(0)| reaches its rounding floor 3e-16 and the steps stop
-    shrinking) in 2-4 evaluations instead of about 7; a guess that sends Newton below zero falls back
-    to the bracket."""
+    climbs the ladder) and the default start (Newton from lambda/b = 0.8) give the bracketed search's
+    lambda_c to 1e-10 relative (measured 4.8e-14 at a/b 30 and 9.3e-12 at a/b 1000, where |Omega(0)|
+    reaches its rounding floor 3e-16 and the steps stop shrinking), in 2-4 and 3-6 evaluations
+    instead of about 7; a guess that sends Newton below zero falls back to the bracket."""
     platelet = Platelet("graphene", aspect, 1, 0.0)
     coarse = critical_slip_length(platelet, Discretization(3, 16, 1))
     fine = Discretization(4, 16, 2)
-    bracketed = critical_slip_length(platelet, fine)
+    bracketed = critical_slip_length(platelet, fine, guess=50.0 * coarse.slip_length)
+    assert bracketed.message == "converged" and bracketed.health is not None
     warm = critical_slip_length(platelet, fine, guess=coarse.slip_length)
-    assert warm.converged and warm.message.startswith("converged (Newton")
+    assert warm.converged and warm.message == "converged (Newton from the coarser grid's root)"
     assert warm.slip_length == pytest.approx(bracketed.slip_length, rel=1e-10)
-    assert warm.evaluations <= 4 < bracketed.evaluations
     assert warm.health is not None and abs(warm.omega_residual) < 1e-13
-    wild = critical_slip_length(platelet, fine, guess=50.0 * coarse.slip_length)
-    assert wild.message == "converged" and wild.slip_length == pytest.approx(bracketed.slip_length, rel=1e-10)
+    default = critical_slip_length(platelet, fine)
+    assert default.converged and default.message == "converged (Newton from lambda/b = 0.8)"
+    assert default.slip_length == pytest.approx(bracketed.slip_length, rel=1e-10)
+    assert warm.evaluations <= 4 and default.evaluations <= 6 < bracketed.evaluations
+    assert default.health is not None and abs(default.omega_residual) < 1e-13
+
+
+def test_the_odd_body_is_the_folded_body_s_odd_system():
+    """The critical slip length's own assembly (the odd class alone, in one program) equals the odd
+    system of the whole folded body, and so does its Omega(0)."""
+    platelet, discretization = Platelet("graphene", 30.0), Discretization(3, 16, 1)
+    odd = assemble_odd_body(platelet, discretization)
+    folded = assemble_rigid_body(platelet, discretization, with_slip=True)
+    np.testing.assert_array_equal(np.asarray(odd.system.base), np.asarray(folded.systems.odd.base))
+    np.testing.assert_array_equal(np.asarray(odd.system.slip), np.asarray(folded.systems.odd.slip))
+    slip = platelet.half_thickness
+    omega = float(odd.solve_at(slip).omega)
+    assert omega == pytest.approx(folded.law(folded.factor(slip)).omega_zero, abs=1e-15)
+    assert odd.quadrature_resolved == folded.quadrature_resolved

@@ -23,7 +23,7 @@ COARSE = Discretization(resolution=3, joint_levels=1)
 def true_omega_rounding_error(body, slip_length: float) -> tuple[float, np.ndarray]:
     """|Omega_E1 (float64 solve) - Omega_E1 refined once with residuals in extended precision| (x86
     long double: 64-bit mantissa), and the odd system's matrix."""
-    matrix = np.asarray(body.systems.odd_base + slip_length * body.systems.odd_slip)
+    matrix = np.asarray(body.systems.odd.at(slip_length))
     flow = np.array([[0.0, 0.5], [0.5, 0.0]])
     rhs = np.concatenate([-(np.asarray(body.surface.nodes[body.symmetry.region]) @ flow.T).reshape(-1), [0.0]])
     solution = np.linalg.solve(matrix, rhs)

@@ -91,20 +91,28 @@ def near_field(surface: Surface, near_panels: int = DEFAULT_NEAR_PANELS,
     return NearField(jnp.take_along_axis(panels, jnp.argsort(position, axis=1), axis=1), margin)
 
 
-def _centre_distances(surface: Surface) -> np.ndarray:
-    """(N, P) distance of every node to every panel's centre in that panel's lengths (numpy, eager):
-    the metric by which :func:`near_field` chooses a target's near panels."""
+def _host_geometry(surface: Surface) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Panel coefficients (P, p, 2), nodes (N, 2) and panel lengths (P,) as numpy arrays (eager)."""
     with jax.ensure_compile_time_eval():
-        centres = np.asarray(_panel_centres(surface))
-        nodes, lengths = np.asarray(surface.nodes), np.asarray(surface.panel_lengths)
-    return np.linalg.norm(nodes[:, None, :] - centres[None], axis=-1) / lengths[None]
+        return (np.asarray(surface.coefficients), np.asarray(surface.nodes),
+                np.asarray(surface.panel_lengths))
+
+
+def _centre_distances(coefficients: np.ndarray, nodes: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """(N, P) distance of every node to every panel's centre in that panel's lengths (numpy): the
+    metric by which :func:`near_field` chooses a target's near panels."""
+    centre_values = np.polynomial.legendre.legvander(np.zeros(1), coefficients.shape[1] - 1)[0]
+    centres = np.einsum("l,plc->pc", centre_values, coefficients)
+    offset = nodes[:, None, :] - centres[None]
+    return np.sqrt(offset[..., 0] ** 2 + offset[..., 1] ** 2) / lengths[None]
 
 
 def near_panel_count(surface: Surface, spare: int = 0) -> int:
     """The fewest graded panels per target that leave every other target-panel pair at least
     ``FAR_FIELD_MARGIN`` panel lengths away on ``surface``, plus ``spare`` (room for a body that will
-    deform); at least 3 (own panel and both neighbours). Evaluated eagerly: the count is static."""
-    metric = np.sort(_centre_distances(surface), axis=1)
+    deform); at least 3 (own panel and both neighbours). Evaluated eagerly in numpy: the count is
+    static."""
+    metric = np.sort(_centre_distances(*_host_geometry(surface)), axis=1)
     panel_count = metric.shape[1]
     count = next((k for k in range(3, panel_count) if metric[:, k].min() >= FAR_FIELD_MARGIN), panel_count)
     return min(count + spare, panel_count)
@@ -120,15 +128,14 @@ def near_levels(surface: Surface, near_panels: int, spare: int = 0) -> int:
     [3, ``NEAR_LEVELS``]. Evaluated eagerly in numpy (the depth is static; nothing is compiled): d is
     measured at ``NEAR_LEVEL_SAMPLES`` points of each panel, its ends included (exact for a neighbour,
     whose closest point is its end; the margin covers the sampling elsewhere)."""
-    with jax.ensure_compile_time_eval():
-        coefficients = np.asarray(surface.coefficients)
-        nodes, lengths = np.asarray(surface.nodes), np.asarray(surface.panel_lengths)
+    coefficients, nodes, lengths = _host_geometry(surface)
     panel_count, order, _ = coefficients.shape
     basis = np.polynomial.legendre.legvander(np.linspace(-1.0, 1.0, NEAR_LEVEL_SAMPLES), order - 1)
     samples = np.einsum("sl,plc->psc", basis, coefficients)  # (P, S, 2)
-    panels = np.argsort(_centre_distances(surface), axis=1)[:, :near_panels]  # near_field's choice
+    panels = np.argsort(_centre_distances(coefficients, nodes, lengths), axis=1)[:, :near_panels]
     own = np.asarray(panel_index_of_nodes(panel_count, order))[:, None]
-    distance = np.linalg.norm(samples[panels] - nodes[:, None, None, :], axis=-1).min(axis=-1)
+    offset = samples[panels] - nodes[:, None, None, :]
+    distance = np.sqrt((offset[..., 0] ** 2 + offset[..., 1] ** 2).min(axis=-1))
     ratio = np.where(panels == own, np.inf, distance / lengths[panels])
     smallest = float(ratio.min())
     if not np.isfinite(smallest) or smallest <= 0.0:

@@ -160,42 +160,62 @@ def _slip_part(double: Float[Array, "2T 2T"], tangents: Float[Array, "T 2"]) -> 
     return jnp.einsum("iajb,jbc->iajc", shifted, projector).reshape(2 * count, 2 * count)
 
 
+class OddSystem(eqx.Module):
+    """The free body's odd (E1) system folded onto the quarter, affine in the slip length (final
+    class): ``base + slip_length * slip``, unknowns [f on the quarter (2T), Omega]; the folded integral
+    equation at the quarter's nodes and zero torque (U and the pressure null space are absent in the
+    odd class). It carries all of Omega(phi) + 1/2."""
+
+    base: Float[Array, "2T+1 2T+1"]
+    slip: Float[Array, "2T+1 2T+1"]
+
+    def at(self, slip_length: Float[Array, ""]) -> Float[Array, "2T+1 2T+1"]:
+        return self.base + slip_length * self.slip
+
+
 class FoldedSystems(eqx.Module):
     """The free body's folded systems, affine in the slip length (final class):
 
-    odd_base + slip_length odd_slip : unknowns [f on the quarter (2T), Omega]; the folded integral
-        equation at the quarter's nodes and zero torque (U and the pressure null space are absent in the
-        odd class).
+    odd : the :class:`OddSystem` (the E1 response, which carries Omega).
     even_base + slip_length even_slip : unknowns f on the quarter (no Omega, no U), gauge fixed by the
         folded deflection 4 n_i (w n)_j^T, which keeps int n . f = 0 as in the full system.
     """
 
-    odd_base: Float[Array, "2T+1 2T+1"]
-    odd_slip: Float[Array, "2T+1 2T+1"]
+    odd: OddSystem
     even_base: Float[Array, "2T 2T"]
     even_slip: Float[Array, "2T 2T"]
 
 
-def fold_systems(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, *, slip: bool
-                 ) -> FoldedSystems:
-    """Fold the quarter rows ``operators`` once; each slip length then costs a sum and an LU."""
+def fold_odd_system(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, *, slip: bool
+                    ) -> OddSystem:
+    """Fold the quarter rows ``operators`` into the odd system alone (what Omega(0) and a root in the
+    slip length need)."""
     quarter = symmetry.region
     x, y = surface.nodes[quarter, 0], surface.nodes[quarter, 1]
     w = surface.node_weights[quarter]
     rotation = jnp.stack([-y, x], axis=-1).reshape(-1, 1)
     torque = jnp.stack([-w * y, w * x], axis=-1).reshape(1, -1)
     top = jnp.concatenate([-fold(operators.single_layer, symmetry, ODD), -rotation], axis=1)
-    odd_base = jnp.concatenate([top, jnp.concatenate([torque, jnp.zeros((1, 1))], axis=1)], axis=0)
+    base = jnp.concatenate([top, jnp.concatenate([torque, jnp.zeros((1, 1))], axis=1)], axis=0)
+    slip_part = jnp.zeros_like(base)
+    if slip:
+        slip_part = slip_part.at[:-1, :-1].set(
+            _slip_part(fold(operators.double_layer, symmetry, ODD), surface.node_tangents[quarter]))
+    return OddSystem(base, slip_part)
+
+
+def fold_systems(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, *, slip: bool
+                 ) -> FoldedSystems:
+    """Fold the quarter rows ``operators`` once; each slip length then costs a sum and an LU."""
+    quarter = symmetry.region
+    w = surface.node_weights[quarter]
     normal = surface.node_normals[quarter].reshape(-1)
     weighted = (surface.node_normals[quarter] * w[:, None]).reshape(-1)
     even_base = -fold(operators.single_layer, symmetry, EVEN) + 4.0 * jnp.outer(normal, weighted)
-    odd_slip = jnp.zeros_like(odd_base)
     even_slip = jnp.zeros_like(even_base)
     if slip:
-        tangents = surface.node_tangents[quarter]
-        odd_slip = odd_slip.at[:-1, :-1].set(_slip_part(fold(operators.double_layer, symmetry, ODD), tangents))
-        even_slip = _slip_part(fold(operators.double_layer, symmetry, EVEN), tangents)
-    return FoldedSystems(odd_base, odd_slip, even_base, even_slip)
+        even_slip = _slip_part(fold(operators.double_layer, symmetry, EVEN), surface.node_tangents[quarter])
+    return FoldedSystems(fold_odd_system(surface, symmetry, operators, slip=slip), even_base, even_slip)
 
 
 class SymmetricFactorization(eqx.Module):
@@ -247,7 +267,7 @@ def solve_odd_resistance(surface: Surface, symmetry: NodeSymmetry, systems: Fold
                          slip_length: Float[Array, ""]) -> tuple[Float[Array, ""], Float[Array, "T 2"]]:
     """Torque and traction (on the quarter ``symmetry.region``) of the body rotating at unit rate in
     quiescent fluid (the rotation is odd: folded)."""
-    matrix = (systems.odd_base + slip_length * systems.odd_slip)[:-1, :-1]
+    matrix = systems.odd.at(slip_length)[:-1, :-1]
     quarter = symmetry.region
     x, y = surface.nodes[quarter, 0], surface.nodes[quarter, 1]
     traction = jnp.linalg.solve(matrix, jnp.stack([-y, x], axis=-1).reshape(-1)).reshape(-1, 2)

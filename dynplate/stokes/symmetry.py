@@ -103,11 +103,17 @@ def _coefficients(symmetry: NodeSymmetry, characters: tuple) -> np.ndarray:
 
 def fold(rows: Float[Array, "2T 2N"], symmetry: NodeSymmetry, characters: tuple) -> Float[Array, "2T 2T"]:
     """The region's rows of an operator, acting on densities with the given characters through their
-    values on the region: sum_g A[i, g(j)] c_g."""
+    values on the region: sum_g A[i, g(j)] c_g. Mirrors and the half turn have diagonal c_g, whose
+    product is a sign per column (no 2 x 2 products)."""
     count = symmetry.region.shape[0]
     blocks = rows.reshape(count, 2, -1, 2)
-    folded = sum(jnp.einsum("iajb,bc->iajc", blocks[:, :, symmetry.images[g], :], jnp.asarray(c))
-                 for g, c in enumerate(_coefficients(symmetry, characters)))
+    coefficients = _coefficients(symmetry, characters)
+    if np.all(coefficients == coefficients * np.eye(2)):
+        folded = sum(blocks[:, :, symmetry.images[g], :] * jnp.asarray(np.diag(c))
+                     for g, c in enumerate(coefficients))
+    else:
+        folded = sum(jnp.einsum("iajb,bc->iajc", blocks[:, :, symmetry.images[g], :], jnp.asarray(c))
+                     for g, c in enumerate(coefficients))
     return folded.reshape(2 * count, 2 * count)
 
 
