@@ -6,8 +6,9 @@ The baseline is checked out into a temporary git worktree and run with the same 
 peer (printed as nan). Each command runs twice in a fresh process: the first call may
 fill JAX's persistent compilation cache (this tree only; `dynplate.compilation_cache`), the second is
 what a user sees from then on. The cache of this tree lives in a temporary folder, so the first call
-really is the first. Run:
-    .venv/bin/python examples/benchmark_speed.py [--baseline REV] [--quick]
+really is the first; with ``--recent`` the baseline (a revision of the speed work) gets its own
+temporary cache and runs every job. Run:
+    .venv/bin/python examples/benchmark_speed.py [--baseline REV] [--recent] [--quick] [--only TEXT]
 """
 
 import argparse
@@ -80,6 +81,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", default=DEFAULT_BASELINE, help="git revision to compare with")
     parser.add_argument("--quick", action="store_true", help="only the fast jobs")
+    parser.add_argument("--recent", action="store_true",
+                        help="the baseline has every job and its own compilation cache (a revision of this "
+                             "speed work: compare like with like)")
     parser.add_argument("--only", action="append", default=[], metavar="TEXT",
                         help="only the jobs whose name contains TEXT (repeatable)")
     options = parser.parse_args()
@@ -90,8 +94,9 @@ def main() -> None:
         subprocess.run(["git", "worktree", "add", "--detach", str(baseline), options.baseline], cwd=ROOT,
                        check=True, capture_output=True)
         try:
+            baseline_cache = str(Path(scratch) / "baseline-cache") if options.recent else "off"
             trees = {"baseline": (baseline, {**os.environ, "PYTHONPATH": "",
-                                             "DYNPLATE_CACHE_DIR": "off"}),
+                                             "DYNPLATE_CACHE_DIR": baseline_cache}),
                      "now": (ROOT, {**os.environ, "PYTHONPATH": "",
                                     "DYNPLATE_CACHE_DIR": str(Path(scratch) / "cache")})}
             print(f"baseline {options.baseline} against the working tree; {os.cpu_count()} CPU cores; "
@@ -101,7 +106,7 @@ def main() -> None:
             for name, arguments, key in jobs:
                 times, values = {}, {}
                 for label, (tree, environment) in trees.items():
-                    if label == "baseline" and name in NOW_ONLY:
+                    if label == "baseline" and name in NOW_ONLY and not options.recent:
                         times[label], values[label] = (float("nan"), float("nan")), None
                         continue
                     first, record = run(tree, arguments, environment)

@@ -70,7 +70,7 @@ def closest_parameter(
     order = coefficients.shape[0]
 
     def step(t, _):
-        values, first, second = legendre_derivatives(t, order)
+        values, first, second = legendre_derivatives(t, order, compact=True)
         offset = values @ coefficients - target
         velocity = first @ coefficients
         gradient = offset @ velocity
@@ -163,10 +163,10 @@ def own_panel_weights(
     nodes, weights = gauss_legendre(OWN_PANEL_POINTS)
     t = jnp.asarray(nodes)
     t_node = jnp.asarray(gauss_legendre(order)[0])[node]
-    values, first, _ = legendre_derivatives(t, order)
+    values, first, _ = legendre_derivatives(t, order, compact=True)
     velocity = first @ coefficients
     speed = jnp.linalg.norm(velocity, axis=-1)
-    quotient = legendre_divided_differences(t, t_node, order) @ coefficients  # r / (t - t_j)
+    quotient = legendre_divided_differences(t, t_node, order, compact=True) @ coefficients  # r / (t - t_j)
     square = jnp.sum(quotient * quotient, axis=-1)
     identity = jnp.eye(2)
     smooth = (-0.5 * jnp.log(square))[:, None, None] * identity + (
