@@ -73,7 +73,7 @@ def rigid_field(surface: Surface, factorization: Factorization) -> RigidField:
 
 
 _assemble = persistent_jit(assemble_operators, static_argnames=("near_panels", "levels", "batch_size",
-                                                         "with_double_layer"))
+                                                         "with_double_layer", "compact"))
 
 
 @persistent_jit(static_argnames="slip")
@@ -279,7 +279,7 @@ def _assemble_odd(surface: Surface, symmetry: NodeSymmetry, near_panels: int, le
     """The quarter's rows of S and D folded into the odd system in one program (the even class is
     never formed), and the near-field margin."""
     operators = assemble_operators(surface, near_panels=near_panels, levels=levels, with_double_layer=True,
-                                   targets=symmetry.region)
+                                   targets=symmetry.region, compact=True)
     return fold_odd_system(surface, symmetry, operators, slip=True), operators.near_field.margin
 
 
@@ -347,10 +347,11 @@ def assemble_rigid_body(
     near_panels = near_panel_count(surface)
     levels = near_levels(surface, near_panels)
     if not symmetric:
-        operators = _assemble(surface, near_panels=near_panels, levels=levels, with_double_layer=slip)
+        operators = _assemble(surface, near_panels=near_panels, levels=levels, with_double_layer=slip,
+                              compact=True)
         return FullRigidBody(shape, surface, operators, slip)
     symmetry = quarter_symmetry(surface)
     operators = _assemble(surface, near_panels=near_panels, levels=levels, with_double_layer=slip,
-                          targets=symmetry.region)
+                          targets=symmetry.region, compact=True)
     systems = _fold(surface, symmetry, operators, slip=slip)
     return SymmetricRigidBody(shape, surface, operators, slip, symmetry, systems)

@@ -159,7 +159,7 @@ def _smooth_blocks(surface: Surface, targets: Int[Array, " T"]
 
 
 def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int,
-                 with_double_layer: bool, targets: Int[Array, " T"]):
+                 with_double_layer: bool, targets: Int[Array, " T"], compact: bool = False):
     """Near-field weights (T, K, p, 2, 2) for every target and each of its near panels.
 
     A target's own panel (log singularity at a node) by product integration
@@ -175,12 +175,12 @@ def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int
 
     def one_target(args):
         target, own_node, panels = args
-        own = own_panel_weights(surface.coefficients[panels[0]], own_node, with_double_layer)
+        own = own_panel_weights(surface.coefficients[panels[0]], own_node, with_double_layer, compact)
 
         def one_panel(panel):
             coefficients = surface.coefficients[panel]
             nearest_node = jnp.argmin(jnp.sum((surface.points[panel] - target) ** 2, axis=-1))
-            t_star = closest_parameter(coefficients, target, reference_nodes[nearest_node])
+            t_star = closest_parameter(coefficients, target, reference_nodes[nearest_node], compact)
             return near_weights(coefficients, target, t_star, *near_rule,
                                 with_double_layer)
 
@@ -211,16 +211,22 @@ def assemble_operators(
     batch_size: int = 16,
     with_double_layer: bool = True,
     targets: Int[Array, " T"] | None = None,
+    compact: bool = False,
 ) -> BoundaryOperators:
     """Matrices of S and D (paper Eq. 4) on ``surface``, rows for ``targets`` (all nodes by default).
 
     ``with_double_layer`` is static: without slip the double layer is not needed and its matrix is
-    returned as zeros of the right shape without being assembled.
+    returned as zeros of the right shape without being assembled. ``compact`` (static) runs the
+    Legendre recurrences of the closest-point Newton steps and of the own panel's rule as loops: the
+    same weights to rounding in a program a third smaller, which loads from the compilation cache in
+    half the time but runs the assembly slower (a flexible coupled map on 544 nodes by ~8%); for an
+    assembly done once per command (a rigid body), not in every map.
     """
     targets = _all_nodes(surface) if targets is None else targets
     near = near_field(surface, near_panels, targets)
     single, double = _smooth_blocks(surface, targets)
-    near_single, near_double = _near_blocks(surface, near, levels, batch_size, with_double_layer, targets)
+    near_single, near_double = _near_blocks(surface, near, levels, batch_size, with_double_layer, targets,
+                                            compact)
     rows = jnp.arange(targets.shape[0])[:, None, None]
     columns = _near_columns(near, surface.points.shape[1])
     single = single.at[rows, columns].set(near_single)

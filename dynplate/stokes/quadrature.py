@@ -64,13 +64,15 @@ def graded_fractions(levels: int, order: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def closest_parameter(
-    coefficients: Float[Array, "p 2"], target: Float[Array, " 2"], start: Float[Array, ""]
+    coefficients: Float[Array, "p 2"], target: Float[Array, " 2"], start: Float[Array, ""],
+    compact: bool = False,
 ) -> Float[Array, ""]:
-    """Parameter t* in [-1, 1] of the point of the panel closest to ``target`` (Newton, clipped)."""
+    """Parameter t* in [-1, 1] of the point of the panel closest to ``target`` (Newton, clipped);
+    ``compact``: the Legendre recurrences as loops (:mod:`dynplate.legendre`)."""
     order = coefficients.shape[0]
 
     def step(t, _):
-        values, first, second = legendre_derivatives(t, order, compact=True)
+        values, first, second = legendre_derivatives(t, order, compact=compact)
         offset = values @ coefficients - target
         velocity = first @ coefficients
         gradient = offset @ velocity
@@ -156,17 +158,19 @@ def own_panel_weights(
     coefficients: Float[Array, "p 2"],
     node: Int[Array, ""],
     with_double_layer: bool = True,
+    compact: bool = False,
 ) -> tuple[Float[Array, "2 2 p"], Float[Array, "2 2 p"]]:
     """Single- and double-layer weights W (2, 2, p) of a panel for its own node ``node`` (index), by
-    product integration (module docstring); the same convention as :func:`near_weights`."""
+    product integration (module docstring); the same convention as :func:`near_weights`.
+    ``compact``: the Legendre recurrences as loops (:mod:`dynplate.legendre`)."""
     order = coefficients.shape[0]
     nodes, weights = gauss_legendre(OWN_PANEL_POINTS)
     t = jnp.asarray(nodes)
     t_node = jnp.asarray(gauss_legendre(order)[0])[node]
-    values, first, _ = legendre_derivatives(t, order, compact=True)
+    values, first, _ = legendre_derivatives(t, order, compact=compact)
     velocity = first @ coefficients
     speed = jnp.linalg.norm(velocity, axis=-1)
-    quotient = legendre_divided_differences(t, t_node, order, compact=True) @ coefficients  # r / (t - t_j)
+    quotient = legendre_divided_differences(t, t_node, order, compact=compact) @ coefficients  # r / (t - t_j)
     square = jnp.sum(quotient * quotient, axis=-1)
     identity = jnp.eye(2)
     smooth = (-0.5 * jnp.log(square))[:, None, None] * identity + (
