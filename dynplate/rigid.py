@@ -6,8 +6,10 @@ background shear, which splits into three unit flows W, E1, E2 (:mod:`dynplate.v
 platelet shape here is mirror-symmetric about both body axes, so by default
 (:class:`SymmetricRigidBody`) only the quarter's rows are assembled and the two folded systems are
 solved (:mod:`dynplate.stokes.symmetry`): W gives Omega = -1/2 exactly, E1 the rest of Omega and
-dOmega/d(slip), E2 the traction that does not turn the body. :class:`FullRigidBody` solves the whole
-(2N + 3)^2 system, the reference the folded path is tested against.
+dOmega/d(slip), E2 the traction that does not turn the body. :class:`OddRigidBody` is the odd system
+alone, assembled and folded in one program (what the critical slip length needs).
+:class:`FullRigidBody` solves the whole (2N + 3)^2 system, the reference the folded path is tested
+against.
 
 Compiled functions are keyed on array shapes, so all bodies with the same panel layout share one
 compilation, and the slip length is a traced number (a sweep over it recompiles nothing).
@@ -26,6 +28,7 @@ from .geometry import BodyShape, Surface, build_shape, rigid_surface
 from .platelet import Discretization, Platelet, require_float64
 from .program_cache import persistent_jit
 from .stokes.assembly import FAR_FIELD_MARGIN, BoundaryOperators, assemble_operators, near_levels, near_panel_count
+from .stokes.folded_assembly import assemble_folded_operators
 from .stokes.solve import (
     Factorization,
     MobilitySolution,
@@ -33,11 +36,11 @@ from .stokes.solve import (
     OddSystem,
     SymmetricFactorization,
     factorize,
-    fold_odd_system,
     fold_systems,
     mobility_matrix,
     mobility_rhs,
     odd_rhs,
+    odd_system,
     shear_gradient_in_body_frame,
     solve_even,
     solve_mobility,
@@ -276,11 +279,11 @@ class OddSolve(eqx.Module):
 
 @persistent_jit(static_argnames=("near_panels", "levels"))
 def _assemble_odd(surface: Surface, symmetry: NodeSymmetry, near_panels: int, levels: int):
-    """The quarter's rows of S and D folded into the odd system in one program (the even class is
-    never formed), and the near-field margin."""
-    operators = assemble_operators(surface, near_panels=near_panels, levels=levels, with_double_layer=True,
-                                   targets=symmetry.region, compact=True)
-    return fold_odd_system(surface, symmetry, operators, slip=True), operators.near_field.margin
+    """The quarter's rows of S and D folded as they are assembled (:mod:`dynplate.stokes.folded_assembly`)
+    into the odd system, in one program (the even class is never formed), and the near-field margin."""
+    single, double, near = assemble_folded_operators(surface, symmetry, ODD, near_panels=near_panels,
+                                                     levels=levels, compact=True)
+    return odd_system(surface, symmetry, single, double), near.margin
 
 
 @persistent_jit

@@ -114,15 +114,18 @@ def test_newton_from_a_coarser_root_equals_the_bracketed_search(aspect):
     assert default.health is not None and abs(default.omega_residual) < 1e-13
 
 
-def test_the_odd_body_is_the_folded_body_s_odd_system():
-    """The critical slip length's own assembly (the odd class alone, in one program) equals the odd
-    system of the whole folded body, and so does its Omega(0)."""
-    platelet, discretization = Platelet("graphene", 30.0), Discretization(3, 16, 1)
+@pytest.mark.parametrize("aspect", [30.0, 1000.0])
+def test_the_odd_body_is_the_folded_body_s_odd_system(aspect):
+    """The critical slip length's own assembly (the odd class alone, folded as it is assembled, in one
+    program) equals the odd system of the folded body (assembled, then folded) to rounding, and so
+    does its Omega(0)."""
+    platelet, discretization = Platelet("graphene", aspect), Discretization(3, 16, 1)
     odd = assemble_odd_body(platelet, discretization)
     folded = assemble_rigid_body(platelet, discretization, with_slip=True)
-    np.testing.assert_array_equal(np.asarray(odd.system.base), np.asarray(folded.systems.odd.base))
-    np.testing.assert_array_equal(np.asarray(odd.system.slip), np.asarray(folded.systems.odd.slip))
+    for ours, theirs in ((odd.system.base, folded.systems.odd.base), (odd.system.slip, folded.systems.odd.slip)):
+        theirs = np.asarray(theirs)
+        np.testing.assert_allclose(np.asarray(ours), theirs, rtol=0.0, atol=1e-15 * np.abs(theirs).max())
     slip = platelet.half_thickness
     omega = float(odd.solve_at(slip).omega)
-    assert omega == pytest.approx(folded.law(folded.factor(slip)).omega_zero, abs=1e-15)
+    assert omega == pytest.approx(folded.law(folded.factor(slip)).omega_zero, abs=1e-14)
     assert odd.quadrature_resolved == folded.quadrature_resolved

@@ -91,3 +91,27 @@ def test_quarter_maps_cover_the_surface_and_unfold_inverts_the_symmetry():
         shifted = surface.__class__(surface.points + 0.01, surface.coefficients, surface.tangent,
                                     surface.normal, surface.weights)
         quarter_symmetry(shifted)
+
+
+@pytest.mark.parametrize("characters", [ODD, EVEN])
+def test_folding_while_assembling_equals_assembling_then_folding(characters):
+    """dynplate.stokes.folded_assembly: the region's folded S and D built without the (2T, 2N) rows
+    equal fold(assemble_operators(rows)) to rounding (1e-15 of the largest entry), on a thin body
+    whose targets have near panels across the symmetry axes (a/b = 1000)."""
+    import jax
+
+    from dynplate.stokes.assembly import assemble_operators, near_levels, near_panel_count
+    from dynplate.stokes.folded_assembly import assemble_folded_operators
+    from dynplate.stokes.symmetry import fold
+
+    surface = rigid_surface(build_shape(Platelet("graphene", 1000.0), Discretization(3, 16, 1)))
+    symmetry = quarter_symmetry(surface)
+    near_panels = near_panel_count(surface)
+    levels = near_levels(surface, near_panels)
+    rows = assemble_operators(surface, near_panels=near_panels, levels=levels, targets=symmetry.region)
+    single, double, near = jax.jit(lambda s, y: assemble_folded_operators(
+        s, y, characters, near_panels=near_panels, levels=levels))(surface, symmetry)
+    for ours, operator in ((single, rows.single_layer), (double, rows.double_layer)):
+        theirs = np.asarray(fold(operator, symmetry, characters))
+        np.testing.assert_allclose(np.asarray(ours), theirs, rtol=0.0, atol=1e-15 * np.abs(theirs).max())
+    assert float(near.margin) == float(rows.near_field.margin)

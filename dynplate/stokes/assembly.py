@@ -158,7 +158,7 @@ def _smooth_blocks(surface: Surface, targets: Int[Array, " T"]
     return single, double
 
 
-def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int,
+def near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int,
                  with_double_layer: bool, targets: Int[Array, " T"], compact: bool = False):
     """Near-field weights (T, K, p, 2, 2) for every target and each of its near panels.
 
@@ -194,7 +194,8 @@ def _near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int
     return jnp.moveaxis(single, -1, 2), jnp.moveaxis(double, -1, 2)
 
 
-def _near_columns(near: NearField, order: int) -> Int[Array, "T K p"]:
+def near_columns(near: NearField, order: int) -> Int[Array, "T K p"]:
+    """The node index of every near panel's every node, per target."""
     return near.panels[:, :, None] * order + jnp.arange(order)[None, None, :]
 
 
@@ -225,10 +226,10 @@ def assemble_operators(
     targets = _all_nodes(surface) if targets is None else targets
     near = near_field(surface, near_panels, targets)
     single, double = _smooth_blocks(surface, targets)
-    near_single, near_double = _near_blocks(surface, near, levels, batch_size, with_double_layer, targets,
+    near_single, near_double = near_blocks(surface, near, levels, batch_size, with_double_layer, targets,
                                             compact)
     rows = jnp.arange(targets.shape[0])[:, None, None]
-    columns = _near_columns(near, surface.points.shape[1])
+    columns = near_columns(near, surface.points.shape[1])
     single = single.at[rows, columns].set(near_single)
     if with_double_layer:
         double = _to_matrix(double.at[rows, columns].set(near_double))
@@ -251,8 +252,8 @@ def apply_operators(
     targets = _all_nodes(surface)
     near = near_field(surface, near_panels)
     single, double = _smooth_blocks(surface, targets)
-    near_single, near_double = _near_blocks(surface, near, levels, batch_size, True, targets)
-    columns = _near_columns(near, surface.points.shape[1])
+    near_single, near_double = near_blocks(surface, near, levels, batch_size, True, targets)
+    columns = near_columns(near, surface.points.shape[1])
     rows = jnp.arange(surface.nodes.shape[0])[:, None, None]
 
     def apply(smooth, graded, density):

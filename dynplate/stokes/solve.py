@@ -186,22 +186,29 @@ class FoldedSystems(eqx.Module):
     even_slip: Float[Array, "2T 2T"]
 
 
-def fold_odd_system(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, *, slip: bool
-                    ) -> OddSystem:
-    """Fold the quarter rows ``operators`` into the odd system alone (what Omega(0) and a root in the
-    slip length need)."""
+def odd_system(surface: Surface, symmetry: NodeSymmetry, single: Float[Array, "2T 2T"],
+               double: Float[Array, "2T 2T"] | None) -> OddSystem:
+    """The odd system from the folded (ODD) single and double layers of the region (``double`` None:
+    no slip)."""
     quarter = symmetry.region
     x, y = surface.nodes[quarter, 0], surface.nodes[quarter, 1]
     w = surface.node_weights[quarter]
     rotation = jnp.stack([-y, x], axis=-1).reshape(-1, 1)
     torque = jnp.stack([-w * y, w * x], axis=-1).reshape(1, -1)
-    top = jnp.concatenate([-fold(operators.single_layer, symmetry, ODD), -rotation], axis=1)
+    top = jnp.concatenate([-single, -rotation], axis=1)
     base = jnp.concatenate([top, jnp.concatenate([torque, jnp.zeros((1, 1))], axis=1)], axis=0)
     slip_part = jnp.zeros_like(base)
-    if slip:
-        slip_part = slip_part.at[:-1, :-1].set(
-            _slip_part(fold(operators.double_layer, symmetry, ODD), surface.node_tangents[quarter]))
+    if double is not None:
+        slip_part = slip_part.at[:-1, :-1].set(_slip_part(double, surface.node_tangents[quarter]))
     return OddSystem(base, slip_part)
+
+
+def fold_odd_system(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, *, slip: bool
+                    ) -> OddSystem:
+    """Fold the quarter rows ``operators`` into the odd system alone (what Omega(0) and a root in the
+    slip length need)."""
+    return odd_system(surface, symmetry, fold(operators.single_layer, symmetry, ODD),
+                      fold(operators.double_layer, symmetry, ODD) if slip else None)
 
 
 def fold_systems(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, *, slip: bool

@@ -96,7 +96,7 @@ def point_symmetry(material_s: np.ndarray, material_eta: np.ndarray, *, toleranc
     return _node_symmetry(points, np.flatnonzero(points[:, 0] < 0), POINT, tolerance)
 
 
-def _coefficients(symmetry: NodeSymmetry, characters: tuple) -> np.ndarray:
+def operation_coefficients(symmetry: NodeSymmetry, characters: tuple) -> np.ndarray:
     """c_g = chi_g g, (G, 2, 2): the density at g(x_q) is c_g f_q."""
     return np.asarray(characters)[:, None, None] * np.asarray(symmetry.operations)
 
@@ -107,7 +107,7 @@ def fold(rows: Float[Array, "2T 2N"], symmetry: NodeSymmetry, characters: tuple)
     product is a sign per column (no 2 x 2 products)."""
     count = symmetry.region.shape[0]
     blocks = rows.reshape(count, 2, -1, 2)
-    coefficients = _coefficients(symmetry, characters)
+    coefficients = operation_coefficients(symmetry, characters)
     if np.all(coefficients == coefficients * np.eye(2)):
         folded = sum(blocks[:, :, symmetry.images[g], :] * jnp.asarray(np.diag(c))
                      for g, c in enumerate(coefficients))
@@ -121,6 +121,6 @@ def unfold(values: Float[Array, "T 2"], symmetry: NodeSymmetry, characters: tupl
            node_count: int) -> Float[Array, "N 2"]:
     """Values at every node of a density with the given characters from its values on the region."""
     full = jnp.zeros((node_count, 2))
-    for g, c in enumerate(_coefficients(symmetry, characters)):
+    for g, c in enumerate(operation_coefficients(symmetry, characters)):
         full = full.at[symmetry.images[g]].set(values @ jnp.asarray(c).T)
     return full

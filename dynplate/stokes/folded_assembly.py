@@ -1,0 +1,92 @@
+"""The region's rows of S and D folded as they are assembled (:mod:`dynplate.stokes.symmetry`).
+
+:func:`~dynplate.stokes.symmetry.fold` folds assembled rows: sum_g A[i, g(j)] c_g over the (2T, 2N)
+matrices of :func:`~dynplate.stokes.assembly.assemble_operators`. Here the same (2T, 2T) matrices
+are built without the (2T, 2N) ones: the smooth rule's blocks are evaluated at the images g(x_j) of the
+region's sources directly (each image's blocks times the column signs of its diagonal c_g), with every
+target's near columns left out, and the graded near-field weights are added at the region node and
+sign each near column is the image of. The same kernels and weights as assembling and folding, summed
+in another order (equal to rounding; tested). Only groups whose c_g are diagonal (the mirrors and the
+half turn) are folded this way.
+"""
+
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float, Int
+
+from ..geometry.panels import Surface
+from .assembly import NearField, near_blocks, near_columns, near_field
+from .kernels import double_layer_kernel, single_layer_kernel
+from .symmetry import NodeSymmetry, operation_coefficients
+
+
+def _column_signs(symmetry: NodeSymmetry, characters: tuple) -> np.ndarray:
+    """(G, 2): the diagonal of c_g = chi_g g for each operation (ValueError if one is not diagonal)."""
+    coefficients = operation_coefficients(symmetry, characters)
+    if not np.all(coefficients == coefficients * np.eye(2)):
+        raise ValueError("folding while assembling needs diagonal c_g (mirrors, half turn)")
+    return np.stack([np.diag(c) for c in coefficients])
+
+
+def _image_blocks(surface: Surface, targets: Int[Array, " T"], sources: Int[Array, " T"],
+                  excluded: Float[Array, "T T"]) -> tuple[Float[Array, "T T 2 2"], Float[Array, "T T 2 2"]]:
+    """Smooth-rule blocks of S and D from the nodes ``sources`` (one image of the region) to the
+    ``targets``, zero where a source is the target or ``excluded`` (a near column) is true."""
+    nodes = surface.nodes
+    r = nodes[sources][None, :, :] - nodes[targets][:, None, :]
+    skip = ((sources[None, :] == targets[:, None]) | excluded)[..., None]
+    r = jnp.where(skip, 1.0, r)
+    weights = surface.node_weights[sources][None, :, None, None]
+    keep = ~skip[..., None]
+    single = jnp.where(keep, single_layer_kernel(r) * weights, 0.0)
+    double = jnp.where(keep, double_layer_kernel(r, surface.node_normals[sources][None, :, :]) * weights, 0.0)
+    return single, double
+
+
+def _to_matrix(blocks: Float[Array, "T T 2 2"]) -> Float[Array, "2T 2T"]:
+    rows, columns = blocks.shape[:2]
+    return jnp.transpose(blocks, (0, 2, 1, 3)).reshape(2 * rows, 2 * columns)
+
+
+def assemble_folded_operators(
+    surface: Surface,
+    symmetry: NodeSymmetry,
+    characters: tuple,
+    *,
+    near_panels: int,
+    levels: int,
+    batch_size: int = 16,
+    with_double_layer: bool = True,
+    compact: bool = False,
+) -> tuple[Float[Array, "2T 2T"], Float[Array, "2T 2T"], NearField]:
+    """fold(S rows, characters) and fold(D rows, characters) for the region ``symmetry.region``
+    (module docstring), and the targets' near field. ``with_double_layer`` and ``compact`` as in
+    :func:`~dynplate.stokes.assembly.assemble_operators` (without the double layer its matrix is
+    zeros)."""
+    targets = symmetry.region
+    count, node_count = targets.shape[0], surface.nodes.shape[0]
+    signs = _column_signs(symmetry, characters)
+    near = near_field(surface, near_panels, targets)
+    columns = near_columns(near, surface.points.shape[1])  # (T, K, p) node indices
+    rows = jnp.broadcast_to(jnp.arange(count)[:, None, None], columns.shape)
+    excluded = jnp.zeros((count, node_count), dtype=bool).at[rows, columns].set(True)
+    single = jnp.zeros((count, count, 2, 2))
+    double = jnp.zeros((count, count, 2, 2))
+    for g, sign in enumerate(signs):
+        sources = symmetry.images[g]
+        image_single, image_double = _image_blocks(surface, targets, sources, excluded[:, sources])
+        single = single + image_single * jnp.asarray(sign)
+        double = double + image_double * jnp.asarray(sign)
+    # each node of the surface is the image of one region node under one operation
+    region_of = jnp.zeros(node_count, dtype=jnp.int_).at[symmetry.images].set(
+        jnp.broadcast_to(jnp.arange(count), symmetry.images.shape))
+    operation_of = jnp.zeros(node_count, dtype=jnp.int_).at[symmetry.images].set(
+        jnp.broadcast_to(jnp.arange(signs.shape[0])[:, None], symmetry.images.shape))
+    near_sign = jnp.asarray(signs)[operation_of[columns]][..., None, :]  # (T, K, p, 1, 2): per column b
+    near_single, near_double = near_blocks(surface, near, levels, batch_size, with_double_layer, targets,
+                                            compact)
+    single = single.at[rows, region_of[columns]].add(near_single * near_sign)
+    if not with_double_layer:
+        return _to_matrix(single), jnp.zeros((2 * count, 2 * count)), near
+    double = double.at[rows, region_of[columns]].add(near_double * near_sign)
+    return _to_matrix(single), _to_matrix(double), near
