@@ -144,17 +144,19 @@ def near_levels(surface: Surface, near_panels: int, spare: int = 0) -> int:
     return int(min(NEAR_LEVELS, max(3, needed + NEAR_LEVEL_MARGIN + spare)))
 
 
-def _smooth_blocks(surface: Surface, targets: Int[Array, " T"]
-                   ) -> tuple[Float[Array, "T N 2 2"], Float[Array, "T N 2 2"]]:
-    """Plain Gauss-rule blocks for every target-source node pair, zero where source = target."""
-    nodes = surface.nodes
-    r = nodes[None, :, :] - nodes[targets][:, None, :]
-    diagonal = (jnp.arange(nodes.shape[0])[None, :] == targets[:, None])[..., None]
-    r = jnp.where(diagonal, 1.0, r)
-    weights = surface.node_weights[None, :, None, None]
-    keep = ~diagonal[..., None]
+def smooth_blocks(surface: Surface, targets: Int[Array, " T"], sources: Int[Array, " S"] | None = None,
+                  excluded: Array | None = None) -> tuple[Float[Array, "T S 2 2"], Float[Array, "T S 2 2"]]:
+    """Plain Gauss-rule blocks of S and D for every target-source node pair (all nodes as sources by
+    default), zero where source = target or where ``excluded`` (T, S) is true."""
+    sources = _all_nodes(surface) if sources is None else sources
+    r = surface.nodes[sources][None, :, :] - surface.nodes[targets][:, None, :]
+    skip = sources[None, :] == targets[:, None]
+    skip = (skip if excluded is None else skip | excluded)[..., None]
+    r = jnp.where(skip, 1.0, r)
+    weights = surface.node_weights[sources][None, :, None, None]
+    keep = ~skip[..., None]
     single = jnp.where(keep, single_layer_kernel(r) * weights, 0.0)
-    double = jnp.where(keep, double_layer_kernel(r, surface.node_normals[None, :, :]) * weights, 0.0)
+    double = jnp.where(keep, double_layer_kernel(r, surface.node_normals[sources][None, :, :]) * weights, 0.0)
     return single, double
 
 
@@ -199,7 +201,8 @@ def near_columns(near: NearField, order: int) -> Int[Array, "T K p"]:
     return near.panels[:, :, None] * order + jnp.arange(order)[None, None, :]
 
 
-def _to_matrix(blocks: Float[Array, "T N 2 2"]) -> Float[Array, "2T 2N"]:
+def blocks_to_matrix(blocks: Float[Array, "T N 2 2"]) -> Float[Array, "2T 2N"]:
+    """(T, N, 2, 2) node blocks as the (2T, 2N) matrix of the module's ordering."""
     rows, columns = blocks.shape[:2]
     return jnp.transpose(blocks, (0, 2, 1, 3)).reshape(2 * rows, 2 * columns)
 
@@ -225,17 +228,17 @@ def assemble_operators(
     """
     targets = _all_nodes(surface) if targets is None else targets
     near = near_field(surface, near_panels, targets)
-    single, double = _smooth_blocks(surface, targets)
+    single, double = smooth_blocks(surface, targets)
     near_single, near_double = near_blocks(surface, near, levels, batch_size, with_double_layer, targets,
                                             compact)
     rows = jnp.arange(targets.shape[0])[:, None, None]
     columns = near_columns(near, surface.points.shape[1])
     single = single.at[rows, columns].set(near_single)
     if with_double_layer:
-        double = _to_matrix(double.at[rows, columns].set(near_double))
+        double = blocks_to_matrix(double.at[rows, columns].set(near_double))
     else:
         double = jnp.zeros((2 * targets.shape[0], 2 * surface.nodes.shape[0]))
-    return BoundaryOperators(_to_matrix(single), double, near)
+    return BoundaryOperators(blocks_to_matrix(single), double, near)
 
 
 def apply_operators(
@@ -251,7 +254,7 @@ def apply_operators(
     directly (smooth sum over all pairs, then the near pairs' smooth terms swapped for graded ones)."""
     targets = _all_nodes(surface)
     near = near_field(surface, near_panels)
-    single, double = _smooth_blocks(surface, targets)
+    single, double = smooth_blocks(surface, targets)
     near_single, near_double = near_blocks(surface, near, levels, batch_size, True, targets)
     columns = near_columns(near, surface.points.shape[1])
     rows = jnp.arange(surface.nodes.shape[0])[:, None, None]

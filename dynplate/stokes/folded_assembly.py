@@ -12,11 +12,10 @@ half turn) are folded this way.
 
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, Float, Int
+from jaxtyping import Array, Float
 
 from ..geometry.panels import Surface
-from .assembly import NearField, near_blocks, near_columns, near_field
-from .kernels import double_layer_kernel, single_layer_kernel
+from .assembly import NearField, blocks_to_matrix, near_blocks, near_columns, near_field, smooth_blocks
 from .symmetry import NodeSymmetry, operation_coefficients
 
 
@@ -26,26 +25,6 @@ def _column_signs(symmetry: NodeSymmetry, characters: tuple) -> np.ndarray:
     if not np.all(coefficients == coefficients * np.eye(2)):
         raise ValueError("folding while assembling needs diagonal c_g (mirrors, half turn)")
     return np.stack([np.diag(c) for c in coefficients])
-
-
-def _image_blocks(surface: Surface, targets: Int[Array, " T"], sources: Int[Array, " T"],
-                  excluded: Float[Array, "T T"]) -> tuple[Float[Array, "T T 2 2"], Float[Array, "T T 2 2"]]:
-    """Smooth-rule blocks of S and D from the nodes ``sources`` (one image of the region) to the
-    ``targets``, zero where a source is the target or ``excluded`` (a near column) is true."""
-    nodes = surface.nodes
-    r = nodes[sources][None, :, :] - nodes[targets][:, None, :]
-    skip = ((sources[None, :] == targets[:, None]) | excluded)[..., None]
-    r = jnp.where(skip, 1.0, r)
-    weights = surface.node_weights[sources][None, :, None, None]
-    keep = ~skip[..., None]
-    single = jnp.where(keep, single_layer_kernel(r) * weights, 0.0)
-    double = jnp.where(keep, double_layer_kernel(r, surface.node_normals[sources][None, :, :]) * weights, 0.0)
-    return single, double
-
-
-def _to_matrix(blocks: Float[Array, "T T 2 2"]) -> Float[Array, "2T 2T"]:
-    rows, columns = blocks.shape[:2]
-    return jnp.transpose(blocks, (0, 2, 1, 3)).reshape(2 * rows, 2 * columns)
 
 
 def assemble_folded_operators(
@@ -74,7 +53,7 @@ def assemble_folded_operators(
     double = jnp.zeros((count, count, 2, 2))
     for g, sign in enumerate(signs):
         sources = symmetry.images[g]
-        image_single, image_double = _image_blocks(surface, targets, sources, excluded[:, sources])
+        image_single, image_double = smooth_blocks(surface, targets, sources, excluded[:, sources])
         single = single + image_single * jnp.asarray(sign)
         double = double + image_double * jnp.asarray(sign)
     # each node of the surface is the image of one region node under one operation
@@ -87,6 +66,6 @@ def assemble_folded_operators(
                                             compact)
     single = single.at[rows, region_of[columns]].add(near_single * near_sign)
     if not with_double_layer:
-        return _to_matrix(single), jnp.zeros((2 * count, 2 * count)), near
+        return blocks_to_matrix(single), jnp.zeros((2 * count, 2 * count)), near
     double = double.at[rows, region_of[columns]].add(near_double * near_sign)
-    return _to_matrix(single), _to_matrix(double), near
+    return blocks_to_matrix(single), blocks_to_matrix(double), near
