@@ -16,8 +16,9 @@ its tolerance is absolute, in units of the shear rate (the scale of Omega, -1/2 
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 from .platelet import Discretization
 
@@ -149,7 +150,7 @@ def _difference(finer: Sequence[float], coarser: Sequence[float], relative: bool
 
 
 def refine(
-    evaluate: Callable[[Discretization], Result],
+    evaluate: Callable[[Any], Result],
     headline: Callable[[Result], Sequence[float] | None],
     ladder: Ladder,
     quantity: str,
@@ -158,6 +159,7 @@ def refine(
     *,
     relative: bool = True,
     start: int | None = None,
+    prepare: Callable[[Discretization], Any] | None = None,
 ) -> Refinement[Result]:
     """Climb ``ladder`` from the calibrated start until the headline values of two successive rungs
     differ by at most ``tolerance``.
@@ -165,27 +167,45 @@ def refine(
     ``evaluate`` computes the result at a discretisation; ``headline`` extracts the values the
     tolerance applies to, or None when the result has none (not converged): the refinement then stops
     with ``converged`` False and the result's own reason is left in it.
+
+    ``prepare`` (optional) is the part of an evaluation that needs the discretisation alone (assembling
+    a body); ``evaluate`` then receives its result instead of the discretisation. The second rung, which
+    every refinement evaluates, is prepared in a background thread while the first is prepared and
+    evaluated: its programs load and its operators assemble on the second core (a rung's wall time
+    counts what is left to wait for). Later rungs, needed only when an estimate fails, are prepared
+    in turn.
     """
     index = starting_rung(ladder, quantity, tolerance, aspect_ratio) if start is None else start
+    climb = ladder.rungs[index:]
     rungs: list[dict] = []
     previous: Sequence[float] | None = None
     estimate: float | None = None
     result = None
-    for rung in ladder.rungs[index:]:
-        began = time.perf_counter()
-        result = evaluate(rung.discretization)
-        values = headline(result)
-        d = rung.discretization
-        rungs.append({**discretization_fields(d), "values": None if values is None else list(values),
-                      "wall_time_s": time.perf_counter() - began})
-        if values is None or not all(math.isfinite(v) for v in values):
-            return Refinement(result, d, estimate, False, f"no result at resolution {d.resolution}, "
-                              f"joint_levels {d.joint_levels}", tuple(rungs))
-        if previous is not None:
-            estimate = _difference(values, previous, relative)
-            if estimate <= tolerance:
-                return Refinement(result, d, estimate, True, "tolerance met", tuple(rungs))
-        previous = values
+    with ThreadPoolExecutor(max_workers=1) as background:
+        ahead: Future | None = None
+        for position, rung in enumerate(climb):
+            began = time.perf_counter()
+            d = rung.discretization
+            if prepare is None:
+                argument = d
+            else:
+                if previous is None and position + 1 < len(climb):
+                    ahead, waiting = background.submit(prepare, climb[position + 1].discretization), ahead
+                else:
+                    ahead, waiting = None, ahead
+                argument = prepare(d) if waiting is None else waiting.result()
+            result = evaluate(argument)
+            values = headline(result)
+            rungs.append({**discretization_fields(d), "values": None if values is None else list(values),
+                          "wall_time_s": time.perf_counter() - began})
+            if values is None or not all(math.isfinite(v) for v in values):
+                return Refinement(result, d, estimate, False, f"no result at resolution {d.resolution}, "
+                                  f"joint_levels {d.joint_levels}", tuple(rungs))
+            if previous is not None:
+                estimate = _difference(values, previous, relative)
+                if estimate <= tolerance:
+                    return Refinement(result, d, estimate, True, "tolerance met", tuple(rungs))
+            previous = values
     return Refinement(result, ladder.rungs[-1].discretization, estimate, False,
                       f"tolerance {tolerance:g} not met by the finest rung (estimate {estimate:.2g}): the "
                       "discretisation error floor, or a tolerance below what float64 allows here",

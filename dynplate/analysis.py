@@ -20,7 +20,7 @@ import numpy as np
 from .accuracy import RIGID_LADDER, Refinement, refine
 from .bretherton import BrethertonLaw
 from .platelet import Discretization, Platelet
-from .rigid import OddRigidBody, assemble_odd_body, assemble_rigid_body
+from .rigid import AbstractRigidBody, OddRigidBody, OddSolve, assemble_odd_body, assemble_rigid_body
 from .stokes.health import SolveHealth
 
 
@@ -53,10 +53,12 @@ class RotationRate:
 
 
 def rotation_rate(
-    platelet: Platelet, phi: float, discretization: Discretization = Discretization()
+    platelet: Platelet, phi: float, discretization: Discretization = Discretization(), *,
+    body: AbstractRigidBody | None = None,
 ) -> RotationRate:
-    """Rotation rate and traction of ``platelet`` at orientation ``phi`` (radians) in u_inf = y e_x."""
-    body = assemble_rigid_body(platelet, discretization)
+    """Rotation rate and traction of ``platelet`` at orientation ``phi`` (radians) in u_inf = y e_x;
+    ``body``: the platelet already assembled (on its own discretisation), else it is assembled here."""
+    body = assemble_rigid_body(platelet, discretization) if body is None else body
     factorization = body.factor(platelet.slip_length)
     at_phi = body.free_motion(factorization, phi)
     at_zero = body.free_motion(factorization, 0.0)
@@ -123,11 +125,13 @@ def _newton_in_bracket(evaluate: Callable[[float], tuple[float, float]], low: fl
 WARM_START_STEPS = 6  # Newton steps from a guess before the bracketed search takes over
 
 
-def _newton_from(evaluate: Callable[[float], tuple[float, float]], guess: float, relative_tolerance: float
-                 ) -> tuple[float, float, float] | None:
+def _newton_from(evaluate: Callable[[float], tuple[float, float]], guess: float, relative_tolerance: float,
+                 rounding: Callable[[], float] = lambda: 0.0) -> tuple[float, float, float] | None:
     """Plain Newton from ``guess`` (a root found on a coarser grid): (root, f, f') at the last
-    evaluation, or None when a step leaves slip > 0 or the steps do not converge. Steps that stop
-    shrinking (by half) have reached f's rounding floor: the point with the smallest |f| is the root."""
+    evaluation, or None when a step leaves slip > 0 or the steps do not converge. A step below
+    ``relative_tolerance`` or below ``rounding()`` (the relative rounding error of a root from the
+    last evaluation) ends it; steps that stop shrinking (by half) have reached f's rounding floor:
+    the point with the smallest |f| is the root."""
     x, previous, best = guess, math.inf, None
     for _ in range(WARM_START_STEPS):
         value, slope = evaluate(x)
@@ -138,7 +142,7 @@ def _newton_from(evaluate: Callable[[float], tuple[float, float]], guess: float,
         step = -value / slope
         if not x + step > 0.0:
             return None
-        if abs(step) <= relative_tolerance * abs(x + step):
+        if abs(step) <= max(relative_tolerance, rounding()) * abs(x + step):
             return x + step, value, slope
         if abs(step) > 0.5 * previous:
             return best
@@ -158,6 +162,7 @@ def critical_slip_length(
     *,
     relative_tolerance: float = 1e-12,
     guess: float | None = None,
+    body: OddRigidBody | None = None,
 ) -> CriticalSlip:
     """Slip length at which the rigid ``platelet`` stops rotating at phi = 0 (its own slip_length is
     ignored).
@@ -167,9 +172,10 @@ def critical_slip_length(
     factors, so Newton's method converges in a few steps. It starts at ``guess`` (lambda_c / a from a
     coarser grid) or, without one, at ``TYPICAL_SLIP_OVER_B`` b; where those steps fail, a search
     safeguarded by a bracket takes over. The residual is Omega(0) at the last point evaluated (a step
-    of at most the tolerance from the root), and the health is that of the solve nearest the root."""
+    of at most the tolerance from the root), and the health is that of the solve nearest the root.
+    ``body``: the odd system already assembled (on its own discretisation), else assembled here."""
     start = time.perf_counter()
-    body: OddRigidBody = assemble_odd_body(platelet, discretization)
+    body = assemble_odd_body(platelet, discretization) if body is None else body
     evaluations, solves = 0, []
 
     def omega_at_zero(slip_length: float) -> tuple[float, float]:
@@ -183,22 +189,25 @@ def critical_slip_length(
 
     b = platelet.half_thickness
 
-    def result(value: float, converged: bool, residual: float, message: str, slope: float = math.nan
-               ) -> CriticalSlip:
+    def root_rounding(solve: OddSolve) -> float:
+        """Relative rounding error of a root from this solve: rounding(Omega) / (lambda |dOmega/dlambda|)."""
+        return float(solve.health.rounding_error) / abs(float(solve.slope) * float(solve.slip_length))
+
+    def result(value: float, converged: bool, residual: float, message: str) -> CriticalSlip:
         found = CriticalSlip(value, value / b, converged, evaluations, residual, message,
                              time.perf_counter() - start)
         if not (converged and value > 0.0 and solves):
             return found
-        health = body.health(min(solves, key=lambda solve: abs(float(solve.slip_length) - value)))
-        return replace(found, health=health, rounding_error=float(health.rounding_error) / (abs(slope) * value))
+        nearest = min(solves, key=lambda solve: abs(float(solve.slip_length) - value))
+        return replace(found, health=nearest.health, rounding_error=root_rounding(nearest))
 
     start_at = TYPICAL_SLIP_OVER_B * b if guess is None else guess
     start_name = "the coarser grid's root" if guess is not None else f"lambda/b = {TYPICAL_SLIP_OVER_B}"
     try:
-        warm = _newton_from(omega_at_zero, start_at, relative_tolerance)
+        warm = _newton_from(omega_at_zero, start_at, relative_tolerance, lambda: root_rounding(solves[-1]))
         if warm is not None:
-            root, residual, slope = warm
-            return result(float(root), True, residual, f"converged (Newton from {start_name})", slope)
+            root, residual, _ = warm
+            return result(float(root), True, residual, f"converged (Newton from {start_name})")
         low, (omega_low, _) = 0.0, omega_at_zero(0.0)
         if omega_low >= 0.0:
             return result(0.0, True, omega_low, "Omega(0) >= 0 without slip: the body aligns at any slip")
@@ -215,18 +224,19 @@ def critical_slip_length(
             expansions += 1
         root, converged = _newton_in_bracket(omega_at_zero, low, high, omega_low, omega_high,
                                              relative_tolerance)
-        residual, slope = omega_at_zero(root)
+        residual, _ = omega_at_zero(root)
     except _Unusable as error:
         return result(float("nan"), False, float("nan"), f"root solve stopped: {error}")
     message = "converged" if converged else "Newton root solve did not meet its tolerance in 60 steps"
-    return result(float(root), converged, residual, message, slope)
+    return result(float(root), converged, residual, message)
 
 
 def rotation_rate_to_tolerance(platelet: Platelet, phi: float, tolerance: float) -> Refinement[RotationRate]:
     """:func:`rotation_rate` on the cheapest rung of the rigid ladder whose Omega is estimated to be
     within ``tolerance`` (absolute, in units of the shear rate) of the converged value."""
-    return refine(lambda d: rotation_rate(platelet, phi, d), lambda r: (r.omega,), RIGID_LADDER, "omega",
-                  tolerance, platelet.aspect_ratio, relative=False)
+    return refine(lambda body: rotation_rate(platelet, phi, body=body), lambda r: (r.omega,), RIGID_LADDER,
+                  "omega", tolerance, platelet.aspect_ratio, relative=False,
+                  prepare=lambda d: assemble_rigid_body(platelet, d))
 
 
 def critical_slip_to_tolerance(platelet: Platelet, tolerance: float) -> Refinement[CriticalSlip]:
@@ -235,11 +245,12 @@ def critical_slip_to_tolerance(platelet: Platelet, tolerance: float) -> Refineme
     starts Newton from the root of the one before."""
     roots: list[float] = []
 
-    def on_rung(discretization: Discretization) -> CriticalSlip:
-        found = critical_slip_length(platelet, discretization, guess=roots[-1] if roots else None)
+    def on_rung(body: OddRigidBody) -> CriticalSlip:
+        found = critical_slip_length(platelet, guess=roots[-1] if roots else None, body=body)
         if found.converged and found.slip_length > 0.0:
             roots.append(found.slip_length)
         return found
 
     return refine(on_rung, lambda r: (r.slip_over_b,) if r.converged else None,
-                  RIGID_LADDER, "critical_slip", tolerance, platelet.aspect_ratio)
+                  RIGID_LADDER, "critical_slip", tolerance, platelet.aspect_ratio,
+                  prepare=lambda d: assemble_odd_body(platelet, d).warm_solves())

@@ -31,7 +31,9 @@ import inspect
 import os
 import pickle
 import tempfile
+import threading
 from collections.abc import Callable
+from concurrent.futures import Future
 from functools import cache
 from pathlib import Path
 
@@ -95,13 +97,29 @@ class PersistentProgram:
         self._jitted = (_equinox().filter_jit(fun) if filtered
                         else jax.jit(fun, static_argnames=self._static_argnames))
         self._signature = inspect.signature(fun)
-        self._programs: dict = {}
+        self._programs: dict[tuple, Future] = {}  # signature -> its program (None: not exportable)
+        self._lock = threading.Lock()
         self.__wrapped__ = fun
         self.__doc__ = fun.__doc__
 
     def __call__(self, *args, **kwargs):
-        if _directory is None:
+        prepared = self._prepared(args, kwargs)
+        if prepared is None:
             return self._jitted(*args, **kwargs)
+        program, leaves = prepared
+        return program(*leaves)
+
+    def warm(self, *args, **kwargs) -> None:
+        """Load (or export) and compile the program for these arguments without running it: a later
+        call with arguments of the same signature starts at once (a body assembled in a background
+        thread warms its solves there)."""
+        self._prepared(args, kwargs)
+
+    def _prepared(self, args: tuple, kwargs: dict) -> tuple[Callable, list] | None:
+        """The stored program for the arguments and their array leaves, or None where the plain jitted
+        function runs them (no folder, under a trace, not storable, not exportable)."""
+        if _directory is None:
+            return None
         bound = self._signature.bind(*args, **kwargs)
         bound.apply_defaults()
         if self._filtered:  # the non-array leaves travel in ``statics``, combined again in the program
@@ -112,18 +130,30 @@ class PersistentProgram:
             dynamic = {name: value for name, value in bound.arguments.items() if name not in statics}
         leaves, treedef = jax.tree_util.tree_flatten(dynamic)
         if any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
-            return self._jitted(*args, **kwargs)
+            return None
         try:
             static_key = pickle.dumps(statics)
         except (pickle.PicklingError, AttributeError, TypeError):  # not storable
-            return self._jitted(*args, **kwargs)
+            return None
         signature = (treedef, static_key, tuple(_leaf_signature(x) for x in leaves))
-        if signature not in self._programs:  # None (not exportable) is remembered too
-            self._programs[signature] = self._load_or_export(signature, treedef, statics, leaves)
-        program = self._programs[signature]
-        if program is None:  # not exportable: compiled in memory only
-            return self._jitted(*args, **kwargs)
-        return program(*leaves)
+        program = self._program(signature, treedef, statics, leaves)
+        return None if program is None else (program, leaves)
+
+    def _program(self, signature, treedef, statics: dict, leaves: list) -> Callable | None:
+        """The program of ``signature``, loaded or exported once per process: a thread that asks for it
+        while another loads it waits for that load (threads load programs of other signatures, such as a
+        finer rung's, side by side)."""
+        with self._lock:
+            future = self._programs.get(signature)
+            loads = future is None
+            if loads:
+                future = self._programs[signature] = Future()
+        if loads:
+            try:
+                future.set_result(self._load_or_export(signature, treedef, statics, leaves))
+            except BaseException as error:
+                future.set_exception(error)
+        return future.result()
 
     def lower(self, *args, **kwargs):
         """The jitted function's lowering (what would be exported), for inspection."""
@@ -141,7 +171,7 @@ class PersistentProgram:
         if path.exists():
             try:
                 serialized, skeleton = pickle.loads(path.read_bytes())
-                program = _structured(export.deserialize(bytearray(serialized)), skeleton)
+                program = _structured(export.deserialize(bytearray(serialized)), skeleton, leaves)
                 statistics["loaded"] += 1
                 return program
             except Exception:  # unreadable or truncated: trace it again and rewrite it
@@ -165,7 +195,7 @@ class PersistentProgram:
         skeleton = jax.tree_util.tree_unflatten(output["tree"], list(range(output["tree"].num_leaves)))
         _write_atomically(path, pickle.dumps((bytes(serialized), skeleton)))
         statistics["stored"] += 1
-        return _structured(exported, skeleton)
+        return _structured(exported, skeleton, leaves)
 
 
 def _equinox():
@@ -176,12 +206,12 @@ def _equinox():
     return equinox
 
 
-def _structured(exported, skeleton) -> Callable:
-    """The exported flat program, compiled on its first call, returning the output pytree that
-    ``skeleton`` has the shape of."""
+def _structured(exported, skeleton, leaves: list) -> Callable:
+    """The exported flat program compiled for the leaves' shapes (through the compilation cache),
+    returning the output pytree that ``skeleton`` has the shape of."""
     tree = jax.tree_util.tree_structure(skeleton)
-    call = jax.jit(exported.call)
-    return lambda *values: jax.tree_util.tree_unflatten(tree, call(*values))
+    compiled = jax.jit(exported.call).lower(*leaves).compile()
+    return lambda *values: jax.tree_util.tree_unflatten(tree, compiled(*values))
 
 
 def persistent_jit(fun: Callable | None = None, *, static_argnames: tuple[str, ...] | str = ()):

@@ -269,11 +269,12 @@ RigidBody = AbstractRigidBody  # the type every rigid solver returns
 
 class OddSolve(eqx.Module):
     """The odd system solved at one slip length (final class): ``omega`` = Omega(0), ``slope`` =
-    dOmega(0)/d(slip), and the LU ``factorization`` the health of that solve is estimated from."""
+    dOmega(0)/d(slip), and the ``health`` of Omega(0) from the same factors (a few triangular solves,
+    ~2 ms on 1300 nodes: cheaper than a second program to load per grid)."""
 
     omega: Float[Array, ""]
     slope: Float[Array, ""]
-    factorization: Factorization
+    health: SolveHealth
     slip_length: Float[Array, ""]
 
 
@@ -290,7 +291,8 @@ def _assemble_odd(surface: Surface, symmetry: NodeSymmetry, near_panels: int, le
 def _solve_odd_at(surface, symmetry, system: OddSystem, slip_length) -> OddSolve:
     factorization = factorize(system.at(slip_length))
     odd = solve_odd(surface, symmetry, factorization, system.slip)
-    return OddSolve(odd.omega - 0.5, odd.omega_slip_derivative, factorization, slip_length)
+    health = _odd_health(surface, symmetry, system, factorization, slip_length)
+    return OddSolve(odd.omega - 0.5, odd.omega_slip_derivative, health, slip_length)
 
 
 @dataclass(frozen=True)
@@ -307,13 +309,14 @@ class OddRigidBody:
     margin: float
 
     def solve_at(self, slip_length: float) -> OddSolve:
-        """Omega(0), dOmega(0)/d(slip) and the factors at ``slip_length`` (lambda/a)."""
+        """Omega(0), dOmega(0)/d(slip) and the health of Omega(0) at ``slip_length`` (lambda/a)."""
         return _solve_odd_at(self.surface, self.symmetry, self.system, jnp.asarray(slip_length, dtype=float))
 
-    def health(self, solve: OddSolve) -> SolveHealth:
-        """Residual, condition estimate and rounding error of Omega(0) of the solve ``solve``, from its
-        factors (no new factorisation)."""
-        return _odd_health(self.surface, self.symmetry, self.system, solve.factorization, solve.slip_length)
+    def warm_solves(self) -> "OddRigidBody":
+        """Load the solve's program for this body's shapes without solving (the body, for chaining): a
+        body assembled in a background thread is then ready to solve at once."""
+        _solve_odd_at.warm(self.surface, self.symmetry, self.system, jnp.asarray(0.0))
+        return self
 
     @property
     def quadrature_resolved(self) -> bool:

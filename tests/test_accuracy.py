@@ -39,6 +39,25 @@ def test_refinement_starts_at_the_calibrated_rung_and_stops_when_the_estimate_me
     assert abs(refinement.result - 1.0) < refinement.error_estimate  # the estimate bounds the error
 
 
+def test_preparing_the_next_rung_in_the_background_changes_no_value():
+    """``prepare`` (a body assembled per rung): the second rung, always needed, is prepared in a
+    background thread while the first is; the others where they are evaluated; the refinement is
+    the same as without it."""
+    import threading
+
+    threads = {}
+
+    def prepare(discretization: Discretization) -> Discretization:
+        threads[discretization.joint_levels] = threading.current_thread() is threading.main_thread()
+        return discretization
+
+    plain = refine(synthetic, lambda v: (v,), LADDER, "x", 2e-4, 10.0, start=0)
+    prepared = refine(synthetic, lambda v: (v,), LADDER, "x", 2e-4, 10.0, start=0, prepare=prepare)
+    assert threads == {0: True, 1: False, 2: True, 3: True}
+    assert prepared.result == plain.result and prepared.error_estimate == plain.error_estimate
+    assert [r["values"] for r in prepared.rungs] == [r["values"] for r in plain.rungs]
+
+
 def test_calibrated_error_is_interpolated_in_log_aspect_ratio():
     at_10, at_30 = (RIGID_LADDER.expected_error(4, "critical_slip", a) for a in (10.0, 30.0))
     between = RIGID_LADDER.expected_error(4, "critical_slip", 20.0)

@@ -125,6 +125,34 @@ def test_program_keys_change_with_the_source_jax_and_the_arguments(monkeypatch):
     assert _surface_of_profile.key(signature) != key
 
 
+def test_programs_load_once_across_threads_and_warm_without_running(tmp_path, monkeypatch):
+    """Threads asking for a program at once share one export (same signature) or export side by side
+    (other shapes); ``warm`` stores and compiles without running, and the next call adds nothing."""
+    import threading
+
+    import jax.numpy as jnp
+    import numpy as np
+
+    from dynplate import program_cache
+
+    monkeypatch.setattr(program_cache, "_directory", tmp_path)
+    monkeypatch.setattr(program_cache, "statistics", {"stored": 0, "loaded": 0})
+    runs = []
+    program = program_cache.persistent_jit(lambda x: (runs.append(1), 2.0 * x + 1.0)[1])
+    same = [jnp.arange(4.0)] * 2
+    threads = [threading.Thread(target=lambda x: np.testing.assert_array_equal(program(x), 2 * x + 1),
+                                args=(x,)) for x in same + [jnp.arange(5.0), jnp.arange(6.0)]]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert program_cache.statistics == {"stored": 3, "loaded": 0} and len(runs) == 3  # one trace each
+    program.warm(jnp.zeros(7))
+    assert program_cache.statistics["stored"] == 4 and len(runs) == 4
+    np.testing.assert_array_equal(program(jnp.arange(7.0)), 2 * jnp.arange(7.0) + 1)
+    assert program_cache.statistics == {"stored": 4, "loaded": 0} and len(runs) == 4
+
+
 SEGMENT = """
 import math, sys
 import dynplate.cli
@@ -161,7 +189,8 @@ from dynplate import program_cache
 main(["simulate", sys.argv[1], "-o", sys.argv[2], "--set", "run.max_revolutions=1", "--json"])
 import integrators.driver as driver  # after the command set equinox up (EQX_ON_ERROR)
 print(json.dumps({**program_cache.statistics,
-                  "segment": [program is not None for program in driver._segment._programs.values()]}),
+                  "segment": [future.result() is not None
+                              for future in driver._segment._programs.values()]}),
       file=sys.stderr)
 """
 

@@ -91,6 +91,22 @@ def test_newton_on_the_folded_system_equals_a_bracketing_solve_on_the_full_one()
     assert newton.slip_length == pytest.approx(reference, rel=1e-10)
 
 
+def test_newton_stops_at_the_rounding_floor_of_the_root():
+    """A Newton step below the root's rounding error (from the solve's health) is noise: Newton ends
+    there instead of solving once more."""
+    from dynplate.analysis import _newton_from
+
+    calls = []
+
+    def line(x: float) -> tuple[float, float]:
+        calls.append(x)
+        return x - 1.0, 1.0
+
+    assert _newton_from(line, 1.0 + 1e-6, 1e-12)[0] == 1.0 and len(calls) == 2
+    calls.clear()
+    assert _newton_from(line, 1.0 + 1e-6, 1e-12, lambda: 1e-5)[0] == 1.0 and len(calls) == 1
+
+
 @pytest.mark.parametrize("aspect", [30.0, 1000.0])
 def test_newton_from_a_coarser_root_equals_the_bracketed_search(aspect):
     """Issue 8 check a: the warm start (Newton from the coarser rung's root, as critical_slip_to_tolerance

@@ -81,6 +81,9 @@ def test_quarter_maps_cover_the_surface_and_unfold_inverts_the_symmetry():
     nodes = np.asarray(surface.nodes)
     assert 4 * symmetry.region.size == nodes.shape[0]
     assert np.all(nodes[np.asarray(symmetry.region)] > 0)
+    for operation, images in zip(symmetry.operations, np.asarray(symmetry.images)):  # g(x_q) is a node
+        np.testing.assert_allclose(nodes[images], nodes[np.asarray(symmetry.region)] @ np.asarray(operation).T,
+                                   rtol=0.0, atol=1e-12 * np.abs(nodes).max())
     values = np.random.default_rng(0).normal(size=(symmetry.region.size, 2))
     for characters in (ODD, EVEN):
         full = np.asarray(unfold(jnp.asarray(values), symmetry, characters, nodes.shape[0]))

@@ -56,18 +56,33 @@ class NodeSymmetry(eqx.Module):
     operations: tuple = eqx.field(static=True)
 
 
+def _nearest_within(points: np.ndarray, queries: np.ndarray, window: float) -> tuple[np.ndarray, np.ndarray]:
+    """For each query point, the distance to the nearest of ``points`` whose x lies within ``window``
+    of the query's, and its index (inf and 0 when there is none): a sort and a binary search, so no
+    N x N distance table and no spatial tree (scipy.spatial costs 0.15 s to import)."""
+    order = np.argsort(points[:, 0], kind="stable")
+    sorted_x = points[order, 0]
+    low = np.searchsorted(sorted_x, queries[:, 0] - window, side="left")
+    high = np.searchsorted(sorted_x, queries[:, 0] + window, side="right")
+    width = max(int((high - low).max(initial=0)), 1)
+    candidates = low[:, None] + np.arange(width)
+    valid = candidates < high[:, None]
+    candidates = order[np.minimum(candidates, points.shape[0] - 1)]
+    distance = np.where(valid, np.linalg.norm(points[candidates] - queries[:, None, :], axis=-1), np.inf)
+    best = distance.argmin(axis=1)
+    rows = np.arange(queries.shape[0])
+    return distance[rows, best], candidates[rows, best]
+
+
 def _node_symmetry(points: np.ndarray, region: np.ndarray, operations: tuple, tolerance: float
                    ) -> NodeSymmetry:
-    scale = np.abs(points).max()
+    window = tolerance * np.abs(points).max()
     if len(operations) * region.size != points.shape[0]:
         raise ValueError("the surface's nodes do not split into mirror-image regions")
-    from scipy.spatial import cKDTree  # nearest nodes in O(N log N), not an N x N distance table
-
-    tree = cKDTree(points)
     images = []
     for operation in operations:
-        distance, nearest = tree.query(points[region] @ np.asarray(operation).T)
-        if distance.max() > tolerance * scale:
+        distance, nearest = _nearest_within(points, points[region] @ np.asarray(operation).T, window)
+        if distance.max() > window:
             raise ValueError("the surface is not mirror-symmetric under the group's operations")
         images.append(nearest)
     images = np.stack(images)
