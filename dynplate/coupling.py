@@ -201,6 +201,12 @@ class CoupledProblem:
                                                jnp.asarray(slip), jnp.asarray(rigidity))
         return np.asarray(theta_new), float(omega), int(status)
 
+    def warm(self) -> None:
+        """Load the coupled map's program for this grid without running it (a problem built in a
+        background thread is then ready to iterate)."""
+        coupled_map.warm(self.body, jnp.zeros(self.grid.size), jnp.asarray(0.0),
+                         jnp.asarray(self.platelet.slip_length), jnp.asarray(1.0))
+
     def loads(self, theta: np.ndarray, phi: float, slip_length: float | None = None):
         """The beam loads (:class:`~dynplate.loads.Loads`, numpy leaves) on the shape ``theta`` at
         ``phi``."""

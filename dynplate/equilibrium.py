@@ -22,7 +22,7 @@ must reproduce, at a fraction of the cost.
 import math
 import time
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -30,7 +30,8 @@ from scipy.optimize import brentq
 
 from .accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Refinement, discretization_fields, fixed_record, refine
 from .analysis import CriticalSlip, critical_slip_length, rotation_rate
-from .branch import track_branch
+from .branch import BranchPoint, track_branch
+from .bretherton import BrethertonLaw
 from .coupled_health import coupled_health
 from .coupling import CONTINUATION_START, CoupledProblem
 from .limits import DEFAULT_PERIOD_TOLERANCE
@@ -51,18 +52,26 @@ def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
     With ``numerics.tolerance`` set (and no explicit discretisation), on the cheapest rung of the
     ladder (:mod:`dynplate.accuracy`) at which phi_c and n0(-1) are estimated to be within it
     (relative); the record then carries ``error_estimate``, the discretisation chosen and the rungs.
+    The rungs share one coarse branch (:func:`dynplate.two_grid.track_two_grid`), the second rung's
+    flat body and coupled map are prepared in the background while the first is solved, and the
+    coupled health is that of the rung reported alone.
     """
+    start = time.perf_counter()
     if not scene.numerics.refines:
-        return {**_stable_state(scene, progress), **_fixed(scene)}
+        state = _equilibrium(_flat_start(scene), progress)
+        return {**_with_health(state, scene), **_fixed(scene), "wall_time_s": time.perf_counter() - start}
     tolerance = scene.numerics.tolerance
     ladder, quantity = ((RIGID_LADDER, "critical_slip") if scene.platelet.is_rigid else
                         (FLEXIBLE_LADDER, "equilibrium"))
-    refinement = refine(lambda d: _stable_state(with_discretization(scene, d), progress),
-                        lambda r: (r["phi_c"], r["deflection"]) if r["converged"] else None,
-                        ladder, quantity, tolerance, scene.platelet.platelet().aspect_ratio)
-    return {**refinement.result, **refinement.record(), "tolerance": tolerance,
-            "converged": refinement.result["converged"] and refinement.converged,
-            "wall_time_s": sum(r["wall_time_s"] for r in refinement.rungs)}
+    coarse_tracks: dict = {}
+    refinement = refine(lambda flat: _equilibrium(flat, progress, coarse_tracks),
+                        lambda r: (r.record["phi_c"], r.record["deflection"]) if r.record["converged"] else None,
+                        ladder, quantity, tolerance, scene.platelet.platelet().aspect_ratio,
+                        prepare=lambda d: _flat_start(with_discretization(scene, d)))
+    record = _with_health(refinement.result, scene)
+    return {**record, **refinement.record(), "tolerance": tolerance,
+            "converged": record["converged"] and refinement.converged,
+            "wall_time_s": time.perf_counter() - start}
 
 
 def _fixed(scene: Scene) -> dict:
@@ -72,8 +81,18 @@ def _fixed(scene: Scene) -> dict:
             "tolerance": numerics.tolerance}
 
 
-def _stable_state(scene: Scene, progress: Callable | None) -> dict:
-    start = time.perf_counter()
+@dataclass(frozen=True)
+class _FlatStart:
+    """A grid's starting point: the flat (rigid) body's Bretherton law and health and, for a flexible
+    scene whose flat body aligns, the coupled problem with its map loaded."""
+
+    scene: Scene
+    law: BrethertonLaw
+    health: dict
+    problem: CoupledProblem | None
+
+
+def _flat_start(scene: Scene) -> _FlatStart:
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
     body = assemble_rigid_body(platelet, discretization)
@@ -81,21 +100,40 @@ def _stable_state(scene: Scene, progress: Callable | None) -> dict:
     law = body.law(factorization)
     health = health_record(body.health(factorization, platelet.slip_length), scene.numerics.tolerance,
                            "Omega of the flat body")
+    problem = None
+    if law.aligns and not scene.platelet.is_rigid:
+        problem = CoupledProblem(platelet, discretization, scene.model)
+        problem.warm()
+    return _FlatStart(scene, law, health, problem)
+
+
+@dataclass(frozen=True)
+class _Equilibrium:
+    """A stable state without its coupled health: the JSON-ready ``record``, and the ``problem`` and
+    ``final`` branch state the health is computed from (None where there is none)."""
+
+    record: dict
+    problem: CoupledProblem | None = None
+    final: BranchPoint | None = None
+
+
+def _equilibrium(start: _FlatStart, progress: Callable | None, coarse_tracks: dict | None = None
+                 ) -> _Equilibrium:
+    scene, law = start.scene, start.law
+    platelet = scene.platelet.platelet()
     record = {"rigidity": scene.platelet.rigidity, "slip_length": platelet.slip_length,
               "aspect_ratio": platelet.aspect_ratio, "layers": platelet.layers,
-              "rigid_bretherton": law.bretherton, **health}
+              "rigid_bretherton": law.bretherton, **start.health}
     if not law.aligns:
-        return {**record, "converged": False, "phi_c": None, "deflection": None,
-                "status": f"no stable state: the rigid body tumbles (B = {law.bretherton:.6g} <= 1), so "
-                          "the flexible one has no branch to continue from",
-                "wall_time_s": time.perf_counter() - start}
+        return _Equilibrium({**record, "converged": False, "phi_c": None, "deflection": None,
+                             "status": f"no stable state: the rigid body tumbles (B = {law.bretherton:.6g} "
+                                       "<= 1), so the flexible one has no branch to continue from"})
     rigid_phi = law.aligned_angle
-    if scene.platelet.is_rigid:
-        return {**record, "converged": True, "phi_c": rigid_phi, "deflection": 0.0, "status": "rigid",
-                "wall_time_s": time.perf_counter() - start}
-    problem = CoupledProblem(platelet, discretization, scene.model)
-    branch = track_two_grid(problem, [scene.platelet.rigidity], rigid_phi, law.slope_at_aligned_angle,
-                            progress=progress)
+    if start.problem is None:
+        return _Equilibrium({**record, "converged": True, "phi_c": rigid_phi, "deflection": 0.0,
+                             "status": "rigid"})
+    branch = track_two_grid(start.problem, [scene.platelet.rigidity], rigid_phi, law.slope_at_aligned_angle,
+                            progress=progress, coarse_tracks=coarse_tracks)
     final = branch.final
     record = {
         **record,
@@ -114,11 +152,17 @@ def _stable_state(scene: Scene, progress: Callable | None) -> dict:
     if branch.fold is not None:
         record.update(fold_rigidity=branch.fold.rigidity, fold_phi_c=branch.fold.phi,
                       fold_deflection=branch.fold.deflection)
-    if final is not None:
-        coupled = coupled_health(problem, final.rigidity, final.theta, final.phi,
-                                 tolerance=scene.numerics.tolerance).record()
-        record.update({**coupled, "warnings": health["warnings"] + coupled["warnings"]})
-    return {**record, "wall_time_s": time.perf_counter() - start}
+    return _Equilibrium(record, start.problem, final)
+
+
+def _with_health(state: _Equilibrium, scene: Scene) -> dict:
+    """The state's record with the coupled health of its final state, where it has one."""
+    if state.final is None:
+        return state.record
+    final = state.final
+    coupled = coupled_health(state.problem, final.rigidity, final.theta, final.phi,
+                             tolerance=scene.numerics.tolerance).record()
+    return {**state.record, **coupled, "warnings": state.record["warnings"] + coupled["warnings"]}
 
 
 class _NoShape(Exception):

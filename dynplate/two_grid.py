@@ -42,25 +42,43 @@ def coarse_problem(problem: CoupledProblem) -> CoupledProblem | None:
         coarse = CoupledProblem(problem.platelet, COARSE_GRID, problem.model, problem.symmetric)
     except ValueError:
         return None
-    nodes = problem.shape.material_s.size
-    return coarse if nodes >= MIN_NODE_RATIO * coarse.shape.material_s.size else None
+    return coarse if _much_finer(problem, coarse) else None
+
+
+def _much_finer(problem: CoupledProblem, coarse: CoupledProblem) -> bool:
+    return problem.shape.material_s.size >= MIN_NODE_RATIO * coarse.shape.material_s.size
 
 
 def track_two_grid(problem: CoupledProblem, stop_rigidities: list[float], phi0: float, omega_slope: float,
                    *, find_phi: bool = True, slip_length: float | None = None,
-                   tolerance: float = DEFAULT_TOLERANCE, progress: Callable | None = None) -> Branch:
+                   tolerance: float = DEFAULT_TOLERANCE, progress: Callable | None = None,
+                   coarse_tracks: dict | None = None) -> Branch:
     """:func:`dynplate.branch.track_branch` (same arguments and result), tracked on the coarse grid
     and corrected on ``problem``'s at each of ``stop_rigidities``; on ``problem``'s grid alone where
-    the module docstring says."""
+    the module docstring says.
+
+    ``coarse_tracks``: a dict shared by the calls for one platelet on several fine grids (the rungs of
+    a refinement): the coarse branch is tracked by the first and corrected by every one. Its stops are
+    the coarse grid's own converged states (to ``tolerance``), whichever fine grid's ``phi0`` started
+    them, so only the fine corrections differ."""
     options = dict(find_phi=find_phi, slip_length=slip_length, tolerance=tolerance)
-    coarse = coarse_problem(problem)
-    if coarse is not None:
-        rough = track_branch(coarse, stop_rigidities, phi0, omega_slope, progress=progress, **options)
-        if rough.reached:
-            stops = [_corrected(problem, coarse, point, omega_slope, **options) for point in rough.stops]
-            if all(stop is not None for stop in stops):
-                points = [_carried(coarse, problem, point) for point in rough.points]
-                return replace(rough, points=points, stops=stops, tracked_on=COARSE_GRID)
+    key = (problem.platelet, problem.model, problem.symmetric, tuple(stop_rigidities), find_phi,
+           slip_length, tolerance)
+    if coarse_tracks is not None and key in coarse_tracks:
+        coarse, rough = coarse_tracks[key]
+        if not _much_finer(problem, coarse):
+            coarse = None
+    else:
+        coarse = coarse_problem(problem)
+        rough = None if coarse is None else track_branch(coarse, stop_rigidities, phi0, omega_slope,
+                                                         progress=progress, **options)
+        if coarse_tracks is not None and coarse is not None:
+            coarse_tracks[key] = (coarse, rough)
+    if coarse is not None and rough.reached:
+        stops = [_corrected(problem, coarse, point, omega_slope, **options) for point in rough.stops]
+        if all(stop is not None for stop in stops):
+            points = [_carried(coarse, problem, point) for point in rough.points]
+            return replace(rough, points=points, stops=stops, tracked_on=COARSE_GRID)
     return track_branch(problem, stop_rigidities, phi0, omega_slope, progress=progress, **options)
 
 

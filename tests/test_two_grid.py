@@ -51,6 +51,24 @@ def test_two_grid_states_equal_the_fine_branch(fine):
     assert np.all(np.diff([point.arclength for point in branch.points]) > 0)
 
 
+def test_shared_coarse_branch_is_tracked_once_and_gives_the_same_states(fine, monkeypatch):
+    """``coarse_tracks`` (the rungs of ``equilibrium --tolerance``): the second fine grid reuses the
+    first's coarse branch, started from another phi0, and its states equal its own two-grid branch's
+    to the corrector's tolerance."""
+    problem, law, _ = fine
+    other = CoupledProblem(PLATELET, Discretization(resolution=4, nodes_per_panel=8, joint_levels=1), BeamModel())
+    own = track_two_grid(other, STOPS, law.aligned_angle, law.slope_at_aligned_angle)
+    shared: dict = {}
+    track_two_grid(problem, STOPS, law.aligned_angle + 1e-3, law.slope_at_aligned_angle, coarse_tracks=shared)
+    tracked = []
+    monkeypatch.setattr(two_grid, "track_branch", lambda *a, **k: tracked.append(a) or track_branch(*a, **k))
+    reused = track_two_grid(other, STOPS, law.aligned_angle, law.slope_at_aligned_angle, coarse_tracks=shared)
+    assert tracked == [] and reused.tracked_on == COARSE_GRID and len(shared) == 1
+    for stop, expected in zip(reused.stops, own.stops):
+        assert stop.phi == pytest.approx(expected.phi, abs=1e-10)
+        assert stop.deflection == pytest.approx(expected.deflection, abs=1e-10)
+
+
 def test_refused_correction_falls_back_to_the_fine_grid(fine, monkeypatch):
     problem, law, reference = fine
     monkeypatch.setattr(two_grid, "TRANSFER_DISTANCE", 0.0)
