@@ -102,8 +102,7 @@ def _flat_start(scene: Scene) -> _FlatStart:
                            "Omega of the flat body")
     problem = None
     if law.aligns and not scene.platelet.is_rigid:
-        problem = CoupledProblem(platelet, discretization, scene.model)
-        problem.warm()
+        problem = _warm_problem(scene)
     return _FlatStart(scene, law, health, problem)
 
 
@@ -188,38 +187,55 @@ def quasi_static_period(scene: Scene, *, points: int = 32, tolerance: float | No
     (relative), ``points`` used, ``status``, the discretisation, and the ``phi``, ``omega`` and
     ``deflection`` samples.
     """
+    began = time.perf_counter()
     scene = with_tolerance(scene, tolerance)
     tolerance = scene.numerics.tolerance
     if not scene.numerics.refines:
         return {**_fixed(scene), **_period_on_grid(scene, points, tolerance or DEFAULT_PERIOD_TOLERANCE,
                                                     max_points)}
     check_period_options(points, tolerance)
+    _check_flexible(scene)
     quadrature = tolerance / 4
-    refinement = refine(lambda d: _period_on_grid(with_discretization(scene, d), points, quadrature,
-                                                  max_points),
+    refinement = refine(lambda problem: _period_on_grid(with_discretization(scene, problem.discretization),
+                                                        points, quadrature, max_points, problem),
                         lambda r: (r["period"],) if r["converged"] else None,
                         FLEXIBLE_LADDER, "period", tolerance - quadrature,
-                        scene.platelet.platelet().aspect_ratio)
+                        scene.platelet.platelet().aspect_ratio,
+                        prepare=lambda d: _warm_problem(with_discretization(scene, d)))
     result = refinement.result
     estimate = None if None in (refinement.error_estimate, result["error_estimate"]) else \
         refinement.error_estimate + result["error_estimate"]
     return {**result, **refinement.record(), "error_estimate": estimate,
             "quadrature_error_estimate": result["error_estimate"], "tolerance": tolerance,
             "converged": result["converged"] and refinement.converged,
-            "wall_time_s": sum(r["wall_time_s"] for r in refinement.rungs)}
+            "wall_time_s": time.perf_counter() - began}
 
 
-def _period_on_grid(scene: Scene, points: int, tolerance: float, max_points: int) -> dict:
-    """The period on the scene's discretisation, the quadrature to ``tolerance``."""
-    points, tolerance = check_period_options(points, tolerance)
-    max_points = check_integer("max_points", max_points, minimum=points, maximum=1 << 16)
+def _check_flexible(scene: Scene) -> None:
     if scene.platelet.is_rigid:
         raise ParameterError("platelet.rigidity = inf: use the rigid period 4 pi / sqrt(1 - B^2) "
                              "(dynplate omega) for a rigid scene")
+
+
+def _warm_problem(scene: Scene) -> CoupledProblem:
+    """The scene's coupled problem with its map loaded (a rung prepared in the background)."""
+    problem = CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
+    problem.warm()
+    return problem
+
+
+def _period_on_grid(scene: Scene, points: int, tolerance: float, max_points: int,
+                    problem: CoupledProblem | None = None) -> dict:
+    """The period on the scene's discretisation (``problem``: its coupled problem, if already built),
+    the quadrature to ``tolerance``."""
+    points, tolerance = check_period_options(points, tolerance)
+    max_points = check_integer("max_points", max_points, minimum=points, maximum=1 << 16)
+    _check_flexible(scene)
     start = time.perf_counter()
     platelet = scene.platelet.platelet()
     rigidity = scene.platelet.rigidity
-    problem = CoupledProblem(platelet, scene.numerics.discretization(), scene.model)
+    if problem is None:
+        problem = CoupledProblem(platelet, scene.numerics.discretization(), scene.model)
     record = {"rigidity": rigidity, "slip_length": platelet.slip_length}
     period, estimate, status, converged, used, sampler = None, None, "converged", False, 0, None
     try:
