@@ -150,10 +150,17 @@ def _newton_from(evaluate: Callable[[float], tuple[float, float]], guess: float,
     return None
 
 
-# Where Newton starts without a coarser grid's root: lambda_c / b of a graphene platelet in the rigid
-# limit lies at 0.77-0.79 for a/b = 10-1000 (paper Sec. IV A: ~0.83); a start outside the basin falls
-# back to the bracketed search.
-TYPICAL_SLIP_OVER_B = 0.8
+# Where Newton starts without a coarser grid's root: lambda_c / b of single-layer graphene in the rigid
+# limit, a cubic in b/a through this code's converged values at a/b = 5, 10, 20, 30, 100, 300, 1000 and
+# 3000 (0.8659 ... 0.7719; within 1.5e-6 of each; paper Sec. IV A: ~0.83). Other shapes and layer counts
+# start there too; a start outside Newton's basin falls back to the bracketed search.
+TYPICAL_SLIP_FIT = (0.77176656, 0.35096674, 0.47777099, 0.60504232)  # coefficients of (b/a)^0 ... ^3
+
+
+def typical_critical_slip_over_b(aspect_ratio: float) -> float:
+    """The fitted lambda_c / b of single-layer graphene at a/b = ``aspect_ratio`` (Newton's start)."""
+    x = 1.0 / aspect_ratio
+    return sum(c * x ** k for k, c in enumerate(TYPICAL_SLIP_FIT))
 
 
 def critical_slip_length(
@@ -170,7 +177,7 @@ def critical_slip_length(
     One assembly of the quarter-folded odd system (:class:`~dynplate.rigid.OddRigidBody`); each step
     of the root solve factors it at a new slip length and takes dOmega(0)/d(slip) from the same
     factors, so Newton's method converges in a few steps. It starts at ``guess`` (lambda_c / a from a
-    coarser grid) or, without one, at ``TYPICAL_SLIP_OVER_B`` b; where those steps fail, a search
+    coarser grid) or, without one, at :func:`typical_critical_slip_over_b` b; where those steps fail, a search
     safeguarded by a bracket takes over. The residual is Omega(0) at the last point evaluated (a step
     of at most the tolerance from the root), and the health is that of the solve nearest the root.
     ``body``: the odd system already assembled (on its own discretisation), else assembled here."""
@@ -201,8 +208,9 @@ def critical_slip_length(
         nearest = min(solves, key=lambda solve: abs(float(solve.slip_length) - value))
         return replace(found, health=nearest.health, rounding_error=root_rounding(nearest))
 
-    start_at = TYPICAL_SLIP_OVER_B * b if guess is None else guess
-    start_name = "the coarser grid's root" if guess is not None else f"lambda/b = {TYPICAL_SLIP_OVER_B}"
+    typical = typical_critical_slip_over_b(platelet.aspect_ratio)
+    start_at = typical * b if guess is None else guess
+    start_name = "the coarser grid's root" if guess is not None else f"the typical lambda/b = {typical:.6f}"
     try:
         warm = _newton_from(omega_at_zero, start_at, relative_tolerance, lambda: root_rounding(solves[-1]))
         if warm is not None:

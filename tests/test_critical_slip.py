@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, critical_slip_length
+from dynplate.analysis import typical_critical_slip_over_b
 from dynplate.rigid import OddRigidBody, assemble_odd_body, assemble_rigid_body
 
 # lambda_c / b at the default discretisation, and its measured change to resolution 8 / joint_levels 6.
@@ -110,9 +111,9 @@ def test_newton_stops_at_the_rounding_floor_of_the_root():
 @pytest.mark.parametrize("aspect", [30.0, 1000.0])
 def test_newton_from_a_coarser_root_equals_the_bracketed_search(aspect):
     """Issue 8 check a: the warm start (Newton from the coarser rung's root, as critical_slip_to_tolerance
-    climbs the ladder) and the default start (Newton from lambda/b = 0.8) give the bracketed search's
+    climbs the ladder) and the default start (Newton from the fitted typical lambda_c/b) give the bracketed search's
     lambda_c to 1e-10 relative (measured 4.8e-14 at a/b 30 and 9.3e-12 at a/b 1000, where |Omega(0)|
-    reaches its rounding floor 3e-16 and the steps stop shrinking), in 2-4 and 3-6 evaluations
+    reaches its rounding floor 3e-16 and the steps stop shrinking), in 2-4 and 2-4 evaluations
     instead of about 7; a guess that sends Newton below zero falls back to the bracket."""
     platelet = Platelet("graphene", aspect, 1, 0.0)
     coarse = critical_slip_length(platelet, Discretization(3, 16, 1))
@@ -124,9 +125,11 @@ def test_newton_from_a_coarser_root_equals_the_bracketed_search(aspect):
     assert warm.slip_length == pytest.approx(bracketed.slip_length, rel=1e-10)
     assert warm.health is not None and abs(warm.omega_residual) < 1e-13
     default = critical_slip_length(platelet, fine)
-    assert default.converged and default.message == "converged (Newton from lambda/b = 0.8)"
+    typical = typical_critical_slip_over_b(aspect)
+    assert default.converged and default.message == f"converged (Newton from the typical lambda/b = {typical:.6f})"
+    assert typical == pytest.approx(bracketed.slip_over_b, abs=1e-5)  # the fit, this grid's error aside
     assert default.slip_length == pytest.approx(bracketed.slip_length, rel=1e-10)
-    assert warm.evaluations <= 4 and default.evaluations <= 6 < bracketed.evaluations
+    assert warm.evaluations <= 4 and default.evaluations <= 4 < bracketed.evaluations
     assert default.health is not None and abs(default.omega_residual) < 1e-13
 
 
