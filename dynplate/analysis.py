@@ -196,9 +196,11 @@ def critical_slip_length(
 
     b = platelet.half_thickness
 
-    def root_rounding(solve: OddSolve) -> float:
-        """Relative rounding error of a root from this solve: rounding(Omega) / (lambda |dOmega/dlambda|)."""
-        return float(solve.health.rounding_error) / abs(float(solve.slope) * float(solve.slip_length))
+    def root_rounding(solve: OddSolve, root: float | None = None) -> float:
+        """Relative rounding error of a root (default: at the solve's slip length) from this solve:
+        rounding(Omega) / (lambda |dOmega/dlambda|); inf where the slope vanishes."""
+        scale = abs(float(solve.slope) * (float(solve.slip_length) if root is None else root))
+        return float(solve.health.rounding_error) / scale if scale > 0.0 else math.inf
 
     def result(value: float, converged: bool, residual: float, message: str) -> CriticalSlip:
         found = CriticalSlip(value, value / b, converged, evaluations, residual, message,
@@ -206,7 +208,7 @@ def critical_slip_length(
         if not (converged and value > 0.0 and solves):
             return found
         nearest = min(solves, key=lambda solve: abs(float(solve.slip_length) - value))
-        return replace(found, health=nearest.health, rounding_error=root_rounding(nearest))
+        return replace(found, health=nearest.health, rounding_error=root_rounding(nearest, value))
 
     typical = typical_critical_slip_over_b(platelet.aspect_ratio)
     start_at = typical * b if guess is None else guess

@@ -112,7 +112,8 @@ class PersistentProgram:
     def warm(self, *args, **kwargs) -> None:
         """Load (or export) and compile the program for these arguments without running it: a later
         call with arguments of the same signature starts at once (a body assembled in a background
-        thread warms its solves there)."""
+        thread warms its solves there). Without a program folder it does nothing (the plain jitted
+        function compiles at its first call)."""
         self._prepared(args, kwargs)
 
     def _prepared(self, args: tuple, kwargs: dict) -> tuple[Callable, list] | None:
