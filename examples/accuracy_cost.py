@@ -157,7 +157,14 @@ def plot(panels: list[tuple[str, dict[str, list]]]) -> None:
             axis.loglog([row[2] for row in rows], errors, "o-", label=label)
         axis.set(title=title, xlabel="wall time (s)", ylabel="error")
         axis.grid(True, which="both", alpha=0.3)
-        axis.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # narrow ranges: labels overlap
+        # labelled ticks at 1, 2 and 5 per decade (at every digit where the times span less than a factor 3),
+        # plainly formatted; the minor ticks stay unlabelled (their labels overlap)
+        times = [row[2] for rows in curves.values() for row in rows]
+        narrow = max(times) < 3.0 * min(times)
+        subs = tuple(float(d) for d in range(1, 10)) if narrow else (1.0, 2.0, 5.0)
+        axis.xaxis.set_major_locator(matplotlib.ticker.LogLocator(subs=subs))
+        axis.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda value, _: f"{value:g}"))
+        axis.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         axis.legend(fontsize=8)
     figure.suptitle(f"dynplate {dp.__version__}, JAX {jax.__version__} on {jax.devices()[0].platform}, "
                     f"{os.cpu_count()} cores {platform.machine()}, {platform.node()}", fontsize=9)
