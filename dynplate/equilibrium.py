@@ -22,6 +22,7 @@ must reproduce, at a fraction of the cost.
 import math
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -43,7 +44,7 @@ from .scene import Scene, with_discretization, with_tolerance
 from .stokes.health import health_record
 from .validation import ParameterError, check_integer, check_period_options, check_real
 from .tabulation import NoQuasiStaticState, QuasiStaticSampler, sample_tolerance
-from .two_grid import track_two_grid
+from .two_grid import coarse_problem, track_two_grid
 
 
 def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
@@ -93,17 +94,30 @@ class _FlatStart:
 
 
 def _flat_start(scene: Scene) -> _FlatStart:
+    """The flat body solved while, for a flexible scene, a background thread builds the coupled
+    problems of the scene's grid and of the coarse grid and loads their maps (kept only where the
+    flat body aligns)."""
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
-    body = assemble_rigid_body(platelet, discretization)
-    factorization = body.factor(platelet.slip_length)
-    law = body.law(factorization)
-    health = health_record(body.health(factorization, platelet.slip_length), scene.numerics.tolerance,
-                           "Omega of the flat body")
-    problem = None
-    if law.aligns and not scene.platelet.is_rigid:
-        problem = _warm_problem(scene)
+    with ThreadPoolExecutor(max_workers=1) as background:
+        coupled = None if scene.platelet.is_rigid else background.submit(_warm_problems, scene)
+        body = assemble_rigid_body(platelet, discretization)
+        factorization = body.factor(platelet.slip_length)
+        law = body.law(factorization)
+        health = health_record(body.health(factorization, platelet.slip_length), scene.numerics.tolerance,
+                               "Omega of the flat body")
+        problem = coupled.result() if coupled is not None and law.aligns else None
     return _FlatStart(scene, law, health, problem)
+
+
+def _warm_problems(scene: Scene) -> CoupledProblem:
+    """The scene's coupled problem, its map loaded, and the coarse grid's map loaded (the two-grid
+    tracking's)."""
+    problem = _warm_problem(scene)
+    coarse = coarse_problem(problem)
+    if coarse is not None:
+        coarse.warm()
+    return problem
 
 
 @dataclass(frozen=True)
