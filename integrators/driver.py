@@ -33,6 +33,7 @@ import json
 import math
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -286,16 +287,20 @@ def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, ob
     """
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
-    body = assemble_rigid_body(platelet, discretization)
-    factorization = body.factor(platelet.slip_length)
-    field_ = body.field(factorization)
-    health = health_record(body.health(factorization, platelet.slip_length), scene.numerics.tolerance,
-                           "Omega of the flat body")
-    attributes = {"bretherton": body.law(factorization).bretherton, **health,
-                  "warnings": json.dumps(health["warnings"])}
-    if scene.platelet.is_rigid:
-        return System(rigid_rhs, rigid_observation, field_, False), _scalar(scene.run.phi0), attributes
-    problem = CoupledProblem(platelet, discretization, scene.model)
+    with ThreadPoolExecutor(max_workers=1) as background:
+        # a flexible scene's coupled problem (its map loaded for the direct mode) is built on the
+        # second core while the flat body is solved
+        coupled = None if scene.platelet.is_rigid else background.submit(_coupled_problem, scene)
+        body = assemble_rigid_body(platelet, discretization)
+        factorization = body.factor(platelet.slip_length)
+        field_ = body.field(factorization)
+        health = health_record(body.health(factorization, platelet.slip_length), scene.numerics.tolerance,
+                               "Omega of the flat body")
+        attributes = {"bretherton": body.law(factorization).bretherton, **health,
+                      "warnings": json.dumps(health["warnings"])}
+        if coupled is None:
+            return System(rigid_rhs, rigid_observation, field_, False), _scalar(scene.run.phi0), attributes
+        problem = coupled.result()
     attributes["beam_nodes"] = problem.grid.size
     if scene.numerics.quasi_static == "tabulated":
         report = None if progress is None else (lambda fraction, text: progress(0.0, text))
@@ -314,6 +319,15 @@ def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, ob
     y0 = FlexibleState(_scalar(scene.run.phi0), jnp.asarray(start.theta))
     return System(flexible, flexible.observe, args, True), y0, {**attributes, "_grid": problem.grid,
                                                                 "quasi_static": "direct"}
+
+
+def _coupled_problem(scene: Scene) -> CoupledProblem:
+    """The scene's coupled problem; in the direct mode with its map loaded (the tabulated mode's
+    table runs the quasi-static observation instead)."""
+    problem = CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
+    if scene.numerics.quasi_static == "direct":
+        problem.warm()
+    return problem
 
 
 def _centerlines(grid, thetas: np.ndarray) -> np.ndarray:
