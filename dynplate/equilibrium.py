@@ -39,9 +39,8 @@ from .limits import DEFAULT_PERIOD_TOLERANCE
 from .model import BeamModel
 from .platelet import Discretization, Platelet
 from .periodic import periodic_mean
-from .rigid import assemble_rigid_body
+from .rigid import solve_flat_body
 from .scene import Scene, with_discretization, with_tolerance
-from .stokes.health import health_record
 from .validation import ParameterError, check_integer, check_period_options, check_real
 from .tabulation import NoQuasiStaticState, QuasiStaticSampler, sample_tolerance
 from .two_grid import coarse_problem, track_two_grid
@@ -97,17 +96,12 @@ def _flat_start(scene: Scene) -> _FlatStart:
     """The flat body solved while, for a flexible scene, a background thread builds the coupled
     problems of the scene's grid and of the coarse grid and loads their maps (kept only where the
     flat body aligns)."""
-    platelet = scene.platelet.platelet()
-    discretization = scene.numerics.discretization()
     with ThreadPoolExecutor(max_workers=1) as background:
         coupled = None if scene.platelet.is_rigid else background.submit(_warm_problems, scene)
-        body = assemble_rigid_body(platelet, discretization)
-        factorization = body.factor(platelet.slip_length)
-        law = body.law(factorization)
-        health = health_record(body.health(factorization, platelet.slip_length), scene.numerics.tolerance,
-                               "Omega of the flat body")
-        problem = coupled.result() if coupled is not None and law.aligns else None
-    return _FlatStart(scene, law, health, problem)
+        flat = solve_flat_body(scene.platelet.platelet(), scene.numerics.discretization(),
+                               scene.numerics.tolerance)
+        problem = coupled.result() if coupled is not None and flat.law.aligns else None
+    return _FlatStart(scene, flat.law, flat.health, problem)
 
 
 def _warm_problems(scene: Scene) -> CoupledProblem:

@@ -48,7 +48,7 @@ from .stokes.solve import (
     solve_odd_resistance,
     solve_resistance_torque,
 )
-from .stokes.health import SolveHealth, solve_health
+from .stokes.health import SolveHealth, health_record, solve_health
 from .stokes.symmetry import EVEN, ODD, NodeSymmetry, quarter_symmetry, unfold
 
 UNIT_FLOWS = np.array([
@@ -361,3 +361,23 @@ def assemble_rigid_body(
                           targets=symmetry.region, compact=True)
     systems = _fold(surface, symmetry, operators, slip=slip)
     return SymmetricRigidBody(shape, surface, operators, slip, symmetry, systems)
+
+
+@dataclass(frozen=True)
+class FlatBody:
+    """A platelet's undeformed body solved at its own slip length: the body, its factors, its Bretherton
+    law and the health record of Omega (:func:`dynplate.stokes.health.health_record`), what a flexible
+    run starts from (final class; build with :func:`solve_flat_body`)."""
+
+    body: AbstractRigidBody
+    factorization: object
+    law: BrethertonLaw
+    health: dict
+
+
+def solve_flat_body(platelet: Platelet, discretization: Discretization, tolerance: float | None) -> FlatBody:
+    """Assemble and factor ``platelet`` undeformed; ``tolerance``: the one its health is judged by."""
+    body = assemble_rigid_body(platelet, discretization)
+    factorization = body.factor(platelet.slip_length)
+    health = health_record(body.health(factorization, platelet.slip_length), tolerance, "Omega of the flat body")
+    return FlatBody(body, factorization, body.law(factorization), health)

@@ -59,10 +59,9 @@ from dynplate.hdf5 import (
 )
 from dynplate.platelet import require_float64
 from dynplate.program_cache import persistent_filter_jit
-from dynplate.rigid import assemble_rigid_body
+from dynplate.rigid import solve_flat_body
 from dynplate.accuracy import discretization_fields, fixed_record
 from dynplate.equilibrium import initial_rate_to_tolerance
-from dynplate.stokes.health import health_record
 from dynplate.scene import Scene, scene_to_toml, with_discretization, with_tolerance
 from dynplate.chebyshev import ChebyshevInterpolant
 from dynplate.tabulation import TABLE_SHARE, tabulated_observation, tabulated_rhs
@@ -291,15 +290,12 @@ def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, ob
         # a flexible scene's coupled problem (its map loaded for the direct mode) is built on the
         # second core while the flat body is solved
         coupled = None if scene.platelet.is_rigid else background.submit(_coupled_problem, scene)
-        body = assemble_rigid_body(platelet, discretization)
-        factorization = body.factor(platelet.slip_length)
-        field_ = body.field(factorization)
-        health = health_record(body.health(factorization, platelet.slip_length), scene.numerics.tolerance,
-                               "Omega of the flat body")
-        attributes = {"bretherton": body.law(factorization).bretherton, **health,
-                      "warnings": json.dumps(health["warnings"])}
+        flat = solve_flat_body(platelet, discretization, scene.numerics.tolerance)
+        attributes = {"bretherton": flat.law.bretherton, **flat.health,
+                      "warnings": json.dumps(flat.health["warnings"])}
         if coupled is None:
-            return System(rigid_rhs, rigid_observation, field_, False), _scalar(scene.run.phi0), attributes
+            return (System(rigid_rhs, rigid_observation, flat.body.field(flat.factorization), False),
+                    _scalar(scene.run.phi0), attributes)
         problem = coupled.result()
     attributes["beam_nodes"] = problem.grid.size
     if scene.numerics.quasi_static == "tabulated":
