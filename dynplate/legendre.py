@@ -3,8 +3,9 @@ divided differences that keep near-singular geometry free of cancellation.
 
 A quantity sampled at the ``p`` Gauss-Legendre nodes of a panel is represented exactly by its Legendre
 coefficients ``c = coefficients_matrix(p) @ values``; evaluating ``legendre_values(t, p) @ c`` then
-interpolates it at any parameter ``t``. All functions are pure and vectorised over ``t``. By default the recurrences are unrolled (the fastest
-to run); ``compact=True`` runs them as a loop (``lax.scan``): the same arithmetic to rounding in a
+interpolates it at any parameter ``t``. All functions are pure and vectorised over ``t``. By default
+the recurrences are unrolled (the fastest to run); ``compact=True`` runs them as a loop
+(``lax.scan``): the same arithmetic to rounding in a
 smaller program, which loads faster from the compilation cache but runs slower where the loop turns
 often (see ``compact`` in :func:`dynplate.stokes.assembly.assemble_operators`: the rigid near-field
 assembly on 1856 nodes 2.2 -> 1.4 MB, 0.9-1.2 -> 0.5-0.8 s to load, the same run time).

@@ -21,13 +21,15 @@ fine beam grid); ``Branch.tracked_on`` names that grid.
 import math
 from collections.abc import Callable
 from dataclasses import replace
+from functools import lru_cache
 
 import numpy as np
 
 from .branch import INITIAL_STEP, MAX_CORRECTION, Branch, BranchPoint, solve_state, track_branch
 from .coupling import DEFAULT_TOLERANCE, CoupledProblem
 from .extended_system import metric_weights
-from .platelet import Discretization
+from .model import BeamModel
+from .platelet import Discretization, Platelet
 
 COARSE_GRID = Discretization(resolution=2, nodes_per_panel=8, joint_levels=0)
 # The fine grid is tracked directly unless it has at least this many times the coarse grid's nodes.
@@ -38,11 +40,18 @@ TRANSFER_DISTANCE = MAX_CORRECTION * INITIAL_STEP
 def coarse_problem(problem: CoupledProblem) -> CoupledProblem | None:
     """``problem`` on ``COARSE_GRID``, or None where that would not be much cheaper or cannot be
     built (a body too thin for its panels)."""
+    coarse = _coarse_problem(problem.platelet, problem.model, problem.symmetric)
+    return coarse if coarse is not None and _much_finer(problem, coarse) else None
+
+
+@lru_cache(maxsize=8)
+def _coarse_problem(platelet: Platelet, model: BeamModel, symmetric: bool) -> CoupledProblem | None:
+    """The coarse grid's problem, built once per platelet, model and symmetry (every grid of a
+    refinement, and the background build that loads its map, ask for the same one)."""
     try:
-        coarse = CoupledProblem(problem.platelet, COARSE_GRID, problem.model, problem.symmetric)
+        return CoupledProblem(platelet, COARSE_GRID, model, symmetric)
     except ValueError:
         return None
-    return coarse if _much_finer(problem, coarse) else None
 
 
 def _much_finer(problem: CoupledProblem, coarse: CoupledProblem) -> bool:

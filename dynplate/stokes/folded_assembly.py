@@ -11,20 +11,11 @@ half turn) are folded this way.
 """
 
 import jax.numpy as jnp
-import numpy as np
 from jaxtyping import Array, Float
 
 from ..geometry.panels import Surface
 from .assembly import NearField, blocks_to_matrix, near_blocks, near_columns, near_field, smooth_blocks
-from .symmetry import NodeSymmetry, operation_coefficients
-
-
-def _column_signs(symmetry: NodeSymmetry, characters: tuple) -> np.ndarray:
-    """(G, 2): the diagonal of c_g = chi_g g for each operation (ValueError if one is not diagonal)."""
-    coefficients = operation_coefficients(symmetry, characters)
-    if not np.all(coefficients == coefficients * np.eye(2)):
-        raise ValueError("folding while assembling needs diagonal c_g (mirrors, half turn)")
-    return np.stack([np.diag(c) for c in coefficients])
+from .symmetry import NodeSymmetry, diagonal_signs
 
 
 def assemble_folded_operators(
@@ -44,7 +35,9 @@ def assemble_folded_operators(
     zeros)."""
     targets = symmetry.region
     count, node_count = targets.shape[0], surface.nodes.shape[0]
-    signs = _column_signs(symmetry, characters)
+    signs = diagonal_signs(symmetry, characters)
+    if signs is None:
+        raise ValueError("folding while assembling needs diagonal c_g (mirrors, half turn)")
     near = near_field(surface, near_panels, targets)
     columns = near_columns(near, surface.points.shape[1])  # (T, K, p) node indices
     rows = jnp.broadcast_to(jnp.arange(count)[:, None, None], columns.shape)

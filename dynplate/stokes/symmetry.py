@@ -111,9 +111,18 @@ def point_symmetry(material_s: np.ndarray, material_eta: np.ndarray, *, toleranc
     return _node_symmetry(points, np.flatnonzero(points[:, 0] < 0), POINT, tolerance)
 
 
-def operation_coefficients(symmetry: NodeSymmetry, characters: tuple) -> np.ndarray:
+def _operation_coefficients(symmetry: NodeSymmetry, characters: tuple) -> np.ndarray:
     """c_g = chi_g g, (G, 2, 2): the density at g(x_q) is c_g f_q."""
     return np.asarray(characters)[:, None, None] * np.asarray(symmetry.operations)
+
+
+def diagonal_signs(symmetry: NodeSymmetry, characters: tuple) -> np.ndarray | None:
+    """(G, 2): the diagonals of the c_g where every c_g is diagonal (the mirrors and the half turn:
+    a sign per column), else None."""
+    coefficients = _operation_coefficients(symmetry, characters)
+    if not np.all(coefficients == coefficients * np.eye(2)):
+        return None
+    return np.stack([np.diag(c) for c in coefficients])
 
 
 def fold(rows: Float[Array, "2T 2N"], symmetry: NodeSymmetry, characters: tuple) -> Float[Array, "2T 2T"]:
@@ -122,13 +131,12 @@ def fold(rows: Float[Array, "2T 2N"], symmetry: NodeSymmetry, characters: tuple)
     product is a sign per column (no 2 x 2 products)."""
     count = symmetry.region.shape[0]
     blocks = rows.reshape(count, 2, -1, 2)
-    coefficients = operation_coefficients(symmetry, characters)
-    if np.all(coefficients == coefficients * np.eye(2)):
-        folded = sum(blocks[:, :, symmetry.images[g], :] * jnp.asarray(np.diag(c))
-                     for g, c in enumerate(coefficients))
+    signs = diagonal_signs(symmetry, characters)
+    if signs is not None:
+        folded = sum(blocks[:, :, symmetry.images[g], :] * jnp.asarray(sign) for g, sign in enumerate(signs))
     else:
         folded = sum(jnp.einsum("iajb,bc->iajc", blocks[:, :, symmetry.images[g], :], jnp.asarray(c))
-                     for g, c in enumerate(coefficients))
+                     for g, c in enumerate(_operation_coefficients(symmetry, characters)))
     return folded.reshape(2 * count, 2 * count)
 
 
@@ -136,6 +144,6 @@ def unfold(values: Float[Array, "T 2"], symmetry: NodeSymmetry, characters: tupl
            node_count: int) -> Float[Array, "N 2"]:
     """Values at every node of a density with the given characters from its values on the region."""
     full = jnp.zeros((node_count, 2))
-    for g, c in enumerate(operation_coefficients(symmetry, characters)):
+    for g, c in enumerate(_operation_coefficients(symmetry, characters)):
         full = full.at[symmetry.images[g]].set(values @ jnp.asarray(c).T)
     return full
