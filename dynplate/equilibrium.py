@@ -27,8 +27,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from scipy.optimize import brentq
-
 from .accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Refinement, discretization_fields, fixed_record, refine
 from .analysis import CriticalSlip, critical_slip_length, rotation_rate
 from .branch import BranchPoint, track_branch
@@ -317,6 +315,8 @@ def flexible_critical_slip_length(
     def result(value: float, converged: bool, residual: float, message: str) -> CriticalSlip:
         return CriticalSlip(value, value / b, converged, evaluations, residual, message,
                             time.perf_counter() - start)
+
+    from scipy.optimize import brentq  # here: 0.2 s of imports stable_state and the period skip
 
     rigid = critical_slip_length(platelet, discretization)
     if not rigid.converged or rigid.slip_length <= 0.0:
