@@ -13,7 +13,7 @@ import equinox as eqx
 import numpy as np
 
 from .geometry.shapes import BodyShape
-from .legendre import coefficients_matrix, gauss_legendre, legendre_derivatives
+from .legendre import coefficients_matrix, gauss_legendre
 
 
 class BeamGrid(eqx.Module):
@@ -71,18 +71,15 @@ class BeamGrid(eqx.Module):
 
 
 def _panel_operators(order: int):
-    """Reference-panel matrices: cumulative integral from -1, derivative, values at -1 and +1."""
+    """Reference-panel matrices: cumulative integral from -1, derivative, values at -1 and +1 (numpy:
+    eager JAX would compile a program per operation, 0.2 s per grid)."""
+    legendre = np.polynomial.legendre
     nodes, weights = gauss_legendre(order)
     to_coefficients = coefficients_matrix(order)
-    values, first, _ = legendre_derivatives(nodes, order)
-    values, first = np.asarray(values), np.asarray(first)
-    # int_{-1}^t P_0 = t + 1; int_{-1}^t P_m = (P_{m+1} - P_{m-1}) / (2m + 1) for m >= 1.
-    extended = np.asarray(legendre_derivatives(nodes, order + 1)[0])
-    integrals = np.empty((order, order))
-    integrals[:, 0] = nodes + 1.0
-    for m in range(1, order):
-        integrals[:, m] = (extended[:, m + 1] - extended[:, m - 1]) / (2 * m + 1)
-    ends = np.asarray(legendre_derivatives(np.array([-1.0, 1.0]), order)[0])
+    # column m of each: the Legendre series of P_m' and of int_{-1}^t P_m
+    first = legendre.legvander(nodes, order - 2) @ legendre.legder(np.eye(order), axis=0)
+    integrals = legendre.legvander(nodes, order) @ legendre.legint(np.eye(order), lbnd=-1.0, axis=0)
+    ends = legendre.legvander(np.array([-1.0, 1.0]), order - 1)
     return (integrals @ to_coefficients, first @ to_coefficients, ends[0] @ to_coefficients,
             ends[1] @ to_coefficients, weights)
 
