@@ -128,7 +128,7 @@ class _Tracker:
 
     def __post_init__(self) -> None:
         self.size = self.problem.grid.size
-        self.weights = np.asarray(metric_weights(self.size))
+        self.weights = metric_weights(self.size)
 
     @property
     def slip_length_value(self) -> float:

@@ -18,7 +18,7 @@ import numpy as np
 
 from .beam import solve_beam
 from .beam_grid import BeamGrid, beam_grid
-from .deformation import deflection, deformed_surface
+from .deformation import deflection_of, deformed_surface
 from .geometry.body import rigid_surface
 from .geometry.shapes import BodyShape, build_shape
 from .loads import beam_loads
@@ -197,8 +197,9 @@ class CoupledProblem:
         """One coupled map -> (theta_new, Omega, status); ``slip_length`` overrides the platelet's
         (same compiled map)."""
         slip = self.platelet.slip_length if slip_length is None else slip_length
-        theta_new, omega, status = coupled_map(self.body, jnp.asarray(theta), jnp.asarray(phi),
-                                               jnp.asarray(slip), jnp.asarray(rigidity))
+        # numpy arguments: 1 ms a call less than jnp.asarray's (a map on the coarse grid takes 7)
+        theta_new, omega, status = coupled_map(self.body, *(np.asarray(value, dtype=float)
+                                                            for value in (theta, phi, slip, rigidity)))
         return np.asarray(theta_new), float(omega), int(status)
 
     def warm(self) -> None:
@@ -215,7 +216,7 @@ class CoupledProblem:
         return jax.tree_util.tree_map(np.asarray, loads)
 
     def deflection(self, theta: np.ndarray) -> float:
-        return float(deflection(self.grid, jnp.asarray(theta)))
+        return deflection_of(self.grid, theta)
 
     def solve(self, rigidity: float, theta0: np.ndarray, phi0: float, *, find_phi: bool,
               omega_slope: float, tolerance: float = DEFAULT_TOLERANCE,

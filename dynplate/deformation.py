@@ -10,6 +10,7 @@ and a rigid continuation of the end frame over the edge regions.
 """
 
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
 from .beam_grid import BeamGrid
@@ -36,6 +37,14 @@ def deflection(grid: BeamGrid, theta: Float[Array, " M"]) -> Float[Array, ""]:
     """n0(-1) = n0(-L) + (xi/a) sin theta(-L), the maximum deflection the paper reports."""
     x0_end, theta_end = end_state(grid, theta)
     return x0_end[1] + grid.corner_radius * jnp.sin(theta_end)
+
+
+def deflection_of(grid: BeamGrid, theta: np.ndarray) -> float:
+    """:func:`deflection` of a shape at hand, in numpy (eager JAX would compile, then dispatch, a
+    program per operation: 0.18 s the first time, 1 ms a call after; this takes microseconds)."""
+    theta = np.asarray(theta, dtype=float)
+    return float(np.asarray(grid.weights) @ np.sin(theta)
+                 + grid.corner_radius * np.sin(np.asarray(grid.left_end) @ theta))
 
 
 def deformed_surface(shape: BodyShape, grid: BeamGrid, theta: Float[Array, " M"]) -> Surface:

@@ -18,6 +18,7 @@ Compiled once per panel layout and model (the body is a traced argument; ``find_
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
 from .coupling import COUPLING_OK, FlexibleBody, coupled_step
@@ -28,9 +29,9 @@ NEWTON_KRYLOV_TOLERANCE = 1e-6
 MAX_KRYLOV_DIMENSION = 40
 
 
-def metric_weights(size: int) -> Float[Array, " M2"]:
-    """The weights W of <a, b>_W for M = ``size`` beam nodes."""
-    return jnp.concatenate([jnp.full(size, 1.0 / size), jnp.ones(2)])
+def metric_weights(size: int) -> np.ndarray:
+    """The weights W of <a, b>_W for M = ``size`` beam nodes (numpy: a constant in compiled code)."""
+    return np.concatenate([np.full(size, 1.0 / size), np.ones(2)])
 
 
 def extended_residual(body: FlexibleBody, x, prediction, direction, slip_length, omega_scale,

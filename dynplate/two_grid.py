@@ -104,7 +104,7 @@ def _corrected(fine: CoupledProblem, coarse: CoupledProblem, point: BranchPoint,
     state = solve_state(fine, point.rigidity, start.theta, point.phi, omega_slope, **options)
     if state is None:
         return None
-    weights = np.asarray(metric_weights(fine.grid.size))
+    weights = metric_weights(fine.grid.size)
     change = np.concatenate([state.theta - start.theta, [state.phi - start.phi, 0.0]])
     if math.sqrt(float(np.sum(weights * change * change))) > TRANSFER_DISTANCE:
         return None

@@ -3,11 +3,11 @@
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from scipy.special import ellipe
+from scipy.special import ellipe, fresnel
 
 from dynplate import Discretization, Platelet
 from dynplate.beam_grid import beam_grid
-from dynplate.deformation import centerline, deformed_surface
+from dynplate.deformation import centerline, deflection, deflection_of, deformed_surface
 from dynplate.geometry import build_shape, rigid_surface
 
 
@@ -95,6 +95,19 @@ def test_bent_surface_keeps_thickness_and_rigid_edges():
     _, bent_perimeter = area_and_perimeter(surface)
     _, flat_perimeter = area_and_perimeter(rigid_surface(shape))
     assert bent_perimeter == pytest.approx(flat_perimeter, rel=1e-12)
+
+
+def test_deflection_of_a_parabolic_tangent_angle():
+    """theta = c s^2: n0(-1) = int_{-L}^0 sin(c s^2) ds + xi sin(c L^2), the integral a Fresnel one;
+    the numpy evaluation equals the traceable one."""
+    shape = shape_of("graphene", 10.0)
+    grid = beam_grid(shape)
+    c, length, xi = 0.4, shape.slender_half_length, shape.corner_radius
+    theta = c * np.asarray(grid.s) ** 2
+    fresnel_sine, _ = fresnel(length * np.sqrt(2.0 * c / np.pi))
+    exact = np.sqrt(np.pi / (2.0 * c)) * fresnel_sine + xi * np.sin(c * length**2)
+    assert deflection_of(grid, theta) == pytest.approx(exact, rel=1e-12)
+    assert deflection_of(grid, theta) == pytest.approx(float(deflection(grid, jnp.asarray(theta))), rel=1e-15)
 
 
 @pytest.mark.parametrize("layers", [1, 2, 5])
