@@ -82,7 +82,7 @@ def _fixed(scene: Scene) -> dict:
 @dataclass(frozen=True)
 class _FlatStart:
     """A grid's starting point: the flat (rigid) body's Bretherton law and health and, for a flexible
-    scene whose flat body aligns, the coupled problem with its map loaded."""
+    scene whose flat body aligns, the coupled problem (the coarse grid's map loaded, its own loading)."""
 
     scene: Scene
     law: BrethertonLaw
@@ -92,23 +92,29 @@ class _FlatStart:
 
 def _flat_start(scene: Scene) -> _FlatStart:
     """The flat body solved while, for a flexible scene, a background thread builds the coupled
-    problems of the scene's grid and of the coarse grid and loads their maps (kept only where the
-    flat body aligns)."""
-    with ThreadPoolExecutor(max_workers=1) as background:
-        coupled = None if scene.platelet.is_rigid else background.submit(_warm_problems, scene)
-        flat = solve_flat_body(scene.platelet.platelet(), scene.numerics.discretization(),
-                               scene.numerics.tolerance)
-        problem = coupled.result() if coupled is not None and flat.law.aligns else None
+    problems of the scene's grid and of the coarse grid and loads the coarse map (what the branch
+    tracking needs first), then goes on to load the scene grid's map while the coarse branch is
+    tracked (its corrections need it next). The problem is kept only where the flat body aligns."""
+    coupled = fine_map = problem = None
+    if not scene.platelet.is_rigid:
+        background = ThreadPoolExecutor(max_workers=1)
+        coupled = background.submit(_coupled_problem, scene)
+        fine_map = background.submit(lambda: coupled.result().warm())  # queued behind it
+        background.shutdown(wait=False)
+    flat = solve_flat_body(scene.platelet.platelet(), scene.numerics.discretization(), scene.numerics.tolerance)
+    if coupled is not None and flat.law.aligns:
+        problem = coupled.result()
+    elif fine_map is not None:
+        fine_map.cancel()
     return _FlatStart(scene, flat.law, flat.health, problem)
 
 
-def _warm_problems(scene: Scene) -> CoupledProblem:
-    """The scene's coupled problem, its map loaded, and the coarse grid's map loaded (the two-grid
-    tracking's)."""
-    problem = _warm_problem(scene)
+def _coupled_problem(scene: Scene) -> CoupledProblem:
+    """The scene's coupled problem with the coarse grid's map loaded (the two-grid tracking's first),
+    or its own where it has no coarse grid."""
+    problem = CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
     coarse = coarse_problem(problem)
-    if coarse is not None:
-        coarse.warm()
+    (problem if coarse is None else coarse).warm()
     return problem
 
 
