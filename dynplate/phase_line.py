@@ -30,7 +30,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from .accuracy import FLEXIBLE_LADDER, Refinement, refine
 from .analysis import critical_slip_length
@@ -103,6 +102,8 @@ def phase_line_outcome(problem: CoupledProblem, rigidity: float, slip_length: fl
     located to ``root_tolerance`` (absolute; a bracket no wider than that gives its secant point, no
     root solve). ``sampler``: the states to march with and keep (its
     equilibrium tolerance replaces ``tolerance``; a new one by default)."""
+    from scipy.optimize import brentq, minimize_scalar  # here: 0.2 s of imports a trajectory skips
+
     step = check_real("step", step, minimum=0.0, maximum=math.pi / 2, minimum_inclusive=False)
     start = time.perf_counter()
     phis: list[float] = []
