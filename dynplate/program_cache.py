@@ -121,6 +121,22 @@ class PersistentProgram:
         function runs them (no folder, under a trace, not storable, not exportable)."""
         if _directory is None:
             return None
+        split = self._split(args, kwargs)
+        if split is None:
+            return None
+        signature, treedef, statics, leaves = split
+        program = self._program(signature, treedef, statics, leaves)
+        return None if program is None else (program, leaves)
+
+    def signature(self, *args, **kwargs) -> tuple | None:
+        """The key a call with these arguments finds its program under (the arguments' tree, their
+        static part and the shapes and dtypes of their array leaves), computed without tracing; None
+        where no program would be stored (under a trace, or arguments that do not pickle)."""
+        split = self._split(args, kwargs)
+        return None if split is None else split[0]
+
+    def _split(self, args: tuple, kwargs: dict) -> tuple | None:
+        """(signature, tree, static arguments, array leaves) of a call, or None (see :meth:`signature`)."""
         bound = self._signature.bind(*args, **kwargs)
         bound.apply_defaults()
         if self._filtered:  # the non-array leaves travel in ``statics``, combined again in the program
@@ -136,9 +152,7 @@ class PersistentProgram:
             static_key = pickle.dumps(statics)
         except (pickle.PicklingError, AttributeError, TypeError):  # not storable
             return None
-        signature = (treedef, static_key, tuple(_leaf_signature(x) for x in leaves))
-        program = self._program(signature, treedef, statics, leaves)
-        return None if program is None else (program, leaves)
+        return (treedef, static_key, tuple(_leaf_signature(x) for x in leaves)), treedef, statics, leaves
 
     def _program(self, signature, treedef, statics: dict, leaves: list) -> Callable | None:
         """The program of ``signature``, loaded or exported once per process: a thread that asks for it

@@ -286,17 +286,32 @@ def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, ob
     """
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
-    with ThreadPoolExecutor(max_workers=1) as background:
-        # a flexible scene's coupled problem (its map loaded for the direct mode) is built on the
-        # second core while the flat body is solved
-        coupled = None if scene.platelet.is_rigid else background.submit(_coupled_problem, scene)
-        flat = solve_flat_body(platelet, discretization, scene.numerics.tolerance)
-        attributes = {"bretherton": flat.law.bretherton, **flat.health,
-                      "warnings": json.dumps(flat.health["warnings"])}
-        if coupled is None:
-            return (System(rigid_rhs, rigid_observation, flat.body.field(flat.factorization), False),
-                    _scalar(scene.run.phi0), attributes)
-        problem = coupled.result()
+    # a flexible scene's coupled problem is built on the second core while the flat body is solved,
+    # and in the direct mode the trajectory's programs are loaded there next
+    background = ThreadPoolExecutor(max_workers=1)
+    coupled = warm = None
+    if not scene.platelet.is_rigid:
+        coupled = background.submit(CoupledProblem, platelet, discretization, scene.model)
+        if scene.numerics.quasi_static == "direct":
+            warm = background.submit(lambda: _warm_direct(scene, coupled.result()))
+    background.shutdown(wait=False)
+    try:
+        return _prepared(scene, progress, solve_flat_body(platelet, discretization, scene.numerics.tolerance),
+                         coupled)
+    except BaseException:
+        if warm is not None:
+            warm.cancel()  # the run stops before it starts
+        raise
+
+
+def _prepared(scene: Scene, progress: Progress | None, flat, coupled) -> tuple[System, object, dict]:
+    """:func:`_prepare` once the flat body is solved (``coupled``: the future coupled problem of a
+    flexible scene, else None)."""
+    attributes = {"bretherton": flat.law.bretherton, **flat.health, "warnings": json.dumps(flat.health["warnings"])}
+    if coupled is None:
+        return (System(rigid_rhs, rigid_observation, flat.body.field(flat.factorization), False),
+                _scalar(scene.run.phi0), attributes)
+    problem = coupled.result()
     attributes["beam_nodes"] = problem.grid.size
     if scene.numerics.quasi_static == "tabulated":
         report = None if progress is None else (lambda fraction, text: progress(0.0, text))
@@ -310,20 +325,26 @@ def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, ob
     if not start.converged:
         raise ComputationError(f"no quasi-static shape at run.phi0 = {scene.run.phi0:g} for rigidity "
                                f"{scene.platelet.rigidity:g}: {start.status}")
+    system, y0 = _direct_system(scene, problem, start.theta)
+    return system, y0, {**attributes, "_grid": problem.grid, "quasi_static": "direct"}
+
+
+def _direct_system(scene: Scene, problem: CoupledProblem, theta0: np.ndarray) -> tuple[System, FlexibleState]:
+    """The direct mode's system and its state at run.phi0 with the shape ``theta0``."""
     flexible = FlexibleField(problem.body)
-    args = (_scalar(platelet.slip_length), _scalar(scene.platelet.rigidity))
-    y0 = FlexibleState(_scalar(scene.run.phi0), jnp.asarray(start.theta))
-    return System(flexible, flexible.observe, args, True), y0, {**attributes, "_grid": problem.grid,
-                                                                "quasi_static": "direct"}
+    args = (_scalar(problem.platelet.slip_length), _scalar(scene.platelet.rigidity))
+    return System(flexible, flexible.observe, args, True), FlexibleState(_scalar(scene.run.phi0),
+                                                                         jnp.asarray(theta0))
 
 
-def _coupled_problem(scene: Scene) -> CoupledProblem:
-    """The scene's coupled problem; in the direct mode with its map loaded (the tabulated mode's
-    table runs the quasi-static observation instead)."""
-    problem = CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
-    if scene.numerics.quasi_static == "direct":
-        problem.warm()
-    return problem
+def _warm_direct(scene: Scene, problem: CoupledProblem) -> None:
+    """Load the direct mode's programs, in the order the run needs them: the coupled map (the start
+    shape), the observation (the first row), the segment."""
+    problem.warm()
+    system, y = _direct_system(scene, problem, np.zeros(problem.grid.size))
+    observe_flexible.warm(system.rhs, y, system.args)
+    zero = _scalar(0.0)
+    _segment.warm(system, zero, zero, y, zero, zero, zero, jnp.asarray(1), zero, zero, zero)
 
 
 def _centerlines(grid, thetas: np.ndarray) -> np.ndarray:

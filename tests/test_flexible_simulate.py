@@ -107,6 +107,35 @@ def test_second_run_of_the_same_scene_compiles_nothing(first_run, tmp_path, capl
     np.testing.assert_array_equal(again.phi, trajectory.phi)
 
 
+def test_the_direct_mode_loads_ahead_the_programs_its_run_calls(first_run, tmp_path, monkeypatch):
+    """The programs the direct mode loads in the background while the flat body is solved (the
+    observation and the segment, :func:`integrators.driver._warm_direct`) are those the run then
+    calls: the same signature (a different one would load a program for nothing, and the run's own
+    on the main thread)."""
+    signatures: dict[str, list] = {"observe warm": [], "observe": [], "segment warm": [], "segment": []}
+
+    class Recorder:
+        def __init__(self, program, name):
+            self.program, self.name = program, name
+
+        def warm(self, *args, **kwargs):
+            signatures[f"{self.name} warm"].append(self.program.signature(*args, **kwargs))
+
+        def __call__(self, *args, **kwargs):
+            signatures[self.name].append(self.program.signature(*args, **kwargs))
+            return self.program(*args, **kwargs)
+
+    monkeypatch.setattr(driver, "observe_flexible", Recorder(driver.observe_flexible, "observe"))
+    monkeypatch.setattr(driver, "_segment", Recorder(driver._segment, "segment"))
+    scene, trajectory, _ = first_run
+    again = simulate(scene, tmp_path / "recorded.h5")
+    np.testing.assert_array_equal(again.phi, trajectory.phi)
+    for name in ("observe", "segment"):
+        assert len(signatures[f"{name} warm"]) == 1 and signatures[name]
+        assert signatures[f"{name} warm"][0] is not None
+        assert all(call == signatures[f"{name} warm"][0] for call in signatures[name])
+
+
 @pytest.mark.slow  # about 30 s: the injection recompiles the observation and the diagnosis
 def test_failure_diagnosis_names_the_sensitivity_solve(first_run, monkeypatch):
     """When steps are rejected down to the minimum, the message says what failed: here the shape is
