@@ -101,7 +101,8 @@ def _flat_start(scene: Scene) -> _FlatStart:
         coupled = background.submit(_coupled_problem, scene)
         fine_map = background.submit(lambda: coupled.result().warm())  # queued behind it
         background.shutdown(wait=False)
-    flat = solve_flat_body(scene.platelet.platelet(), scene.numerics.discretization(), scene.numerics.tolerance)
+    flat = solve_flat_body(scene.platelet.platelet(), scene.numerics.discretization(),
+                           scene.numerics.tolerance)
     if coupled is not None and flat.law.aligns:
         problem = coupled.result()
     elif fine_map is not None:

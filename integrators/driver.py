@@ -33,7 +33,7 @@ import json
 import math
 import time
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -59,7 +59,7 @@ from dynplate.hdf5 import (
 )
 from dynplate.platelet import require_float64
 from dynplate.program_cache import persistent_filter_jit
-from dynplate.rigid import solve_flat_body
+from dynplate.rigid import FlatBody, solve_flat_body
 from dynplate.accuracy import discretization_fields, fixed_record
 from dynplate.equilibrium import initial_rate_to_tolerance
 from dynplate.scene import Scene, scene_to_toml, with_discretization, with_tolerance
@@ -304,10 +304,12 @@ def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, ob
         raise
 
 
-def _prepared(scene: Scene, progress: Progress | None, flat, coupled) -> tuple[System, object, dict]:
+def _prepared(scene: Scene, progress: Progress | None, flat: FlatBody,
+              coupled: Future | None) -> tuple[System, object, dict]:
     """:func:`_prepare` once the flat body is solved (``coupled``: the future coupled problem of a
     flexible scene, else None)."""
-    attributes = {"bretherton": flat.law.bretherton, **flat.health, "warnings": json.dumps(flat.health["warnings"])}
+    attributes = {"bretherton": flat.law.bretherton, **flat.health,
+                  "warnings": json.dumps(flat.health["warnings"])}
     if coupled is None:
         return (System(rigid_rhs, rigid_observation, flat.body.field(flat.factorization), False),
                 _scalar(scene.run.phi0), attributes)
