@@ -157,11 +157,12 @@ def plot(panels: list[tuple[str, dict[str, list]]]) -> None:
             axis.loglog([row[2] for row in rows], errors, "o-", label=label)
         axis.set(title=title, xlabel="wall time (s)", ylabel="error")
         axis.grid(True, which="both", alpha=0.3)
-        # labelled ticks at 1, 2 and 5 per decade (at every digit where the times span less than a factor 3),
-        # plainly formatted; the minor ticks stay unlabelled (their labels overlap)
+        # labelled ticks at 1, 2 and 5 per decade (where the times span less than a factor 3, at every
+        # digit and at 1.2 and 1.5 too: a span just above a power of ten gets labels), plainly
+        # formatted; the minor ticks stay unlabelled (their labels overlap)
         times = [row[2] for rows in curves.values() for row in rows]
         narrow = max(times) < 3.0 * min(times)
-        subs = tuple(float(d) for d in range(1, 10)) if narrow else (1.0, 2.0, 5.0)
+        subs = (1.0, 1.2, 1.5, *(float(d) for d in range(2, 10))) if narrow else (1.0, 2.0, 5.0)
         axis.xaxis.set_major_locator(matplotlib.ticker.LogLocator(subs=subs))
         axis.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda value, _: f"{value:g}"))
         axis.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
