@@ -110,10 +110,15 @@ def _flat_start(scene: Scene) -> _FlatStart:
     return _FlatStart(scene, flat.law, flat.health, problem)
 
 
+def _scene_problem(scene: Scene) -> CoupledProblem:
+    """The coupled problem of the scene's platelet, grid and beam model."""
+    return CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
+
+
 def _coupled_problem(scene: Scene) -> CoupledProblem:
     """The scene's coupled problem with the coarse grid's map loaded (the two-grid tracking's first),
     or its own where it has no coarse grid."""
-    problem = CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
+    problem = _scene_problem(scene)
     coarse = coarse_problem(problem)
     (problem if coarse is None else coarse).warm()
     return problem
@@ -232,7 +237,7 @@ def _check_flexible(scene: Scene) -> None:
 
 def _warm_problem(scene: Scene) -> CoupledProblem:
     """The scene's coupled problem with its map loaded (a rung prepared in the background)."""
-    problem = CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
+    problem = _scene_problem(scene)
     problem.warm()
     return problem
 
@@ -248,7 +253,7 @@ def _period_on_grid(scene: Scene, points: int, tolerance: float, max_points: int
     platelet = scene.platelet.platelet()
     rigidity = scene.platelet.rigidity
     if problem is None:
-        problem = CoupledProblem(platelet, scene.numerics.discretization(), scene.model)
+        problem = _scene_problem(scene)
     record = {"rigidity": rigidity, "slip_length": platelet.slip_length}
     period, estimate, status, converged, used, sampler = None, None, "converged", False, 0, None
     try:
