@@ -335,6 +335,7 @@ def _summary(trajectory) -> dict:
         "message": trajectory.message,
         "phi_c": trajectory.phi_c,
         "period": trajectory.period,
+        "period_error_estimate": trajectory.period_error_estimate,
         "revolutions": trajectory.revolutions,
         "bretherton": attributes.get("bretherton"),
         "steps": int(trajectory.t.size),

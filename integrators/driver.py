@@ -12,20 +12,30 @@ one ended:
   stable when dOmega/dphi < 0 there (a central difference of the observed Omega, which for a
   flexible body re-equilibrates the shape at each of the two angles).
 
-Each segment may take at most ``SEGMENT_STEPS`` steps (a fixed, static size, so the step buffers stay
-small and one compilation serves every segment), and never more than what is left of
-``numerics.max_steps``, which bounds the accepted and rejected steps of the whole run (a traced
-budget in the step-size controller, :mod:`integrators.controller`, which also carries the proposed
-step size from one segment to the next). Every segment's
-saved rows are checked before they are written or used: a non-finite Omega or shape ends the run
-(outcome ``failed``) with the rows before it kept.
+Each segment runs on its own time from 0 (the run's time is the segments' starts plus it), so
+neither the step control nor the crossing's root find loses digits as t grows, and may take at most
+``System.segment_steps`` steps (a fixed, static size, so the step buffers stay small and one
+compilation serves every segment), and never more than what is left of ``numerics.max_steps``, which
+bounds the accepted and rejected steps of the whole run (a traced budget in the step-size
+controller, :mod:`integrators.controller`, which also carries the proposed step size from one
+segment to the next, measures each step's error in phi as a time shift and sums those shifts into
+the time error estimate). Every segment's saved rows are checked before they are written or used: a
+non-finite Omega or shape ends the run (outcome ``failed``) with the rows before it kept.
 
 Outcomes: ``aligned`` (with phi_c), ``tumbling`` (with the full-revolution period, after
 ``max_revolutions`` turns or at t_end with at least one), ``incomplete`` (t_end without a verdict),
 ``failed`` (solver failure, step budget exhausted, a non-finite value, or steps rejected down to
 ``MIN_STEP_FRACTION`` of t_end, with diffrax's message; for a flexible body what failed just beyond the
 last accepted phi) and ``interrupted``. Failed and interrupted runs still report the revolutions done
-and, after at least one, the period so far. Steps are sized on phi alone (:meth:`System.error_norm`).
+and, after at least one, the period so far, with its error estimate. Steps are sized on phi alone: a
+flexible body's carried shape is only the starting point of each evaluation's equilibrium and is
+re-equilibrated at every saved row, so its integration error never reaches the results.
+
+The file is written by the commit protocol of :mod:`dynplate.run_file`: rows are appended to a
+working file and published at each chunk boundary (``numerics.chunks``; at most a tenth of the run
+spent on it) and at least every second, so a kill loses at most the rows since the last commit and
+leaves a file every HDF5 tool opens; SIGTERM (a batch scheduler's time limit) ends a run as Ctrl-C
+does (outcome ``interrupted``).
 """
 
 import importlib.metadata
@@ -49,13 +59,12 @@ import dynplate
 from dynplate.coupling import COUPLING_MESSAGES, CoupledProblem
 from dynplate.deformation import centerline
 from dynplate.hdf5 import (
-    FINISHED_OUTCOMES,
     OUTCOME_ATTRIBUTES,
     SavedState,
     Trajectory,
     TrajectoryWriter,
-    read_attributes,
     read_trajectory,
+    revolutions_summary,
 )
 from dynplate.platelet import require_float64
 from dynplate.program_cache import persistent_filter_jit
@@ -75,15 +84,19 @@ from dynplate.vector_field import (
     observe_flexible,
     rigid_rhs,
 )
-from integrators.controller import BudgetedController
+from dynplate.signals import interruption_name, terminate_as_interrupt
+from integrators.controller import RunController
+from integrators.resume import check_resumable, check_same_scene, resumed_position
 
 Progress = Callable[[float, str], None]
 ROOT_TOLERANCE = 1e-13
 # A step rejected down to this fraction of t_end ends the run (outcome failed): for a flexible body it
 # means that no quasi-static shape was found ahead of the last accepted step.
 MIN_STEP_FRACTION = 1e-10
-# Most steps (accepted and rejected) of one segment: the static size of its step buffers.
+# Most steps (accepted and rejected) of one segment: the static size of its step buffers (a direct
+# flexible run's, whose steps each cost several equilibria, is the second).
 SEGMENT_STEPS = 4096
+DIRECT_SEGMENT_STEPS = 1
 # First step size of a run (in 1/shear rate); the controller adapts it within a few steps. Later
 # segments start from the step the controller last proposed.
 INITIAL_STEP = 1e-3
@@ -116,6 +129,16 @@ class SegmentResult(eqx.Module):
     num_accepted_steps: jax.Array
     num_rejected_steps: jax.Array
     next_step: jax.Array
+    time_error: jax.Array
+    nonfinite: jax.Array
+
+
+def _rigid_phi(y):
+    return y
+
+
+def _flexible_phi(y):
+    return y.phi
 
 
 class System(eqx.Module):
@@ -144,33 +167,41 @@ class System(eqx.Module):
     shape_error: jax.Array | None = None
 
     def phi(self, y):
-        return y.phi if self.flexible else y
+        return self.phi_of(y)
+
+    @property
+    def phi_of(self) -> Callable:
+        """y -> phi as a module-level function (hashable: a static argument of the controller)."""
+        return _flexible_phi if self.flexible else _rigid_phi
 
     def omega(self, t, y):
         return self.observe(t, y, self.args)[1]
 
-    def error_norm(self, error) -> jax.Array:
-        """Step-size control on phi alone: a flexible body's carried shape is only the starting point
-        of each evaluation's equilibrium and is re-equilibrated at every saved step, so its
-        integration error never reaches the results."""
-        return jnp.abs(self.phi(error))
+    @property
+    def segment_steps(self) -> int:
+        """The static size of a segment's step buffers: a direct flexible step costs several
+        equilibria (up to tens of seconds on a fine grid), so its segments are one step each and the
+        file and the progress bar follow the run step by step."""
+        return DIRECT_SEGMENT_STEPS if self.flexible else SEGMENT_STEPS
 
     def with_phi(self, y, phi):
         return eqx.tree_at(lambda s: s.phi, y, phi) if self.flexible else phi
 
 
 @persistent_filter_jit
-def _segment(system: System, t0, t1, y0, dt0, level_down, level_up, budget, rtol, atol,
+def _segment(system: System, duration, y0, dt0, level_down, level_up, budget, nonfinite, rtol, atol,
              dtmin) -> SegmentResult:
-    """One diffeqsolve from (t0, y0) to t1 or to the first half-turn crossing.
+    """One diffeqsolve from y0 over at most ``duration`` or to the first half-turn crossing.
 
-    Only what the step needs is in this program: the right-hand side (traced for the solver's first
-    evaluation and for its stages) and events on phi alone; ``dt0`` is given, so no initial step
-    selection traces it again; ``budget`` (traced) ends the solve after that many steps
-    (:class:`~integrators.controller.BudgetedController`). The saved rows are the integrated states;
-    their observation (Omega,
-    and for a flexible body the re-equilibrated shape) is computed after the segment by
-    :func:`_observe`, compiled once for the whole run.
+    Time runs from 0 in each segment (the right-hand side does not depend on t): the step control
+    and the crossing's root find work on the segment's own time, whose float spacing does not grow
+    with the run's (the caller adds the segment's start). Only what the step needs is in this
+    program: the right-hand side (traced for the solver's first evaluation and for its stages) and
+    events on phi alone; ``dt0`` is given, so no initial step selection traces it again; ``budget``
+    (traced) ends the solve after that many steps (:class:`~integrators.controller.RunController`).
+    The saved rows are the integrated states; their observation (Omega, and for a flexible body the
+    re-equilibrated shape) is computed after the segment by :func:`_observe`, compiled once for the
+    whole run.
     """
     def crossing_down(t, y, args, **kwargs):
         return system.phi(y) - level_down
@@ -180,19 +211,21 @@ def _segment(system: System, t0, t1, y0, dt0, level_down, level_up, budget, rtol
 
     # the levels are phi0 -+ pi (phi is shifted back each half turn), so phi - level keeps its digits
     event = diffrax.Event((crossing_down, crossing_up), optx.Newton(rtol=ROOT_TOLERANCE, atol=ROOT_TOLERANCE))
-    controller = BudgetedController(
-        diffrax.PIDController(rtol=rtol, atol=atol, pcoeff=0.3, icoeff=0.4, norm=system.error_norm,
-                              dtmin=dtmin, force_dtmin=False), budget)
+    controller = RunController(
+        diffrax.PIDController(rtol=0.0, atol=1.0, pcoeff=0.3, icoeff=0.4, norm=jnp.abs, dtmin=dtmin,
+                              force_dtmin=False), (rtol, atol), budget, nonfinite, system.phi_of)
     solution = diffrax.diffeqsolve(
-        diffrax.ODETerm(system.rhs), diffrax.Tsit5(), t0, t1, dt0, y0, args=system.args,
-        saveat=diffrax.SaveAt(steps=True, controller_state=True), stepsize_controller=controller,
-        event=event, max_steps=SEGMENT_STEPS, throw=False,
+        diffrax.ODETerm(system.rhs), diffrax.Tsit5(), jnp.zeros_like(duration), duration, dt0, y0,
+        args=system.args, saveat=diffrax.SaveAt(steps=True, controller_state=True),
+        stepsize_controller=controller, event=event, max_steps=system.segment_steps, throw=False,
     )
     # Rows past the last step are padding (inf) that the caller drops (STYLE.md, known traps).
     down, up = solution.event_mask
+    state = solution.controller_state
     return SegmentResult(solution.ts, solution.ys, solution.result, down, up,
                          solution.stats["num_steps"], solution.stats["num_accepted_steps"],
-                         solution.stats["num_rejected_steps"], solution.controller_state.next_step)
+                         solution.stats["num_rejected_steps"], state.next_step, state.time_error,
+                         state.nonfinite)
 
 
 @eqx.filter_jit
@@ -252,6 +285,10 @@ class _RunState:
     y: object
     level: float
     half_turns: list[float] = field(default_factory=list)
+    # the estimated error of t at each half turn and now (the controller's time shifts summed)
+    half_turn_errors: list[float] = field(default_factory=list)
+    time_error: float = 0.0
+    nonfinite: int = 0  # consecutive steps whose error was not finite (integrators.controller)
     steps: int = 0
     accepted: int = 0
     rejected: int = 0
@@ -264,6 +301,12 @@ class _RunState:
 
     def phi(self, system: "System") -> float:
         return float(system.phi(self.y)) + self.offset
+
+
+def _statistics(state: _RunState) -> dict:
+    """The solver statistics so far (recorded at every segment, so a killed run's file has them)."""
+    return {"num_steps": state.steps, "num_accepted_steps": state.accepted,
+            "num_rejected_steps": state.rejected, "segments": state.segments}
 
 
 def _scalar(value: float) -> jax.Array:
@@ -346,7 +389,7 @@ def _warm_direct(scene: Scene, problem: CoupledProblem) -> None:
     system, y = _direct_system(scene, problem, np.zeros(problem.grid.size))
     observe_flexible.warm(system.rhs, y, system.args)
     zero = _scalar(0.0)
-    _segment.warm(system, zero, zero, y, zero, zero, zero, jnp.asarray(1), zero, zero, zero)
+    _segment.warm(system, zero, y, zero, zero, zero, jnp.asarray(1), jnp.asarray(0), zero, zero, zero)
 
 
 def _centerlines(grid, thetas: np.ndarray) -> np.ndarray:
@@ -371,18 +414,15 @@ def _wrap_angle(phi: float) -> float:
 
 
 def _revolutions_summary(state: _RunState) -> dict:
-    """Revolutions completed and, after at least one, the mean full-revolution period and its spread
-    (the same for a finished tumbling run and for one that failed or was interrupted after turns)."""
-    full_turn_times = [0.0] + state.half_turns[1::2]
-    periods = np.diff(full_turn_times)
-    if periods.size == 0:
-        return {"revolutions": 0}
-    return {"period": float(periods.mean()), "period_spread": float(np.ptp(periods)),
-            "revolutions": int(periods.size)}
+    """Revolutions completed and, after at least one, the mean period, its spread and its error
+    estimate (the same for a finished tumbling run and for one that failed or was interrupted)."""
+    return revolutions_summary(np.asarray(state.half_turns), np.asarray(state.half_turn_errors))
 
 
 def _first_unusable_row(omegas: np.ndarray, states) -> int | None:
     """Index of the first saved row with a non-finite Omega or state (None if all are finite)."""
+    if omegas.size == 0:
+        return None
     bad = ~np.isfinite(omegas)
     for leaf in jax.tree_util.tree_leaves(states):
         bad |= ~np.all(np.isfinite(np.asarray(leaf).reshape(omegas.size, -1)), axis=1)
@@ -454,6 +494,8 @@ def _append_shapes(writer: TrajectoryWriter, system: System, grid, phis: np.ndar
     """The shapes of saved rows, where the body bends: re-equilibrated ones with their coupling
     diagnostics (direct mode), or the table's interpolated ones, with no iterations and the table's
     shape error estimate as the residual (tabulated mode)."""
+    if phis.size == 0:
+        return
     if system.flexible:
         writer.append_shapes(states.theta, _centerlines(grid, states.theta), diagnostics.iterations,
                              diagnostics.residual, diagnostics.newton)
@@ -478,18 +520,19 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         if budget <= 0:
             return {"outcome": "failed", **_revolutions_summary(state),
                     "message": f"step budget numerics.max_steps = {numerics.max_steps} exhausted at "
-                               f"t = {state.t:g}"}
+                               f"t = {state.t:g} (resume with a larger numerics.max_steps to go on)"}
         # state.y holds phi - offset (within a half turn of phi0), so the crossing levels are always
         # phi0 -+ pi in the integrated coordinate
         level = state.level - state.offset
-        segment = _segment(system, _scalar(state.t), _scalar(boundary), state.y, _scalar(state.dt),
-                           _scalar(level - math.pi), _scalar(level + math.pi), jnp.asarray(budget), **args)
-        # Real steps only: drop the padding (inf) and the zero-length row diffrax repeats at t1 when
-        # an event is armed but does not occur.
-        ts = np.asarray(segment.ts)
-        finite = np.isfinite(ts) & (ts > np.concatenate([[state.t], ts[:-1]]))
-        ts = ts[finite]
-        state.dt = float(segment.next_step)
+        segment = _segment(system, _scalar(boundary - state.t), state.y, _scalar(state.dt),
+                           _scalar(level - math.pi), _scalar(level + math.pi), jnp.asarray(budget),
+                           jnp.asarray(state.nonfinite), **args)
+        # Real steps only: drop the padding (inf) and the zero-length row diffrax repeats at the end
+        # when an event is armed but does not occur; then the run's time.
+        local = np.asarray(segment.ts)
+        finite = np.isfinite(local) & (local > np.concatenate([[0.0], local[:-1]]))
+        ts = state.t + local[finite]
+        state.dt, state.nonfinite = float(segment.next_step), int(segment.nonfinite)
         states, omegas, diagnostics = _observe_rows(system, segment.states, finite)
         unusable = _first_unusable_row(omegas, states)
         if unusable is not None:  # keep the rows before it, then stop
@@ -509,9 +552,12 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         state.steps += int(segment.num_steps)
         state.accepted += int(segment.num_accepted_steps)
         state.rejected += int(segment.num_rejected_steps)
+        state.time_error += float(segment.time_error)
         if ts.size:
             state.t = float(ts[-1])
             state.y = jax.tree_util.tree_map(lambda leaf: jnp.asarray(leaf[-1]), states)
+        writer.set_attributes({"time_error_estimate": state.time_error, "next_step": state.dt,
+                               **_statistics(state)})
         if unusable is not None:
             return {"outcome": "failed", **_revolutions_summary(state),
                     "message": f"a non-finite Omega or shape was computed for the step after t = "
@@ -520,22 +566,27 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         result = segment.result
         if result == diffrax.RESULTS.max_steps_reached and state.steps < numerics.max_steps:
             result = diffrax.RESULTS.successful  # only this segment's buffer is full: go on
+        if result == diffrax.RESULTS.dt_min_reached:
+            message = (f"no step could advance the run beyond t = {state.t:g}, phi = "
+                       f"{state.phi(system):.6g} (steps rejected down to the minimum, or the right-hand "
+                       "side failed at every step size tried)")
+            if system.flexible:
+                message += "; " + _flexible_failure(system, state.y, 10 * dtmin, state.offset)
+            return {"outcome": "failed", "message": message, **_revolutions_summary(state)}
         if result != diffrax.RESULTS.successful and result != diffrax.RESULTS.event_occurred:
             message = (f"diffrax stopped at t = {state.t:g}: {diffrax.RESULTS[result]} "
                        f"(numerics.max_steps = {numerics.max_steps})")
-            if system.flexible and result == diffrax.RESULTS.dt_min_reached:
-                message += "; " + _flexible_failure(system, state.y, 10 * dtmin, state.offset)
             return {"outcome": "failed", "message": message, **_revolutions_summary(state)}
         if bool(segment.crossed_down) or bool(segment.crossed_up):
             state.level += -math.pi if bool(segment.crossed_down) else math.pi
             # Exactly on the level (the root find put it there), shifted back by the half turn just
-            # made: Omega and the shape are pi-periodic in phi, and |phi| stays below pi, so neither
-            # the step control (relative to |phi|) nor the crossing's root find loses digits as the
-            # turns add up (before, 1000 revolutions drifted by 4e-10 per revolution at rtol 1e-10).
+            # made: Omega and the shape are pi-periodic in phi, and |phi| stays below pi, so the
+            # crossing's root find does not lose digits as the turns add up.
             state.offset = state.level - phi0
             state.y = system.with_phi(state.y, _scalar(phi0))
             state.half_turns.append(state.t)
-            writer.append_half_turn(state.t)
+            state.half_turn_errors.append(state.time_error)
+            writer.append_half_turn(state.t, state.time_error)
             if len(state.half_turns) >= 2 * run.max_revolutions:
                 return {"outcome": "tumbling", "message": f"{run.max_revolutions} full revolutions",
                         **_revolutions_summary(state)}
@@ -555,8 +606,10 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
             return {"outcome": "incomplete", **_revolutions_summary(state),
                     "message": f"stopped at an unstable fixed point phi = {phi:.6g} "
                                f"(dOmega/dphi = {slope:.3g} >= 0)"}
+        writer.commit(due=state.t >= boundary * (1 - 1e-12))
         if progress is not None:
-            progress(state.t / run.t_end, f"t = {state.t:.4g}, half turns = {len(state.half_turns)}")
+            progress(state.t / run.t_end, f"t = {state.t:.4g}, phi = {state.phi(system):.4g}, half turns = "
+                                          f"{len(state.half_turns)}")
         if state.t >= run.t_end * (1 - 1e-12):
             if len(state.half_turns) >= 2:
                 return {"outcome": "tumbling", "message": f"t_end reached after "
@@ -595,19 +648,20 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
     :class:`~dynplate.validation.ParameterError` for a scene it cannot run, before any work, and
     ``FileExistsError`` if ``path`` exists, and :class:`~dynplate.validation.ComputationError` when a
     flexible platelet has no quasi-static shape at phi0 (nothing is written then). An exception during
-    the run (or Ctrl-C) is re-raised after the file records outcome ``failed`` (or ``interrupted``)
-    with every step so far.
+    the run, Ctrl-C or SIGTERM is re-raised after the file records outcome ``failed`` (or
+    ``interrupted``) with every step so far.
 
-    ``resume=True`` continues the run in the existing ``path`` (interrupted, failed, or killed with
-    its outcome still "running") from its last complete row: same time, phi, shape and half turns, the
-    new steps appended. Raises :class:`~dynplate.validation.ParameterError` if the file does not
-    exist, was written for another scene, or holds a finished run.
+    ``resume=True`` continues the run in the existing ``path`` from its last committed row: same
+    time, phi, shape, half turns and step size, the new steps appended (:mod:`integrators.resume`
+    says which files and scenes may be resumed). Raises :class:`~dynplate.validation.ParameterError`
+    if the file does not exist, is being written, was written for another scene, or holds a run with
+    nothing left to do.
     """
     start = time.perf_counter()
     require_float64()
     path = Path(path)
     if resume:
-        _check_resumable(path)
+        check_resumable(path, scene)
     elif path.exists():
         raise FileExistsError(f"output file {str(path)!r} exists; choose another path or remove it")
     if not scene.platelet.is_rigid and scene.platelet.shape != "graphene":
@@ -615,7 +669,7 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
                              f"(a slender region to bend); got {scene.platelet.shape!r}")
     scene, accuracy = _resolve_discretization(scene)
     if resume:
-        _check_same_scene(path, scene_to_toml(scene))
+        check_same_scene(path, scene)
     system, y0, described = _prepare(scene, progress)
     phi0 = scene.run.phi0
     if scene.physical is not None:  # the inputs in physical units and what they resolved to
@@ -625,18 +679,18 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
     state = _RunState(t=0.0, y=y0, level=phi0)
     grid, table = described.get("_grid"), described.get("_table")
     if resume:
-        writer = TrajectoryWriter.reopen(path)
+        writer = TrajectoryWriter.resume(path)
         saved = writer.saved_state()
-        state = _resumed_state(system, y0, phi0, saved)
+        state = _resumed_state(system, saved, phi0)
         state.jumps = json.loads(writer.attribute("branch_jumps", "[]"))
         start -= saved.wall_time_s
         resumed_at = json.loads(writer.attribute("resumed_at", "[]")) + [saved.t]
         writer.set_attributes({**{key: None for key in OUTCOME_ATTRIBUTES}, "outcome": "running",
                                "message": f"run in progress (resumed at t = {saved.t:g})",
-                               "resumed_at": json.dumps(resumed_at)})
+                               "scene_toml": attributes["scene_toml"], "resumed_at": json.dumps(resumed_at)})
     else:
         writer = TrajectoryWriter(path, attributes, beam_s=None if grid is None else np.asarray(grid.s))
-    with writer:
+    with writer, terminate_as_interrupt():
         if not resume:
             _, omega0, diagnostics0 = _observe(system, y0)
             writer.append_steps(np.array([0.0]), np.array([phi0]), np.array([float(omega0)]))
@@ -644,8 +698,7 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
                            *jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[None], (y0, diagnostics0)))
             if table is not None:
                 writer.write_table(table.angles, table.omega, table.theta, table.deflection)
-
-        writer.stream()
+        writer.commit()
 
         def finish(outcome: dict) -> None:
             if state.jumps:  # labelled wherever the run ends: outcome message, warnings, the list
@@ -654,15 +707,13 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
                                                   + [_jump_warning(state.jumps)]),
                            "message": f"{outcome['message']}; {len(state.jumps)} branch jump(s) of the "
                                       "quasi-static shape (see warnings and branch_jumps)"}
-            writer.set_attributes({**outcome, "num_steps": state.steps,
-                                   "num_accepted_steps": state.accepted,
-                                   "num_rejected_steps": state.rejected, "segments": state.segments,
-                                   "wall_time_s": time.perf_counter() - start})
+            writer.set_attributes({**outcome, **_statistics(state), "time_error_estimate": state.time_error,
+                                   "next_step": state.dt, "wall_time_s": time.perf_counter() - start})
 
         try:
             outcome = _integrate(system, scene, writer, state, progress, grid)
-        except KeyboardInterrupt:
-            finish({"outcome": "interrupted", "message": f"interrupted at t = {state.t:g}",
+        except KeyboardInterrupt as error:
+            finish({"outcome": "interrupted", "message": f"{interruption_name(error)} at t = {state.t:g}",
                     **_revolutions_summary(state)})
             raise
         except Exception as error:
@@ -673,39 +724,11 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
     return read_trajectory(path)
 
 
-def _check_resumable(path: Path) -> None:
-    """Refuse, before any work, a file that is missing, unreadable or holds a finished run."""
-    if not path.is_file():
-        raise ParameterError(f"--resume {str(path)!r}: no such trajectory file")
-    try:
-        attributes, rows = read_attributes(path)
-    except OSError as error:
-        raise ParameterError(f"--resume {str(path)!r}: not a readable HDF5 trajectory ({error})") from None
-    if rows == 0:
-        raise ParameterError(f"--resume {str(path)!r}: the file holds no saved step to continue from")
-    outcome = attributes.get("outcome", "")
-    if outcome in FINISHED_OUTCOMES:
-        raise ParameterError(f"--resume {str(path)!r}: its run has finished (outcome {outcome!r}); "
-                             "nothing to continue")
-
-
-def _check_same_scene(path: Path, scene_toml: str) -> None:
-    recorded = str(read_attributes(path)[0].get("scene_toml", ""))
-    if recorded != scene_toml:
-        first = next((f"{a!r} in the file, {b!r} now" for a, b in
-                      zip(recorded.splitlines(), scene_toml.splitlines()) if a != b), "different length")
-        raise ParameterError(f"--resume {str(path)!r}: the file was written for another scene "
-                             f"(first difference: {first}); resume with the scene that wrote it")
-
-
-def _resumed_state(system: System, y0, phi0: float, saved: SavedState) -> _RunState:
-    """The run state at the file's last complete row. The half-turn level is the last crossing
-    (phi0 + j pi, j from the row saved at that crossing), or phi0 before any."""
-    level = phi0
-    if saved.phi_at_last_half_turn is not None:  # the row at a crossing lies on its level
-        level = phi0 + math.pi * round((saved.phi_at_last_half_turn - phi0) / math.pi)
-    offset = level - phi0
-    phi = _scalar(saved.phi - offset)
-    y = FlexibleState(phi, jnp.asarray(saved.theta)) if system.flexible else phi
+def _resumed_state(system: System, saved: SavedState, phi0: float) -> _RunState:
+    """The run state at the file's last committed row (:func:`integrators.resume.resumed_position`)."""
+    level, offset, phi = resumed_position(saved, phi0)
+    y = FlexibleState(_scalar(phi), jnp.asarray(saved.theta)) if system.flexible else _scalar(phi)
     return _RunState(t=saved.t, y=y, level=level, half_turns=list(saved.half_turn_times),
-                     steps=saved.steps, offset=offset)
+                     half_turn_errors=list(saved.half_turn_time_error), time_error=saved.time_error,
+                     steps=saved.steps, offset=offset,
+                     dt=INITIAL_STEP if saved.next_step is None else saved.next_step)

@@ -123,7 +123,7 @@ def test_simulate_analyze_plot(tmp_path, capsys):
     # a finished run cannot be resumed; --resume with -o is ambiguous
     grid = ["--set", "numerics.resolution=3", "--set", "run.max_revolutions=1"]
     assert main(["simulate", str(scene), "--resume", str(output), *grid]) == 2
-    assert "has finished (outcome 'tumbling')" in capsys.readouterr().err
+    assert "has finished (outcome 'tumbling'" in capsys.readouterr().err
     assert main(["simulate", str(scene), "--resume", str(output), "-o", str(output)]) == 2
     assert "give one of them" in capsys.readouterr().err
 

@@ -46,15 +46,14 @@ def write_flexible(path, rows, beam_s, *, start=0.0):
 
 def test_flexible_file_and_its_resumed_copy_keep_named_dimensions(tmp_path):
     """The shapes' node axes are coordinates (s, centerline_s, component), also after
-    :meth:`TrajectoryWriter.reopen` copies the file (its dimension-scale references are rebuilt), and
-    the rows appended after it extend the time coordinate."""
+    :meth:`TrajectoryWriter.resume` continues the file in a new working copy, and the rows appended
+    after it extend the time coordinate."""
     path, beam_s = tmp_path / "flexible.h5", np.linspace(-0.9, -0.05, 6)
     first, append = write_flexible(path, 3, beam_s)
     with TrajectoryWriter(path, {"scene_toml": ""}, beam_s=beam_s) as writer:
         append(writer)
     second, append = write_flexible(path, 2, beam_s, start=3.0)
-    with TrajectoryWriter.reopen(path) as writer:
-        writer.stream()
+    with TrajectoryWriter.resume(path) as writer:
         append(writer)
     with open_group(path, "trajectory") as steps:
         assert dict(steps.sizes) == {"t": 5, "s": 6, "centerline_s": 12, "component": 2}
