@@ -33,11 +33,11 @@ Moments: <cos 2phi> = pi Re c_1, <sin 2phi> = -pi Im c_1, <cos 4phi> = pi Re c_2
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .validation import ParameterError, check_real
+from .validation import ComputationError, ParameterError, check_real
 
 MIN_MODES = 16
 MAX_MODES = 2 ** 20
@@ -119,7 +119,9 @@ def _as_drift(drift: "Drift | float") -> Drift:
 @dataclass(frozen=True)
 class OrientationStatistics:
     """The steady orientation distribution: its Fourier coefficients c_0..c_K (c_{-k} = conj(c_k)),
-    the moments and the most probable angle (``bretherton`` None for a tabulated drift)."""
+    the moments and the most probable angle (``bretherton`` None for a tabulated drift).
+    ``converged``: the last modes fell below MODE_TOLERANCE of c_0 (``tail``: their largest, relative)
+    within MAX_MODES; where they did not, the density is not resolved and every moment is NaN."""
 
     peclet: float
     bretherton: float | None
@@ -130,6 +132,8 @@ class OrientationStatistics:
     mean_sin_4phi: float
     mean_rotation_rate: float
     most_probable_phi: float
+    converged: bool = True
+    tail: float = 0.0
 
     def density(self, phi: np.ndarray) -> np.ndarray:
         """psi at the angles ``phi`` (normalised on [0, pi))."""
@@ -151,7 +155,8 @@ class OrientationStatistics:
         return {"peclet": self.peclet, "bretherton": self.bretherton, "mean_cos_2phi": self.mean_cos_2phi,
                 "mean_sin_2phi": self.mean_sin_2phi, "mean_cos_4phi": self.mean_cos_4phi,
                 "mean_sin_4phi": self.mean_sin_4phi, "most_probable_phi": self.most_probable_phi,
-                "mean_rotation_rate": self.mean_rotation_rate, "modes": int(self.coefficients.size - 1)}
+                "mean_rotation_rate": self.mean_rotation_rate, "modes": int(self.coefficients.size - 1),
+                "converged": self.converged, "mode_tail": self.tail}
 
 
 BOLTZMANN = 1.380649e-23  # J/K (exact, SI 2019)
@@ -197,16 +202,21 @@ def _modes(drift: Drift, peclet: float, count: int) -> np.ndarray:
 
 def fourier_solution(drift: "Drift | float", peclet: float) -> OrientationStatistics:
     """The steady distribution by Fourier-Galerkin (module docstring) for ``drift`` (a :class:`Drift`,
-    or a rigid platelet's Bretherton constant B)."""
+    or a rigid platelet's Bretherton constant B); ``converged`` false (and NaN moments) where
+    MAX_MODES modes do not resolve it (an aligned peak narrower than pi / 2^20)."""
     drift, peclet = _as_drift(drift), _check_peclet(peclet)
     count = max(MIN_MODES, 4 * drift.harmonics)
     while True:
         coefficients = _modes(drift, peclet, count)
-        tail = np.max(np.abs(coefficients[-max(4, count // 8):]))
-        if tail <= MODE_TOLERANCE * coefficients[0].real or count >= MAX_MODES:
+        tail = float(np.max(np.abs(coefficients[-max(4, count // 8):])) / coefficients[0].real)
+        if tail <= MODE_TOLERANCE or count >= MAX_MODES:
             break
         count *= 2
-    return _statistics(drift, peclet, coefficients)
+    if not tail <= MODE_TOLERANCE:  # not resolved: no moment is returned from it
+        nan = float("nan")
+        return OrientationStatistics(peclet, drift.bretherton, coefficients, nan, nan, nan, nan, nan, nan,
+                                     converged=False, tail=tail)
+    return replace(_statistics(drift, peclet, coefficients), tail=tail)
 
 
 def _statistics(drift: Drift, peclet: float, coefficients: np.ndarray) -> OrientationStatistics:
@@ -259,18 +269,24 @@ def critical_peclet(drift: "Drift | float") -> float | None:
     return None if height is None else 1.0 / height
 
 
-DETERMINISTIC_RATE_SAMPLES = 4096
-
-
 def deterministic_rate(drift: "Drift | float") -> float:
     """The mean rotation rate without noise: 0 where Omega has a root (the platelet aligns), else
-    pi / int_0^pi dphi / Omega (the trapezoidal rule, spectral for the periodic integrand); for a
-    rigid platelet -sqrt(1 - B^2) / 2."""
+    pi / int_0^pi dphi / Omega: -sqrt(1 - B^2) / 2 exactly for a rigid platelet, else the adaptive
+    quadrature of :func:`dynplate.orbit_average.mean_rotation_rate` (raises ComputationError where it
+    does not reach its tolerance)."""
+    from .orbit_average import mean_rotation_rate, rigid_mean_rate
+
     drift = _as_drift(drift)
-    values = drift(np.arange(DETERMINISTIC_RATE_SAMPLES) * math.pi / DETERMINISTIC_RATE_SAMPLES)
-    if np.any(np.sign(values) != np.sign(values[0])) or np.any(values == 0.0):
+    if drift.bretherton is not None:
+        return rigid_mean_rate(drift.bretherton)
+    if drift.roots()[0] or drift.roots()[1]:
         return 0.0
-    return float(1.0 / np.mean(1.0 / values))
+    rate = mean_rotation_rate(drift)
+    if not rate.converged:
+        raise ComputationError(f"the deterministic mean rotation rate of this drift is known only to "
+                               f"{rate.error_estimate:.2g} (relative) with {rate.points} angles: its "
+                               "bottleneck is too narrow")
+    return float(rate.value)
 
 
 def order_parameter(statistics: OrientationStatistics) -> float:
@@ -287,33 +303,8 @@ def peclet_sweep(drift: "Drift | float", peclets: np.ndarray) -> dict:
     return {"peclet": [float(p) for p in peclets], "order_parameter": [order_parameter(s) for s in solutions],
             "mean_cos_2phi": [s.mean_cos_2phi for s in solutions],
             "mean_rotation_rate": [s.mean_rotation_rate for s in solutions],
+            "converged": [s.converged for s in solutions],
             "critical_peclet": critical_peclet(drift), "deterministic_rate": deterministic_rate(drift)}
-
-
-def plot_peclet_sweep(sweep: dict, title: str, output) -> None:
-    """Order parameter and mean rotation rate against Pe, the critical Pe marked (B > 1)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    figure, (top, bottom) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
-    top.semilogx(sweep["peclet"], sweep["order_parameter"], "o-", label="order parameter S")
-    top.semilogx(sweep["peclet"], sweep["mean_cos_2phi"], "--", label="<cos 2 phi>")
-    top.set_ylabel("order")
-    top.legend()
-    bottom.semilogx(sweep["peclet"], sweep["mean_rotation_rate"], "s-", color="C3")
-    bottom.axhline(sweep["deterministic_rate"], color="0.5", lw=0.8, label="deterministic mean rate")
-    bottom.set_ylabel("mean rotation rate / shear rate")
-    bottom.set_xlabel("rotary Peclet number Pe")
-    for axis in (top, bottom):
-        if sweep["critical_peclet"] is not None:
-            axis.axvline(sweep["critical_peclet"], color="k", ls=":", label="critical Pe = 1 / Delta V")
-    bottom.legend()
-    top.set_title(f"Brownian platelet, {title}")
-    figure.tight_layout()
-    figure.savefig(output, dpi=130)
-    plt.close(figure)
 
 
 def quadrature_solution(drift: "Drift | float", peclet: float, angles: int = 256,

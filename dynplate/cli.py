@@ -219,11 +219,24 @@ def _scene(args: argparse.Namespace):
                                                                                       args.tolerance))
 
 
+def json_safe(value):
+    """``value`` with every float NaN (at any depth) as None and every infinity as "inf" / "-inf", so
+    that the printed JSON is valid (the standard has neither)."""
+    if isinstance(value, dict):
+        return {key: json_safe(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(item) for item in value]
+    if isinstance(value, float):
+        if math.isnan(value):
+            return None
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+    return value
+
+
 def _emit(record: dict, as_json: bool) -> None:
     if as_json:
-        clean = {k: (None if isinstance(v, float) and math.isnan(v) else
-                     "inf" if isinstance(v, float) and math.isinf(v) else v) for k, v in record.items()}
-        print(json.dumps(clean))
+        print(json.dumps(json_safe(record), allow_nan=False))
         return
     width = max(len(key) for key in record)
     for key, value in record.items():
@@ -384,11 +397,32 @@ def _simulate(args: argparse.Namespace) -> dict:
 
 
 def _analyze(args: argparse.Namespace) -> dict:
+    from .run_file import file_kind
+
+    if file_kind(args.trajectory, "analyze") == "brownian":
+        from .brownian_file import read_brownian
+
+        return {**_brownian_summary(read_brownian(args.trajectory)), "file": args.trajectory}
     from .hdf5 import read_trajectory
 
-    if not Path(args.trajectory).is_file():
-        raise ParameterError(f"trajectory file {args.trajectory!r} does not exist")
     return {**_summary(read_trajectory(args.trajectory)), "file": args.trajectory}
+
+
+def _brownian_summary(paths) -> dict:
+    """A Brownian file's outcome, its paths' moments after a burn-in of a tenth of the time saved,
+    with standard errors, beside the Fokker-Planck values of the drift the paths followed."""
+    from .brownian import Drift, fourier_solution
+    from .brownian_file import path_statistics
+
+    attributes = paths.attributes
+    statistics = path_statistics(paths, paths.t[-1] / 10 if paths.t.size else 0.0)
+    density = fourier_solution(Drift.tabulated(*paths.drift_coefficients), float(attributes["peclet"]))
+    return {"outcome": paths.outcome, "message": paths.message, "peclet": attributes.get("peclet"),
+            "bretherton": attributes.get("bretherton"), "realisations": int(paths.phi.shape[1]),
+            "saved_times": int(paths.t.size), "t_final": float(paths.t[-1]) if paths.t.size else None,
+            "seed": attributes.get("seed"), **statistics,
+            "fokker_planck": {key: value for key, value in density.record().items() if key.startswith("mean_")},
+            "wall_time_s": attributes.get("wall_time_s")}
 
 
 def _equilibrium(args: argparse.Namespace) -> dict:
@@ -422,13 +456,19 @@ def _period(args: argparse.Namespace) -> dict:
 
 
 def _plot(args: argparse.Namespace) -> dict:
+    from .plotting import check_figure_path
+    from .run_file import file_kind
+
+    check_figure_path("-o", args.output)
+    if file_kind(args.trajectory, "plot") == "brownian":
+        from .brownian_file import read_brownian
+        from .plotting import plot_brownian
+
+        return {"figure": str(plot_brownian(read_brownian(args.trajectory), args.output))}
     from .hdf5 import read_trajectory
     from .plotting import plot_trajectory
 
-    if not Path(args.trajectory).is_file():
-        raise ParameterError(f"trajectory file {args.trajectory!r} does not exist")
-    path = plot_trajectory(read_trajectory(args.trajectory), args.output)
-    return {"figure": str(path)}
+    return {"figure": str(plot_trajectory(read_trajectory(args.trajectory), args.output))}
 
 
 def _brownian(args: argparse.Namespace) -> dict:
@@ -441,7 +481,8 @@ def _brownian(args: argparse.Namespace) -> dict:
     enable_float64()
     import numpy as np
 
-    from .brownian import critical_peclet, fourier_solution, peclet_sweep, plot_peclet_sweep
+    from .brownian import critical_peclet, fourier_solution, peclet_sweep
+    from .rheology_plot import plot_peclet_sweep
     from .suspension import scene_drift, scene_peclet
 
     start = time.perf_counter()
@@ -465,7 +506,7 @@ def _brownian(args: argparse.Namespace) -> dict:
 
 def _rheology(args: argparse.Namespace) -> dict:
     from .scene import load_scene
-    from .suspension import PECLET_RANGE, check_peclet, check_sweep
+    from .suspension import PECLET_RANGE, check_peclet, check_sweep, has_peclet
 
     scene = load_scene(args.scene, tuple(args.set))
     check_sweep("--peclet-sweep", args.peclet_sweep, *PECLET_RANGE, args.output)
@@ -476,8 +517,7 @@ def _rheology(args: argparse.Namespace) -> dict:
         raise ParameterError(f"--slip-sweep with platelet.rigidity = {scene.platelet.rigidity:g}: the slip "
                              "sweep is rigid-only (a flexible one needs a quasi-static table per slip "
                              "length; run `dynplate rheology` per slip length, or `dynplate sweep`)")
-    physical = scene.physical.record() if scene.physical is not None else {}
-    brownian = args.peclet is not None or {"temperature_K", "depth_m"} <= set(physical)
+    brownian = has_peclet(scene, args.peclet)
     if brownian:
         check_peclet(scene, args.peclet)
     enable_float64()
@@ -494,7 +534,7 @@ def _rheology(args: argparse.Namespace) -> dict:
     if brownian:
         statistics = fourier_solution(drift.drift, scene_peclet(scene, args.peclet, drift.resistance))
         record |= {"order_parameter": order_parameter(statistics), "mean_cos_2phi": statistics.mean_cos_2phi,
-                   "mean_sin_2phi": statistics.mean_sin_2phi}
+                   "mean_sin_2phi": statistics.mean_sin_2phi, "converged": statistics.converged}
     rheology = drift.rheology(statistics)
     record |= rheology.record()
     if drift.table is not None:
@@ -546,9 +586,12 @@ COMMANDS = {"omega": _omega, "critical-slip": _critical_slip, "simulate": _simul
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``dynplate`` command; returns the exit status."""
+    from .signals import TERMINATED_EXIT_STATUS, Terminated, terminate_as_interrupt
+
     args = _parser().parse_args(argv)
     try:
-        record = COMMANDS[args.command](args)
+        with terminate_as_interrupt():
+            record = COMMANDS[args.command](args)
     except ParameterError as error:
         print(f"dynplate {args.command}: error: {error}", file=sys.stderr)
         return 2
@@ -557,8 +600,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         if getattr(args, "json", False):
             _emit({"converged": False, "outcome": "failed", "message": str(error)}, True)
         return 1
+    except Terminated:
+        print(f"dynplate {args.command}: terminated (SIGTERM); what was written keeps every step so far "
+              "(continue a trajectory with simulate --resume)", file=sys.stderr)
+        return TERMINATED_EXIT_STATUS
     except KeyboardInterrupt:
-        print(f"dynplate {args.command}: interrupted; the file keeps every step so far", file=sys.stderr)
+        print(f"dynplate {args.command}: interrupted; what was written keeps every step so far (continue "
+              "a trajectory with simulate --resume)", file=sys.stderr)
         return 130
     _emit(record, getattr(args, "json", False))
     failed = record.get("converged") is False or record.get("outcome") in ("failed", "interrupted")

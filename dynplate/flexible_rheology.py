@@ -20,8 +20,8 @@ from jax import lax
 
 from .brownian import Drift, OrientationStatistics
 from .coupling import CoupledProblem, bent_free_motion
+from .orbit_average import orbit_average
 from .rheology import (
-    ORBIT_POINTS,
     StressletLaw,
     SuspensionRheology,
     body_stresslet,
@@ -31,6 +31,7 @@ from .rheology import (
 )
 from .tabulation import QuasiStaticTable
 from .trigonometric import TrigInterpolant, interpolation_error, trig_interpolant
+from .validation import ComputationError
 
 
 @eqx.filter_jit
@@ -76,10 +77,12 @@ def tabulated_rheology(stresslet: TabulatedStresslet, drift: Drift, flat: Stress
         if stable:
             mean, motion = stresslet.at(stable[0]), "aligned (the quasi-static shape at phi_c)"
         else:
-            phi = np.arange(ORBIT_POINTS) * np.pi / ORBIT_POINTS
-            weights = 1.0 / np.abs(drift(phi))
-            mean = np.einsum("k,kij->ij", weights, stresslet.at(phi)) / weights.sum()
-            motion = "tumbling (time average over the orbit of quasi-static shapes)"
+            average = orbit_average(stresslet.at, drift)
+            if not average.converged:
+                raise ComputationError(f"the orbit average of the stresslet is known only to "
+                                       f"{average.error_estimate:.2g} (relative) with {average.points} "
+                                       "angles: the orbit's bottleneck is too narrow")
+            mean, motion = average.value, "tumbling (time average over the orbit of quasi-static shapes)"
         return SuspensionRheology(mean, np.zeros((2, 2)), flat.area, None, motion)
     brownian = brownian_stress(flat, statistics)
     hydrodynamic = psi_average(np.asarray(stresslet.interpolant.cosines), np.asarray(stresslet.interpolant.sines),

@@ -1,19 +1,52 @@
-"""Figures from a trajectory: phi(t) and Omega(phi), with the rigid-body law beside the data."""
+"""Figures from a run file: a trajectory's phi(t) and Omega(phi), with the rigid-body law beside the
+data, and Brownian paths' orientation histogram against the Fokker-Planck density.
+
+Every figure is a ``matplotlib.figure.Figure`` drawn without pyplot, so no backend is chosen or
+switched (the file's suffix picks the renderer) and nothing is left open in a notebook.
+"""
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from .validation import ParameterError
 
-from .hdf5 import Trajectory  # noqa: E402
+FIGURE_SUFFIXES = ("png", "pdf", "svg", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp")
 
 
-def plot_trajectory(trajectory: Trajectory, path: str | Path) -> Path:
-    """Write a two-panel PNG: phi(t) (left) and Omega against phi (right)."""
-    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+def check_figure_path(name: str, path: str | Path) -> Path:
+    """``path`` if matplotlib can write its suffix (FIGURE_SUFFIXES), else a ParameterError naming
+    ``name``: checked before any work."""
+    suffix = Path(path).suffix.lower().lstrip(".")
+    if suffix not in FIGURE_SUFFIXES:
+        raise ParameterError(f"{name} {str(path)!r}: the figure's suffix must be one of "
+                             f"{', '.join('.' + s for s in FIGURE_SUFFIXES)}")
+    return Path(path)
+
+
+def new_figure(rows: int = 1, columns: int = 1, **options):
+    """A figure and its axes (``Figure.subplots``), outside pyplot's state."""
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=options.pop("figsize", None), layout=options.pop("layout", None))
+    return figure, figure.subplots(rows, columns, **options)
+
+
+def save_figure(figure, path: str | Path, dpi: int = 130) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=dpi)
+    return path
+
+
+def wrap_orientation(phi):
+    """phi modulo pi into [-pi/2, pi/2): an orientation (the body is symmetric under phi -> phi + pi)."""
+    return (np.asarray(phi) + np.pi / 2) % np.pi - np.pi / 2
+
+
+def plot_trajectory(trajectory, path: str | Path) -> Path:
+    """Write a two-panel figure: phi(t) (left) and Omega against phi (right)."""
+    figure, (left, right) = new_figure(1, 2, figsize=(10, 4), layout="constrained")
     left.plot(trajectory.t, trajectory.phi, "-", lw=1.2)
     left.set_xlabel(r"$t\,\dot\gamma$")
     left.set_ylabel(r"$\phi$ (rad)")
@@ -25,8 +58,7 @@ def plot_trajectory(trajectory: Trajectory, path: str | Path) -> Path:
         title += f", period {trajectory.period:.6g}"
     left.set_title(title)
 
-    wrapped = (trajectory.phi + np.pi / 2) % np.pi - np.pi / 2
-    right.plot(wrapped, trajectory.omega, ".", ms=3, label="trajectory")
+    right.plot(wrap_orientation(trajectory.phi), trajectory.omega, ".", ms=3, label="trajectory")
     bretherton = trajectory.attributes.get("bretherton")
     if bretherton is not None:
         grid = np.linspace(-np.pi / 2, np.pi / 2, 400)
@@ -36,8 +68,33 @@ def plot_trajectory(trajectory: Trajectory, path: str | Path) -> Path:
     right.set_xlabel(r"$\phi$ mod $\pi$ (rad)")
     right.set_ylabel(r"$\Omega = d\phi/dt$")
     right.legend(fontsize=8)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=120)
-    plt.close(figure)
-    return path
+    return save_figure(figure, path, dpi=120)
+
+
+HISTOGRAM_BINS = 36
+SHOWN_PATHS = 8
+
+
+def plot_brownian(paths, path: str | Path) -> Path:
+    """Write a two-panel figure of a Brownian file: a few paths' phi(t) (left) and the histogram of
+    phi mod pi over every realisation after a tenth of the time, against the steady Fokker-Planck
+    density of the drift the paths followed (right)."""
+    from .brownian import Drift, fourier_solution
+
+    figure, (left, right) = new_figure(1, 2, figsize=(10, 4), layout="constrained")
+    shown = min(SHOWN_PATHS, paths.phi.shape[1])
+    left.plot(paths.t, paths.phi[:, :shown], lw=0.8)
+    left.set_xlabel(r"$t\,\dot\gamma$")
+    left.set_ylabel(r"$\phi$ (rad, unwrapped)")
+    peclet = float(paths.attributes["peclet"])
+    left.set_title(f"{paths.outcome}: {shown} of {paths.phi.shape[1]} paths, Pe = {peclet:.3g}")
+    after = paths.phi[paths.t >= paths.t[-1] / 10] if paths.t.size else paths.phi
+    right.hist(wrap_orientation(after).ravel(), bins=HISTOGRAM_BINS, range=(-np.pi / 2, np.pi / 2),
+               density=True, color="C0", alpha=0.6, label="paths")
+    grid = np.linspace(-np.pi / 2, np.pi / 2, 400)
+    density = fourier_solution(Drift.tabulated(*paths.drift_coefficients), peclet)
+    right.plot(grid, density.density(grid), "k-", lw=1.2, label="Fokker-Planck")
+    right.set_xlabel(r"$\phi$ mod $\pi$ (rad)")
+    right.set_ylabel(r"probability density $\psi$")
+    right.legend(fontsize=8)
+    return save_figure(figure, path, dpi=120)

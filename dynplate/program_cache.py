@@ -13,10 +13,11 @@ on CPU a serialised executable that the compilation cache had served is incomple
 process it fails, a fusion "not found"), which is why this module does not store executables.
 
 Key (sha256): the source of every ``.py`` file of the dynplate and integrators packages, the
-function's module and qualified name, the JAX and jaxlib versions, the backend and device kind, the
-float64 switch, the arguments' pytree structure (with every static field), the static arguments
+function's module and qualified name, the versions of dynplate, JAX, jaxlib, diffrax, equinox,
+lineax, optimistix, NumPy, SciPy and h5py and the ``EQX_ON_ERROR`` switch (:mod:`dynplate.versions`),
+the backend and device kind, the float64 switch, the arguments' pytree structure (with every static field), the static arguments
 (pickled) and each array argument's shape and dtype. Changing any source file or JAX gives every
-program a new key, so a program of other code is never loaded (tested); the folder sits inside the
+program a new key, so a program of other code or libraries is never loaded (tested); the folder sits inside the
 compilation cache's versioned one (``programs/``) and is deleted with it. A file that cannot be read
 is traced again and rewritten; a program that cannot be exported (a host callback inside) or whose
 static arguments cannot be pickled is compiled in memory only (and not tried again in that process).
@@ -72,11 +73,11 @@ def source_hash() -> str:
 
 
 def _environment() -> tuple:
-    import jaxlib
+    from .versions import switches, versions
 
     device = jax.devices()[0]
-    return (source_hash(), jax.__version__, jaxlib.__version__, jax.default_backend(), device.device_kind,
-            bool(jax.config.jax_enable_x64))
+    return (source_hash(), tuple(sorted(versions().items())), tuple(sorted(switches().items())),
+            jax.default_backend(), device.device_kind, bool(jax.config.jax_enable_x64))
 
 
 def _leaf_signature(leaf) -> tuple:

@@ -43,6 +43,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .brownian import OrientationStatistics
+from .orbit_average import rigid_orbit_moments
 from .rigid import AbstractRigidBody
 from .trigonometric import trig_interpolant
 
@@ -128,7 +129,6 @@ def stresslet_at(body: AbstractRigidBody, factorization, slip_length: float, phi
     return rotation @ np.asarray(body_stresslet(body.surface, motion.traction, slip_length)) @ rotation.T
 
 
-ORBIT_POINTS = 4096  # trapezoidal points over a half turn (spectral for the periodic integrand)
 
 
 @dataclass(frozen=True)
@@ -166,14 +166,15 @@ class SuspensionRheology:
 
 def deterministic_rheology(law: StressletLaw, bretherton: float) -> SuspensionRheology:
     """Aligned (B > 1): the stresslet at phi_c; tumbling: its average over the orbit weighted by the
-    time spent at each angle, 1 / |Omega(phi)|."""
+    time spent at each angle, 1 / |Omega(phi)|, exact from the orbit's moments
+    (:func:`dynplate.orbit_average.rigid_orbit_moments`) up to B = 1."""
     if bretherton > 1.0:
         phi_c = 0.5 * np.arccos(1.0 / bretherton)
         stresslet, motion = law.lab(phi_c), "aligned"
-    else:
-        phi = np.arange(ORBIT_POINTS) * np.pi / ORBIT_POINTS
-        weights = 1.0 / np.abs(-0.5 + 0.5 * bretherton * np.cos(2 * phi))
-        stresslet = np.einsum("k,kij->ij", weights, law.lab(phi)) / weights.sum()
+    else:  # the stresslet's series in 2k phi against the orbit's exact moments
+        cosines, _ = _series(law.lab)
+        moments = rigid_orbit_moments(bretherton, cosines.shape[0] - 1)
+        stresslet = np.tensordot(moments, cosines, axes=1)
         motion = "tumbling (time average over the orbit)"
     return SuspensionRheology(stresslet, np.zeros((2, 2)), law.area, None, motion)
 

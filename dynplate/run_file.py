@@ -217,3 +217,33 @@ def open_for_reading(path: str | Path) -> h5py.File:
             return h5py.File(path, "r", swmr=True)
         except OSError:
             raise error from None
+
+
+FILE_KINDS = ("trajectory", "brownian")
+
+
+def file_kind(path: str | Path, command: str) -> str:
+    """What a file given to ``command`` (analyze, plot) holds: "trajectory" or "brownian"; raises
+    :class:`~dynplate.validation.ParameterError` naming what it is otherwise (missing, not HDF5, a
+    sweep's NetCDF, another HDF5 file)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"{command}: file {str(path)!r} does not exist" if not path.is_dir() else
+                             f"{command}: {str(path)!r} is a directory; give a file written by dynplate simulate")
+    if not h5py.is_hdf5(path):
+        raise ParameterError(f"{command}: {str(path)!r} is not an HDF5 file; give a file written by "
+                             "dynplate simulate")
+    try:
+        with open_for_reading(path) as file:
+            groups, attributes = set(file), set(file.attrs)
+    except OSError as error:
+        raise ParameterError(f"{command}: {str(path)!r} cannot be opened ({error})") from None
+    if "trajectory" in groups:
+        return "trajectory"
+    if "brownian" in groups:
+        return "brownian"
+    if "sweep_toml" in attributes:
+        raise ParameterError(f"{command}: {str(path)!r} is a sweep file (written by dynplate sweep); use "
+                             "dynplate plot-sweep, or open it with xarray")
+    raise ParameterError(f"{command}: {str(path)!r} is an HDF5 file but not one dynplate simulate wrote "
+                         f"(groups: {', '.join(sorted(groups)) or 'none'})")

@@ -9,6 +9,7 @@ from functools import cached_property
 from typing import TYPE_CHECKING
 
 from .brownian import PECLET_RANGE, Drift, physical_peclet
+from .plotting import check_figure_path
 from .scene import Scene
 from .validation import ParameterError, check_integer, check_real
 
@@ -59,13 +60,21 @@ class SceneDrift:
         return brownian_rheology(self.flat_law, statistics)
 
 
+def has_peclet(scene: Scene, peclet: float | None) -> bool:
+    """A Peclet number is given: ``peclet`` (--peclet), the scene's ``run.peclet``, or its [physical]
+    temperature and depth (in that order of precedence, :func:`scene_peclet`)."""
+    return (peclet is not None or scene.run.peclet is not None
+            or (scene.physical is not None and {"temperature_K", "depth_m"} <= set(scene.physical.record())))
+
+
 def check_peclet(scene: Scene, peclet: float | None) -> None:
-    """Before any work: ``peclet`` in range, or the scene's [physical] gives temperature and depth."""
+    """Before any work: ``peclet`` in range, or the scene gives one (:func:`has_peclet`)."""
     if peclet is not None:
         check_real("--peclet", peclet, minimum=PECLET_RANGE[0], maximum=PECLET_RANGE[1])
-    elif scene.physical is None or not {"temperature_K", "depth_m"} <= set(scene.physical.record()):
-        raise ParameterError("--peclet is required unless the scene's [physical] section gives temperature "
-                             "and depth (the body's extent along the vorticity), from which Pe follows")
+    elif not has_peclet(scene, None):
+        raise ParameterError("--peclet is required unless the scene gives run.peclet or its [physical] "
+                             "section gives temperature and depth (the body's extent along the "
+                             "vorticity), from which Pe follows")
 
 
 def check_sweep(name: str, sweep: list[float] | None, minimum: float, maximum: float, output) -> None:
@@ -78,25 +87,34 @@ def check_sweep(name: str, sweep: list[float] | None, minimum: float, maximum: f
     check_integer(f"{name} COUNT", count, minimum=2, maximum=10000)
     if output is None:
         raise ParameterError(f"{name} needs -o OUT.png for its plot")
+    check_figure_path("-o", output)
 
 
 def scene_peclet(scene: Scene, peclet: float | None, resistance: float) -> float:
-    """``peclet`` if given, else shear rate zeta_r depth / kT from the scene's [physical] section."""
-    return peclet if peclet is not None else physical_peclet(scene.physical.record(), resistance)
+    """``peclet`` if given, else the scene's ``run.peclet``, else shear rate zeta_r depth / kT from
+    its [physical] section."""
+    if peclet is not None:
+        return peclet
+    if scene.run.peclet is not None:
+        return scene.run.peclet
+    return physical_peclet(scene.physical.record(), resistance)
 
 
 def scene_drift(scene: Scene) -> SceneDrift:
     """The scene's drift: B from the BIM for a rigid platelet, the quasi-static table for a flexible
-    one."""
+    one, on the discretisation its ``numerics.tolerance`` calls for (the record carries the accuracy
+    fields, :mod:`dynplate.scene_discretization`)."""
     from .rigid import assemble_rigid_body
+    from .scene_discretization import resolve_discretization
 
+    scene, accuracy = resolve_discretization(scene, tabulated=True)
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
     body = assemble_rigid_body(platelet, discretization)
     factorization = body.factor(platelet.slip_length)
     resistance = -body.rotational_resistance(platelet.slip_length)
     record = {"aspect_ratio": platelet.aspect_ratio, "slip_length": platelet.slip_length,
-              "rotational_resistance": resistance}
+              "rotational_resistance": resistance, **accuracy}
     if scene.platelet.is_rigid:
         law = body.law(factorization)
         drift = Drift.rigid(law.bretherton)

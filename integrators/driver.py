@@ -38,7 +38,6 @@ leaves a file every HDF5 tool opens; SIGTERM (a batch scheduler's time limit) en
 does (outcome ``interrupted``).
 """
 
-import importlib.metadata
 import json
 import math
 import time
@@ -49,13 +48,11 @@ from pathlib import Path
 
 import diffrax
 import equinox as eqx
-import h5py
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
-import dynplate
 from dynplate.coupling import COUPLING_MESSAGES, CoupledProblem
 from dynplate.deformation import centerline
 from dynplate.hdf5 import (
@@ -69,11 +66,10 @@ from dynplate.hdf5 import (
 from dynplate.platelet import require_float64
 from dynplate.program_cache import persistent_filter_jit
 from dynplate.rigid import FlatBody, solve_flat_body
-from dynplate.accuracy import discretization_fields, fixed_record
-from dynplate.equilibrium import initial_rate_to_tolerance
-from dynplate.scene import Scene, scene_to_toml, with_discretization, with_tolerance
+from dynplate.scene import Scene, scene_to_toml
+from dynplate.scene_discretization import resolve_discretization
 from dynplate.chebyshev import ChebyshevInterpolant
-from dynplate.tabulation import TABLE_SHARE, tabulated_observation, tabulated_rhs
+from dynplate.tabulation import tabulated_observation, tabulated_rhs
 from dynplate.trajectory_table import trajectory_table
 from dynplate.trigonometric import TrigInterpolant
 from dynplate.validation import ComputationError, ParameterError
@@ -85,6 +81,7 @@ from dynplate.vector_field import (
     rigid_rhs,
 )
 from dynplate.signals import interruption_name, terminate_as_interrupt
+from dynplate.versions import versions
 from integrators.controller import RunController
 from integrators.resume import check_resumable, check_same_scene, resumed_position
 
@@ -313,12 +310,6 @@ def _scalar(value: float) -> jax.Array:
     """A strongly typed float64 scalar: a Python float would give a weakly typed one, whose different
     type makes every jitted function compile a second time once the values come from arrays."""
     return jnp.asarray(value, dtype=jnp.float64)
-
-
-def _versions() -> dict:
-    return {"dynplate_version": dynplate.__version__, "jax_version": jax.__version__,
-            "diffrax_version": importlib.metadata.version("diffrax"),
-            "h5py_version": h5py.__version__}
 
 
 def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, object, dict]:
@@ -619,27 +610,6 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
                                "revolution; increase run.t_end"}
 
 
-def _resolve_discretization(scene: Scene) -> tuple[Scene, dict]:
-    """The scene with the discretisation its ``numerics.tolerance`` calls for (unless it fixes one),
-    and the attributes that record the choice (``discretization_choice``, ``tolerance``,
-    ``error_estimate`` of Omega at phi0, ``tolerance_rungs`` as JSON). A tabulated flexible run gives
-    three quarters of the tolerance to the discretisation and a quarter to its table."""
-    numerics = scene.numerics
-    if not numerics.refines:
-        fixed = fixed_record(numerics.discretization(), numerics.explicit_discretization)
-        return scene, {k: v for k, v in fixed.items() if v is not None}
-    tabulated = scene.numerics.quasi_static == "tabulated" and not scene.platelet.is_rigid
-    # a tabulated run leaves its TABLE_SHARE of the tolerance to the table (tabulation.table_tolerance)
-    refinement = initial_rate_to_tolerance(
-        with_tolerance(scene, (1 - TABLE_SHARE) * numerics.tolerance) if tabulated else scene)
-    if not refinement.converged:
-        raise ComputationError(f"numerics.tolerance = {numerics.tolerance:g}: {refinement.message}")
-    return with_discretization(scene, refinement.discretization), {
-        "discretization_choice": "tolerance", "tolerance": numerics.tolerance,
-        "error_estimate": refinement.error_estimate, **discretization_fields(refinement.discretization),
-        "tolerance_rungs": json.dumps(refinement.rungs)}
-
-
 def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None,
              resume: bool = False) -> Trajectory:
     """Integrate the scene's platelet from phi0, writing the trajectory to ``path`` (HDF5) as it goes.
@@ -667,14 +637,14 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
     if not scene.platelet.is_rigid and scene.platelet.shape != "graphene":
         raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
                              f"(a slender region to bend); got {scene.platelet.shape!r}")
-    scene, accuracy = _resolve_discretization(scene)
+    scene, accuracy = resolve_discretization(scene, tabulated=scene.numerics.quasi_static == "tabulated")
     if resume:
         check_same_scene(path, scene)
     system, y0, described = _prepare(scene, progress)
     phi0 = scene.run.phi0
     if scene.physical is not None:  # the inputs in physical units and what they resolved to
         accuracy = {**accuracy, "physical": json.dumps(scene.physical.record())}
-    attributes = {"scene_toml": scene_to_toml(scene), **_versions(), **accuracy,
+    attributes = {"scene_toml": scene_to_toml(scene), **versions(), **accuracy,
                   **{k: v for k, v in described.items() if not k.startswith("_")}}
     state = _RunState(t=0.0, y=y0, level=phi0)
     grid, table = described.get("_grid"), described.get("_table")
