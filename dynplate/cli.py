@@ -570,6 +570,9 @@ def _sweep(args: argparse.Namespace) -> dict:
 
 
 def _plot_sweep(args: argparse.Namespace) -> dict:
+    from .plotting import check_figure_path
+
+    check_figure_path("-o", args.output)
     if not Path(args.sweep_file).is_file():
         raise ParameterError(f"sweep file {args.sweep_file!r} does not exist")
     enable_float64()

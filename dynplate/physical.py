@@ -55,6 +55,11 @@ DIMENSIONS = {
 SI_UNITS = {"length": "m", "thickness": "m", "slip_length": "m", "viscosity": "Pa*s", "shear_rate": "1/s",
             "bending_rigidity": "J", "temperature": "K", "depth": "m"}
 REQUIRED = ("length", "slip_length", "viscosity", "shear_rate")
+# The ranges (SI) a [physical] value may take: wide enough for any platelet in any liquid, narrow enough
+# that every nondimensional number derived from them is a finite float.
+RANGES = {"length": (1e-10, 1.0), "thickness": (1e-11, 1.0), "slip_length": (0.0, 1.0),
+          "viscosity": (1e-7, 1e7), "shear_rate": (1e-8, 1e10), "bending_rigidity": (1e-30, 1e-3),
+          "temperature": (1e-3, 1e5), "depth": (1e-10, 1.0)}
 ELECTRONVOLT = 1.602176634e-19  # J (exact, SI 2019)
 
 
@@ -86,9 +91,10 @@ def parse_quantity(key: str, text: object) -> float:
                              f"{described}, e.g. {_example(key)!r}")
     if key == "slip_length" and value == 0.0:
         return value  # no slip
-    if not (math.isfinite(value) and value > 0.0):
-        raise ParameterError(f"{name} = {text!r}: must be finite and > 0"
-                             + (" (or 0: no slip)" if key == "slip_length" else ""))
+    low, high = RANGES[key]
+    if not (math.isfinite(value) and value > 0.0 and low <= value <= high):
+        raise ParameterError(f"{name} = {text!r} = {value:g} {SI_UNITS[key]}: must lie in [{low:g}, {high:g}] "
+                             f"{SI_UNITS[key]}" + (" (or be 0: no slip)" if key == "slip_length" else ""))
     return value
 
 
@@ -172,9 +178,11 @@ def physical_results(record: dict, *, phi_c: float | None = None, period: float 
     return {**record, **{key: value for key, value in out.items() if value is not None}}
 
 
-def resolve_physical(table: dict, shape: str, corner_radius_angstrom: float = DEFAULT_CORNER_RADIUS_ANGSTROM
-                     ) -> PhysicalScene:
-    """The ``[physical]`` table of a scene (raw TOML values) resolved for a body of ``shape``."""
+def resolve_physical(table: dict, shape: str, corner_radius_angstrom: float = DEFAULT_CORNER_RADIUS_ANGSTROM,
+                     *, rigid: bool = False) -> PhysicalScene:
+    """The ``[physical]`` table of a scene (raw TOML values) resolved for a body of ``shape``;
+    ``rigid``: the scene makes the body rigid (``platelet.rigidity = "inf"``), so no bending rigidity
+    is needed or reported."""
     valid = (*DIMENSIONS, "layers")
     unknown = sorted(set(table) - set(valid))
     if unknown:
@@ -199,7 +207,9 @@ def resolve_physical(table: dict, shape: str, corner_radius_angstrom: float = DE
             raise ParameterError(f"missing required key physical.thickness for shape {shape!r} (its full "
                                  "thickness 2b, e.g. '1.2 nm')")
         layers, b = None, values["thickness"] / 2.0
-    if "bending_rigidity" in values:
+    if rigid:
+        rigidity_J, source = math.inf, "rigid: platelet.rigidity = inf"
+    elif "bending_rigidity" in values:
         rigidity_J, source = values["bending_rigidity"], "given"
     elif shape == "graphene":
         rigidity_J, source = graphene_bending_rigidity(layers, corner_radius_angstrom)

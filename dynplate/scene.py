@@ -265,8 +265,10 @@ def _with_physical(data: dict) -> tuple[dict, PhysicalScene]:
     if not isinstance(shape, str):
         raise ParameterError(f"platelet.shape = {shape!r}: required with [physical] (graphene, ellipse)")
     corner = platelet.get("corner_radius_angstrom", DEFAULT_CORNER_RADIUS_ANGSTROM)
+    rigid = rigidity is not None
     physical = resolve_physical(data["physical"], shape,
-                                corner if isinstance(corner, (int, float)) else DEFAULT_CORNER_RADIUS_ANGSTROM)
+                                corner if isinstance(corner, (int, float)) else DEFAULT_CORNER_RADIUS_ANGSTROM,
+                                rigid=rigid)
     implied = {"aspect_ratio": physical.aspect_ratio, "slip_length": physical.slip_length}
     if shape == "graphene":
         implied["layers"] = data["physical"].get("layers", 1)

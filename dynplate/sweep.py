@@ -19,11 +19,21 @@ Tasks, per point (variables NaN where they do not apply):
     simulate       integrators.simulate, one trajectory file per point in OUT's ``.points`` folder:
                    outcome, phi_c, period, revolutions
 
-Every point also records outcome, message and wall_time_s; a point that raises is recorded as
-``failed`` with its message and the others go on. The Dataset has one dimension per axis (named by the
-key, its values the coordinate) and the sweep's TOML, task and versions as attributes. OUT is
-rewritten (atomically) as points finish, so a sweep killed part way keeps what it finished; run again,
-the points already in OUT are skipped (failed ones are retried) provided the sweep is the same.
+Every point also records outcome, message, wall_time_s and ``point_key``; a point that raises (its
+scene included: the axes' values are checked one by one when the file is read, their combinations as
+each point runs) is recorded as ``failed`` with its message and the others go on. The Dataset has one
+dimension per axis (named by the key, its values the coordinate) and the sweep's TOML, its base
+scene, task and versions as attributes. OUT is rewritten (atomically, from a temporary file unique to
+the process) as points finish, so a sweep killed part way keeps what it finished; run again with the
+same sweep file, a point is skipped when it is done and its ``point_key`` (a hash of the task, the
+point's scene tables with the base scene file's contents, and dynplate's version) is unchanged: a
+changed base scene or version computes the points again. One process at a time writes OUT (a lock
+beside it, :mod:`dynplate.run_file`). A sweep of more than ``MAX_POINTS`` points is refused; the
+points are made one at a time as they run.
+
+``numerics.tolerance`` in the base scene chooses each point's discretisation for the omega and
+critical-slip tasks as it does for the commands (:mod:`dynplate.scene_discretization`,
+:mod:`dynplate.accuracy`), with ``error_estimate`` recorded.
 
 Execution: ``workers = 0`` runs the points in this process one after another; otherwise on a
 ``distributed`` cluster, a ``LocalCluster`` of ``workers`` single-threaded processes by default, or
@@ -34,27 +44,33 @@ complete, a tqdm bar over points.
 """
 
 import copy
+import hashlib
 import itertools
 import json
 import math
 import os
 import time
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
+from .run_file import WriterLock
+from .signals import terminate_as_interrupt
 from .validation import ParameterError, check_integer
 
 TASKS = ("omega", "critical-slip", "equilibrium", "simulate")
 FLOAT_VARIABLES = ("phi_c", "period", "bretherton", "omega", "deflection", "critical_slip",
                    "critical_slip_over_b", "revolutions", "error_estimate", "wall_time_s")
-STRING_VARIABLES = ("outcome", "message")
+STRING_VARIABLES = ("outcome", "message", "point_key")
 SPACINGS = ("geomspace", "linspace")
-DERIVED_KEYS = {"platelet.slip_over_b": "lambda/b: sets platelet.slip_length = value / platelet.aspect_ratio"}
+# An axis that sets another key: platelet.slip_over_b sets platelet.slip_length = value / aspect_ratio.
+DERIVED_KEYS = {"platelet.slip_over_b": "platelet.slip_length"}
 WRITE_INTERVAL_S = 1.0  # OUT is rewritten at most this often while points finish (and at the end)
+MAX_POINTS = 1_000_000  # a sweep's product of axis lengths (its arrays take ~100 bytes a point)
 
 
 @dataclass(frozen=True)
@@ -71,13 +87,30 @@ class Sweep:
     def shape(self) -> tuple[int, ...]:
         return tuple(len(values) for values in self.axes.values())
 
-    def points(self) -> list[tuple[tuple[int, ...], dict]]:
-        """(index, scene tables) of every point, C order over the axes."""
-        out = []
-        for index in itertools.product(*(range(n) for n in self.shape)):
-            values = {key: self.axes[key][i] for key, i in zip(self.axes, index)}
-            out.append((index, point_tables(self.base, values)))
-        return out
+    def indices(self) -> Iterator[tuple[int, ...]]:
+        """Every point's index, C order over the axes."""
+        return itertools.product(*(range(n) for n in self.shape))
+
+    def tables(self, index: tuple[int, ...]) -> dict:
+        """The scene tables of the point at ``index``."""
+        return point_tables(self.base, {key: self.axes[key][i] for key, i in zip(self.axes, index)})
+
+    def points(self) -> Iterator[tuple[tuple[int, ...], dict]]:
+        """(index, scene tables) of every point, C order over the axes, made one at a time."""
+        return ((index, self.tables(index)) for index in self.indices())
+
+    @cached_property
+    def base_key(self) -> str:
+        """What every point's key shares: the task, the base scene's tables and dynplate's version."""
+        from . import __version__
+
+        return hashlib.sha256(json.dumps([self.task, self.base, __version__], sort_keys=True,
+                                         default=str).encode()).hexdigest()
+
+    def point_key(self, index: tuple[int, ...]) -> str:
+        """The point's key: the base key and the point's axis values (module docstring)."""
+        values = [[key, self.axes[key][i]] for key, i in zip(self.axes, index)]
+        return hashlib.sha256((self.base_key + json.dumps(values)).encode()).hexdigest()[:32]
 
 
 def point_tables(base: dict, values: dict) -> dict:
@@ -100,6 +133,17 @@ def point_tables(base: dict, values: dict) -> dict:
 
 def _axis_values(key: str, spec: object) -> list:
     name = f"axes.{key!r}"
+    values = _spec_values(name, spec)
+    seen = set()
+    for value in values:
+        marker = json.dumps(value, sort_keys=True)
+        if marker in seen:
+            raise ParameterError(f"{name}: the value {value!r} appears twice (a point would run twice)")
+        seen.add(marker)
+    return values
+
+
+def _spec_values(name: str, spec: object) -> list:
     if isinstance(spec, list):
         if not spec:
             raise ParameterError(f"{name} = []: give at least one value")
@@ -160,14 +204,32 @@ def load_sweep(path: str | Path) -> Sweep:
             raise ParameterError(f"axes.{key!r}: name a scene key as \"section.key\", e.g. "
                                  "\"platelet.slip_length\"")
         axes[key] = _axis_values(key, spec)
+    for derived, target in DERIVED_KEYS.items():
+        if derived in axes and target in axes:
+            raise ParameterError(f"axes {derived!r} and {target!r} both given: {derived} sets {target}, so "
+                                 "every point would appear once per value of the other; give one of them")
+    points = math.prod(len(values) for values in axes.values())
+    if points > MAX_POINTS:
+        raise ParameterError(f"[axes]: {' x '.join(str(len(v)) for v in axes.values())} = {points} points, "
+                             f"more than MAX_POINTS = {MAX_POINTS}; sweep fewer values (or split the sweep)")
     sweep = Sweep(task, base, axes, text)
-    for index, tables in sweep.points():
-        try:
-            scene_from_dict(tables)
-        except ParameterError as error:
-            where = ", ".join(f"{k} = {sweep.axes[k][i]!r}" for k, i in zip(sweep.axes, index))
-            raise ParameterError(f"sweep point ({where}): {error}") from None
+    _check_axis_values(sweep, scene_from_dict)
     return sweep
+
+
+def _check_axis_values(sweep: Sweep, scene_from_dict: Callable) -> None:
+    """Each value of each axis, with the first value of every other axis: a bad value is named before
+    any work at the cost of one scene per value, not per point (a combination that only fails
+    together is recorded as failed when its point runs)."""
+    first = tuple(0 for _ in sweep.axes)
+    for axis, key in enumerate(sweep.axes):
+        for i in range(len(sweep.axes[key])):
+            index = first[:axis] + (i,) + first[axis + 1:]
+            try:
+                scene_from_dict(sweep.tables(index))
+            except ParameterError as error:
+                where = ", ".join(f"{k} = {sweep.axes[k][j]!r}" for k, j in zip(sweep.axes, index))
+                raise ParameterError(f"sweep point ({where}): {error}") from None
 
 
 def run_point(task: str, tables: dict, trajectory_path: str | None = None) -> dict:
@@ -180,6 +242,8 @@ def run_point(task: str, tables: dict, trajectory_path: str | None = None) -> di
     start = time.perf_counter()
     try:
         result = _TASK_FUNCTIONS[task](tables, trajectory_path)
+    except ParameterError as error:  # a combination of axis values that the scene refuses
+        result = {"outcome": "failed", "message": f"scene: {error}"}
     except Exception as error:  # recorded, never fatal to the sweep (module docstring)
         result = {"outcome": "failed", "message": f"{type(error).__name__}: {error}"}
     return {**result, "wall_time_s": time.perf_counter() - start}
@@ -188,29 +252,43 @@ def run_point(task: str, tables: dict, trajectory_path: str | None = None) -> di
 def _omega(tables: dict, _: str | None) -> dict:
     from .rigid import assemble_rigid_body
     from .scene import scene_from_dict
+    from .scene_discretization import resolve_discretization
 
-    scene = scene_from_dict(tables)
+    scene, accuracy = resolve_discretization(scene_from_dict(tables), tabulated=False)
     platelet = scene.platelet.platelet()
     body = assemble_rigid_body(platelet, scene.numerics.discretization())
     law = body.law(body.factor(platelet.slip_length))
     aligned = law.aligns
     return {"outcome": "aligned" if aligned else "tumbling", "message": "Bretherton law of the flat body",
             "bretherton": law.bretherton, "omega": float(law.omega(scene.run.phi0)),
-            "phi_c": law.aligned_angle if aligned else None, "period": None if aligned else law.period}
+            "phi_c": law.aligned_angle if aligned else None, "period": None if aligned else law.period,
+            "error_estimate": accuracy.get("error_estimate")}
 
 
 def _critical_slip(tables: dict, _: str | None) -> dict:
-    from .analysis import critical_slip_length
-    from .equilibrium import flexible_critical_slip_length
+    from .analysis import critical_slip_length, critical_slip_to_tolerance
+    from .equilibrium import flexible_critical_slip_length, flexible_critical_slip_to_tolerance
     from .scene import scene_from_dict
 
     scene = scene_from_dict(tables)
     platelet, discretization = scene.platelet.platelet(), scene.numerics.discretization()
-    result = (critical_slip_length(platelet, discretization) if scene.platelet.is_rigid else
-              flexible_critical_slip_length(platelet, scene.platelet.rigidity, discretization,
-                                            model=scene.model))
+    estimate = None
+    if scene.numerics.refines:
+        tolerance = scene.numerics.tolerance
+        refinement = (critical_slip_to_tolerance(platelet, tolerance) if scene.platelet.is_rigid else
+                      flexible_critical_slip_to_tolerance(platelet, scene.platelet.rigidity, tolerance,
+                                                          model=scene.model))
+        result, estimate = refinement.result, refinement.error_estimate
+        if not refinement.converged:
+            return {"outcome": "failed", "message": f"numerics.tolerance = {tolerance:g}: {refinement.message}",
+                    "error_estimate": estimate}
+    else:
+        result = (critical_slip_length(platelet, discretization) if scene.platelet.is_rigid else
+                  flexible_critical_slip_length(platelet, scene.platelet.rigidity, discretization,
+                                                model=scene.model))
     return {"outcome": "converged" if result.converged else "failed", "message": result.message,
-            "critical_slip": result.slip_length, "critical_slip_over_b": result.slip_over_b}
+            "critical_slip": result.slip_length, "critical_slip_over_b": result.slip_over_b,
+            "error_estimate": estimate}
 
 
 def _equilibrium(tables: dict, _: str | None) -> dict:
@@ -278,17 +356,19 @@ _DESCRIPTIONS = {
     "wall_time_s": ("s", "wall time of the point"),
     "outcome": ("", "aligned, tumbling, converged, incomplete or failed ('' = not run)"),
     "message": ("", "what happened at the point"),
+    "point_key": ("", "hash of the point's task, scene and dynplate version (what a re-run compares)"),
 }
 
 
 def _write(dataset, out: Path) -> None:
-    partial = out.with_name(out.name + ".writing")
+    """OUT replaced atomically by the dataset, from a temporary name unique to this process."""
+    partial = out.with_name(f".{out.name}.{os.getpid()}.writing")
     dataset.to_netcdf(partial, engine="h5netcdf", invalid_netcdf=False)
     os.replace(partial, out)
 
 
 def _done(sweep: Sweep, out: Path) -> dict:
-    """The arrays of the points already in OUT (a re-run of the same sweep), else empty ones."""
+    """The arrays of the points already in OUT (a re-run of the same sweep file), else empty ones."""
     arrays = _empty(sweep)
     if not out.exists():
         return arrays
@@ -314,10 +394,20 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 2, scheduler: str
     docstring). Returns a summary: points, computed, skipped, failed, file, wall_time_s."""
     start = time.perf_counter()
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    lock = WriterLock(out)
+    try:
+        with terminate_as_interrupt():
+            return _run_locked(sweep, out, workers, scheduler, progress, start)
+    finally:
+        lock.release()
+
+
+def _run_locked(sweep: Sweep, out: Path, workers: int, scheduler: str | None, progress: bool,
+                start: float) -> dict:
     arrays = _done(sweep, out)
-    todo = [(index, tables) for index, tables in sweep.points()
-            if arrays["outcome"][index] in ("", "failed")]
+    keys = arrays["point_key"]
+    todo = [index for index in sweep.indices()
+            if arrays["outcome"][index] in ("", "failed") or keys[index] != sweep.point_key(index)]
     points_dir = out.with_name(out.stem + ".points")
     if sweep.task == "simulate":
         points_dir.mkdir(exist_ok=True)
@@ -334,10 +424,13 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 2, scheduler: str
 
     def record(index, result: dict) -> None:
         nonlocal last_write
-        for name, value in result.items():
-            if name in arrays:
-                arrays[name][index] = ("" if value is None else str(value)) if name in STRING_VARIABLES else (
-                    np.nan if value is None else float(value))
+        for name in arrays:  # every variable: a point computed again keeps nothing of its last run
+            if name == "point_key":
+                continue
+            value = result.get(name)
+            arrays[name][index] = ("" if value is None else str(value)) if name in STRING_VARIABLES else (
+                np.nan if value is None else float(value))
+        arrays["point_key"][index] = sweep.point_key(index)
         bar.update(1)
         if time.perf_counter() - last_write >= WRITE_INTERVAL_S:
             _write(_dataset(sweep, arrays), out)
@@ -345,8 +438,8 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 2, scheduler: str
 
     try:
         if workers == 0 and scheduler is None:
-            for index, tables in todo:
-                record(index, run_point(sweep.task, tables, trajectory_path(index)))
+            for index in todo:
+                record(index, run_point(sweep.task, sweep.tables(index), trajectory_path(index)))
         else:
             _run_on_dask(sweep, todo, trajectory_path, record, workers, scheduler)
     finally:
@@ -369,8 +462,8 @@ def _run_on_dask(sweep: Sweep, todo: list, trajectory_path: Callable, record: Ca
     else:
         cluster, client = None, Client(scheduler)
     try:
-        futures = {client.submit(run_point, sweep.task, tables, trajectory_path(index), pure=False): index
-                   for index, tables in todo}
+        futures = {client.submit(run_point, sweep.task, sweep.tables(index), trajectory_path(index),
+                                 pure=False): index for index in todo}
         for future in as_completed(futures):
             index = futures[future]
             try:

@@ -1,19 +1,31 @@
-"""Pictures of a sweep (``dynplate plot-sweep``): for two axes the aligned/tumbling phase diagram, the
-aligned cells coloured by phi_c (degrees) and the tumbling ones by the period, with the rigid critical
-slip curve lambda_c(a/b) on top where the axes are the aspect ratio and a slip length; for one axis the
-curves of phi_c and the period."""
+"""Pictures of a sweep (``dynplate plot-sweep``): for two axes of an omega or simulate sweep the
+aligned/tumbling phase diagram, the aligned cells coloured by phi_c (degrees) and the tumbling ones by
+the period, with the rigid critical slip curve lambda_c(a/b) on top where the axes are the aspect
+ratio and a slip length, and for the other tasks a map of their headline variable; for one axis the
+curves of the task's variables (``TASK_VARIABLES``) that hold data. A sweep with nothing to draw is
+refused (ComputationError), never drawn as empty panels."""
 
 import json
 from pathlib import Path
 
 import numpy as np
 
-from .validation import ParameterError
+from .plotting import new_figure, save_figure
+from .validation import ComputationError, ParameterError
 
 CRITICAL_POINTS = 24  # aspect ratios on the critical curve (geometric over the axis' range)
 LABELS = {"platelet.aspect_ratio": "aspect ratio a/b", "platelet.slip_over_b": "slip length lambda/b",
           "platelet.slip_length": "slip length lambda/a", "platelet.rigidity": "rigidity sigma-tilde",
           "platelet.layers": "layers n"}
+# What each task's curves (one axis) and map (two axes, the first) show, with their labels.
+TASK_VARIABLES = {"omega": ("phi_c", "period"), "simulate": ("phi_c", "period"),
+                  "equilibrium": ("phi_c", "deflection"), "critical-slip": ("critical_slip_over_b", "critical_slip")}
+VARIABLE_LABELS = {"phi_c": "phi_c (degrees)", "period": "period x shear rate", "deflection": "deflection n0(-1) / a",
+                   "critical_slip_over_b": "critical slip lambda_c / b", "critical_slip": "critical slip lambda_c / a"}
+
+
+def _shown(name: str, values: np.ndarray) -> np.ndarray:
+    return np.degrees(values) if name == "phi_c" else values
 
 
 def _geometric(values: np.ndarray) -> bool:
@@ -42,70 +54,104 @@ def critical_curve(base: dict, aspects: np.ndarray, slip_axis: str) -> np.ndarra
 def plot_sweep(path: str | Path, output: str | Path, *, draw_critical: bool = True) -> dict:
     """Write the sweep's figure to ``output``; returns {"figure", "critical_curve"} (the curve's
     aspect ratios and slips, where drawn)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import xarray as xr
 
-    with xr.open_dataset(path, engine="h5netcdf") as dataset:
-        dataset = dataset.load()
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as dataset:
+            dataset = dataset.load()
+    except (OSError, ValueError) as error:
+        raise ParameterError(f"plot-sweep: {str(path)!r} is not a NetCDF file ({error})") from None
+    if "axes" not in dataset.attrs or dataset.attrs.get("task") not in TASK_VARIABLES:
+        raise ParameterError(f"plot-sweep: {str(path)!r} is not a sweep file written by dynplate sweep")
     axes = json.loads(dataset.attrs["axes"])
-    output = Path(output)
-    output.parent.mkdir(parents=True, exist_ok=True)
+    task = dataset.attrs["task"]
     record = {"figure": str(output)}
-    outcome = dataset["outcome"].values.astype(str)
+    variables = [name for name in TASK_VARIABLES[task] if np.any(np.isfinite(dataset[name].values))]
+    if not variables:
+        outcomes = sorted(set(dataset["outcome"].values.astype(str).ravel()) - {""}) or ["none run"]
+        raise ComputationError(f"the sweep holds no {' or '.join(TASK_VARIABLES[task])} to draw (outcomes: "
+                               f"{', '.join(outcomes)}); see its message variable")
     if len(axes) == 1:
-        (key,) = axes
-        x = dataset[key].values
-        figure, (top, bottom) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
-        top.plot(x, np.degrees(dataset["phi_c"].values), "o-")
-        top.set_ylabel("phi_c (degrees)")
-        bottom.plot(x, dataset["period"].values, "s-", color="C3")
-        bottom.set_ylabel("period x shear rate")
-        bottom.set_xlabel(LABELS.get(key, key))
-        if _geometric(x):
-            bottom.set_xscale("log")
-        top.set_title(f"dynplate sweep ({dataset.attrs['task']})")
+        figure = _curves(dataset, axes[0], variables, task)
     elif len(axes) == 2:
-        x_key, y_key = axes
-        if y_key == "platelet.aspect_ratio":
-            x_key, y_key = y_key, x_key
-        x, y = dataset[x_key].values, dataset[y_key].values
-        order = (x_key, y_key)
-        grid = {name: dataset[name].transpose(*order).values for name in ("phi_c", "period")}
-        outcome = dataset["outcome"].transpose(*order).values.astype(str)
-        figure, ax = plt.subplots(figsize=(8.5, 5.5))
-        aligned = np.ma.masked_where(outcome != "aligned", np.degrees(grid["phi_c"]))
-        tumbling = np.ma.masked_where(outcome != "tumbling", grid["period"])
-        first = ax.pcolormesh(x, y, aligned.T, shading="nearest", cmap="viridis")
-        second = ax.pcolormesh(x, y, tumbling.T, shading="nearest", cmap="magma_r",
-                               norm=matplotlib.colors.LogNorm() if np.nanmax(tumbling.filled(np.nan), initial=0) > 0
-                               and tumbling.count() else None)
-        failed = np.ma.masked_where(~np.isin(outcome, ("failed", "")), np.ones(outcome.shape))
-        if failed.count():
-            ax.pcolormesh(x, y, failed.T, shading="nearest", cmap="Greys", vmin=0, vmax=2)
-        figure.colorbar(first, ax=ax, label="aligned: phi_c (degrees)")
-        figure.colorbar(second, ax=ax, label="tumbling: period x shear rate")
-        if _geometric(x):
-            ax.set_xscale("log")
-        if _geometric(y):
-            ax.set_yscale("log")
-        ax.set_xlabel(LABELS.get(x_key, x_key))
-        ax.set_ylabel(LABELS.get(y_key, y_key))
-        if (draw_critical and x_key == "platelet.aspect_ratio"
-                and y_key in ("platelet.slip_over_b", "platelet.slip_length")):
-            aspects = (np.geomspace(x.min(), x.max(), CRITICAL_POINTS) if _geometric(x)
-                       else np.linspace(x.min(), x.max(), CRITICAL_POINTS))
-            curve = critical_curve(json.loads(dataset.attrs["base_scene"]), aspects, y_key)
-            ax.plot(aspects, curve, "w-", lw=2.5)
-            ax.plot(aspects, curve, "k--", lw=1.2, label="critical slip lambda_c (critical-slip)")
-            ax.legend(loc="lower right")
-            record["critical_curve"] = {"aspect_ratio": aspects.tolist(), y_key: curve.tolist()}
-        ax.set_title(f"{dataset.attrs['task']}: aligned (phi_c) or tumbling (period)")
+        figure = (_phase_diagram(dataset, axes, draw_critical, record) if task in ("omega", "simulate")
+                  else _map(dataset, axes, variables[0], task))
     else:
         raise ParameterError(f"plot-sweep draws one or two axes; this sweep has {len(axes)}: {', '.join(axes)}")
-    figure.tight_layout()
-    figure.savefig(output, dpi=130)
-    plt.close(figure)
+    save_figure(figure, output)
     return record
+
+
+def _curves(dataset, key: str, variables: list[str], task: str):
+    x = dataset[key].values
+    figure, panels = new_figure(len(variables), 1, figsize=(6, 3 * len(variables) + 0.5), sharex=True,
+                                squeeze=False, layout="tight")
+    for panel, name in zip(panels[:, 0], variables):
+        panel.plot(x, _shown(name, dataset[name].values), "o-")
+        panel.set_ylabel(VARIABLE_LABELS[name])
+        if _geometric(x):
+            panel.set_xscale("log")
+    panels[-1, 0].set_xlabel(LABELS.get(key, key))
+    panels[0, 0].set_title(f"dynplate sweep ({task})")
+    return figure
+
+
+def _ordered(dataset, axes: list[str]) -> tuple[str, str]:
+    x_key, y_key = axes
+    return (y_key, x_key) if y_key == "platelet.aspect_ratio" else (x_key, y_key)
+
+
+def _map(dataset, axes: list[str], name: str, task: str):
+    """A colour map of one variable over two axes (points without a value left blank)."""
+    x_key, y_key = _ordered(dataset, axes)
+    x, y = dataset[x_key].values, dataset[y_key].values
+    values = np.ma.masked_invalid(_shown(name, dataset[name].transpose(x_key, y_key).values))
+    figure, ax = new_figure(figsize=(7.5, 5.5), layout="tight")
+    mesh = ax.pcolormesh(x, y, values.T, shading="nearest", cmap="viridis")
+    figure.colorbar(mesh, ax=ax, label=VARIABLE_LABELS[name])
+    for scale, values_ in ((ax.set_xscale, x), (ax.set_yscale, y)):
+        if _geometric(values_):
+            scale("log")
+    ax.set_xlabel(LABELS.get(x_key, x_key))
+    ax.set_ylabel(LABELS.get(y_key, y_key))
+    ax.set_title(f"dynplate sweep ({task}): {VARIABLE_LABELS[name]}")
+    return figure
+
+
+def _phase_diagram(dataset, axes: list[str], draw_critical: bool, record: dict):
+    from matplotlib.colors import LogNorm
+
+    x_key, y_key = _ordered(dataset, axes)
+    x, y = dataset[x_key].values, dataset[y_key].values
+    order = (x_key, y_key)
+    grid = {name: dataset[name].transpose(*order).values for name in ("phi_c", "period")}
+    outcome = dataset["outcome"].transpose(*order).values.astype(str)
+    figure, ax = new_figure(figsize=(8.5, 5.5), layout="tight")
+    aligned = np.ma.masked_where(outcome != "aligned", np.degrees(grid["phi_c"]))
+    tumbling = np.ma.masked_where(outcome != "tumbling", grid["period"])
+    first = ax.pcolormesh(x, y, aligned.T, shading="nearest", cmap="viridis")
+    second = ax.pcolormesh(x, y, tumbling.T, shading="nearest", cmap="magma_r",
+                           norm=LogNorm() if np.nanmax(tumbling.filled(np.nan), initial=0) > 0
+                           and tumbling.count() else None)
+    failed = np.ma.masked_where(~np.isin(outcome, ("failed", "")), np.ones(outcome.shape))
+    if failed.count():
+        ax.pcolormesh(x, y, failed.T, shading="nearest", cmap="Greys", vmin=0, vmax=2)
+    figure.colorbar(first, ax=ax, label="aligned: phi_c (degrees)")
+    figure.colorbar(second, ax=ax, label="tumbling: period x shear rate")
+    if _geometric(x):
+        ax.set_xscale("log")
+    if _geometric(y):
+        ax.set_yscale("log")
+    ax.set_xlabel(LABELS.get(x_key, x_key))
+    ax.set_ylabel(LABELS.get(y_key, y_key))
+    if (draw_critical and x_key == "platelet.aspect_ratio"
+            and y_key in ("platelet.slip_over_b", "platelet.slip_length")):
+        aspects = (np.geomspace(x.min(), x.max(), CRITICAL_POINTS) if _geometric(x)
+                   else np.linspace(x.min(), x.max(), CRITICAL_POINTS))
+        curve = critical_curve(json.loads(dataset.attrs["base_scene"]), aspects, y_key)
+        ax.plot(aspects, curve, "w-", lw=2.5)
+        ax.plot(aspects, curve, "k--", lw=1.2, label="critical slip lambda_c (critical-slip)")
+        ax.legend(loc="lower right")
+        record["critical_curve"] = {"aspect_ratio": aspects.tolist(), y_key: curve.tolist()}
+    ax.set_title(f"{dataset.attrs['task']}: aligned (phi_c) or tumbling (period)")
+    return figure

@@ -102,8 +102,9 @@ def test_rigidity_map_of_the_paper_fig_2():
         return scene.platelet.rigidity
 
     assert rigidity(1000.0, 10.0, 2.3e11) == pytest.approx(23.0, rel=1e-12)
+    # the thresholds as the docstring quotes them, to their four digits (the scene's conversion,
+    # through pint and the graphene-free ellipse path, is what is tested)
     for modulus, threshold in ((2.3e11, 225.74), (7e11, 327.1)):
-        assert (2.3e11 if modulus == 2.3e11 else 7e11) / 2e4 == pytest.approx(threshold ** 3, rel=1e-3)
         assert rigidity(threshold, 2e4, modulus) == pytest.approx(1.0, rel=1e-3)
         assert rigidity(0.5 * threshold, 2e4, modulus) > 1.0 > rigidity(2 * threshold, 2e4, modulus)
 
@@ -114,8 +115,8 @@ def test_rigidity_map_of_the_paper_fig_2():
     ({"length": "2 furlongs per fortnight"}, {}, "has dimension [length] / [time]"),
     ({"slip_length": "3 blargs"}, {}, "not a quantity with known units"),
     ({"length": 2.0}, {}, "give a string with units"),
-    ({"length": "-2 um"}, {}, "must be finite and > 0"),
-    ({"length": "inf um"}, {}, "must be finite and > 0"),
+    ({"length": "-2 um"}, {}, "must lie in"),
+    ({"length": "inf um"}, {}, "must lie in"),
     ({"colour": "red"}, {}, "unknown key(s) physical.colour"),
     ({}, {"aspect_ratio": 10.0}, "not both"),
     ({}, {"slip_length": 0.1}, "not both"),
