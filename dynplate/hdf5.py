@@ -220,13 +220,16 @@ class Trajectory:
 
 class TrajectoryWriter:
     """Append-as-you-go writer (:mod:`dynplate.run_file`'s protocol). Use as a context manager;
-    never overwrites an existing file. Appends go to the working file; :meth:`commit` publishes."""
+    never overwrites an existing file. Appends and attributes are queued and written to the working
+    file when :meth:`commit` publishes (or at :meth:`close`)."""
 
     def __init__(self, path: str | Path, attributes: dict, *, beam_s: np.ndarray | None = None):
         """``beam_s``: the beam nodes' arclength s (flexible bodies; None for a rigid one)."""
         self.path = Path(path)
         self._committed = CommittedFile(self.path, create=True)
         self._file = self._committed.file
+        self._pending: dict[str, list[np.ndarray]] = {}
+        self._pending_attributes: dict = {}
         group = self._file.create_group("trajectory")
         for name in TRAJECTORY_FIELDS:
             group.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(1024,))
@@ -259,6 +262,7 @@ class TrajectoryWriter:
         writer.path = Path(path)
         writer._committed = CommittedFile(writer.path, create=False)
         writer._file = writer._committed.file
+        writer._pending, writer._pending_attributes = {}, {}
         events = writer._file["events"]
         if "half_turn_time_error" not in events:  # written before the time error estimates
             events.create_dataset("half_turn_time_error", data=np.zeros(events["half_turn_times"].shape[0]),
@@ -276,6 +280,8 @@ class TrajectoryWriter:
         return writer
 
     def saved_state(self) -> SavedState:
+        """Where the run in the file stands (the working file, with what is queued written first)."""
+        self._write_pending()
         group, events = self._file["trajectory"], self._file["events"]
         rows = group["t"].shape[0]
         attributes = self._file.attrs
@@ -293,10 +299,15 @@ class TrajectoryWriter:
                           None if next_step is None else float(next_step))
 
     def attribute(self, name: str, default=None):
+        if name in self._pending_attributes:
+            return _plain(self._pending_attributes[name])
         return _plain(self._file.attrs.get(name, default))
 
     def commit(self, *, due: bool = True) -> bool:
         """Publish what was appended (:meth:`dynplate.run_file.CommittedFile.commit`)."""
+        if not self._committed.commit_is_due(due=due):
+            return False
+        self._write_pending()
         return self._committed.commit(due=due)
 
     def __enter__(self) -> "TrajectoryWriter":
@@ -305,28 +316,42 @@ class TrajectoryWriter:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    @staticmethod
-    def _append(dataset, values: np.ndarray) -> None:
-        start = dataset.shape[0]
-        dataset.resize((start + values.shape[0],) + dataset.shape[1:])
-        dataset[start:] = values
+    def _queue(self, path: str, values: np.ndarray) -> None:
+        """Rows for ``path`` (group/dataset), written to the working file at the next commit: a run's
+        many small appends become one resize and one write per dataset."""
+        self._pending.setdefault(path, []).append(values)
+
+    def _write_pending(self) -> None:
+        for path, parts in self._pending.items():
+            dataset = self._file[path]
+            values = np.concatenate(parts)
+            start = dataset.shape[0]
+            dataset.resize((start + values.shape[0],) + dataset.shape[1:])
+            dataset[start:] = values
+        self._pending.clear()
+        for key, value in self._pending_attributes.items():
+            if value is None:
+                self._file.attrs.pop(key, None)
+            else:
+                self._file.attrs[key] = value
+        self._pending_attributes.clear()
 
     def append_shapes(self, theta: np.ndarray, centerline: np.ndarray, iterations: np.ndarray,
                       residual: np.ndarray, newton: np.ndarray) -> None:
         """Shapes and the coupling diagnostics of the equilibrium behind each (see COUPLING_FIELDS)."""
-        self._append(self._file["trajectory/theta"], np.asarray(theta, dtype=float))
-        self._append(self._file["trajectory/centerline"], np.asarray(centerline, dtype=float))
+        self._queue("trajectory/theta", np.asarray(theta, dtype=float))
+        self._queue("trajectory/centerline", np.asarray(centerline, dtype=float))
         for name, values in zip(COUPLING_FIELDS, (iterations, residual, newton)):
-            self._append(self._file["trajectory"][name], np.asarray(values, dtype=COUPLING_FIELDS[name]))
+            self._queue(f"trajectory/{name}", np.asarray(values, dtype=COUPLING_FIELDS[name]))
 
     def append_steps(self, t: np.ndarray, phi: np.ndarray, omega: np.ndarray) -> None:
         for name, values in zip(TRAJECTORY_FIELDS, (t, phi, omega)):
-            self._append(self._file["trajectory"][name], np.asarray(values, dtype=float))
+            self._queue(f"trajectory/{name}", np.asarray(values, dtype=float))
 
     def append_half_turn(self, time: float, time_error: float) -> None:
         """A half-turn crossing at ``time``, with the estimated error of that time."""
         for name, value in zip(EVENT_FIELDS, (time, time_error)):
-            self._append(self._file["events"][name], np.asarray([value], dtype=float))
+            self._queue(f"events/{name}", np.asarray([value], dtype=float))
 
     def write_table(self, angles: np.ndarray, omega: np.ndarray, theta: np.ndarray,
                     deflection: np.ndarray) -> None:
@@ -338,13 +363,13 @@ class TrajectoryWriter:
         _describe(self._file)
 
     def set_attributes(self, attributes: dict) -> None:
-        for key, value in attributes.items():
-            if value is None:
-                self._file.attrs.pop(key, None)
-            else:
-                self._file.attrs[key] = value
+        """Root attributes (None removes one), written with the rows at the next commit."""
+        self._pending_attributes.update(attributes)
 
     def close(self) -> None:
+        """The last commit: every row and attribute written, the file published."""
+        if self._file.id.valid:
+            self._write_pending()
         self._committed.close()
 
 

@@ -45,7 +45,12 @@ def wrap_orientation(phi):
 
 
 def plot_trajectory(trajectory, path: str | Path) -> Path:
-    """Write a two-panel figure: phi(t) (left) and Omega against phi (right)."""
+    """Write :func:`trajectory_figure` to ``path``."""
+    return save_figure(trajectory_figure(trajectory), path, dpi=120)
+
+
+def trajectory_figure(trajectory):
+    """Two panels: phi(t) (left) and Omega against phi (right)."""
     figure, (left, right) = new_figure(1, 2, figsize=(10, 4), layout="constrained")
     left.plot(trajectory.t, trajectory.phi, "-", lw=1.2)
     left.set_xlabel(r"$t\,\dot\gamma$")
@@ -68,7 +73,7 @@ def plot_trajectory(trajectory, path: str | Path) -> Path:
     right.set_xlabel(r"$\phi$ mod $\pi$ (rad)")
     right.set_ylabel(r"$\Omega = d\phi/dt$")
     right.legend(fontsize=8)
-    return save_figure(figure, path, dpi=120)
+    return figure
 
 
 HISTOGRAM_BINS = 36
@@ -76,9 +81,14 @@ SHOWN_PATHS = 8
 
 
 def plot_brownian(paths, path: str | Path) -> Path:
-    """Write a two-panel figure of a Brownian file: a few paths' phi(t) (left) and the histogram of
-    phi mod pi over every realisation after a tenth of the time, against the steady Fokker-Planck
-    density of the drift the paths followed (right)."""
+    """Write :func:`brownian_figure` to ``path``."""
+    return save_figure(brownian_figure(paths), path, dpi=120)
+
+
+def brownian_figure(paths):
+    """Two panels of a Brownian file: a few paths' phi(t) (left) and the histogram of phi mod pi over
+    every realisation after a tenth of the time, against the steady Fokker-Planck density of the
+    drift the paths followed (right)."""
     from .brownian import Drift, fourier_solution
 
     figure, (left, right) = new_figure(1, 2, figsize=(10, 4), layout="constrained")
@@ -97,4 +107,4 @@ def plot_brownian(paths, path: str | Path) -> Path:
     right.set_xlabel(r"$\phi$ mod $\pi$ (rad)")
     right.set_ylabel(r"probability density $\psi$")
     right.legend(fontsize=8)
-    return save_figure(figure, path, dpi=120)
+    return figure

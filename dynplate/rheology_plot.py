@@ -13,15 +13,15 @@ def _figure():
     return figure, top, bottom
 
 
-def _finish(figure, top, bottom, xlabel: str, title: str, output) -> str:
-    """Labels, legends and title; the figure written to ``output``."""
+def _finish(figure, top, bottom, xlabel: str, title: str):
+    """Labels, legends and title."""
     top.set_ylabel("intrinsic viscosity [eta]")
     bottom.set_ylabel("first normal stress coefficient")
     bottom.set_xlabel(xlabel)
     top.legend(fontsize=8)
     bottom.legend(fontsize=8)
     top.set_title(f"dilute suspension, {title}")
-    return str(save_figure(figure, output))
+    return figure
 
 
 def mark_critical_peclet(axes, peclet: list[float], critical: float | None) -> None:
@@ -41,6 +41,11 @@ def mark_critical_peclet(axes, peclet: list[float], critical: float | None) -> N
 
 
 def plot_peclet_rheology(sweep: dict, title: str, output) -> str:
+    """Write :func:`peclet_rheology_figure` to ``output``."""
+    return str(save_figure(peclet_rheology_figure(sweep, title), output))
+
+
+def peclet_rheology_figure(sweep: dict, title: str):
     """[eta] (total, and the Brownian stress's part) and the normal stress coefficient against Pe, the
     deterministic values dashed; Pe above the critical Pe (B > 1) shaded as aligned where it lies in
     the sweep (:func:`mark_critical_peclet`)."""
@@ -52,10 +57,15 @@ def plot_peclet_rheology(sweep: dict, title: str, output) -> str:
     bottom.semilogx(peclet, sweep["normal_stress_coefficient"], "o-", color="C2", label="N1 / (phi_a shear)")
     bottom.axhline(sweep["deterministic_normal_stress_coefficient"], color="0.4", ls=":", label="deterministic")
     mark_critical_peclet((top, bottom), peclet, sweep["critical_peclet"])
-    return _finish(figure, top, bottom, "rotary Peclet number Pe", title, output)
+    return _finish(figure, top, bottom, "rotary Peclet number Pe", title)
 
 
 def plot_slip_rheology(sweep: dict, title: str, output) -> str:
+    """Write :func:`slip_rheology_figure` to ``output``."""
+    return str(save_figure(slip_rheology_figure(sweep, title), output))
+
+
+def slip_rheology_figure(sweep: dict, title: str):
     """Deterministic (and, with a Pe, Brownian) [eta] and normal stress coefficient against the slip
     length; where B > 1 (the platelet aligns) shaded."""
     figure, top, bottom = _figure()
@@ -73,10 +83,15 @@ def plot_slip_rheology(sweep: dict, title: str, output) -> str:
         for axis in (top, bottom):
             axis.axvspan(edge, slip.max(), color="C1", alpha=0.12, label="aligned (B > 1)")
     top.axhline(0.0, color="k", lw=0.6)
-    return _finish(figure, top, bottom, "slip length lambda / a", title, output)
+    return _finish(figure, top, bottom, "slip length lambda / a", title)
 
 
 def plot_peclet_sweep(sweep: dict, title: str, output) -> str:
+    """Write :func:`peclet_sweep_figure` to ``output``."""
+    return str(save_figure(peclet_sweep_figure(sweep, title), output))
+
+
+def peclet_sweep_figure(sweep: dict, title: str):
     """Order parameter and mean rotation rate against Pe, the critical Pe marked (B > 1)."""
     figure, (top, bottom) = new_figure(2, 1, figsize=(6, 6), sharex=True, layout="tight")
     top.semilogx(sweep["peclet"], sweep["order_parameter"], "o-", label="order parameter S")
@@ -90,4 +105,4 @@ def plot_peclet_sweep(sweep: dict, title: str, output) -> str:
     top.legend(fontsize=8)
     bottom.legend(fontsize=8)
     top.set_title(f"Brownian platelet, {title}")
-    return str(save_figure(figure, output))
+    return figure

@@ -157,13 +157,18 @@ class CommittedFile:
         self._last_commit = -float("inf")
         self._commit_duration = 0.0
 
-    def commit(self, *, due: bool = True) -> bool:
-        """Publish the working file at ``path`` if it is time (module docstring): a ``due`` commit
-        (the writer reached one of its own checkpoints) once 1 / COMMIT_SHARE times the last commit's
-        duration has passed, any other once COMMIT_INTERVAL_S has. Returns whether it committed."""
+    def commit_is_due(self, *, due: bool = True) -> bool:
+        """Whether :meth:`commit` would publish now: a ``due`` commit (the writer reached one of its
+        own checkpoints) once 1 / COMMIT_SHARE times the last commit's duration has passed, any other
+        once COMMIT_INTERVAL_S has."""
         elapsed = time.perf_counter() - self._last_commit
-        if elapsed < (self._commit_duration / COMMIT_SHARE if due else
-                      max(COMMIT_INTERVAL_S, self._commit_duration / COMMIT_SHARE)):
+        return elapsed >= (self._commit_duration / COMMIT_SHARE if due else
+                           max(COMMIT_INTERVAL_S, self._commit_duration / COMMIT_SHARE))
+
+    def commit(self, *, due: bool = True) -> bool:
+        """Publish the working file at ``path`` if it is time (:meth:`commit_is_due`). Returns whether
+        it committed."""
+        if not self.commit_is_due(due=due):
             return False
         start = time.perf_counter()
         self.file.flush()

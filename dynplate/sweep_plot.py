@@ -52,8 +52,15 @@ def critical_curve(base: dict, aspects: np.ndarray, slip_axis: str) -> np.ndarra
 
 
 def plot_sweep(path: str | Path, output: str | Path, *, draw_critical: bool = True) -> dict:
-    """Write the sweep's figure to ``output``; returns {"figure", "critical_curve"} (the curve's
+    """Write :func:`sweep_figure` to ``output``; returns {"figure", "critical_curve"} (the curve's
     aspect ratios and slips, where drawn)."""
+    figure, record = sweep_figure(path, draw_critical=draw_critical)
+    save_figure(figure, output)
+    return {"figure": str(output), **record}
+
+
+def sweep_figure(path: str | Path, *, draw_critical: bool = True):
+    """The sweep's figure (module docstring) and a record of what it drew beyond the file."""
     import xarray as xr
 
     try:
@@ -65,7 +72,7 @@ def plot_sweep(path: str | Path, output: str | Path, *, draw_critical: bool = Tr
         raise ParameterError(f"plot-sweep: {str(path)!r} is not a sweep file written by dynplate sweep")
     axes = json.loads(dataset.attrs["axes"])
     task = dataset.attrs["task"]
-    record = {"figure": str(output)}
+    record: dict = {}
     variables = [name for name in TASK_VARIABLES[task] if np.any(np.isfinite(dataset[name].values))]
     if not variables:
         outcomes = sorted(set(dataset["outcome"].values.astype(str).ravel()) - {""}) or ["none run"]
@@ -78,8 +85,7 @@ def plot_sweep(path: str | Path, output: str | Path, *, draw_critical: bool = Tr
                   else _map(dataset, axes, variables[0], task))
     else:
         raise ParameterError(f"plot-sweep draws one or two axes; this sweep has {len(axes)}: {', '.join(axes)}")
-    save_figure(figure, output)
-    return record
+    return figure, record
 
 
 def _curves(dataset, key: str, variables: list[str], task: str):

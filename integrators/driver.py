@@ -116,9 +116,15 @@ JUMP_RTOL_FACTOR = 10.0
 JUMP_DRIFT_FACTOR = 10.0
 
 
+# How a segment ended (SegmentResult.ending): the cases the segment loop tells apart.
+ENDED_OK, ENDED_AT_EVENT, ENDED_BUFFER_FULL, ENDED_AT_MIN_STEP, ENDED_OTHERWISE = range(5)
+
+
 class SegmentResult(eqx.Module):
     ts: jax.Array
     states: object
+    omegas: jax.Array | None
+    ending: jax.Array
     result: diffrax.RESULTS
     crossed_down: jax.Array
     crossed_up: jax.Array
@@ -219,7 +225,14 @@ def _segment(system: System, duration, y0, dt0, level_down, level_up, budget, no
     # Rows past the last step are padding (inf) that the caller drops (STYLE.md, known traps).
     down, up = solution.event_mask
     state = solution.controller_state
-    return SegmentResult(solution.ts, solution.ys, solution.result, down, up,
+    # Omega of every saved row, where it is the right-hand side itself (a flexible body's rows are
+    # re-equilibrated after the segment instead, :func:`_observe_rows`)
+    omegas = None if system.flexible else jax.vmap(lambda y: system.observe(0.0, y, system.args)[1])(solution.ys)
+    results = diffrax.RESULTS
+    ending = jnp.select([solution.result == results.successful, solution.result == results.event_occurred,
+                         solution.result == results.max_steps_reached, solution.result == results.dt_min_reached],
+                        [ENDED_OK, ENDED_AT_EVENT, ENDED_BUFFER_FULL, ENDED_AT_MIN_STEP], ENDED_OTHERWISE)
+    return SegmentResult(solution.ts, solution.ys, omegas, ending, solution.result, down, up,
                          solution.stats["num_steps"], solution.stats["num_accepted_steps"],
                          solution.stats["num_rejected_steps"], state.next_step, state.time_error,
                          state.nonfinite)
@@ -253,20 +266,13 @@ def _slope(system: System, y) -> float:
     return (above - below) / (2 * step)
 
 
-@eqx.filter_jit
-def _observe_all(system: System, states):
-    return jax.vmap(lambda y: system.observe(0.0, y, system.args))(states)
-
-
-def _observe_rows(system: System, padded_states, keep: np.ndarray):
+def _observe_rows(system: System, segment: SegmentResult, keep: np.ndarray):
     """(states, Omega, diagnostics) of the saved rows ``keep`` of a segment: for a flexible body the
     shape re-equilibrated at the row's phi from the integrated one (NaN where none is found), one row
-    after another; for a rigid body every row of the fixed-size buffer in one vectorised call (one
-    compilation, whatever the number of rows)."""
+    after another; otherwise the states and the Omega the segment computed for its whole buffer."""
     if not system.flexible:
-        observed, omegas, _ = _observe_all(system, padded_states)
-        return np.asarray(observed)[keep], np.asarray(omegas)[keep], None
-    states = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[keep], padded_states)
+        return np.asarray(segment.states)[keep], np.asarray(segment.omegas)[keep], None
+    states = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[keep], segment.states)
     rows = [_observe(system, jax.tree_util.tree_map(lambda leaf: jnp.asarray(leaf[k]), states))
             for k in range(int(np.count_nonzero(keep)))]
     if not rows:
@@ -306,10 +312,11 @@ def _statistics(state: _RunState) -> dict:
             "num_rejected_steps": state.rejected, "segments": state.segments}
 
 
-def _scalar(value: float) -> jax.Array:
-    """A strongly typed float64 scalar: a Python float would give a weakly typed one, whose different
-    type makes every jitted function compile a second time once the values come from arrays."""
-    return jnp.asarray(value, dtype=jnp.float64)
+def _scalar(value: float) -> np.ndarray:
+    """A strongly typed float64 scalar (a 0-d NumPy array: no device dispatch to make it): a Python
+    float would give a weakly typed one, whose different type makes every jitted function compile a
+    second time once the values come from arrays."""
+    return np.asarray(value, dtype=np.float64)
 
 
 def _prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, object, dict]:
@@ -380,7 +387,7 @@ def _warm_direct(scene: Scene, problem: CoupledProblem) -> None:
     system, y = _direct_system(scene, problem, np.zeros(problem.grid.size))
     observe_flexible.warm(system.rhs, y, system.args)
     zero = _scalar(0.0)
-    _segment.warm(system, zero, y, zero, zero, zero, jnp.asarray(1), jnp.asarray(0), zero, zero, zero)
+    _segment.warm(system, zero, y, zero, zero, zero, np.asarray(1), np.asarray(0), zero, zero, zero)
 
 
 def _centerlines(grid, thetas: np.ndarray) -> np.ndarray:
@@ -515,16 +522,16 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         # state.y holds phi - offset (within a half turn of phi0), so the crossing levels are always
         # phi0 -+ pi in the integrated coordinate
         level = state.level - state.offset
-        segment = _segment(system, _scalar(boundary - state.t), state.y, _scalar(state.dt),
-                           _scalar(level - math.pi), _scalar(level + math.pi), jnp.asarray(budget),
-                           jnp.asarray(state.nonfinite), **args)
+        segment = jax.device_get(_segment(system, _scalar(boundary - state.t), state.y, _scalar(state.dt),
+                                          _scalar(level - math.pi), _scalar(level + math.pi),
+                                          np.asarray(budget), np.asarray(state.nonfinite), **args))
         # Real steps only: drop the padding (inf) and the zero-length row diffrax repeats at the end
         # when an event is armed but does not occur; then the run's time.
         local = np.asarray(segment.ts)
         finite = np.isfinite(local) & (local > np.concatenate([[0.0], local[:-1]]))
         ts = state.t + local[finite]
         state.dt, state.nonfinite = float(segment.next_step), int(segment.nonfinite)
-        states, omegas, diagnostics = _observe_rows(system, segment.states, finite)
+        states, omegas, diagnostics = _observe_rows(system, segment, finite)
         unusable = _first_unusable_row(omegas, states)
         if unusable is not None:  # keep the rows before it, then stop
             keep = slice(0, unusable)
@@ -546,7 +553,7 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         state.time_error += float(segment.time_error)
         if ts.size:
             state.t = float(ts[-1])
-            state.y = jax.tree_util.tree_map(lambda leaf: jnp.asarray(leaf[-1]), states)
+            state.y = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf[-1]), states)
         writer.set_attributes({"time_error_estimate": state.time_error, "next_step": state.dt,
                                **_statistics(state)})
         if unusable is not None:
@@ -554,18 +561,18 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
                     "message": f"a non-finite Omega or shape was computed for the step after t = "
                                f"{state.t:g} (phi = {state.phi(system):.6g}); the run stops there "
                                "with every step before it kept"}
-        result = segment.result
-        if result == diffrax.RESULTS.max_steps_reached and state.steps < numerics.max_steps:
-            result = diffrax.RESULTS.successful  # only this segment's buffer is full: go on
-        if result == diffrax.RESULTS.dt_min_reached:
+        ending = int(segment.ending)
+        if ending == ENDED_BUFFER_FULL and state.steps < numerics.max_steps:
+            ending = ENDED_OK  # only this segment's buffer is full: go on
+        if ending == ENDED_AT_MIN_STEP:
             message = (f"no step could advance the run beyond t = {state.t:g}, phi = "
                        f"{state.phi(system):.6g} (steps rejected down to the minimum, or the right-hand "
                        "side failed at every step size tried)")
             if system.flexible:
                 message += "; " + _flexible_failure(system, state.y, 10 * dtmin, state.offset)
             return {"outcome": "failed", "message": message, **_revolutions_summary(state)}
-        if result != diffrax.RESULTS.successful and result != diffrax.RESULTS.event_occurred:
-            message = (f"diffrax stopped at t = {state.t:g}: {diffrax.RESULTS[result]} "
+        if ending not in (ENDED_OK, ENDED_AT_EVENT):
+            message = (f"diffrax stopped at t = {state.t:g}: {diffrax.RESULTS[segment.result]} "
                        f"(numerics.max_steps = {numerics.max_steps})")
             return {"outcome": "failed", "message": message, **_revolutions_summary(state)}
         if bool(segment.crossed_down) or bool(segment.crossed_up):

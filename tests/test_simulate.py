@@ -148,13 +148,13 @@ def test_failed_run_reports_the_revolutions_it_made(tmp_path):
 def test_non_finite_observation_ends_the_run_with_the_steps_before_it(tmp_path, monkeypatch):
     """A NaN Omega (injected below phi = -1) is never written nor used to restart: the run fails there
     and keeps every finite step before it."""
-    real = simulate_module._observe_all
+    real = simulate_module._observe_rows
 
-    def poisoned(system, states):
-        observed, omega, diagnostics = real(system, states)
-        return observed, jnp.where(system.phi(states) < -1.0, jnp.nan, omega), diagnostics
+    def poisoned(system, segment, keep):
+        observed, omega, diagnostics = real(system, segment, keep)
+        return observed, np.where(system.phi(observed) < -1.0, np.nan, omega), diagnostics
 
-    monkeypatch.setattr(simulate_module, "_observe_all", poisoned)
+    monkeypatch.setattr(simulate_module, "_observe_rows", poisoned)
     trajectory = simulate(scene("ellipse", 3.0, 0.0, t_end=40.0, numerics={"resolution": 2}),
                           tmp_path / "nan.h5")
     assert trajectory.outcome == "failed" and "non-finite" in trajectory.message
