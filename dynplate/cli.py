@@ -124,9 +124,11 @@ def _parser() -> argparse.ArgumentParser:
     _add_overrides(period)
     period.add_argument("--json", action="store_true", help="print one JSON object")
 
-    plot = commands.add_parser("plot", help="plot phi(t) and Omega(phi) of a trajectory file")
+    plot = commands.add_parser("plot", help="plot phi(t) and Omega(phi) of a trajectory file, or the "
+                                            "orientation histogram of a Brownian one")
     plot.add_argument("trajectory", help="HDF5 file written by dynplate simulate")
-    plot.add_argument("-o", "--output", required=True, help="PNG file to write")
+    plot.add_argument("-o", "--output", required=True, help="figure to write (.png, .pdf, .svg, ...)")
+    plot.add_argument("--json", action="store_true", help="print one JSON object")
 
     brownian = commands.add_parser(
         "brownian", help="steady orientation distribution of a Brownian platelet (Fokker-Planck)")

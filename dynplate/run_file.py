@@ -217,10 +217,10 @@ def open_for_reading(path: str | Path) -> h5py.File:
     """A committed run file, or a killed one written by an older dynplate in single-writer mode."""
     try:
         return h5py.File(path, "r")
-    except OSError as error:
+    except (OSError, RuntimeError) as error:
         try:
             return h5py.File(path, "r", swmr=True)
-        except OSError:
+        except (OSError, RuntimeError):
             raise error from None
 
 
@@ -235,13 +235,17 @@ def file_kind(path: str | Path, command: str) -> str:
     if not path.is_file():
         raise ParameterError(f"{command}: file {str(path)!r} does not exist" if not path.is_dir() else
                              f"{command}: {str(path)!r} is a directory; give a file written by dynplate simulate")
-    if not h5py.is_hdf5(path):
+    try:
+        is_hdf5 = h5py.is_hdf5(path)
+    except (OSError, RuntimeError):  # a header too short to tell
+        is_hdf5 = False
+    if not is_hdf5:
         raise ParameterError(f"{command}: {str(path)!r} is not an HDF5 file; give a file written by "
                              "dynplate simulate")
     try:
         with open_for_reading(path) as file:
             groups, attributes = set(file), set(file.attrs)
-    except OSError as error:
+    except (OSError, RuntimeError) as error:  # h5py raises both for a damaged file
         raise ParameterError(f"{command}: {str(path)!r} cannot be opened ({error})") from None
     if "trajectory" in groups:
         return "trajectory"

@@ -564,6 +564,10 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
         ending = int(segment.ending)
         if ending == ENDED_BUFFER_FULL and state.steps < numerics.max_steps:
             ending = ENDED_OK  # only this segment's buffer is full: go on
+        if ending == ENDED_BUFFER_FULL:
+            return {"outcome": "failed", **_revolutions_summary(state),
+                    "message": f"step budget numerics.max_steps = {numerics.max_steps} exhausted at "
+                               f"t = {state.t:g} (resume with a larger numerics.max_steps to go on)"}
         if ending == ENDED_AT_MIN_STEP:
             message = (f"no step could advance the run beyond t = {state.t:g}, phi = "
                        f"{state.phi(system):.6g} (steps rejected down to the minimum, or the right-hand "

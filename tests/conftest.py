@@ -1,8 +1,13 @@
 """Test configuration: float64 everywhere and strict dtype promotion (STYLE.md)."""
 
 import os
+import sys
+from pathlib import Path
 
 import jax
+
+# tests/ importable from every test folder (helpers such as processes.py)
+sys.path.insert(0, str(Path(__file__).parent))
 
 # Tests replace functions inside compiled programs (failure injection): an executable stored on disk
 # by an earlier process would not see the replacement (dynplate.program_cache).

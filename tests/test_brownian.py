@@ -277,3 +277,57 @@ def test_flexible_langevin_paths_match_the_fokker_planck_solution(tmp_path, caps
     with h5py.File(out, "r") as file:
         assert file.attrs["quasi_static"] == "tabulated" and file.attrs["drift_cosines"].size > 8
         assert "bretherton" not in file.attrs
+
+
+def test_run_peclet_is_used_wherever_a_peclet_number_is(tmp_path, capsys):
+    """A scene with [run] peclet = 30: `brownian` uses it (before: refused the scene) and `rheology`
+    gives the Brownian result at it (before: silently the deterministic one); --peclet still wins."""
+    scene = tmp_path / "scene.toml"
+    scene.write_text(SCENE.format(platelet="aspect_ratio = 10.0\nslip_length = 8.0\n", physical="")
+                     .replace("t_end = 1.0", "t_end = 1.0\npeclet = 30.0"))
+    assert main(["brownian", str(scene), "--json"]) == 0
+    statistics = json.loads(capsys.readouterr().out)
+    assert statistics["peclet"] == 30.0
+    assert statistics["mean_cos_2phi"] == fourier_solution(statistics["bretherton"], 30.0).mean_cos_2phi
+    assert main(["rheology", str(scene), "--json"]) == 0
+    rheology = json.loads(capsys.readouterr().out)
+    assert rheology["peclet"] == 30.0 and rheology["mean_cos_2phi"] == statistics["mean_cos_2phi"]
+    assert rheology["brownian_intrinsic_viscosity"] != 0.0
+    assert main(["brownian", str(scene), "--peclet", "100", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["peclet"] == 100.0
+
+
+def test_an_unresolved_density_is_refused_not_returned(capsys, monkeypatch, tmp_path):
+    """B = 1000 at Pe = 1e9: 2^20 modes do not resolve the peak, so converged is false and every
+    moment NaN (before: <cos 2phi> 0.025 for 0.001, a mean rate of +12, a negative density); the
+    command prints null moments with converged false and exits 1."""
+    statistics = fourier_solution(1000.0, 1e9)
+    assert not statistics.converged and statistics.tail > 1e-3
+    assert all(math.isnan(value) for value in (statistics.mean_cos_2phi, statistics.mean_rotation_rate))
+    import dynplate.suspension as suspension
+
+    scene = tmp_path / "scene.toml"
+    scene.write_text(SCENE.format(platelet="aspect_ratio = 10.0\nslip_length = 8.0\n", physical=""))
+    real = suspension.scene_drift
+
+    def steep(scene):
+        drift = real(scene)
+        return suspension.SceneDrift(Drift.rigid(1000.0), drift.resistance, drift.body, drift.factorization,
+                                     drift.slip_length, {**drift.record, "bretherton": 1000.0})
+
+    monkeypatch.setattr(suspension, "scene_drift", steep)
+    assert main(["brownian", str(scene), "--peclet", "1e9", "--json"]) == 1
+    record = json.loads(capsys.readouterr().out)
+    assert record["converged"] is False and record["mean_cos_2phi"] is None
+
+
+def test_numerics_tolerance_chooses_the_grid_of_brownian_and_rheology(tmp_path, capsys):
+    """numerics.tolerance = 1e-6 (before: ignored by both, no accuracy fields): the grid is chosen on
+    the accuracy ladder and its error estimate reported within the tolerance."""
+    scene = tmp_path / "scene.toml"
+    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 8.0\n[run]\nt_end = 1.0\n'
+                     '[numerics]\ntolerance = 1e-6\n')
+    for command in ("brownian", "rheology"):
+        assert main([command, str(scene), "--peclet", "100", "--json"]) == 0
+        record = json.loads(capsys.readouterr().out)
+        assert record["discretization_choice"] == "tolerance" and 0 < record["error_estimate"] <= 1e-6

@@ -110,8 +110,10 @@ def test_second_process_loads_the_programs_instead_of_tracing(tmp_path):
     assert stored == third == first
 
 
-def test_program_keys_change_with_the_source_jax_and_the_arguments(monkeypatch):
-    from dynplate import program_cache
+def test_program_keys_change_with_the_source_the_libraries_and_the_arguments(monkeypatch):
+    """The key holds the source, every recorded library version (JAX, diffrax, equinox, lineax,
+    optimistix, ...; before: JAX and jaxlib only), the EQX_ON_ERROR switch and the arguments."""
+    from dynplate import program_cache, versions
     from dynplate.geometry.body import _surface_of_profile
 
     signature = ("tree", (), (((4,), "<f8"),))
@@ -121,7 +123,13 @@ def test_program_keys_change_with_the_source_jax_and_the_arguments(monkeypatch):
     monkeypatch.setattr(program_cache, "source_hash", lambda: "edited")
     assert _surface_of_profile.key(signature) != key
     monkeypatch.undo()
-    monkeypatch.setattr(jax, "__version__", "0.0.0")
+    for name in ("jax", "diffrax", "equinox", "lineax", "optimistix"):
+        installed = versions.versions()
+        monkeypatch.setattr(versions, "versions", lambda: {**installed, f"{name}_version": "0.0.0"})
+        assert _surface_of_profile.key(signature) != key, name
+        monkeypatch.undo()
+    assert _surface_of_profile.key(signature) == key
+    monkeypatch.setenv("EQX_ON_ERROR", "breakpoint" if os.environ.get("EQX_ON_ERROR") != "breakpoint" else "nan")
     assert _surface_of_profile.key(signature) != key
 
 

@@ -185,3 +185,87 @@ def test_random_command_line_exits_2_with_a_named_error(capsys, monkeypatch, com
     assert status == 2, (argv, error)
     assert "error" in error and "Traceback" not in error
     assert hostile.lstrip("-").replace("-", "_") in error.replace("-", "_") or hostile in error, (argv, error)
+
+
+@BOUNDED
+@given(st.sampled_from(["brownian", "rheology"]), scene_tables(),
+       st.lists(st.sampled_from(["--peclet", "--peclet-sweep", "--slip-sweep", "-o"]), max_size=2),
+       st.lists(st.sampled_from(HOSTILE_STRINGS + ["1", "-1", "0", "1e20", "out.png", "out.txt"]), min_size=3,
+                max_size=3))
+@example("brownian", {"platelet": {"shape": "graphene", "aspect_ratio": 10, "slip_length": 8.0},
+                      "run": {"t_end": 1.0}}, ["--peclet-sweep"], ["1", "10", "3"])  # sweep without -o
+@example("rheology", {"platelet": {"shape": "graphene", "aspect_ratio": 10, "slip_length": 8.0},
+                      "run": {"t_end": 1.0, "peclet": -3.0}}, [], ["1", "1", "1"])  # run.peclet out of range
+def test_suspension_commands_with_random_input_exit_2_or_would_run(tmp_path, capsys, monkeypatch, command, data,
+                                                                   options, arguments):
+    """`dynplate brownian` / `rheology` with a random scene and random options: exit 2 with
+    "dynplate COMMAND: error: ..." before any work, or a valid scene handed to the drift (stubbed)."""
+    handed = []
+    monkeypatch.setattr("dynplate.suspension.scene_drift", lambda scene: handed.append(scene) or _raise_stop())
+    path = tmp_path / "scene.toml"
+    path.write_text(to_toml(data), encoding="utf-8")
+    argv = [command, str(path)]
+    for option in options:
+        argv += [option, *(arguments if option.endswith("sweep") else arguments[:1])]
+    try:
+        status = main(argv)
+    except _Stop:
+        status = None
+    except SystemExit as stop:  # argparse: an unparsable value
+        status = stop.code
+    error = capsys.readouterr().err
+    if handed:
+        assert isinstance(handed[0], Scene)
+    else:
+        assert status == 2 and "Traceback" not in error and "error" in error, (argv, error)
+
+
+def _raise_stop():
+    raise _Stop()
+
+
+@BOUNDED
+@given(scene_tables(), st.dictionaries(st.sampled_from(["platelet.slip_length", "platelet.aspect_ratio",
+                                                        "platelet.slip_over_b", "run.phi0", "x", "a.b"]),
+                                       st.one_of(values, st.lists(values, max_size=3),
+                                                 st.dictionaries(st.sampled_from(["geomspace", "linspace", "x"]),
+                                                                 st.lists(values, max_size=4), max_size=2)),
+                                       max_size=3),
+       st.sampled_from(["omega", "critical-slip", "simulate", "nothing", ""]))
+def test_sweep_command_with_a_random_sweep_file_exits_2_or_would_run(tmp_path, capsys, monkeypatch, base, axes,
+                                                                     task):
+    """`dynplate sweep` on a random sweep file: exit 2 with a named error before any work, or a valid
+    sweep handed to the runner (stubbed)."""
+    handed = []
+    monkeypatch.setattr("dynplate.sweep.run_sweep", lambda sweep, out, **kw: handed.append(sweep) or _raise_stop())
+    path = tmp_path / "sweep.toml"
+    lines = [f'task = "{task}"']
+    for name, table in base.items():
+        if isinstance(table, dict):
+            lines.append(f"[base.{json.dumps(name)}]")
+            lines += [f"{json.dumps(k)} = {_toml_value(v)}" for k, v in table.items()]
+    lines.append("[axes]")
+    lines += [f"{json.dumps(k)} = {_toml_value(v)}" for k, v in axes.items()]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    try:
+        status = main(["sweep", str(path), "-o", str(tmp_path / "out.nc"), "--workers", "0"])
+    except _Stop:
+        status = None
+    error = capsys.readouterr().err
+    if not handed:
+        assert status == 2 and "dynplate sweep: error:" in error and "Traceback" not in error, error
+
+
+@BOUNDED
+@given(st.sampled_from(["analyze", "plot", "plot-sweep"]),
+       st.one_of(st.binary(max_size=64), st.sampled_from([b"\x89HDF\r\n\x1a\n" + bytes(8), b"CDF\x01", b""])),
+       st.sampled_from(["out.png", "out.txt", "out", "out.PDF"]))
+def test_file_commands_on_random_files_exit_2(tmp_path, capsys, command, content, figure):
+    """`analyze`, `plot` and `plot-sweep` on a file of random bytes (or an empty or truncated HDF5 /
+    NetCDF header): exit 2 with a named error, never a traceback."""
+    path = tmp_path / "input.h5"
+    path.write_bytes(content)
+    argv = [command, str(path)] + (["-o", str(tmp_path / figure)] if command != "analyze" else ["--json"])
+    status = main(argv)
+    error = capsys.readouterr().err
+    assert status == 2 and f"dynplate {command}: error:" in error and "Traceback" not in error, error

@@ -145,3 +145,24 @@ def test_simulate_reports_the_period_in_seconds(tmp_path, capsys):
     assert record["physical"]["period_s"] == pytest.approx(2 * math.pi * 5.2 / 100.0, rel=1e-5)
     recorded = json.loads(read_attributes(tmp_path / "e.h5")[0]["physical"])
     assert recorded["inputs"]["thickness"] == "200 nm" and recorded["aspect_ratio"] == pytest.approx(5.0)
+
+
+def test_a_rigid_thick_graphene_scene_needs_no_bending_rigidity():
+    """12 layers (no default bending rigidity beyond 10) with platelet.rigidity = "inf": accepted
+    (before: refused for want of a bending rigidity), and its physical record reports no flexible
+    rigidity (before: the graphene default's)."""
+    scene = physical_scene({"layers": 12}, {"rigidity": "inf"})
+    assert scene.platelet.is_rigid
+    record = scene.physical.record()
+    assert "rigidity" not in record and "bending_rigidity_J" not in record
+    assert record["bending_rigidity_source"].startswith("rigid")
+    one = physical_scene({}, {"rigidity": "inf"}).physical.record()
+    assert "rigidity" not in one
+
+
+@pytest.mark.parametrize("key, text", [("length", "1e300 m"), ("viscosity", "1e-300 Pa s"),
+                                       ("shear_rate", "1e30 1/s"), ("bending_rigidity", "1e200 J")])
+def test_quantities_outside_their_range_are_named_not_overflowed(key, text):
+    """Before: length = "1e300 m" raised OverflowError from a^3."""
+    with pytest.raises(ParameterError, match=f"physical.{key} = .*must lie in"):
+        physical_scene({key: text})

@@ -1,16 +1,15 @@
-"""Resume (issue 10, item 3 and check c): a run interrupted, failed or killed (SIGKILL) continues from
-its last saved row to the outcome of an uninterrupted run; files stay readable while a run goes; a
-finished run or another scene's file is refused."""
+"""Resume: a run interrupted (Ctrl-C, SIGTERM), failed or killed (SIGKILL) continues from its last
+committed row to the outcome of an uninterrupted run; files open with plain tools while a run goes
+and after a kill; a live writer's file, a finished run with nothing left to do and another scene's
+file are refused."""
 
 import json
-import os
 import random
 import signal
-import subprocess
-import sys
 import time
 
 import numpy as np
+import processes
 import pytest
 
 from dynplate.hdf5 import read_attributes, read_trajectory
@@ -23,6 +22,12 @@ ELLIPSE = {"platelet": {"shape": "ellipse", "aspect_ratio": 5.0, "slip_length": 
            "run": {"t_end": 200.0, "max_revolutions": 3},
            "numerics": {"resolution": 4, "chunks": 40}}
 LONG = {**ELLIPSE, "run": {"t_end": 2500.0, "max_revolutions": 60}, "numerics": {"resolution": 4, "chunks": 400}}
+# The killed run of the reliability review, on 96 surface nodes: rigid graphene a/b 10 tumbling (slip
+# 0.05, lambda/b 0.5), at rtol 1e-11 (the review's 1e-13 runs in `make hardcases`).
+KILLED = {"platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.05},
+          "run": {"t_end": 40000.0, "max_revolutions": 200},
+          "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8, "rtol": 1e-11, "atol": 1e-13,
+                       "chunks": 400, "max_steps": 1000000}}
 # Flexible, tabulated (a/b = 10, no slip, rigidity 1, 96 surface nodes).
 FLEXIBLE = {"platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
             "run": {"t_end": 200.0, "max_revolutions": 2},
@@ -60,43 +65,128 @@ def test_interrupted_run_resumes_to_the_uninterrupted_period(tmp_path, uninterru
     assert resumed.attributes["num_steps"] > cut.attributes["num_steps"]
 
 
-@pytest.mark.slow  # subprocesses that each compile the run: about a minute
-def test_killed_run_stays_readable_and_resumes(tmp_path):
-    """`dynplate simulate` killed with SIGKILL at random moments of a long run (60 revolutions in
-    400 chunks): each time the file opens, its datasets agree in length to within the row being
-    written and its outcome is still "running"; the last one resumes to the uninterrupted period."""
-    scene = scene_from_dict(LONG)
-    scene_file = tmp_path / "ellipse.toml"
+def test_killed_run_opens_with_plain_tools_says_so_and_resumes(tmp_path):
+    """`dynplate simulate` killed with SIGKILL a random moment into its integration: the file opens
+    with plain h5py and xarray (before: only with swmr=True), every dataset holds the same rows,
+    `analyze` says the writer is gone with the rows and revolutions the file holds, and the resumed
+    run gives the uninterrupted period to 1e-9."""
+    import h5py
+    import xarray as xr
+
+    from dynplate.cli import main
+
+    scene = scene_from_dict(KILLED)
+    scene_file = tmp_path / "graphene.toml"
     scene_file.write_text(scene_to_toml(scene))
-    rng = random.Random(7)
-    environment = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    for attempt in range(4):
-        path = tmp_path / f"killed{attempt}.h5"
-        process = subprocess.Popen([sys.executable, "-m", "dynplate.cli", "simulate", str(scene_file),
-                                    "-o", str(path)], env=environment, stdout=subprocess.DEVNULL,
-                                   stderr=subprocess.DEVNULL)
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and process.poll() is None:
-            if path.exists():
-                try:
-                    if read_attributes(path)[1] > 1:
-                        break
-                except OSError:
-                    pass  # the writer is creating the file
-            time.sleep(0.05)
-        time.sleep(rng.uniform(0.0, 0.3))
-        process.send_signal(signal.SIGKILL)
-        process.wait()
-        killed = read_trajectory(path)
-        lengths = {killed.t.size, killed.phi.size, killed.omega.size}
-        assert max(lengths) - min(lengths) <= 1 and killed.t.size > 1
-        if killed.outcome == "running":
-            break
-    assert killed.outcome == "running", "the run finished before every kill"
+    path = tmp_path / "killed.h5"
+    process = processes.start("simulate", str(scene_file), "-o", str(path))
+    assert processes.wait_for_rows(process, path)
+    time.sleep(random.Random(11).uniform(0.2, 1.0))
+    processes.stop(process, signal.SIGKILL)
+    with h5py.File(path, "r") as file:
+        rows = {file["trajectory"][name].shape[0] for name in ("t", "phi", "omega")}
+        assert len(rows) == 1 and file.attrs["outcome"] == "running"
+    with xr.open_dataset(path, group="trajectory", engine="h5netcdf") as steps:
+        assert steps.sizes["t"] == rows.pop() > 1
+    killed = read_trajectory(path)
+    assert killed.outcome == "killed" and killed.writer.state == "gone"
+    report = json.loads(_analyze_json(main, path))
+    assert report["outcome"] == "killed" and "stopped without finishing" in report["message"]
+    assert report["revolutions"] == killed.half_turn_times.size // 2 and f"{killed.t.size} rows" in report["message"]
     resumed = simulate(scene, path, resume=True)
     whole = simulate(scene, tmp_path / "whole.h5")
     assert resumed.outcome == whole.outcome == "tumbling"
     assert resumed.period == pytest.approx(whole.period, rel=1e-9)
+
+
+def _analyze_json(main, path) -> str:
+    import contextlib
+    import io
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert main(["analyze", str(path), "--json"]) == 0
+    return out.getvalue()
+
+
+def test_sigterm_ends_a_run_as_ctrl_c_does_and_it_resumes(tmp_path):
+    """SIGTERM (a batch scheduler's time limit) a moment into the run: exit status 143, a message, the
+    file closed with outcome interrupted ("terminated (SIGTERM)"), and --resume finishes it with the
+    uninterrupted period (before: killed at once, the file left saying running, nothing printed)."""
+    scene = scene_from_dict(KILLED)
+    scene_file = tmp_path / "graphene.toml"
+    scene_file.write_text(scene_to_toml(scene))
+    path = tmp_path / "terminated.h5"
+    process = processes.start("simulate", str(scene_file), "-o", str(path))
+    assert processes.wait_for_rows(process, path)
+    time.sleep(0.3)
+    status, _, err = processes.stop(process, signal.SIGTERM)
+    assert status == 143 and "terminated (SIGTERM)" in err
+    cut = read_trajectory(path)
+    assert cut.outcome == "interrupted" and cut.message.startswith("terminated (SIGTERM) at t = ")
+    assert cut.writer.state == "none"
+    resumed = simulate(scene, path, resume=True)
+    whole = simulate(scene, tmp_path / "whole.h5")
+    assert resumed.period == pytest.approx(whole.period, rel=1e-9)
+
+
+def test_resume_of_a_live_run_is_refused(tmp_path):
+    """While a writer holds the file (here this process, as another would), --resume is refused
+    before any work (before: it forked the file), and so is a second writer."""
+    from dynplate.hdf5 import TrajectoryWriter
+
+    path = tmp_path / "live.h5"
+    with TrajectoryWriter(path, {"scene_toml": scene_to_toml(scene_from_dict(ELLIPSE))}) as writer:
+        writer.append_steps(np.array([0.0, 1.0]), np.array([0.0, -0.1]), np.array([-0.1, -0.1]))
+        writer.commit()
+        with pytest.raises(ParameterError, match="still running"):
+            simulate(scene_from_dict(ELLIPSE), path, resume=True)
+        with pytest.raises(ParameterError, match="being written by another run"):
+            TrajectoryWriter.resume(path)
+        assert read_trajectory(path).outcome == "running"
+    assert read_trajectory(path).writer.state == "none"
+
+
+def test_a_run_that_spent_its_step_budget_resumes_with_a_larger_one(tmp_path, uninterrupted):
+    """max_steps reached: failed, then resumed with a larger numerics.max_steps (before: refused as
+    another scene) to the uninterrupted period; the other limits may change too."""
+    path = tmp_path / "budget.h5"
+    short = {**ELLIPSE, "numerics": {**ELLIPSE["numerics"], "max_steps": 400}}
+    cut = simulate(scene_from_dict(short), path)
+    assert cut.outcome == "failed" and "numerics.max_steps = 400 exhausted" in cut.message
+    resumed = simulate(scene_from_dict(ELLIPSE), path, resume=True)
+    assert resumed.outcome == "tumbling"
+    assert resumed.period == pytest.approx(uninterrupted.period, rel=1e-9)
+
+
+def test_a_finished_run_goes_further_with_larger_limits(tmp_path, uninterrupted):
+    """A tumbling run that stopped after one revolution, resumed with max_revolutions 3: its period
+    and half turns equal the three-revolution run's; raised limits are the only change allowed."""
+    path = tmp_path / "one.h5"
+    one = {**ELLIPSE, "run": {**ELLIPSE["run"], "max_revolutions": 1}}
+    assert simulate(scene_from_dict(one), path).revolutions == 1
+    resumed = simulate(scene_from_dict(ELLIPSE), path, resume=True)
+    assert resumed.outcome == "tumbling" and resumed.revolutions == 3
+    np.testing.assert_allclose(resumed.half_turn_times, uninterrupted.half_turn_times, rtol=1e-9)
+    assert "max_revolutions = 3" in resumed.attributes["scene_toml"]
+
+
+def test_rows_a_kill_left_uneven_are_read_to_their_common_length(tmp_path):
+    """A file of an older version killed between two appends (t holds a row more than phi and Omega,
+    and a half turn after the last common row): read back, every dataset has the common rows and the
+    half turns up to them (before: plot raised, analyze paired t(n) with phi(n - 1))."""
+    import h5py
+
+    path = tmp_path / "uneven.h5"
+    with h5py.File(path, "w") as file:
+        group = file.create_group("trajectory")
+        group["t"], group["phi"], group["omega"] = np.arange(5.0), -0.1 * np.arange(4.0), -0.1 * np.ones(4)
+        file.create_group("events")["half_turn_times"] = np.array([2.5, 4.0])
+        file.attrs["outcome"] = "running"
+    trajectory = read_trajectory(path)
+    assert trajectory.t.size == trajectory.phi.size == trajectory.omega.size == 4
+    np.testing.assert_array_equal(trajectory.half_turn_times, [2.5])
+    assert trajectory.outcome == "killed"
 
 
 def test_resume_refuses_a_finished_run_and_another_scene(tmp_path, uninterrupted):

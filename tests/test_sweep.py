@@ -203,3 +203,94 @@ def test_sweep_killed_with_sigkill_is_continued(tmp_path):
     assert summary["skipped"] >= done and summary["computed"] == 20 - summary["skipped"]
     with xr.open_dataset(out, engine="h5netcdf") as result:
         assert set(result.outcome.values) == {"aligned", "tumbling"}
+
+
+def test_a_changed_base_scene_or_version_recomputes_the_points(tmp_path, monkeypatch):
+    """A sweep whose base is a scene file: edited after a run, the re-run recomputes every point (its
+    point_key differs; before: the old results were kept under the new scene); unchanged, it skips
+    them; a new dynplate version recomputes them too."""
+    import dynplate
+
+    scene = tmp_path / "base.toml"
+    scene.write_text(f'[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\n[run]\nt_end = 1.0\n'
+                     f'[numerics]\n{TINY}')
+    path = tmp_path / "sweep.toml"
+    path.write_text('task = "omega"\nbase = "base.toml"\n[axes]\n"platelet.slip_over_b" = [0.3, 3.0]\n')
+    out = tmp_path / "out.nc"
+    assert run_sweep(load_sweep(path), out, workers=0, progress=False)["computed"] == 2
+    assert run_sweep(load_sweep(path), out, workers=0, progress=False)["skipped"] == 2
+    with xr.open_dataset(out, engine="h5netcdf") as result:
+        before = result.bretherton.values.copy()
+    scene.write_text(scene.read_text().replace("aspect_ratio = 10.0", "aspect_ratio = 20.0"))
+    assert run_sweep(load_sweep(path), out, workers=0, progress=False)["computed"] == 2
+    with xr.open_dataset(out, engine="h5netcdf") as result:
+        assert np.all(result.bretherton.values != before)
+        expected = run_point("omega", load_sweep(path).tables((0,)))["bretherton"]
+        assert result.bretherton.values[0] == expected
+    monkeypatch.setattr(dynplate, "__version__", "99.0.0")
+    assert run_sweep(load_sweep(path), out, workers=0, progress=False)["computed"] == 2
+
+
+def test_absurd_or_duplicated_sweeps_are_refused_before_any_work(tmp_path, monkeypatch):
+    """More than MAX_POINTS points, a repeated value, slip_length beside slip_over_b: named errors.
+    A large sweep within the cap is checked one scene per axis value (2000 for 10^6 points), not one
+    per point (before: 9e4 points took 47 s to load)."""
+    import dynplate.scene as scene_module
+
+    huge = sweep_file(tmp_path, '"platelet.aspect_ratio" = { linspace = [5, 500, 10000] }\n'
+                                '"platelet.slip_length" = { linspace = [0, 1, 10000] }\n', name="huge.toml")
+    with pytest.raises(ParameterError, match="more than MAX_POINTS"):
+        load_sweep(huge)
+    with pytest.raises(ParameterError, match="appears twice"):
+        load_sweep(sweep_file(tmp_path, '"platelet.slip_length" = [0.1, 0.2, 0.1]\n'))
+    with pytest.raises(ParameterError, match="both given"):
+        load_sweep(sweep_file(tmp_path, '"platelet.slip_length" = [0.1]\n"platelet.slip_over_b" = [1.0]\n'))
+    calls = []
+    real = scene_module.scene_from_dict
+    monkeypatch.setattr(scene_module, "scene_from_dict", lambda tables: calls.append(1) or real(tables))
+    big = load_sweep(sweep_file(tmp_path, '"platelet.aspect_ratio" = { geomspace = [5, 500, 1000] }\n'
+                                          '"platelet.slip_over_b" = { geomspace = [0.1, 10, 1000] }\n'))
+    assert big.shape == (1000, 1000) and len(calls) == 2000
+
+
+def test_a_point_whose_values_combine_badly_is_recorded_not_fatal(tmp_path):
+    """Each axis value is valid with the others' first values, but one combination is not (an ellipse
+    has one layer): that point is failed with the scene's message, the rest done."""
+    path = tmp_path / "mixed.toml"
+    path.write_text('task = "omega"\n[base.platelet]\naspect_ratio = 10.0\nslip_length = 0.0\n[base.run]\n'
+                    f't_end = 1.0\n[base.numerics]\n{TINY}[axes]\n"platelet.shape" = ["graphene", "ellipse"]\n'
+                    '"platelet.layers" = [1, 2]\n')
+    summary = run_sweep(load_sweep(path), tmp_path / "mixed.nc", workers=0, progress=False)
+    with xr.open_dataset(tmp_path / "mixed.nc", engine="h5netcdf") as result:
+        outcomes = result.outcome.values
+        assert list(outcomes[0]) == ["tumbling", "tumbling"] and outcomes[1, 0] == "tumbling"
+        assert summary["failed"] == 1 and outcomes[1, 1] == "failed"
+        assert result.message.values[1, 1].startswith("scene: platelet.layers = 2 applies")
+
+
+def test_a_second_sweep_on_the_same_output_is_refused(tmp_path):
+    """While one process writes OUT (its lock held here), a second sweep on it is refused with a
+    clear message (before: BlockingIOError on the shared temporary name)."""
+    from dynplate.run_file import WriterLock
+
+    out = tmp_path / "shared.nc"
+    lock = WriterLock(out)
+    try:
+        with pytest.raises(ParameterError, match="being written by another run"):
+            run_sweep(load_sweep(sweep_file(tmp_path, '"platelet.slip_over_b" = [0.3]\n')), out, workers=0,
+                      progress=False)
+    finally:
+        lock.release()
+    assert run_sweep(load_sweep(sweep_file(tmp_path, '"platelet.slip_over_b" = [0.3]\n')), out, workers=0,
+                     progress=False)["computed"] == 1
+
+
+def test_tolerance_chooses_each_points_grid(tmp_path):
+    """numerics.tolerance in the base scene: the omega task's points carry an error estimate within it
+    (before: ignored, no accuracy field)."""
+    path = tmp_path / "tolerance.toml"
+    path.write_text('task = "omega"\n[base.platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\n'
+                    '[base.run]\nt_end = 1.0\n[base.numerics]\ntolerance = 1e-6\n[axes]\n"platelet.slip_over_b" = [3.0]\n')
+    run_sweep(load_sweep(path), tmp_path / "tolerance.nc", workers=0, progress=False)
+    with xr.open_dataset(tmp_path / "tolerance.nc", engine="h5netcdf") as result:
+        assert 0 < result.error_estimate.values[0] <= 1e-6
