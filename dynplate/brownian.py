@@ -1,4 +1,4 @@
-"""Orientation statistics of a Brownian platelet in shear (issue 12, item 1): the steady Fokker-Planck
+"""Orientation statistics of a Brownian platelet in shear: the steady Fokker-Planck
 equation on the orientation circle,
 
     d/dphi (Omega(phi) psi) = Pe^-1 d^2 psi / dphi^2,
@@ -37,6 +37,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .orientation import wrap_orientation
 from .validation import ComputationError, ParameterError, check_real
 
 MIN_MODES = 16
@@ -95,8 +96,8 @@ class Drift:
         return stable, unstable
 
     def stable_roots(self) -> list[float]:
-        """The angles where the platelet rests without noise, in (-pi/2, pi/2]."""
-        return [_wrap(root) for root in self.roots()[0]]
+        """The angles where the platelet rests without noise, in [-pi/2, pi/2)."""
+        return [wrap_orientation(root) for root in self.roots()[0]]
 
     def __call__(self, phi) -> np.ndarray:
         harmonics = 2.0 * np.arange(self.cosines.size) * np.asarray(phi, dtype=float)[..., None]
@@ -232,11 +233,7 @@ def _statistics(drift: Drift, peclet: float, coefficients: np.ndarray) -> Orient
     curvature = left - 2 * middle + right  # parabola through the three samples around the maximum
     shift = 0.5 * (left - right) / curvature if curvature < 0 else 0.0
     peak = grid[k] + shift * (grid[1] - grid[0])
-    return OrientationStatistics(**{**stats.__dict__, "most_probable_phi": _wrap(peak)})
-
-
-def _wrap(phi: float) -> float:
-    return (phi + math.pi / 2) % math.pi - math.pi / 2
+    return OrientationStatistics(**{**stats.__dict__, "most_probable_phi": wrap_orientation(peak)})
 
 
 def barrier(drift: "Drift | float") -> float | None:

@@ -18,6 +18,7 @@ off keeps every time committed before it.
 
 import json
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,6 +27,9 @@ import numpy as np
 from .run_file import CommittedFile, WriterStatus, open_for_reading, writer_status
 
 GROUP = "brownian"
+# Values of phi read or written at a time (256 MB): a million realisations are streamed in blocks of
+# rows, never loaded whole.
+BLOCK_VALUES = 1 << 25
 DESCRIPTIONS = {"t": ("1", "time t times the shear rate"),
                 "realisation": ("1", "index of the Langevin realisation"),
                 "phi": ("rad", "orientation phi (unwrapped) of each realisation")}
@@ -33,12 +37,32 @@ DESCRIPTIONS = {"t": ("1", "time t times the shear rate"),
 
 @dataclass(frozen=True)
 class BrownianPaths:
-    """The saved paths: times (n,), phi (n, realisations), the file's attributes and who writes it."""
+    """A Brownian file's saved times (n,), attributes and writer; its paths phi (n, realisations) are
+    read from ``path`` when asked for: whole (:attr:`phi`) or in blocks of rows (:meth:`blocks`)."""
 
     t: np.ndarray
-    phi: np.ndarray
+    realisations: int
     attributes: dict
+    path: Path
     writer: WriterStatus = field(default_factory=lambda: WriterStatus("none"))
+
+    @property
+    def phi(self) -> np.ndarray:
+        """Every path at every saved time (n, realisations): for files that fit in memory."""
+        return self.rows(0, self.t.size)
+
+    def rows(self, start: int, stop: int, columns: slice = slice(None)) -> np.ndarray:
+        with open_for_reading(self.path) as file:
+            return file[GROUP]["phi"][start:stop, columns]
+
+    def blocks(self, start: int = 0) -> Iterator[tuple[slice, np.ndarray]]:
+        """(rows, phi there) from row ``start`` on, BLOCK_VALUES at a time."""
+        step = max(1, BLOCK_VALUES // max(1, self.realisations))
+        with open_for_reading(self.path) as file:
+            dataset = file[GROUP]["phi"]
+            for first in range(start, self.t.size, step):
+                rows = slice(first, min(first + step, self.t.size))
+                yield rows, dataset[rows]
 
     @property
     def outcome(self) -> str:
@@ -89,8 +113,13 @@ class BrownianWriter:
         self._group["phi"][rows:] = phi
 
     def set_attributes(self, attributes: dict) -> None:
+        """Root attributes: numbers, strings, lists of numbers (as arrays) or JSON-able tables."""
         for key, value in attributes.items():
-            self._committed.file.attrs[key] = json.dumps(value) if isinstance(value, (dict, list)) else value
+            if isinstance(value, list) and all(isinstance(v, (int, float)) for v in value):
+                value = np.asarray(value, dtype=float)
+            elif isinstance(value, (dict, list)):
+                value = json.dumps(value)
+            self._committed.file.attrs[key] = value
 
     def commit(self, *, due: bool = True) -> bool:
         return self._committed.commit(due=due)
@@ -106,32 +135,44 @@ class BrownianWriter:
 
 
 def read_brownian(path: str | Path) -> BrownianPaths:
-    """The paths of a Brownian file (finished, cut off or still being written)."""
+    """A Brownian file (finished, cut off or still being written): its times, attributes and writer;
+    the paths stay on disk until asked for."""
     with open_for_reading(path) as file:
         group = file[GROUP]
         rows = min(group["t"].shape[0], group["phi"].shape[0])
         attributes = {key: (value.decode() if isinstance(value, bytes) else
                             value.item() if isinstance(value, np.generic) else value)
                       for key, value in file.attrs.items()}
-        return BrownianPaths(group["t"][:rows], group["phi"][:rows], attributes, writer_status(path))
+        return BrownianPaths(group["t"][:rows], int(group["phi"].shape[1]), attributes, Path(path),
+                             writer_status(path))
+
+
+MOMENTS = {"mean_cos_2phi": (np.cos, 2), "mean_sin_2phi": (np.sin, 2), "mean_cos_4phi": (np.cos, 4),
+           "mean_sin_4phi": (np.sin, 4)}
 
 
 def path_statistics(paths: BrownianPaths, burn_in: float) -> dict:
     """Moments over the saved times after ``burn_in`` and all realisations, with their standard errors
-    from the realisations' own means (independent paths), and the mean rotation rate."""
-    after = paths.t >= burn_in
-    phi = paths.phi[after]
-    if phi.shape[0] < 2:
-        return {"saved_times_used": int(phi.shape[0])}
+    from the realisations' own means (independent paths), and the mean rotation rate; the paths read
+    in blocks of rows (any number of realisations)."""
+    first = int(np.searchsorted(paths.t, burn_in, side="left"))
+    used = paths.t.size - first
+    if used < 2:
+        return {"saved_times_used": int(used)}
+    sums = {name: np.zeros(paths.realisations) for name in MOMENTS}
+    start = end = None
+    for rows, phi in paths.blocks(first):
+        for name, (function, order) in MOMENTS.items():
+            sums[name] += function(order * phi).sum(axis=0)
+        start = phi[0] if start is None else start
+        end = phi[-1]
     out = {}
-    for name, values in (("mean_cos_2phi", np.cos(2 * phi)), ("mean_sin_2phi", np.sin(2 * phi)),
-                         ("mean_cos_4phi", np.cos(4 * phi)), ("mean_sin_4phi", np.sin(4 * phi))):
-        per_path = values.mean(axis=0)
+    for name, total in sums.items():
+        per_path = total / used
         out[name] = float(per_path.mean())
         out[name + "_error"] = float(per_path.std(ddof=1) / math.sqrt(per_path.size))
-    span = paths.t[after][-1] - paths.t[after][0]
-    rates = (phi[-1] - phi[0]) / span
+    rates = (end - start) / (paths.t[-1] - paths.t[first])
     out["mean_rotation_rate"] = float(rates.mean())
     out["mean_rotation_rate_error"] = float(rates.std(ddof=1) / math.sqrt(rates.size))
-    out["saved_times_used"] = int(phi.shape[0])
+    out["saved_times_used"] = int(used)
     return out

@@ -1,10 +1,12 @@
-"""Command line: ``dynplate omega | critical-slip | simulate | analyze | plot | equilibrium | period``.
+"""Command line: ``dynplate omega | critical-slip | simulate | analyze | plot | equilibrium | period |
+brownian | rheology | sweep | plot-sweep``.
 
-Each subcommand prints a readable table, or with ``--json`` one JSON object on one line (the
-machine-readable contract documented in the README). Bad input exits with status 2 and a message naming
-the parameter and its allowed range, before any computation (and before JAX is imported: the modules
-imported here are light). A computation that cannot produce its result exits with status 1 and says
-why; a result with ``converged`` false or a failed run exits 1 too.
+Each subcommand prints a readable table, or with ``--json`` one JSON object on one line (valid JSON:
+NaN as null, infinities as "inf"; the machine-readable contract documented in the README). Bad input
+exits with status 2 and a message naming the parameter and its allowed range, before any computation
+(and before JAX is imported: the modules imported here are light). A computation that cannot produce
+its result exits with status 1 and says why; a result with ``converged`` false or a failed run exits 1
+too. Ctrl-C exits 130 and SIGTERM 143, a run's file keeping every step so far.
 """
 
 import argparse
@@ -420,7 +422,7 @@ def _brownian_summary(paths) -> dict:
     statistics = path_statistics(paths, paths.t[-1] / 10 if paths.t.size else 0.0)
     density = fourier_solution(Drift.tabulated(*paths.drift_coefficients), float(attributes["peclet"]))
     return {"outcome": paths.outcome, "message": paths.message, "peclet": attributes.get("peclet"),
-            "bretherton": attributes.get("bretherton"), "realisations": int(paths.phi.shape[1]),
+            "bretherton": attributes.get("bretherton"), "realisations": paths.realisations,
             "saved_times": int(paths.t.size), "t_final": float(paths.t[-1]) if paths.t.size else None,
             "seed": attributes.get("seed"), **statistics,
             "fokker_planck": {key: value for key, value in density.record().items() if key.startswith("mean_")},

@@ -8,11 +8,11 @@ is invalidated.
   the backend and the XLA flags). A change to dynplate's code that changes a program gives it a new
   key; an unchanged program is loaded instead of compiled, in the next process too.
 - ``DYNPLATE_CACHE_DIR=off`` disables it; delete the folder to empty it.
-- Executables: the same folder's ``programs/`` holds the compiled executables of
-  :mod:`dynplate.program_cache` (keyed on dynplate's source and JAX, so that a second process neither
-  traces nor lowers them); ``DYNPLATE_PROGRAM_CACHE=off`` keeps them off disk, as the test suite
-  does (a test that replaces a function inside a program must not load the program compiled without
-  the replacement).
+- Stored programs: the same folder's ``programs/`` holds the traced and lowered programs of
+  :mod:`dynplate.program_cache` (exported StableHLO, never executables; keyed on dynplate's source and
+  the versions of the libraries it compiles with, so that a second process neither traces nor lowers
+  them); ``DYNPLATE_PROGRAM_CACHE=off`` keeps them off disk, as the test suite does (a test that
+  replaces a function inside a program must not load the program compiled without the replacement).
 
 - Host callbacks: JAX never stores a program that calls back to Python, so enabling the cache also
   sets ``EQX_ON_ERROR=nan`` (unless set) before equinox is imported: equinox's runtime checks inside

@@ -11,7 +11,11 @@ fixed point and the torque-free rotation rate; :mod:`dynplate.coupling`). Report
                                the true value, which it approaches as the steps grow; it falls toward 0
                                at a fold of the equilibrium (tested against the dense Jacobian);
     coupled_error_estimate     coupled_residual / jacobian_singular_value, the first-order error of the
-                               state the residual leaves.
+                               state the residual leaves. An estimate, not a bound: the singular value
+                               above is an upper bound of the true one, so this can fall short of the
+                               first-order error where the Krylov space misses the smallest singular
+                               direction (on the tested grids it is within 3.5e-9 of the dense
+                               Jacobian's value, relative, so within that of the true first-order error).
 
 The derivatives are forward differences of the coupled map, step DIFFERENCE_STEP (1 + max |theta|)
 along unit vectors, through the compiled map the branch tracker already runs (forward-mode derivatives

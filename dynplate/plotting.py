@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .orientation import wrap_orientation
 from .validation import ParameterError
 
 FIGURE_SUFFIXES = ("png", "pdf", "svg", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp")
@@ -37,11 +38,6 @@ def save_figure(figure, path: str | Path, dpi: int = 130) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=dpi)
     return path
-
-
-def wrap_orientation(phi):
-    """phi modulo pi into [-pi/2, pi/2): an orientation (the body is symmetric under phi -> phi + pi)."""
-    return (np.asarray(phi) + np.pi / 2) % np.pi - np.pi / 2
 
 
 def plot_trajectory(trajectory, path: str | Path) -> Path:
@@ -92,15 +88,20 @@ def brownian_figure(paths):
     from .brownian import Drift, fourier_solution
 
     figure, (left, right) = new_figure(1, 2, figsize=(10, 4), layout="constrained")
-    shown = min(SHOWN_PATHS, paths.phi.shape[1])
-    left.plot(paths.t, paths.phi[:, :shown], lw=0.8)
+    shown = min(SHOWN_PATHS, paths.realisations)
+    left.plot(paths.t, paths.rows(0, paths.t.size, slice(0, shown)), lw=0.8)
     left.set_xlabel(r"$t\,\dot\gamma$")
     left.set_ylabel(r"$\phi$ (rad, unwrapped)")
     peclet = float(paths.attributes["peclet"])
-    left.set_title(f"{paths.outcome}: {shown} of {paths.phi.shape[1]} paths, Pe = {peclet:.3g}")
-    after = paths.phi[paths.t >= paths.t[-1] / 10] if paths.t.size else paths.phi
-    right.hist(wrap_orientation(after).ravel(), bins=HISTOGRAM_BINS, range=(-np.pi / 2, np.pi / 2),
-               density=True, color="C0", alpha=0.6, label="paths")
+    left.set_title(f"{paths.outcome}: {shown} of {paths.realisations} paths, Pe = {peclet:.3g}")
+    edges = np.linspace(-np.pi / 2, np.pi / 2, HISTOGRAM_BINS + 1)
+    counts = np.zeros(HISTOGRAM_BINS)
+    first = int(np.searchsorted(paths.t, paths.t[-1] / 10)) if paths.t.size else 0
+    for _, phi in paths.blocks(first):  # the histogram in blocks of rows (any number of paths)
+        counts += np.histogram(wrap_orientation(phi).ravel(), edges)[0]
+    width = edges[1] - edges[0]
+    right.bar(edges[:-1], counts / max(counts.sum(), 1.0) / width, width=width, align="edge", color="C0",
+              alpha=0.6, label="paths")
     grid = np.linspace(-np.pi / 2, np.pi / 2, 400)
     density = fourier_solution(Drift.tabulated(*paths.drift_coefficients), peclet)
     right.plot(grid, density.density(grid), "k-", lw=1.2, label="Fokker-Planck")

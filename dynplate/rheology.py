@@ -1,5 +1,5 @@
 """The particle stresslet of a rigid platelet in shear and the dilute suspension's intrinsic viscosity
-and first normal stress coefficient (issue 12, item 3), deterministic and Brownian.
+and first normal stress coefficient, deterministic and Brownian.
 
 Stresslet (2D, per unit depth; eta = shear rate = a = 1):
 

@@ -17,8 +17,9 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     t_end = 200.0             # final time > 0                          (required)
     max_revolutions = 3       # a tumbling run stops after this many full turns
     steady_tolerance = 1e-10  # |Omega| below this (at a stable root) means aligned
-    peclet = 100.0            # Brownian run (rigid): Langevin paths at this rotary Peclet number
-    realisations = 256        # ... how many, from this seed, with this fixed step
+    peclet = 100.0            # rotary Peclet number: simulate runs Langevin paths at it; brownian
+                              # and rheology use it where --peclet is not given
+    realisations = 256        # ... the paths: how many, from this seed, with this fixed step
     seed = 0
     brownian_dt = 0.01
 
@@ -106,8 +107,9 @@ class PlateletSection:
 
 @dataclass(frozen=True)
 class RunSection:
-    """``peclet``: rotary Peclet number of a Brownian run (None: deterministic); its Langevin paths
-    (integrators.langevin) use ``realisations``, ``seed`` and the fixed step ``brownian_dt``."""
+    """``peclet``: rotary Peclet number (None: deterministic): a Brownian run's Langevin paths
+    (integrators.langevin) use it with ``realisations``, ``seed`` and the fixed step ``brownian_dt``,
+    and the brownian and rheology commands where --peclet is not given."""
 
     phi0: float = 0.0
     t_end: float = 200.0

@@ -21,7 +21,8 @@ fine beam grid); ``Branch.tracked_on`` names that grid.
 import math
 from collections.abc import Callable
 from dataclasses import replace
-from functools import lru_cache
+import threading
+import weakref
 
 import numpy as np
 
@@ -44,14 +45,29 @@ def coarse_problem(problem: CoupledProblem) -> CoupledProblem | None:
     return coarse if coarse is not None and _much_finer(problem, coarse) else None
 
 
-@lru_cache(maxsize=8)
+# The coarse problems in use, by platelet, model and symmetry: held only while some caller holds one
+# (every grid of a refinement and the background build that loads its map ask for the same one), so
+# no assembled body outlives the computations that use it.
+_COARSE_PROBLEMS: "weakref.WeakValueDictionary[tuple, CoupledProblem]" = weakref.WeakValueDictionary()
+_COARSE_LOCK = threading.Lock()
+_UNBUILDABLE: set[tuple] = set()
+
+
 def _coarse_problem(platelet: Platelet, model: BeamModel, symmetric: bool) -> CoupledProblem | None:
-    """The coarse grid's problem, built once per platelet, model and symmetry (every grid of a
-    refinement, and the background build that loads its map, ask for the same one)."""
-    try:
-        return CoupledProblem(platelet, COARSE_GRID, model, symmetric)
-    except ValueError:
-        return None
+    """The coarse grid's problem, built once while it is in use (``_COARSE_PROBLEMS``)."""
+    key = (platelet, model, symmetric)
+    with _COARSE_LOCK:
+        if key in _UNBUILDABLE:
+            return None
+        problem = _COARSE_PROBLEMS.get(key)
+        if problem is None:
+            try:
+                problem = CoupledProblem(platelet, COARSE_GRID, model, symmetric)
+            except ValueError:
+                _UNBUILDABLE.add(key)
+                return None
+            _COARSE_PROBLEMS[key] = problem
+        return problem
 
 
 def _much_finer(problem: CoupledProblem, coarse: CoupledProblem) -> bool:

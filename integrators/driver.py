@@ -63,6 +63,7 @@ from dynplate.hdf5 import (
     read_trajectory,
     revolutions_summary,
 )
+from dynplate.orientation import wrap_orientation
 from dynplate.platelet import require_float64
 from dynplate.program_cache import persistent_filter_jit
 from dynplate.rigid import FlatBody, solve_flat_body
@@ -406,11 +407,6 @@ def _centerline_rows(grid, thetas):
     return jax.vmap(lambda theta: centerline(grid, theta))(thetas)
 
 
-def _wrap_angle(phi: float) -> float:
-    """phi modulo pi into [-pi/2, pi/2) (an orientation: the body is symmetric under phi -> phi + pi)."""
-    return (phi + math.pi / 2) % math.pi - math.pi / 2
-
-
 def _revolutions_summary(state: _RunState) -> dict:
     """Revolutions completed and, after at least one, the mean period, its spread and its error
     estimate (the same for a finished tumbling run and for one that failed or was interrupted)."""
@@ -601,7 +597,7 @@ def _integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: _R
                                    "there is not finite (no quasi-static shape beside it): stability "
                                    "unknown"}
             if slope < 0:
-                return {"outcome": "aligned", "phi_c": _wrap_angle(phi), "omega_slope": slope,
+                return {"outcome": "aligned", "phi_c": wrap_orientation(phi), "omega_slope": slope,
                         "revolutions": len(state.half_turns) // 2,
                         "message": f"|Omega| < {run.steady_tolerance:g} at a stable root "
                                    f"(dOmega/dphi = {slope:.3g})"}

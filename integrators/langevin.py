@@ -26,7 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from dynplate.brownian import Drift
-from dynplate.brownian_file import BrownianPaths, BrownianWriter, path_statistics, read_brownian
+from dynplate.brownian_file import BLOCK_VALUES, BrownianPaths, BrownianWriter, path_statistics, read_brownian
 from dynplate.signals import interruption_name, terminate_as_interrupt
 from dynplate.trigonometric import TrigInterpolant
 from dynplate.versions import versions
@@ -50,28 +50,41 @@ def _paths(omega: TrigInterpolant, peclet, phi0s, keys, t_start, t_stop, dt: flo
     return jax.vmap(one)(keys, phi0s)
 
 
+def saved_times(t_end: float, dt: float, saves: int) -> np.ndarray:
+    """About ``saves`` + 1 equally spaced times from 0 to at most ``t_end``, each a whole number of steps
+    ``dt`` from the start: a fixed-step SDE solve saved between its steps would interpolate the path
+    (diffrax's local linear interpolation), which no Brownian path does."""
+    stride = max(1, round(t_end / (saves * dt)))
+    count = max(1, math.floor(t_end / (stride * dt) + 1e-9))
+    return np.arange(count + 1) * (stride * dt)
+
+
 def simulate_langevin(drift: Drift | float, peclet: float, path: str | Path, *, realisations: int = 256,
                       t_end: float = 200.0, dt: float = 0.01, saves: int = 200, seed: int = 0,
                       phi0: float = 0.0, chunks: int = 10, attributes: dict | None = None) -> BrownianPaths:
     """Integrate ``realisations`` Langevin paths of ``drift`` (a :class:`~dynplate.brownian.Drift`, or a
     rigid platelet's B) to ``t_end`` and write them to ``path`` (HDF5, new file;
     :mod:`dynplate.brownian_file`) chunk by chunk (each chunk continues the paths from where the last
-    one ended, with its own Brownian trees from keys split off the seed), committed after each. An
-    exception, Ctrl-C or SIGTERM is re-raised after the file records outcome ``failed`` or
-    ``interrupted`` with every chunk done."""
+    one ended, with its own Brownian trees from keys split off the seed), committed after each. The
+    paths are saved on the step grid (:func:`saved_times`: the last saved time is t_end rounded down
+    to it, recorded as ``t_end``). An exception, Ctrl-C or SIGTERM is re-raised after the file records
+    outcome ``failed`` or ``interrupted`` with every chunk done."""
     start = time.perf_counter()
     drift = drift if isinstance(drift, Drift) else Drift.rigid(drift)
     omega = TrigInterpolant(jnp.asarray(drift.cosines), jnp.asarray(drift.sines))
     path = Path(path)
     if path.exists():
         raise FileExistsError(f"output file {str(path)!r} exists; choose another path or remove it")
-    times = np.linspace(0.0, t_end, saves + 1)
+    times = saved_times(t_end, dt, saves)
+    saves = times.size - 1
+    # at most BLOCK_VALUES values of phi a chunk: a million realisations stay within memory
+    chunks = min(saves, max(chunks, math.ceil(saves * realisations / BLOCK_VALUES)))
     per_chunk = max(1, math.ceil(saves / chunks))
     keys = jax.random.split(jax.random.PRNGKey(seed), realisations * chunks).reshape(chunks, realisations, -1)
     described = {"bretherton": drift.bretherton} if drift.bretherton is not None else {}
     meta = {**described, "drift_cosines": [float(c) for c in drift.cosines],
             "drift_sines": [float(c) for c in drift.sines], "peclet": peclet, "realisations": realisations,
-            "dt": dt, "seed": seed, "t_end": t_end, "solver": "diffrax.ShARK, VirtualBrownianTree (SpaceTimeLevyArea)",
+            "dt": dt, "seed": seed, "t_end": float(times[-1]), "solver": "diffrax.ShARK, VirtualBrownianTree (SpaceTimeLevyArea)",
             "phi0": phi0, **versions(), **(attributes or {})}
     with BrownianWriter(path, meta, realisations) as writer, terminate_as_interrupt():
         current = jnp.full((realisations,), float(phi0))

@@ -100,3 +100,30 @@ def test_json_is_valid_at_every_depth():
     record = {"a": math.nan, "b": [1.0, math.inf, {"c": -math.inf, "d": [math.nan]}], "e": (math.nan,)}
     text = json.dumps(json_safe(record), allow_nan=False)
     assert json.loads(text) == {"a": None, "b": [1.0, "inf", {"c": "-inf", "d": [None]}], "e": [None]}
+
+
+def test_brownian_paths_are_saved_on_their_step_grid():
+    """Saved times are whole numbers of steps (before: t_end = 333 at dt = 0.01 and 2000 saves put
+    each saved phi 0.65 of a step past a step, where diffrax interpolates the path linearly)."""
+    from integrators.langevin import saved_times
+
+    for t_end, dt, saves in ((333.0, 0.01, 2000), (100.0, 0.05, 2000), (1.0, 0.3, 10), (50.0, 0.05, 100)):
+        times = saved_times(t_end, dt, saves)
+        steps = times / dt
+        assert np.max(np.abs(steps - np.round(steps))) < 1e-6 and times[-1] <= t_end + 1e-12
+        assert times.size >= 2 and np.all(np.diff(times) > 0)
+
+
+def test_statistics_of_paths_streamed_in_blocks_equal_those_in_memory(brownian_file, monkeypatch):
+    """The moments read in blocks of three rows (as a million realisations are) equal the same
+    moments over the whole array."""
+    import dynplate.brownian_file as module
+    from dynplate.brownian_file import path_statistics
+
+    paths = read_brownian(brownian_file)
+    whole = path_statistics(paths, 5.0)
+    monkeypatch.setattr(module, "BLOCK_VALUES", 3 * paths.realisations)
+    streamed = path_statistics(paths, 5.0)
+    phi = paths.phi[paths.t >= 5.0]
+    assert streamed == pytest.approx(whole, rel=1e-12)
+    assert whole["mean_cos_2phi"] == pytest.approx(float(np.cos(2 * phi).mean()), rel=1e-12)
