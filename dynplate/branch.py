@@ -67,7 +67,10 @@ SLOW_NEWTON = 5
 # Fold location: refinement stops when mu moves by less than this (relative rigidity change).
 FOLD_TOLERANCE = 1e-5
 # A Newton iterate stopped by a small correction is accepted where its residual is below this times
-# the tolerance (rounding in a fine grid's map, ~1e-10 at 640 nodes, cannot reach 1e-10 itself).
+# the tolerance (rounding in a fine grid's map, ~1e-10 at 640 nodes, cannot reach 1e-10 itself). The
+# convergence criterion is the correction, which bounds a converging Newton iterate's error; the
+# residual bound only guards against a huge Jacobian making the correction small. (Not reached on the
+# paper case's default grid, a finer one, its 1e-9 ladder or its flexible critical slip.)
 CORRECTION_ACCEPTANCE = 1e3
 
 
