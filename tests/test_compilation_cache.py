@@ -170,8 +170,8 @@ from dynplate.scene import load_scene
 import integrators.driver as driver
 system, y0, _ = driver._prepare(load_scene(sys.argv[1]))
 s = driver._scalar
-lowered = driver._segment.lower(system, s(0.0), s(1.0), y0, s(0.1), s(-math.pi), s(math.pi),
-                                jnp.asarray(10), rtol=s(1e-5), atol=s(1e-7), dtmin=s(1e-8))
+lowered = driver._segment.lower(system, s(1.0), y0, s(0.1), s(-math.pi), s(math.pi), jnp.asarray(10),
+                                jnp.asarray(0), rtol=s(1e-5), atol=s(1e-7), dtmin=s(1e-8))
 print("callback" in lowered.as_text())
 """
 
