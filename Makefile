@@ -43,7 +43,7 @@ bench: $(STAMP)
 	$(PY) examples/benchmark_speed.py
 	$(PY) examples/accuracy_cost.py
 
-## calibrate: the errors of the accuracy ladder (dynplate/accuracy.py) against much finer runs
+## calibrate: the errors of the accuracy ladder (dynplate/core/accuracy.py) against much finer runs
 calibrate: $(STAMP)
 	$(PY) examples/accuracy_calibration.py
 

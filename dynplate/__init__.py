@@ -15,24 +15,24 @@ from typing import TYPE_CHECKING
 __version__ = importlib.metadata.version("dynplate")
 
 _EXPORTS = {
-    "CriticalSlip": "analysis",
-    "RotationRate": "analysis",
-    "bretherton_parameter": "analysis",
-    "critical_slip_length": "analysis",
-    "rotation_rate": "analysis",
-    "BrethertonLaw": "bretherton",
-    "BeamModel": "model",
-    "stable_state": "equilibrium",
-    "read_trajectory": "hdf5",
-    "Discretization": "platelet",
-    "Platelet": "platelet",
-    "enable_float64": "platelet",
-    "RigidBody": "rigid",
-    "assemble_rigid_body": "rigid",
-    "Scene": "scene",
-    "load_scene": "scene",
-    "ComputationError": "validation",
-    "ParameterError": "validation",
+    "CriticalSlip": "stokes.rotation",
+    "RotationRate": "stokes.rotation",
+    "bretherton_parameter": "stokes.rotation",
+    "critical_slip_length": "stokes.rotation",
+    "rotation_rate": "stokes.rotation",
+    "BrethertonLaw": "stokes.bretherton",
+    "BeamModel": "core.model",
+    "stable_state": "coupled.equilibrium",
+    "read_trajectory": "io.trajectory_file",
+    "Discretization": "core.platelet",
+    "Platelet": "core.platelet",
+    "enable_float64": "core.platelet",
+    "RigidBody": "stokes.rigid_body",
+    "assemble_rigid_body": "stokes.rigid_body",
+    "Scene": "core.scene",
+    "load_scene": "core.scene",
+    "ComputationError": "core.validation",
+    "ParameterError": "core.validation",
 }
 __all__ = sorted(_EXPORTS)
 
@@ -44,13 +44,13 @@ def __getattr__(name: str):
 
 
 if TYPE_CHECKING:  # explicit imports for type checkers and IDEs
-    from .analysis import CriticalSlip, RotationRate, bretherton_parameter  # noqa: F401
-    from .analysis import critical_slip_length, rotation_rate  # noqa: F401
-    from .bretherton import BrethertonLaw  # noqa: F401
-    from .equilibrium import stable_state  # noqa: F401
-    from .hdf5 import read_trajectory  # noqa: F401
-    from .model import BeamModel  # noqa: F401
-    from .platelet import Discretization, Platelet, enable_float64  # noqa: F401
-    from .rigid import RigidBody, assemble_rigid_body  # noqa: F401
-    from .scene import Scene, load_scene  # noqa: F401
-    from .validation import ComputationError, ParameterError  # noqa: F401
+    from dynplate.stokes.rotation import CriticalSlip, RotationRate, bretherton_parameter  # noqa: F401
+    from dynplate.stokes.rotation import critical_slip_length, rotation_rate  # noqa: F401
+    from dynplate.stokes.bretherton import BrethertonLaw  # noqa: F401
+    from dynplate.coupled.equilibrium import stable_state  # noqa: F401
+    from dynplate.io.trajectory_file import read_trajectory  # noqa: F401
+    from dynplate.core.model import BeamModel  # noqa: F401
+    from dynplate.core.platelet import Discretization, Platelet, enable_float64  # noqa: F401
+    from dynplate.stokes.rigid_body import RigidBody, assemble_rigid_body  # noqa: F401
+    from dynplate.core.scene import Scene, load_scene  # noqa: F401
+    from dynplate.core.validation import ComputationError, ParameterError  # noqa: F401

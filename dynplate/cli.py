@@ -18,18 +18,18 @@ from collections.abc import Sequence
 from functools import partial
 from pathlib import Path
 
-from .accuracy import fixed_record
-from .limits import (
+from dynplate.core.accuracy import fixed_record
+from dynplate.core.limits import (
     CRITICAL_SLIP_METHODS,
     DEFAULT_JOINT_LEVELS,
     DEFAULT_NODES_PER_PANEL,
     DEFAULT_PERIOD_TOLERANCE,
     DEFAULT_RESOLUTION,
 )
-from .physical import physical_results
-from .platelet import Discretization, Platelet
-from .platelet import enable_float64 as _float64_only
-from .validation import (ComputationError, ParameterError, check_integer, check_period_options, check_real,
+from dynplate.core.physical import physical_results
+from dynplate.core.platelet import Discretization, Platelet
+from dynplate.core.platelet import enable_float64 as _float64_only
+from dynplate.core.validation import (ComputationError, ParameterError, check_integer, check_period_options, check_real,
                          check_tolerance)
 
 
@@ -182,9 +182,9 @@ def _parser() -> argparse.ArgumentParser:
 
 def enable_float64() -> None:
     """What every computing command does first: float64, and JAX's persistent compilation cache
-    (:mod:`dynplate.compilation_cache`), so that a second call in a new process loads its compiled
+    (:mod:`dynplate.runtime.compilation_cache`), so that a second call in a new process loads its compiled
     programs instead of compiling them."""
-    from .compilation_cache import enable_compilation_cache
+    from dynplate.runtime.compilation_cache import enable_compilation_cache
 
     _float64_only()
     enable_compilation_cache()
@@ -216,7 +216,7 @@ def _tolerance(args: argparse.Namespace) -> float | None:
 
 def _scene(args: argparse.Namespace):
     """The scene file with its --set overrides and --tolerance."""
-    from .scene import load_scene, with_tolerance
+    from dynplate.core.scene import load_scene, with_tolerance
 
     scene = load_scene(args.scene, tuple(args.set))
     return with_tolerance(scene, None if args.tolerance is None else check_tolerance("tolerance",
@@ -254,10 +254,10 @@ def _omega(args: argparse.Namespace) -> dict:
     platelet = Platelet(args.shape, aspect, _integer(args.layers), args.slip_length)
     discretization, tolerance = _discretization(args), _tolerance(args)
     enable_float64()
-    from .analysis import rotation_rate, rotation_rate_to_tolerance
+    from dynplate.stokes.rotation import rotation_rate, rotation_rate_to_tolerance
 
     start = time.perf_counter()
-    from .stokes.health import health_record
+    from dynplate.stokes.health import health_record
 
     if tolerance is None:
         result = rotation_rate(platelet, phi, discretization)
@@ -288,22 +288,22 @@ def _critical_slip(args: argparse.Namespace) -> dict:
     discretization, tolerance = _discretization(args), _tolerance(args)
     rigidity = check_real("rigidity", args.rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     enable_float64()
-    from .analysis import CriticalSlip
-    from .stokes.health import health_record
+    from dynplate.stokes.rotation import CriticalSlip
+    from dynplate.stokes.health import health_record
 
     start = time.perf_counter()
     # each method imports only its own solvers (the rigid one needs neither diffrax nor optimistix)
     if args.method == "trajectory":
-        from .phase_line import trajectory_critical_slip_length, trajectory_critical_slip_to_tolerance
+        from dynplate.dynamics.phase_line import trajectory_critical_slip_length, trajectory_critical_slip_to_tolerance
 
         fixed = partial(trajectory_critical_slip_length, platelet, rigidity)
         refined = partial(trajectory_critical_slip_to_tolerance, platelet, rigidity)
     elif math.isinf(rigidity):
-        from .analysis import critical_slip_length, critical_slip_to_tolerance
+        from dynplate.stokes.rotation import critical_slip_length, critical_slip_to_tolerance
 
         fixed, refined = partial(critical_slip_length, platelet), partial(critical_slip_to_tolerance, platelet)
     else:
-        from .equilibrium import flexible_critical_slip_length, flexible_critical_slip_to_tolerance
+        from dynplate.coupled.equilibrium import flexible_critical_slip_length, flexible_critical_slip_to_tolerance
 
         fixed = partial(flexible_critical_slip_length, platelet, rigidity)
         refined = partial(flexible_critical_slip_to_tolerance, platelet, rigidity)
@@ -368,7 +368,7 @@ def _summary(trajectory) -> dict:
 
 
 def _simulate(args: argparse.Namespace) -> dict:
-    from .scene import load_scene
+    from dynplate.core.scene import load_scene
 
     scene = load_scene(args.scene, tuple(args.set))
     if args.resume is not None and args.output is not None:
@@ -390,7 +390,7 @@ def _simulate(args: argparse.Namespace) -> dict:
     enable_float64()
     from integrators import simulate
 
-    from .progress import ProgressBar
+    from dynplate.runtime.progress import ProgressBar
 
     bar = ProgressBar(f"simulate {Path(args.scene).name}")
     try:
@@ -401,13 +401,13 @@ def _simulate(args: argparse.Namespace) -> dict:
 
 
 def _analyze(args: argparse.Namespace) -> dict:
-    from .run_file import file_kind
+    from dynplate.io.run_file import file_kind
 
     if file_kind(args.trajectory, "analyze") == "brownian":
-        from .brownian_file import read_brownian
+        from dynplate.io.brownian_file import read_brownian
 
         return {**_brownian_summary(read_brownian(args.trajectory)), "file": args.trajectory}
-    from .hdf5 import read_trajectory
+    from dynplate.io.trajectory_file import read_trajectory
 
     return {**_summary(read_trajectory(args.trajectory)), "file": args.trajectory}
 
@@ -415,8 +415,8 @@ def _analyze(args: argparse.Namespace) -> dict:
 def _brownian_summary(paths) -> dict:
     """A Brownian file's outcome, its paths' moments after a burn-in of a tenth of the time saved,
     with standard errors, beside the Fokker-Planck values of the drift the paths followed."""
-    from .brownian import Drift, fourier_solution
-    from .brownian_file import path_statistics
+    from dynplate.suspension.fokker_planck import Drift, fourier_solution
+    from dynplate.io.brownian_file import path_statistics
 
     attributes = paths.attributes
     statistics = path_statistics(paths, paths.t[-1] / 10 if paths.t.size else 0.0)
@@ -432,9 +432,9 @@ def _brownian_summary(paths) -> dict:
 def _equilibrium(args: argparse.Namespace) -> dict:
     scene = _scene(args)
     enable_float64()
-    from .equilibrium import stable_state
+    from dynplate.coupled.equilibrium import stable_state
 
-    from .progress import ProgressBar
+    from dynplate.runtime.progress import ProgressBar
 
     bar = ProgressBar(f"equilibrium {Path(args.scene).name}")
     try:
@@ -451,7 +451,7 @@ def _period(args: argparse.Namespace) -> dict:
     scene = _scene(args)
     check_period_options(args.points, args.tolerance or DEFAULT_PERIOD_TOLERANCE)
     enable_float64()
-    from .equilibrium import quasi_static_period
+    from dynplate.coupled.equilibrium import quasi_static_period
 
     result = quasi_static_period(scene, points=args.points)
     if scene.physical is not None:
@@ -460,24 +460,24 @@ def _period(args: argparse.Namespace) -> dict:
 
 
 def _plot(args: argparse.Namespace) -> dict:
-    from .plotting import check_figure_path
-    from .run_file import file_kind
+    from dynplate.plots.trajectory import check_figure_path
+    from dynplate.io.run_file import file_kind
 
     check_figure_path("-o", args.output)
     if file_kind(args.trajectory, "plot") == "brownian":
-        from .brownian_file import read_brownian
-        from .plotting import plot_brownian
+        from dynplate.io.brownian_file import read_brownian
+        from dynplate.plots.trajectory import plot_brownian
 
         return {"figure": str(plot_brownian(read_brownian(args.trajectory), args.output))}
-    from .hdf5 import read_trajectory
-    from .plotting import plot_trajectory
+    from dynplate.io.trajectory_file import read_trajectory
+    from dynplate.plots.trajectory import plot_trajectory
 
     return {"figure": str(plot_trajectory(read_trajectory(args.trajectory), args.output))}
 
 
 def _brownian(args: argparse.Namespace) -> dict:
-    from .scene import load_scene
-    from .suspension import PECLET_RANGE, check_peclet, check_sweep
+    from dynplate.core.scene import load_scene
+    from dynplate.suspension.scene_drift import PECLET_RANGE, check_peclet, check_sweep
 
     scene = load_scene(args.scene, tuple(args.set))
     check_sweep("--peclet-sweep", args.peclet_sweep, *PECLET_RANGE, args.output)
@@ -485,9 +485,9 @@ def _brownian(args: argparse.Namespace) -> dict:
     enable_float64()
     import numpy as np
 
-    from .brownian import critical_peclet, fourier_solution, peclet_sweep
-    from .rheology_plot import plot_peclet_sweep
-    from .suspension import scene_drift, scene_peclet
+    from dynplate.suspension.fokker_planck import critical_peclet, fourier_solution, peclet_sweep
+    from dynplate.plots.suspension import plot_peclet_sweep
+    from dynplate.suspension.scene_drift import scene_drift, scene_peclet
 
     start = time.perf_counter()
     drift = scene_drift(scene)
@@ -509,8 +509,8 @@ def _brownian(args: argparse.Namespace) -> dict:
 
 
 def _rheology(args: argparse.Namespace) -> dict:
-    from .scene import load_scene
-    from .suspension import PECLET_RANGE, check_peclet, check_sweep, has_peclet
+    from dynplate.core.scene import load_scene
+    from dynplate.suspension.scene_drift import PECLET_RANGE, check_peclet, check_sweep, has_peclet
 
     scene = load_scene(args.scene, tuple(args.set))
     check_sweep("--peclet-sweep", args.peclet_sweep, *PECLET_RANGE, args.output)
@@ -527,9 +527,9 @@ def _rheology(args: argparse.Namespace) -> dict:
     enable_float64()
     import numpy as np
 
-    from .brownian import fourier_solution, order_parameter
-    from .rheology_plot import plot_peclet_rheology, plot_slip_rheology
-    from .suspension import peclet_rheology_sweep, scene_drift, scene_peclet, slip_rheology_sweep
+    from dynplate.suspension.fokker_planck import fourier_solution, order_parameter
+    from dynplate.plots.suspension import plot_peclet_rheology, plot_slip_rheology
+    from dynplate.suspension.scene_drift import peclet_rheology_sweep, scene_drift, scene_peclet, slip_rheology_sweep
 
     start = time.perf_counter()
     drift = scene_drift(scene)
@@ -562,7 +562,7 @@ def _rheology(args: argparse.Namespace) -> dict:
 
 
 def _sweep(args: argparse.Namespace) -> dict:
-    from .sweep import load_sweep, run_sweep
+    from dynplate.sweeps.sweep import load_sweep, run_sweep
 
     sweep = load_sweep(args.sweep)
     workers = check_integer("--workers", args.workers, minimum=0, maximum=1024)
@@ -574,13 +574,13 @@ def _sweep(args: argparse.Namespace) -> dict:
 
 
 def _plot_sweep(args: argparse.Namespace) -> dict:
-    from .plotting import check_figure_path
+    from dynplate.plots.trajectory import check_figure_path
 
     check_figure_path("-o", args.output)
     if not Path(args.sweep_file).is_file():
         raise ParameterError(f"sweep file {args.sweep_file!r} does not exist")
     enable_float64()
-    from .sweep_plot import plot_sweep
+    from dynplate.plots.sweep import plot_sweep
 
     return plot_sweep(args.sweep_file, args.output, draw_critical=not args.no_critical_curve)
 
@@ -593,7 +593,7 @@ COMMANDS = {"omega": _omega, "critical-slip": _critical_slip, "simulate": _simul
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``dynplate`` command; returns the exit status."""
-    from .signals import TERMINATED_EXIT_STATUS, Terminated, terminate_as_interrupt
+    from dynplate.runtime.signals import TERMINATED_EXIT_STATUS, Terminated, terminate_as_interrupt
 
     args = _parser().parse_args(argv)
     try:

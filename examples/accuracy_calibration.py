@@ -1,4 +1,4 @@
-"""Calibration of the accuracy ladder (dynplate.accuracy): the error of each rung against a much finer
+"""Calibration of the accuracy ladder (dynplate.core.accuracy): the error of each rung against a much finer
 discretisation, for the quantities ``--tolerance`` controls.
 
 Rigid (a/b = 10, 30, 100, 1000; a/b = 20 and 300 are held out for the tests): Omega(0) with slip
@@ -20,12 +20,12 @@ import dynplate as dp
 
 dp.enable_float64()
 
-from dynplate.accuracy import FLEXIBLE_LADDER, RIGID_LADDER  # noqa: E402
-from dynplate.analysis import critical_slip_length  # noqa: E402
-from dynplate.coupling import CoupledProblem  # noqa: E402
-from dynplate.equilibrium import stable_state  # noqa: E402
-from dynplate.rigid import assemble_odd_body  # noqa: E402
-from dynplate.scene import load_scene  # noqa: E402
+from dynplate.core.accuracy import FLEXIBLE_LADDER, RIGID_LADDER  # noqa: E402
+from dynplate.stokes.rotation import critical_slip_length  # noqa: E402
+from dynplate.coupled.coupling import CoupledProblem  # noqa: E402
+from dynplate.coupled.equilibrium import stable_state  # noqa: E402
+from dynplate.stokes.rigid_body import assemble_odd_body  # noqa: E402
+from dynplate.core.scene import load_scene  # noqa: E402
 
 RIGID_REFERENCE = dp.Discretization(resolution=24, nodes_per_panel=16, joint_levels=11)
 FLEXIBLE_REFERENCE = dp.Discretization(resolution=14, nodes_per_panel=8, joint_levels=8)

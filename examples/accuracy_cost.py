@@ -2,7 +2,7 @@
 
 Panels (outputs/accuracy_cost.png, and a table printed for each):
 1. Omega(0) of graphene a/b = 100 with slip lambda = b: the quarter-folded rigid system (default)
-   and the whole system, on each rung of the rigid ladder (dynplate.accuracy).
+   and the whole system, on each rung of the rigid ladder (dynplate.core.accuracy).
 2. lambda_c / b at a/b = 30: each rung (Newton in the slip length), and ``--tolerance`` T = 1e-5 ...
    1e-10 (two or more rungs and the a-posteriori estimate), whose error is below T.
 3. The paper's flexible equilibrium (a/b = 10, slip 8, rigidity 0.1): n0(-1) on the flexible rungs.
@@ -35,10 +35,10 @@ import dynplate as dp  # noqa: E402
 
 dp.enable_float64()
 
-from dynplate.accuracy import FLEXIBLE_LADDER, RIGID_LADDER  # noqa: E402
-from dynplate.analysis import critical_slip_length, critical_slip_to_tolerance  # noqa: E402
-from dynplate.equilibrium import quasi_static_period, stable_state  # noqa: E402
-from dynplate.scene import load_scene, with_discretization  # noqa: E402
+from dynplate.core.accuracy import FLEXIBLE_LADDER, RIGID_LADDER  # noqa: E402
+from dynplate.stokes.rotation import critical_slip_length, critical_slip_to_tolerance  # noqa: E402
+from dynplate.coupled.equilibrium import quasi_static_period, stable_state  # noqa: E402
+from dynplate.core.scene import load_scene, with_discretization  # noqa: E402
 from integrators import simulate  # noqa: E402
 
 FIGURE = Path("outputs/accuracy_cost.png")

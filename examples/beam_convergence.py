@@ -18,10 +18,10 @@ import numpy as np  # noqa: E402
 from scipy.integrate import quad  # noqa: E402
 
 import dynplate as dp  # noqa: E402
-from dynplate.beam import solve_beam  # noqa: E402
-from dynplate.beam_grid import beam_grid  # noqa: E402
+from dynplate.elastic.beam import solve_beam  # noqa: E402
+from dynplate.elastic.beam_grid import beam_grid  # noqa: E402
 from dynplate.geometry import build_shape  # noqa: E402
-from dynplate.loads import Loads  # noqa: E402
+from dynplate.elastic.loads import Loads  # noqa: E402
 
 A1, A2, A3 = 0.47, 0.005, -0.01
 

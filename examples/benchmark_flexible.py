@@ -21,10 +21,10 @@ import numpy as np
 import dynplate as dp
 import equinox as eqx
 
-from dynplate.coupling import CoupledProblem, coupled_map
-from dynplate.vector_field import FlexibleField, FlexibleState, flexible_rate
+from dynplate.coupled.coupling import CoupledProblem, coupled_map
+from dynplate.dynamics.vector_field import FlexibleField, FlexibleState, flexible_rate
 
-# the flexible ladder's rungs (dynplate.accuracy: 8 nodes per panel) and the old 16-node paper grid
+# the flexible ladder's rungs (dynplate.core.accuracy: 8 nodes per panel) and the old 16-node paper grid
 CASES = (
     dp.Discretization(resolution=2, joint_levels=0, nodes_per_panel=8),
     dp.Discretization(resolution=3, joint_levels=1, nodes_per_panel=8),

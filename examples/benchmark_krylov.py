@@ -1,5 +1,5 @@
 """GMRES for the shape sensitivity (I - dG/dtheta) v = dG/dphi: dynplate's own solver
-(dynplate.krylov) against lineax.GMRES and jax.scipy.sparse.linalg.gmres, side by side in one run
+(dynplate.numerics.krylov) against lineax.GMRES and jax.scipy.sparse.linalg.gmres, side by side in one run
 (issue 11, item 5: keep a library where it is not slower).
 
 The system is the one every flexible right-hand side solves: at the paper's case (a/b 10, lambda/a 0.8,
@@ -24,8 +24,8 @@ import lineax as lx  # noqa: E402
 import numpy as np  # noqa: E402
 
 from dynplate import Discretization, Platelet  # noqa: E402
-from dynplate.coupling import BeamModel, CoupledProblem, coupled_map  # noqa: E402
-from dynplate.krylov import gmres  # noqa: E402
+from dynplate.coupled.coupling import BeamModel, CoupledProblem, coupled_map  # noqa: E402
+from dynplate.numerics.krylov import gmres  # noqa: E402
 
 TOLERANCE = 1e-7  # FlexibleField.sensitivity_tolerance
 GRIDS = {"96 nodes": Discretization(resolution=2, joint_levels=0, nodes_per_panel=8),
@@ -61,7 +61,7 @@ def solvers(size: int):
                                              maxiter=1, solve_method="incremental")
         return x, jnp.asarray(-1)
 
-    return {"dynplate.krylov.gmres": ours, "lineax.GMRES": with_lineax,
+    return {"dynplate.numerics.krylov.gmres": ours, "lineax.GMRES": with_lineax,
             "jax.scipy.sparse.linalg.gmres": with_jax_scipy}
 
 
@@ -94,8 +94,8 @@ def main() -> None:
             times[label] = best
             shown = "-" if int(products) < 0 else str(int(products))
             print(f"{name:>10} | {label:<30} | {best:13.4f} | {shown:>8} | {float(residual):9.2e}")
-        ours = times["dynplate.krylov.gmres"]
-        print(f"{'':>10} | time / dynplate.krylov.gmres: "
+        ours = times["dynplate.numerics.krylov.gmres"]
+        print(f"{'':>10} | time / dynplate.numerics.krylov.gmres: "
               + ", ".join(f"{k} {v / ours:.2f}" for k, v in times.items()))
 
 

@@ -4,7 +4,7 @@ revision, side by side in one run (issue: speed), with the values they print.
 The baseline is checked out into a temporary git worktree and run with the same virtual environment
 (run from its folder, so that its package is the one imported); `--tolerance` jobs have no baseline
 peer (printed as nan). Each command runs twice in a fresh process: the first call may
-fill JAX's persistent compilation cache (this tree only; `dynplate.compilation_cache`), the second is
+fill JAX's persistent compilation cache (this tree only; `dynplate.runtime.compilation_cache`), the second is
 what a user sees from then on. The cache of this tree lives in a temporary folder, so the first call
 really is the first; with ``--recent`` the baseline (a revision of the speed work) gets its own
 temporary cache and runs every job. Run:

@@ -9,7 +9,7 @@
 - The lowest rigidity reached by branch tracking (the paper reports sigma_c ~ 0.09 for a/b = 10,
   lambda-tilde = 8).
 
-Each curve is one branch tracked from rigidity 10 (dynplate.branch.track_branch). Run:
+Each curve is one branch tracked from rigidity 10 (dynplate.coupled.branch.track_branch). Run:
     .venv/bin/python examples/flexible_studies.py [--quick]
 """
 
@@ -22,9 +22,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import dynplate as dp  # noqa: E402
-from dynplate.branch import Branch, track_branch  # noqa: E402
-from dynplate.coupling import CoupledProblem  # noqa: E402
-from dynplate.model import BeamModel  # noqa: E402
+from dynplate.coupled.branch import Branch, track_branch  # noqa: E402
+from dynplate.coupled.coupling import CoupledProblem  # noqa: E402
+from dynplate.core.model import BeamModel  # noqa: E402
 
 OUTPUT = Path("outputs")
 RIGIDITIES = [10.0, 5.0, 2.0, 1.0, 0.5, 0.3, 0.2, 0.15, 0.1, 0.08, 0.06, 0.05]
@@ -32,7 +32,7 @@ RIGIDITIES = [10.0, 5.0, 2.0, 1.0, 0.5, 0.3, 0.2, 0.15, 0.1, 0.08, 0.06, 0.05]
 
 def branch(aspect: float, slip: float, model: BeamModel, discretization: dp.Discretization,
            rigidities=RIGIDITIES, layers: int = 1) -> Branch:
-    """The stable state's branch from rigidity 10 through ``rigidities`` (tracked, dynplate.branch)."""
+    """The stable state's branch from rigidity 10 through ``rigidities`` (tracked, dynplate.coupled.branch)."""
     platelet = dp.Platelet("graphene", aspect, layers, slip_length=slip)
     body = dp.assemble_rigid_body(platelet, discretization)
     law = body.law(body.factor(slip))

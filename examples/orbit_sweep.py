@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import dynplate as dp  # noqa: E402
-from dynplate.scene import scene_from_dict  # noqa: E402
+from dynplate.core.scene import scene_from_dict  # noqa: E402
 from integrators import simulate  # noqa: E402
 
 ASPECT_RATIO = 10.0

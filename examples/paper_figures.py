@@ -6,8 +6,8 @@ paper's quantitative claim beside ours for each figure (the README's tables).
 
 Resolution 3 / joint_levels 1 by default (n0(-1) at the paper case within 2e-7 of resolution 6),
 ``--fine`` uses resolution 4 / joint_levels 2. Branches are tracked from rigidity 10
-(dynplate.branch); loads on flat bodies come from dynplate.flat_loads; lambda_c from dynplate.equilibrium
-(Omega(phi = 0) root) and dynplate.phase_line (trajectory outcomes, the paper's definition).
+(dynplate.coupled.branch); loads on flat bodies come from dynplate.elastic.flat_loads; lambda_c from dynplate.coupled.equilibrium
+(Omega(phi = 0) root) and dynplate.dynamics.phase_line (trajectory outcomes, the paper's definition).
 Fig. 1 is a sketch; every other figure (2-13) is made, and ``--only branch`` the README's branch diagram
 (outputs/figures/branch.png). Times on 2 cores are in the README.
 """
@@ -26,15 +26,15 @@ import numpy as np  # noqa: E402
 
 import beam_convergence  # noqa: E402
 import dynplate as dp  # noqa: E402
-from dynplate.coupling import CoupledProblem  # noqa: E402
-from dynplate.deformation import centerline  # noqa: E402
-from dynplate.equilibrium import flexible_critical_slip_length  # noqa: E402
-from dynplate.flat_loads import flat_loads  # noqa: E402
-from dynplate.model import BeamModel  # noqa: E402
-from dynplate.branch import track_branch  # noqa: E402
-from dynplate.phase_line import phase_line_outcome, trajectory_critical_slip_length  # noqa: E402
-from dynplate.stability import manifold_slope  # noqa: E402
-from dynplate.thin_plate import PAPER_C1, thin_plate_traction  # noqa: E402
+from dynplate.coupled.coupling import CoupledProblem  # noqa: E402
+from dynplate.elastic.deformation import centerline  # noqa: E402
+from dynplate.coupled.equilibrium import flexible_critical_slip_length  # noqa: E402
+from dynplate.elastic.flat_loads import flat_loads  # noqa: E402
+from dynplate.core.model import BeamModel  # noqa: E402
+from dynplate.coupled.branch import track_branch  # noqa: E402
+from dynplate.dynamics.phase_line import phase_line_outcome, trajectory_critical_slip_length  # noqa: E402
+from dynplate.coupled.stability import manifold_slope  # noqa: E402
+from dynplate.stokes.thin_plate import PAPER_C1, thin_plate_traction  # noqa: E402
 from flexible_studies import branch  # noqa: E402
 
 OUTPUT = Path("outputs/figures")
@@ -393,7 +393,7 @@ def fig13(discretization) -> None:
 def branch_diagram(discretization) -> None:
     """Not a paper figure: the states of the paper case (a/b 10, slip 8) against 1/rigidity down to
     0.001, the stable branch from phi_c and the unstable one from pi - phi_c, each with its manifold
-    slope dOmega*/dphi (dynplate.stability), and where trajectories from the flat shape at phi0 = 0 go."""
+    slope dOmega*/dphi (dynplate.coupled.stability), and where trajectories from the flat shape at phi0 = 0 go."""
     platelet = dp.Platelet("graphene", 10.0, slip_length=8.0)
     problem = CoupledProblem(platelet, discretization, BeamModel())
     rigid = dp.assemble_rigid_body(platelet, discretization)

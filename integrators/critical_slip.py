@@ -1,11 +1,11 @@
 """The outcome of a time-integrated trajectory from the flat shape at phi0 = 0 as a function of the slip
-length: what the paper bisects on to find lambda_c (Sec. IV A). ``dynplate.phase_line`` decides the same
+length: what the paper bisects on to find lambda_c (Sec. IV A). ``dynplate.dynamics.phase_line`` decides the same
 outcome from the phase line of the quasi-static dynamics without time stepping (the method behind
 ``critical-slip --method trajectory``); this module is the time-integrated reference it is tested
-against, and with :func:`dynplate.phase_line.bisect_outcomes` gives lambda_c from real runs.
+against, and with :func:`dynplate.dynamics.phase_line.bisect_outcomes` gives lambda_c from real runs.
 
 Each trajectory is a :func:`~integrators.simulate` run. It uses the tabulated quasi-static mode
-(Omega*(phi) and theta*(phi) tabulated once, :mod:`dynplate.tabulation`; a run then costs what a rigid
+(Omega*(phi) and theta*(phi) tabulated once, :mod:`dynplate.dynamics.tabulation`; a run then costs what a rigid
 one does), and the direct mode where the table cannot be made (the quasi-static shape is lost at some
 orientation the platelet may never reach). On the quasi-static manifold the dynamics is the 1D flow
 phi' = Omega*(phi): one revolution without alignment proves tumbling, so each run stops after one.
@@ -19,10 +19,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from dynplate.model import BeamModel
-from dynplate.platelet import Discretization, Platelet
-from dynplate.scene import Scene, scene_from_dict
-from dynplate.validation import ComputationError
+from dynplate.core.model import BeamModel
+from dynplate.core.platelet import Discretization, Platelet
+from dynplate.core.scene import Scene, scene_from_dict
+from dynplate.core.validation import ComputationError
 
 from .driver import simulate
 

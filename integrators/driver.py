@@ -31,7 +31,7 @@ and, after at least one, the period so far, with its error estimate. Steps are s
 flexible body's carried shape is only the starting point of each evaluation's equilibrium and is
 re-equilibrated at every saved row, so its integration error never reaches the results.
 
-The file is written by the commit protocol of :mod:`dynplate.run_file`: rows are appended to a
+The file is written by the commit protocol of :mod:`dynplate.io.run_file`: rows are appended to a
 working file and published at each chunk boundary (``numerics.chunks``; at most a tenth of the run
 spent on it) and at least every second, so a kill loses at most the rows since the last commit and
 leaves a file every HDF5 tool opens; SIGTERM (a batch scheduler's time limit) ends a run as Ctrl-C
@@ -53,9 +53,9 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
-from dynplate.coupling import COUPLING_MESSAGES, CoupledProblem
-from dynplate.deformation import centerline
-from dynplate.hdf5 import (
+from dynplate.coupled.coupling import COUPLING_MESSAGES, CoupledProblem
+from dynplate.elastic.deformation import centerline
+from dynplate.io.trajectory_file import (
     OUTCOME_ATTRIBUTES,
     SavedState,
     Trajectory,
@@ -63,26 +63,26 @@ from dynplate.hdf5 import (
     read_trajectory,
     revolutions_summary,
 )
-from dynplate.orientation import wrap_orientation
-from dynplate.platelet import require_float64
-from dynplate.program_cache import persistent_filter_jit
-from dynplate.rigid import FlatBody, solve_flat_body
-from dynplate.scene import Scene, scene_to_toml
-from dynplate.scene_discretization import resolve_discretization
-from dynplate.chebyshev import ChebyshevInterpolant
-from dynplate.tabulation import tabulated_observation, tabulated_rhs
-from dynplate.trajectory_table import trajectory_table
-from dynplate.trigonometric import TrigInterpolant
-from dynplate.validation import ComputationError, ParameterError
-from dynplate.vector_field import (
+from dynplate.core.orientation import wrap_orientation
+from dynplate.core.platelet import require_float64
+from dynplate.runtime.program_cache import persistent_filter_jit
+from dynplate.stokes.rigid_body import FlatBody, solve_flat_body
+from dynplate.core.scene import Scene, scene_to_toml
+from dynplate.dynamics.scene_discretization import resolve_discretization
+from dynplate.numerics.chebyshev import ChebyshevInterpolant
+from dynplate.dynamics.tabulation import tabulated_observation, tabulated_rhs
+from dynplate.dynamics.trajectory_table import trajectory_table
+from dynplate.numerics.trigonometric import TrigInterpolant
+from dynplate.core.validation import ComputationError, ParameterError
+from dynplate.dynamics.vector_field import (
     FlexibleField,
     FlexibleState,
     rigid_observation,
     observe_flexible,
     rigid_rhs,
 )
-from dynplate.signals import interruption_name, terminate_as_interrupt
-from dynplate.versions import versions
+from dynplate.runtime.signals import interruption_name, terminate_as_interrupt
+from dynplate.runtime.versions import versions
 from integrators.controller import RunController
 from integrators.resume import check_resumable, check_same_scene, resumed_position
 
@@ -156,10 +156,10 @@ class System(eqx.Module):
     flexible : y is a FlexibleState (the direct quasi-static mode).
     shapes, shape_error : the tabulated quasi-static mode's theta*(phi) interpolant (y is then phi,
         integrated with the table's Omega*(phi) as args; trigonometric over every orientation, or
-        Chebyshev on an aligning run's swept interval, :mod:`dynplate.trajectory_table`) and its error
+        Chebyshev on an aligning run's swept interval, :mod:`dynplate.dynamics.trajectory_table`) and its error
         estimate; None otherwise.
     The rigid functions are module-level and the flexible ones a pytree holding the body
-    (:class:`~dynplate.vector_field.FlexibleField`), so compilations are keyed on the problem's sizes
+    (:class:`~dynplate.dynamics.vector_field.FlexibleField`), so compilations are keyed on the problem's sizes
     and switches: a second run of the same scene compiles nothing.
     """
 
@@ -251,7 +251,7 @@ def _observe_rigid(system: System, y):
 
 def _observe(system: System, y):
     """(y, Omega, diagnostics) at one state, compiled once per problem (for a flexible body shared
-    with :func:`dynplate.equilibrium.quasi_static_period`)."""
+    with :func:`dynplate.coupled.equilibrium.quasi_static_period`)."""
     if system.flexible:
         return observe_flexible(system.rhs, y, system.args)
     return _observe_rigid(system, y)
@@ -621,16 +621,16 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
              resume: bool = False) -> Trajectory:
     """Integrate the scene's platelet from phi0, writing the trajectory to ``path`` (HDF5) as it goes.
 
-    Returns the :class:`~dynplate.hdf5.Trajectory` read back from the finished file. Raises
-    :class:`~dynplate.validation.ParameterError` for a scene it cannot run, before any work, and
-    ``FileExistsError`` if ``path`` exists, and :class:`~dynplate.validation.ComputationError` when a
+    Returns the :class:`~dynplate.io.trajectory_file.Trajectory` read back from the finished file. Raises
+    :class:`~dynplate.core.validation.ParameterError` for a scene it cannot run, before any work, and
+    ``FileExistsError`` if ``path`` exists, and :class:`~dynplate.core.validation.ComputationError` when a
     flexible platelet has no quasi-static shape at phi0 (nothing is written then). An exception during
     the run, Ctrl-C or SIGTERM is re-raised after the file records outcome ``failed`` (or
     ``interrupted``) with every step so far.
 
     ``resume=True`` continues the run in the existing ``path`` from its last committed row: same
     time, phi, shape, half turns and step size, the new steps appended (:mod:`integrators.resume`
-    says which files and scenes may be resumed). Raises :class:`~dynplate.validation.ParameterError`
+    says which files and scenes may be resumed). Raises :class:`~dynplate.core.validation.ParameterError`
     if the file does not exist, is being written, was written for another scene, or holds a run with
     nothing left to do.
     """

@@ -4,7 +4,7 @@ equation
     dphi = Omega(phi) dt + sqrt(2 / Pe) dW,
 
 Omega = -1/2 + (B/2) cos 2phi for a rigid platelet (B from the BIM), Omega*(phi) of the quasi-static
-table for a flexible one (:class:`dynplate.brownian.Drift`, evaluated as a trigonometric polynomial),
+table for a flexible one (:class:`dynplate.suspension.fokker_planck.Drift`, evaluated as a trigonometric polynomial),
 
 integrated with diffrax's ShARK (strong order 1.5 for additive noise, fixed step ``dt``) on a
 ``VirtualBrownianTree`` per realisation (keys split from one recorded seed, so a run is reproducible
@@ -12,7 +12,7 @@ to the bit), all realisations in one vmapped, compiled solve. Saved: phi (unwrap
 realisation at ``saves + 1`` equally spaced times, in the HDF5 group ``/brownian`` (datasets ``t``,
 ``phi`` (times x realisations), ``realisation``, with units and dimension scales), written chunk by
 chunk so an interrupted run keeps the chunks done. Its statistics (:func:`path_statistics`) are those
-of the Fokker-Planck solution (:mod:`dynplate.brownian`) within their sampling error (tested).
+of the Fokker-Planck solution (:mod:`dynplate.suspension.fokker_planck`) within their sampling error (tested).
 """
 
 import math
@@ -25,11 +25,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from dynplate.brownian import Drift
-from dynplate.brownian_file import BLOCK_VALUES, BrownianPaths, BrownianWriter, path_statistics, read_brownian
-from dynplate.signals import interruption_name, terminate_as_interrupt
-from dynplate.trigonometric import TrigInterpolant
-from dynplate.versions import versions
+from dynplate.suspension.fokker_planck import Drift
+from dynplate.io.brownian_file import BLOCK_VALUES, BrownianPaths, BrownianWriter, path_statistics, read_brownian
+from dynplate.runtime.signals import interruption_name, terminate_as_interrupt
+from dynplate.numerics.trigonometric import TrigInterpolant
+from dynplate.runtime.versions import versions
 
 BROWNIAN_TREE_TOLERANCE_FRACTION = 0.5  # the tree resolves the Brownian path to this fraction of dt
 
@@ -62,9 +62,9 @@ def saved_times(t_end: float, dt: float, saves: int) -> np.ndarray:
 def simulate_langevin(drift: Drift | float, peclet: float, path: str | Path, *, realisations: int = 256,
                       t_end: float = 200.0, dt: float = 0.01, saves: int = 200, seed: int = 0,
                       phi0: float = 0.0, chunks: int = 10, attributes: dict | None = None) -> BrownianPaths:
-    """Integrate ``realisations`` Langevin paths of ``drift`` (a :class:`~dynplate.brownian.Drift`, or a
+    """Integrate ``realisations`` Langevin paths of ``drift`` (a :class:`~dynplate.suspension.fokker_planck.Drift`, or a
     rigid platelet's B) to ``t_end`` and write them to ``path`` (HDF5, new file;
-    :mod:`dynplate.brownian_file`) chunk by chunk (each chunk continues the paths from where the last
+    :mod:`dynplate.io.brownian_file`) chunk by chunk (each chunk continues the paths from where the last
     one ended, with its own Brownian trees from keys split off the seed), committed after each. The
     paths are saved on the step grid (:func:`saved_times`: the last saved time is t_end rounded down
     to it, recorded as ``t_end``). An exception, Ctrl-C or SIGTERM is re-raised after the file records
@@ -118,12 +118,12 @@ def simulate_langevin(drift: Drift | float, peclet: float, path: str | Path, *, 
 
 def simulate_brownian_scene(scene, path: str | Path) -> dict:
     """The scene's Langevin run (``[run] peclet``): the drift from the BIM (rigid) or the quasi-static
-    table (flexible, :func:`dynplate.suspension.scene_drift`), paths to ``path``, and the summary: the
+    table (flexible, :func:`dynplate.suspension.scene_drift.scene_drift`), paths to ``path``, and the summary: the
     paths' moments after a burn-in of t_end / 10 with their standard errors beside the Fokker-Planck
-    values (:func:`dynplate.brownian.fourier_solution`)."""
-    from dynplate.brownian import fourier_solution
-    from dynplate.scene import scene_to_toml
-    from dynplate.suspension import scene_drift
+    values (:func:`dynplate.suspension.fokker_planck.fourier_solution`)."""
+    from dynplate.suspension.fokker_planck import fourier_solution
+    from dynplate.core.scene import scene_to_toml
+    from dynplate.suspension.scene_drift import scene_drift
 
     run = scene.run
     drift = scene_drift(scene)

@@ -1,7 +1,7 @@
 """Continuing a trajectory file: what may be resumed, with which scene, and the run state at its last row.
 
 A run may be continued when it was interrupted (Ctrl-C, SIGTERM), failed, or killed (its file says
-"running" and no process holds its lock, :mod:`dynplate.run_file`), and also when it ended by itself
+"running" and no process holds its lock, :mod:`dynplate.io.run_file`), and also when it ended by itself
 short of what the new scene asks for: a tumbling or incomplete run whose ``run.max_revolutions`` or
 ``run.t_end`` is now larger. An aligned run has nothing to continue, and a file whose writer is alive
 is refused (a second writer would fork it). The scene must be the one that wrote the file, except for
@@ -12,10 +12,10 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
-from dynplate.hdf5 import FINISHED_OUTCOMES, SavedState, read_attributes, read_last_time
-from dynplate.run_file import writer_status
-from dynplate.scene import Scene, scene_from_toml, scene_to_toml
-from dynplate.validation import ParameterError
+from dynplate.io.trajectory_file import FINISHED_OUTCOMES, SavedState, read_attributes, read_last_time
+from dynplate.io.run_file import writer_status
+from dynplate.core.scene import Scene, scene_from_toml, scene_to_toml
+from dynplate.core.validation import ParameterError
 
 # Scene settings a resumed run may change: how long it may go and how often it is written.
 RESUMABLE_CHANGES = ("run.t_end", "run.max_revolutions", "numerics.max_steps", "numerics.chunks")

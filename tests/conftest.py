@@ -10,7 +10,7 @@ import jax
 sys.path.insert(0, str(Path(__file__).parent))
 
 # Tests replace functions inside compiled programs (failure injection): an executable stored on disk
-# by an earlier process would not see the replacement (dynplate.program_cache).
+# by an earlier process would not see the replacement (dynplate.runtime.program_cache).
 os.environ.setdefault("DYNPLATE_PROGRAM_CACHE", "off")
 
 jax.config.update("jax_enable_x64", True)

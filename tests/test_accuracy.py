@@ -1,4 +1,4 @@
-"""Accuracy on request (dynplate.accuracy, ``--tolerance``, ``numerics.tolerance``).
+"""Accuracy on request (dynplate.core.accuracy, ``--tolerance``, ``numerics.tolerance``).
 
 The refinement logic on a synthetic ladder, then the true error against a much finer run on scenes the
 calibration (examples/accuracy_calibration.py: a/b = 10, 30, 100, 1000; flexible rigidity 1) did not
@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, critical_slip_length
-from dynplate.accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Ladder, Rung, refine, starting_rung
+from dynplate.core.accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Ladder, Rung, refine, starting_rung
 from dynplate.cli import main
-from dynplate.coupling import CoupledProblem
-from dynplate.rigid import assemble_rigid_body
-from dynplate.equilibrium import initial_rate_to_tolerance, quasi_static_period, stable_state
-from dynplate.scene import load_scene, with_discretization
-from dynplate.scene import scene_from_toml as load_scene_text
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.stokes.rigid_body import assemble_rigid_body
+from dynplate.coupled.equilibrium import initial_rate_to_tolerance, quasi_static_period, stable_state
+from dynplate.core.scene import load_scene, with_discretization
+from dynplate.core.scene import scene_from_toml as load_scene_text
 from integrators import simulate
 
 LADDER = Ladder(tuple(Rung(Discretization(2 + k, 16, k), {"x": (10.0 ** -(k + 1),)}) for k in range(5)), (10.0,))

@@ -8,7 +8,7 @@ import pytest
 
 from dynplate import Discretization, Platelet
 from dynplate.geometry import build_shape, rigid_surface
-from dynplate.legendre import coefficients_matrix, gauss_legendre, legendre_values
+from dynplate.numerics.legendre import coefficients_matrix, gauss_legendre, legendre_values
 from dynplate.stokes.assembly import (
     FAR_FIELD_MARGIN,
     apply_operators,

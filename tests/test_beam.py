@@ -7,11 +7,11 @@ import pytest
 from scipy.integrate import quad
 
 from dynplate import BeamModel, Discretization, Platelet, assemble_rigid_body
-from dynplate.beam import half_body_balance, solve_beam
-from dynplate.beam_grid import beam_grid
+from dynplate.elastic.beam import half_body_balance, solve_beam
+from dynplate.elastic.beam_grid import beam_grid
 from dynplate.geometry import build_shape
-from dynplate.deformation import end_state
-from dynplate.loads import Loads, beam_loads
+from dynplate.elastic.deformation import end_state
+from dynplate.elastic.loads import Loads, beam_loads
 
 A1, A2, A3 = 0.47, 0.005, -0.01  # paper Fig. 3
 

@@ -1,6 +1,6 @@
 """Brownian orientation statistics (issue 12, item 1, check a): the steady Fokker-Planck density of
 a rigid platelet by Fourier-Galerkin against the flux quadrature, and its limits: small B (first
-order, derived in dynplate.brownian's tests below), Pe -> infinity below B = 1 (Jeffery's density),
+order, derived in dynplate.suspension.fokker_planck's tests below), Pe -> infinity below B = 1 (Jeffery's density),
 B > 1 (concentrated at phi_c), B = 1 (the Pe^(-1/3) boundary layer); and the `brownian` command."""
 
 import json
@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from dynplate.brownian import BOLTZMANN, Drift, barrier, deterministic_rate, fourier_solution, quadrature_solution
+from dynplate.suspension.fokker_planck import BOLTZMANN, Drift, barrier, deterministic_rate, fourier_solution, quadrature_solution
 from dynplate.cli import main
-from dynplate.validation import ParameterError
+from dynplate.core.validation import ParameterError
 
 
 @pytest.mark.parametrize("bretherton", [0.5, 1.0, 1.5])
@@ -119,7 +119,7 @@ def test_escapes_over_the_barrier_follow_kramers():
     measured slope between Pe = 200 and 400 at B = 1.25 is within 1% of it. The critical Pe is 1/Delta V."""
     from scipy.integrate import quad
 
-    from dynplate.brownian import critical_peclet
+    from dynplate.suspension.fokker_planck import critical_peclet
 
     b = 1.25
     phi_c = 0.5 * math.acos(1 / b)
@@ -237,8 +237,8 @@ def test_flexible_platelet_brownian_statistics(tmp_path, capsys):
     assert main(["brownian", str(scene), "--peclet", "1e6", "--set", "platelet.rigidity=inf", "--json"]) == 0
     rigid = json.loads(capsys.readouterr().out)
     assert abs(record["mean_rotation_rate"] - rigid["mean_rotation_rate"]) > 1e-5
-    from dynplate.scene import load_scene
-    from dynplate.suspension import scene_drift
+    from dynplate.core.scene import load_scene
+    from dynplate.suspension.scene_drift import scene_drift
 
     drift = scene_drift(load_scene(scene)).drift
     assert record["mean_rotation_rate"] == pytest.approx(deterministic_rate(drift), rel=1e-5)
@@ -304,7 +304,7 @@ def test_an_unresolved_density_is_refused_not_returned(capsys, monkeypatch, tmp_
     statistics = fourier_solution(1000.0, 1e9)
     assert not statistics.converged and statistics.tail > 1e-3
     assert all(math.isnan(value) for value in (statistics.mean_cos_2phi, statistics.mean_rotation_rate))
-    import dynplate.suspension as suspension
+    import dynplate.suspension.scene_drift as suspension
 
     scene = tmp_path / "scene.toml"
     scene.write_text(SCENE.format(platelet="aspect_ratio = 10.0\nslip_length = 8.0\n", physical=""))

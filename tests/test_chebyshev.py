@@ -1,4 +1,4 @@
-"""Chebyshev interpolation on an interval (dynplate.chebyshev) against exact functions: exact for
+"""Chebyshev interpolation on an interval (dynplate.numerics.chebyshev) against exact functions: exact for
 polynomials, geometric convergence at the rate the Bernstein ellipse predicts, and an error estimate
 that bounds the true error."""
 
@@ -9,7 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from dynplate.chebyshev import (
+from dynplate.numerics.chebyshev import (
     chebyshev_interpolant,
     chebyshev_interpolation_error,
     chebyshev_points,

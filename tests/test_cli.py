@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dynplate import analysis
+from dynplate.stokes import rotation as analysis
 from dynplate.cli import main
 
 

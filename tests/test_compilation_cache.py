@@ -1,6 +1,6 @@
-"""The persistent compilation cache (dynplate.compilation_cache): a second process compiles nothing
+"""The persistent compilation cache (dynplate.runtime.compilation_cache): a second process compiles nothing
 new, the folder is named by the JAX and dynplate versions, and a changed program gets a new entry;
-the programs of dynplate.program_cache: a second process loads them instead of tracing, also after
+the programs of dynplate.runtime.program_cache: a second process loads them instead of tracing, also after
 they were stored again over a full compilation cache, and their keys change with dynplate's source,
 JAX and the arguments."""
 
@@ -13,13 +13,13 @@ from pathlib import Path
 import jax
 
 import dynplate
-from dynplate.compilation_cache import cache_directory
+from dynplate.runtime.compilation_cache import cache_directory
 
 OMEGA = [sys.executable, "-m", "dynplate.cli", "omega", "--shape", "circle", "--resolution", "2", "--json"]
 PROGRAM = """
 import sys
 import jax
-from dynplate.compilation_cache import enable_compilation_cache
+from dynplate.runtime.compilation_cache import enable_compilation_cache
 enable_compilation_cache()
 jax.config.update("jax_enable_x64", True)
 print(jax.jit(lambda x: x * float(sys.argv[1]))(2.0))
@@ -29,7 +29,7 @@ print(jax.jit(lambda x: x * float(sys.argv[1]))(2.0))
 LOADED = """
 import json, sys
 from dynplate.cli import main
-from dynplate import program_cache
+from dynplate.runtime import program_cache
 main(["omega", "--shape", "circle", "--resolution", "2", "--json"])
 main(["equilibrium", sys.argv[1], "--json"])
 print(json.dumps(program_cache.statistics), file=sys.stderr)
@@ -113,7 +113,7 @@ def test_second_process_loads_the_programs_instead_of_tracing(tmp_path):
 def test_program_keys_change_with_the_source_the_libraries_and_the_arguments(monkeypatch):
     """The key holds the source, every recorded library version (JAX, diffrax, equinox, lineax,
     optimistix, ...; before: JAX and jaxlib only), the EQX_ON_ERROR switch and the arguments."""
-    from dynplate import program_cache, versions
+    from dynplate.runtime import program_cache, versions
     from dynplate.geometry.body import _surface_of_profile
 
     signature = ("tree", (), (((4,), "<f8"),))
@@ -141,7 +141,7 @@ def test_programs_load_once_across_threads_and_warm_without_running(tmp_path, mo
     import jax.numpy as jnp
     import numpy as np
 
-    from dynplate import program_cache
+    from dynplate.runtime import program_cache
 
     monkeypatch.setattr(program_cache, "_directory", tmp_path)
     monkeypatch.setattr(program_cache, "statistics", {"stored": 0, "loaded": 0})
@@ -166,7 +166,7 @@ import math, sys
 import dynplate.cli
 dynplate.cli.enable_float64()  # as every computing command starts
 import jax.numpy as jnp
-from dynplate.scene import load_scene
+from dynplate.core.scene import load_scene
 import integrators.driver as driver
 system, y0, _ = driver._prepare(load_scene(sys.argv[1]))
 s = driver._scalar
@@ -193,7 +193,7 @@ def test_the_direct_trajectory_segment_can_be_stored(tmp_path):
 SEGMENT_STORED = """
 import json, sys
 from dynplate.cli import main
-from dynplate import program_cache
+from dynplate.runtime import program_cache
 main(["simulate", sys.argv[1], "-o", sys.argv[2], "--set", "run.max_revolutions=1", "--json"])
 import integrators.driver as driver  # after the command set equinox up (EQX_ON_ERROR)
 print(json.dumps({**program_cache.statistics,

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from dynplate import BeamModel, Discretization, Platelet, assemble_rigid_body
-from dynplate.beam import half_body_balance, solve_beam
+from dynplate.elastic.beam import half_body_balance, solve_beam
 from dynplate.cli import main
-from dynplate.validation import ParameterError
-from dynplate.branch import track_branch
-from dynplate.coupling import COUPLING_OK, CoupledProblem, CoupledState
-from dynplate.deformation import deformed_surface
-from dynplate.loads import beam_loads
+from dynplate.core.validation import ParameterError
+from dynplate.coupled.branch import track_branch
+from dynplate.coupled.coupling import COUPLING_OK, CoupledProblem, CoupledState
+from dynplate.elastic.deformation import deformed_surface
+from dynplate.elastic.loads import beam_loads
 
 COARSE = Discretization(resolution=3, joint_levels=1)
 PLATELET = Platelet("graphene", 10.0, slip_length=8.0)
@@ -100,8 +100,8 @@ def test_equilibrium_command(tmp_path, capsys):
 def test_flexible_critical_slip_tends_to_rigid_and_grows_with_flexibility(capsys):
     """Fig. 9(a): lambda_c(rigidity) -> the rigid value as rigidity grows, and increases as the
     platelet softens (paper: slowly). Measured at a/b = 10: +0.6% at rigidity 0.1."""
-    from dynplate.analysis import critical_slip_length
-    from dynplate.equilibrium import flexible_critical_slip_length
+    from dynplate.stokes.rotation import critical_slip_length
+    from dynplate.coupled.equilibrium import flexible_critical_slip_length
 
     tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
     platelet = Platelet("graphene", 10.0)
@@ -201,7 +201,7 @@ def test_unresolved_quadrature_has_its_own_status_and_exits_1(tmp_path, capsys, 
     """With every value finite, a near-field margin below FAR_FIELD_MARGIN (forced here by raising the
     threshold) is reported as such, not as a non-finite solution, and `dynplate simulate` exits 1
     (a computation failure), not 2 (bad input)."""
-    import dynplate.coupling as coupling
+    import dynplate.coupled.coupling as coupling
 
     monkeypatch.setattr(coupling, "FAR_FIELD_MARGIN", 1e9)
     problem = CoupledProblem(PLATELET, Discretization(resolution=2, joint_levels=0, nodes_per_panel=8),
@@ -276,9 +276,9 @@ def test_fixed_orientation_branch_folds_where_its_jacobian_is_singular():
     joint_levels 1). There the Jacobian dG/dtheta - I of the coupled equations is singular (its smallest
     singular value falls from 1 at rigidity 10 to ~3e-6, and its determinant changes sign between the
     points on either side), and the points on both sides satisfy the coupled equations."""
-    from dynplate.analysis import critical_slip_length
-    from dynplate.coupled_health import coupled_health
-    from dynplate.extended_system import extended_jacobian
+    from dynplate.stokes.rotation import critical_slip_length
+    from dynplate.coupled.coupled_health import coupled_health
+    from dynplate.coupled.extended_system import extended_jacobian
 
     tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
     slip = critical_slip_length(Platelet("graphene", 10.0), tiny).slip_length

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, critical_slip_length
-from dynplate.analysis import typical_critical_slip_over_b
-from dynplate.rigid import OddRigidBody, assemble_odd_body, assemble_rigid_body
+from dynplate.stokes.rotation import typical_critical_slip_over_b
+from dynplate.stokes.rigid_body import OddRigidBody, assemble_odd_body, assemble_rigid_body
 
 # lambda_c / b at the default discretisation, and its measured change to resolution 8 / joint_levels 6.
 SINGLE_LAYER = {10.0: (0.812245627005394, 2.3e-9), 20.0: (0.7905864187325248, 4.3e-9),
@@ -77,7 +77,7 @@ def test_newton_on_the_folded_system_equals_a_bracketing_solve_on_the_full_one()
     replaced (Brent's method on Omega(0) of the whole system): lambda_c to 1e-10 relative."""
     from scipy.optimize import brentq
 
-    from dynplate.rigid import assemble_rigid_body
+    from dynplate.stokes.rigid_body import assemble_rigid_body
 
     platelet, discretization = Platelet("graphene", 10.0), Discretization(resolution=3, joint_levels=1)
     full = assemble_rigid_body(platelet, discretization, with_slip=True, symmetric=False)
@@ -95,7 +95,7 @@ def test_newton_on_the_folded_system_equals_a_bracketing_solve_on_the_full_one()
 def test_newton_stops_at_the_rounding_floor_of_the_root():
     """A Newton step below the root's rounding error (from the solve's health) is noise: Newton ends
     there instead of solving once more."""
-    from dynplate.analysis import _newton_from
+    from dynplate.stokes.rotation import _newton_from
 
     calls = []
 

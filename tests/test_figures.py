@@ -8,10 +8,10 @@ import pytest
 import xarray as xr
 
 from dynplate.cli import main
-from dynplate.hdf5 import Trajectory
-from dynplate.plotting import trajectory_figure
-from dynplate.rheology_plot import peclet_rheology_figure, peclet_sweep_figure
-from dynplate.sweep_plot import sweep_figure
+from dynplate.io.trajectory_file import Trajectory
+from dynplate.plots.trajectory import trajectory_figure
+from dynplate.plots.suspension import peclet_rheology_figure, peclet_sweep_figure
+from dynplate.plots.sweep import sweep_figure
 
 
 def line_data(axis):

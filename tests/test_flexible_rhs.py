@@ -2,16 +2,16 @@
 quasi-static equilibrium (implicit differentiation checked against finite differences).
 
 The tests share one layout (no slip, 96 surface nodes) and one field configuration, so that they share
-the compilation of the right-hand side (:func:`dynplate.vector_field.flexible_rate`)."""
+the compilation of the right-hand side (:func:`dynplate.dynamics.vector_field.flexible_rate`)."""
 
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet
-from dynplate.model import BeamModel
-from dynplate.coupling import CoupledProblem
-from dynplate.vector_field import (
+from dynplate.core.model import BeamModel
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.dynamics.vector_field import (
     PICARD_RATE_LIMIT,
     SHAPE_RATE_TOLERANCE,
     FlexibleField,

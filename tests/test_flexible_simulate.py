@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import integrators.driver as driver
-from dynplate.coupling import CoupledProblem
-from dynplate.scene import scene_from_dict
-from dynplate.vector_field import FlexibleState
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.core.scene import scene_from_dict
+from dynplate.dynamics.vector_field import FlexibleState
 from integrators import simulate
 
 # One worker runs the whole module (make test uses --dist loadgroup): the trajectory of the module
@@ -141,7 +141,7 @@ def test_failure_diagnosis_names_the_sensitivity_solve(first_run, monkeypatch):
     """When steps are rejected down to the minimum, the message says what failed: here the shape is
     found beyond phi = -0.02 but dG/dphi is NaN there (injected), so the GMRES sensitivity solve fails,
     which the message must not call a missing quasi-static shape."""
-    import dynplate.vector_field as vector_field
+    import dynplate.dynamics.vector_field as vector_field
 
     original = vector_field.coupled_map
 
@@ -175,7 +175,7 @@ def test_a_branch_jump_along_the_orbit_is_labelled(first_run, tmp_path, monkeypa
     """Beyond half the first run's final phi the coupled map's shapes are moved by 0.01 (injected:
     a second branch the run jumps to). The run goes on, and its file and outcome label the jump at
     that phi: outcome message, warnings and branch_jumps."""
-    import dynplate.vector_field as vector_field
+    import dynplate.dynamics.vector_field as vector_field
 
     _, plain, _ = first_run
     assert plain.branch_jumps == [] and plain.warnings == []

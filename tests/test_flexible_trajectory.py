@@ -4,11 +4,11 @@ about 4 minutes on 2 cores, most of it compiling the flexible right-hand side)."
 import jax.numpy as jnp
 import pytest
 
-from dynplate.beam_grid import beam_grid
-from dynplate.deformation import deflection
-from dynplate.equilibrium import stable_state
+from dynplate.elastic.beam_grid import beam_grid
+from dynplate.elastic.deformation import deflection
+from dynplate.coupled.equilibrium import stable_state
 from dynplate.geometry import build_shape
-from dynplate.scene import scene_from_dict
+from dynplate.core.scene import scene_from_dict
 from integrators import simulate
 
 pytestmark = pytest.mark.slow

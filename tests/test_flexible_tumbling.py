@@ -8,13 +8,13 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from dynplate.beam_grid import beam_grid
-from dynplate.deformation import deflection
-from dynplate.equilibrium import quasi_static_period
+from dynplate.elastic.beam_grid import beam_grid
+from dynplate.elastic.deformation import deflection
+from dynplate.coupled.equilibrium import quasi_static_period
 from dynplate.geometry import build_shape
-from dynplate.rigid import assemble_rigid_body
-from dynplate.scene import scene_from_dict
-from dynplate.vector_field import EQUILIBRIUM_TOLERANCE
+from dynplate.stokes.rigid_body import assemble_rigid_body
+from dynplate.core.scene import scene_from_dict
+from dynplate.dynamics.vector_field import EQUILIBRIUM_TOLERANCE
 from integrators import simulate
 
 pytestmark = pytest.mark.slow
@@ -62,8 +62,8 @@ def test_flexible_platelet_tumbles_with_the_quasi_static_period(tmp_path):
 def test_run_where_the_equilibrium_is_lost_fails_with_a_message(tmp_path, monkeypatch):
     """No quasi-static shape beyond phi = -0.2 (injected): steps are rejected down to the minimum and the
     run ends ``failed``, naming that phi, with every accepted step kept and no NaN written."""
-    import dynplate.vector_field as vector_field
-    from dynplate.coupling import BEAM_NOT_CONVERGED
+    import dynplate.dynamics.vector_field as vector_field
+    from dynplate.coupled.coupling import BEAM_NOT_CONVERGED
 
     original = vector_field.coupled_map
 

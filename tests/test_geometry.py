@@ -6,8 +6,8 @@ import pytest
 from scipy.special import ellipe, fresnel
 
 from dynplate import Discretization, Platelet
-from dynplate.beam_grid import beam_grid
-from dynplate.deformation import centerline, deflection, deflection_of, deformed_surface
+from dynplate.elastic.beam_grid import beam_grid
+from dynplate.elastic.deformation import centerline, deflection, deflection_of, deformed_surface
 from dynplate.geometry import build_shape, rigid_surface
 
 

@@ -9,11 +9,11 @@ import pytest
 
 from dynplate import Discretization, Platelet, assemble_rigid_body
 from dynplate.cli import main
-from dynplate.coupled_health import coupled_health
-from dynplate.coupling import CoupledProblem
-from dynplate.extended_system import extended_jacobian
-from dynplate.model import BeamModel
-from dynplate.scene import scene_from_dict
+from dynplate.coupled.coupled_health import coupled_health
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.coupled.extended_system import extended_jacobian
+from dynplate.core.model import BeamModel
+from dynplate.core.scene import scene_from_dict
 from integrators import simulate
 
 TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)

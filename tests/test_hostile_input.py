@@ -11,8 +11,8 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from dynplate.cli import main
-from dynplate.scene import Scene, load_scene
-from dynplate.validation import ParameterError
+from dynplate.core.scene import Scene, load_scene
+from dynplate.core.validation import ParameterError
 
 BOUNDED = settings(max_examples=80, derandomize=True, deadline=None, database=None,
                    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
@@ -163,7 +163,7 @@ VALID_FOR = {"--phi": {"-1", "1e-400"}, "--rigidity": {"1e400"}, "--slip-length"
 def test_random_command_line_exits_2_with_a_named_error(capsys, monkeypatch, command, data):
     """A command line with at least one hostile value: exit 2 (argparse's or ours), the offending
     option named, no traceback, and nothing computed (the solvers are stubbed to fail the test)."""
-    import dynplate.analysis as analysis
+    import dynplate.stokes.rotation as analysis
 
     def must_not_run(*args, **kwargs):
         raise AssertionError("computation started with hostile input")
@@ -201,7 +201,7 @@ def test_suspension_commands_with_random_input_exit_2_or_would_run(tmp_path, cap
     """`dynplate brownian` / `rheology` with a random scene and random options: exit 2 with
     "dynplate COMMAND: error: ..." before any work, or a valid scene handed to the drift (stubbed)."""
     handed = []
-    monkeypatch.setattr("dynplate.suspension.scene_drift", lambda scene: handed.append(scene) or _raise_stop())
+    monkeypatch.setattr("dynplate.suspension.scene_drift.scene_drift", lambda scene: handed.append(scene) or _raise_stop())
     path = tmp_path / "scene.toml"
     path.write_text(to_toml(data), encoding="utf-8")
     argv = [command, str(path)]
@@ -237,7 +237,7 @@ def test_sweep_command_with_a_random_sweep_file_exits_2_or_would_run(tmp_path, c
     """`dynplate sweep` on a random sweep file: exit 2 with a named error before any work, or a valid
     sweep handed to the runner (stubbed)."""
     handed = []
-    monkeypatch.setattr("dynplate.sweep.run_sweep", lambda sweep, out, **kw: handed.append(sweep) or _raise_stop())
+    monkeypatch.setattr("dynplate.sweeps.sweep.run_sweep", lambda sweep, out, **kw: handed.append(sweep) or _raise_stop())
     path = tmp_path / "sweep.toml"
     lines = [f'task = "{task}"']
     for name, table in base.items():

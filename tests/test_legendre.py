@@ -3,7 +3,7 @@
 import jax.numpy as jnp
 import numpy as np
 
-from dynplate.legendre import (
+from dynplate.numerics.legendre import (
     coefficients_matrix,
     gauss_legendre,
     legendre_derivatives,

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, assemble_rigid_body
-from dynplate.beam_grid import beam_grid
-from dynplate.flat_loads import flat_loads as centre_loads
-from dynplate.loads import beam_loads, half_body_fluid_load
+from dynplate.elastic.beam_grid import beam_grid
+from dynplate.elastic.flat_loads import flat_loads as centre_loads
+from dynplate.elastic.loads import beam_loads, half_body_fluid_load
 
 
 def flat_loads(aspect, slip, phi, discretization=Discretization()):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, assemble_rigid_body, critical_slip_length
-from dynplate.scene import scene_from_dict
+from dynplate.core.scene import scene_from_dict
 from integrators import simulate
 
 TINY = Discretization(resolution=2, nodes_per_panel=8, joint_levels=0)  # 96 surface nodes

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from dynplate.hdf5 import TrajectoryWriter, read_trajectory
-from dynplate.scene import scene_from_dict
+from dynplate.io.trajectory_file import TrajectoryWriter, read_trajectory
+from dynplate.core.scene import scene_from_dict
 from integrators import simulate
 
 DATA = Path(__file__).parent / "data"

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from dynplate.brownian import Drift, deterministic_rate
-from dynplate.orbit_average import mean_rotation_rate, orbit_average, rigid_mean_rate, rigid_orbit_moments
-from dynplate.rheology import StressletLaw, deterministic_rheology
+from dynplate.suspension.fokker_planck import Drift, deterministic_rate
+from dynplate.numerics.orbit_average import mean_rotation_rate, orbit_average, rigid_mean_rate, rigid_orbit_moments
+from dynplate.suspension.rheology import StressletLaw, deterministic_rheology
 
 
 def rigid_omega(bretherton: float):
@@ -40,7 +40,7 @@ def test_the_adaptive_rate_flags_what_it_cannot_resolve():
     """A drift given as plain coefficients (no closed form) at 1 - B = 1e-10: the quadrature says it
     did not converge (estimate 1e-3 with 2^20 angles) and deterministic_rate refuses to answer, where
     4096 angles used to give a value 97% off without a word."""
-    from dynplate.validation import ComputationError
+    from dynplate.core.validation import ComputationError
 
     rigid = Drift.rigid(1.0 - 1e-10)
     plain = Drift.tabulated(rigid.cosines, rigid.sines)

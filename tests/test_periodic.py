@@ -8,9 +8,9 @@ import pytest
 from scipy.optimize import brentq
 
 from dynplate import BrethertonLaw, Discretization, Platelet, assemble_rigid_body
-from dynplate.equilibrium import quasi_static_period
-from dynplate.periodic import periodic_mean
-from dynplate.scene import scene_from_dict
+from dynplate.coupled.equilibrium import quasi_static_period
+from dynplate.numerics.periodic import periodic_mean
+from dynplate.core.scene import scene_from_dict
 
 
 def inverse_rate(bretherton):

@@ -1,14 +1,14 @@
 """Critical slip from trajectory outcomes (issue 9, item 3 and check c): the phase line of the
-quasi-static dynamics (dynplate/phase_line.py) against time-integrated runs and the rigid root."""
+quasi-static dynamics (dynplate/dynamics/phase_line.py) against time-integrated runs and the rigid root."""
 
 import math
 
 import pytest
 
 from dynplate import BeamModel, Discretization, Platelet, critical_slip_length
-from dynplate.coupling import CoupledProblem
-from dynplate.equilibrium import flexible_critical_slip_length
-from dynplate.phase_line import phase_line_outcome, trajectory_critical_slip_length
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.coupled.equilibrium import flexible_critical_slip_length
+from dynplate.dynamics.phase_line import phase_line_outcome, trajectory_critical_slip_length
 from integrators.critical_slip import trajectory_outcome
 
 COARSE = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)  # 96 surface nodes

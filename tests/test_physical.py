@@ -8,11 +8,11 @@ import math
 import pytest
 
 from dynplate.cli import main
-from dynplate.equilibrium import stable_state
-from dynplate.hdf5 import read_attributes
-from dynplate.physical import ELECTRONVOLT, graphene_bending_rigidity, parse_quantity, physical_results
-from dynplate.scene import scene_from_dict, scene_to_toml, scene_from_toml
-from dynplate.validation import ParameterError
+from dynplate.coupled.equilibrium import stable_state
+from dynplate.io.trajectory_file import read_attributes
+from dynplate.core.physical import ELECTRONVOLT, graphene_bending_rigidity, parse_quantity, physical_results
+from dynplate.core.scene import scene_from_dict, scene_to_toml, scene_from_toml
+from dynplate.core.validation import ParameterError
 
 GRAPHENE = {"length": "2 um", "layers": 1, "slip_length": "60 nm", "viscosity": "1 mPa s",
             "shear_rate": "1e4 1/s"}

@@ -3,7 +3,7 @@ when standard error is not a terminal (CI logs, pipes)."""
 
 import io
 
-from dynplate.progress import ProgressBar
+from dynplate.runtime.progress import ProgressBar
 
 
 class Terminal(io.StringIO):

@@ -12,9 +12,9 @@ import numpy as np
 import processes
 import pytest
 
-from dynplate.hdf5 import read_attributes, read_trajectory
-from dynplate.scene import scene_from_dict, scene_to_toml
-from dynplate.validation import ParameterError
+from dynplate.io.trajectory_file import read_attributes, read_trajectory
+from dynplate.core.scene import scene_from_dict, scene_to_toml
+from dynplate.core.validation import ParameterError
 from integrators import simulate
 
 # Rigid ellipse a/b = 5 (Jeffery period 2 pi (5 + 1/5) = 32.67): three revolutions in 40 chunks.
@@ -133,7 +133,7 @@ def test_sigterm_ends_a_run_as_ctrl_c_does_and_it_resumes(tmp_path):
 def test_resume_of_a_live_run_is_refused(tmp_path):
     """While a writer holds the file (here this process, as another would), --resume is refused
     before any work (before: it forked the file), and so is a second writer."""
-    from dynplate.hdf5 import TrajectoryWriter
+    from dynplate.io.trajectory_file import TrajectoryWriter
 
     path = tmp_path / "live.h5"
     with TrajectoryWriter(path, {"scene_toml": scene_to_toml(scene_from_dict(ELLIPSE))}) as writer:

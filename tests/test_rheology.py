@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, assemble_rigid_body
-from dynplate.brownian import fourier_solution
-from dynplate.rheology import (
+from dynplate.suspension.fokker_planck import fourier_solution
+from dynplate.suspension.rheology import (
     StressletLaw,
     brownian_rheology,
     deterministic_rheology,
@@ -120,7 +120,7 @@ def test_the_stresslet_is_the_far_field_coefficient_of_the_bim_velocity():
     slip at two angles and for the rotating body (its rotlet is tangential)."""
     import jax.numpy as jnp
 
-    from dynplate.rheology import body_stresslet
+    from dynplate.suspension.rheology import body_stresslet
 
     slip = 0.8
     body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=slip), TINY)
@@ -301,10 +301,10 @@ def test_flexible_rheology_on_the_quasi_static_manifold(tmp_path, capsys):
     import jax.numpy as jnp
 
     from dynplate.cli import main
-    from dynplate.flexible_rheology import _bent_stresslets
-    from dynplate.rheology import to_lab
-    from dynplate.scene import load_scene
-    from dynplate.suspension import scene_drift
+    from dynplate.suspension.flexible_rheology import _bent_stresslets
+    from dynplate.suspension.rheology import to_lab
+    from dynplate.core.scene import load_scene
+    from dynplate.suspension.scene_drift import scene_drift
 
     def rheology(rigidity, *extra):
         path = tmp_path / f"flexible_{rigidity}.toml"

@@ -10,9 +10,9 @@ import h5py
 import numpy as np
 import pytest
 
-from dynplate.brownian_file import read_brownian
+from dynplate.io.brownian_file import read_brownian
 from dynplate.cli import json_safe, main
-from dynplate.run_file import writer_status
+from dynplate.io.run_file import writer_status
 from integrators.langevin import simulate_langevin
 
 
@@ -117,8 +117,8 @@ def test_brownian_paths_are_saved_on_their_step_grid():
 def test_statistics_of_paths_streamed_in_blocks_equal_those_in_memory(brownian_file, monkeypatch):
     """The moments read in blocks of three rows (as a million realisations are) equal the same
     moments over the whole array."""
-    import dynplate.brownian_file as module
-    from dynplate.brownian_file import path_statistics
+    import dynplate.io.brownian_file as module
+    from dynplate.io.brownian_file import path_statistics
 
     paths = read_brownian(brownian_file)
     whole = path_statistics(paths, 5.0)

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from dynplate import ParameterError
-from dynplate.scene import Scene, load_scene, scene_from_dict, scene_from_toml, scene_to_toml
+from dynplate.core.scene import Scene, load_scene, scene_from_dict, scene_from_toml, scene_to_toml
 
 MINIMAL = {"platelet": {"shape": "graphene", "aspect_ratio": 10, "slip_length": 8.0}, "run": {"t_end": 50.0}}
 

@@ -8,10 +8,10 @@ from scipy.optimize import brentq
 
 import integrators.driver as simulate_module
 from dynplate import BrethertonLaw, Discretization, Platelet, assemble_rigid_body, critical_slip_length
-from dynplate.hdf5 import read_trajectory
-from dynplate.scene import scene_from_dict, scene_from_toml
+from dynplate.io.trajectory_file import read_trajectory
+from dynplate.core.scene import scene_from_dict, scene_from_toml
 from dynplate.stokes.solve import shear_gradient_in_body_frame, solve_mobility
-from dynplate.vector_field import rigid_rhs, rigid_traction
+from dynplate.dynamics.vector_field import rigid_rhs, rigid_traction
 from integrators import simulate
 
 COARSE = {"resolution": 4, "joint_levels": 2}

@@ -1,4 +1,4 @@
-"""Stability of flexible equilibria on the quasi-static manifold (issue 9, item 2: dynplate/stability.py)."""
+"""Stability of flexible equilibria on the quasi-static manifold (issue 9, item 2: dynplate/coupled/stability.py)."""
 
 import math
 
@@ -7,9 +7,9 @@ import pytest
 
 import dynplate as dp
 from dynplate import BeamModel, Discretization, Platelet
-from dynplate.branch import solve_state
-from dynplate.coupling import CoupledProblem
-from dynplate.stability import manifold_slope, search_states
+from dynplate.coupled.branch import solve_state
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.coupled.stability import manifold_slope, search_states
 
 COARSE = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)  # 96 surface nodes
 PLATELET = Platelet("graphene", 10.0, slip_length=8.0)

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 import xarray as xr
 
-import dynplate.sweep as sweep_module
-from dynplate.analysis import critical_slip_length
+import dynplate.sweeps.sweep as sweep_module
+from dynplate.stokes.rotation import critical_slip_length
 from dynplate.cli import main
-from dynplate.platelet import Discretization, Platelet
-from dynplate.sweep import load_sweep, run_point, run_sweep
-from dynplate.validation import ParameterError
+from dynplate.core.platelet import Discretization, Platelet
+from dynplate.sweeps.sweep import load_sweep, run_point, run_sweep
+from dynplate.core.validation import ParameterError
 
 TINY = 'resolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n'
 
@@ -235,7 +235,7 @@ def test_absurd_or_duplicated_sweeps_are_refused_before_any_work(tmp_path, monke
     """More than MAX_POINTS points, a repeated value, slip_length beside slip_over_b: named errors.
     A large sweep within the cap is checked one scene per axis value (2000 for 10^6 points), not one
     per point (before: 9e4 points took 47 s to load)."""
-    import dynplate.scene as scene_module
+    import dynplate.core.scene as scene_module
 
     huge = sweep_file(tmp_path, '"platelet.aspect_ratio" = { linspace = [5, 500, 10000] }\n'
                                 '"platelet.slip_length" = { linspace = [0, 1, 10000] }\n', name="huge.toml")
@@ -271,7 +271,7 @@ def test_a_point_whose_values_combine_badly_is_recorded_not_fatal(tmp_path):
 def test_a_second_sweep_on_the_same_output_is_refused(tmp_path):
     """While one process writes OUT (its lock held here), a second sweep on it is refused with a
     clear message (before: BlockingIOError on the shared temporary name)."""
-    from dynplate.run_file import WriterLock
+    from dynplate.io.run_file import WriterLock
 
     out = tmp_path / "shared.nc"
     lock = WriterLock(out)

@@ -1,4 +1,4 @@
-"""The tabulated quasi-static manifold (dynplate.tabulation, dynplate.trajectory_table) against what
+"""The tabulated quasi-static manifold (dynplate.dynamics.tabulation, dynplate.dynamics.trajectory_table) against what
 it replaces: the trigonometric interpolant against exact functions, the periodic and the swept-interval
 tables against the direct equilibrium at orientations off their grids, and tabulated trajectories
 against the quasi-static period, the direct stable state and the direct-mode run."""
@@ -12,16 +12,16 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from dynplate.coupling import CoupledProblem
-from dynplate.equilibrium import quasi_static_period, stable_state
-from dynplate.hdf5 import read_trajectory
-from dynplate.scene import scene_from_dict
-from dynplate.phase_line import phase_line_outcome
-from dynplate.tabulation import NoQuasiStaticState, sample_tolerance, tabulate
-from dynplate.trajectory_table import swept_interval, trajectory_table
-from dynplate.trigonometric import interpolation_error, trig_interpolant
-from dynplate.validation import ComputationError
-from dynplate.vector_field import FlexibleField, FlexibleState, observe_flexible
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.coupled.equilibrium import quasi_static_period, stable_state
+from dynplate.io.trajectory_file import read_trajectory
+from dynplate.core.scene import scene_from_dict
+from dynplate.dynamics.phase_line import phase_line_outcome
+from dynplate.dynamics.tabulation import NoQuasiStaticState, sample_tolerance, tabulate
+from dynplate.dynamics.trajectory_table import swept_interval, trajectory_table
+from dynplate.numerics.trigonometric import interpolation_error, trig_interpolant
+from dynplate.core.validation import ComputationError
+from dynplate.dynamics.vector_field import FlexibleField, FlexibleState, observe_flexible
 from integrators import simulate
 
 TUMBLING = {  # a/b = 10, no slip, rigidity 1, 96 surface nodes (the flexible smoke-test grid)
@@ -131,7 +131,7 @@ def test_a_manifold_that_jumps_is_refused_before_the_run(tmp_path, monkeypatch):
     """A quasi-static shape that jumps at phi = 1 (injected: 0.05 added to theta beyond it; before the
     beam was anchored at the centre, the paper case at rigidity 0.1 did this by itself): the estimate
     stops falling as the angles double, and the run is refused with that reason, nothing written."""
-    import dynplate.tabulation as tabulation
+    import dynplate.dynamics.tabulation as tabulation
 
     original = tabulation.observe_flexible
 

@@ -1,4 +1,4 @@
-"""The zero-thickness limit of the centre torque density (dynplate/thin_plate.py) and the paper's Eq. (15)
+"""The zero-thickness limit of the centre torque density (dynplate/stokes/thin_plate.py) and the paper's Eq. (15)
 against the BIM (issue 9, check d)."""
 
 import math
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from dynplate import Platelet
-from dynplate.flat_loads import flat_loads
-from dynplate.thin_plate import PAPER_C1, thin_plate_traction
-from dynplate.validation import ParameterError
+from dynplate.elastic.flat_loads import flat_loads
+from dynplate.stokes.thin_plate import PAPER_C1, thin_plate_traction
+from dynplate.core.validation import ParameterError
 
 
 def test_thin_plate_traction_reaches_the_free_slip_crack_and_the_small_slip_slope_of_eq_15():

@@ -1,4 +1,4 @@
-"""Two-grid branch tracking (dynplate.two_grid): the states equal those of tracking on the fine grid
+"""Two-grid branch tracking (dynplate.coupled.two_grid): the states equal those of tracking on the fine grid
 alone (check a of the speed issue), the fallback to the fine grid, and the shape carried between beam
 grids."""
 
@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from dynplate import BeamModel, Discretization, Platelet, assemble_rigid_body
-from dynplate import two_grid
-from dynplate.branch import track_branch
-from dynplate.coupling import CoupledProblem
-from dynplate.two_grid import COARSE_GRID, coarse_problem, track_two_grid
+from dynplate.coupled import two_grid
+from dynplate.coupled.branch import track_branch
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.coupled.two_grid import COARSE_GRID, coarse_problem, track_two_grid
 
 PLATELET = Platelet("graphene", 10.0, slip_length=8.0)
 FINE = Discretization(resolution=3, nodes_per_panel=8, joint_levels=1)  # 192 nodes, twice the coarse grid's

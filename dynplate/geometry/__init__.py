@@ -1,9 +1,9 @@
 """Platelet shapes (graphene n-layer, ellipse, circle) as panelled profiles, and their surfaces."""
 
-from .body import rigid_surface as rigid_surface
-from .panels import Surface as Surface
-from .panels import surface_from_points as surface_from_points
-from .shapes import BodyShape as BodyShape
-from .shapes import build_shape as build_shape
-from .shapes import ellipse as ellipse
-from .shapes import graphene as graphene
+from dynplate.geometry.body import rigid_surface as rigid_surface
+from dynplate.geometry.panels import Surface as Surface
+from dynplate.geometry.panels import surface_from_points as surface_from_points
+from dynplate.geometry.shapes import BodyShape as BodyShape
+from dynplate.geometry.shapes import build_shape as build_shape
+from dynplate.geometry.shapes import ellipse as ellipse
+from dynplate.geometry.shapes import graphene as graphene

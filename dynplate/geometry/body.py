@@ -1,15 +1,15 @@
 """The undeformed surface of a shape: its material profile (s, eta) is the body-frame position.
 
 Bent bodies (slender region on a bent centerline, rigid edge pieces) are built by
-:func:`dynplate.deformation.deformed_surface`.
+:func:`dynplate.elastic.deformation.deformed_surface`.
 """
 
 import jax.numpy as jnp
 
-from ..program_cache import persistent_jit
+from dynplate.runtime.program_cache import persistent_jit
 
-from .panels import Surface, surface_from_points
-from .shapes import BodyShape
+from dynplate.geometry.panels import Surface, surface_from_points
+from dynplate.geometry.shapes import BodyShape
 
 
 @persistent_jit

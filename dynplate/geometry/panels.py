@@ -11,7 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ..legendre import coefficients_matrix, gauss_legendre, legendre_derivatives
+from dynplate.numerics.legendre import coefficients_matrix, gauss_legendre, legendre_derivatives
 
 
 class Surface(eqx.Module):

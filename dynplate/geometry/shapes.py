@@ -24,9 +24,9 @@ from math import ceil, pi
 import equinox as eqx
 import numpy as np
 
-from ..legendre import gauss_legendre
-from ..limits import INTERLAYER_DISTANCE_ANGSTROM
-from ..platelet import Discretization, Platelet
+from dynplate.numerics.legendre import gauss_legendre
+from dynplate.core.limits import INTERLAYER_DISTANCE_ANGSTROM
+from dynplate.core.platelet import Discretization, Platelet
 
 
 class BodyShape(eqx.Module):
@@ -155,8 +155,8 @@ def graphene(
 ) -> BodyShape:
     """Graphene-like n-layer platelet (paper Fig. 1b) with half-length 1 and half-thickness 1/A.
 
-    Parameters (validated by :class:`~dynplate.platelet.Platelet` and
-    :class:`~dynplate.platelet.Discretization`; use :func:`build_shape`)
+    Parameters (validated by :class:`~dynplate.core.platelet.Platelet` and
+    :class:`~dynplate.core.platelet.Discretization`; use :func:`build_shape`)
     ----------
     aspect_ratio : a/b.
     layers : number of layers n.

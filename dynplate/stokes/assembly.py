@@ -16,10 +16,10 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float, Int
 
-from ..geometry.panels import Surface, panel_index_of_nodes
-from ..legendre import gauss_legendre, legendre_values
-from .kernels import double_layer_kernel, single_layer_kernel
-from .quadrature import GRADING_RATIO, closest_parameter, graded_fractions, near_weights, own_panel_weights
+from dynplate.geometry.panels import Surface, panel_index_of_nodes
+from dynplate.numerics.legendre import gauss_legendre, legendre_values
+from dynplate.stokes.kernels import double_layer_kernel, single_layer_kernel
+from dynplate.stokes.quadrature import GRADING_RATIO, closest_parameter, graded_fractions, near_weights, own_panel_weights
 
 DEFAULT_NEAR_PANELS = 8
 NEAR_LEVELS = 10

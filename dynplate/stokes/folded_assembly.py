@@ -13,9 +13,9 @@ half turn) are folded this way.
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ..geometry.panels import Surface
-from .assembly import NearField, blocks_to_matrix, near_blocks, near_columns, near_field, smooth_blocks
-from .symmetry import NodeSymmetry, diagonal_signs
+from dynplate.geometry.panels import Surface
+from dynplate.stokes.assembly import NearField, blocks_to_matrix, near_blocks, near_columns, near_field, smooth_blocks
+from dynplate.stokes.symmetry import NodeSymmetry, diagonal_signs
 
 
 def assemble_folded_operators(

@@ -27,7 +27,7 @@ import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 from jaxtyping import Array, Float
 
-from .solve import Factorization
+from dynplate.stokes.solve import Factorization
 
 UNIT_ROUNDOFF = 2.0 ** -53
 ROUNDING_SAFETY = 8.0

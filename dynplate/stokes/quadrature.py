@@ -10,7 +10,7 @@ panel's ``order`` points, at least ``MIN_GRADED_POINTS`` of :mod:`dynplate.stoke
 converges like 3^(-2 points) whatever the target distance, and for a target on the panel
 (t* a node) the log singularity is integrated down to an interval of width 4^(-levels). The density and
 the geometry are the panel's interpolating polynomials; distance vectors are formed from Legendre divided
-differences (:func:`dynplate.legendre.legendre_divided_differences`) so that no cancellation occurs as
+differences (:func:`dynplate.numerics.legendre.legendre_divided_differences`) so that no cancellation occurs as
 the sub-points approach t*.
 
 A target that is one of the panel's own nodes t_j (:func:`own_panel_weights`) is integrated instead by
@@ -36,14 +36,14 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float, Int
 
-from ..legendre import (
+from dynplate.numerics.legendre import (
     coefficients_matrix,
     gauss_legendre,
     legendre_derivatives,
     legendre_divided_differences,
     legendre_values,
 )
-from .kernels import double_layer_kernel, single_layer_kernel
+from dynplate.stokes.kernels import double_layer_kernel, single_layer_kernel
 
 GRADING_RATIO = 0.25
 DEFAULT_LEVELS = 16
@@ -68,7 +68,7 @@ def closest_parameter(
     compact: bool = False,
 ) -> Float[Array, ""]:
     """Parameter t* in [-1, 1] of the point of the panel closest to ``target`` (Newton, clipped);
-    ``compact``: the Legendre recurrences as loops (:mod:`dynplate.legendre`)."""
+    ``compact``: the Legendre recurrences as loops (:mod:`dynplate.numerics.legendre`)."""
     order = coefficients.shape[0]
 
     def step(t, _):
@@ -162,7 +162,7 @@ def own_panel_weights(
 ) -> tuple[Float[Array, "2 2 p"], Float[Array, "2 2 p"]]:
     """Single- and double-layer weights W (2, 2, p) of a panel for its own node ``node`` (index), by
     product integration (module docstring); the same convention as :func:`near_weights`.
-    ``compact``: the Legendre recurrences as loops (:mod:`dynplate.legendre`)."""
+    ``compact``: the Legendre recurrences as loops (:mod:`dynplate.numerics.legendre`)."""
     order = coefficients.shape[0]
     nodes, weights = gauss_legendre(OWN_PANEL_POINTS)
     t = jnp.asarray(nodes)

@@ -26,9 +26,9 @@ import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 from jaxtyping import Array, Float
 
-from ..geometry.panels import Surface
-from .assembly import BoundaryOperators
-from .symmetry import EVEN, INVARIANT, ODD, NodeSymmetry, fold, unfold
+from dynplate.geometry.panels import Surface
+from dynplate.stokes.assembly import BoundaryOperators
+from dynplate.stokes.symmetry import EVEN, INVARIANT, ODD, NodeSymmetry, fold, unfold
 
 
 def traction_operator(

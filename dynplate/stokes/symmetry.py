@@ -3,7 +3,7 @@
 A rigid platelet (graphene, ellipse, circle) is mirror-symmetric about both body axes. With
 M_x = diag(-1, 1) and M_y = diag(1, -1), a velocity field has parity chi_g = +-1 under the mirror g
 when g u(g x) = chi_g u(x). The three unit parts of the shear in the body frame
-(:data:`dynplate.vector_field.UNIT_FLOWS`) have definite parities, and so do the responses of the body:
+(:data:`dynplate.dynamics.vector_field.UNIT_FLOWS`) have definite parities, and so do the responses of the body:
 
 - W, rigid rotation with the vorticity: the body turns with the fluid, Omega = -1/2 and f = 0 exactly;
 - E1, strain along the diagonals, u = (y, x)/2: odd under both mirrors, and so are the traction and the
@@ -28,7 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float, Int
 
-from ..geometry.panels import Surface
+from dynplate.geometry.panels import Surface
 
 # Symmetry groups, each as its operations g (2 x 2 orthogonal matrices, as nested tuples).
 IDENTITY = ((1.0, 0.0), (0.0, 1.0))

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, assemble_rigid_body, critical_slip_length
-from dynplate.equilibrium import flexible_critical_slip_length, stable_state
-from dynplate.scene import scene_from_dict
+from dynplate.coupled.equilibrium import flexible_critical_slip_length, stable_state
+from dynplate.core.scene import scene_from_dict
 from integrators import simulate
 
 GRID = Discretization(resolution=3, joint_levels=1)

@@ -16,8 +16,8 @@ import pytest
 import xarray as xr
 
 from dynplate import Discretization, Platelet, critical_slip_length
-from dynplate.hdf5 import read_trajectory
-from dynplate.scene import scene_from_dict, scene_to_toml
+from dynplate.io.trajectory_file import read_trajectory
+from dynplate.core.scene import scene_from_dict, scene_to_toml
 from integrators import simulate
 
 TINY = {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8}  # 96 surface nodes

@@ -1,0 +1,39 @@
+"""The discretisation that a scene's ``numerics.tolerance`` calls for, shared by every command that takes
+a scene (trajectories, Brownian statistics, rheology, sweeps).
+
+Where the scene fixes a discretisation (any of resolution, joint_levels, nodes_per_panel) or gives no
+tolerance, its own (or the default) is used. Otherwise the rung of the accuracy ladder
+(:mod:`dynplate.core.accuracy`) at which Omega at ``run.phi0`` (with the quasi-static shape there, for a
+flexible body) is estimated to be within the tolerance, in units of the shear rate: the rotation rate
+is what a trajectory, the drift of the orientation statistics and the stresslet's orientation all
+follow from. A flexible scene whose quasi-static table is also made (tabulated trajectories,
+statistics, rheology) leaves ``TABLE_SHARE`` of the tolerance to the table.
+"""
+
+import json
+
+from dynplate.core.accuracy import discretization_fields, fixed_record
+from dynplate.coupled.equilibrium import initial_rate_to_tolerance
+from dynplate.core.scene import Scene, with_discretization, with_tolerance
+from dynplate.dynamics.tabulation import TABLE_SHARE
+from dynplate.core.validation import ComputationError
+
+
+def resolve_discretization(scene: Scene, *, tabulated: bool) -> tuple[Scene, dict]:
+    """The scene with the discretisation its tolerance calls for (module docstring) and the fields
+    that record the choice (``discretization_choice``, ``tolerance``, ``error_estimate`` of Omega at
+    phi0, the discretisation, ``tolerance_rungs`` as JSON). ``tabulated``: a flexible scene's table is
+    made too. Raises ComputationError where no rung meets the tolerance."""
+    numerics = scene.numerics
+    if not numerics.refines:
+        fixed = fixed_record(numerics.discretization(), numerics.explicit_discretization)
+        return scene, {k: v for k, v in fixed.items() if v is not None}
+    shared = tabulated and not scene.platelet.is_rigid
+    refinement = initial_rate_to_tolerance(
+        with_tolerance(scene, (1 - TABLE_SHARE) * numerics.tolerance) if shared else scene)
+    if not refinement.converged:
+        raise ComputationError(f"numerics.tolerance = {numerics.tolerance:g}: {refinement.message}")
+    return with_discretization(scene, refinement.discretization), {
+        "discretization_choice": "tolerance", "tolerance": numerics.tolerance,
+        "error_estimate": refinement.error_estimate, **discretization_fields(refinement.discretization),
+        "tolerance_rungs": json.dumps(refinement.rungs)}

@@ -1,0 +1,1 @@
+"""Figures (matplotlib, without pyplot): trajectories, Brownian paths, suspension sweeps, phase diagrams."""

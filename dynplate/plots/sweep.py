@@ -1,0 +1,163 @@
+"""Pictures of a sweep (``dynplate plot-sweep``): for two axes of an omega or simulate sweep the
+aligned/tumbling phase diagram, the aligned cells coloured by phi_c (degrees) and the tumbling ones by
+the period, with the rigid critical slip curve lambda_c(a/b) on top where the axes are the aspect
+ratio and a slip length, and for the other tasks a map of their headline variable; for one axis the
+curves of the task's variables (``TASK_VARIABLES``) that hold data. A sweep with nothing to draw is
+refused (ComputationError), never drawn as empty panels."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from dynplate.plots.trajectory import new_figure, save_figure
+from dynplate.core.validation import ComputationError, ParameterError
+
+CRITICAL_POINTS = 24  # aspect ratios on the critical curve (geometric over the axis' range)
+LABELS = {"platelet.aspect_ratio": "aspect ratio a/b", "platelet.slip_over_b": "slip length lambda/b",
+          "platelet.slip_length": "slip length lambda/a", "platelet.rigidity": "rigidity sigma-tilde",
+          "platelet.layers": "layers n"}
+# What each task's curves (one axis) and map (two axes, the first) show, with their labels.
+TASK_VARIABLES = {"omega": ("phi_c", "period"), "simulate": ("phi_c", "period"),
+                  "equilibrium": ("phi_c", "deflection"), "critical-slip": ("critical_slip_over_b", "critical_slip")}
+VARIABLE_LABELS = {"phi_c": "phi_c (degrees)", "period": "period x shear rate", "deflection": "deflection n0(-1) / a",
+                   "critical_slip_over_b": "critical slip lambda_c / b", "critical_slip": "critical slip lambda_c / a"}
+
+
+def _shown(name: str, values: np.ndarray) -> np.ndarray:
+    return np.degrees(values) if name == "phi_c" else values
+
+
+def _geometric(values: np.ndarray) -> bool:
+    return values.size > 2 and bool(np.all(values > 0)) and np.allclose(
+        np.diff(np.log(values)), np.log(values[1] / values[0]), rtol=1e-6)
+
+
+def critical_curve(base: dict, aspects: np.ndarray, slip_axis: str) -> np.ndarray:
+    """lambda_c of the rigid base platelet at each aspect ratio, as lambda/b (``slip_axis`` =
+    platelet.slip_over_b) or lambda/a (platelet.slip_length), on the base scene's discretisation."""
+    from dynplate.stokes.rotation import critical_slip_length
+    from dynplate.core.scene import scene_from_dict
+
+    values = []
+    for aspect in aspects:
+        tables = json.loads(json.dumps(base))
+        platelet = tables.setdefault("platelet", {})
+        platelet.update(aspect_ratio=float(aspect), slip_length=platelet.get("slip_length", 0.0))
+        platelet.pop("rigidity", None)
+        scene = scene_from_dict({**tables, "run": tables.get("run", {"t_end": 1.0})})
+        result = critical_slip_length(scene.platelet.platelet(), scene.numerics.discretization())
+        values.append(result.slip_over_b if slip_axis == "platelet.slip_over_b" else result.slip_length)
+    return np.asarray(values)
+
+
+def plot_sweep(path: str | Path, output: str | Path, *, draw_critical: bool = True) -> dict:
+    """Write :func:`sweep_figure` to ``output``; returns {"figure", "critical_curve"} (the curve's
+    aspect ratios and slips, where drawn)."""
+    figure, record = sweep_figure(path, draw_critical=draw_critical)
+    save_figure(figure, output)
+    return {"figure": str(output), **record}
+
+
+def sweep_figure(path: str | Path, *, draw_critical: bool = True):
+    """The sweep's figure (module docstring) and a record of what it drew beyond the file."""
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as dataset:
+            dataset = dataset.load()
+    except (OSError, ValueError) as error:
+        raise ParameterError(f"plot-sweep: {str(path)!r} is not a NetCDF file ({error})") from None
+    if "axes" not in dataset.attrs or dataset.attrs.get("task") not in TASK_VARIABLES:
+        raise ParameterError(f"plot-sweep: {str(path)!r} is not a sweep file written by dynplate sweep")
+    axes = json.loads(dataset.attrs["axes"])
+    task = dataset.attrs["task"]
+    record: dict = {}
+    variables = [name for name in TASK_VARIABLES[task] if np.any(np.isfinite(dataset[name].values))]
+    if not variables:
+        outcomes = sorted(set(dataset["outcome"].values.astype(str).ravel()) - {""}) or ["none run"]
+        raise ComputationError(f"the sweep holds no {' or '.join(TASK_VARIABLES[task])} to draw (outcomes: "
+                               f"{', '.join(outcomes)}); see its message variable")
+    if len(axes) == 1:
+        figure = _curves(dataset, axes[0], variables, task)
+    elif len(axes) == 2:
+        figure = (_phase_diagram(dataset, axes, draw_critical, record) if task in ("omega", "simulate")
+                  else _map(dataset, axes, variables[0], task))
+    else:
+        raise ParameterError(f"plot-sweep draws one or two axes; this sweep has {len(axes)}: {', '.join(axes)}")
+    return figure, record
+
+
+def _curves(dataset, key: str, variables: list[str], task: str):
+    x = dataset[key].values
+    figure, panels = new_figure(len(variables), 1, figsize=(6, 3 * len(variables) + 0.5), sharex=True,
+                                squeeze=False, layout="tight")
+    for panel, name in zip(panels[:, 0], variables):
+        panel.plot(x, _shown(name, dataset[name].values), "o-")
+        panel.set_ylabel(VARIABLE_LABELS[name])
+        if _geometric(x):
+            panel.set_xscale("log")
+    panels[-1, 0].set_xlabel(LABELS.get(key, key))
+    panels[0, 0].set_title(f"dynplate sweep ({task})")
+    return figure
+
+
+def _ordered(dataset, axes: list[str]) -> tuple[str, str]:
+    x_key, y_key = axes
+    return (y_key, x_key) if y_key == "platelet.aspect_ratio" else (x_key, y_key)
+
+
+def _map(dataset, axes: list[str], name: str, task: str):
+    """A colour map of one variable over two axes (points without a value left blank)."""
+    x_key, y_key = _ordered(dataset, axes)
+    x, y = dataset[x_key].values, dataset[y_key].values
+    values = np.ma.masked_invalid(_shown(name, dataset[name].transpose(x_key, y_key).values))
+    figure, ax = new_figure(figsize=(7.5, 5.5), layout="tight")
+    mesh = ax.pcolormesh(x, y, values.T, shading="nearest", cmap="viridis")
+    figure.colorbar(mesh, ax=ax, label=VARIABLE_LABELS[name])
+    for scale, values_ in ((ax.set_xscale, x), (ax.set_yscale, y)):
+        if _geometric(values_):
+            scale("log")
+    ax.set_xlabel(LABELS.get(x_key, x_key))
+    ax.set_ylabel(LABELS.get(y_key, y_key))
+    ax.set_title(f"dynplate sweep ({task}): {VARIABLE_LABELS[name]}")
+    return figure
+
+
+def _phase_diagram(dataset, axes: list[str], draw_critical: bool, record: dict):
+    from matplotlib.colors import LogNorm
+
+    x_key, y_key = _ordered(dataset, axes)
+    x, y = dataset[x_key].values, dataset[y_key].values
+    order = (x_key, y_key)
+    grid = {name: dataset[name].transpose(*order).values for name in ("phi_c", "period")}
+    outcome = dataset["outcome"].transpose(*order).values.astype(str)
+    figure, ax = new_figure(figsize=(8.5, 5.5), layout="tight")
+    aligned = np.ma.masked_where(outcome != "aligned", np.degrees(grid["phi_c"]))
+    tumbling = np.ma.masked_where(outcome != "tumbling", grid["period"])
+    first = ax.pcolormesh(x, y, aligned.T, shading="nearest", cmap="viridis")
+    second = ax.pcolormesh(x, y, tumbling.T, shading="nearest", cmap="magma_r",
+                           norm=LogNorm() if np.nanmax(tumbling.filled(np.nan), initial=0) > 0
+                           and tumbling.count() else None)
+    failed = np.ma.masked_where(~np.isin(outcome, ("failed", "")), np.ones(outcome.shape))
+    if failed.count():
+        ax.pcolormesh(x, y, failed.T, shading="nearest", cmap="Greys", vmin=0, vmax=2)
+    figure.colorbar(first, ax=ax, label="aligned: phi_c (degrees)")
+    figure.colorbar(second, ax=ax, label="tumbling: period x shear rate")
+    if _geometric(x):
+        ax.set_xscale("log")
+    if _geometric(y):
+        ax.set_yscale("log")
+    ax.set_xlabel(LABELS.get(x_key, x_key))
+    ax.set_ylabel(LABELS.get(y_key, y_key))
+    if (draw_critical and x_key == "platelet.aspect_ratio"
+            and y_key in ("platelet.slip_over_b", "platelet.slip_length")):
+        aspects = (np.geomspace(x.min(), x.max(), CRITICAL_POINTS) if _geometric(x)
+                   else np.linspace(x.min(), x.max(), CRITICAL_POINTS))
+        curve = critical_curve(json.loads(dataset.attrs["base_scene"]), aspects, y_key)
+        ax.plot(aspects, curve, "w-", lw=2.5)
+        ax.plot(aspects, curve, "k--", lw=1.2, label="critical slip lambda_c (critical-slip)")
+        ax.legend(loc="lower right")
+        record["critical_curve"] = {"aspect_ratio": aspects.tolist(), y_key: curve.tolist()}
+    ax.set_title(f"{dataset.attrs['task']}: aligned (phi_c) or tumbling (period)")
+    return figure
