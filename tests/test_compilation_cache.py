@@ -167,10 +167,11 @@ import dynplate.cli
 dynplate.cli.enable_float64()  # as every computing command starts
 import jax.numpy as jnp
 from dynplate.core.scene import load_scene
-import integrators.driver as driver
-system, y0, _ = driver._prepare(load_scene(sys.argv[1]))
-s = driver._scalar
-lowered = driver._segment.lower(system, s(1.0), y0, s(0.1), s(-math.pi), s(math.pi), jnp.asarray(10),
+from integrators.preparation import prepare
+from integrators.segment import run_segment
+from integrators.system import scalar as s
+system, y0, _ = prepare(load_scene(sys.argv[1]))
+lowered = run_segment.lower(system, s(1.0), y0, s(0.1), s(-math.pi), s(math.pi), jnp.asarray(10),
                                 jnp.asarray(0), rtol=s(1e-5), atol=s(1e-7), dtmin=s(1e-8))
 print("callback" in lowered.as_text())
 """
@@ -195,10 +196,10 @@ import json, sys
 from dynplate.cli import main
 from dynplate.runtime import program_cache
 main(["simulate", sys.argv[1], "-o", sys.argv[2], "--set", "run.max_revolutions=1", "--json"])
-import integrators.driver as driver  # after the command set equinox up (EQX_ON_ERROR)
+from integrators.segment import run_segment  # after the command set equinox up (EQX_ON_ERROR)
 print(json.dumps({**program_cache.statistics,
                   "segment": [future.result() is not None
-                              for future in driver._segment._programs.values()]}),
+                              for future in run_segment._programs.values()]}),
       file=sys.stderr)
 """
 

@@ -11,7 +11,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-import integrators.driver as driver
+import integrators.loop as loop
+import integrators.preparation as preparation
+import integrators.system as system_module
+from integrators.branch_jumps import branch_jumps
 from dynplate.coupled.coupling import CoupledProblem
 from dynplate.core.scene import scene_from_dict
 from dynplate.dynamics.vector_field import FlexibleState
@@ -77,21 +80,21 @@ def test_branch_jumps_flag_a_shape_that_leaves_the_integrated_branch():
     branch = 0.1 * np.sin(2.0 * phis)[:, None] * nodes[None, :]
     ts = np.arange(1.0, 13.0)
     start = np.zeros(9)
-    assert driver.branch_jumps(start, branch + 1e-9, branch, ts, phis) == []
+    assert branch_jumps(start, branch + 1e-9, branch, ts, phis) == []
     other = branch + 0.05 * (np.arange(12) >= 6)[:, None]
-    jumps = driver.branch_jumps(start, branch, other, ts, phis)
+    jumps = branch_jumps(start, branch, other, ts, phis)
     assert [jump["t"] for jump in jumps] == [7.0] and jumps[0]["phi"] == phis[6]
     assert jumps[0]["shape_jump"] == pytest.approx(0.05 / (1.0 + np.abs(other[6]).max()))
     steady = np.tile(branch[-1], (12, 1))
-    assert driver.branch_jumps(branch[-1], steady + 1e-10, steady, ts, phis) == []
+    assert branch_jumps(branch[-1], steady + 1e-10, steady, ts, phis) == []
     # the carried shape drifting off by 0.2% of its path (the shape rate's tolerance), while the steps
     # shrink toward a steady state: drift within the allowance, not a jump; the jump above still is one
     path = np.cumsum(np.max(np.abs(np.diff(np.vstack([start, branch]), axis=0)), axis=1))
     slowing = branch[-1] + (branch - branch[-1]) * np.exp(-np.arange(12))[:, None]
     drifted = slowing + 2e-3 * path[:, None] * nodes[None, :]
-    assert len(driver.branch_jumps(start, drifted, slowing, ts, phis)) == 1  # no allowance: flagged
-    assert driver.branch_jumps(start, drifted, slowing, ts, phis, drift=1e-2) == []
-    assert len(driver.branch_jumps(start, branch, other, ts, phis, drift=1e-2)) == 1
+    assert len(branch_jumps(start, drifted, slowing, ts, phis)) == 1  # no allowance: flagged
+    assert branch_jumps(start, drifted, slowing, ts, phis, drift=1e-2) == []
+    assert len(branch_jumps(start, branch, other, ts, phis, drift=1e-2)) == 1
 
 
 def test_second_run_of_the_same_scene_compiles_nothing(first_run, tmp_path, caplog):
@@ -109,7 +112,7 @@ def test_second_run_of_the_same_scene_compiles_nothing(first_run, tmp_path, capl
 
 def test_the_direct_mode_loads_ahead_the_programs_its_run_calls(first_run, tmp_path, monkeypatch):
     """The programs the direct mode loads in the background while the flat body is solved (the
-    observation and the segment, :func:`integrators.driver._warm_direct`) are those the run then
+    observation and the segment, :func:`integrators.preparation.warm_direct`) are those the run then
     calls: the same signature (a different one would load a program for nothing, and the run's own
     on the main thread)."""
     signatures: dict[str, list] = {"observe warm": [], "observe": [], "segment warm": [], "segment": []}
@@ -125,8 +128,12 @@ def test_the_direct_mode_loads_ahead_the_programs_its_run_calls(first_run, tmp_p
             signatures[self.name].append(self.program.signature(*args, **kwargs))
             return self.program(*args, **kwargs)
 
-    monkeypatch.setattr(driver, "observe_flexible", Recorder(driver.observe_flexible, "observe"))
-    monkeypatch.setattr(driver, "_segment", Recorder(driver._segment, "segment"))
+    observe, segment = (Recorder(system_module.observe_flexible, "observe"),
+                        Recorder(loop.run_segment, "segment"))
+    for module in (preparation, system_module):
+        monkeypatch.setattr(module, "observe_flexible", observe)
+    for module in (preparation, loop):
+        monkeypatch.setattr(module, "run_segment", segment)
     scene, trajectory, _ = first_run
     again = simulate(scene, tmp_path / "recorded.h5")
     np.testing.assert_array_equal(again.phi, trajectory.phi)
@@ -153,17 +160,17 @@ def test_failure_diagnosis_names_the_sensitivity_solve(first_run, monkeypatch):
 
     monkeypatch.setattr(vector_field, "coupled_map", derivative_lost_beyond)
     # forward-mode shape rates, which meet the poisoned derivative (differences do not see it)
-    monkeypatch.setattr(driver, "FlexibleField", functools.partial(vector_field.FlexibleField,
+    monkeypatch.setattr(preparation, "FlexibleField", functools.partial(vector_field.FlexibleField,
                                                                    shape_rate="forward"))
     jax.clear_caches()
     try:
         scene, _, _ = first_run
-        system, y0, _ = driver._prepare(scene)
+        system, y0, _ = preparation.prepare(scene)
         state = eqx.tree_at(lambda s: s.phi, y0, jnp.asarray(-0.0199999))
-        message = driver._flexible_failure(system, state, 1e-3, 0.0)
+        message = loop.flexible_failure(system, state, 1e-3, 0.0)
         assert "shape sensitivity solve" in message and "did not converge" in message
         assert "no quasi-static shape" not in message
-        fine = driver._flexible_failure(system, FlexibleState(jnp.asarray(0.1), y0.theta), -1e-3, 0.0)
+        fine = loop.flexible_failure(system, FlexibleState(jnp.asarray(0.1), y0.theta), -1e-3, 0.0)
         assert "both found" in fine
     finally:
         monkeypatch.undo()

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-import integrators.driver as simulate_module
+import integrators.loop as loop
 from dynplate import BrethertonLaw, Discretization, Platelet, assemble_rigid_body, critical_slip_length
 from dynplate.io.trajectory_file import read_trajectory
 from dynplate.core.scene import scene_from_dict, scene_from_toml
@@ -103,7 +103,7 @@ def test_file_schema_and_round_trip(tmp_path):
 @pytest.mark.parametrize(("error", "outcome"), [(RuntimeError("injected"), "failed"),
                                                  (KeyboardInterrupt(), "interrupted")])
 def test_interrupted_run_keeps_its_steps(tmp_path, monkeypatch, error, outcome):
-    real_segment = simulate_module._segment
+    real_segment = loop.run_segment
     calls = {"n": 0}
 
     def failing_segment(*args, **kwargs):
@@ -112,7 +112,7 @@ def test_interrupted_run_keeps_its_steps(tmp_path, monkeypatch, error, outcome):
             raise error
         return real_segment(*args, **kwargs)
 
-    monkeypatch.setattr(simulate_module, "_segment", failing_segment)
+    monkeypatch.setattr(loop, "run_segment", failing_segment)
     path = tmp_path / "cut.h5"
     with pytest.raises(type(error)):
         simulate(scene("ellipse", 3.0, 0.0, t_end=40.0, numerics={"resolution": 2, "chunks": 10}), path)
@@ -148,13 +148,13 @@ def test_failed_run_reports_the_revolutions_it_made(tmp_path):
 def test_non_finite_observation_ends_the_run_with_the_steps_before_it(tmp_path, monkeypatch):
     """A NaN Omega (injected below phi = -1) is never written nor used to restart: the run fails there
     and keeps every finite step before it."""
-    real = simulate_module._observe_rows
+    real = loop.observe_rows
 
     def poisoned(system, segment, keep):
         observed, omega, diagnostics = real(system, segment, keep)
         return observed, np.where(system.phi(observed) < -1.0, np.nan, omega), diagnostics
 
-    monkeypatch.setattr(simulate_module, "_observe_rows", poisoned)
+    monkeypatch.setattr(loop, "observe_rows", poisoned)
     trajectory = simulate(scene("ellipse", 3.0, 0.0, t_end=40.0, numerics={"resolution": 2}),
                           tmp_path / "nan.h5")
     assert trajectory.outcome == "failed" and "non-finite" in trajectory.message
@@ -163,7 +163,7 @@ def test_non_finite_observation_ends_the_run_with_the_steps_before_it(tmp_path, 
 
 
 def test_non_finite_stability_slope_is_a_failure_not_an_unstable_point(tmp_path, monkeypatch):
-    monkeypatch.setattr(simulate_module, "_slope", lambda system, y: float("nan"))
+    monkeypatch.setattr(loop, "omega_slope", lambda system, y: float("nan"))
     trajectory = simulate(scene("graphene", 10.0, 8.0, t_end=200.0, numerics=COARSE), tmp_path / "s.h5")
     assert trajectory.outcome == "failed" and "stability unknown" in trajectory.message
 

@@ -51,7 +51,7 @@ time as the leading axis, resizable)::
         solve_residual, condition_estimate, rounding_error_estimate, warnings (JSON list)   the
                          flat body's BIM health (:mod:`dynplate.stokes.health`)
         branch_jumps     flexible direct runs whose shape jumped to another branch: JSON list of
-                         {t, phi, shape_jump, step_change} (:func:`integrators.driver.branch_jumps`)
+                         {t, phi, shape_jump, step_change} (:func:`integrators.branch_jumps.branch_jumps`)
 Every dataset has ``units`` (CF style; "1": nondimensional, CONVENTIONS.md) and ``long_name``; ``t``,
 ``half_turn_times``, the node coordinates and the table's ``phi`` are HDF5 dimension scales attached to
 the datasets they index, so netCDF readers name every axis:
