@@ -15,15 +15,15 @@ from typing import TYPE_CHECKING
 __version__ = importlib.metadata.version("dynplate")
 
 _EXPORTS = {
-    "CriticalSlip": "stokes.rotation",
+    "CriticalSlip": "stokes.critical_slip",
     "RotationRate": "stokes.rotation",
     "bretherton_parameter": "stokes.rotation",
-    "critical_slip_length": "stokes.rotation",
+    "critical_slip_length": "stokes.critical_slip",
     "rotation_rate": "stokes.rotation",
     "BrethertonLaw": "stokes.bretherton",
     "BeamModel": "core.model",
-    "stable_state": "coupled.equilibrium",
-    "read_trajectory": "io.trajectory_file",
+    "stable_state": "coupled.stable_state",
+    "read_trajectory": "io.trajectory",
     "Discretization": "core.platelet",
     "Platelet": "core.platelet",
     "enable_float64": "core.platelet",
@@ -44,11 +44,13 @@ def __getattr__(name: str):
 
 
 if TYPE_CHECKING:  # explicit imports for type checkers and IDEs
-    from dynplate.stokes.rotation import CriticalSlip, RotationRate, bretherton_parameter  # noqa: F401
-    from dynplate.stokes.rotation import critical_slip_length, rotation_rate  # noqa: F401
+    from dynplate.stokes.critical_slip import CriticalSlip  # noqa: F401
+    from dynplate.stokes.rotation import RotationRate, bretherton_parameter  # noqa: F401
+    from dynplate.stokes.critical_slip import critical_slip_length  # noqa: F401
+    from dynplate.stokes.rotation import rotation_rate  # noqa: F401
     from dynplate.stokes.bretherton import BrethertonLaw  # noqa: F401
-    from dynplate.coupled.equilibrium import stable_state  # noqa: F401
-    from dynplate.io.trajectory_file import read_trajectory  # noqa: F401
+    from dynplate.coupled.stable_state import stable_state  # noqa: F401
+    from dynplate.io.trajectory import read_trajectory  # noqa: F401
     from dynplate.core.model import BeamModel  # noqa: F401
     from dynplate.core.platelet import Discretization, Platelet, enable_float64  # noqa: F401
     from dynplate.stokes.rigid_body import RigidBody, assemble_rigid_body  # noqa: F401

@@ -288,7 +288,7 @@ def _critical_slip(args: argparse.Namespace) -> dict:
     discretization, tolerance = _discretization(args), _tolerance(args)
     rigidity = check_real("rigidity", args.rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     enable_float64()
-    from dynplate.stokes.rotation import CriticalSlip
+    from dynplate.stokes.critical_slip import CriticalSlip
     from dynplate.stokes.health import health_record
 
     start = time.perf_counter()
@@ -299,11 +299,11 @@ def _critical_slip(args: argparse.Namespace) -> dict:
         fixed = partial(trajectory_critical_slip_length, platelet, rigidity)
         refined = partial(trajectory_critical_slip_to_tolerance, platelet, rigidity)
     elif math.isinf(rigidity):
-        from dynplate.stokes.rotation import critical_slip_length, critical_slip_to_tolerance
+        from dynplate.stokes.critical_slip import critical_slip_length, critical_slip_to_tolerance
 
         fixed, refined = partial(critical_slip_length, platelet), partial(critical_slip_to_tolerance, platelet)
     else:
-        from dynplate.coupled.equilibrium import flexible_critical_slip_length, flexible_critical_slip_to_tolerance
+        from dynplate.coupled.critical_slip import flexible_critical_slip_length, flexible_critical_slip_to_tolerance
 
         fixed = partial(flexible_critical_slip_length, platelet, rigidity)
         refined = partial(flexible_critical_slip_to_tolerance, platelet, rigidity)
@@ -407,7 +407,7 @@ def _analyze(args: argparse.Namespace) -> dict:
         from dynplate.io.brownian_file import read_brownian
 
         return {**_brownian_summary(read_brownian(args.trajectory)), "file": args.trajectory}
-    from dynplate.io.trajectory_file import read_trajectory
+    from dynplate.io.trajectory import read_trajectory
 
     return {**_summary(read_trajectory(args.trajectory)), "file": args.trajectory}
 
@@ -432,7 +432,7 @@ def _brownian_summary(paths) -> dict:
 def _equilibrium(args: argparse.Namespace) -> dict:
     scene = _scene(args)
     enable_float64()
-    from dynplate.coupled.equilibrium import stable_state
+    from dynplate.coupled.stable_state import stable_state
 
     from dynplate.runtime.progress import ProgressBar
 
@@ -451,7 +451,7 @@ def _period(args: argparse.Namespace) -> dict:
     scene = _scene(args)
     check_period_options(args.points, args.tolerance or DEFAULT_PERIOD_TOLERANCE)
     enable_float64()
-    from dynplate.coupled.equilibrium import quasi_static_period
+    from dynplate.dynamics.period import quasi_static_period
 
     result = quasi_static_period(scene, points=args.points)
     if scene.physical is not None:
@@ -460,7 +460,7 @@ def _period(args: argparse.Namespace) -> dict:
 
 
 def _plot(args: argparse.Namespace) -> dict:
-    from dynplate.plots.trajectory import check_figure_path
+    from dynplate.core.validation import check_figure_path
     from dynplate.io.run_file import file_kind
 
     check_figure_path("-o", args.output)
@@ -469,7 +469,7 @@ def _plot(args: argparse.Namespace) -> dict:
         from dynplate.plots.trajectory import plot_brownian
 
         return {"figure": str(plot_brownian(read_brownian(args.trajectory), args.output))}
-    from dynplate.io.trajectory_file import read_trajectory
+    from dynplate.io.trajectory import read_trajectory
     from dynplate.plots.trajectory import plot_trajectory
 
     return {"figure": str(plot_trajectory(read_trajectory(args.trajectory), args.output))}
@@ -562,7 +562,8 @@ def _rheology(args: argparse.Namespace) -> dict:
 
 
 def _sweep(args: argparse.Namespace) -> dict:
-    from dynplate.sweeps.sweep import load_sweep, run_sweep
+    from dynplate.sweeps.definition import load_sweep
+    from dynplate.sweeps.runner import run_sweep
 
     sweep = load_sweep(args.sweep)
     workers = check_integer("--workers", args.workers, minimum=0, maximum=1024)
@@ -574,7 +575,7 @@ def _sweep(args: argparse.Namespace) -> dict:
 
 
 def _plot_sweep(args: argparse.Namespace) -> dict:
-    from dynplate.plots.trajectory import check_figure_path
+    from dynplate.core.validation import check_figure_path
 
     check_figure_path("-o", args.output)
     if not Path(args.sweep_file).is_file():

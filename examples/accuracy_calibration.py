@@ -21,9 +21,9 @@ import dynplate as dp
 dp.enable_float64()
 
 from dynplate.core.accuracy import FLEXIBLE_LADDER, RIGID_LADDER  # noqa: E402
-from dynplate.stokes.rotation import critical_slip_length  # noqa: E402
+from dynplate.stokes.critical_slip import critical_slip_length  # noqa: E402
 from dynplate.coupled.coupling import CoupledProblem  # noqa: E402
-from dynplate.coupled.equilibrium import stable_state  # noqa: E402
+from dynplate.coupled.stable_state import stable_state  # noqa: E402
 from dynplate.stokes.rigid_body import assemble_odd_body  # noqa: E402
 from dynplate.core.scene import load_scene  # noqa: E402
 

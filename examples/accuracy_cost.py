@@ -36,8 +36,9 @@ import dynplate as dp  # noqa: E402
 dp.enable_float64()
 
 from dynplate.core.accuracy import FLEXIBLE_LADDER, RIGID_LADDER  # noqa: E402
-from dynplate.stokes.rotation import critical_slip_length, critical_slip_to_tolerance  # noqa: E402
-from dynplate.coupled.equilibrium import quasi_static_period, stable_state  # noqa: E402
+from dynplate.stokes.critical_slip import critical_slip_length, critical_slip_to_tolerance  # noqa: E402
+from dynplate.dynamics.period import quasi_static_period  # noqa: E402
+from dynplate.coupled.stable_state import stable_state  # noqa: E402
 from dynplate.core.scene import load_scene, with_discretization  # noqa: E402
 from integrators import simulate  # noqa: E402
 

@@ -1,7 +1,7 @@
 """Paper Fig. 9(a): critical slip length against 1/rigidity for single-layer graphene, a/b = 10, 50, 100.
 
 lambda_c(rigidity) is the root in the slip length of Omega(phi = 0) with the quasi-static shape at
-phi = 0 (dynplate.coupled.equilibrium.flexible_critical_slip_length, with continuation in rigidity at phi = 0
+phi = 0 (dynplate.coupled.critical_slip.flexible_critical_slip_length, with continuation in rigidity at phi = 0
 where a warm start fails); rigidity inf is the rigid root solve. At a/b = 10 the shape at phi = 0 is
 lost below rigidity ~0.042 and those points are reported as not converged. About 12 minutes on 2 cores.
 Writes outputs/fig9a_critical_slip.png. Run:  .venv/bin/python examples/critical_slip_flexible.py
@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import dynplate as dp  # noqa: E402
-from dynplate.coupled.equilibrium import flexible_critical_slip_length  # noqa: E402
+from dynplate.coupled.critical_slip import flexible_critical_slip_length  # noqa: E402
 
 ASPECT_RATIOS = (10.0, 50.0, 100.0)
 RIGIDITIES = (100.0, 10.0, 3.0, 1.0, 0.3, 0.1, 0.03, 0.01)

@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import dynplate as dp  # noqa: E402
-from dynplate.coupled.equilibrium import quasi_static_period  # noqa: E402
+from dynplate.dynamics.period import quasi_static_period  # noqa: E402
 from dynplate.runtime.progress import ProgressBar  # noqa: E402
 from dynplate.core.scene import load_scene  # noqa: E402
 from integrators import simulate  # noqa: E402

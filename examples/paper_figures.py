@@ -6,7 +6,7 @@ paper's quantitative claim beside ours for each figure (the README's tables).
 
 Resolution 3 / joint_levels 1 by default (n0(-1) at the paper case within 2e-7 of resolution 6),
 ``--fine`` uses resolution 4 / joint_levels 2. Branches are tracked from rigidity 10
-(dynplate.coupled.branch); loads on flat bodies come from dynplate.elastic.flat_loads; lambda_c from dynplate.coupled.equilibrium
+(dynplate.coupled.branch); loads on flat bodies come from dynplate.elastic.flat_loads; lambda_c from dynplate.coupled.stable_state
 (Omega(phi = 0) root) and dynplate.dynamics.phase_line (trajectory outcomes, the paper's definition).
 Fig. 1 is a sketch; every other figure (2-13) is made, and ``--only branch`` the README's branch diagram
 (outputs/figures/branch.png). Times on 2 cores are in the README.
@@ -28,7 +28,7 @@ import beam_convergence  # noqa: E402
 import dynplate as dp  # noqa: E402
 from dynplate.coupled.coupling import CoupledProblem  # noqa: E402
 from dynplate.elastic.deformation import centerline  # noqa: E402
-from dynplate.coupled.equilibrium import flexible_critical_slip_length  # noqa: E402
+from dynplate.coupled.critical_slip import flexible_critical_slip_length  # noqa: E402
 from dynplate.elastic.flat_loads import flat_loads  # noqa: E402
 from dynplate.core.model import BeamModel  # noqa: E402
 from dynplate.coupled.branch import track_branch  # noqa: E402

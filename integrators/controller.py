@@ -14,7 +14,7 @@ length, the turn through the bottleneck), and the measure does not depend on whe
 lies. Where the body comes to rest (an aligning run, Omega -> 0) the bound becomes atol, an absolute
 error in phi. The time shifts of the accepted steps, |e| / |Omega| (at most the step's length), are summed (``time_error``): the
 estimated error of the run's time, from which the period's error estimate follows
-(:func:`dynplate.io.trajectory_file.revolutions_summary`). The embedded error estimate belongs to the lower-order
+(:func:`dynplate.io.trajectory.revolutions_summary`). The embedded error estimate belongs to the lower-order
 solution, so this sum overestimates the propagated solution's error (measured 1.1-450x on Jeffery
 orbits, rtol 1e-6 to 1e-10).
 

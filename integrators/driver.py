@@ -52,13 +52,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from dynplate.io.trajectory_file import (
-    OUTCOME_ATTRIBUTES,
-    SavedState,
-    Trajectory,
-    TrajectoryWriter,
-    read_trajectory,
-)
+from dynplate.io.trajectory_file import OUTCOME_ATTRIBUTES, SavedState, TrajectoryWriter
+from dynplate.io.trajectory import Trajectory, read_trajectory
 from dynplate.core.platelet import require_float64
 from dynplate.core.scene import Scene, scene_to_toml
 from dynplate.dynamics.scene_discretization import resolve_discretization
@@ -81,7 +76,7 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
              resume: bool = False) -> Trajectory:
     """Integrate the scene's platelet from phi0, writing the trajectory to ``path`` (HDF5) as it goes.
 
-    Returns the :class:`~dynplate.io.trajectory_file.Trajectory` read back from the finished file. Raises
+    Returns the :class:`~dynplate.io.trajectory.Trajectory` read back from the finished file. Raises
     :class:`~dynplate.core.validation.ParameterError` for a scene it cannot run, before any work, and
     ``FileExistsError`` if ``path`` exists, and :class:`~dynplate.core.validation.ComputationError` when a
     flexible platelet has no quasi-static shape at phi0 (nothing is written then). An exception during

@@ -13,10 +13,8 @@ import jax
 import numpy as np
 
 from dynplate.coupled.coupling import COUPLING_MESSAGES
-from dynplate.io.trajectory_file import (
-    TrajectoryWriter,
-    revolutions_summary,
-)
+from dynplate.io.trajectory_file import TrajectoryWriter
+from dynplate.io.trajectory import revolutions_summary
 from dynplate.core.orientation import wrap_orientation
 from dynplate.core.scene import Scene
 from integrators.branch_jumps import JUMP_DRIFT_FACTOR, JUMP_FLOOR, JUMP_RTOL_FACTOR, branch_jumps

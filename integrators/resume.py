@@ -12,7 +12,8 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
-from dynplate.io.trajectory_file import FINISHED_OUTCOMES, SavedState, read_attributes, read_last_time
+from dynplate.io.trajectory_file import FINISHED_OUTCOMES, SavedState
+from dynplate.io.trajectory import read_attributes, read_last_time
 from dynplate.io.run_file import writer_status
 from dynplate.core.scene import Scene, scene_from_toml, scene_to_toml
 from dynplate.core.validation import ParameterError

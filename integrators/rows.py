@@ -11,9 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from dynplate.elastic.deformation import centerline
-from dynplate.io.trajectory_file import (
-    TrajectoryWriter,
-)
+from dynplate.io.trajectory_file import TrajectoryWriter
 from integrators.segment import SegmentResult
 from integrators.system import System, observe
 

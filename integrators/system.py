@@ -100,7 +100,7 @@ def _observe_rigid(system: System, y):
 
 def observe(system: System, y):
     """(y, Omega, diagnostics) at one state, compiled once per problem (for a flexible body shared
-    with :func:`dynplate.coupled.equilibrium.quasi_static_period`)."""
+    with :func:`dynplate.dynamics.period.quasi_static_period`)."""
     if system.flexible:
         return observe_flexible(system.rhs, y, system.args)
     return _observe_rigid(system, y)

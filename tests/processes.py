@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-from dynplate.io.trajectory_file import read_attributes
+from dynplate.io.trajectory import read_attributes
 
 ENVIRONMENT = {**os.environ, "PYTHONUNBUFFERED": "1"}
 

@@ -16,7 +16,9 @@ from dynplate.core.accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Ladder, Rung, 
 from dynplate.cli import main
 from dynplate.coupled.coupling import CoupledProblem
 from dynplate.stokes.rigid_body import assemble_rigid_body
-from dynplate.coupled.equilibrium import initial_rate_to_tolerance, quasi_static_period, stable_state
+from dynplate.dynamics.scene_discretization import initial_rate_to_tolerance
+from dynplate.dynamics.period import quasi_static_period
+from dynplate.coupled.stable_state import stable_state
 from dynplate.core.scene import load_scene, with_discretization
 from dynplate.core.scene import scene_from_toml as load_scene_text
 from integrators import simulate

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dynplate.stokes import rotation as analysis
+from dynplate.stokes import critical_slip, rotation
 from dynplate.cli import main
 
 
@@ -87,8 +87,8 @@ def test_bad_input_fails_before_computing(capsys, monkeypatch, argv, named):
     def must_not_run(*args, **kwargs):
         raise AssertionError("computation started before validation")
 
-    monkeypatch.setattr(analysis, "rotation_rate", must_not_run)
-    monkeypatch.setattr(analysis, "critical_slip_length", must_not_run)
+    monkeypatch.setattr(rotation, "rotation_rate", must_not_run)
+    monkeypatch.setattr(critical_slip, "critical_slip_length", must_not_run)
     assert main(argv) == 2
     error = capsys.readouterr().err
     assert named in error and "error" in error

@@ -100,8 +100,8 @@ def test_equilibrium_command(tmp_path, capsys):
 def test_flexible_critical_slip_tends_to_rigid_and_grows_with_flexibility(capsys):
     """Fig. 9(a): lambda_c(rigidity) -> the rigid value as rigidity grows, and increases as the
     platelet softens (paper: slowly). Measured at a/b = 10: +0.6% at rigidity 0.1."""
-    from dynplate.stokes.rotation import critical_slip_length
-    from dynplate.coupled.equilibrium import flexible_critical_slip_length
+    from dynplate.stokes.critical_slip import critical_slip_length
+    from dynplate.coupled.critical_slip import flexible_critical_slip_length
 
     tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
     platelet = Platelet("graphene", 10.0)
@@ -276,7 +276,7 @@ def test_fixed_orientation_branch_folds_where_its_jacobian_is_singular():
     joint_levels 1). There the Jacobian dG/dtheta - I of the coupled equations is singular (its smallest
     singular value falls from 1 at rigidity 10 to ~3e-6, and its determinant changes sign between the
     points on either side), and the points on both sides satisfy the coupled equations."""
-    from dynplate.stokes.rotation import critical_slip_length
+    from dynplate.stokes.critical_slip import critical_slip_length
     from dynplate.coupled.coupled_health import coupled_health
     from dynplate.coupled.extended_system import extended_jacobian
 

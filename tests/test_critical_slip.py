@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, critical_slip_length
-from dynplate.stokes.rotation import typical_critical_slip_over_b
+from dynplate.stokes.critical_slip import typical_critical_slip_over_b
 from dynplate.stokes.rigid_body import OddRigidBody, assemble_odd_body, assemble_rigid_body
 
 # lambda_c / b at the default discretisation, and its measured change to resolution 8 / joint_levels 6.
@@ -95,7 +95,7 @@ def test_newton_on_the_folded_system_equals_a_bracketing_solve_on_the_full_one()
 def test_newton_stops_at_the_rounding_floor_of_the_root():
     """A Newton step below the root's rounding error (from the solve's health) is noise: Newton ends
     there instead of solving once more."""
-    from dynplate.stokes.rotation import _newton_from
+    from dynplate.stokes.critical_slip import _newton_from
 
     calls = []
 

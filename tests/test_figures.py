@@ -8,7 +8,7 @@ import pytest
 import xarray as xr
 
 from dynplate.cli import main
-from dynplate.io.trajectory_file import Trajectory
+from dynplate.io.trajectory import Trajectory
 from dynplate.plots.trajectory import trajectory_figure
 from dynplate.plots.suspension import peclet_rheology_figure, peclet_sweep_figure
 from dynplate.plots.sweep import sweep_figure

@@ -6,7 +6,7 @@ import pytest
 
 from dynplate.elastic.beam_grid import beam_grid
 from dynplate.elastic.deformation import deflection
-from dynplate.coupled.equilibrium import stable_state
+from dynplate.coupled.stable_state import stable_state
 from dynplate.geometry import build_shape
 from dynplate.core.scene import scene_from_dict
 from integrators import simulate

@@ -10,7 +10,7 @@ import pytest
 
 from dynplate.elastic.beam_grid import beam_grid
 from dynplate.elastic.deformation import deflection
-from dynplate.coupled.equilibrium import quasi_static_period
+from dynplate.dynamics.period import quasi_static_period
 from dynplate.geometry import build_shape
 from dynplate.stokes.rigid_body import assemble_rigid_body
 from dynplate.core.scene import scene_from_dict

@@ -163,13 +163,14 @@ VALID_FOR = {"--phi": {"-1", "1e-400"}, "--rigidity": {"1e400"}, "--slip-length"
 def test_random_command_line_exits_2_with_a_named_error(capsys, monkeypatch, command, data):
     """A command line with at least one hostile value: exit 2 (argparse's or ours), the offending
     option named, no traceback, and nothing computed (the solvers are stubbed to fail the test)."""
-    import dynplate.stokes.rotation as analysis
+    import dynplate.stokes.critical_slip as critical_slip
+    import dynplate.stokes.rotation as rotation
 
     def must_not_run(*args, **kwargs):
         raise AssertionError("computation started with hostile input")
 
-    monkeypatch.setattr(analysis, "rotation_rate", must_not_run)
-    monkeypatch.setattr(analysis, "critical_slip_length", must_not_run)
+    monkeypatch.setattr(rotation, "rotation_rate", must_not_run)
+    monkeypatch.setattr(critical_slip, "critical_slip_length", must_not_run)
     hostile = data.draw(st.sampled_from(FLAGS[command]))
     argv = [command, hostile, data.draw(st.sampled_from([v for v in BAD_VALUES
                                                           if v not in VALID_FOR.get(hostile, ())]))]
@@ -237,7 +238,7 @@ def test_sweep_command_with_a_random_sweep_file_exits_2_or_would_run(tmp_path, c
     """`dynplate sweep` on a random sweep file: exit 2 with a named error before any work, or a valid
     sweep handed to the runner (stubbed)."""
     handed = []
-    monkeypatch.setattr("dynplate.sweeps.sweep.run_sweep", lambda sweep, out, **kw: handed.append(sweep) or _raise_stop())
+    monkeypatch.setattr("dynplate.sweeps.runner.run_sweep", lambda sweep, out, **kw: handed.append(sweep) or _raise_stop())
     path = tmp_path / "sweep.toml"
     lines = [f'task = "{task}"']
     for name, table in base.items():

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from dynplate.io.trajectory_file import TrajectoryWriter, read_trajectory
+from dynplate.io.trajectory_file import TrajectoryWriter
+from dynplate.io.trajectory import read_trajectory
 from dynplate.core.scene import scene_from_dict
 from integrators import simulate
 

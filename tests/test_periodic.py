@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import brentq
 
 from dynplate import BrethertonLaw, Discretization, Platelet, assemble_rigid_body
-from dynplate.coupled.equilibrium import quasi_static_period
+from dynplate.dynamics.period import quasi_static_period
 from dynplate.numerics.periodic import periodic_mean
 from dynplate.core.scene import scene_from_dict
 

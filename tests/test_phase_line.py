@@ -7,7 +7,7 @@ import pytest
 
 from dynplate import BeamModel, Discretization, Platelet, critical_slip_length
 from dynplate.coupled.coupling import CoupledProblem
-from dynplate.coupled.equilibrium import flexible_critical_slip_length
+from dynplate.coupled.critical_slip import flexible_critical_slip_length
 from dynplate.dynamics.phase_line import phase_line_outcome, trajectory_critical_slip_length
 from integrators.critical_slip import trajectory_outcome
 

@@ -8,8 +8,8 @@ import math
 import pytest
 
 from dynplate.cli import main
-from dynplate.coupled.equilibrium import stable_state
-from dynplate.io.trajectory_file import read_attributes
+from dynplate.coupled.stable_state import stable_state
+from dynplate.io.trajectory import read_attributes
 from dynplate.core.physical import ELECTRONVOLT, graphene_bending_rigidity, parse_quantity, physical_results
 from dynplate.core.scene import scene_from_dict, scene_to_toml, scene_from_toml
 from dynplate.core.validation import ParameterError

@@ -12,7 +12,7 @@ import numpy as np
 import processes
 import pytest
 
-from dynplate.io.trajectory_file import read_attributes, read_trajectory
+from dynplate.io.trajectory import read_trajectory
 from dynplate.core.scene import scene_from_dict, scene_to_toml
 from dynplate.core.validation import ParameterError
 from integrators import simulate

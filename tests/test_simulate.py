@@ -8,7 +8,7 @@ from scipy.optimize import brentq
 
 import integrators.loop as loop
 from dynplate import BrethertonLaw, Discretization, Platelet, assemble_rigid_body, critical_slip_length
-from dynplate.io.trajectory_file import read_trajectory
+from dynplate.io.trajectory import read_trajectory
 from dynplate.core.scene import scene_from_dict, scene_from_toml
 from dynplate.stokes.solve import shear_gradient_in_body_frame, solve_mobility
 from dynplate.dynamics.vector_field import rigid_rhs, rigid_traction

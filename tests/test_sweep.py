@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
-import dynplate.sweeps.sweep as sweep_module
-from dynplate.stokes.rotation import critical_slip_length
+import dynplate.sweeps.tasks as sweep_tasks
+from dynplate.stokes.critical_slip import critical_slip_length
 from dynplate.cli import main
 from dynplate.core.platelet import Discretization, Platelet
-from dynplate.sweeps.sweep import load_sweep, run_point, run_sweep
+from dynplate.sweeps.definition import load_sweep
+from dynplate.sweeps.tasks import run_point
+from dynplate.sweeps.runner import run_sweep
 from dynplate.core.validation import ParameterError
 
 TINY = 'resolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n'
@@ -65,14 +67,14 @@ def test_rerun_skips_done_points_and_a_failing_point_is_recorded(tmp_path, monke
     """Serial sweep of four points where one raises (injected): recorded as failed with its message,
     the others done. A killed sweep is mimicked by blanking one done point in OUT: the re-run
     computes that one and the failed one (retried), skips the rest, and a different sweep is refused."""
-    original = sweep_module._TASK_FUNCTIONS["omega"]
+    original = sweep_tasks.TASK_FUNCTIONS["omega"]
 
     def failing_at_30(tables, path):
         if tables["platelet"]["aspect_ratio"] == 30.0:
             raise RuntimeError("injected failure")
         return original(tables, path)
 
-    monkeypatch.setitem(sweep_module._TASK_FUNCTIONS, "omega", failing_at_30)
+    monkeypatch.setitem(sweep_tasks.TASK_FUNCTIONS, "omega", failing_at_30)
     path = sweep_file(tmp_path, '"platelet.aspect_ratio" = [10.0, 20.0, 30.0, 40.0]\n'
                                 '"platelet.slip_over_b" = [3.0]\n')
     out = tmp_path / "sweep.nc"
@@ -86,7 +88,7 @@ def test_rerun_skips_done_points_and_a_failing_point_is_recorded(tmp_path, monke
         partial = result.load()
     partial["outcome"].values[1, 0] = ""  # as if killed before this point was written
     partial.to_netcdf(out, engine="h5netcdf")
-    monkeypatch.setitem(sweep_module._TASK_FUNCTIONS, "omega", original)
+    monkeypatch.setitem(sweep_tasks.TASK_FUNCTIONS, "omega", original)
     second = run_sweep(load_sweep(path), out, workers=0, progress=False)
     assert second["computed"] == 2 and second["skipped"] == 2 and second["failed"] == 0
     with xr.open_dataset(out, engine="h5netcdf") as result:

@@ -13,8 +13,9 @@ import pytest
 from scipy.optimize import brentq
 
 from dynplate.coupled.coupling import CoupledProblem
-from dynplate.coupled.equilibrium import quasi_static_period, stable_state
-from dynplate.io.trajectory_file import read_trajectory
+from dynplate.dynamics.period import quasi_static_period
+from dynplate.coupled.stable_state import stable_state
+from dynplate.io.trajectory import read_trajectory
 from dynplate.core.scene import scene_from_dict
 from dynplate.dynamics.phase_line import phase_line_outcome
 from dynplate.dynamics.tabulation import NoQuasiStaticState, sample_tolerance, tabulate

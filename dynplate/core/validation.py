@@ -5,6 +5,7 @@ value received and the allowed range, so that a user can fix the input without r
 """
 
 import math
+from pathlib import Path
 from collections.abc import Iterable
 
 
@@ -101,3 +102,16 @@ class ComputationError(RuntimeError):
     """A computation that was started could not produce its result (no quasi-static shape at the
     start of a run, a solver that did not converge where a result is required). The CLI exits 1 on it,
     not 2: the input was valid."""
+
+
+FIGURE_SUFFIXES = ("png", "pdf", "svg", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp")
+
+
+def check_figure_path(name: str, path: str | Path) -> Path:
+    """``path`` if matplotlib can write its suffix (FIGURE_SUFFIXES), else a ParameterError naming
+    ``name``: checked before any work."""
+    suffix = Path(path).suffix.lower().lstrip(".")
+    if suffix not in FIGURE_SUFFIXES:
+        raise ParameterError(f"{name} {str(path)!r}: the figure's suffix must be one of "
+                             f"{', '.join('.' + s for s in FIGURE_SUFFIXES)}")
+    return Path(path)

@@ -39,18 +39,18 @@ from dataclasses import dataclass, field
 import jax.numpy as jnp
 import numpy as np
 
+from dynplate.core.platelet import Discretization
+from dynplate.core.validation import ParameterError, check_real
 from dynplate.coupled.coupling import (
     ANDERSON_MEMORY,
+    CONTINUATION_START,
     COUPLING_MESSAGES,
     COUPLING_OK,
-    CONTINUATION_START,
     DEFAULT_TOLERANCE,
     AndersonMixing,
     CoupledProblem,
 )
 from dynplate.coupled.extended_system import metric_weights, newton_step
-from dynplate.core.platelet import Discretization
-from dynplate.core.validation import ParameterError, check_real
 
 # Steps in arclength (mu = ln 1/rigidity dominates it: 0.5 is about a fifth of a decade).
 INITIAL_STEP = 0.25

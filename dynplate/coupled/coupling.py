@@ -16,14 +16,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from dynplate.core.model import BeamModel
+from dynplate.core.platelet import Discretization, Platelet, require_float64
 from dynplate.elastic.beam import solve_beam
 from dynplate.elastic.beam_grid import BeamGrid, beam_grid
 from dynplate.elastic.deformation import deflection_of, deformed_surface
+from dynplate.elastic.loads import beam_loads
 from dynplate.geometry.body import rigid_surface
 from dynplate.geometry.shapes import BodyShape, build_shape
-from dynplate.elastic.loads import beam_loads
-from dynplate.core.model import BeamModel
-from dynplate.core.platelet import Discretization, Platelet, require_float64
 from dynplate.runtime.program_cache import persistent_jit
 from dynplate.stokes.assembly import FAR_FIELD_MARGIN, assemble_operators, near_levels, near_panel_count
 from dynplate.stokes.solve import (

@@ -19,18 +19,18 @@ fine beam grid); ``Branch.tracked_on`` names that grid.
 """
 
 import math
-from collections.abc import Callable
-from dataclasses import replace
 import threading
 import weakref
+from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
+from dynplate.core.model import BeamModel
+from dynplate.core.platelet import Discretization, Platelet
 from dynplate.coupled.branch import INITIAL_STEP, MAX_CORRECTION, Branch, BranchPoint, solve_state, track_branch
 from dynplate.coupled.coupling import DEFAULT_TOLERANCE, CoupledProblem
 from dynplate.coupled.extended_system import metric_weights
-from dynplate.core.model import BeamModel
-from dynplate.core.platelet import Discretization, Platelet
 
 COARSE_GRID = Discretization(resolution=2, nodes_per_panel=8, joint_levels=0)
 # The fine grid is tracked directly unless it has at least this many times the coarse grid's nodes.

@@ -32,12 +32,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from dynplate.core.accuracy import FLEXIBLE_LADDER, Refinement, refine
-from dynplate.stokes.rotation import critical_slip_length
-from dynplate.coupled.coupling import CoupledProblem
 from dynplate.core.model import BeamModel
 from dynplate.core.platelet import Discretization, Platelet
-from dynplate.dynamics.tabulation import NoQuasiStaticState, QuasiStaticSampler
 from dynplate.core.validation import check_real
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.dynamics.tabulation import NoQuasiStaticState, QuasiStaticSampler
+from dynplate.stokes.critical_slip import critical_slip_length
 
 DEFAULT_STEP = math.pi / 32
 DEFAULT_EQUILIBRIUM_TOLERANCE = 1e-10

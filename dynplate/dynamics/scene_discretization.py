@@ -12,11 +12,22 @@ statistics, rheology) leaves ``TABLE_SHARE`` of the tolerance to the table.
 
 import json
 
-from dynplate.core.accuracy import discretization_fields, fixed_record
-from dynplate.coupled.equilibrium import initial_rate_to_tolerance
+import numpy as np
+
+from dynplate.core.accuracy import (
+    FLEXIBLE_LADDER,
+    RIGID_LADDER,
+    Refinement,
+    discretization_fields,
+    fixed_record,
+    refine,
+)
+from dynplate.core.platelet import Discretization
 from dynplate.core.scene import Scene, with_discretization, with_tolerance
-from dynplate.dynamics.tabulation import TABLE_SHARE
 from dynplate.core.validation import ComputationError
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.dynamics.tabulation import TABLE_SHARE
+from dynplate.stokes.rotation import rotation_rate
 
 
 def resolve_discretization(scene: Scene, *, tabulated: bool) -> tuple[Scene, dict]:
@@ -37,3 +48,22 @@ def resolve_discretization(scene: Scene, *, tabulated: bool) -> tuple[Scene, dic
         "discretization_choice": "tolerance", "tolerance": numerics.tolerance,
         "error_estimate": refinement.error_estimate, **discretization_fields(refinement.discretization),
         "tolerance_rungs": json.dumps(refinement.rungs)}
+
+
+def initial_rate_to_tolerance(scene: Scene) -> Refinement:
+    """The discretisation for a trajectory with ``numerics.tolerance``: the cheapest rung at which
+    Omega at ``run.phi0`` (with the quasi-static shape there, for a flexible body) is estimated to be
+    within the tolerance (absolute, in units of the shear rate). The result is Omega."""
+    platelet, phi0, tolerance = scene.platelet.platelet(), scene.run.phi0, scene.numerics.tolerance
+    if scene.platelet.is_rigid:
+        return refine(lambda d: rotation_rate(platelet, phi0, d).omega, lambda omega: (omega,),
+                      RIGID_LADDER, "omega", tolerance, platelet.aspect_ratio, relative=False)
+
+    def omega(discretization: Discretization) -> float | None:
+        problem = CoupledProblem(platelet, discretization, scene.model)
+        state = problem.solve(scene.platelet.rigidity, np.zeros(problem.grid.size), phi0, find_phi=False,
+                              omega_slope=1.0)
+        return state.omega if state.converged else None
+
+    return refine(omega, lambda value: None if value is None else (value,), FLEXIBLE_LADDER, "omega",
+                  tolerance, platelet.aspect_ratio, relative=False)

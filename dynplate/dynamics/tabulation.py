@@ -24,17 +24,17 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from dynplate.core.validation import ComputationError
 from dynplate.coupled.branch import track_branch
+from dynplate.coupled.coupling import CONTINUATION_START, CoupledProblem
+from dynplate.dynamics.vector_field import EQUILIBRIUM_TOLERANCE, FlexibleField, FlexibleState, observe_flexible
 from dynplate.numerics.chebyshev import (
     ChebyshevInterpolant,
     chebyshev_interpolant,
     chebyshev_interpolation_error,
     chebyshev_points,
 )
-from dynplate.coupled.coupling import CONTINUATION_START, CoupledProblem
 from dynplate.numerics.trigonometric import TrigInterpolant, interpolation_error, trig_interpolant
-from dynplate.core.validation import ComputationError
-from dynplate.dynamics.vector_field import EQUILIBRIUM_TOLERANCE, FlexibleField, FlexibleState, observe_flexible
 
 DEFAULT_TABLE_TOLERANCE = 1e-9
 # With numerics.tolerance T, a tabulated run holds its table to this share of T and the

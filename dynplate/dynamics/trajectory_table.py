@@ -28,6 +28,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from dynplate.core.validation import ComputationError
 from dynplate.coupled.coupling import CoupledProblem
 from dynplate.dynamics.phase_line import phase_line_outcome
 from dynplate.dynamics.tabulation import (
@@ -41,7 +42,6 @@ from dynplate.dynamics.tabulation import (
     sample_tolerance,
     table_tolerance,
 )
-from dynplate.core.validation import ComputationError
 
 MARCH_STEP = math.pi / 16
 # phi_c from the march only places the interval's end, a margin beyond it: it need not be the

@@ -5,7 +5,7 @@ the swept range."""
 
 import numpy as np
 
-from dynplate.plots.trajectory import new_figure, save_figure
+from dynplate.plots.figure import new_figure, save_figure
 
 
 def _figure():

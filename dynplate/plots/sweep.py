@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dynplate.plots.trajectory import new_figure, save_figure
+from dynplate.plots.figure import new_figure, save_figure
 from dynplate.core.validation import ComputationError, ParameterError
 
 CRITICAL_POINTS = 24  # aspect ratios on the critical curve (geometric over the axis' range)
@@ -36,7 +36,7 @@ def _geometric(values: np.ndarray) -> bool:
 def critical_curve(base: dict, aspects: np.ndarray, slip_axis: str) -> np.ndarray:
     """lambda_c of the rigid base platelet at each aspect ratio, as lambda/b (``slip_axis`` =
     platelet.slip_over_b) or lambda/a (platelet.slip_length), on the base scene's discretisation."""
-    from dynplate.stokes.rotation import critical_slip_length
+    from dynplate.stokes.critical_slip import critical_slip_length
     from dynplate.core.scene import scene_from_dict
 
     values = []

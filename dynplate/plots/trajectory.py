@@ -10,34 +10,14 @@ from pathlib import Path
 import numpy as np
 
 from dynplate.core.orientation import wrap_orientation
-from dynplate.core.validation import ParameterError
-
-FIGURE_SUFFIXES = ("png", "pdf", "svg", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp")
+from dynplate.plots.figure import new_figure, save_figure
 
 
-def check_figure_path(name: str, path: str | Path) -> Path:
-    """``path`` if matplotlib can write its suffix (FIGURE_SUFFIXES), else a ParameterError naming
-    ``name``: checked before any work."""
-    suffix = Path(path).suffix.lower().lstrip(".")
-    if suffix not in FIGURE_SUFFIXES:
-        raise ParameterError(f"{name} {str(path)!r}: the figure's suffix must be one of "
-                             f"{', '.join('.' + s for s in FIGURE_SUFFIXES)}")
-    return Path(path)
 
 
-def new_figure(rows: int = 1, columns: int = 1, **options):
-    """A figure and its axes (``Figure.subplots``), outside pyplot's state."""
-    from matplotlib.figure import Figure
-
-    figure = Figure(figsize=options.pop("figsize", None), layout=options.pop("layout", None))
-    return figure, figure.subplots(rows, columns, **options)
 
 
-def save_figure(figure, path: str | Path, dpi: int = 130) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=dpi)
-    return path
+
 
 
 def plot_trajectory(trajectory, path: str | Path) -> Path:

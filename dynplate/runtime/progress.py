@@ -2,7 +2,7 @@
 
 :class:`ProgressBar` is what the long runs report to: called with (fraction done, status text), the
 interface of ``simulate``'s and the branch tracker's ``progress`` arguments. Sweeps count points with
-tqdm directly (:mod:`dynplate.sweeps.sweep`).
+tqdm directly (:mod:`dynplate.sweeps.definition`).
 """
 
 import sys

@@ -9,7 +9,7 @@ from functools import cached_property
 from typing import TYPE_CHECKING
 
 from dynplate.suspension.fokker_planck import PECLET_RANGE, Drift, physical_peclet
-from dynplate.plots.trajectory import check_figure_path
+from dynplate.core.validation import check_figure_path
 from dynplate.core.scene import Scene
 from dynplate.core.validation import ParameterError, check_integer, check_real
 

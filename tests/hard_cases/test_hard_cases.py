@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, assemble_rigid_body, critical_slip_length
-from dynplate.coupled.equilibrium import flexible_critical_slip_length, stable_state
+from dynplate.coupled.critical_slip import flexible_critical_slip_length
+from dynplate.coupled.stable_state import stable_state
 from dynplate.core.scene import scene_from_dict
 from integrators import simulate
 

@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 
 from dynplate import Discretization, Platelet, critical_slip_length
-from dynplate.io.trajectory_file import read_trajectory
+from dynplate.io.trajectory import read_trajectory
 from dynplate.core.scene import scene_from_dict, scene_to_toml
 from integrators import simulate
 
