@@ -1,7 +1,11 @@
 """dynplate: thin, flexible, slippery platelets in shear flow (2D Stokes BIM with Navier slip).
 
-Public API (see README): describe a body with :class:`Platelet` and :class:`Discretization`, then ask
-for :func:`rotation_rate`, :func:`bretherton_parameter` or :func:`critical_slip_length`. Call
+Public API: every command of the command line as a function (:mod:`dynplate.api`): :func:`omega`,
+:func:`critical_slip`, :func:`simulate`, :func:`analyze`, :func:`plot`, :func:`equilibrium`,
+:func:`period`, :func:`brownian`, :func:`rheology`, :func:`sweep`, :func:`plot_sweep`, each returning a
+result with the fields the command prints; the scenes they take (:class:`Scene`, :func:`load_scene`)
+and the lower-level answers for a rigid body (:class:`Platelet`, :class:`Discretization`,
+:func:`rotation_rate`, :func:`bretherton_parameter`, :func:`critical_slip_length`). Call
 :func:`enable_float64` first.
 
 The names below are re-exported lazily (PEP 562): ``import dynplate`` loads no JAX, so the command
@@ -15,6 +19,19 @@ from typing import TYPE_CHECKING
 __version__ = importlib.metadata.version("dynplate")
 
 _EXPORTS = {
+    "omega": "api.rigid",
+    "critical_slip": "api.rigid",
+    "simulate": "api.runs",
+    "analyze": "api.runs",
+    "plot": "api.runs",
+    "equilibrium": "api.flexible",
+    "period": "api.flexible",
+    "brownian": "api.suspension",
+    "rheology": "api.suspension",
+    "sweep": "api.sweeps",
+    "plot_sweep": "api.sweeps",
+    "Result": "api.result",
+    "Trajectory": "io.trajectory",
     "CriticalSlip": "stokes.critical_slip",
     "RotationRate": "stokes.rotation",
     "bretherton_parameter": "stokes.rotation",
@@ -44,6 +61,13 @@ def __getattr__(name: str):
 
 
 if TYPE_CHECKING:  # explicit imports for type checkers and IDEs
+    from dynplate.api.flexible import equilibrium, period  # noqa: F401
+    from dynplate.api.result import Result  # noqa: F401
+    from dynplate.api.rigid import critical_slip, omega  # noqa: F401
+    from dynplate.api.runs import analyze, plot, simulate  # noqa: F401
+    from dynplate.api.suspension import brownian, rheology  # noqa: F401
+    from dynplate.api.sweeps import plot_sweep, sweep  # noqa: F401
+    from dynplate.io.trajectory import Trajectory  # noqa: F401
     from dynplate.stokes.critical_slip import CriticalSlip  # noqa: F401
     from dynplate.stokes.rotation import RotationRate, bretherton_parameter  # noqa: F401
     from dynplate.stokes.critical_slip import critical_slip_length  # noqa: F401

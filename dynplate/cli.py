@@ -11,14 +11,10 @@ too. Ctrl-C exits 130 and SIGTERM 143, a run's file keeping every step so far.
 
 import argparse
 import json
-import math
 import sys
-import time
 from collections.abc import Sequence
-from functools import partial
 from pathlib import Path
 
-from dynplate.core.accuracy import fixed_record
 from dynplate.core.limits import (
     CRITICAL_SLIP_METHODS,
     DEFAULT_JOINT_LEVELS,
@@ -26,11 +22,10 @@ from dynplate.core.limits import (
     DEFAULT_PERIOD_TOLERANCE,
     DEFAULT_RESOLUTION,
 )
-from dynplate.core.physical import physical_results
 from dynplate.core.platelet import Discretization, Platelet
 from dynplate.core.platelet import enable_float64 as _float64_only
-from dynplate.core.validation import (ComputationError, ParameterError, check_integer, check_period_options, check_real,
-                         check_tolerance)
+from dynplate.core.validation import ComputationError, ParameterError, check_period_options, check_real
+from dynplate.io.json_records import json_safe
 
 
 def _add_discretization(parser: argparse.ArgumentParser, headline: str) -> None:
@@ -194,48 +189,14 @@ def _integer(value: float) -> int | float:
     return int(value) if float(value).is_integer() else value
 
 
-def _discretization(args: argparse.Namespace) -> Discretization:
+def _discretization(args: argparse.Namespace) -> Discretization | None:
+    """The discretisation the command line fixes (defaults for the values not given), or None."""
+    if all(getattr(args, key) is None for key in ("resolution", "nodes_per_panel", "joint_levels")):
+        return None
     return Discretization(
         DEFAULT_RESOLUTION if args.resolution is None else _integer(args.resolution),
         DEFAULT_NODES_PER_PANEL if args.nodes_per_panel is None else _integer(args.nodes_per_panel),
         DEFAULT_JOINT_LEVELS if args.joint_levels is None else _integer(args.joint_levels))
-
-
-def _explicit(args: argparse.Namespace) -> bool:
-    """A discretisation value was given on the command line."""
-    return any(getattr(args, key) is not None for key in ("resolution", "nodes_per_panel", "joint_levels"))
-
-
-def _tolerance(args: argparse.Namespace) -> float | None:
-    """The requested accuracy, None when not given or when an explicit discretisation overrides it."""
-    if args.tolerance is None:
-        return None
-    tolerance = check_tolerance("tolerance", args.tolerance)
-    return None if _explicit(args) else tolerance
-
-
-def _scene(args: argparse.Namespace):
-    """The scene file with its --set overrides and --tolerance."""
-    from dynplate.core.scene import load_scene, with_tolerance
-
-    scene = load_scene(args.scene, tuple(args.set))
-    return with_tolerance(scene, None if args.tolerance is None else check_tolerance("tolerance",
-                                                                                      args.tolerance))
-
-
-def json_safe(value):
-    """``value`` with every float NaN (at any depth) as None and every infinity as "inf" / "-inf", so
-    that the printed JSON is valid (the standard has neither)."""
-    if isinstance(value, dict):
-        return {key: json_safe(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(item) for item in value]
-    if isinstance(value, float):
-        if math.isnan(value):
-            return None
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-    return value
 
 
 def _emit(record: dict, as_json: bool) -> None:
@@ -249,128 +210,32 @@ def _emit(record: dict, as_json: bool) -> None:
 
 
 def _omega(args: argparse.Namespace) -> dict:
-    phi = check_real("phi", args.phi)
+    from dynplate.api.rigid import omega
+
     aspect = 1.0 if args.shape == "circle" and args.aspect_ratio is None else args.aspect_ratio
     platelet = Platelet(args.shape, aspect, _integer(args.layers), args.slip_length)
-    discretization, tolerance = _discretization(args), _tolerance(args)
+    discretization = _discretization(args)
+    check_real("phi", args.phi)
     enable_float64()
-    from dynplate.stokes.rotation import rotation_rate, rotation_rate_to_tolerance
-
-    start = time.perf_counter()
-    from dynplate.stokes.health import health_record
-
-    if tolerance is None:
-        result = rotation_rate(platelet, phi, discretization)
-        accuracy = {**fixed_record(discretization, _explicit(args)), "tolerance": args.tolerance}
-    else:
-        refinement = rotation_rate_to_tolerance(platelet, phi, tolerance)
-        result, accuracy = refinement.result, {**refinement.record(), "tolerance": tolerance,
-                                               "converged": refinement.converged}
-    return {
-        "omega": result.omega,
-        "bretherton": result.bretherton,
-        "phi": phi,
-        "shape": platelet.shape,
-        "aspect_ratio": platelet.aspect_ratio,
-        "layers": platelet.layers,
-        "slip_length": platelet.slip_length,
-        "slip_over_b": platelet.slip_length * platelet.aspect_ratio,
-        **accuracy,
-        "nodes": int(result.nodes.shape[0]),
-        "quadrature_resolved": result.quadrature_resolved,
-        **health_record(result.health, tolerance, "Omega"),
-        "wall_time_s": time.perf_counter() - start,
-    }
+    return omega(platelet, args.phi, discretization=discretization, tolerance=args.tolerance).to_dict()
 
 
 def _critical_slip(args: argparse.Namespace) -> dict:
+    from dynplate.api.rigid import critical_slip
+
     platelet = Platelet("graphene", args.aspect_ratio, _integer(args.layers), 0.0)
-    discretization, tolerance = _discretization(args), _tolerance(args)
-    rigidity = check_real("rigidity", args.rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
+    discretization = _discretization(args)
+    check_real("rigidity", args.rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     enable_float64()
-    from dynplate.stokes.critical_slip import CriticalSlip
-    from dynplate.stokes.health import health_record
-
-    start = time.perf_counter()
-    # each method imports only its own solvers (the rigid one needs neither diffrax nor optimistix)
-    if args.method == "trajectory":
-        from dynplate.dynamics.phase_line import trajectory_critical_slip_length, trajectory_critical_slip_to_tolerance
-
-        fixed = partial(trajectory_critical_slip_length, platelet, rigidity)
-        refined = partial(trajectory_critical_slip_to_tolerance, platelet, rigidity)
-    elif math.isinf(rigidity):
-        from dynplate.stokes.critical_slip import critical_slip_length, critical_slip_to_tolerance
-
-        fixed, refined = partial(critical_slip_length, platelet), partial(critical_slip_to_tolerance, platelet)
-    else:
-        from dynplate.coupled.critical_slip import flexible_critical_slip_length, flexible_critical_slip_to_tolerance
-
-        fixed = partial(flexible_critical_slip_length, platelet, rigidity)
-        refined = partial(flexible_critical_slip_to_tolerance, platelet, rigidity)
-    if tolerance is None:
-        result = fixed(discretization)
-        accuracy = {**fixed_record(discretization, _explicit(args)), "tolerance": args.tolerance}
-        converged = result.converged
-    else:
-        refinement = refined(tolerance)
-        result, accuracy = refinement.result, {**refinement.record(), "tolerance": tolerance}
-        converged = result.converged and refinement.converged
-    if args.method == "trajectory":
-        details = {"bracket": [result.low, result.high], "relative_width": result.relative_width,
-                   "outcomes": [o.record() for o in result.outcomes]}
-    else:
-        details = {"omega_residual": result.omega_residual}
-    if isinstance(result, CriticalSlip) and result.health is not None:
-        details |= health_record(result.health, tolerance, "lambda_c (relative)", result.rounding_error)
-    return {
-        "slip_length": result.slip_length,
-        "slip_over_b": result.slip_over_b,
-        "converged": converged,
-        "message": result.message,
-        "method": args.method,
-        **details,
-        "evaluations": result.evaluations,
-        "aspect_ratio": platelet.aspect_ratio,
-        "layers": platelet.layers,
-        "rigidity": rigidity,
-        **accuracy,
-        "wall_time_s": time.perf_counter() - start,
-    }
-
-
-# Trajectory attributes echoed in the JSON where the run has them (accuracy, quasi-static mode).
-SUMMARY_EXTRAS = ("discretization_choice", "tolerance", "error_estimate", "quasi_static", "table_kind",
-                  "table_lower", "table_upper", "table_points", "table_tolerance", "table_error_estimate",
-                  "table_shape_error_estimate", "table_wall_time_s", "solve_residual", "condition_estimate",
-                  "rounding_error_estimate")
-
-
-def _summary(trajectory) -> dict:
-    attributes = trajectory.attributes
-    return {
-        "outcome": trajectory.outcome,
-        "message": trajectory.message,
-        "phi_c": trajectory.phi_c,
-        "period": trajectory.period,
-        "period_error_estimate": trajectory.period_error_estimate,
-        "revolutions": trajectory.revolutions,
-        "bretherton": attributes.get("bretherton"),
-        "steps": int(trajectory.t.size),
-        "t_final": float(trajectory.t[-1]) if trajectory.t.size else None,
-        "phi_final": float(trajectory.phi[-1]) if trajectory.t.size else None,
-        **{key: attributes[key] for key in SUMMARY_EXTRAS if key in attributes},
-        **({"physical": physical_results(json.loads(attributes["physical"]), phi_c=trajectory.phi_c,
-                                         period=trajectory.period)} if "physical" in attributes else {}),
-        "branch_jumps": trajectory.branch_jumps,
-        "warnings": trajectory.warnings,
-        "wall_time_s": attributes.get("wall_time_s"),
-    }
+    return critical_slip(platelet, rigidity=args.rigidity, method=args.method, discretization=discretization,
+                         tolerance=args.tolerance).to_dict()
 
 
 def _simulate(args: argparse.Namespace) -> dict:
-    from dynplate.core.scene import load_scene
+    from dynplate.api.runs import simulate
+    from dynplate.api.scenes import as_scene
 
-    scene = load_scene(args.scene, tuple(args.set))
+    scene = as_scene(args.scene, args.set)
     if args.resume is not None and args.output is not None:
         raise ParameterError(f"--resume {args.resume!r} and -o {args.output!r}: a resumed run continues "
                              "in its own file; give one of them")
@@ -380,210 +245,100 @@ def _simulate(args: argparse.Namespace) -> dict:
     if args.resume is None and Path(output).exists():
         raise ParameterError(f"output file {output!r} exists; choose another -o, remove it, or "
                              f"continue it with --resume {output}")
-    if scene.run.peclet is not None:  # Brownian: Langevin paths (integrators.langevin)
-        if args.resume is not None:
-            raise ParameterError("--resume: a Brownian run (run.peclet) cannot be continued; run it again")
-        enable_float64()
-        from integrators.langevin import simulate_brownian_scene
-
-        return simulate_brownian_scene(scene, output)
     enable_float64()
-    from integrators import simulate
-
     from dynplate.runtime.progress import ProgressBar
 
     bar = ProgressBar(f"simulate {Path(args.scene).name}")
     try:
-        trajectory = simulate(scene, output, progress=bar, resume=args.resume is not None)
+        result = simulate(scene, output, resume=args.resume is not None, progress=bar)
     finally:
         bar.close()
-    return {**_summary(trajectory), "file": str(output)}
+    return {**result.to_dict(), "file": str(output)}
 
 
 def _analyze(args: argparse.Namespace) -> dict:
-    from dynplate.io.run_file import file_kind
+    from dynplate.api.runs import analyze
 
-    if file_kind(args.trajectory, "analyze") == "brownian":
-        from dynplate.io.brownian_file import read_brownian
-
-        return {**_brownian_summary(read_brownian(args.trajectory)), "file": args.trajectory}
-    from dynplate.io.trajectory import read_trajectory
-
-    return {**_summary(read_trajectory(args.trajectory)), "file": args.trajectory}
+    return analyze(args.trajectory).to_dict()
 
 
-def _brownian_summary(paths) -> dict:
-    """A Brownian file's outcome, its paths' moments after a burn-in of a tenth of the time saved,
-    with standard errors, beside the Fokker-Planck values of the drift the paths followed."""
-    from dynplate.suspension.fokker_planck import Drift, fourier_solution
-    from dynplate.io.brownian_file import path_statistics
+def _plot(args: argparse.Namespace) -> dict:
+    from dynplate.api.runs import plot
 
-    attributes = paths.attributes
-    statistics = path_statistics(paths, paths.t[-1] / 10 if paths.t.size else 0.0)
-    density = fourier_solution(Drift.tabulated(*paths.drift_coefficients), float(attributes["peclet"]))
-    return {"outcome": paths.outcome, "message": paths.message, "peclet": attributes.get("peclet"),
-            "bretherton": attributes.get("bretherton"), "realisations": paths.realisations,
-            "saved_times": int(paths.t.size), "t_final": float(paths.t[-1]) if paths.t.size else None,
-            "seed": attributes.get("seed"), **statistics,
-            "fokker_planck": {key: value for key, value in density.record().items() if key.startswith("mean_")},
-            "wall_time_s": attributes.get("wall_time_s")}
+    return plot(args.trajectory, args.output).to_dict()
 
 
 def _equilibrium(args: argparse.Namespace) -> dict:
-    scene = _scene(args)
-    enable_float64()
-    from dynplate.coupled.stable_state import stable_state
+    from dynplate.api.flexible import equilibrium
+    from dynplate.api.scenes import as_scene
 
+    scene = as_scene(args.scene, args.set, args.tolerance)
+    enable_float64()
     from dynplate.runtime.progress import ProgressBar
 
     bar = ProgressBar(f"equilibrium {Path(args.scene).name}")
     try:
-        result = stable_state(scene, progress=bar)
+        return equilibrium(scene, progress=bar).to_dict()
     finally:
         bar.close()
-    if scene.physical is not None:
-        result["physical"] = scene.physical.results(phi_c=result.get("phi_c"),
-                                                    deflection=result.get("deflection"))
-    return result
 
 
 def _period(args: argparse.Namespace) -> dict:
-    scene = _scene(args)
+    from dynplate.api.flexible import period
+    from dynplate.api.scenes import as_scene
+
+    scene = as_scene(args.scene, args.set, args.tolerance)
     check_period_options(args.points, args.tolerance or DEFAULT_PERIOD_TOLERANCE)
     enable_float64()
-    from dynplate.dynamics.period import quasi_static_period
-
-    result = quasi_static_period(scene, points=args.points)
-    if scene.physical is not None:
-        result["physical"] = scene.physical.results(period=result.get("period"))
-    return result
-
-
-def _plot(args: argparse.Namespace) -> dict:
-    from dynplate.core.validation import check_figure_path
-    from dynplate.io.run_file import file_kind
-
-    check_figure_path("-o", args.output)
-    if file_kind(args.trajectory, "plot") == "brownian":
-        from dynplate.io.brownian_file import read_brownian
-        from dynplate.plots.trajectory import plot_brownian
-
-        return {"figure": str(plot_brownian(read_brownian(args.trajectory), args.output))}
-    from dynplate.io.trajectory import read_trajectory
-    from dynplate.plots.trajectory import plot_trajectory
-
-    return {"figure": str(plot_trajectory(read_trajectory(args.trajectory), args.output))}
+    return period(scene, points=args.points).to_dict()
 
 
 def _brownian(args: argparse.Namespace) -> dict:
-    from dynplate.core.scene import load_scene
-    from dynplate.suspension.scene_drift import PECLET_RANGE, check_peclet, check_sweep
+    from dynplate.api.scenes import as_scene
+    from dynplate.api.suspension import brownian
+    from dynplate.api.suspension_checks import check_peclet, check_sweep
+    from dynplate.suspension.fokker_planck import PECLET_RANGE
 
-    scene = load_scene(args.scene, tuple(args.set))
+    scene = as_scene(args.scene, args.set)
     check_sweep("--peclet-sweep", args.peclet_sweep, *PECLET_RANGE, args.output)
     check_peclet(scene, args.peclet)
     enable_float64()
-    import numpy as np
+    return brownian(scene, peclet=args.peclet, peclet_sweep=_sweep_option(args.peclet_sweep),
+                    output=args.output).to_dict()
 
-    from dynplate.suspension.fokker_planck import critical_peclet, fourier_solution, peclet_sweep
-    from dynplate.plots.suspension import plot_peclet_sweep
-    from dynplate.suspension.scene_drift import scene_drift, scene_peclet
 
-    start = time.perf_counter()
-    drift = scene_drift(scene)
-    peclet = scene_peclet(scene, args.peclet, drift.resistance)
-    statistics = fourier_solution(drift.drift, peclet)
-    record = {**statistics.record(), **drift.record, "critical_peclet": critical_peclet(drift.drift)}
-    if args.peclet_sweep is not None:
-        low, high, count = args.peclet_sweep
-        sweep = peclet_sweep(drift.drift, np.geomspace(low, high, int(count)))
-        bretherton = drift.record["bretherton"]
-        title = (f"B = {bretherton:.6g}" if bretherton is not None
-                 else f"rigidity {scene.platelet.rigidity:g} (quasi-static table)")
-        Path(args.output).parent.mkdir(parents=True, exist_ok=True)
-        plot_peclet_sweep(sweep, title, args.output)
-        record["peclet_sweep"] = {**sweep, "figure": args.output}
-    if scene.physical is not None:
-        record["physical"] = scene.physical.results(phi_c=record["phi_c"], peclet=peclet)
-    return {**record, "wall_time_s": time.perf_counter() - start}
+def _sweep_option(values: list[float] | None) -> tuple[float, float, int] | None:
+    return None if values is None else (values[0], values[1], int(values[2]))
 
 
 def _rheology(args: argparse.Namespace) -> dict:
-    from dynplate.core.scene import load_scene
-    from dynplate.suspension.scene_drift import PECLET_RANGE, check_peclet, check_sweep, has_peclet
+    from dynplate.api.scenes import as_scene
+    from dynplate.api.suspension import rheology
 
-    scene = load_scene(args.scene, tuple(args.set))
-    check_sweep("--peclet-sweep", args.peclet_sweep, *PECLET_RANGE, args.output)
-    check_sweep("--slip-sweep", args.slip_sweep, 1e-8, 1e8, args.output)
-    if args.peclet_sweep is not None and args.slip_sweep is not None:
-        raise ParameterError("--peclet-sweep and --slip-sweep: give one sweep per call")
-    if args.slip_sweep is not None and not scene.platelet.is_rigid:
-        raise ParameterError(f"--slip-sweep with platelet.rigidity = {scene.platelet.rigidity:g}: the slip "
-                             "sweep is rigid-only (a flexible one needs a quasi-static table per slip "
-                             "length; run `dynplate rheology` per slip length, or `dynplate sweep`)")
-    brownian = has_peclet(scene, args.peclet)
-    if brownian:
-        check_peclet(scene, args.peclet)
+    from dynplate.api.suspension_checks import check_rheology_options
+
+    scene = as_scene(args.scene, args.set)
+    check_rheology_options(scene, args.peclet, args.peclet_sweep, args.slip_sweep, args.output)
     enable_float64()
-    import numpy as np
-
-    from dynplate.suspension.fokker_planck import fourier_solution, order_parameter
-    from dynplate.plots.suspension import plot_peclet_rheology, plot_slip_rheology
-    from dynplate.suspension.scene_drift import peclet_rheology_sweep, scene_drift, scene_peclet, slip_rheology_sweep
-
-    start = time.perf_counter()
-    drift = scene_drift(scene)
-    record = dict(drift.record)
-    statistics = None
-    if brownian:
-        statistics = fourier_solution(drift.drift, scene_peclet(scene, args.peclet, drift.resistance))
-        record |= {"order_parameter": order_parameter(statistics), "mean_cos_2phi": statistics.mean_cos_2phi,
-                   "mean_sin_2phi": statistics.mean_sin_2phi, "converged": statistics.converged}
-    rheology = drift.rheology(statistics)
-    record |= rheology.record()
-    if drift.table is not None:
-        record["stresslet_error_estimate"] = drift.bent_stresslets.error_estimate
-    title = f"a/b = {record['aspect_ratio']:g}, lambda/a = {record['slip_length']:g}"
-    if args.peclet_sweep is not None:
-        low, high, count = args.peclet_sweep
-        sweep = peclet_rheology_sweep(drift, np.geomspace(low, high, int(count)))
-        record["peclet_sweep"] = {**sweep, "figure": plot_peclet_rheology(sweep, title, args.output)}
-    if args.slip_sweep is not None:
-        low, high, count = args.slip_sweep
-        sweep = slip_rheology_sweep(scene, np.geomspace(low, high, int(count)), rheology.peclet)
-        title = f"a/b = {record['aspect_ratio']:g}" + ("" if rheology.peclet is None else
-                                                       f", Pe = {rheology.peclet:.3g}")
-        record["slip_sweep"] = {**sweep, "figure": plot_slip_rheology(sweep, title, args.output)}
-    if scene.physical is not None:
-        record["physical"] = scene.physical.results(
-            phi_c=record["phi_c"], peclet=rheology.peclet, intrinsic_viscosity=rheology.intrinsic_viscosity,
-            normal_stress_coefficient=rheology.normal_stress_coefficient)
-    return {**record, "wall_time_s": time.perf_counter() - start}
+    return rheology(scene, peclet=args.peclet, peclet_sweep=_sweep_option(args.peclet_sweep),
+                    slip_sweep=_sweep_option(args.slip_sweep), output=args.output).to_dict()
 
 
 def _sweep(args: argparse.Namespace) -> dict:
-    from dynplate.sweeps.definition import load_sweep
-    from dynplate.sweeps.runner import run_sweep
+    from dynplate.api.sweeps import check_sweep_options, sweep
 
-    sweep = load_sweep(args.sweep)
-    workers = check_integer("--workers", args.workers, minimum=0, maximum=1024)
-    if args.scheduler is not None and not args.scheduler.strip():
-        raise ParameterError("--scheduler '': give an address such as tcp://127.0.0.1:8786")
+    check_sweep_options(args.sweep, args.workers, args.scheduler)
     enable_float64()
-    return run_sweep(sweep, args.output, workers=workers, scheduler=args.scheduler,
-                     progress=sys.stderr.isatty())
+    return sweep(args.sweep, args.output, workers=args.workers, scheduler=args.scheduler,
+                 progress=sys.stderr.isatty()).to_dict()
 
 
 def _plot_sweep(args: argparse.Namespace) -> dict:
-    from dynplate.core.validation import check_figure_path
+    from dynplate.api.sweeps import check_plot_sweep_options, plot_sweep
 
-    check_figure_path("-o", args.output)
-    if not Path(args.sweep_file).is_file():
-        raise ParameterError(f"sweep file {args.sweep_file!r} does not exist")
+    check_plot_sweep_options(args.sweep_file, args.output)
     enable_float64()
-    from dynplate.plots.sweep import plot_sweep
-
-    return plot_sweep(args.sweep_file, args.output, draw_critical=not args.no_critical_curve)
+    return plot_sweep(args.sweep_file, args.output, critical_curve=not args.no_critical_curve).to_dict()
 
 
 COMMANDS = {"omega": _omega, "critical-slip": _critical_slip, "simulate": _simulate,

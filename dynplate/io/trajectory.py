@@ -8,8 +8,17 @@ from pathlib import Path
 
 import numpy as np
 
+from dynplate.io.json_records import json_safe
 from dynplate.io.run_file import WriterStatus, open_for_reading, writer_status
 from dynplate.io.trajectory_file import SHAPE_FIELDS, TRAJECTORY_FIELDS, plain_value
+
+
+# Attributes echoed in a trajectory's summary where the run has them (accuracy, quasi-static mode,
+# health of the flat body's solve).
+SUMMARY_EXTRAS = ("discretization_choice", "tolerance", "error_estimate", "quasi_static", "table_kind",
+                  "table_lower", "table_upper", "table_points", "table_tolerance", "table_error_estimate",
+                  "table_shape_error_estimate", "table_wall_time_s", "solve_residual", "condition_estimate",
+                  "rounding_error_estimate")
 
 
 def revolutions_summary(half_turn_times: np.ndarray, half_turn_time_error: np.ndarray | None) -> dict:
@@ -105,6 +114,34 @@ class Trajectory:
     @property
     def warnings(self) -> list[str]:
         return json.loads(self.attributes.get("warnings", "[]"))
+
+    def to_dict(self) -> dict:
+        """What ``dynplate simulate`` and ``dynplate analyze`` print (JSON-ready)."""
+        from dynplate.core.physical import physical_results
+
+        attributes = self.attributes
+        physical = ({"physical": physical_results(json.loads(attributes["physical"]), phi_c=self.phi_c,
+                                                  period=self.period)} if "physical" in attributes else {})
+        return json_safe({
+            "outcome": self.outcome, "message": self.message, "phi_c": self.phi_c, "period": self.period,
+            "period_error_estimate": self.period_error_estimate, "revolutions": self.revolutions,
+            "bretherton": attributes.get("bretherton"), "steps": int(self.t.size),
+            "t_final": float(self.t[-1]) if self.t.size else None,
+            "phi_final": float(self.phi[-1]) if self.t.size else None,
+            **{key: attributes[key] for key in SUMMARY_EXTRAS if key in attributes}, **physical,
+            "branch_jumps": self.branch_jumps, "warnings": self.warnings,
+            "wall_time_s": attributes.get("wall_time_s")})
+
+    def to_dataset(self):
+        """The per-step rows as an xarray Dataset indexed by t (with the shapes where the body bends)."""
+        import xarray as xr
+
+        data = {"phi": ("t", self.phi), "omega": ("t", self.omega)}
+        if self.theta is not None:
+            data["theta"] = (("t", "s"), self.theta)
+            data["centerline"] = (("t", "centerline_s", "component"), self.centerline)
+        return xr.Dataset(data, coords={"t": self.t}, attrs={key: value for key, value in self.attributes.items()
+                                                             if isinstance(value, (str, int, float))})
 
 
 def read_attributes(path: str | Path) -> tuple[dict, int]:

@@ -8,10 +8,8 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
 
-from dynplate.suspension.fokker_planck import PECLET_RANGE, Drift, physical_peclet
-from dynplate.core.validation import check_figure_path
+from dynplate.suspension.fokker_planck import Drift, physical_peclet
 from dynplate.core.scene import Scene
-from dynplate.core.validation import ParameterError, check_integer, check_real
 
 if TYPE_CHECKING:  # the solvers load when first used: the checks below run before JAX is imported
     from dynplate.suspension.rheology import StressletLaw
@@ -58,36 +56,6 @@ class SceneDrift:
         if statistics is None:
             return deterministic_rheology(self.flat_law, self.drift.bretherton)
         return brownian_rheology(self.flat_law, statistics)
-
-
-def has_peclet(scene: Scene, peclet: float | None) -> bool:
-    """A Peclet number is given: ``peclet`` (--peclet), the scene's ``run.peclet``, or its [physical]
-    temperature and depth (in that order of precedence, :func:`scene_peclet`)."""
-    return (peclet is not None or scene.run.peclet is not None
-            or (scene.physical is not None and {"temperature_K", "depth_m"} <= set(scene.physical.record())))
-
-
-def check_peclet(scene: Scene, peclet: float | None) -> None:
-    """Before any work: ``peclet`` in range, or the scene gives one (:func:`has_peclet`)."""
-    if peclet is not None:
-        check_real("--peclet", peclet, minimum=PECLET_RANGE[0], maximum=PECLET_RANGE[1])
-    elif not has_peclet(scene, None):
-        raise ParameterError("--peclet is required unless the scene gives run.peclet or its [physical] "
-                             "section gives temperature and depth (the body's extent along the "
-                             "vorticity), from which Pe follows")
-
-
-def check_sweep(name: str, sweep: list[float] | None, minimum: float, maximum: float, output) -> None:
-    """A START STOP COUNT sweep option: START, STOP in range and ascending, COUNT >= 2, a plot file."""
-    if sweep is None:
-        return
-    start, stop, count = sweep
-    check_real(f"{name} START", start, minimum=minimum, maximum=maximum)
-    check_real(f"{name} STOP", stop, minimum=start, maximum=maximum)
-    check_integer(f"{name} COUNT", count, minimum=2, maximum=10000)
-    if output is None:
-        raise ParameterError(f"{name} needs -o OUT.png for its plot")
-    check_figure_path("-o", output)
 
 
 def scene_peclet(scene: Scene, peclet: float | None, resistance: float) -> float:

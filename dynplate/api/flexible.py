@@ -1,0 +1,44 @@
+"""``equilibrium`` and ``period``: the stable state of a platelet (flexible or rigid) found directly,
+and the tumbling period of a flexible one from its quasi-static states, neither by time stepping."""
+
+from collections.abc import Callable, Sequence
+
+from dynplate.api.result import Result
+from dynplate.api.scenes import SceneLike, as_scene
+from dynplate.core.limits import DEFAULT_PERIOD_TOLERANCE
+from dynplate.core.validation import check_period_options
+
+
+def equilibrium(scene: SceneLike, *, overrides: Sequence[str] = (), tolerance: float | None = None,
+                progress: Callable[[float, str], None] | None = None) -> Result:
+    """phi_c, the deflection n0(-1) and the branch followed to them (``dynplate equilibrium``), with
+    the accuracy and health fields; ``tolerance`` (relative, phi_c and n0(-1)) overrides the scene's
+    ``numerics.tolerance``. A scene in physical units adds ``physical`` (phi_c in degrees, the
+    deflection in nm)."""
+    scene = as_scene(scene, overrides, tolerance)
+    from dynplate.core.platelet import require_float64
+
+    require_float64()
+    from dynplate.coupled.stable_state import stable_state
+
+    record = stable_state(scene, progress=progress)
+    if scene.physical is not None:
+        record["physical"] = scene.physical.results(phi_c=record.get("phi_c"), deflection=record.get("deflection"))
+    return Result("equilibrium", record)
+
+
+def period(scene: SceneLike, *, overrides: Sequence[str] = (), points: int = 32,
+           tolerance: float | None = None) -> Result:
+    """The tumbling period of a flexible platelet, 2 int_0^pi dphi / |Omega|, from ``points``
+    quasi-static states doubled until ``tolerance`` (relative) is met (``dynplate period``)."""
+    scene = as_scene(scene, overrides, tolerance)
+    check_period_options(points, tolerance or DEFAULT_PERIOD_TOLERANCE)
+    from dynplate.core.platelet import require_float64
+
+    require_float64()
+    from dynplate.dynamics.period import quasi_static_period
+
+    record = quasi_static_period(scene, points=points)
+    if scene.physical is not None:
+        record["physical"] = scene.physical.results(period=record.get("period"))
+    return Result("period", record)

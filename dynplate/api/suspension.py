@@ -1,0 +1,97 @@
+"""``brownian`` and ``rheology``: the steady orientation statistics of a Brownian platelet
+(Fokker-Planck) and the dilute suspension's intrinsic viscosity and normal stress coefficient,
+deterministic or Brownian, with sweeps in the Peclet number or the slip length drawn to a figure."""
+
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from dynplate.api.result import Result
+from dynplate.api.scenes import SceneLike, as_scene
+from dynplate.api.suspension_checks import check_peclet, check_rheology_options, check_sweep
+from dynplate.suspension.fokker_planck import PECLET_RANGE
+
+Sweep = tuple[float, float, int] | None  # (start, stop, count), geometric
+
+
+def brownian(scene: SceneLike, *, overrides: Sequence[str] = (), peclet: float | None = None,
+             peclet_sweep: Sweep = None, output: str | Path | None = None) -> Result:
+    """The steady orientation distribution at ``peclet`` (default: the scene's ``run.peclet``, else its
+    [physical] temperature and depth): moments, most probable angle, mean rotation rate, critical Pe
+    (``dynplate brownian``); ``peclet_sweep`` adds the order parameter and mean rate over a range of
+    Pe, drawn to ``output`` (``to_dataset("peclet_sweep")``)."""
+    scene = as_scene(scene, overrides)
+    check_sweep("--peclet-sweep", list(peclet_sweep) if peclet_sweep else None, *PECLET_RANGE, output)
+    check_peclet(scene, peclet)
+    from dynplate.core.platelet import require_float64
+
+    require_float64()
+    import numpy as np
+
+    from dynplate.plots.suspension import plot_peclet_sweep
+    from dynplate.suspension.fokker_planck import critical_peclet, fourier_solution
+    from dynplate.suspension.fokker_planck import peclet_sweep as sweep_peclet
+    from dynplate.suspension.scene_drift import scene_drift, scene_peclet
+
+    start = time.perf_counter()
+    drift = scene_drift(scene)
+    peclet = scene_peclet(scene, peclet, drift.resistance)
+    statistics = fourier_solution(drift.drift, peclet)
+    record = {**statistics.record(), **drift.record, "critical_peclet": critical_peclet(drift.drift)}
+    if peclet_sweep is not None:
+        low, high, count = peclet_sweep
+        swept = sweep_peclet(drift.drift, np.geomspace(low, high, int(count)))
+        bretherton = drift.record["bretherton"]
+        title = (f"B = {bretherton:.6g}" if bretherton is not None
+                 else f"rigidity {scene.platelet.rigidity:g} (quasi-static table)")
+        record["peclet_sweep"] = {**swept, "figure": plot_peclet_sweep(swept, title, output)}
+    if scene.physical is not None:
+        record["physical"] = scene.physical.results(phi_c=record["phi_c"], peclet=peclet)
+    return Result("brownian", {**record, "wall_time_s": time.perf_counter() - start})
+
+
+def rheology(scene: SceneLike, *, overrides: Sequence[str] = (), peclet: float | None = None,
+             peclet_sweep: Sweep = None, slip_sweep: Sweep = None, output: str | Path | None = None) -> Result:
+    """The stresslet, intrinsic viscosity and first normal stress coefficient of a dilute suspension of
+    the scene's platelets (``dynplate rheology``): Brownian where a Peclet number is given (or the
+    scene gives one), deterministic otherwise; ``peclet_sweep`` or ``slip_sweep`` (rigid only) adds
+    them over a range, drawn to ``output``."""
+    scene = as_scene(scene, overrides)
+    brownian_peclet = check_rheology_options(scene, peclet, peclet_sweep, slip_sweep, output)
+    from dynplate.core.platelet import require_float64
+
+    require_float64()
+    import numpy as np
+
+    from dynplate.plots.suspension import plot_peclet_rheology, plot_slip_rheology
+    from dynplate.suspension.fokker_planck import fourier_solution, order_parameter
+    from dynplate.suspension.scene_drift import peclet_rheology_sweep, scene_drift, scene_peclet, slip_rheology_sweep
+
+    start = time.perf_counter()
+    drift = scene_drift(scene)
+    record = dict(drift.record)
+    statistics = None
+    if brownian_peclet:
+        statistics = fourier_solution(drift.drift, scene_peclet(scene, peclet, drift.resistance))
+        record |= {"order_parameter": order_parameter(statistics), "mean_cos_2phi": statistics.mean_cos_2phi,
+                   "mean_sin_2phi": statistics.mean_sin_2phi, "converged": statistics.converged}
+    rheology = drift.rheology(statistics)
+    record |= rheology.record()
+    if drift.table is not None:
+        record["stresslet_error_estimate"] = drift.bent_stresslets.error_estimate
+    title = f"a/b = {record['aspect_ratio']:g}, lambda/a = {record['slip_length']:g}"
+    if peclet_sweep is not None:
+        low, high, count = peclet_sweep
+        swept = peclet_rheology_sweep(drift, np.geomspace(low, high, int(count)))
+        record["peclet_sweep"] = {**swept, "figure": plot_peclet_rheology(swept, title, output)}
+    if slip_sweep is not None:
+        low, high, count = slip_sweep
+        swept = slip_rheology_sweep(scene, np.geomspace(low, high, int(count)), rheology.peclet)
+        title = f"a/b = {record['aspect_ratio']:g}" + ("" if rheology.peclet is None else
+                                                       f", Pe = {rheology.peclet:.3g}")
+        record["slip_sweep"] = {**swept, "figure": plot_slip_rheology(swept, title, output)}
+    if scene.physical is not None:
+        record["physical"] = scene.physical.results(
+            phi_c=record["phi_c"], peclet=rheology.peclet, intrinsic_viscosity=rheology.intrinsic_viscosity,
+            normal_stress_coefficient=rheology.normal_stress_coefficient)
+    return Result("rheology", {**record, "wall_time_s": time.perf_counter() - start})
