@@ -67,16 +67,23 @@ if TYPE_CHECKING:  # explicit imports for type checkers and IDEs
     from dynplate.api.runs import analyze, plot, simulate  # noqa: F401
     from dynplate.api.suspension import brownian, rheology  # noqa: F401
     from dynplate.api.sweeps import plot_sweep, sweep  # noqa: F401
-    from dynplate.io.trajectory import Trajectory  # noqa: F401
-    from dynplate.stokes.critical_slip import CriticalSlip  # noqa: F401
-    from dynplate.stokes.rotation import RotationRate, bretherton_parameter  # noqa: F401
-    from dynplate.stokes.critical_slip import critical_slip_length  # noqa: F401
-    from dynplate.stokes.rotation import rotation_rate  # noqa: F401
-    from dynplate.stokes.bretherton import BrethertonLaw  # noqa: F401
-    from dynplate.coupled.stable_state import stable_state  # noqa: F401
-    from dynplate.io.trajectory import read_trajectory  # noqa: F401
     from dynplate.core.model import BeamModel  # noqa: F401
     from dynplate.core.platelet import Discretization, Platelet, enable_float64  # noqa: F401
-    from dynplate.stokes.rigid_body import RigidBody, assemble_rigid_body  # noqa: F401
     from dynplate.core.scene import Scene, load_scene  # noqa: F401
     from dynplate.core.validation import ComputationError, ParameterError  # noqa: F401
+    from dynplate.coupled.stable_state import stable_state  # noqa: F401
+    from dynplate.io.trajectory import (
+        Trajectory,  # noqa: F401
+        read_trajectory,  # noqa: F401
+    )
+    from dynplate.stokes.bretherton import BrethertonLaw  # noqa: F401
+    from dynplate.stokes.critical_slip import (
+        CriticalSlip,  # noqa: F401
+        critical_slip_length,  # noqa: F401
+    )
+    from dynplate.stokes.rigid_body import RigidBody, assemble_rigid_body  # noqa: F401
+    from dynplate.stokes.rotation import (  # noqa: F401
+        RotationRate,
+        bretherton_parameter,
+        rotation_rate,  # noqa: F401
+    )

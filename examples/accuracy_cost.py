@@ -36,10 +36,10 @@ import dynplate as dp  # noqa: E402
 dp.enable_float64()
 
 from dynplate.core.accuracy import FLEXIBLE_LADDER, RIGID_LADDER  # noqa: E402
-from dynplate.stokes.critical_slip import critical_slip_length, critical_slip_to_tolerance  # noqa: E402
-from dynplate.dynamics.period import quasi_static_period  # noqa: E402
-from dynplate.coupled.stable_state import stable_state  # noqa: E402
 from dynplate.core.scene import load_scene, with_discretization  # noqa: E402
+from dynplate.coupled.stable_state import stable_state  # noqa: E402
+from dynplate.dynamics.period import quasi_static_period  # noqa: E402
+from dynplate.stokes.critical_slip import critical_slip_length, critical_slip_to_tolerance  # noqa: E402
 from integrators import simulate  # noqa: E402
 
 FIGURE = Path("outputs/accuracy_cost.png")
@@ -86,14 +86,18 @@ def rigid_critical_slip() -> dict[str, list]:
     for rung in RIGID_LADDER.rungs[:-2]:
         d = rung.discretization
         result, seconds = warm(critical_slip_length, platelet, d)
-        rows.append((f"rung res {d.resolution} jl {d.joint_levels}",
-                     abs(result.slip_over_b / reference - 1), seconds))
+        rows.append((f"rung res {d.resolution} jl {d.joint_levels}", abs(result.slip_over_b / reference - 1), seconds))
     print_rows("lambda_c / b, a/b = 30, each rung", rows)
     requested = []
     for tolerance in (1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10):
         refinement, seconds = warm(critical_slip_to_tolerance, platelet, tolerance)
-        requested.append((f"--tolerance {tolerance:g} -> res {refinement.discretization.resolution}",
-                          abs(refinement.result.slip_over_b / reference - 1), seconds))
+        requested.append(
+            (
+                f"--tolerance {tolerance:g} -> res {refinement.discretization.resolution}",
+                abs(refinement.result.slip_over_b / reference - 1),
+                seconds,
+            )
+        )
     print_rows("lambda_c / b, a/b = 30, --tolerance T (error must be < T)", requested)
     return {"each rung": rows, "--tolerance T": requested}
 
@@ -105,8 +109,9 @@ def first(function, *args) -> tuple[object, float]:
     return result, time.perf_counter() - start
 
 
-def on_flexible_rungs(scene, evaluate, title: str, rungs: int, timing=warm,
-                      reference: float | None = None) -> list[tuple[str, float, float]]:
+def on_flexible_rungs(
+    scene, evaluate, title: str, rungs: int, timing=warm, reference: float | None = None
+) -> list[tuple[str, float, float]]:
     """evaluate(scene) -> value on the first ``rungs`` flexible rungs, against ``reference`` (default:
     the value on the next rung)."""
     if reference is None:
@@ -115,17 +120,20 @@ def on_flexible_rungs(scene, evaluate, title: str, rungs: int, timing=warm,
     for rung in FLEXIBLE_LADDER.rungs[:rungs]:
         d = rung.discretization
         value, seconds = timing(evaluate, with_discretization(scene, d))
-        rows.append((f"res {d.resolution} p {d.nodes_per_panel} jl {d.joint_levels}",
-                     abs(value / reference - 1), seconds))
+        rows.append(
+            (f"res {d.resolution} p {d.nodes_per_panel} jl {d.joint_levels}", abs(value / reference - 1), seconds)
+        )
     print_rows(title, rows)
     return rows
 
 
 def trajectory_period(scene, *, quasi_static: str, rtol: float, revolutions: int) -> float:
     """The mean period of a trajectory of the scene (written to a temporary file)."""
-    scene = replace(scene, numerics=replace(scene.numerics, quasi_static=quasi_static, rtol=rtol,
-                                            atol=rtol / 100),
-                    run=replace(scene.run, max_revolutions=revolutions, t_end=50.0 * revolutions))
+    scene = replace(
+        scene,
+        numerics=replace(scene.numerics, quasi_static=quasi_static, rtol=rtol, atol=rtol / 100),
+        run=replace(scene.run, max_revolutions=revolutions, t_end=50.0 * revolutions),
+    )
     with tempfile.TemporaryDirectory() as folder:
         trajectory = simulate(scene, Path(folder) / "orbit.h5")
     if trajectory.outcome != "tumbling":
@@ -134,19 +142,35 @@ def trajectory_period(scene, *, quasi_static: str, rtol: float, revolutions: int
 
 
 def flexible_orbit(scene) -> dict[str, list]:
-    reference = quasi_static_period(with_discretization(scene, FLEXIBLE_LADDER.rungs[2].discretization),
-                                    tolerance=1e-7)["period"]
+    reference = quasi_static_period(
+        with_discretization(scene, FLEXIBLE_LADDER.rungs[2].discretization), tolerance=1e-7
+    )["period"]
     title = "flexible tumbling period, rigidity 1 (one call, compilation included)"
     return {
         "quasi-static period (trapezoid)": on_flexible_rungs(
-            scene, lambda s: quasi_static_period(s, tolerance=1e-7)["period"], f"{title}: quasi-static",
-            2, first, reference),
+            scene,
+            lambda s: quasi_static_period(s, tolerance=1e-7)["period"],
+            f"{title}: quasi-static",
+            2,
+            first,
+            reference,
+        ),
         "tabulated trajectory, 3 revolutions": on_flexible_rungs(
-            scene, lambda s: trajectory_period(s, quasi_static="tabulated", rtol=1e-10, revolutions=3),
-            f"{title}: tabulated trajectory", 2, first, reference),
+            scene,
+            lambda s: trajectory_period(s, quasi_static="tabulated", rtol=1e-10, revolutions=3),
+            f"{title}: tabulated trajectory",
+            2,
+            first,
+            reference,
+        ),
         "direct trajectory, 1 revolution": on_flexible_rungs(
-            scene, lambda s: trajectory_period(s, quasi_static="direct", rtol=1e-6, revolutions=1),
-            f"{title}: direct trajectory", 1, first, reference),
+            scene,
+            lambda s: trajectory_period(s, quasi_static="direct", rtol=1e-6, revolutions=1),
+            f"{title}: direct trajectory",
+            1,
+            first,
+            reference,
+        ),
     }
 
 
@@ -168,8 +192,11 @@ def plot(panels: list[tuple[str, dict[str, list]]]) -> None:
         axis.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda value, _: f"{value:g}"))
         axis.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         axis.legend(fontsize=8)
-    figure.suptitle(f"dynplate {dp.__version__}, JAX {jax.__version__} on {jax.devices()[0].platform}, "
-                    f"{os.cpu_count()} cores {platform.machine()}, {platform.node()}", fontsize=9)
+    figure.suptitle(
+        f"dynplate {dp.__version__}, JAX {jax.__version__} on {jax.devices()[0].platform}, "
+        f"{os.cpu_count()} cores {platform.machine()}, {platform.node()}",
+        fontsize=9,
+    )
     figure.tight_layout()
     FIGURE.parent.mkdir(exist_ok=True)
     figure.savefig(FIGURE, dpi=120)
@@ -178,14 +205,27 @@ def plot(panels: list[tuple[str, dict[str, list]]]) -> None:
 
 def main() -> None:
     print(f"JAX {jax.__version__} on {jax.devices()[0].platform}, {platform.node()}")
-    panels = [("Omega(0), a/b = 100, slip = b (absolute)", rigid_omega()),
-              ("lambda_c / b, a/b = 30 (relative)", rigid_critical_slip())]
+    panels = [
+        ("Omega(0), a/b = 100, slip = b (absolute)", rigid_omega()),
+        ("lambda_c / b, a/b = 30 (relative)", rigid_critical_slip()),
+    ]
     paper = load_scene("examples/scenes/flexible_graphene.toml")
-    panels.append(("flexible equilibrium n0(-1), paper case (relative)", {
-        "direct (equilibrium at each state)": on_flexible_rungs(
-            paper, lambda s: stable_state(s)["deflection"], "flexible equilibrium n0(-1), rigidity 0.1", 3)}))
-    panels.append(("flexible orbit period, rigidity 1 (relative)",
-                   flexible_orbit(load_scene("examples/scenes/flexible_tumbling.toml"))))
+    panels.append(
+        (
+            "flexible equilibrium n0(-1), paper case (relative)",
+            {
+                "direct (equilibrium at each state)": on_flexible_rungs(
+                    paper, lambda s: stable_state(s)["deflection"], "flexible equilibrium n0(-1), rigidity 0.1", 3
+                )
+            },
+        )
+    )
+    panels.append(
+        (
+            "flexible orbit period, rigidity 1 (relative)",
+            flexible_orbit(load_scene("examples/scenes/flexible_tumbling.toml")),
+        )
+    )
     plot(panels)
 
 

@@ -20,16 +20,17 @@ from scipy.integrate import quad  # noqa: E402
 import dynplate as dp  # noqa: E402
 from dynplate.elastic.beam import solve_beam  # noqa: E402
 from dynplate.elastic.beam_grid import beam_grid  # noqa: E402
-from dynplate.geometry import build_shape  # noqa: E402
 from dynplate.elastic.loads import Loads  # noqa: E402
+from dynplate.geometry import build_shape  # noqa: E402
 
 A1, A2, A3 = 0.47, 0.005, -0.01
 
 
 def loads_for(normal, grid, first_end=0.0, second_end=0.0):
     zero = jnp.zeros(grid.size)
-    return Loads(normal, zero, zero, zero, jnp.asarray(0.0), jnp.asarray(0.0), jnp.asarray(-second_end),
-                 jnp.asarray(first_end))
+    return Loads(
+        normal, zero, zero, zero, jnp.asarray(0.0), jnp.asarray(0.0), jnp.asarray(-second_end), jnp.asarray(first_end)
+    )
 
 
 def end_value(grid, solution) -> float:
@@ -50,15 +51,17 @@ def polynomial_error(grid) -> float:
     c, k = polynomial_solution(length)
     exact = c * s**6 / 120 + A3 * s**4 / 24 + k * s**2 / 2
     nodes = jnp.asarray(grid.s)
-    solution = solve_beam(grid, loads_for(-(c * nodes**3 + A3 * nodes), grid, A1, A2), jnp.asarray(1.0),
-                          dp.BeamModel(tension=False))
+    solution = solve_beam(
+        grid, loads_for(-(c * nodes**3 + A3 * nodes), grid, A1, A2), jnp.asarray(1.0), dp.BeamModel(tension=False)
+    )
     return abs(end_value(grid, solution) - exact)
 
 
 def smooth_error(grid) -> float:
     length = grid.slender_half_length
-    solution = solve_beam(grid, loads_for(-jnp.sin(3 * jnp.asarray(grid.s)), grid), jnp.asarray(1.0),
-                          dp.BeamModel(tension=False))
+    solution = solve_beam(
+        grid, loads_for(-jnp.sin(3 * jnp.asarray(grid.s)), grid), jnp.asarray(1.0), dp.BeamModel(tension=False)
+    )
 
     def slope(x):
         return (np.cos(3 * length) * (x + length) - (np.sin(3 * x) + np.sin(3 * length)) / 3) / 3
@@ -72,8 +75,9 @@ def draw(axis) -> None:
     rows = []
     print(f"{'panels':>6} {'nodes':>6} {'mean spacing':>13} {'Eq. 14 error':>13} {'sin 3s error':>13}")
     for resolution in (2, 3, 4, 6, 8):
-        grid = beam_grid(build_shape(dp.Platelet("graphene", 10.0),
-                                     dp.Discretization(resolution, nodes_per_panel=6, joint_levels=0)))
+        grid = beam_grid(
+            build_shape(dp.Platelet("graphene", 10.0), dp.Discretization(resolution, nodes_per_panel=6, joint_levels=0))
+        )
         spacing = grid.slender_half_length / grid.size
         rows.append((spacing, polynomial_error(grid), smooth_error(grid)))
         print(f"{grid.size // 6:>6d} {grid.size:>6d} {spacing:>13.4e} {rows[-1][1]:>13.2e} {rows[-1][2]:>13.2e}")

@@ -33,10 +33,14 @@ def evaluate(platelet: dp.Platelet, discretization: dp.Discretization) -> tuple[
 
 def main() -> None:
     dp.enable_float64()
-    print(f"JAX {jax.__version__} on {jax.devices()[0].platform}; lambda = b; "
-          f"reference resolution {REFERENCE.resolution}, joint_levels {REFERENCE.joint_levels}")
-    header = (f"{'a/b':>6} {'resolution':>10} {'joint_lv':>8} {'nodes':>6} {'|error Omega(0)|':>16} "
-              f"{'first s':>8} {'warm s':>7} {'first/warm':>10}")
+    print(
+        f"JAX {jax.__version__} on {jax.devices()[0].platform}; lambda = b; "
+        f"reference resolution {REFERENCE.resolution}, joint_levels {REFERENCE.joint_levels}"
+    )
+    header = (
+        f"{'a/b':>6} {'resolution':>10} {'joint_lv':>8} {'nodes':>6} {'|error Omega(0)|':>16} "
+        f"{'first s':>8} {'warm s':>7} {'first/warm':>10}"
+    )
     print(header)
     for aspect_ratio in (10.0, 100.0, 1000.0):
         platelet = dp.Platelet("graphene", aspect_ratio, slip_length=1.0 / aspect_ratio)
@@ -46,9 +50,11 @@ def main() -> None:
             omega, first = evaluate(platelet, discretization)
             _, warm = evaluate(platelet, discretization)
             nodes = build_shape(platelet, discretization).node_count
-            print(f"{aspect_ratio:>6g} {discretization.resolution:>10d} {discretization.joint_levels:>8d} "
-                  f"{nodes:>6d} {abs(omega - reference):>16.2e} {first:>8.2f} {warm:>7.2f} "
-                  f"{first / warm:>10.1f}")
+            print(
+                f"{aspect_ratio:>6g} {discretization.resolution:>10d} {discretization.joint_levels:>8d} "
+                f"{nodes:>6d} {abs(omega - reference):>16.2e} {first:>8.2f} {warm:>7.2f} "
+                f"{first / warm:>10.1f}"
+            )
 
 
 if __name__ == "__main__":

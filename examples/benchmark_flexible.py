@@ -14,13 +14,12 @@ discretisation. Run:
 
 import time
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 import dynplate as dp
-import equinox as eqx
-
 from dynplate.coupled.coupling import CoupledProblem, coupled_map
 from dynplate.dynamics.vector_field import FlexibleField, FlexibleState, flexible_rate
 
@@ -55,43 +54,50 @@ def measure(discretization: dp.Discretization, symmetric: bool = True) -> dict:
     body = problem.body
     field = FlexibleField(body)
     forward = FlexibleField(body, sensitivity_tolerance=1e-7, shape_rate="forward")
-    jvp = eqx.filter_jit(lambda body, th: jax.jvp(lambda t: coupled_map(body, t, phi, *args)[0], (th,),
-                                                  (th,)))
+    jvp = eqx.filter_jit(lambda body, th: jax.jvp(lambda t: coupled_map(body, t, phi, *args)[0], (th,), (th,)))
     rate = flexible_rate(field, FlexibleState(jnp.asarray(PHI - STEP), jnp.asarray(before.theta)), args)
     predicted = FlexibleState(phi, jnp.asarray(before.theta) + STEP * rate.theta / rate.phi)
     return {
-        "surface nodes": problem.shape.node_count, "beam nodes": problem.grid.size,
+        "surface nodes": problem.shape.node_count,
+        "beam nodes": problem.grid.size,
         "near panels": problem.body.near_panels,
         "map ms": 1e3 * warm_seconds(coupled_map, body, theta, phi, *args),
         "jvp ms": 1e3 * warm_seconds(jvp, body, theta),
         "rhs ms": 1e3 * warm_seconds(flexible_rate, field, predicted, args),
         "rhs fwd ms": 1e3 * warm_seconds(flexible_rate, forward, predicted, args),
-        "omega": state.omega, "deflection": state.deflection,
+        "omega": state.omega,
+        "deflection": state.deflection,
     }
 
 
 def main() -> None:
     dp.enable_float64()
-    print(f"JAX {jax.__version__} on {jax.devices()[0].platform}; a/b = 10, no slip, rigidity {RIGIDITY:g}, "
-          f"phi = {PHI}; errors against resolution {REFERENCE.resolution}, joint_levels "
-          f"{REFERENCE.joint_levels}")
+    print(
+        f"JAX {jax.__version__} on {jax.devices()[0].platform}; a/b = 10, no slip, rigidity {RIGIDITY:g}, "
+        f"phi = {PHI}; errors against resolution {REFERENCE.resolution}, joint_levels "
+        f"{REFERENCE.joint_levels}"
+    )
     reference = measure(REFERENCE)
-    print(f"{'res':>4} {'p':>3} {'jl':>3} {'nodes':>6} {'beam':>5} {'K':>3} {'|err Omega|':>12} "
-          f"{'|err n0(-1)|':>13} {'system':>6} {'map ms':>8} {'jvp ms':>8} {'rhs ms':>8} {'rhs fwd ms':>10}"
-          f" {'rhs/map':>8}"
-          f" {'rhs full/half':>13}")
+    print(
+        f"{'res':>4} {'p':>3} {'jl':>3} {'nodes':>6} {'beam':>5} {'K':>3} {'|err Omega|':>12} "
+        f"{'|err n0(-1)|':>13} {'system':>6} {'map ms':>8} {'jvp ms':>8} {'rhs ms':>8} {'rhs fwd ms':>10}"
+        f" {'rhs/map':>8}"
+        f" {'rhs full/half':>13}"
+    )
     for discretization in CASES + (REFERENCE,):
         half = reference if discretization is REFERENCE else measure(discretization)
         full = measure(discretization, symmetric=False)
         jax.clear_caches()  # one layout's programs at a time (a run keeping all of them ran out of memory)
         for label, row in (("full", full), ("half", half)):
             ratio = f"{full['rhs ms'] / half['rhs ms']:>13.1f}" if label == "half" else ""
-            print(f"{discretization.resolution:>4d} {discretization.nodes_per_panel:>3d} "
-                  f"{discretization.joint_levels:>3d} {row['surface nodes']:>6d} {row['beam nodes']:>5d} "
-                  f"{row['near panels']:>3d} {abs(row['omega'] - reference['omega']):>12.2e} "
-                  f"{abs(row['deflection'] - reference['deflection']):>13.2e} {label:>6} "
-                  f"{row['map ms']:>8.1f} {row['jvp ms']:>8.1f} {row['rhs ms']:>8.1f} {row['rhs fwd ms']:>10.1f} "
-                  f"{row['rhs ms'] / row['map ms']:>8.1f} {ratio}")
+            print(
+                f"{discretization.resolution:>4d} {discretization.nodes_per_panel:>3d} "
+                f"{discretization.joint_levels:>3d} {row['surface nodes']:>6d} {row['beam nodes']:>5d} "
+                f"{row['near panels']:>3d} {abs(row['omega'] - reference['omega']):>12.2e} "
+                f"{abs(row['deflection'] - reference['deflection']):>13.2e} {label:>6} "
+                f"{row['map ms']:>8.1f} {row['jvp ms']:>8.1f} {row['rhs ms']:>8.1f} {row['rhs fwd ms']:>10.1f} "
+                f"{row['rhs ms'] / row['map ms']:>8.1f} {ratio}"
+            )
 
 
 if __name__ == "__main__":

@@ -28,8 +28,10 @@ from dynplate.coupled.coupling import BeamModel, CoupledProblem, coupled_map  # 
 from dynplate.numerics.krylov import gmres  # noqa: E402
 
 TOLERANCE = 1e-7  # FlexibleField.sensitivity_tolerance
-GRIDS = {"96 nodes": Discretization(resolution=2, joint_levels=0, nodes_per_panel=8),
-         "640 nodes": Discretization(resolution=4, joint_levels=2)}
+GRIDS = {
+    "96 nodes": Discretization(resolution=2, joint_levels=0, nodes_per_panel=8),
+    "640 nodes": Discretization(resolution=4, joint_levels=2),
+}
 
 
 def system(problem, theta, phi, slip, rigidity):
@@ -52,17 +54,22 @@ def solvers(size: int):
 
     def with_lineax(operator, rhs):
         linear = lx.FunctionLinearOperator(operator, jax.eval_shape(lambda: rhs))
-        solution = lx.linear_solve(linear, rhs, lx.GMRES(rtol=TOLERANCE, atol=0.0, restart=steps,
-                                                          max_steps=steps), throw=False)
+        solution = lx.linear_solve(
+            linear, rhs, lx.GMRES(rtol=TOLERANCE, atol=0.0, restart=steps, max_steps=steps), throw=False
+        )
         return solution.value, solution.stats["num_steps"]
 
     def with_jax_scipy(operator, rhs):
-        x, _ = jax.scipy.sparse.linalg.gmres(operator, rhs, tol=TOLERANCE, atol=0.0, restart=steps,
-                                             maxiter=1, solve_method="incremental")
+        x, _ = jax.scipy.sparse.linalg.gmres(
+            operator, rhs, tol=TOLERANCE, atol=0.0, restart=steps, maxiter=1, solve_method="incremental"
+        )
         return x, jnp.asarray(-1)
 
-    return {"dynplate.numerics.krylov.gmres": ours, "lineax.GMRES": with_lineax,
-            "jax.scipy.sparse.linalg.gmres": with_jax_scipy}
+    return {
+        "dynplate.numerics.krylov.gmres": ours,
+        "lineax.GMRES": with_lineax,
+        "jax.scipy.sparse.linalg.gmres": with_jax_scipy,
+    }
 
 
 def main() -> None:
@@ -75,6 +82,7 @@ def main() -> None:
         slip, rigidity = jnp.asarray(0.8), jnp.asarray(0.1)
         times = {}
         for label, solve in solvers(problem.grid.size).items():
+
             @jax.jit
             def run(theta, phi, slip, rigidity, solve=solve):
                 operator, rhs = system(problem, theta, phi, slip, rigidity)
@@ -95,8 +103,10 @@ def main() -> None:
             shown = "-" if int(products) < 0 else str(int(products))
             print(f"{name:>10} | {label:<30} | {best:13.4f} | {shown:>8} | {float(residual):9.2e}")
         ours = times["dynplate.numerics.krylov.gmres"]
-        print(f"{'':>10} | time / dynplate.numerics.krylov.gmres: "
-              + ", ".join(f"{k} {v / ours:.2f}" for k, v in times.items()))
+        print(
+            f"{'':>10} | time / dynplate.numerics.krylov.gmres: "
+            + ", ".join(f"{k} {v / ours:.2f}" for k, v in times.items())
+        )
 
 
 if __name__ == "__main__":

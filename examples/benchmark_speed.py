@@ -24,42 +24,110 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_BASELINE = "1304fc9"  # main before the speed work
 
 JOBS = [
-    ("critical-slip a/b=30 (res 10, jl 6)",
-     ["critical-slip", "--aspect-ratio", "30", "--resolution", "10", "--joint-levels", "6", "--json"],
-     "slip_over_b"),
+    (
+        "critical-slip a/b=30 (res 10, jl 6)",
+        ["critical-slip", "--aspect-ratio", "30", "--resolution", "10", "--joint-levels", "6", "--json"],
+        "slip_over_b",
+    ),
     ("critical-slip a/b=100 (default)", ["critical-slip", "--aspect-ratio", "100", "--json"], "slip_over_b"),
     ("critical-slip a/b=1000 (default)", ["critical-slip", "--aspect-ratio", "1000", "--json"], "slip_over_b"),
-    ("omega a/b=1000, lambda=b (default)",
-     ["omega", "--aspect-ratio", "1000", "--slip-length", "0.001", "--phi", "0", "--json"], "omega"),
-    ("equilibrium, paper case (rigidity 0.1)", ["equilibrium", "examples/scenes/flexible_graphene.toml", "--json"],
-     "deflection"),
+    (
+        "omega a/b=1000, lambda=b (default)",
+        ["omega", "--aspect-ratio", "1000", "--slip-length", "0.001", "--phi", "0", "--json"],
+        "omega",
+    ),
+    (
+        "equilibrium, paper case (rigidity 0.1)",
+        ["equilibrium", "examples/scenes/flexible_graphene.toml", "--json"],
+        "deflection",
+    ),
     ("period, flexible tumbling", ["period", "examples/scenes/flexible_tumbling.toml", "--json"], "period"),
-    *((f"critical-slip a/b={a} --tolerance 1e-9",
-       ["critical-slip", "--aspect-ratio", str(a), "--tolerance", "1e-9", "--json"], "slip_over_b")
-      for a in (30, 100, 1000)),
-    ("simulate flexible tumbling, tabulated, 3 rev",
-     ["simulate", "examples/scenes/flexible_tumbling.toml", "-o", "{output}", "--set",
-      "numerics.quasi_static=tabulated", "--set", "numerics.rtol=1e-10", "--set", "numerics.atol=1e-12",
-      "--json"], "period"),
-    ("simulate flexible tumbling, direct, 1 rev",
-     ["simulate", "examples/scenes/flexible_tumbling.toml", "-o", "{output}", "--set", "run.max_revolutions=1",
-      "--json"], "period"),
-    ("simulate paper case from phi0=0, rtol 1e-6",
-     ["simulate", "examples/scenes/flexible_graphene.toml", "-o", "{output}", "--set", "run.phi0=0",
-      "--set", "numerics.rtol=1e-6", "--set", "numerics.atol=1e-9", "--json"], "phi_c"),
-    ("simulate paper case from phi0=0, tabulated",
-     ["simulate", "examples/scenes/flexible_graphene.toml", "-o", "{output}", "--set", "run.phi0=0",
-      "--set", "numerics.quasi_static=tabulated", "--json"], "phi_c"),
+    *(
+        (
+            f"critical-slip a/b={a} --tolerance 1e-9",
+            ["critical-slip", "--aspect-ratio", str(a), "--tolerance", "1e-9", "--json"],
+            "slip_over_b",
+        )
+        for a in (30, 100, 1000)
+    ),
+    (
+        "simulate flexible tumbling, tabulated, 3 rev",
+        [
+            "simulate",
+            "examples/scenes/flexible_tumbling.toml",
+            "-o",
+            "{output}",
+            "--set",
+            "numerics.quasi_static=tabulated",
+            "--set",
+            "numerics.rtol=1e-10",
+            "--set",
+            "numerics.atol=1e-12",
+            "--json",
+        ],
+        "period",
+    ),
+    (
+        "simulate flexible tumbling, direct, 1 rev",
+        [
+            "simulate",
+            "examples/scenes/flexible_tumbling.toml",
+            "-o",
+            "{output}",
+            "--set",
+            "run.max_revolutions=1",
+            "--json",
+        ],
+        "period",
+    ),
+    (
+        "simulate paper case from phi0=0, rtol 1e-6",
+        [
+            "simulate",
+            "examples/scenes/flexible_graphene.toml",
+            "-o",
+            "{output}",
+            "--set",
+            "run.phi0=0",
+            "--set",
+            "numerics.rtol=1e-6",
+            "--set",
+            "numerics.atol=1e-9",
+            "--json",
+        ],
+        "phi_c",
+    ),
+    (
+        "simulate paper case from phi0=0, tabulated",
+        [
+            "simulate",
+            "examples/scenes/flexible_graphene.toml",
+            "-o",
+            "{output}",
+            "--set",
+            "run.phi0=0",
+            "--set",
+            "numerics.quasi_static=tabulated",
+            "--json",
+        ],
+        "phi_c",
+    ),
     ("--help", ["--help"], None),
     ("bad input (omega --aspect-ratio 1)", ["omega", "--aspect-ratio", "1"], None),
 ]
 # no peer in the baseline: --tolerance and the tabulated mode are newer; the aligning paper case took
 # more than 8 minutes a call before this session's direct-mode work (interrupted at t = 4 of about 36)
-NOW_ONLY = {name for name, arguments, _ in JOBS
-            if "--tolerance" in arguments or "numerics.quasi_static=tabulated" in arguments
-            or "run.phi0=0" in arguments}
-QUICK = {"critical-slip a/b=100 (default)", "omega a/b=1000, lambda=b (default)", "--help",
-         "bad input (omega --aspect-ratio 1)"}
+NOW_ONLY = {
+    name
+    for name, arguments, _ in JOBS
+    if "--tolerance" in arguments or "numerics.quasi_static=tabulated" in arguments or "run.phi0=0" in arguments
+}
+QUICK = {
+    "critical-slip a/b=100 (default)",
+    "omega a/b=1000, lambda=b (default)",
+    "--help",
+    "bad input (omega --aspect-ratio 1)",
+}
 
 
 def run(tree: Path, arguments: list[str], environment: dict) -> tuple[float, dict | None]:
@@ -68,8 +136,13 @@ def run(tree: Path, arguments: list[str], environment: dict) -> tuple[float, dic
     with tempfile.TemporaryDirectory() as folder:
         arguments = [a.replace("{output}", str(Path(folder) / "out.h5")) for a in arguments]
         start = time.perf_counter()
-        completed = subprocess.run([sys.executable, "-m", "dynplate.cli", *arguments], cwd=tree,
-                                   env=environment, capture_output=True, text=True)
+        completed = subprocess.run(
+            [sys.executable, "-m", "dynplate.cli", *arguments],
+            cwd=tree,
+            env=environment,
+            capture_output=True,
+            text=True,
+        )
         elapsed = time.perf_counter() - start
     try:
         return elapsed, json.loads(completed.stdout.strip().splitlines()[-1])
@@ -81,28 +154,47 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", default=DEFAULT_BASELINE, help="git revision to compare with")
     parser.add_argument("--quick", action="store_true", help="only the fast jobs")
-    parser.add_argument("--recent", action="store_true",
-                        help="the baseline has every job and its own compilation cache (a revision of this "
-                             "speed work: compare like with like)")
-    parser.add_argument("--only", action="append", default=[], metavar="TEXT",
-                        help="only the jobs whose name contains TEXT (repeatable)")
+    parser.add_argument(
+        "--recent",
+        action="store_true",
+        help="the baseline has every job and its own compilation cache (a revision of this "
+        "speed work: compare like with like)",
+    )
+    parser.add_argument(
+        "--only",
+        action="append",
+        default=[],
+        metavar="TEXT",
+        help="only the jobs whose name contains TEXT (repeatable)",
+    )
     options = parser.parse_args()
-    jobs = [job for job in JOBS if (not options.quick or job[0] in QUICK)
-            and (not options.only or any(text in job[0] for text in options.only))]
+    jobs = [
+        job
+        for job in JOBS
+        if (not options.quick or job[0] in QUICK) and (not options.only or any(text in job[0] for text in options.only))
+    ]
     with tempfile.TemporaryDirectory() as scratch:
         baseline = Path(scratch) / "baseline"
-        subprocess.run(["git", "worktree", "add", "--detach", str(baseline), options.baseline], cwd=ROOT,
-                       check=True, capture_output=True)
+        subprocess.run(
+            ["git", "worktree", "add", "--detach", str(baseline), options.baseline],
+            cwd=ROOT,
+            check=True,
+            capture_output=True,
+        )
         try:
             baseline_cache = str(Path(scratch) / "baseline-cache") if options.recent else "off"
-            trees = {"baseline": (baseline, {**os.environ, "PYTHONPATH": "",
-                                             "DYNPLATE_CACHE_DIR": baseline_cache}),
-                     "now": (ROOT, {**os.environ, "PYTHONPATH": "",
-                                    "DYNPLATE_CACHE_DIR": str(Path(scratch) / "cache")})}
-            print(f"baseline {options.baseline} against the working tree; {os.cpu_count()} CPU cores; "
-                  "seconds per whole process")
-            print(f"{'job':<42} {'baseline 1st':>12} {'2nd':>7} {'now 1st':>8} {'2nd':>7} {'2nd ratio':>9}  "
-                  f"{'value now':>22} {'|now - baseline|':>16}")
+            trees = {
+                "baseline": (baseline, {**os.environ, "PYTHONPATH": "", "DYNPLATE_CACHE_DIR": baseline_cache}),
+                "now": (ROOT, {**os.environ, "PYTHONPATH": "", "DYNPLATE_CACHE_DIR": str(Path(scratch) / "cache")}),
+            }
+            print(
+                f"baseline {options.baseline} against the working tree; {os.cpu_count()} CPU cores; "
+                "seconds per whole process"
+            )
+            print(
+                f"{'job':<42} {'baseline 1st':>12} {'2nd':>7} {'now 1st':>8} {'2nd':>7} {'2nd ratio':>9}  "
+                f"{'value now':>22} {'|now - baseline|':>16}"
+            )
             for name, arguments, key in jobs:
                 times, values = {}, {}
                 for label, (tree, environment) in trees.items():
@@ -115,14 +207,16 @@ def main() -> None:
                     values[label] = None if record is None or key is None else record.get(key)
                 now, then = values["now"], values["baseline"]
                 difference = abs(now - then) if isinstance(now, float) and isinstance(then, float) else None
-                print(f"{name:<42} {times['baseline'][0]:>12.2f} {times['baseline'][1]:>7.2f} "
-                      f"{times['now'][0]:>8.2f} {times['now'][1]:>7.2f} "
-                      f"{times['baseline'][1] / times['now'][1]:>9.1f}  "
-                      f"{'' if now is None else format(now, '.15g'):>22} "
-                      f"{'' if difference is None else format(difference, '.1e'):>16}", flush=True)
+                print(
+                    f"{name:<42} {times['baseline'][0]:>12.2f} {times['baseline'][1]:>7.2f} "
+                    f"{times['now'][0]:>8.2f} {times['now'][1]:>7.2f} "
+                    f"{times['baseline'][1] / times['now'][1]:>9.1f}  "
+                    f"{'' if now is None else format(now, '.15g'):>22} "
+                    f"{'' if difference is None else format(difference, '.1e'):>16}",
+                    flush=True,
+                )
         finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(baseline)], cwd=ROOT,
-                           capture_output=True)
+            subprocess.run(["git", "worktree", "remove", "--force", str(baseline)], cwd=ROOT, capture_output=True)
 
 
 if __name__ == "__main__":

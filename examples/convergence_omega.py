@@ -35,8 +35,9 @@ def observed_orders(sizes: list[float], errors: list[float]) -> list[float]:
     return orders
 
 
-def study(aspect_ratio: float, slip_over_b: float, discretizations: list[dp.Discretization],
-          sizes: list[float]) -> list[tuple[dp.Discretization, float, float]]:
+def study(
+    aspect_ratio: float, slip_over_b: float, discretizations: list[dp.Discretization], sizes: list[float]
+) -> list[tuple[dp.Discretization, float, float]]:
     platelet = dp.Platelet("graphene", aspect_ratio, slip_length=slip_over_b / aspect_ratio)
     reference = omega_at_zero(platelet, REFERENCE)
     errors = [abs(omega_at_zero(platelet, d) - reference) for d in discretizations]
@@ -58,8 +59,10 @@ def print_table(title: str, aspect_ratio: float, rows) -> None:
     print(f"{'resolution':>10} {'joint_levels':>12} {'nodes':>6} {'|error Omega(0)|':>17} {'order':>6}")
     for discretization, error, order in rows:
         nodes = build_shape(dp.Platelet("graphene", aspect_ratio), discretization).node_count
-        print(f"{discretization.resolution:>10d} {discretization.joint_levels:>12d} {nodes:>6d} "
-              f"{error:>17.3e} {order:>6.2f}")
+        print(
+            f"{discretization.resolution:>10d} {discretization.joint_levels:>12d} {nodes:>6d} "
+            f"{error:>17.3e} {order:>6.2f}"
+        )
 
 
 def main() -> None:
@@ -67,11 +70,13 @@ def main() -> None:
     for aspect_ratio in (10.0, 100.0):
         for slip_over_b in (1.0, 0.0):
             label = f"a/b = {aspect_ratio:g}, lambda/b = {slip_over_b:g}"
-            print_table(f"{label}: refining everywhere (resolution)", aspect_ratio,
-                        resolution_study(aspect_ratio, slip_over_b))
+            print_table(
+                f"{label}: refining everywhere (resolution)", aspect_ratio, resolution_study(aspect_ratio, slip_over_b)
+            )
             if slip_over_b > 0:
-                print_table(f"{label}: refining the joints (joint_levels)", aspect_ratio,
-                            joint_study(aspect_ratio, slip_over_b))
+                print_table(
+                    f"{label}: refining the joints (joint_levels)", aspect_ratio, joint_study(aspect_ratio, slip_over_b)
+                )
 
 
 if __name__ == "__main__":

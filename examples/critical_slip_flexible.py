@@ -34,8 +34,9 @@ def main() -> None:
         for rigidity in RIGIDITIES:
             result = flexible_critical_slip_length(platelet, rigidity, DISCRETIZATION)
             change = result.slip_length / rigid.slip_length - 1.0
-            print(f"{aspect:>6g} {rigidity:>9g} {result.slip_over_b:>12.6f} {change:>9.3%}  {result.message}",
-                  flush=True)
+            print(
+                f"{aspect:>6g} {rigidity:>9g} {result.slip_over_b:>12.6f} {change:>9.3%}  {result.message}", flush=True
+            )
             if result.converged:
                 inverse.append(1.0 / rigidity)
                 values.append(result.slip_length)

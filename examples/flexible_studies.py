@@ -22,16 +22,22 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import dynplate as dp  # noqa: E402
+from dynplate.core.model import BeamModel  # noqa: E402
 from dynplate.coupled.branch import Branch, track_branch  # noqa: E402
 from dynplate.coupled.coupling import CoupledProblem  # noqa: E402
-from dynplate.core.model import BeamModel  # noqa: E402
 
 OUTPUT = Path("outputs")
 RIGIDITIES = [10.0, 5.0, 2.0, 1.0, 0.5, 0.3, 0.2, 0.15, 0.1, 0.08, 0.06, 0.05]
 
 
-def branch(aspect: float, slip: float, model: BeamModel, discretization: dp.Discretization,
-           rigidities=RIGIDITIES, layers: int = 1) -> Branch:
+def branch(
+    aspect: float,
+    slip: float,
+    model: BeamModel,
+    discretization: dp.Discretization,
+    rigidities=RIGIDITIES,
+    layers: int = 1,
+) -> Branch:
     """The stable state's branch from rigidity 10 through ``rigidities`` (tracked, dynplate.coupled.branch)."""
     platelet = dp.Platelet("graphene", aspect, layers, slip_length=slip)
     body = dp.assemble_rigid_body(platelet, discretization)
@@ -66,8 +72,7 @@ def relative_difference(states_a, states_b, rigidity):
     b = {s.rigidity: s for s in states_b.stops}
     if rigidity not in a or rigidity not in b:
         return float("nan"), float("nan")
-    return (abs(b[rigidity].deflection / a[rigidity].deflection - 1.0),
-            abs(b[rigidity].phi / a[rigidity].phi - 1.0))
+    return (abs(b[rigidity].deflection / a[rigidity].deflection - 1.0), abs(b[rigidity].phi / a[rigidity].phi - 1.0))
 
 
 def main() -> None:
@@ -82,14 +87,20 @@ def main() -> None:
     levels = [(2, 0), (3, 1), (4, 2)] + ([] if quick else [(6, 4)])
     values = []
     for resolution, joint in levels:
-        tracked = branch(10.0, 8.0, BeamModel(), dp.Discretization(resolution=resolution,
-                                                                   joint_levels=joint),
-                         rigidities=[10.0, 1.0, 0.3, 0.1])
+        tracked = branch(
+            10.0,
+            8.0,
+            BeamModel(),
+            dp.Discretization(resolution=resolution, joint_levels=joint),
+            rigidities=[10.0, 1.0, 0.3, 0.1],
+        )
         values.append(tracked.final.deflection if tracked.reached else float("nan"))
     print("\nFig. 4(c): n0(-1) at rigidity 0.1, a/b = 10, lambda-tilde = 8")
     for (resolution, joint), value in zip(levels, values):
-        print(f"  resolution {resolution}, joint_levels {joint}: n0(-1) = {value:.8f} "
-              f"(change from finest {abs(value - values[-1]):.2e})")
+        print(
+            f"  resolution {resolution}, joint_levels {joint}: n0(-1) = {value:.8f} "
+            f"(change from finest {abs(value - values[-1]):.2e})"
+        )
     figure, axis = plt.subplots(figsize=(5, 4), constrained_layout=True)
     axis.plot([r for r, _ in levels], values, "o-")
     axis.axhline(-0.073, color="C3", ls="--", label="paper |n0(-1)| ~ 0.073")
@@ -100,19 +111,42 @@ def main() -> None:
     plt.close(figure)
 
     cases = {
-        "fig5_tension": ("a/b = 10, lambda = 8: with tension", (10.0, 8.0, BeamModel()),
-                         "without tension", (10.0, 8.0, BeamModel(tension=False))),
-        "fig8_torque_density_slip8": ("a/b = 10, lambda = 8: with q", (10.0, 8.0, BeamModel()),
-                                      "q = 0", (10.0, 8.0, BeamModel(torque_density=False))),
-        "fig8_torque_density_slip0.1": ("a/b = 10, lambda = 0.1: with q", (10.0, 0.1, BeamModel()),
-                                        "q = 0", (10.0, 0.1, BeamModel(torque_density=False))),
-        "fig8_torque_density_reversed": ("a/b = 10, lambda = 8: with q (derived sign)", (10.0, 8.0, BeamModel()),
-                                         "q with its sign reversed alone",
-                                         (10.0, 8.0, BeamModel(equations="reversed_torque_density"))),
-        "fig11_edges_ab10": ("a/b = 10, lambda = 8: full edge BCs", (10.0, 8.0, BeamModel()),
-                             "free ends", (10.0, 8.0, BeamModel(boundary="free"))),
-        "fig11_edges_ab100": ("a/b = 100, lambda = 0.8: full edge BCs", (100.0, 0.8, BeamModel()),
-                              "free ends", (100.0, 0.8, BeamModel(boundary="free"))),
+        "fig5_tension": (
+            "a/b = 10, lambda = 8: with tension",
+            (10.0, 8.0, BeamModel()),
+            "without tension",
+            (10.0, 8.0, BeamModel(tension=False)),
+        ),
+        "fig8_torque_density_slip8": (
+            "a/b = 10, lambda = 8: with q",
+            (10.0, 8.0, BeamModel()),
+            "q = 0",
+            (10.0, 8.0, BeamModel(torque_density=False)),
+        ),
+        "fig8_torque_density_slip0.1": (
+            "a/b = 10, lambda = 0.1: with q",
+            (10.0, 0.1, BeamModel()),
+            "q = 0",
+            (10.0, 0.1, BeamModel(torque_density=False)),
+        ),
+        "fig8_torque_density_reversed": (
+            "a/b = 10, lambda = 8: with q (derived sign)",
+            (10.0, 8.0, BeamModel()),
+            "q with its sign reversed alone",
+            (10.0, 8.0, BeamModel(equations="reversed_torque_density")),
+        ),
+        "fig11_edges_ab10": (
+            "a/b = 10, lambda = 8: full edge BCs",
+            (10.0, 8.0, BeamModel()),
+            "free ends",
+            (10.0, 8.0, BeamModel(boundary="free")),
+        ),
+        "fig11_edges_ab100": (
+            "a/b = 100, lambda = 0.8: full edge BCs",
+            (100.0, 0.8, BeamModel()),
+            "free ends",
+            (100.0, 0.8, BeamModel(boundary="free")),
+        ),
     }
     for name, (label_a, args_a, label_b, args_b) in cases.items():
         states_a = branch(*args_a, base)
@@ -121,8 +155,9 @@ def main() -> None:
         table(f"{name}: {label_b}", states_b)
         for rigidity in (1.0, 0.1):
             deflection, angle = relative_difference(states_a, states_b, rigidity)
-            print(f"  {name} at rigidity {rigidity:g}: relative change of n0(-1) {deflection:.3%}, "
-                  f"of phi_c {angle:.3%}")
+            print(
+                f"  {name} at rigidity {rigidity:g}: relative change of n0(-1) {deflection:.3%}, of phi_c {angle:.3%}"
+            )
         figure, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
         compare(axes, label_a, states_a, label_b, states_b)
         figure.savefig(OUTPUT / f"{name}.png", dpi=120)

@@ -18,9 +18,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import dynplate as dp  # noqa: E402
+from dynplate.core.scene import load_scene  # noqa: E402
 from dynplate.dynamics.period import quasi_static_period  # noqa: E402
 from dynplate.runtime.progress import ProgressBar  # noqa: E402
-from dynplate.core.scene import load_scene  # noqa: E402
 from integrators import simulate  # noqa: E402
 
 OUTPUT = Path("outputs")
@@ -48,14 +48,19 @@ def main() -> None:
 
     print(f"outcome {trajectory.outcome}: {trajectory.message}")
     print(f"{'':36s}{'period':>14s}{'rel. to trajectory':>20s}{'wall (s)':>10s}")
-    print(f"{'trajectory (rtol %g)' % scene.numerics.rtol:36s}{trajectory.period:14.8f}{'':>20s}"
-          f"{run_time:10.1f}")
-    print(f"{'quadrature of quasi-static 1/|Omega|':36s}{direct['period']:14.8f}"
-          f"{(direct['period'] - trajectory.period) / trajectory.period:20.2e}{direct['wall_time_s']:10.1f}")
-    print(f"{'rigid body, 4 pi / sqrt(1 - B^2)':36s}{rigid_period:14.8f}"
-          f"{(rigid_period - trajectory.period) / trajectory.period:20.2e}")
-    print(f"steps {trajectory.attributes['num_steps']} (rejected {trajectory.attributes['num_rejected_steps']}),"
-          f" largest |n0(-1)| {np.abs(direct['deflection']).max():.6f}")
+    print(f"{'trajectory (rtol %g)' % scene.numerics.rtol:36s}{trajectory.period:14.8f}{'':>20s}{run_time:10.1f}")
+    print(
+        f"{'quadrature of quasi-static 1/|Omega|':36s}{direct['period']:14.8f}"
+        f"{(direct['period'] - trajectory.period) / trajectory.period:20.2e}{direct['wall_time_s']:10.1f}"
+    )
+    print(
+        f"{'rigid body, 4 pi / sqrt(1 - B^2)':36s}{rigid_period:14.8f}"
+        f"{(rigid_period - trajectory.period) / trajectory.period:20.2e}"
+    )
+    print(
+        f"steps {trajectory.attributes['num_steps']} (rejected {trajectory.attributes['num_rejected_steps']}),"
+        f" largest |n0(-1)| {np.abs(direct['deflection']).max():.6f}"
+    )
 
     figure, (left, right) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     left.plot(direct["phi"], direct["deflection"], "k-", lw=1)

@@ -48,15 +48,20 @@ def main() -> None:
                 margin = float(near_field(surface, count).margin)
                 error = abs(omega(surface, count, slip_length) / reference - 1.0)
                 rows.append((margin, error, name, slip_length > 0, count))
-                print(f"{name:>18} slip {slip_length > 0!s:>5} K {count:>2}: margin {margin:6.3f}, "
-                      f"relative error {error:9.2e}", flush=True)
+                print(
+                    f"{name:>18} slip {slip_length > 0!s:>5} K {count:>2}: margin {margin:6.3f}, "
+                    f"relative error {error:9.2e}",
+                    flush=True,
+                )
     print(f"\n{'margin':>7} {'rel. error':>10}  body")
     for margin, error, name, slip, count in sorted(rows):
         print(f"{margin:>7.3f} {error:>10.2e}  {name}, slip {slip}, K = {count}")
     worst_bad = max((m for m, e, *_ in rows if e > ROUNDING), default=0.0)
     safe = min((m for m, e, *_ in rows if m > worst_bad), default=float("nan"))
-    print(f"\nlargest margin with an error above {ROUNDING:g}: {worst_bad:.3f}; every margin from {safe:.3f} "
-          "up gives rounding")
+    print(
+        f"\nlargest margin with an error above {ROUNDING:g}: {worst_bad:.3f}; every margin from {safe:.3f} "
+        "up gives rounding"
+    )
 
 
 if __name__ == "__main__":

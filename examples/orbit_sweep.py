@@ -31,18 +31,31 @@ def run_sweep() -> list[dict]:
         slip = slip_over_b / ASPECT_RATIO
         path = folder / f"graphene_ab{ASPECT_RATIO:g}_slip{slip_over_b:g}.h5"
         path.unlink(missing_ok=True)
-        scene = scene_from_dict({
-            "platelet": {"shape": "graphene", "aspect_ratio": ASPECT_RATIO, "slip_length": slip},
-            "run": {"t_end": 20000.0, "max_revolutions": 2}, "numerics": NUMERICS})
+        scene = scene_from_dict(
+            {
+                "platelet": {"shape": "graphene", "aspect_ratio": ASPECT_RATIO, "slip_length": slip},
+                "run": {"t_end": 20000.0, "max_revolutions": 2},
+                "numerics": NUMERICS,
+            }
+        )
         trajectory = simulate(scene, path)
         bretherton = trajectory.attributes["bretherton"]
         law = dp.BrethertonLaw((bretherton - 1.0) / 2.0)
-        rows.append({"slip_over_b": slip_over_b, "outcome": trajectory.outcome, "B": bretherton,
-                     "period": trajectory.period, "phi_c": trajectory.phi_c,
-                     "law": law.aligned_angle if law.aligns else law.period})
-        print(f"{slip_over_b:>8g} {trajectory.outcome:>10} {bretherton:>12.8f} "
-              f"{trajectory.period or float('nan'):>12.6f} {trajectory.phi_c or float('nan'):>12.8f} "
-              f"{rows[-1]['law']:>12.6f}")
+        rows.append(
+            {
+                "slip_over_b": slip_over_b,
+                "outcome": trajectory.outcome,
+                "B": bretherton,
+                "period": trajectory.period,
+                "phi_c": trajectory.phi_c,
+                "law": law.aligned_angle if law.aligns else law.period,
+            }
+        )
+        print(
+            f"{slip_over_b:>8g} {trajectory.outcome:>10} {bretherton:>12.8f} "
+            f"{trajectory.period or float('nan'):>12.6f} {trajectory.phi_c or float('nan'):>12.8f} "
+            f"{rows[-1]['law']:>12.6f}"
+        )
     return rows
 
 
@@ -51,14 +64,20 @@ def plot(rows: list[dict], critical: float, path: Path) -> None:
     tumbling = [r for r in rows if r["outcome"] == "tumbling"]
     aligned = [r for r in rows if r["outcome"] == "aligned"]
     left.plot([r["slip_over_b"] for r in tumbling], [r["period"] for r in tumbling], "o", label="trajectory")
-    left.plot([r["slip_over_b"] for r in tumbling], [r["law"] for r in tumbling], "k+", ms=10,
-              label=r"$4\pi/\sqrt{1-B^2}$")
+    left.plot(
+        [r["slip_over_b"] for r in tumbling], [r["law"] for r in tumbling], "k+", ms=10, label=r"$4\pi/\sqrt{1-B^2}$"
+    )
     left.set_yscale("log")
     left.set_xlabel(r"$\lambda/b$")
     left.set_ylabel(r"period $T\dot\gamma$")
     right.semilogx([r["slip_over_b"] for r in aligned], [r["phi_c"] for r in aligned], "o", label="trajectory")
-    right.semilogx([r["slip_over_b"] for r in aligned], [r["law"] for r in aligned], "k+", ms=10,
-                   label=r"$\frac{1}{2}\arccos(1/B)$")
+    right.semilogx(
+        [r["slip_over_b"] for r in aligned],
+        [r["law"] for r in aligned],
+        "k+",
+        ms=10,
+        label=r"$\frac{1}{2}\arccos(1/B)$",
+    )
     right.set_xlabel(r"$\lambda/b$")
     right.set_ylabel(r"$\phi_c$ (rad)")
     for axis in (left, right):
@@ -71,8 +90,7 @@ def plot(rows: list[dict], critical: float, path: Path) -> None:
 
 def main() -> None:
     dp.enable_float64()
-    critical = dp.critical_slip_length(dp.Platelet("graphene", ASPECT_RATIO),
-                                       dp.Discretization(**NUMERICS)).slip_over_b
+    critical = dp.critical_slip_length(dp.Platelet("graphene", ASPECT_RATIO), dp.Discretization(**NUMERICS)).slip_over_b
     print(f"lambda_c / b = {critical:.6f} (root solve)")
     print(f"{'lambda/b':>8} {'outcome':>10} {'B':>12} {'period':>12} {'phi_c':>12} {'rigid law':>12}")
     rows = run_sweep()

@@ -2,12 +2,7 @@
 another branch of equilibria than the one integrated to them.
 """
 
-
-
-
 import numpy as np
-
-
 
 # A saved flexible row lies on another branch of quasi-static shapes than the one integrated to it
 # (a branch jump) when its re-equilibrated shape differs from the integrated one by more than
@@ -28,8 +23,15 @@ JUMP_RTOL_FACTOR = 10.0
 JUMP_DRIFT_FACTOR = 10.0
 
 
-def branch_jumps(previous: np.ndarray, integrated: np.ndarray, observed: np.ndarray, ts: np.ndarray,
-                 phis: np.ndarray, floor: float = JUMP_FLOOR, drift: float = 0.0) -> list[dict]:
+def branch_jumps(
+    previous: np.ndarray,
+    integrated: np.ndarray,
+    observed: np.ndarray,
+    ts: np.ndarray,
+    phis: np.ndarray,
+    floor: float = JUMP_FLOOR,
+    drift: float = 0.0,
+) -> list[dict]:
     """The branch jumps among a segment's saved flexible rows (see ``JUMP_FRACTION``).
 
     ``integrated`` (rows, M) are the shapes the integrator carried to the rows, ``observed`` the
@@ -51,14 +53,18 @@ def branch_jumps(previous: np.ndarray, integrated: np.ndarray, observed: np.ndar
     change = np.max(np.abs(observed - before), axis=1) / scale
     flagged = (defect > floor) & (defect > JUMP_FRACTION * change) & (defect > drift * np.cumsum(change))
     first = flagged & ~np.concatenate([[False], flagged[:-1]])
-    return [{"t": float(ts[k]), "phi": float(phis[k]), "shape_jump": float(defect[k]),
-             "step_change": float(change[k])} for k in np.flatnonzero(first)]
+    return [
+        {"t": float(ts[k]), "phi": float(phis[k]), "shape_jump": float(defect[k]), "step_change": float(change[k])}
+        for k in np.flatnonzero(first)
+    ]
 
 
 def jump_warning(jumps: list[dict]) -> str:
     first = jumps[0]
-    return (f"{len(jumps)} branch jump(s) of the quasi-static shape, the first at t = {first['t']:.6g}, "
-            f"phi = {first['phi']:.6g} (shape jump {first['shape_jump']:.2g} relative to 1 + max |theta|): "
-            "the run left the branch it followed there, where that branch folds away or the iteration "
-            "was drawn to a neighbouring one; rows after it lie on another branch (branch_jumps lists "
-            "them all; check the shapes there, or continue in rigidity with `dynplate equilibrium`)")
+    return (
+        f"{len(jumps)} branch jump(s) of the quasi-static shape, the first at t = {first['t']:.6g}, "
+        f"phi = {first['phi']:.6g} (shape jump {first['shape_jump']:.2g} relative to 1 + max |theta|): "
+        "the run left the branch it followed there, where that branch folds away or the iteration "
+        "was drawn to a neighbouring one; rows after it lie on another branch (branch_jumps lists "
+        "them all; check the shapes there, or continue in rigidity with `dynplate equilibrium`)"
+    )

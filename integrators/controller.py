@@ -8,15 +8,15 @@ e / |Omega|, and such shifts add up. A step is accepted when
 
     |e| <= atol + rtol |Omega|        (Omega = the step's change of phi over its length),
 
-so each step shifts the time by at most atol / |Omega| + rtol (in units of 1 / shear rate): the
-crossing times and the period stay accurate where the body turns slowly (near the critical slip
-length, the turn through the bottleneck), and the measure does not depend on where phi's origin
-lies. Where the body comes to rest (an aligning run, Omega -> 0) the bound becomes atol, an absolute
-error in phi. The time shifts of the accepted steps, |e| / |Omega| (at most the step's length), are summed (``time_error``): the
-estimated error of the run's time, from which the period's error estimate follows
+so each step shifts the time by at most atol / |Omega| + rtol (in units of 1 / shear rate): the crossing times
+and the period stay accurate where the body turns slowly (near the critical slip length, the turn through the
+bottleneck), and the measure does not depend on where phi's origin lies. Where the body comes to rest (an
+aligning run, Omega -> 0) the bound becomes atol, an absolute error in phi. The time shifts of the accepted
+steps, |e| / |Omega| (at most the step's length), are summed (``time_error``): the estimated error of the
+run's time, from which the period's error estimate follows
 (:func:`dynplate.io.trajectory.revolutions_summary`). The embedded error estimate belongs to the lower-order
-solution, so this sum overestimates the propagated solution's error (measured 1.1-450x on Jeffery
-orbits, rtol 1e-6 to 1e-10).
+solution, so this sum overestimates the propagated solution's error (measured 1.1-450x on Jeffery orbits, rtol
+1e-6 to 1e-10).
 
 Across segments (a run is a sequence of ``diffeqsolve`` calls):
 
@@ -89,8 +89,9 @@ class RunController(diffrax.AbstractAdaptiveStepSizeController):
     def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
         next_t1, inner = self.pid.init(terms, t0, t1, self.phi(y0), dt0, args, func, error_order)
         zero = jnp.zeros((), dtype=jnp.result_type(float))
-        return next_t1, ControllerState(inner, jnp.asarray(0), jnp.asarray(next_t1 - t0), zero,
-                                        jnp.asarray(self.nonfinite))
+        return next_t1, ControllerState(
+            inner, jnp.asarray(0), jnp.asarray(next_t1 - t0), zero, jnp.asarray(self.nonfinite)
+        )
 
     def adapt_step_size(self, t0, t1, y0, y1_candidate, args, y_error, error_order, controller_state):
         rtol, atol = self.tolerances
@@ -101,19 +102,28 @@ class RunController(diffrax.AbstractAdaptiveStepSizeController):
         # a non-finite error is an infinite one to the PID (it then shrinks by its factormin)
         scaled = jnp.where(finite, error / (atol + rtol * rate), jnp.inf)
         keep_step, next_t0, next_t1, made_jump, inner, result = self.pid.adapt_step_size(
-            t0, t1, phi0, jnp.where(finite, phi1, phi0), args, scaled, error_order, controller_state.inner)
+            t0, t1, phi0, jnp.where(finite, phi1, phi0), args, scaled, error_order, controller_state.inner
+        )
         nonfinite = jnp.where(finite, 0, controller_state.nonfinite + 1)
         next_t1 = jnp.where(finite, next_t1, next_t0 + NONFINITE_SHRINK * (t1 - t0))
         steps = controller_state.steps + 1
         successful = result == diffrax.RESULTS.successful
-        result = diffrax.RESULTS.where(successful & (nonfinite >= NONFINITE_LIMIT),
-                                       diffrax.RESULTS.dt_min_reached, result)
-        result = diffrax.RESULTS.where((result == diffrax.RESULTS.successful) & (steps >= self.budget),
-                                       diffrax.RESULTS.max_steps_reached, result)
+        result = diffrax.RESULTS.where(
+            successful & (nonfinite >= NONFINITE_LIMIT), diffrax.RESULTS.dt_min_reached, result
+        )
+        result = diffrax.RESULTS.where(
+            (result == diffrax.RESULTS.successful) & (steps >= self.budget), diffrax.RESULTS.max_steps_reached, result
+        )
         # a step's time shift, at most its own length (where the body comes to rest the shift of an
         # error in phi has no meaning: phi_c, not a time, is the result there)
-        shift = jnp.where(keep_step & finite, jnp.minimum(error, rate * (t1 - t0)) / jnp.where(rate > 0, rate, 1.0),
-                          0.0)
-        return (keep_step, next_t0, next_t1, made_jump,
-                ControllerState(inner, steps, next_t1 - next_t0, controller_state.time_error + shift, nonfinite),
-                result)
+        shift = jnp.where(
+            keep_step & finite, jnp.minimum(error, rate * (t1 - t0)) / jnp.where(rate > 0, rate, 1.0), 0.0
+        )
+        return (
+            keep_step,
+            next_t0,
+            next_t1,
+            made_jump,
+            ControllerState(inner, steps, next_t1 - next_t0, controller_state.time_error + shift, nonfinite),
+            result,
+        )

@@ -48,39 +48,78 @@ class TrajectoryOutcome:
         return self.outcome == "aligned"
 
     def record(self) -> dict:
-        return {"slip_length": self.slip_length, "outcome": self.outcome, "phi_c": self.phi_c,
-                "period": self.period, "quasi_static": self.quasi_static, "message": self.message,
-                "wall_time_s": self.wall_time_s}
+        return {
+            "slip_length": self.slip_length,
+            "outcome": self.outcome,
+            "phi_c": self.phi_c,
+            "period": self.period,
+            "quasi_static": self.quasi_static,
+            "message": self.message,
+            "wall_time_s": self.wall_time_s,
+        }
 
 
-def _scene(platelet: Platelet, rigidity: float, slip_length: float, discretization: Discretization,
-           model: BeamModel, quasi_static: str) -> Scene:
+def _scene(
+    platelet: Platelet,
+    rigidity: float,
+    slip_length: float,
+    discretization: Discretization,
+    model: BeamModel,
+    quasi_static: str,
+) -> Scene:
     flexible = not math.isinf(rigidity)
-    return scene_from_dict({
-        "platelet": {"shape": "graphene", "aspect_ratio": platelet.aspect_ratio, "layers": platelet.layers,
-                     "slip_length": slip_length, "rigidity": rigidity if flexible else "inf",
-                     "corner_radius_angstrom": platelet.corner_radius_angstrom},
-        "run": {"phi0": 0.0, "t_end": T_END, "max_revolutions": 1, "steady_tolerance": STEADY_TOLERANCE},
-        "numerics": {"resolution": discretization.resolution, "joint_levels": discretization.joint_levels,
-                     "nodes_per_panel": discretization.nodes_per_panel,
-                     **({"quasi_static": quasi_static} if flexible else {})},
-        **({"model": {"tension": model.tension, "torque_density": model.torque_density,
-                      "boundary": model.boundary, "equations": model.equations}} if flexible else {}),
-    })
+    return scene_from_dict(
+        {
+            "platelet": {
+                "shape": "graphene",
+                "aspect_ratio": platelet.aspect_ratio,
+                "layers": platelet.layers,
+                "slip_length": slip_length,
+                "rigidity": rigidity if flexible else "inf",
+                "corner_radius_angstrom": platelet.corner_radius_angstrom,
+            },
+            "run": {"phi0": 0.0, "t_end": T_END, "max_revolutions": 1, "steady_tolerance": STEADY_TOLERANCE},
+            "numerics": {
+                "resolution": discretization.resolution,
+                "joint_levels": discretization.joint_levels,
+                "nodes_per_panel": discretization.nodes_per_panel,
+                **({"quasi_static": quasi_static} if flexible else {}),
+            },
+            **(
+                {
+                    "model": {
+                        "tension": model.tension,
+                        "torque_density": model.torque_density,
+                        "boundary": model.boundary,
+                        "equations": model.equations,
+                    }
+                }
+                if flexible
+                else {}
+            ),
+        }
+    )
 
 
-def trajectory_outcome(platelet: Platelet, rigidity: float, slip_length: float,
-                       discretization: Discretization = Discretization(), *,
-                       model: BeamModel | None = None) -> TrajectoryOutcome:
+def trajectory_outcome(
+    platelet: Platelet,
+    rigidity: float,
+    slip_length: float,
+    discretization: Discretization = Discretization(),
+    *,
+    model: BeamModel | None = None,
+) -> TrajectoryOutcome:
     """Run one trajectory from phi0 = 0 (tabulated quasi-static mode, direct where the table fails)."""
     start = time.perf_counter()
     model = model or BeamModel()
     flexible = not math.isinf(rigidity)
     refusal = ""
     with tempfile.TemporaryDirectory(prefix="dynplate-critical-") as folder:
+
         def run(mode: str):
-            return simulate(_scene(platelet, rigidity, slip_length, discretization, model, mode),
-                            Path(folder) / f"{mode}.h5")
+            return simulate(
+                _scene(platelet, rigidity, slip_length, discretization, model, mode), Path(folder) / f"{mode}.h5"
+            )
 
         mode = "tabulated" if flexible else "rigid"
         try:
@@ -92,8 +131,10 @@ def trajectory_outcome(platelet: Platelet, rigidity: float, slip_length: float,
                 refusal, mode = f"tabulated mode refused ({error}); ", "direct"
                 trajectory = run(mode)
         except ComputationError as error:
-            return TrajectoryOutcome(slip_length, "failed", None, None, mode, refusal + str(error),
-                                     time.perf_counter() - start)
+            return TrajectoryOutcome(
+                slip_length, "failed", None, None, mode, refusal + str(error), time.perf_counter() - start
+            )
     message = refusal + str(trajectory.attributes.get("message", ""))
-    return TrajectoryOutcome(slip_length, trajectory.outcome, trajectory.phi_c, trajectory.period, mode,
-                             message, time.perf_counter() - start)
+    return TrajectoryOutcome(
+        slip_length, trajectory.outcome, trajectory.phi_c, trajectory.period, mode, message, time.perf_counter() - start
+    )

@@ -42,8 +42,6 @@ leaves a file every HDF5 tool opens; SIGTERM (a batch scheduler's time limit) en
 does (outcome ``interrupted``).
 """
 
-
-
 import json
 import time
 from pathlib import Path
@@ -52,28 +50,27 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from dynplate.io.trajectory_file import OUTCOME_ATTRIBUTES, SavedState, TrajectoryWriter
-from dynplate.io.trajectory import Trajectory, read_trajectory
 from dynplate.core.platelet import require_float64
 from dynplate.core.scene import Scene, scene_to_toml
-from dynplate.dynamics.scene_discretization import resolve_discretization
 from dynplate.core.validation import ParameterError
+from dynplate.dynamics.scene_discretization import resolve_discretization
 from dynplate.dynamics.vector_field import (
     FlexibleState,
 )
+from dynplate.io.trajectory import Trajectory, read_trajectory
+from dynplate.io.trajectory_file import OUTCOME_ATTRIBUTES, SavedState, TrajectoryWriter
 from dynplate.runtime.signals import interruption_name, terminate_as_interrupt
 from dynplate.runtime.versions import versions
 from integrators.branch_jumps import jump_warning
 from integrators.loop import RunState, integrate, revolutions_so_far, statistics
 from integrators.preparation import prepare
-from integrators.rows import append_shapes
-from integrators.segment import (INITIAL_STEP)
-from integrators.system import Progress, System, observe, scalar
 from integrators.resume import check_resumable, check_same_scene, resumed_position
+from integrators.rows import append_shapes
+from integrators.segment import INITIAL_STEP
+from integrators.system import Progress, System, observe, scalar
 
 
-def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None,
-             resume: bool = False) -> Trajectory:
+def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None, resume: bool = False) -> Trajectory:
     """Integrate the scene's platelet from phi0, writing the trajectory to ``path`` (HDF5) as it goes.
 
     Returns the :class:`~dynplate.io.trajectory.Trajectory` read back from the finished file. Raises
@@ -97,8 +94,10 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
     elif path.exists():
         raise FileExistsError(f"output file {str(path)!r} exists; choose another path or remove it")
     if not scene.platelet.is_rigid and scene.platelet.shape != "graphene":
-        raise ParameterError(f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
-                             f"(a slender region to bend); got {scene.platelet.shape!r}")
+        raise ParameterError(
+            f"platelet.rigidity = {scene.platelet.rigidity:g} needs shape 'graphene' "
+            f"(a slender region to bend); got {scene.platelet.shape!r}"
+        )
     scene, accuracy = resolve_discretization(scene, tabulated=scene.numerics.quasi_static == "tabulated")
     if resume:
         check_same_scene(path, scene)
@@ -106,8 +105,12 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
     phi0 = scene.run.phi0
     if scene.physical is not None:  # the inputs in physical units and what they resolved to
         accuracy = {**accuracy, "physical": json.dumps(scene.physical.record())}
-    attributes = {"scene_toml": scene_to_toml(scene), **versions(), **accuracy,
-                  **{k: v for k, v in described.items() if not k.startswith("_")}}
+    attributes = {
+        "scene_toml": scene_to_toml(scene),
+        **versions(),
+        **accuracy,
+        **{k: v for k, v in described.items() if not k.startswith("_")},
+    }
     state = RunState(t=0.0, y=y0, level=phi0)
     grid, table = described.get("_grid"), described.get("_table")
     if resume:
@@ -117,40 +120,70 @@ def simulate(scene: Scene, path: str | Path, *, progress: Progress | None = None
         state.jumps = json.loads(writer.attribute("branch_jumps", "[]"))
         start -= saved.wall_time_s
         resumed_at = json.loads(writer.attribute("resumed_at", "[]")) + [saved.t]
-        writer.set_attributes({**{key: None for key in OUTCOME_ATTRIBUTES}, "outcome": "running",
-                               "message": f"run in progress (resumed at t = {saved.t:g})",
-                               "scene_toml": attributes["scene_toml"], "resumed_at": json.dumps(resumed_at)})
+        writer.set_attributes(
+            {
+                **{key: None for key in OUTCOME_ATTRIBUTES},
+                "outcome": "running",
+                "message": f"run in progress (resumed at t = {saved.t:g})",
+                "scene_toml": attributes["scene_toml"],
+                "resumed_at": json.dumps(resumed_at),
+            }
+        )
     else:
         writer = TrajectoryWriter(path, attributes, beam_s=None if grid is None else np.asarray(grid.s))
     with writer, terminate_as_interrupt():
         if not resume:
             _, omega0, diagnostics0 = observe(system, y0)
             writer.append_steps(np.array([0.0]), np.array([phi0]), np.array([float(omega0)]))
-            append_shapes(writer, system, grid, np.array([phi0]),
-                           *jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[None], (y0, diagnostics0)))
+            append_shapes(
+                writer,
+                system,
+                grid,
+                np.array([phi0]),
+                *jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[None], (y0, diagnostics0)),
+            )
             if table is not None:
                 writer.write_table(table.angles, table.omega, table.theta, table.deflection)
         writer.commit()
 
         def finish(outcome: dict) -> None:
             if state.jumps:  # labelled wherever the run ends: outcome message, warnings, the list
-                outcome = {**outcome, "branch_jumps": json.dumps(state.jumps),
-                           "warnings": json.dumps(json.loads(attributes["warnings"])
-                                                  + [jump_warning(state.jumps)]),
-                           "message": f"{outcome['message']}; {len(state.jumps)} branch jump(s) of the "
-                                      "quasi-static shape (see warnings and branch_jumps)"}
-            writer.set_attributes({**outcome, **statistics(state), "time_error_estimate": state.time_error,
-                                   "next_step": state.dt, "wall_time_s": time.perf_counter() - start})
+                outcome = {
+                    **outcome,
+                    "branch_jumps": json.dumps(state.jumps),
+                    "warnings": json.dumps(json.loads(attributes["warnings"]) + [jump_warning(state.jumps)]),
+                    "message": f"{outcome['message']}; {len(state.jumps)} branch jump(s) of the "
+                    "quasi-static shape (see warnings and branch_jumps)",
+                }
+            writer.set_attributes(
+                {
+                    **outcome,
+                    **statistics(state),
+                    "time_error_estimate": state.time_error,
+                    "next_step": state.dt,
+                    "wall_time_s": time.perf_counter() - start,
+                }
+            )
 
         try:
             outcome = integrate(system, scene, writer, state, progress, grid)
         except KeyboardInterrupt as error:
-            finish({"outcome": "interrupted", "message": f"{interruption_name(error)} at t = {state.t:g}",
-                    **revolutions_so_far(state)})
+            finish(
+                {
+                    "outcome": "interrupted",
+                    "message": f"{interruption_name(error)} at t = {state.t:g}",
+                    **revolutions_so_far(state),
+                }
+            )
             raise
         except Exception as error:
-            finish({"outcome": "failed", "message": f"{type(error).__name__} at t = {state.t:g}: {error}",
-                    **revolutions_so_far(state)})
+            finish(
+                {
+                    "outcome": "failed",
+                    "message": f"{type(error).__name__} at t = {state.t:g}: {error}",
+                    **revolutions_so_far(state),
+                }
+            )
             raise
         finish(outcome)
     return read_trajectory(path)
@@ -160,7 +193,14 @@ def _resumed_state(system: System, saved: SavedState, phi0: float) -> RunState:
     """The run state at the file's last committed row (:func:`integrators.resume.resumed_position`)."""
     level, offset, phi = resumed_position(saved, phi0)
     y = FlexibleState(scalar(phi), jnp.asarray(saved.theta)) if system.flexible else scalar(phi)
-    return RunState(t=saved.t, y=y, level=level, half_turns=list(saved.half_turn_times),
-                     half_turn_errors=list(saved.half_turn_time_error), time_error=saved.time_error,
-                     steps=saved.steps, offset=offset,
-                     dt=INITIAL_STEP if saved.next_step is None else saved.next_step)
+    return RunState(
+        t=saved.t,
+        y=y,
+        level=level,
+        half_turns=list(saved.half_turn_times),
+        half_turn_errors=list(saved.half_turn_time_error),
+        time_error=saved.time_error,
+        steps=saved.steps,
+        offset=offset,
+        dt=INITIAL_STEP if saved.next_step is None else saved.next_step,
+    )

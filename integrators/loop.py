@@ -3,8 +3,6 @@ rows observed, checked and written, the half-turn crossings counted and the stat
 each half turn, the file committed at chunk boundaries; and the run's state carried between them.
 """
 
-
-
 import math
 from dataclasses import dataclass, field
 
@@ -12,17 +10,22 @@ import diffrax
 import jax
 import numpy as np
 
-from dynplate.coupled.coupling import COUPLING_MESSAGES
-from dynplate.io.trajectory_file import TrajectoryWriter
-from dynplate.io.trajectory import revolutions_summary
 from dynplate.core.orientation import wrap_orientation
 from dynplate.core.scene import Scene
+from dynplate.coupled.coupling import COUPLING_MESSAGES
+from dynplate.io.trajectory import revolutions_summary
+from dynplate.io.trajectory_file import TrajectoryWriter
 from integrators.branch_jumps import JUMP_DRIFT_FACTOR, JUMP_FLOOR, JUMP_RTOL_FACTOR, branch_jumps
 from integrators.rows import append_shapes, first_unusable_row, observe_rows
-from integrators.segment import (ENDED_AT_EVENT, ENDED_AT_MIN_STEP, ENDED_BUFFER_FULL, ENDED_OK,
-                                 INITIAL_STEP, run_segment)
+from integrators.segment import (
+    ENDED_AT_EVENT,
+    ENDED_AT_MIN_STEP,
+    ENDED_BUFFER_FULL,
+    ENDED_OK,
+    INITIAL_STEP,
+    run_segment,
+)
 from integrators.system import Progress, System, diagnose, observe, omega_slope, scalar
-
 
 # A step rejected down to this fraction of t_end ends the run (outcome failed): for a flexible body it
 # means that no quasi-static shape was found ahead of the last accepted step.
@@ -55,8 +58,12 @@ class RunState:
 
 def statistics(state: RunState) -> dict:
     """The solver statistics so far (recorded at every segment, so a killed run's file has them)."""
-    return {"num_steps": state.steps, "num_accepted_steps": state.accepted,
-            "num_rejected_steps": state.rejected, "segments": state.segments}
+    return {
+        "num_steps": state.steps,
+        "num_accepted_steps": state.accepted,
+        "num_rejected_steps": state.rejected,
+        "segments": state.segments,
+    }
 
 
 def revolutions_so_far(state: RunState) -> dict:
@@ -75,21 +82,28 @@ def flexible_failure(system: System, y, step: float, offset: float) -> str:
     if not bool(diagnosis.found):
         code = int(diagnosis.diagnostics.status)
         reason = COUPLING_MESSAGES.get(code, "the coupled iteration did not converge")
-        return (f"no quasi-static shape was found just beyond phi = {phi + offset:.6g} ({reason}): the "
-                "equilibrium ceases to exist there or the coupled iteration cannot reach it "
-                "(continuation in rigidity with `dynplate equilibrium` tells which)")
+        return (
+            f"no quasi-static shape was found just beyond phi = {phi + offset:.6g} ({reason}): the "
+            "equilibrium ceases to exist there or the coupled iteration cannot reach it "
+            "(continuation in rigidity with `dynplate equilibrium` tells which)"
+        )
     residual = float(diagnosis.sensitivity_residual)
     if not np.isfinite(residual) or residual > system.rhs.sensitivity_tolerance:
-        return (f"the shape sensitivity solve (GMRES on (I - dG/dtheta) v = dG/dphi) did not converge "
-                f"just beyond phi = {phi + offset:.6g} (relative residual {residual:.3g}, tolerance "
-                f"{system.rhs.sensitivity_tolerance:g}); the quasi-static shape itself was found")
-    return (f"steps were rejected down to the minimum just beyond phi = {phi + offset:.6g}, where the quasi-static "
-            "shape and its sensitivity are both found: the right-hand side failed within the minimum "
-            "step of it")
+        return (
+            f"the shape sensitivity solve (GMRES on (I - dG/dtheta) v = dG/dphi) did not converge "
+            f"just beyond phi = {phi + offset:.6g} (relative residual {residual:.3g}, tolerance "
+            f"{system.rhs.sensitivity_tolerance:g}); the quasi-static shape itself was found"
+        )
+    return (
+        f"steps were rejected down to the minimum just beyond phi = {phi + offset:.6g}, where the quasi-static "
+        "shape and its sensitivity are both found: the right-hand side failed within the minimum "
+        "step of it"
+    )
 
 
-def integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: RunState,
-               progress: Progress | None, grid) -> dict:
+def integrate(
+    system: System, scene: Scene, writer: TrajectoryWriter, state: RunState, progress: Progress | None, grid
+) -> dict:
     """The segment loop. Returns the outcome attributes."""
     run, numerics = scene.run, scene.numerics
     phi0 = run.phi0
@@ -100,15 +114,28 @@ def integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: Run
         boundary = min(run.t_end, (math.floor(state.t / chunk + 1e-9) + 1) * chunk)
         budget = numerics.max_steps - state.steps
         if budget <= 0:
-            return {"outcome": "failed", **revolutions_so_far(state),
-                    "message": f"step budget numerics.max_steps = {numerics.max_steps} exhausted at "
-                               f"t = {state.t:g} (resume with a larger numerics.max_steps to go on)"}
+            return {
+                "outcome": "failed",
+                **revolutions_so_far(state),
+                "message": f"step budget numerics.max_steps = {numerics.max_steps} exhausted at "
+                f"t = {state.t:g} (resume with a larger numerics.max_steps to go on)",
+            }
         # state.y holds phi - offset (within a half turn of phi0), so the crossing levels are always
         # phi0 -+ pi in the integrated coordinate
         level = state.level - state.offset
-        segment = jax.device_get(run_segment(system, scalar(boundary - state.t), state.y, scalar(state.dt),
-                                          scalar(level - math.pi), scalar(level + math.pi),
-                                          np.asarray(budget), np.asarray(state.nonfinite), **args))
+        segment = jax.device_get(
+            run_segment(
+                system,
+                scalar(boundary - state.t),
+                state.y,
+                scalar(state.dt),
+                scalar(level - math.pi),
+                scalar(level + math.pi),
+                np.asarray(budget),
+                np.asarray(state.nonfinite),
+                **args,
+            )
+        )
         # Real steps only: drop the padding (inf) and the zero-length row diffrax repeats at the end
         # when an event is armed but does not occur; then the run's time.
         local = np.asarray(segment.ts)
@@ -120,14 +147,21 @@ def integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: Run
         if unusable is not None:  # keep the rows before it, then stop
             keep = slice(0, unusable)
             ts, omegas = ts[keep], omegas[keep]
-            states, diagnostics = (jax.tree_util.tree_map(lambda leaf: leaf[keep], tree)
-                                   for tree in (states, diagnostics))
+            states, diagnostics = (
+                jax.tree_util.tree_map(lambda leaf: leaf[keep], tree) for tree in (states, diagnostics)
+            )
         phis = np.asarray(system.phi(states)) + state.offset
         if system.flexible:
             integrated = np.asarray(segment.states.theta)[finite][: ts.size]
-            state.jumps += branch_jumps(np.asarray(state.y.theta), integrated, np.asarray(states.theta),
-                                        ts, phis, max(JUMP_FLOOR, JUMP_RTOL_FACTOR * numerics.rtol),
-                                        JUMP_DRIFT_FACTOR * system.rhs.sensitivity_tolerance)
+            state.jumps += branch_jumps(
+                np.asarray(state.y.theta),
+                integrated,
+                np.asarray(states.theta),
+                ts,
+                phis,
+                max(JUMP_FLOOR, JUMP_RTOL_FACTOR * numerics.rtol),
+                JUMP_DRIFT_FACTOR * system.rhs.sensitivity_tolerance,
+            )
         writer.append_steps(ts, phis, omegas)
         append_shapes(writer, system, grid, phis, states, diagnostics)
         state.segments += 1
@@ -138,30 +172,39 @@ def integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: Run
         if ts.size:
             state.t = float(ts[-1])
             state.y = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf[-1]), states)
-        writer.set_attributes({"time_error_estimate": state.time_error, "next_step": state.dt,
-                               **statistics(state)})
+        writer.set_attributes({"time_error_estimate": state.time_error, "next_step": state.dt, **statistics(state)})
         if unusable is not None:
-            return {"outcome": "failed", **revolutions_so_far(state),
-                    "message": f"a non-finite Omega or shape was computed for the step after t = "
-                               f"{state.t:g} (phi = {state.phi(system):.6g}); the run stops there "
-                               "with every step before it kept"}
+            return {
+                "outcome": "failed",
+                **revolutions_so_far(state),
+                "message": f"a non-finite Omega or shape was computed for the step after t = "
+                f"{state.t:g} (phi = {state.phi(system):.6g}); the run stops there "
+                "with every step before it kept",
+            }
         ending = int(segment.ending)
         if ending == ENDED_BUFFER_FULL and state.steps < numerics.max_steps:
             ending = ENDED_OK  # only this segment's buffer is full: go on
         if ending == ENDED_BUFFER_FULL:
-            return {"outcome": "failed", **revolutions_so_far(state),
-                    "message": f"step budget numerics.max_steps = {numerics.max_steps} exhausted at "
-                               f"t = {state.t:g} (resume with a larger numerics.max_steps to go on)"}
+            return {
+                "outcome": "failed",
+                **revolutions_so_far(state),
+                "message": f"step budget numerics.max_steps = {numerics.max_steps} exhausted at "
+                f"t = {state.t:g} (resume with a larger numerics.max_steps to go on)",
+            }
         if ending == ENDED_AT_MIN_STEP:
-            message = (f"no step could advance the run beyond t = {state.t:g}, phi = "
-                       f"{state.phi(system):.6g} (steps rejected down to the minimum, or the right-hand "
-                       "side failed at every step size tried)")
+            message = (
+                f"no step could advance the run beyond t = {state.t:g}, phi = "
+                f"{state.phi(system):.6g} (steps rejected down to the minimum, or the right-hand "
+                "side failed at every step size tried)"
+            )
             if system.flexible:
                 message += "; " + flexible_failure(system, state.y, 10 * dtmin, state.offset)
             return {"outcome": "failed", "message": message, **revolutions_so_far(state)}
         if ending not in (ENDED_OK, ENDED_AT_EVENT):
-            message = (f"diffrax stopped at t = {state.t:g}: {diffrax.RESULTS[segment.result]} "
-                       f"(numerics.max_steps = {numerics.max_steps})")
+            message = (
+                f"diffrax stopped at t = {state.t:g}: {diffrax.RESULTS[segment.result]} "
+                f"(numerics.max_steps = {numerics.max_steps})"
+            )
             return {"outcome": "failed", "message": message, **revolutions_so_far(state)}
         if bool(segment.crossed_down) or bool(segment.crossed_up):
             state.level += -math.pi if bool(segment.crossed_down) else math.pi
@@ -174,32 +217,51 @@ def integrate(system: System, scene: Scene, writer: TrajectoryWriter, state: Run
             state.half_turn_errors.append(state.time_error)
             writer.append_half_turn(state.t, state.time_error)
             if len(state.half_turns) >= 2 * run.max_revolutions:
-                return {"outcome": "tumbling", "message": f"{run.max_revolutions} full revolutions",
-                        **revolutions_so_far(state)}
+                return {
+                    "outcome": "tumbling",
+                    "message": f"{run.max_revolutions} full revolutions",
+                    **revolutions_so_far(state),
+                }
         elif omegas.size and abs(omegas[-1]) < run.steady_tolerance:
             slope = omega_slope(system, state.y)
             phi = state.phi(system)
             if not np.isfinite(slope):
-                return {"outcome": "failed", **revolutions_so_far(state),
-                        "message": f"|Omega| < {run.steady_tolerance:g} at phi = {phi:.6g}, but dOmega/dphi "
-                                   "there is not finite (no quasi-static shape beside it): stability "
-                                   "unknown"}
+                return {
+                    "outcome": "failed",
+                    **revolutions_so_far(state),
+                    "message": f"|Omega| < {run.steady_tolerance:g} at phi = {phi:.6g}, but dOmega/dphi "
+                    "there is not finite (no quasi-static shape beside it): stability "
+                    "unknown",
+                }
             if slope < 0:
-                return {"outcome": "aligned", "phi_c": wrap_orientation(phi), "omega_slope": slope,
-                        "revolutions": len(state.half_turns) // 2,
-                        "message": f"|Omega| < {run.steady_tolerance:g} at a stable root "
-                                   f"(dOmega/dphi = {slope:.3g})"}
-            return {"outcome": "incomplete", **revolutions_so_far(state),
-                    "message": f"stopped at an unstable fixed point phi = {phi:.6g} "
-                               f"(dOmega/dphi = {slope:.3g} >= 0)"}
+                return {
+                    "outcome": "aligned",
+                    "phi_c": wrap_orientation(phi),
+                    "omega_slope": slope,
+                    "revolutions": len(state.half_turns) // 2,
+                    "message": f"|Omega| < {run.steady_tolerance:g} at a stable root (dOmega/dphi = {slope:.3g})",
+                }
+            return {
+                "outcome": "incomplete",
+                **revolutions_so_far(state),
+                "message": f"stopped at an unstable fixed point phi = {phi:.6g} (dOmega/dphi = {slope:.3g} >= 0)",
+            }
         writer.commit(due=state.t >= boundary * (1 - 1e-12))
         if progress is not None:
-            progress(state.t / run.t_end, f"t = {state.t:.4g}, phi = {state.phi(system):.4g}, half turns = "
-                                          f"{len(state.half_turns)}")
+            progress(
+                state.t / run.t_end,
+                f"t = {state.t:.4g}, phi = {state.phi(system):.4g}, half turns = {len(state.half_turns)}",
+            )
         if state.t >= run.t_end * (1 - 1e-12):
             if len(state.half_turns) >= 2:
-                return {"outcome": "tumbling", "message": f"t_end reached after "
-                        f"{len(state.half_turns) // 2} full revolutions", **revolutions_so_far(state)}
-            return {"outcome": "incomplete", "revolutions": 0,
-                    "message": f"t_end = {run.t_end:g} reached with neither a steady state nor a full "
-                               "revolution; increase run.t_end"}
+                return {
+                    "outcome": "tumbling",
+                    "message": f"t_end reached after {len(state.half_turns) // 2} full revolutions",
+                    **revolutions_so_far(state),
+                }
+            return {
+                "outcome": "incomplete",
+                "revolutions": 0,
+                "message": f"t_end = {run.t_end:g} reached with neither a steady state nor a full "
+                "revolution; increase run.t_end",
+            }

@@ -4,28 +4,26 @@ meanwhile, and the quasi-static table made or the start shape solved), with the 
 describe it.
 """
 
-
-
 import json
 from concurrent.futures import Future, ThreadPoolExecutor
 
 import jax.numpy as jnp
 import numpy as np
 
-from dynplate.coupled.coupling import CoupledProblem
-from dynplate.stokes.rigid_body import FlatBody, solve_flat_body
 from dynplate.core.scene import Scene
+from dynplate.core.validation import ComputationError
+from dynplate.coupled.coupling import CoupledProblem
 from dynplate.dynamics.tabulation import tabulated_observation, tabulated_rhs
 from dynplate.dynamics.trajectory_table import trajectory_table
-from dynplate.core.validation import ComputationError
 from dynplate.dynamics.vector_field import (
     FlexibleField,
     FlexibleState,
-    rigid_observation,
     observe_flexible,
+    rigid_observation,
     rigid_rhs,
 )
-from integrators.segment import (run_segment)
+from dynplate.stokes.rigid_body import FlatBody, solve_flat_body
+from integrators.segment import run_segment
 from integrators.system import Progress, System, scalar
 
 
@@ -47,37 +45,47 @@ def prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, obj
             warm = background.submit(lambda: warm_direct(scene, coupled.result()))
     background.shutdown(wait=False)
     try:
-        return _prepared(scene, progress, solve_flat_body(platelet, discretization, scene.numerics.tolerance),
-                         coupled)
+        return _prepared(scene, progress, solve_flat_body(platelet, discretization, scene.numerics.tolerance), coupled)
     except BaseException:
         if warm is not None:
             warm.cancel()  # the run stops before it starts
         raise
 
 
-def _prepared(scene: Scene, progress: Progress | None, flat: FlatBody,
-              coupled: Future | None) -> tuple[System, object, dict]:
+def _prepared(
+    scene: Scene, progress: Progress | None, flat: FlatBody, coupled: Future | None
+) -> tuple[System, object, dict]:
     """:func:`prepare` once the flat body is solved (``coupled``: the future coupled problem of a
     flexible scene, else None)."""
-    attributes = {"bretherton": flat.law.bretherton, **flat.health,
-                  "warnings": json.dumps(flat.health["warnings"])}
+    attributes = {"bretherton": flat.law.bretherton, **flat.health, "warnings": json.dumps(flat.health["warnings"])}
     if coupled is None:
-        return (System(rigid_rhs, rigid_observation, flat.body.field(flat.factorization), False),
-                scalar(scene.run.phi0), attributes)
+        return (
+            System(rigid_rhs, rigid_observation, flat.body.field(flat.factorization), False),
+            scalar(scene.run.phi0),
+            attributes,
+        )
     problem = coupled.result()
     attributes["beam_nodes"] = problem.grid.size
     if scene.numerics.quasi_static == "tabulated":
         report = None if progress is None else (lambda fraction, text: progress(0.0, text))
         table = trajectory_table(scene, problem, report)
-        system = System(tabulated_rhs, tabulated_observation, table.omega_interpolant(), False,
-                        table.theta_interpolant(), scalar(table.theta_error_estimate))
-        return system, scalar(scene.run.phi0), {**attributes, **table.record(), "_grid": problem.grid,
-                                                 "_table": table}
-    start = problem.solve(scene.platelet.rigidity, np.zeros(problem.grid.size), scene.run.phi0,
-                          find_phi=False, omega_slope=1.0)
+        system = System(
+            tabulated_rhs,
+            tabulated_observation,
+            table.omega_interpolant(),
+            False,
+            table.theta_interpolant(),
+            scalar(table.theta_error_estimate),
+        )
+        return system, scalar(scene.run.phi0), {**attributes, **table.record(), "_grid": problem.grid, "_table": table}
+    start = problem.solve(
+        scene.platelet.rigidity, np.zeros(problem.grid.size), scene.run.phi0, find_phi=False, omega_slope=1.0
+    )
     if not start.converged:
-        raise ComputationError(f"no quasi-static shape at run.phi0 = {scene.run.phi0:g} for rigidity "
-                               f"{scene.platelet.rigidity:g}: {start.status}")
+        raise ComputationError(
+            f"no quasi-static shape at run.phi0 = {scene.run.phi0:g} for rigidity "
+            f"{scene.platelet.rigidity:g}: {start.status}"
+        )
     system, y0 = direct_system(scene, problem, start.theta)
     return system, y0, {**attributes, "_grid": problem.grid, "quasi_static": "direct"}
 
@@ -86,8 +94,7 @@ def direct_system(scene: Scene, problem: CoupledProblem, theta0: np.ndarray) -> 
     """The direct mode's system and its state at run.phi0 with the shape ``theta0``."""
     flexible = FlexibleField(problem.body)
     args = (scalar(problem.platelet.slip_length), scalar(scene.platelet.rigidity))
-    return System(flexible, flexible.observe, args, True), FlexibleState(scalar(scene.run.phi0),
-                                                                         jnp.asarray(theta0))
+    return System(flexible, flexible.observe, args, True), FlexibleState(scalar(scene.run.phi0), jnp.asarray(theta0))
 
 
 def warm_direct(scene: Scene, problem: CoupledProblem) -> None:

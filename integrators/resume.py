@@ -12,11 +12,11 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
-from dynplate.io.trajectory_file import FINISHED_OUTCOMES, SavedState
-from dynplate.io.trajectory import read_attributes, read_last_time
-from dynplate.io.run_file import writer_status
 from dynplate.core.scene import Scene, scene_from_toml, scene_to_toml
 from dynplate.core.validation import ParameterError
+from dynplate.io.run_file import writer_status
+from dynplate.io.trajectory import read_attributes, read_last_time
+from dynplate.io.trajectory_file import FINISHED_OUTCOMES, SavedState
 
 # Scene settings a resumed run may change: how long it may go and how often it is written.
 RESUMABLE_CHANGES = ("run.t_end", "run.max_revolutions", "numerics.max_steps", "numerics.chunks")
@@ -36,8 +36,10 @@ def check_resumable(path: Path, scene: Scene) -> None:
         raise ParameterError(f"{name}: the file holds no saved step to continue from")
     writer = writer_status(path)
     if writer.state == "alive":
-        raise ParameterError(f"{name}: {writer.describe()}; resuming now would fork the file (its later "
-                             "rows would be lost). Wait for it to end, or stop it first")
+        raise ParameterError(
+            f"{name}: {writer.describe()}; resuming now would fork the file (its later "
+            "rows would be lost). Wait for it to end, or stop it first"
+        )
     outcome = attributes.get("outcome", "")
     if outcome not in FINISHED_OUTCOMES:
         return
@@ -52,20 +54,21 @@ def check_resumable(path: Path, scene: Scene) -> None:
     if outcome == "incomplete" and t_last < recorded_end * (1 - 1e-12):
         raise ParameterError(f"{finished}; nothing to continue")  # it stopped at an unstable fixed point
     if t_last >= run.t_end * (1 - 1e-12):
-        raise ParameterError(f"{finished}; raise run.t_end above {t_last:g} (--set run.t_end=...) to go "
-                             "further")
+        raise ParameterError(f"{finished}; raise run.t_end above {t_last:g} (--set run.t_end=...) to go further")
     revolutions = int(attributes.get("revolutions", 0))
     if outcome == "tumbling" and revolutions >= run.max_revolutions:
-        raise ParameterError(f"{finished}; raise run.max_revolutions above {revolutions} (--set "
-                             "run.max_revolutions=...) to go further")
+        raise ParameterError(
+            f"{finished}; raise run.max_revolutions above {revolutions} (--set run.max_revolutions=...) to go further"
+        )
 
 
 def _with_limits(scene: Scene, limits: Scene) -> Scene:
     """``scene`` with the RESUMABLE_CHANGES settings of ``limits``."""
-    return replace(scene, run=replace(scene.run, t_end=limits.run.t_end,
-                                      max_revolutions=limits.run.max_revolutions),
-                   numerics=replace(scene.numerics, max_steps=limits.numerics.max_steps,
-                                    chunks=limits.numerics.chunks))
+    return replace(
+        scene,
+        run=replace(scene.run, t_end=limits.run.t_end, max_revolutions=limits.run.max_revolutions),
+        numerics=replace(scene.numerics, max_steps=limits.numerics.max_steps, chunks=limits.numerics.chunks),
+    )
 
 
 def check_same_scene(path: Path, scene: Scene) -> None:
@@ -77,11 +80,15 @@ def check_same_scene(path: Path, scene: Scene) -> None:
         pass  # a file of an older schema: compared as written
     now = scene_to_toml(scene)
     if recorded != now:
-        first = next((f"{a!r} in the file, {b!r} now" for a, b in
-                      zip(recorded.splitlines(), now.splitlines()) if a != b), "different length")
-        raise ParameterError(f"--resume {str(path)!r}: the file was written for another scene "
-                             f"(first difference: {first}); resume with the scene that wrote it (only "
-                             f"{', '.join(RESUMABLE_CHANGES)} may change)")
+        first = next(
+            (f"{a!r} in the file, {b!r} now" for a, b in zip(recorded.splitlines(), now.splitlines()) if a != b),
+            "different length",
+        )
+        raise ParameterError(
+            f"--resume {str(path)!r}: the file was written for another scene "
+            f"(first difference: {first}); resume with the scene that wrote it (only "
+            f"{', '.join(RESUMABLE_CHANGES)} may change)"
+        )
 
 
 def resumed_position(saved: SavedState, phi0: float) -> tuple[float, float, float]:

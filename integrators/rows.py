@@ -2,9 +2,6 @@
 phi), checked (the first non-finite one ends the run) and written (steps, shapes and centerlines).
 """
 
-
-
-
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -43,21 +40,30 @@ def _centerline_rows(grid, thetas):
     return jax.vmap(lambda theta: centerline(grid, theta))(thetas)
 
 
-def append_shapes(writer: TrajectoryWriter, system: System, grid, phis: np.ndarray, states,
-                   diagnostics) -> None:
+def append_shapes(writer: TrajectoryWriter, system: System, grid, phis: np.ndarray, states, diagnostics) -> None:
     """The shapes of saved rows, where the body bends: re-equilibrated ones with their coupling
     diagnostics (direct mode), or the table's interpolated ones, with no iterations and the table's
     shape error estimate as the residual (tabulated mode)."""
     if phis.size == 0:
         return
     if system.flexible:
-        writer.append_shapes(states.theta, centerlines(grid, states.theta), diagnostics.iterations,
-                             diagnostics.residual, diagnostics.newton)
+        writer.append_shapes(
+            states.theta,
+            centerlines(grid, states.theta),
+            diagnostics.iterations,
+            diagnostics.residual,
+            diagnostics.newton,
+        )
     elif system.shapes is not None:
         thetas = system.shapes.at(phis)
         count = phis.size
-        writer.append_shapes(thetas, centerlines(grid, thetas), np.zeros(count, dtype=int),
-                             np.full(count, float(system.shape_error)), np.zeros(count, dtype=bool))
+        writer.append_shapes(
+            thetas,
+            centerlines(grid, thetas),
+            np.zeros(count, dtype=int),
+            np.full(count, float(system.shape_error)),
+            np.zeros(count, dtype=bool),
+        )
 
 
 def observe_rows(system: System, segment: SegmentResult, keep: np.ndarray):
@@ -67,10 +73,13 @@ def observe_rows(system: System, segment: SegmentResult, keep: np.ndarray):
     if not system.flexible:
         return np.asarray(segment.states)[keep], np.asarray(segment.omegas)[keep], None
     states = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[keep], segment.states)
-    rows = [observe(system, jax.tree_util.tree_map(lambda leaf: jnp.asarray(leaf[k]), states))
-            for k in range(int(np.count_nonzero(keep)))]
+    rows = [
+        observe(system, jax.tree_util.tree_map(lambda leaf: jnp.asarray(leaf[k]), states))
+        for k in range(int(np.count_nonzero(keep)))
+    ]
     if not rows:
         return states, np.zeros(0), None
-    observed, omegas, diagnostics = (jax.tree_util.tree_map(lambda *leaves: np.stack(leaves), *part)
-                                     for part in zip(*rows))
+    observed, omegas, diagnostics = (
+        jax.tree_util.tree_map(lambda *leaves: np.stack(leaves), *part) for part in zip(*rows)
+    )
     return observed, np.asarray(omegas), diagnostics

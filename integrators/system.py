@@ -3,21 +3,18 @@ orientation of a state, the observation of a state (Omega and, for a flexible bo
 re-equilibrated at its phi) and the stability slope dOmega/dphi at a steady state.
 """
 
-
-
 from collections.abc import Callable
 
 import equinox as eqx
 import jax
 import numpy as np
 
-from dynplate.numerics.chebyshev import ChebyshevInterpolant
-from dynplate.numerics.trigonometric import TrigInterpolant
 from dynplate.dynamics.vector_field import (
     FlexibleField,
     observe_flexible,
 )
-
+from dynplate.numerics.chebyshev import ChebyshevInterpolant
+from dynplate.numerics.trigonometric import TrigInterpolant
 
 Progress = Callable[[float, str], None]  # (fraction done, what is happening)
 # Most steps (accepted and rejected) of one segment: the static size of its step buffers (a direct

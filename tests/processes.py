@@ -15,8 +15,13 @@ ENVIRONMENT = {**os.environ, "PYTHONUNBUFFERED": "1"}
 
 def start(*arguments: str) -> subprocess.Popen:
     """``python -m dynplate.cli ARGUMENTS`` in a child process (output captured)."""
-    return subprocess.Popen([sys.executable, "-m", "dynplate.cli", *arguments], env=ENVIRONMENT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "dynplate.cli", *arguments],
+        env=ENVIRONMENT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def wait_for_rows(process: subprocess.Popen, path: Path, rows: int = 2, timeout: float = 180.0) -> bool:

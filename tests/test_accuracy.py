@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, critical_slip_length
-from dynplate.core.accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Ladder, Rung, refine, starting_rung
 from dynplate.cli import main
-from dynplate.coupled.coupling import CoupledProblem
-from dynplate.stokes.rigid_body import assemble_rigid_body
-from dynplate.dynamics.scene_discretization import initial_rate_to_tolerance
-from dynplate.dynamics.period import quasi_static_period
-from dynplate.coupled.stable_state import stable_state
+from dynplate.core.accuracy import FLEXIBLE_LADDER, RIGID_LADDER, Ladder, Rung, refine, starting_rung
 from dynplate.core.scene import load_scene, with_discretization
 from dynplate.core.scene import scene_from_toml as load_scene_text
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.coupled.stable_state import stable_state
+from dynplate.dynamics.period import quasi_static_period
+from dynplate.dynamics.scene_discretization import initial_rate_to_tolerance
+from dynplate.stokes.rigid_body import assemble_rigid_body
 from integrators import simulate
 
 LADDER = Ladder(tuple(Rung(Discretization(2 + k, 16, k), {"x": (10.0 ** -(k + 1),)}) for k in range(5)), (10.0,))
@@ -65,7 +65,8 @@ def test_calibrated_error_is_interpolated_in_log_aspect_ratio():
     between = RIGID_LADDER.expected_error(4, "critical_slip", 20.0)
     assert at_10 < between < at_30
     assert RIGID_LADDER.expected_error(4, "critical_slip", 5000.0) == RIGID_LADDER.expected_error(
-        4, "critical_slip", 1000.0)
+        4, "critical_slip", 1000.0
+    )
 
 
 def test_refinement_says_when_the_ladder_ends_or_a_rung_has_no_result():
@@ -83,8 +84,7 @@ def run_json(capsys, argv) -> dict:
 @pytest.mark.slow  # 39 s; the ladder is tested fast above and by test_simulate_records_the_chosen_discretisation
 def test_critical_slip_tolerance_met_at_held_out_aspect_ratio_20(capsys):
     tolerance = 1e-7
-    record = run_json(capsys, ["critical-slip", "--aspect-ratio", "20", "--tolerance", str(tolerance),
-                               "--json"])
+    record = run_json(capsys, ["critical-slip", "--aspect-ratio", "20", "--tolerance", str(tolerance), "--json"])
     # Resolution 12 / joint_levels 7: calibrated error 1e-11 to 2e-11 at a/b = 10 and 30.
     fine = critical_slip_length(Platelet("graphene", 20.0), RIGID_LADDER.rungs[-3].discretization).slip_over_b
     assert record["converged"] and record["discretization_choice"] == "tolerance"
@@ -96,8 +96,9 @@ def test_critical_slip_tolerance_met_at_held_out_aspect_ratio_20(capsys):
 def test_omega_tolerance_met_at_held_out_aspect_ratio_300(capsys):
     """Omega(0) with slip lambda = 0.9 b (near the critical slip), absolute tolerance 1e-10."""
     tolerance = 1e-10
-    record = run_json(capsys, ["omega", "--aspect-ratio", "300", "--slip-length", "0.003", "--tolerance",
-                               str(tolerance), "--json"])
+    record = run_json(
+        capsys, ["omega", "--aspect-ratio", "300", "--slip-length", "0.003", "--tolerance", str(tolerance), "--json"]
+    )
     platelet = Platelet("graphene", 300.0, slip_length=0.003)
     body = assemble_rigid_body(platelet, RIGID_LADDER.rungs[-3].discretization)  # error ~1e-13 there
     fine = body.law(body.factor(platelet.slip_length)).omega_zero
@@ -106,8 +107,10 @@ def test_omega_tolerance_met_at_held_out_aspect_ratio_300(capsys):
 
 
 def test_explicit_discretisation_overrides_the_tolerance(capsys):
-    record = run_json(capsys, ["omega", "--shape", "ellipse", "--aspect-ratio", "3", "--resolution", "3",
-                               "--tolerance", "1e-6", "--json"])
+    record = run_json(
+        capsys,
+        ["omega", "--shape", "ellipse", "--aspect-ratio", "3", "--resolution", "3", "--tolerance", "1e-6", "--json"],
+    )
     assert record["discretization_choice"] == "explicit" and record["resolution"] == 3
     assert record["error_estimate"] is None
 
@@ -115,8 +118,7 @@ def test_explicit_discretisation_overrides_the_tolerance(capsys):
 def test_simulate_records_the_chosen_discretisation(tmp_path):
     """The aligning graphene scene (no [numerics] discretisation) with numerics.tolerance: the HDF5
     attributes and the stored scene carry the rung chosen for Omega(phi0) and its estimate."""
-    scene = load_scene("examples/scenes/aligned_graphene.toml", ("numerics.tolerance=1e-6",
-                                                                 "run.t_end=5.0"))
+    scene = load_scene("examples/scenes/aligned_graphene.toml", ("numerics.tolerance=1e-6", "run.t_end=5.0"))
     assert scene.numerics.refines
     attributes = simulate(scene, tmp_path / "run.h5").attributes
     assert attributes["discretization_choice"] == "tolerance" and attributes["tolerance"] == 1e-6
@@ -125,7 +127,8 @@ def test_simulate_records_the_chosen_discretisation(tmp_path):
     assert len(rungs) >= 2 and rungs[-1]["resolution"] == attributes["resolution"]
     stored = load_scene_text(attributes["scene_toml"])
     assert stored.numerics.discretization() == Discretization(
-        attributes["resolution"], attributes["nodes_per_panel"], attributes["joint_levels"])
+        attributes["resolution"], attributes["nodes_per_panel"], attributes["joint_levels"]
+    )
 
 
 @pytest.mark.slow
@@ -135,8 +138,9 @@ def test_equilibrium_tolerance_met_for_held_out_flexible_rigidity_0_3(capsys, tm
     tolerance = 1e-4
     free = _free_grid(tmp_path, "examples/scenes/flexible_graphene.toml")
     overrides = ("platelet.rigidity=0.3",)
-    record = run_json(capsys, ["equilibrium", str(free), "--set", overrides[0], "--tolerance",
-                               str(tolerance), "--json"])
+    record = run_json(
+        capsys, ["equilibrium", str(free), "--set", overrides[0], "--tolerance", str(tolerance), "--json"]
+    )
     finest = with_discretization(load_scene(free, overrides), FLEXIBLE_LADDER.rungs[-1].discretization)
     reference = stable_state(finest)
     assert record["converged"] and record["discretization_choice"] == "tolerance"
@@ -147,8 +151,11 @@ def test_equilibrium_tolerance_met_for_held_out_flexible_rigidity_0_3(capsys, tm
 
 def _free_grid(tmp_path: Path, scene: str) -> Path:
     """A copy of an example scene without its [numerics] discretisation (so a tolerance chooses it)."""
-    lines = [line for line in Path(scene).read_text().splitlines()
-             if not line.startswith(("resolution", "joint_levels", "nodes_per_panel"))]
+    lines = [
+        line
+        for line in Path(scene).read_text().splitlines()
+        if not line.startswith(("resolution", "joint_levels", "nodes_per_panel"))
+    ]
     path = tmp_path / Path(scene).name
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -164,13 +171,19 @@ def test_period_tolerance_covers_quadrature_and_discretisation(capsys, tmp_path)
     assert record["converged"] and record["discretization_choice"] == "tolerance"
     assert record["quadrature_error_estimate"] <= tolerance / 4
     assert record["error_estimate"] <= tolerance
-    finer = next(i for i, rung in enumerate(FLEXIBLE_LADDER.rungs)
-                 if rung.discretization.resolution == record["resolution"]
-                 and rung.discretization.joint_levels == record["joint_levels"]
-                 and rung.discretization.nodes_per_panel == record["nodes_per_panel"]) + 1
-    reference = quasi_static_period(with_discretization(load_scene(free),
-                                                        FLEXIBLE_LADDER.rungs[finer].discretization),
-                                    tolerance=tolerance / 20)
+    finer = (
+        next(
+            i
+            for i, rung in enumerate(FLEXIBLE_LADDER.rungs)
+            if rung.discretization.resolution == record["resolution"]
+            and rung.discretization.joint_levels == record["joint_levels"]
+            and rung.discretization.nodes_per_panel == record["nodes_per_panel"]
+        )
+        + 1
+    )
+    reference = quasi_static_period(
+        with_discretization(load_scene(free), FLEXIBLE_LADDER.rungs[finer].discretization), tolerance=tolerance / 20
+    )
     assert abs(record["period"] / reference["period"] - 1) < tolerance
 
 
@@ -179,12 +192,13 @@ def test_flexible_trajectory_grid_is_chosen_by_omega_at_phi0(tmp_path):
     """What simulate does with numerics.tolerance on a flexible scene: Omega at phi0 with the
     quasi-static shape, within T (absolute) of the finest flexible rung's."""
     tolerance = 1e-4
-    scene = load_scene(_free_grid(tmp_path, "examples/scenes/flexible_tumbling.toml"),
-                       (f"numerics.tolerance={tolerance}",))
+    scene = load_scene(
+        _free_grid(tmp_path, "examples/scenes/flexible_tumbling.toml"), (f"numerics.tolerance={tolerance}",)
+    )
     refinement = initial_rate_to_tolerance(scene)
     assert refinement.converged and refinement.error_estimate <= tolerance
-    problem = CoupledProblem(scene.platelet.platelet(), FLEXIBLE_LADDER.rungs[-1].discretization,
-                             scene.model)
-    finest = problem.solve(scene.platelet.rigidity, np.zeros(problem.grid.size), scene.run.phi0,
-                           find_phi=False, omega_slope=1.0)
+    problem = CoupledProblem(scene.platelet.platelet(), FLEXIBLE_LADDER.rungs[-1].discretization, scene.model)
+    finest = problem.solve(
+        scene.platelet.rigidity, np.zeros(problem.grid.size), scene.run.phi0, find_phi=False, omega_slope=1.0
+    )
     assert finest.converged and abs(refinement.result - finest.omega) < tolerance

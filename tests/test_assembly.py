@@ -16,8 +16,8 @@ from dynplate.stokes.assembly import (
     near_field,
     near_panel_count,
 )
-from dynplate.stokes.solve import factorize, mobility_matrix, shear_gradient_in_body_frame, solve_mobility
 from dynplate.stokes.quadrature import DEFAULT_LEVELS, graded_fractions, near_weights
+from dynplate.stokes.solve import factorize, mobility_matrix, shear_gradient_in_body_frame, solve_mobility
 
 ORDER = 16
 
@@ -25,6 +25,7 @@ ORDER = 16
 def log_segment_integrals(x0, d):
     """Closed forms over the segment t in [-1, 1], y = 0, for the target (x0, d):
     int ln r dt and int (t - x0)^2 / r^2 dt."""
+
     def primitive_log(u):
         return u * 0.5 * np.log(u * u + d * d) - u + d * np.arctan(u / d)
 
@@ -51,8 +52,9 @@ def test_single_layer_near_a_straight_panel(distance, x0):
     assert float(single[0, 0].sum()) == pytest.approx(expected, rel=1e-13, abs=1e-15)
 
 
-@pytest.fixture(scope="module", params=[10.0, pytest.param(1000.0, marks=pytest.mark.slow)],
-                ids=["a/b=10", "a/b=1000"])  # a/b = 1000: 45 s of assembly in the slow set
+@pytest.fixture(
+    scope="module", params=[10.0, pytest.param(1000.0, marks=pytest.mark.slow)], ids=["a/b=10", "a/b=1000"]
+)  # a/b = 1000: 45 s of assembly in the slow set
 def thin_body(request):
     surface = rigid_surface(build_shape(Platelet("graphene", request.param)))
     assemble = jax.jit(assemble_operators, static_argnames="near_panels")
@@ -81,10 +83,8 @@ def test_matrix_and_apply_forms_agree(thin_body):
     single_density = jax.random.normal(jax.random.PRNGKey(0), (count, 2))
     double_density = jax.random.normal(jax.random.PRNGKey(1), (count, 2))
     single, double = apply_operators(surface, single_density, double_density, near_panels=near_panels)
-    np.testing.assert_allclose(single.reshape(-1), operators.single_layer @ single_density.reshape(-1),
-                               atol=1e-13)
-    np.testing.assert_allclose(double.reshape(-1), operators.double_layer @ double_density.reshape(-1),
-                               atol=1e-12)
+    np.testing.assert_allclose(single.reshape(-1), operators.single_layer @ single_density.reshape(-1), atol=1e-13)
+    np.testing.assert_allclose(double.reshape(-1), operators.double_layer @ double_density.reshape(-1), atol=1e-12)
 
 
 def test_near_panels_put_the_own_panel_first(thin_body):
@@ -119,8 +119,7 @@ def test_chosen_near_panel_count_loses_no_accuracy(aspect_ratio):
     def omega(near_panels):
         operators = assemble(surface, near_panels=near_panels, with_double_layer=True)
         matrix = mobility_matrix(surface, operators, jnp.asarray(0.05), slip=True)
-        return float(solve_mobility(surface, factorize(matrix),
-                                    shear_gradient_in_body_frame(jnp.asarray(0.3))).omega)
+        return float(solve_mobility(surface, factorize(matrix), shear_gradient_in_body_frame(jnp.asarray(0.3))).omega)
 
     assert count < 8
     assert omega(count) == pytest.approx(omega(count + 4), rel=1e-13)

@@ -9,9 +9,9 @@ from scipy.integrate import quad
 from dynplate import BeamModel, Discretization, Platelet, assemble_rigid_body
 from dynplate.elastic.beam import half_body_balance, solve_beam
 from dynplate.elastic.beam_grid import beam_grid
-from dynplate.geometry import build_shape
 from dynplate.elastic.deformation import end_state
 from dynplate.elastic.loads import Loads, beam_loads
+from dynplate.geometry import build_shape
 
 A1, A2, A3 = 0.47, 0.005, -0.01  # paper Fig. 3
 
@@ -29,9 +29,16 @@ def polynomial_loads(grid, c):
     s = jnp.asarray(grid.s)
     zero = jnp.zeros_like(s)
     # B = 1, no tension, no torque density: B theta''' = -g_n, B theta'(-L) = T_E, B theta''(-L) = -F_E,n.
-    return Loads(normal=-(c * s**3 + A3 * s), tangential=zero, torque_density=zero,
-                 torque_density_slope=zero, torque_density_at_edge=jnp.asarray(0.0),
-                 edge_force_s=jnp.asarray(0.0), edge_force_n=jnp.asarray(-A2), edge_torque=jnp.asarray(A1))
+    return Loads(
+        normal=-(c * s**3 + A3 * s),
+        tangential=zero,
+        torque_density=zero,
+        torque_density_slope=zero,
+        torque_density_at_edge=jnp.asarray(0.0),
+        edge_force_s=jnp.asarray(0.0),
+        edge_force_n=jnp.asarray(-A2),
+        edge_torque=jnp.asarray(A1),
+    )
 
 
 @pytest.mark.parametrize("resolution", [2, 6])
@@ -51,13 +58,15 @@ def test_smooth_load_converges_spectrally():
     The error of theta(-L) falls faster than any power of the panel size (6 nodes per panel here)."""
     errors = []
     for resolution in (2, 3, 4):
-        grid = beam_grid(build_shape(Platelet("graphene", 10.0),
-                                     Discretization(resolution, nodes_per_panel=6, joint_levels=0)))
+        grid = beam_grid(
+            build_shape(Platelet("graphene", 10.0), Discretization(resolution, nodes_per_panel=6, joint_levels=0))
+        )
         s = jnp.asarray(grid.s)
         length = grid.slender_half_length
         zero = jnp.zeros_like(s)
-        loads = Loads(-jnp.sin(3 * s), zero, zero, zero, jnp.asarray(0.0), jnp.asarray(0.0),
-                      jnp.asarray(0.0), jnp.asarray(0.0))
+        loads = Loads(
+            -jnp.sin(3 * s), zero, zero, zero, jnp.asarray(0.0), jnp.asarray(0.0), jnp.asarray(0.0), jnp.asarray(0.0)
+        )
         theta = solve_beam(grid, loads, jnp.asarray(1.0), BeamModel(tension=False)).theta
 
         def slope(x):
@@ -101,11 +110,14 @@ def test_full_model_leaves_only_the_edge_shear_misfit_unbalanced(paper_case, rig
     assert float(torque) == pytest.approx(moment, rel=1e-3)
 
 
-@pytest.mark.parametrize(("model", "broken"), [
-    (BeamModel(tension=False), "force"),
-    (BeamModel(torque_density=False), "torque"),
-    (BeamModel(boundary="free"), "both"),
-])
+@pytest.mark.parametrize(
+    ("model", "broken"),
+    [
+        (BeamModel(tension=False), "force"),
+        (BeamModel(torque_density=False), "torque"),
+        (BeamModel(boundary="free"), "both"),
+    ],
+)
 def test_each_variant_reports_the_load_it_neglects(paper_case, model, broken):
     grid, loads = paper_case
     solution = solve_beam(grid, loads, jnp.asarray(1.0), model)
@@ -117,8 +129,7 @@ def test_each_variant_reports_the_load_it_neglects(paper_case, model, broken):
         assert torque_error > 1e-3
     if broken == "torque":
         # dropping q leaves exactly int q ds unbalanced
-        assert torque_error == pytest.approx(abs(float(jnp.asarray(grid.weights) @ loads.torque_density)),
-                                             rel=1e-8)
+        assert torque_error == pytest.approx(abs(float(jnp.asarray(grid.weights) @ loads.torque_density)), rel=1e-8)
 
 
 def test_one_way_edge_rotation_matches_the_paper(paper_case):

@@ -9,9 +9,16 @@ import math
 import numpy as np
 import pytest
 
-from dynplate.suspension.fokker_planck import BOLTZMANN, Drift, barrier, deterministic_rate, fourier_solution, quadrature_solution
 from dynplate.cli import main
 from dynplate.core.validation import ParameterError
+from dynplate.suspension.fokker_planck import (
+    BOLTZMANN,
+    Drift,
+    barrier,
+    deterministic_rate,
+    fourier_solution,
+    quadrature_solution,
+)
 
 
 @pytest.mark.parametrize("bretherton", [0.5, 1.0, 1.5])
@@ -32,8 +39,8 @@ def test_small_bretherton_parameter_first_order():
     for peclet in (0.3, 3.0, 30.0):
         b = 1e-4
         statistics = fourier_solution(b, peclet)
-        assert statistics.mean_cos_2phi == pytest.approx(0.5 * b * peclet ** 2 / (peclet ** 2 + 16), rel=1e-7)
-        assert statistics.mean_sin_2phi == pytest.approx(2 * b * peclet / (peclet ** 2 + 16), rel=1e-7)
+        assert statistics.mean_cos_2phi == pytest.approx(0.5 * b * peclet**2 / (peclet**2 + 16), rel=1e-7)
+        assert statistics.mean_sin_2phi == pytest.approx(2 * b * peclet / (peclet**2 + 16), rel=1e-7)
 
 
 def test_large_peclet_below_one_gives_the_jeffery_density():
@@ -43,7 +50,9 @@ def test_large_peclet_below_one_gives_the_jeffery_density():
     statistics = fourier_solution(b, 1e6)
     phi = np.linspace(0.0, math.pi, 50)
     jeffery = math.sqrt(1 - b * b) / (math.pi * (1 - b * np.cos(2 * phi)))
-    np.testing.assert_allclose(statistics.density(phi), jeffery, rtol=1e-4)  # measured 5e-5: O(1/Pe) where |Omega| is least
+    np.testing.assert_allclose(
+        statistics.density(phi), jeffery, rtol=1e-4
+    )  # measured 5e-5: O(1/Pe) where |Omega| is least
     assert statistics.mean_cos_2phi == pytest.approx((1 - math.sqrt(1 - b * b)) / b, abs=1e-8)
     assert statistics.mean_rotation_rate == pytest.approx(-0.5 * math.sqrt(1 - b * b), rel=1e-6)
 
@@ -84,8 +93,10 @@ def test_bad_peclet_number_is_named(peclet):
         fourier_solution(0.5, peclet)
 
 
-SCENE = ('[platelet]\nshape = "graphene"\nrigidity = "inf"\n{platelet}[run]\nt_end = 1.0\n'
-         '[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n{physical}')
+SCENE = (
+    '[platelet]\nshape = "graphene"\nrigidity = "inf"\n{platelet}[run]\nt_end = 1.0\n'
+    "[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n{physical}"
+)
 
 
 def test_brownian_command_prints_its_contract(tmp_path, capsys):
@@ -95,15 +106,30 @@ def test_brownian_command_prints_its_contract(tmp_path, capsys):
     scene.write_text(SCENE.format(platelet="aspect_ratio = 4000.0\nslip_length = 0.06\n", physical=""))
     assert main(["brownian", str(scene), "--peclet", "1e3", "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
-    for key in ("peclet", "bretherton", "rotational_resistance", "mean_cos_2phi", "mean_sin_2phi",
-                "mean_cos_4phi", "mean_sin_4phi", "most_probable_phi", "mean_rotation_rate"):
+    for key in (
+        "peclet",
+        "bretherton",
+        "rotational_resistance",
+        "mean_cos_2phi",
+        "mean_sin_2phi",
+        "mean_cos_4phi",
+        "mean_sin_4phi",
+        "most_probable_phi",
+        "mean_rotation_rate",
+    ):
         assert math.isfinite(record[key]), key
     expected = fourier_solution(record["bretherton"], 1e3)
     assert record["mean_cos_2phi"] == expected.mean_cos_2phi and record["rotational_resistance"] > 0
     physical = tmp_path / "physical.toml"
-    physical.write_text(SCENE.format(platelet="", physical=(
-        '[physical]\nlength = "2 um"\nlayers = 1\nslip_length = "60 nm"\nviscosity = "1 mPa s"\n'
-        'shear_rate = "1e3 1/s"\ntemperature = "298.15 K"\ndepth = "2 um"\n')))
+    physical.write_text(
+        SCENE.format(
+            platelet="",
+            physical=(
+                '[physical]\nlength = "2 um"\nlayers = 1\nslip_length = "60 nm"\nviscosity = "1 mPa s"\n'
+                'shear_rate = "1e3 1/s"\ntemperature = "298.15 K"\ndepth = "2 um"\n'
+            ),
+        )
+    )
     assert main(["brownian", str(physical), "--json"]) == 0
     twin = json.loads(capsys.readouterr().out)
     zeta = twin["rotational_resistance"] * 1e-3 * (1e-6) ** 2 * 2e-6
@@ -134,8 +160,24 @@ def test_peclet_sweep_plot(tmp_path, capsys):
     scene = tmp_path / "scene.toml"
     scene.write_text(SCENE.format(platelet="aspect_ratio = 10.0\nslip_length = 8.0\n", physical=""))
     figure = tmp_path / "pe.png"
-    assert main(["brownian", str(scene), "--peclet", "100", "--peclet-sweep", "0.1", "1e5", "13", "-o",
-                 str(figure), "--json"]) == 0
+    assert (
+        main(
+            [
+                "brownian",
+                str(scene),
+                "--peclet",
+                "100",
+                "--peclet-sweep",
+                "0.1",
+                "1e5",
+                "13",
+                "-o",
+                str(figure),
+                "--json",
+            ]
+        )
+        == 0
+    )
     sweep = json.loads(capsys.readouterr().out)["peclet_sweep"]
     order = np.array(sweep["order_parameter"])
     assert figure.stat().st_size > 10_000 and np.all(np.diff(order) > 0) and order[-1] > 0.999
@@ -152,9 +194,11 @@ def test_langevin_paths_match_the_fokker_planck_solution(tmp_path, capsys):
     import xarray as xr
 
     scene = tmp_path / "brownian.toml"
-    scene.write_text(SCENE.format(platelet="aspect_ratio = 10.0\nslip_length = 8.0\n", physical="")
-                     .replace("t_end = 1.0", "t_end = 100.0\npeclet = 30.0\nrealisations = 128\nseed = 7\n"
-                                             "brownian_dt = 0.05"))
+    scene.write_text(
+        SCENE.format(platelet="aspect_ratio = 10.0\nslip_length = 8.0\n", physical="").replace(
+            "t_end = 1.0", "t_end = 100.0\npeclet = 30.0\nrealisations = 128\nseed = 7\nbrownian_dt = 0.05"
+        )
+    )
     out = tmp_path / "brownian.h5"
     assert main(["simulate", str(scene), "-o", str(out), "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
@@ -219,8 +263,10 @@ def test_kramers_escapes_over_a_general_barrier():
     assert (math.log(rates[1]) - math.log(rates[0])) / 100.0 == pytest.approx(-height, rel=1e-2)
 
 
-FLEXIBLE = ('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 0.0\nrigidity = 1.0\n[run]\nt_end = 1.0\n'
-            '[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n')
+FLEXIBLE = (
+    '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 0.0\nrigidity = 1.0\n[run]\nt_end = 1.0\n'
+    "[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n"
+)
 
 
 def test_flexible_platelet_brownian_statistics(tmp_path, capsys):
@@ -266,8 +312,11 @@ def test_flexible_langevin_paths_match_the_fokker_planck_solution(tmp_path, caps
     import h5py
 
     scene = tmp_path / "flexible.toml"
-    scene.write_text(FLEXIBLE.replace("t_end = 1.0", "t_end = 100.0\npeclet = 30.0\nrealisations = 128\n"
-                                                     "seed = 3\nbrownian_dt = 0.05"))
+    scene.write_text(
+        FLEXIBLE.replace(
+            "t_end = 1.0", "t_end = 100.0\npeclet = 30.0\nrealisations = 128\nseed = 3\nbrownian_dt = 0.05"
+        )
+    )
     out = tmp_path / "flexible.h5"
     assert main(["simulate", str(scene), "-o", str(out), "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
@@ -283,8 +332,11 @@ def test_run_peclet_is_used_wherever_a_peclet_number_is(tmp_path, capsys):
     """A scene with [run] peclet = 30: `brownian` uses it (before: refused the scene) and `rheology`
     gives the Brownian result at it (before: silently the deterministic one); --peclet still wins."""
     scene = tmp_path / "scene.toml"
-    scene.write_text(SCENE.format(platelet="aspect_ratio = 10.0\nslip_length = 8.0\n", physical="")
-                     .replace("t_end = 1.0", "t_end = 1.0\npeclet = 30.0"))
+    scene.write_text(
+        SCENE.format(platelet="aspect_ratio = 10.0\nslip_length = 8.0\n", physical="").replace(
+            "t_end = 1.0", "t_end = 1.0\npeclet = 30.0"
+        )
+    )
     assert main(["brownian", str(scene), "--json"]) == 0
     statistics = json.loads(capsys.readouterr().out)
     assert statistics["peclet"] == 30.0
@@ -312,8 +364,14 @@ def test_an_unresolved_density_is_refused_not_returned(capsys, monkeypatch, tmp_
 
     def steep(scene):
         drift = real(scene)
-        return suspension.SceneDrift(Drift.rigid(1000.0), drift.resistance, drift.body, drift.factorization,
-                                     drift.slip_length, {**drift.record, "bretherton": 1000.0})
+        return suspension.SceneDrift(
+            Drift.rigid(1000.0),
+            drift.resistance,
+            drift.body,
+            drift.factorization,
+            drift.slip_length,
+            {**drift.record, "bretherton": 1000.0},
+        )
 
     monkeypatch.setattr(suspension, "scene_drift", steep)
     assert main(["brownian", str(scene), "--peclet", "1e9", "--json"]) == 1
@@ -325,8 +383,10 @@ def test_numerics_tolerance_chooses_the_grid_of_brownian_and_rheology(tmp_path, 
     """numerics.tolerance = 1e-6 (before: ignored by both, no accuracy fields): the grid is chosen on
     the accuracy ladder and its error estimate reported within the tolerance."""
     scene = tmp_path / "scene.toml"
-    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 8.0\n[run]\nt_end = 1.0\n'
-                     '[numerics]\ntolerance = 1e-6\n')
+    scene.write_text(
+        '[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 8.0\n[run]\nt_end = 1.0\n'
+        "[numerics]\ntolerance = 1e-6\n"
+    )
     for command in ("brownian", "rheology"):
         assert main([command, str(scene), "--peclet", "100", "--json"]) == 0
         record = json.loads(capsys.readouterr().out)

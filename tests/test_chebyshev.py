@@ -37,8 +37,7 @@ def test_points_nest_and_keep_the_ends():
 def test_interpolant_reproduces_a_polynomial_with_trailing_axes():
     polynomial = np.polynomial.Polynomial([0.3, -1.0, 2.0, 0.5, -0.1, 0.02])
     points = chebyshev_points(LOWER, UPPER, 5)
-    interpolant = chebyshev_interpolant(np.stack([polynomial(points), -3 * polynomial(points)], axis=1),
-                                        LOWER, UPPER)
+    interpolant = chebyshev_interpolant(np.stack([polynomial(points), -3 * polynomial(points)], axis=1), LOWER, UPPER)
     fine = _fine()
     values = interpolant.at(fine)
     np.testing.assert_allclose(values[:, 0], polynomial(fine), atol=1e-13)
@@ -61,7 +60,7 @@ def test_interpolant_is_nan_outside_its_interval():
 def test_convergence_is_geometric_at_the_bernstein_ellipse_rate():
     # error ~ rho^-N with rho = z0 + sqrt(z0^2 - 1), z0 the pole on the standard interval
     z0 = (2 * POLE - LOWER - UPPER) / (UPPER - LOWER)
-    rho = z0 + math.sqrt(z0 ** 2 - 1.0)
+    rho = z0 + math.sqrt(z0**2 - 1.0)
     degrees = np.array([8, 12, 16, 20, 24])
     errors = []
     for degree in degrees:

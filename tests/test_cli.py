@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dynplate.stokes import critical_slip, rotation
 from dynplate.cli import main
+from dynplate.stokes import critical_slip, rotation
 
 
 def run_json(capsys, argv):
@@ -18,23 +18,40 @@ def run_json(capsys, argv):
 
 
 def test_omega_json_for_ellipse_matches_jeffery(capsys):
-    record = run_json(capsys, ["omega", "--shape", "ellipse", "--aspect-ratio", "5", "--slip-length", "0",
-                               "--phi", "0", "--resolution", "4", "--json"])
+    record = run_json(
+        capsys,
+        [
+            "omega",
+            "--shape",
+            "ellipse",
+            "--aspect-ratio",
+            "5",
+            "--slip-length",
+            "0",
+            "--phi",
+            "0",
+            "--resolution",
+            "4",
+            "--json",
+        ],
+    )
     assert record["omega"] == pytest.approx(-1 / 26, rel=1e-10)
     assert record["bretherton"] == pytest.approx(24 / 26, rel=1e-10)
 
 
 def test_omega_circle_takes_no_aspect_ratio(capsys):
-    record = run_json(capsys, ["omega", "--shape", "circle", "--slip-length", "0.3", "--phi", "1",
-                               "--resolution", "2", "--json"])
+    record = run_json(
+        capsys, ["omega", "--shape", "circle", "--slip-length", "0.3", "--phi", "1", "--resolution", "2", "--json"]
+    )
     assert record["omega"] == pytest.approx(-0.5, abs=1e-12)
 
 
 def test_critical_slip_json(capsys):
     """The CLI gives the library's value (pinned in test_critical_slip.py: 0.812245627 at the default
     discretisation; resolution 4 / joint_levels 1 is within 1e-6 of it)."""
-    record = run_json(capsys, ["critical-slip", "--aspect-ratio", "10", "--resolution", "4", "--joint-levels", "1",
-                               "--json"])
+    record = run_json(
+        capsys, ["critical-slip", "--aspect-ratio", "10", "--resolution", "4", "--joint-levels", "1", "--json"]
+    )
     assert record["converged"] is True
     assert record["slip_over_b"] == pytest.approx(0.812245627005394, rel=1e-6)
     assert record["slip_length"] == pytest.approx(0.0812245627005394, rel=1e-6)
@@ -46,8 +63,10 @@ def test_critical_slip_by_trajectory_outcomes_json(capsys):
     discretisation (0.8121611), and every outcome is listed."""
     grid = ["--resolution", "2", "--joint-levels", "0", "--nodes-per-panel", "8"]
     rigid = run_json(capsys, ["critical-slip", "--aspect-ratio", "10", *grid, "--json"])
-    record = run_json(capsys, ["critical-slip", "--aspect-ratio", "10", "--rigidity", "1000", "--method",
-                               "trajectory", *grid, "--json"])
+    record = run_json(
+        capsys,
+        ["critical-slip", "--aspect-ratio", "10", "--rigidity", "1000", "--method", "trajectory", *grid, "--json"],
+    )
     assert record["converged"] is True and record["method"] == "trajectory"
     low, high = record["bracket"]
     assert low <= rigid["slip_length"] <= high and record["relative_width"] <= 1e-4
@@ -98,8 +117,12 @@ def test_console_script_entry_point():
     """The installed ``dynplate`` script (pyproject [project.scripts]), not ``python -m``."""
     script = Path(sys.executable).parent / "dynplate"
     assert script.is_file(), f"console script not installed beside {sys.executable}"
-    completed = subprocess.run([str(script), "omega", "--shape", "circle", "--resolution", "2", "--json"],
-                               capture_output=True, text=True, check=True)
+    completed = subprocess.run(
+        [str(script), "omega", "--shape", "circle", "--resolution", "2", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert json.loads(completed.stdout)["omega"] == pytest.approx(-0.5, abs=1e-14)
     help_text = subprocess.run([str(script), "--help"], capture_output=True, text=True, check=True).stdout
     assert "critical-slip" in help_text and "simulate" in help_text
@@ -108,8 +131,20 @@ def test_console_script_entry_point():
 def test_simulate_analyze_plot(tmp_path, capsys):
     scene = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "jeffery_ellipse.toml"
     output = tmp_path / "jeffery.h5"
-    record = run_json(capsys, ["simulate", str(scene), "-o", str(output), "--set", "numerics.resolution=3",
-                               "--set", "run.max_revolutions=1", "--json"])
+    record = run_json(
+        capsys,
+        [
+            "simulate",
+            str(scene),
+            "-o",
+            str(output),
+            "--set",
+            "numerics.resolution=3",
+            "--set",
+            "run.max_revolutions=1",
+            "--json",
+        ],
+    )
     assert record["outcome"] == "tumbling" and record["revolutions"] == 1
     analyzed = run_json(capsys, ["analyze", str(output), "--json"])
     assert analyzed["period"] == pytest.approx(2 * np.pi * (5 + 1 / 5), rel=1e-8)
@@ -128,13 +163,16 @@ def test_simulate_analyze_plot(tmp_path, capsys):
     assert "give one of them" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize(("argv", "named"), [
-    (["simulate", "missing.toml"], "does not exist"),
-    (["simulate", "SCENE", "--set", "platelet.slip=1"], "unknown key(s) platelet.slip"),
-    (["simulate", "SCENE", "--set", "platelet.slip_length=-1"], "platelet.slip_length = -1"),
-    (["analyze", "missing.h5"], "does not exist"),
-    (["simulate", "SCENE", "--resume", "missing.h5"], "--resume 'missing.h5': no such trajectory file"),
-])
+@pytest.mark.parametrize(
+    ("argv", "named"),
+    [
+        (["simulate", "missing.toml"], "does not exist"),
+        (["simulate", "SCENE", "--set", "platelet.slip=1"], "unknown key(s) platelet.slip"),
+        (["simulate", "SCENE", "--set", "platelet.slip_length=-1"], "platelet.slip_length = -1"),
+        (["analyze", "missing.h5"], "does not exist"),
+        (["simulate", "SCENE", "--resume", "missing.h5"], "--resume 'missing.h5': no such trajectory file"),
+    ],
+)
 def test_simulate_and_analyze_reject_bad_input(capsys, argv, named):
     scene = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "aligned_graphene.toml"
     assert main([str(scene) if a == "SCENE" else a for a in argv]) == 2
@@ -148,12 +186,18 @@ def test_bad_input_is_refused_before_jax_loads(tmp_path):
     import sys
 
     scene = tmp_path / "scene.toml"
-    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 0.0\n'
-                     'rigidity = "inf"\n[run]\nt_end = 1.0\n')
-    for argv in (["omega", "--aspect-ratio", "1"], ["brownian", str(scene), "--peclet", "-1"],
-                 ["rheology", str(scene), "--slip-sweep", "1", "10", "3"]):
-        code = ("import sys\nfrom dynplate.cli import main\nstatus = main(%r)\n"
-                "heavy = [m for m in ('jax', 'scipy.linalg', 'scipy.optimize') if m in sys.modules]\n"
-                "print(status, heavy)" % (argv,))
+    scene.write_text(
+        '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 0.0\nrigidity = "inf"\n[run]\nt_end = 1.0\n'
+    )
+    for argv in (
+        ["omega", "--aspect-ratio", "1"],
+        ["brownian", str(scene), "--peclet", "-1"],
+        ["rheology", str(scene), "--slip-sweep", "1", "10", "3"],
+    ):
+        code = (
+            "import sys\nfrom dynplate.cli import main\nstatus = main(%r)\n"
+            "heavy = [m for m in ('jax', 'scipy.linalg', 'scipy.optimize') if m in sys.modules]\n"
+            "print(status, heavy)" % (argv,)
+        )
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
         assert out.stdout.split("\n")[0] == "2 []", (argv, out.stdout, out.stderr)

@@ -34,8 +34,10 @@ main(["omega", "--shape", "circle", "--resolution", "2", "--json"])
 main(["equilibrium", sys.argv[1], "--json"])
 print(json.dumps(program_cache.statistics), file=sys.stderr)
 """
-FLEXIBLE = ('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 8.0\nrigidity = 3.0\n'
-            '[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n')
+FLEXIBLE = (
+    '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 8.0\nrigidity = 3.0\n'
+    "[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n"
+)
 
 
 def run(command: list[str], cache: Path) -> str:
@@ -85,12 +87,17 @@ def test_second_process_loads_the_programs_instead_of_tracing(tmp_path):
     environment.pop("DYNPLATE_PROGRAM_CACHE", None)
 
     def process():
-        done = subprocess.run([sys.executable, "-c", LOADED, str(scene)], capture_output=True, text=True,
-                              env=environment, timeout=300)
+        done = subprocess.run(
+            [sys.executable, "-c", LOADED, str(scene)], capture_output=True, text=True, env=environment, timeout=300
+        )
         assert done.returncode == 0, done.stderr
         records = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
-        return (records[0]["omega"], records[1]["phi_c"], records[1]["deflection"],
-                json.loads(done.stderr.splitlines()[-1]))
+        return (
+            records[0]["omega"],
+            records[1]["phi_c"],
+            records[1]["deflection"],
+            json.loads(done.stderr.splitlines()[-1]),
+        )
 
     *first, counts = process()
     programs = {path.name for path in cache.rglob("programs/*")}
@@ -113,8 +120,8 @@ def test_second_process_loads_the_programs_instead_of_tracing(tmp_path):
 def test_program_keys_change_with_the_source_the_libraries_and_the_arguments(monkeypatch):
     """The key holds the source, every recorded library version (JAX, diffrax, equinox, lineax,
     optimistix, ...; before: JAX and jaxlib only), the EQX_ON_ERROR switch and the arguments."""
-    from dynplate.runtime import program_cache, versions
     from dynplate.geometry.body import _surface_of_profile
+    from dynplate.runtime import program_cache, versions
 
     signature = ("tree", (), (((4,), "<f8"),))
     key = _surface_of_profile.key(signature)
@@ -148,8 +155,10 @@ def test_programs_load_once_across_threads_and_warm_without_running(tmp_path, mo
     runs = []
     program = program_cache.persistent_jit(lambda x: (runs.append(1), 2.0 * x + 1.0)[1])
     same = [jnp.arange(4.0)] * 2
-    threads = [threading.Thread(target=lambda x: np.testing.assert_array_equal(program(x), 2 * x + 1),
-                                args=(x,)) for x in same + [jnp.arange(5.0), jnp.arange(6.0)]]
+    threads = [
+        threading.Thread(target=lambda x: np.testing.assert_array_equal(program(x), 2 * x + 1), args=(x,))
+        for x in same + [jnp.arange(5.0), jnp.arange(6.0)]
+    ]
     for thread in threads:
         thread.start()
     for thread in threads:
@@ -182,11 +191,15 @@ def test_the_direct_trajectory_segment_can_be_stored(tmp_path):
     put one in every trajectory segment (equinox's error_if), so the direct mode's segment was compiled
     again in every process. With the command line's cache set-up (EQX_ON_ERROR=nan) it has none."""
     scene = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "flexible_tumbling.toml"
-    environment = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1]),
-                   "DYNPLATE_CACHE_DIR": str(tmp_path)}
+    environment = {
+        **os.environ,
+        "PYTHONPATH": str(Path(__file__).resolve().parents[1]),
+        "DYNPLATE_CACHE_DIR": str(tmp_path),
+    }
     environment.pop("EQX_ON_ERROR", None)
-    done = subprocess.run([sys.executable, "-c", SEGMENT, str(scene)], capture_output=True, text=True,
-                          env=environment, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", SEGMENT, str(scene)], capture_output=True, text=True, env=environment, timeout=300
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.strip().splitlines()[-1] == "False"
 
@@ -213,8 +226,13 @@ def test_trajectory_segment_is_stored_and_loaded_by_the_next_process(tmp_path):
     environment.pop("DYNPLATE_PROGRAM_CACHE", None)
 
     def process(output: str) -> dict:
-        done = subprocess.run([sys.executable, "-c", SEGMENT_STORED, str(scene), str(tmp_path / output)],
-                              capture_output=True, text=True, env=environment, timeout=300)
+        done = subprocess.run(
+            [sys.executable, "-c", SEGMENT_STORED, str(scene), str(tmp_path / output)],
+            capture_output=True,
+            text=True,
+            env=environment,
+            timeout=300,
+        )
         assert done.returncode == 0, done.stderr[-2000:]
         last = [json.loads(stream.strip().splitlines()[-1]) for stream in (done.stderr, done.stdout)]
         return tuple(last)

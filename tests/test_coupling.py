@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from dynplate import BeamModel, Discretization, Platelet, assemble_rigid_body
-from dynplate.elastic.beam import half_body_balance, solve_beam
 from dynplate.cli import main
 from dynplate.core.validation import ParameterError
 from dynplate.coupled.branch import track_branch
 from dynplate.coupled.coupling import COUPLING_OK, CoupledProblem, CoupledState
+from dynplate.elastic.beam import half_body_balance, solve_beam
 from dynplate.elastic.deformation import deformed_surface
 from dynplate.elastic.loads import beam_loads
 
@@ -30,8 +30,10 @@ def problem():
 
 def test_rigid_limit_deflection_falls_like_one_over_rigidity(problem):
     coupled, rigid_phi, slope = problem
-    states = [coupled.solve(rigidity, np.zeros(coupled.grid.size), rigid_phi, find_phi=True,
-                            omega_slope=slope) for rigidity in (1e2, 1e3, 1e4)]
+    states = [
+        coupled.solve(rigidity, np.zeros(coupled.grid.size), rigid_phi, find_phi=True, omega_slope=slope)
+        for rigidity in (1e2, 1e3, 1e4)
+    ]
     assert all(state.converged for state in states)
     scaled = np.array([state.rigidity * state.deflection for state in states])
     angle_shift = np.array([state.rigidity * (state.phi - rigid_phi) for state in states])
@@ -53,10 +55,13 @@ def test_fixed_point_balances_the_half_body(problem):
     surface = deformed_surface(body.shape, coupled.grid, jnp.asarray(state.theta))
     from dynplate.stokes.assembly import assemble_operators
     from dynplate.stokes.solve import factorize, mobility_matrix, shear_gradient_in_body_frame, solve_mobility
+
     operators = assemble_operators(surface)
-    motion = solve_mobility(surface, factorize(mobility_matrix(surface, operators, PLATELET.slip_length,
-                                                               slip=True)),
-                            shear_gradient_in_body_frame(state.phi))
+    motion = solve_mobility(
+        surface,
+        factorize(mobility_matrix(surface, operators, PLATELET.slip_length, slip=True)),
+        shear_gradient_in_body_frame(state.phi),
+    )
     loads = beam_loads(coupled.grid, surface, motion.traction, jnp.asarray(state.theta))
     solution = solve_beam(coupled.grid, loads, jnp.asarray(0.3), BeamModel())
     np.testing.assert_allclose(solution.theta, state.theta, atol=1e-9)
@@ -85,8 +90,10 @@ def test_branch_reaches_the_requested_rigidities(problem):
 
 def test_equilibrium_command(tmp_path, capsys):
     scene = tmp_path / "flex.toml"
-    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 8.0\n'
-                     'rigidity = 3.0\n[run]\nt_end = 1.0\n[numerics]\nresolution = 3\njoint_levels = 1\n')
+    scene.write_text(
+        '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 8.0\n'
+        "rigidity = 3.0\n[run]\nt_end = 1.0\n[numerics]\nresolution = 3\njoint_levels = 1\n"
+    )
     assert main(["equilibrium", str(scene), "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
     assert record["converged"] is True and record["phi_c"] < record["rigid_phi_c"]
@@ -100,8 +107,8 @@ def test_equilibrium_command(tmp_path, capsys):
 def test_flexible_critical_slip_tends_to_rigid_and_grows_with_flexibility(capsys):
     """Fig. 9(a): lambda_c(rigidity) -> the rigid value as rigidity grows, and increases as the
     platelet softens (paper: slowly). Measured at a/b = 10: +0.6% at rigidity 0.1."""
-    from dynplate.stokes.critical_slip import critical_slip_length
     from dynplate.coupled.critical_slip import flexible_critical_slip_length
+    from dynplate.stokes.critical_slip import critical_slip_length
 
     tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
     platelet = Platelet("graphene", 10.0)
@@ -121,9 +128,11 @@ def test_period_command_tends_to_the_rigid_period(tmp_path, capsys):
     refined from 48 angles to its tolerance 1e-8 (192 used), and flexibility at rigidity 1e4 moves the
     period by 1.8e-10 (measured); a rigid scene is refused before any work."""
     scene = tmp_path / "stiff.toml"
-    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 0.0\n'
-                     'rigidity = 1e4\n[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\n'
-                     'nodes_per_panel = 8\n')
+    scene.write_text(
+        '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 0.0\n'
+        "rigidity = 1e4\n[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\n"
+        "nodes_per_panel = 8\n"
+    )
     assert main(["period", str(scene), "--points", "48", "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
     body = assemble_rigid_body(Platelet("graphene", 10.0), Discretization(2, 8, 0))
@@ -158,7 +167,7 @@ class _Folding:
     grid = type("Grid", (), {"size": 1})()
 
     def evaluate(self, theta, phi, rigidity, slip_length=None):
-        return theta + 0.3 * (self.fold_mu + math.log(rigidity) - theta ** 2), 0.0, COUPLING_OK
+        return theta + 0.3 * (self.fold_mu + math.log(rigidity) - theta**2), 0.0, COUPLING_OK
 
     def deflection(self, theta):
         return float(theta[0])
@@ -196,24 +205,24 @@ def fresh_compilations():
 
 
 @pytest.mark.slow  # 28 s: caches cleared, so the coupled map and the CLI run compile afresh
-def test_unresolved_quadrature_has_its_own_status_and_exits_1(tmp_path, capsys, monkeypatch,
-                                                              fresh_compilations):
+def test_unresolved_quadrature_has_its_own_status_and_exits_1(tmp_path, capsys, monkeypatch, fresh_compilations):
     """With every value finite, a near-field margin below FAR_FIELD_MARGIN (forced here by raising the
     threshold) is reported as such, not as a non-finite solution, and `dynplate simulate` exits 1
     (a computation failure), not 2 (bad input)."""
     import dynplate.coupled.coupling as coupling
 
     monkeypatch.setattr(coupling, "FAR_FIELD_MARGIN", 1e9)
-    problem = CoupledProblem(PLATELET, Discretization(resolution=2, joint_levels=0, nodes_per_panel=8),
-                             BeamModel())
+    problem = CoupledProblem(PLATELET, Discretization(resolution=2, joint_levels=0, nodes_per_panel=8), BeamModel())
     theta, omega, status = problem.evaluate(np.zeros(problem.grid.size), 0.3, 1.0)
     assert status == coupling.QUADRATURE_UNRESOLVED and np.isfinite(omega) and np.all(np.isfinite(theta))
     state = problem.solve(1.0, np.zeros(problem.grid.size), 0.3, find_phi=False, omega_slope=1.0)
     assert not state.converged and "near-field margin" in state.status
     scene = tmp_path / "flex.toml"
-    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 8.0\n'
-                     'rigidity = 1.0\n[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\n'
-                     'nodes_per_panel = 8\n')
+    scene.write_text(
+        '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 8.0\n'
+        "rigidity = 1.0\n[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\n"
+        "nodes_per_panel = 8\n"
+    )
     assert main(["simulate", str(scene), "-o", str(tmp_path / "out.h5"), "--json"]) == 1
     captured = capsys.readouterr()
     assert "near-field margin" in captured.err
@@ -231,13 +240,16 @@ def test_half_turn_folded_coupled_map_equals_the_full_one(slip_length):
     half = CoupledProblem(platelet, tiny, BeamModel())
     theta = 0.05 * np.asarray(full.grid.s) ** 2
     (theta_full, omega_full, status_full), (theta_half, omega_half, status_half) = (
-        problem.evaluate(theta, 0.3, 0.3) for problem in (full, half))
+        problem.evaluate(theta, 0.3, 0.3) for problem in (full, half)
+    )
     assert status_full == status_half == 0
     assert omega_half == pytest.approx(omega_full, abs=1e-12)
     np.testing.assert_allclose(theta_half, theta_full, atol=1e-9)
     if slip_length > 0:
-        states = [problem.solve(0.3, np.zeros(problem.grid.size), 0.3, find_phi=True, omega_slope=-0.7)
-                  for problem in (full, half)]
+        states = [
+            problem.solve(0.3, np.zeros(problem.grid.size), 0.3, find_phi=True, omega_slope=-0.7)
+            for problem in (full, half)
+        ]
         assert all(state.converged for state in states)
         assert states[1].deflection == pytest.approx(states[0].deflection, abs=1e-10)
         assert states[1].phi == pytest.approx(states[0].phi, abs=1e-10)
@@ -255,8 +267,10 @@ def test_branch_to_low_rigidity_is_continuous_and_independent_of_the_step():
     law = body.law(body.factor(PLATELET.slip_length))
     coupled = CoupledProblem(PLATELET, discretization, BeamModel())
     stops = [0.1, 0.03, 0.01]
-    branches = [track_branch(coupled, stops, law.aligned_angle, law.slope_at_aligned_angle,
-                             max_step=max_step) for max_step in (0.5, 0.25)]
+    branches = [
+        track_branch(coupled, stops, law.aligned_angle, law.slope_at_aligned_angle, max_step=max_step)
+        for max_step in (0.5, 0.25)
+    ]
     for branch in branches:
         assert branch.reached, branch.message
         deflections = np.array([point.deflection for point in branch.points])
@@ -276,9 +290,9 @@ def test_fixed_orientation_branch_folds_where_its_jacobian_is_singular():
     joint_levels 1). There the Jacobian dG/dtheta - I of the coupled equations is singular (its smallest
     singular value falls from 1 at rigidity 10 to ~3e-6, and its determinant changes sign between the
     points on either side), and the points on both sides satisfy the coupled equations."""
-    from dynplate.stokes.critical_slip import critical_slip_length
     from dynplate.coupled.coupled_health import coupled_health
     from dynplate.coupled.extended_system import extended_jacobian
+    from dynplate.stokes.critical_slip import critical_slip_length
 
     tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
     slip = critical_slip_length(Platelet("graphene", 10.0), tiny).slip_length
@@ -291,8 +305,9 @@ def test_fixed_orientation_branch_folds_where_its_jacobian_is_singular():
 
     def jacobian(point):
         x = jnp.concatenate([jnp.asarray(point.theta), jnp.array([point.phi, point.mu])])
-        return np.asarray(extended_jacobian(coupled.body, x, x, pinned, jnp.asarray(slip),
-                                            jnp.asarray(1.0), False))[:m, :m]
+        return np.asarray(extended_jacobian(coupled.body, x, x, pinned, jnp.asarray(slip), jnp.asarray(1.0), False))[
+            :m, :m
+        ]
 
     def smallest_singular_value(point):
         return np.linalg.svd(jacobian(point), compute_uv=False)[-1]
@@ -300,12 +315,15 @@ def test_fixed_orientation_branch_folds_where_its_jacobian_is_singular():
     assert smallest_singular_value(branch.points[0]) > 0.5
     assert smallest_singular_value(branch.fold) < 1e-4
     # The health report's Arnoldi estimate sees the fold (measured 4.9e-5 against the dense 3.7e-5).
-    health = coupled_health(coupled, branch.fold.rigidity, branch.fold.theta, 0.0, find_phi=False,
-                            slip_length=slip)
+    health = coupled_health(coupled, branch.fold.rigidity, branch.fold.theta, 0.0, find_phi=False, slip_length=slip)
     assert smallest_singular_value(branch.fold) <= health.jacobian_singular_value < 1e-4
     assert any("near-singular" in warning for warning in health.warnings)
-    assert coupled_health(coupled, branch.points[0].rigidity, branch.points[0].theta, 0.0, find_phi=False,
-                          slip_length=slip).warnings == []
+    assert (
+        coupled_health(
+            coupled, branch.points[0].rigidity, branch.points[0].theta, 0.0, find_phi=False, slip_length=slip
+        ).warnings
+        == []
+    )
     before, after = branch.points[-3], branch.points[-1]
     assert before.mu < branch.fold.mu and after.mu < branch.fold.mu and after.deflection > before.deflection
     assert np.sign(np.linalg.det(jacobian(before))) != np.sign(np.linalg.det(jacobian(after)))

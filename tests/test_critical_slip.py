@@ -14,14 +14,18 @@ from dynplate.stokes.critical_slip import typical_critical_slip_over_b
 from dynplate.stokes.rigid_body import OddRigidBody, assemble_odd_body, assemble_rigid_body
 
 # lambda_c / b at the default discretisation, and its measured change to resolution 8 / joint_levels 6.
-SINGLE_LAYER = {10.0: (0.812245627005394, 2.3e-9), 20.0: (0.7905864187325248, 4.3e-9),
-                50.0: (0.7789799742376708, 5.6e-9), 100.0: (0.7753232613126357, 1.4e-8)}
-LAYERS_AT_10 = {1: (0.812245627005394, 2.3e-9), 2: (1.1552147746279744, 6.8e-9),
-                3: (1.4485533766906173, 1.0e-8)}
+SINGLE_LAYER = {
+    10.0: (0.812245627005394, 2.3e-9),
+    20.0: (0.7905864187325248, 4.3e-9),
+    50.0: (0.7789799742376708, 5.6e-9),
+    100.0: (0.7753232613126357, 1.4e-8),
+}
+LAYERS_AT_10 = {1: (0.812245627005394, 2.3e-9), 2: (1.1552147746279744, 6.8e-9), 3: (1.4485533766906173, 1.0e-8)}
 
 
-@pytest.mark.parametrize("aspect", [a if a == 10.0 else pytest.param(a, marks=pytest.mark.slow)
-                                    for a in sorted(SINGLE_LAYER)])
+@pytest.mark.parametrize(
+    "aspect", [a if a == 10.0 else pytest.param(a, marks=pytest.mark.slow) for a in sorted(SINGLE_LAYER)]
+)
 def test_single_layer_critical_slip_is_pinned(aspect):
     value, measured_error = SINGLE_LAYER[aspect]
     result = critical_slip_length(Platelet("graphene", aspect))

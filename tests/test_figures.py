@@ -9,22 +9,25 @@ import xarray as xr
 
 from dynplate.cli import main
 from dynplate.io.trajectory import Trajectory
-from dynplate.plots.trajectory import trajectory_figure
 from dynplate.plots.suspension import peclet_rheology_figure, peclet_sweep_figure
 from dynplate.plots.sweep import sweep_figure
+from dynplate.plots.trajectory import trajectory_figure
 
 
 def line_data(axis):
-    return [(np.asarray(line.get_xdata(), dtype=float), np.asarray(line.get_ydata(), dtype=float))
-            for line in axis.get_lines()]
+    return [
+        (np.asarray(line.get_xdata(), dtype=float), np.asarray(line.get_ydata(), dtype=float))
+        for line in axis.get_lines()
+    ]
 
 
 def test_the_trajectory_figure_draws_the_run_and_the_law():
     """phi(t) with the run's own data and phi_c marked; Omega(phi mod pi) with the Bretherton law."""
     t = np.linspace(0.0, 10.0, 50)
     phi = 0.2 * (1 - np.exp(-t))
-    trajectory = Trajectory(t, phi, -0.5 + 0.5 * 1.2 * np.cos(2 * phi), np.zeros(0),
-                            {"outcome": "aligned", "phi_c": 0.2, "bretherton": 1.2})
+    trajectory = Trajectory(
+        t, phi, -0.5 + 0.5 * 1.2 * np.cos(2 * phi), np.zeros(0), {"outcome": "aligned", "phi_c": 0.2, "bretherton": 1.2}
+    )
     figure = trajectory_figure(trajectory)
     left, right = figure.axes
     (x, y), (_, level) = line_data(left)[:2]
@@ -36,11 +39,18 @@ def test_the_trajectory_figure_draws_the_run_and_the_law():
     assert "Omega" in right.get_ylabel() and right.get_legend() is not None
 
 
-SWEEP = {"peclet": [1.0, 10.0, 100.0], "intrinsic_viscosity": [2.0, 2.1, 2.2],
-         "brownian_intrinsic_viscosity": [0.1, 0.05, 0.01], "normal_stress_coefficient": [0.5, 0.4, 0.3],
-         "deterministic_intrinsic_viscosity": 2.3, "deterministic_normal_stress_coefficient": 0.2,
-         "order_parameter": [0.1, 0.5, 0.9], "mean_cos_2phi": [0.1, 0.5, 0.9],
-         "mean_rotation_rate": [-0.4, -0.2, -0.01], "deterministic_rate": 0.0}
+SWEEP = {
+    "peclet": [1.0, 10.0, 100.0],
+    "intrinsic_viscosity": [2.0, 2.1, 2.2],
+    "brownian_intrinsic_viscosity": [0.1, 0.05, 0.01],
+    "normal_stress_coefficient": [0.5, 0.4, 0.3],
+    "deterministic_intrinsic_viscosity": 2.3,
+    "deterministic_normal_stress_coefficient": 0.2,
+    "order_parameter": [0.1, 0.5, 0.9],
+    "mean_cos_2phi": [0.1, 0.5, 0.9],
+    "mean_rotation_rate": [-0.4, -0.2, -0.01],
+    "deterministic_rate": 0.0,
+}
 
 
 def spans(figure) -> int:
@@ -69,9 +79,11 @@ def critical_slip_sweep(tmp_path_factory):
     """A one-axis critical-slip sweep over a/b (three points)."""
     folder = tmp_path_factory.mktemp("sweep")
     path = folder / "critical.toml"
-    path.write_text('task = "critical-slip"\n[base.platelet]\nshape = "graphene"\naspect_ratio = 10.0\n'
-                    'slip_length = 0.0\n[base.run]\nt_end = 1.0\n[base.numerics]\nresolution = 2\n'
-                    'joint_levels = 0\nnodes_per_panel = 8\n[axes]\n"platelet.aspect_ratio" = [10.0, 30.0, 100.0]\n')
+    path.write_text(
+        'task = "critical-slip"\n[base.platelet]\nshape = "graphene"\naspect_ratio = 10.0\n'
+        "slip_length = 0.0\n[base.run]\nt_end = 1.0\n[base.numerics]\nresolution = 2\n"
+        'joint_levels = 0\nnodes_per_panel = 8\n[axes]\n"platelet.aspect_ratio" = [10.0, 30.0, 100.0]\n'
+    )
     out = folder / "critical.nc"
     assert main(["sweep", str(path), "-o", str(out), "--workers", "0"]) == 0
     return out
@@ -84,7 +96,7 @@ def test_a_one_axis_critical_slip_sweep_draws_its_curves(critical_slip_sweep, tm
     with xr.open_dataset(critical_slip_sweep, engine="h5netcdf") as sweep:
         expected = sweep.critical_slip_over_b.values
     top, bottom = figure.axes
-    (x, y), = line_data(top)
+    ((x, y),) = line_data(top)
     np.testing.assert_array_equal(x, [10.0, 30.0, 100.0])
     np.testing.assert_array_equal(y, expected)
     assert "lambda_c / b" in top.get_ylabel() and "lambda_c / a" in bottom.get_ylabel()

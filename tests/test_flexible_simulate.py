@@ -14,11 +14,11 @@ import pytest
 import integrators.loop as loop
 import integrators.preparation as preparation
 import integrators.system as system_module
-from integrators.branch_jumps import branch_jumps
-from dynplate.coupled.coupling import CoupledProblem
 from dynplate.core.scene import scene_from_dict
+from dynplate.coupled.coupling import CoupledProblem
 from dynplate.dynamics.vector_field import FlexibleState
 from integrators import simulate
+from integrators.branch_jumps import branch_jumps
 
 # One worker runs the whole module (make test uses --dist loadgroup): the trajectory of the module
 # fixture is computed once, not once on each worker (75 s each).
@@ -27,8 +27,7 @@ pytestmark = pytest.mark.xdist_group("flexible_simulate")
 SCENE = {
     "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
     "run": {"t_end": 1.0, "phi0": 0.0},
-    "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8, "rtol": 1e-4, "atol": 1e-6,
-                 "chunks": 2},
+    "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8, "rtol": 1e-4, "atol": 1e-6, "chunks": 2},
 }
 
 
@@ -51,8 +50,7 @@ def test_flexible_run_records_quasi_static_shapes(first_run):
     for array in (trajectory.theta, trajectory.centerline, trajectory.omega, trajectory.coupling_residual):
         assert np.all(np.isfinite(array))
     # The last saved shape is the quasi-static one at its phi (direct fixed point from a flat start).
-    direct = problem.solve(1.0, np.zeros(problem.grid.size), float(trajectory.phi[-1]), find_phi=False,
-                           omega_slope=1.0)
+    direct = problem.solve(1.0, np.zeros(problem.grid.size), float(trajectory.phi[-1]), find_phi=False, omega_slope=1.0)
     assert direct.converged
     np.testing.assert_allclose(trajectory.theta[-1], direct.theta, atol=1e-8)
     assert trajectory.omega[-1] == pytest.approx(direct.omega, abs=1e-9)
@@ -128,8 +126,7 @@ def test_the_direct_mode_loads_ahead_the_programs_its_run_calls(first_run, tmp_p
             signatures[self.name].append(self.program.signature(*args, **kwargs))
             return self.program(*args, **kwargs)
 
-    observe, segment = (Recorder(system_module.observe_flexible, "observe"),
-                        Recorder(loop.run_segment, "segment"))
+    observe, segment = (Recorder(system_module.observe_flexible, "observe"), Recorder(loop.run_segment, "segment"))
     for module in (preparation, system_module):
         monkeypatch.setattr(module, "observe_flexible", observe)
     for module in (preparation, loop):
@@ -160,8 +157,9 @@ def test_failure_diagnosis_names_the_sensitivity_solve(first_run, monkeypatch):
 
     monkeypatch.setattr(vector_field, "coupled_map", derivative_lost_beyond)
     # forward-mode shape rates, which meet the poisoned derivative (differences do not see it)
-    monkeypatch.setattr(preparation, "FlexibleField", functools.partial(vector_field.FlexibleField,
-                                                                   shape_rate="forward"))
+    monkeypatch.setattr(
+        preparation, "FlexibleField", functools.partial(vector_field.FlexibleField, shape_rate="forward")
+    )
     jax.clear_caches()
     try:
         scene, _, _ = first_run

@@ -4,23 +4,31 @@ about 4 minutes on 2 cores, most of it compiling the flexible right-hand side)."
 import jax.numpy as jnp
 import pytest
 
+from dynplate.core.scene import scene_from_dict
+from dynplate.coupled.stable_state import stable_state
 from dynplate.elastic.beam_grid import beam_grid
 from dynplate.elastic.deformation import deflection
-from dynplate.coupled.stable_state import stable_state
 from dynplate.geometry import build_shape
-from dynplate.core.scene import scene_from_dict
 from integrators import simulate
 
 pytestmark = pytest.mark.slow
 
 
 def test_flexible_trajectory_reaches_the_direct_equilibrium(tmp_path):
-    scene = scene_from_dict({
-        "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 8.0, "rigidity": 1.0},
-        "run": {"t_end": 40.0, "phi0": 0.2, "steady_tolerance": 1e-7},
-        "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8, "rtol": 1e-6,
-                     "atol": 1e-8, "chunks": 4},
-    })
+    scene = scene_from_dict(
+        {
+            "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 8.0, "rigidity": 1.0},
+            "run": {"t_end": 40.0, "phi0": 0.2, "steady_tolerance": 1e-7},
+            "numerics": {
+                "resolution": 2,
+                "joint_levels": 0,
+                "nodes_per_panel": 8,
+                "rtol": 1e-6,
+                "atol": 1e-8,
+                "chunks": 4,
+            },
+        }
+    )
     trajectory = simulate(scene, tmp_path / "flexible.h5")
     direct = stable_state(scene)
     assert trajectory.outcome == "aligned" and direct["converged"]

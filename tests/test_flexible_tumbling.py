@@ -2,19 +2,18 @@
 cores). Its period from the trajectory matches the quadrature of 1/|Omega| over the quasi-static
 states, an independent computation, and differs from the rigid period by more than that tolerance."""
 
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from dynplate.core.scene import scene_from_dict
+from dynplate.dynamics.period import quasi_static_period
+from dynplate.dynamics.vector_field import EQUILIBRIUM_TOLERANCE
 from dynplate.elastic.beam_grid import beam_grid
 from dynplate.elastic.deformation import deflection
-from dynplate.dynamics.period import quasi_static_period
 from dynplate.geometry import build_shape
 from dynplate.stokes.rigid_body import assemble_rigid_body
-from dynplate.core.scene import scene_from_dict
-from dynplate.dynamics.vector_field import EQUILIBRIUM_TOLERANCE
 from integrators import simulate
 
 pytestmark = pytest.mark.slow
@@ -23,11 +22,13 @@ NUMERICS = {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8}
 
 
 def scene(**run):
-    return scene_from_dict({
-        "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
-        "run": {"t_end": 200.0, "phi0": 0.0, "max_revolutions": 2, **run},
-        "numerics": {**NUMERICS, "rtol": 1e-4, "atol": 1e-6, "chunks": 4},
-    })
+    return scene_from_dict(
+        {
+            "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
+            "run": {"t_end": 200.0, "phi0": 0.0, "max_revolutions": 2, **run},
+            "numerics": {**NUMERICS, "rtol": 1e-4, "atol": 1e-6, "chunks": 4},
+        }
+    )
 
 
 def test_flexible_platelet_tumbles_with_the_quasi_static_period(tmp_path):

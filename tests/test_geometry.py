@@ -89,8 +89,9 @@ def test_bent_surface_keeps_thickness_and_rigid_edges():
     tangent = np.array([np.cos(grid.left_end @ theta), -np.sin(grid.left_end @ theta)])
     end_bent = -(grid.weights @ np.stack([np.cos(theta), -np.sin(theta)], axis=-1))
     edge = grid.left_edge_nodes
-    np.testing.assert_allclose(np.linalg.norm(points[edge] - end_bent, axis=-1),
-                               np.linalg.norm(flat[edge] - end_flat, axis=-1), atol=1e-14)
+    np.testing.assert_allclose(
+        np.linalg.norm(points[edge] - end_bent, axis=-1), np.linalg.norm(flat[edge] - end_flat, axis=-1), atol=1e-14
+    )
     assert np.all((points[edge] - end_bent) @ tangent < 1e-14)  # still beyond the end
     _, bent_perimeter = area_and_perimeter(surface)
     _, flat_perimeter = area_and_perimeter(rigid_surface(shape))

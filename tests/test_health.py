@@ -9,11 +9,11 @@ import pytest
 
 from dynplate import Discretization, Platelet, assemble_rigid_body
 from dynplate.cli import main
+from dynplate.core.model import BeamModel
+from dynplate.core.scene import scene_from_dict
 from dynplate.coupled.coupled_health import coupled_health
 from dynplate.coupled.coupling import CoupledProblem
 from dynplate.coupled.extended_system import extended_jacobian
-from dynplate.core.model import BeamModel
-from dynplate.core.scene import scene_from_dict
 from integrators import simulate
 
 TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
@@ -68,8 +68,20 @@ def run_json(capsys, argv):
 def test_ill_conditioned_omega_reports_a_warning_not_a_silent_answer(capsys):
     """Check d: at slip 1e8 the slip term outweighs the single layer by 1e8 and Omega keeps about 8
     digits; asking for more gets a warning in the JSON. An ordinary case has none."""
-    common = ["omega", "--shape", "graphene", "--aspect-ratio", "10", "--phi", "0", "--resolution", "3",
-              "--joint-levels", "1", "--json"]
+    common = [
+        "omega",
+        "--shape",
+        "graphene",
+        "--aspect-ratio",
+        "10",
+        "--phi",
+        "0",
+        "--resolution",
+        "3",
+        "--joint-levels",
+        "1",
+        "--json",
+    ]
     code, record = run_json(capsys, common + ["--slip-length", "1e8"])
     assert code == 0 and record["warnings"] and "ill-conditioned" in record["warnings"][0]
     assert record["rounding_error_estimate"] > 1e-10 and record["condition_estimate"] > 1e12
@@ -79,14 +91,20 @@ def test_ill_conditioned_omega_reports_a_warning_not_a_silent_answer(capsys):
 
 
 def test_critical_slip_reports_the_rounding_error_of_lambda_c(capsys):
-    code, record = run_json(capsys, ["critical-slip", "--aspect-ratio", "10", "--resolution", "3",
-                                     "--joint-levels", "1", "--json"])
+    code, record = run_json(
+        capsys, ["critical-slip", "--aspect-ratio", "10", "--resolution", "3", "--joint-levels", "1", "--json"]
+    )
     assert code == 0 and record["warnings"] == [] and 0.0 < record["rounding_error_estimate"] < 1e-12
 
 
 def test_trajectory_file_records_the_solve_health(tmp_path):
-    scene = scene_from_dict({"platelet": {"shape": "ellipse", "aspect_ratio": 3.0, "slip_length": 0.0},
-                             "run": {"t_end": 1.0}, "numerics": {"resolution": 2}})
+    scene = scene_from_dict(
+        {
+            "platelet": {"shape": "ellipse", "aspect_ratio": 3.0, "slip_length": 0.0},
+            "run": {"t_end": 1.0},
+            "numerics": {"resolution": 2},
+        }
+    )
     attributes = simulate(scene, tmp_path / "health.h5").attributes
     assert attributes["solve_residual"] < 1e-15 and attributes["rounding_error_estimate"] < 1e-14
     assert attributes["condition_estimate"] > 1.0 and json.loads(attributes["warnings"]) == []
@@ -96,8 +114,9 @@ def dense_smallest_singular_value(problem, rigidity, theta, phi):
     m = problem.grid.size
     x = jnp.concatenate([jnp.asarray(theta), jnp.array([phi, -np.log(rigidity)])])
     pinned = jnp.zeros(m + 2).at[-1].set(1.0)
-    jacobian = np.asarray(extended_jacobian(problem.body, x, x, pinned, jnp.asarray(problem.platelet.slip_length),
-                                            jnp.asarray(1.0), True))[: m + 1, : m + 1]
+    jacobian = np.asarray(
+        extended_jacobian(problem.body, x, x, pinned, jnp.asarray(problem.platelet.slip_length), jnp.asarray(1.0), True)
+    )[: m + 1, : m + 1]
     return np.linalg.svd(jacobian, compute_uv=False)[-1]
 
 
@@ -109,8 +128,7 @@ def test_coupled_singular_value_estimate_bounds_the_dense_one():
     1.7e-7), 0.39134 from 17, the dense value to 3.5e-9. (At the phi = 0 fold it falls to 4.9e-5, dense
     3.7e-5: slow test in test_coupling.py.)"""
     problem = CoupledProblem(Platelet("graphene", 10.0, slip_length=0.8), TINY, BeamModel())
-    state = problem.solve(0.1, np.zeros(problem.grid.size), 0.27, find_phi=True, omega_slope=-0.6,
-                          tolerance=1e-12)
+    state = problem.solve(0.1, np.zeros(problem.grid.size), 0.27, find_phi=True, omega_slope=-0.6, tolerance=1e-12)
     assert state.converged
     dense = dense_smallest_singular_value(problem, 0.1, state.theta, state.phi)
     estimate = coupled_health(problem, 0.1, state.theta, state.phi)

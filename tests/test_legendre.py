@@ -43,9 +43,12 @@ def test_the_compact_recurrences_equal_the_unrolled_ones():
     t_star = jnp.asarray(0.3)
     for order in (1, 2, 3, 8, 16):
         unrolled = (*legendre_derivatives(t, order), legendre_divided_differences(t, t_star, order))
-        compact = (*legendre_derivatives(t, order, compact=True),
-                   legendre_divided_differences(t, t_star, order, compact=True))
+        compact = (
+            *legendre_derivatives(t, order, compact=True),
+            legendre_divided_differences(t, t_star, order, compact=True),
+        )
         for a, b in zip(unrolled, compact):
             assert a.shape == b.shape
-            np.testing.assert_allclose(np.asarray(b), np.asarray(a), rtol=0.0,
-                                       atol=1e-14 * max(1.0, float(jnp.abs(a).max())))
+            np.testing.assert_allclose(
+                np.asarray(b), np.asarray(a), rtol=0.0, atol=1e-14 * max(1.0, float(jnp.abs(a).max()))
+            )

@@ -37,8 +37,13 @@ def test_a_run_to_a_million_shear_times_keeps_its_period(tmp_path):
     slip, bretherton = near_critical_slip(2e-6)
     assert 3e-8 < 1.0 - bretherton < 1e-6
     expected = closed_form_period(bretherton)
-    scene = scene_from_dict({"platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": slip},
-                             "run": {"t_end": 1.2e6, "max_revolutions": 100000}, "numerics": NUMERICS})
+    scene = scene_from_dict(
+        {
+            "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": slip},
+            "run": {"t_end": 1.2e6, "max_revolutions": 100000},
+            "numerics": NUMERICS,
+        }
+    )
     trajectory = simulate(scene, tmp_path / "million.h5")
     assert trajectory.outcome == "tumbling" and trajectory.t[-1] == pytest.approx(1.2e6, rel=1e-9)
     assert trajectory.revolutions == int(1.2e6 // expected)
@@ -54,8 +59,13 @@ def test_the_period_near_the_critical_slip_is_known_to_its_estimate(tmp_path):
     unreported; measured 3e-10 now), and its error estimate covers the error and is reported."""
     slip, bretherton = near_critical_slip(1e-5)
     expected = closed_form_period(bretherton)
-    scene = scene_from_dict({"platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": slip},
-                             "run": {"t_end": 4e4, "max_revolutions": 2}, "numerics": NUMERICS})
+    scene = scene_from_dict(
+        {
+            "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": slip},
+            "run": {"t_end": 4e4, "max_revolutions": 2},
+            "numerics": NUMERICS,
+        }
+    )
     trajectory = simulate(scene, tmp_path / "critical.h5")
     assert 1e4 < expected < 2e4 and trajectory.revolutions == 2
     error = abs(trajectory.period / expected - 1.0)
@@ -70,12 +80,15 @@ def test_the_period_error_estimate_bounds_the_jeffery_error(rtol, tmp_path):
     (on this coarse grid within 1e-8 of Jeffery's 2 pi (r + 1/r)), the reported estimate is at least
     the actual error and within 1e4 of it (the embedded estimate belongs to the lower-order solution:
     measured 10-500x)."""
-    scene = scene_from_dict({"platelet": {"shape": "ellipse", "aspect_ratio": 3.0, "slip_length": 0.0},
-                             "run": {"t_end": 200.0, "max_revolutions": 3},
-                             "numerics": {**NUMERICS, "rtol": rtol, "atol": rtol / 100}})
+    scene = scene_from_dict(
+        {
+            "platelet": {"shape": "ellipse", "aspect_ratio": 3.0, "slip_length": 0.0},
+            "run": {"t_end": 200.0, "max_revolutions": 3},
+            "numerics": {**NUMERICS, "rtol": rtol, "atol": rtol / 100},
+        }
+    )
     trajectory = simulate(scene, tmp_path / "jeffery.h5")
     assert trajectory.period == pytest.approx(2 * math.pi * (3 + 1 / 3), rel=1e-6)
     error = abs(trajectory.period - closed_form_period(trajectory.attributes["bretherton"]))
     assert error <= trajectory.period_error_estimate <= 1e4 * max(error, 1e-15 * trajectory.period)
-    np.testing.assert_allclose(np.diff(trajectory.half_turn_times[1::2]), trajectory.period,
-                               rtol=100 * rtol)
+    np.testing.assert_allclose(np.diff(trajectory.half_turn_times[1::2]), trajectory.period, rtol=100 * rtol)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from dynplate.io.trajectory_file import TrajectoryWriter
-from dynplate.io.trajectory import read_trajectory
 from dynplate.core.scene import scene_from_dict
+from dynplate.io.trajectory import read_trajectory
+from dynplate.io.trajectory_file import TrajectoryWriter
 from integrators import simulate
 
 DATA = Path(__file__).parent / "data"
@@ -21,9 +21,13 @@ def open_group(path, group):
 
 
 def test_rigid_file_opens_in_xarray_indexed_by_time(tmp_path):
-    scene = scene_from_dict({"platelet": {"shape": "ellipse", "aspect_ratio": 5.0, "slip_length": 0.0},
-                             "run": {"t_end": 80.0, "max_revolutions": 1},
-                             "numerics": {"resolution": 2, "joint_levels": 0}})
+    scene = scene_from_dict(
+        {
+            "platelet": {"shape": "ellipse", "aspect_ratio": 5.0, "slip_length": 0.0},
+            "run": {"t_end": 80.0, "max_revolutions": 1},
+            "numerics": {"resolution": 2, "joint_levels": 0},
+        }
+    )
     trajectory = simulate(scene, tmp_path / "rigid.h5")
     with open_group(tmp_path / "rigid.h5", "trajectory") as steps:
         assert list(steps.indexes) == ["t"] and set(steps.data_vars) == {"phi", "omega"}
@@ -39,10 +43,16 @@ def write_flexible(path, rows, beam_s, *, start=0.0):
     """Rows of a synthetic flexible trajectory appended by the writer (no simulation)."""
     m = beam_s.size
     t = start + np.arange(1.0, rows + 1.0)
-    return t, lambda writer: (writer.append_steps(t, -0.1 * t, -0.1 * np.ones(rows)),
-                              writer.append_shapes(np.outer(t, beam_s), np.zeros((rows, 2 * m, 2)),
-                                                   np.ones(rows, dtype=int), np.full(rows, 1e-10),
-                                                   np.zeros(rows, dtype=bool)))
+    return t, lambda writer: (
+        writer.append_steps(t, -0.1 * t, -0.1 * np.ones(rows)),
+        writer.append_shapes(
+            np.outer(t, beam_s),
+            np.zeros((rows, 2 * m, 2)),
+            np.ones(rows, dtype=int),
+            np.full(rows, 1e-10),
+            np.zeros(rows, dtype=bool),
+        ),
+    )
 
 
 def test_flexible_file_and_its_resumed_copy_keep_named_dimensions(tmp_path):

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from dynplate.suspension.fokker_planck import Drift, deterministic_rate
 from dynplate.numerics.orbit_average import mean_rotation_rate, orbit_average, rigid_mean_rate, rigid_orbit_moments
+from dynplate.suspension.fokker_planck import Drift, deterministic_rate
 from dynplate.suspension.rheology import StressletLaw, deterministic_rheology
 
 
@@ -29,8 +29,9 @@ def test_rigid_orbit_rate_and_moments_are_exact_up_to_b_1(gap):
     assert moments[0] == 1.0 and 0 < moments[3] < moments[2] < moments[1] < 1.0
     assert 1.0 - moments[1] == pytest.approx(math.sqrt(2 * gap), rel=2 * math.sqrt(gap) + 1e-6)
     if gap >= 1e-7:
-        numeric = orbit_average(lambda phi: np.stack([np.cos(2 * k * phi) for k in range(4)], -1),
-                                rigid_omega(bretherton))
+        numeric = orbit_average(
+            lambda phi: np.stack([np.cos(2 * k * phi) for k in range(4)], -1), rigid_omega(bretherton)
+        )
         assert numeric.converged and np.max(np.abs(numeric.value - moments)) < 1e-12
         rate = mean_rotation_rate(rigid_omega(bretherton))
         assert abs(rate.value / rigid_mean_rate(bretherton) - 1) < (1e-12 if gap >= 1e-6 else 1e-10)

@@ -8,9 +8,9 @@ import pytest
 from scipy.optimize import brentq
 
 from dynplate import BrethertonLaw, Discretization, Platelet, assemble_rigid_body
+from dynplate.core.scene import scene_from_dict
 from dynplate.dynamics.period import quasi_static_period
 from dynplate.numerics.periodic import periodic_mean
-from dynplate.core.scene import scene_from_dict
 
 
 def inverse_rate(bretherton):
@@ -47,10 +47,13 @@ def test_quasi_static_period_near_the_critical_slip():
     body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=0.05), discretization)
     slip = brentq(lambda s: body.law(body.factor(s)).bretherton - 0.995, 0.0, 0.081, xtol=1e-14)
     rigid = body.law(body.factor(slip))
-    scene = scene_from_dict({
-        "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": slip, "rigidity": 1e4},
-        "run": {"t_end": 1.0},
-        "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8}})
+    scene = scene_from_dict(
+        {
+            "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": slip, "rigidity": 1e4},
+            "run": {"t_end": 1.0},
+            "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8},
+        }
+    )
     refined = quasi_static_period(scene, points=32, tolerance=1e-4)
     assert refined["converged"] and refined["points"] > 64 and refined["error_estimate"] <= 1e-4
     assert refined["period"] == pytest.approx(rigid.period, rel=1e-4)  # the contract: true error < T

@@ -36,8 +36,11 @@ def test_phase_line_outcome_is_the_time_integrated_outcome():
     platelet = Platelet("graphene", 10.0, slip_length=0.1)
     problem = CoupledProblem(platelet, COARSE, BeamModel())
     estimate = flexible_critical_slip_length(platelet, 1.0, COARSE).slip_length
-    for slip, outcome, tolerance in ((0.99 * estimate, "tumbling", None), (1.01 * estimate, "aligned", 1e-8),
-                                     (0.0812190, "aligned", 1e-6)):
+    for slip, outcome, tolerance in (
+        (0.99 * estimate, "tumbling", None),
+        (1.01 * estimate, "aligned", 1e-8),
+        (0.0812190, "aligned", 1e-6),
+    ):
         marched = phase_line_outcome(problem, 1.0, slip)
         run = trajectory_outcome(platelet, 1.0, slip, COARSE)
         assert marched.outcome == run.outcome == outcome, (slip, marched.message, run.message)

@@ -16,8 +16,13 @@ GRID = Discretization(resolution=2, joint_levels=1)
 # Each example is a BIM assembly and several solves (~8 s on 2 cores): the properties run in
 # `make test-slow`, 40 examples each (DYNPLATE_PROPERTY_EXAMPLES overrides).
 pytestmark = pytest.mark.slow
-BOUNDED = settings(max_examples=int(os.environ.get("DYNPLATE_PROPERTY_EXAMPLES", "40")), derandomize=True,
-                   deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
+BOUNDED = settings(
+    max_examples=int(os.environ.get("DYNPLATE_PROPERTY_EXAMPLES", "40")),
+    derandomize=True,
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
 
 # a/b from 5 to 300 with one layer share one panel layout (320 nodes): one compilation for all examples
 aspects = st.floats(min_value=math.log(5.0), max_value=math.log(300.0)).map(math.exp)

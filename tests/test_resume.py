@@ -12,33 +12,54 @@ import numpy as np
 import processes
 import pytest
 
-from dynplate.io.trajectory import read_trajectory
 from dynplate.core.scene import scene_from_dict, scene_to_toml
 from dynplate.core.validation import ParameterError
+from dynplate.io.trajectory import read_trajectory
 from integrators import simulate
 
 # Rigid ellipse a/b = 5 (Jeffery period 2 pi (5 + 1/5) = 32.67): three revolutions in 40 chunks.
-ELLIPSE = {"platelet": {"shape": "ellipse", "aspect_ratio": 5.0, "slip_length": 0.0},
-           "run": {"t_end": 200.0, "max_revolutions": 3},
-           "numerics": {"resolution": 4, "chunks": 40}}
+ELLIPSE = {
+    "platelet": {"shape": "ellipse", "aspect_ratio": 5.0, "slip_length": 0.0},
+    "run": {"t_end": 200.0, "max_revolutions": 3},
+    "numerics": {"resolution": 4, "chunks": 40},
+}
 LONG = {**ELLIPSE, "run": {"t_end": 2500.0, "max_revolutions": 60}, "numerics": {"resolution": 4, "chunks": 400}}
 # The killed run of the reliability review, on 96 surface nodes: rigid graphene a/b 10 tumbling (slip
 # 0.05, lambda/b 0.5), at rtol 1e-11 (the review's 1e-13 runs in `make hardcases`).
-KILLED = {"platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.05},
-          "run": {"t_end": 40000.0, "max_revolutions": 200},
-          "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8, "rtol": 1e-11, "atol": 1e-13,
-                       "chunks": 400, "max_steps": 1000000}}
+KILLED = {
+    "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.05},
+    "run": {"t_end": 40000.0, "max_revolutions": 200},
+    "numerics": {
+        "resolution": 2,
+        "joint_levels": 0,
+        "nodes_per_panel": 8,
+        "rtol": 1e-11,
+        "atol": 1e-13,
+        "chunks": 400,
+        "max_steps": 1000000,
+    },
+}
 # Flexible, tabulated (a/b = 10, no slip, rigidity 1, 96 surface nodes).
-FLEXIBLE = {"platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
-            "run": {"t_end": 200.0, "max_revolutions": 2},
-            "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8, "chunks": 40,
-                         "quasi_static": "tabulated", "rtol": 1e-8, "atol": 1e-10}}
+FLEXIBLE = {
+    "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
+    "run": {"t_end": 200.0, "max_revolutions": 2},
+    "numerics": {
+        "resolution": 2,
+        "joint_levels": 0,
+        "nodes_per_panel": 8,
+        "chunks": 40,
+        "quasi_static": "tabulated",
+        "rtol": 1e-8,
+        "atol": 1e-10,
+    },
+}
 
 
 def _interrupt_after(t_stop: float):
     def progress(_fraction: float, message: str) -> None:  # the segment loop reports "t = ..., ..."
         if message.startswith("t = ") and float(message[4:].split(",")[0]) > t_stop:
             raise KeyboardInterrupt
+
     return progress
 
 
@@ -193,8 +214,7 @@ def test_resume_refuses_a_finished_run_and_another_scene(tmp_path, uninterrupted
     finished = tmp_path / "finished.h5"
     simulate(scene_from_dict({**ELLIPSE, "run": {**ELLIPSE["run"], "max_revolutions": 1}}), finished)
     with pytest.raises(ParameterError, match="has finished"):
-        simulate(scene_from_dict({**ELLIPSE, "run": {**ELLIPSE["run"], "max_revolutions": 1}}), finished,
-                 resume=True)
+        simulate(scene_from_dict({**ELLIPSE, "run": {**ELLIPSE["run"], "max_revolutions": 1}}), finished, resume=True)
     cut = tmp_path / "cut.h5"
     with pytest.raises(KeyboardInterrupt):
         simulate(scene_from_dict(ELLIPSE), cut, progress=_interrupt_after(10.0))
@@ -224,8 +244,11 @@ def test_flexible_tabulated_run_resumes_to_the_integrator_tolerance(tmp_path):
 def test_aligning_run_resumes_to_the_same_phi_c(tmp_path):
     """A rigid graphene platelet that aligns (a/b 10, slip 8), interrupted on its way: resumed, it
     settles at the uninterrupted run's phi_c (asserted to 1e-9 relative)."""
-    spec = {"platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 8.0},
-            "run": {"t_end": 200.0}, "numerics": {"resolution": 4, "joint_levels": 2, "chunks": 100}}
+    spec = {
+        "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 8.0},
+        "run": {"t_end": 200.0},
+        "numerics": {"resolution": 4, "joint_levels": 2, "chunks": 100},
+    }
     whole = simulate(scene_from_dict(spec), tmp_path / "whole.h5")
     path = tmp_path / "cut.h5"
     with pytest.raises(KeyboardInterrupt):

@@ -31,8 +31,9 @@ def _graphene_law(slip: float):
     return body, factorization, stresslet_law(body, factorization, slip), body.law(factorization).bretherton
 
 
-@pytest.mark.parametrize("slip", [0.0, 0.1, pytest.param(1.0, marks=pytest.mark.slow),
-                                  pytest.param(10.0, marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "slip", [0.0, 0.1, pytest.param(1.0, marks=pytest.mark.slow), pytest.param(10.0, marks=pytest.mark.slow)]
+)
 def test_disk_intrinsic_viscosity(slip):
     """Measured to the last digits printed (1e-15) on resolution 3, and on 2."""
     body = assemble_rigid_body(Platelet("circle", None, slip_length=slip), Discretization(resolution=2))
@@ -77,8 +78,9 @@ def test_rheology_command(tmp_path, capsys):
     from dynplate.cli import main
 
     scene = tmp_path / "disk.toml"
-    scene.write_text('[platelet]\nshape = "circle"\nslip_length = 1.0\n[run]\nt_end = 1.0\n'
-                     '[numerics]\nresolution = 2\n')
+    scene.write_text(
+        '[platelet]\nshape = "circle"\nslip_length = 1.0\n[run]\nt_end = 1.0\n[numerics]\nresolution = 2\n'
+    )
     assert main(["rheology", str(scene), "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
     assert record["intrinsic_viscosity"] == pytest.approx(2 * 3 / 5, rel=1e-10)
@@ -100,8 +102,7 @@ def _disturbance(surface, traction, slip_length, points):
     r = x[None] - points[:, None]
     single = np.asarray(single_layer_kernel(jnp.asarray(r)))
     double = np.asarray(double_layer_kernel(jnp.asarray(r), jnp.asarray(np.broadcast_to(n, r.shape))))
-    return (-np.einsum("pnij,nj,n->pi", single, traction, w)
-            + np.einsum("pnij,nj,n->pi", double, slip_velocity, w))
+    return -np.einsum("pnij,nj,n->pi", single, traction, w) + np.einsum("pnij,nj,n->pi", double, slip_velocity, w)
 
 
 def _far_field_modes(surface, traction, slip_length, radius, count=64):
@@ -144,8 +145,9 @@ def test_the_rotation_stresslet_obeys_reciprocity():
     errors = {}
     for slip in (0.0, 0.8):
         for resolution, levels in ((2, 0), (3, 1)):
-            body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=slip),
-                                       Discretization(resolution=resolution, joint_levels=levels))
+            body = assemble_rigid_body(
+                Platelet("graphene", 10.0, slip_length=slip), Discretization(resolution=resolution, joint_levels=levels)
+            )
             factorization = body.factor(slip)
             law = stresslet_law(body, factorization, slip)
             bretherton = body.law(factorization).bretherton
@@ -182,11 +184,10 @@ def test_brownian_stress_against_its_definition_and_the_small_b_formula():
         direct = -np.einsum("k,kij->ij", slope, law.rotation_lab(phi)) * (np.pi / phi.size) / peclet
         rheology = brownian_rheology(law, statistics)
         np.testing.assert_allclose(rheology.brownian_stresslet, direct, atol=1e-12 * np.abs(direct).max())
-    small = StressletLaw(law.responses, np.array([[0.0, -0.5 * 2.5 * 1e-3], [-0.5 * 2.5 * 1e-3, 0.0]]),
-                         2.5, 0.7)
+    small = StressletLaw(law.responses, np.array([[0.0, -0.5 * 2.5 * 1e-3], [-0.5 * 2.5 * 1e-3, 0.0]]), 2.5, 0.7)
     for peclet in (0.3, 3.0, 30.0):
         record = brownian_rheology(small, fourier_solution(1e-3, peclet)).record()
-        scale = 2.5 * 1e-6 / ((peclet ** 2 + 16) * 0.7)
+        scale = 2.5 * 1e-6 / ((peclet**2 + 16) * 0.7)
         assert record["brownian_intrinsic_viscosity"] == pytest.approx(2 * scale, rel=1e-5)
         assert record["brownian_normal_stress_coefficient"] == pytest.approx(scale * peclet, rel=1e-5)
 
@@ -202,8 +203,9 @@ def test_brownian_rheology_tends_to_the_deterministic_one():
         deterministic = deterministic_rheology(law, bretherton)
         brownian = brownian_rheology(law, fourier_solution(bretherton, 1e6))
         assert brownian.intrinsic_viscosity == pytest.approx(deterministic.intrinsic_viscosity, rel=1e-4)
-        assert brownian.normal_stress_coefficient == pytest.approx(deterministic.normal_stress_coefficient,
-                                                                   rel=1e-4, abs=1e-3)
+        assert brownian.normal_stress_coefficient == pytest.approx(
+            deterministic.normal_stress_coefficient, rel=1e-4, abs=1e-3
+        )
         assert abs(brownian.record()["brownian_intrinsic_viscosity"]) < 1e-4
         slow = brownian_rheology(law, fourier_solution(bretherton, 0.01)).record()
         assert slow["brownian_intrinsic_viscosity"] > 0.1 * slow["intrinsic_viscosity"] > 0
@@ -219,22 +221,31 @@ def test_rheology_command_brownian_sweeps_and_physical_units(tmp_path, capsys):
     from dynplate.cli import main
 
     scene = tmp_path / "platelet.toml"
-    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.8\n'
-                     'rigidity = "inf"\n[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\n'
-                     'nodes_per_panel = 8\n')
+    scene.write_text(
+        '[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.8\n'
+        'rigidity = "inf"\n[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\n'
+        "nodes_per_panel = 8\n"
+    )
     assert main(["rheology", str(scene), "--peclet", "30", "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
-    for key in ("intrinsic_viscosity", "particle_area", "normal_stress_coefficient", "peclet",
-                "stresslet_xx", "stresslet_xy", "stresslet_yy", "brownian_intrinsic_viscosity",
-                "order_parameter"):
+    for key in (
+        "intrinsic_viscosity",
+        "particle_area",
+        "normal_stress_coefficient",
+        "peclet",
+        "stresslet_xx",
+        "stresslet_xy",
+        "stresslet_yy",
+        "brownian_intrinsic_viscosity",
+        "order_parameter",
+    ):
         assert np.isfinite(record[key]), key
     assert record["peclet"] == 30.0 and record["motion"].startswith("Brownian")
     figure = tmp_path / "pe.png"
     assert main(["rheology", str(scene), "--peclet-sweep", "0.1", "1e4", "7", "-o", str(figure), "--json"]) == 0
     sweep = json.loads(capsys.readouterr().out)["peclet_sweep"]
     assert figure.stat().st_size > 10_000 and len(sweep["intrinsic_viscosity"]) == 7
-    assert sweep["intrinsic_viscosity"][-1] == pytest.approx(sweep["deterministic_intrinsic_viscosity"],
-                                                             rel=1e-2)
+    assert sweep["intrinsic_viscosity"][-1] == pytest.approx(sweep["deterministic_intrinsic_viscosity"], rel=1e-2)
     figure = tmp_path / "slip.png"
     assert main(["rheology", str(scene), "--slip-sweep", "0.01", "10", "6", "-o", str(figure), "--json"]) == 0
     sweep = json.loads(capsys.readouterr().out)["slip_sweep"]
@@ -242,17 +253,23 @@ def test_rheology_command_brownian_sweeps_and_physical_units(tmp_path, capsys):
     assert figure.stat().st_size > 10_000 and bretherton[0] < 1 < bretherton[-1]
     assert sweep["intrinsic_viscosity"][-1] < sweep["intrinsic_viscosity"][0]
     physical = tmp_path / "physical.toml"
-    physical.write_text('[platelet]\nshape = "graphene"\nrigidity = "inf"\n[physical]\nlength = "20 nm"\n'
-                        'layers = 1\nslip_length = "5 nm"\nviscosity = "1 mPa s"\nshear_rate = "1e6 1/s"\n'
-                        'temperature = "300 K"\ndepth = "20 nm"\n[run]\nt_end = 1.0\n'
-                        '[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n')
+    physical.write_text(
+        '[platelet]\nshape = "graphene"\nrigidity = "inf"\n[physical]\nlength = "20 nm"\n'
+        'layers = 1\nslip_length = "5 nm"\nviscosity = "1 mPa s"\nshear_rate = "1e6 1/s"\n'
+        'temperature = "300 K"\ndepth = "20 nm"\n[run]\nt_end = 1.0\n'
+        "[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n"
+    )
     assert main(["rheology", str(physical), "--json"]) == 0
     twin = json.loads(capsys.readouterr().out)
     assert twin["peclet"] > 0 and twin["physical"]["viscosity_increment_Pa_s"] == pytest.approx(
-        1e-3 * twin["intrinsic_viscosity"], rel=1e-12)
+        1e-3 * twin["intrinsic_viscosity"], rel=1e-12
+    )
     assert twin["physical"]["rotary_diffusivity_per_s"] == pytest.approx(1e6 / twin["peclet"], rel=1e-12)
-    for bad in (["--peclet", "-1"], ["--slip-sweep", "1", "10", "3"],
-                ["--slip-sweep", "1", "10", "3", "--peclet-sweep", "1", "10", "3", "-o", "x.png"]):
+    for bad in (
+        ["--peclet", "-1"],
+        ["--slip-sweep", "1", "10", "3"],
+        ["--slip-sweep", "1", "10", "3", "--peclet-sweep", "1", "10", "3", "-o", "x.png"],
+    ):
         assert main(["rheology", str(scene), *bad, "--json"]) == 2, bad
 
 
@@ -268,9 +285,11 @@ def test_time_average_along_a_simulated_trajectory_equals_the_fokker_planck_aver
     from dynplate.cli import main
 
     scene = tmp_path / "tumbling.toml"
-    scene.write_text('[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\n'
-                     'rigidity = "inf"\n[run]\nt_end = 2000.0\nmax_revolutions = 2\n[numerics]\nresolution = 2\n'
-                     'joint_levels = 0\nnodes_per_panel = 8\nrtol = 1e-10\natol = 1e-12\n')
+    scene.write_text(
+        '[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\n'
+        'rigidity = "inf"\n[run]\nt_end = 2000.0\nmax_revolutions = 2\n[numerics]\nresolution = 2\n'
+        "joint_levels = 0\nnodes_per_panel = 8\nrtol = 1e-10\natol = 1e-12\n"
+    )
     out = tmp_path / "tumbling.h5"
     assert main(["simulate", str(scene), "-o", str(out), "--json"]) == 0
     capsys.readouterr()
@@ -285,8 +304,10 @@ def test_time_average_along_a_simulated_trajectory_equals_the_fokker_planck_aver
     assert along == pytest.approx(brownian.intrinsic_viscosity, rel=1e-4)
 
 
-FLEXIBLE_SCENE = ('[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\nrigidity = {rigidity}\n'
-                  '[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n')
+FLEXIBLE_SCENE = (
+    '[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\nrigidity = {rigidity}\n'
+    "[run]\nt_end = 1.0\n[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n"
+)
 
 
 def test_flexible_rheology_on_the_quasi_static_manifold(tmp_path, capsys):
@@ -301,9 +322,9 @@ def test_flexible_rheology_on_the_quasi_static_manifold(tmp_path, capsys):
     import jax.numpy as jnp
 
     from dynplate.cli import main
+    from dynplate.core.scene import load_scene
     from dynplate.suspension.flexible_rheology import _bent_stresslets
     from dynplate.suspension.rheology import to_lab
-    from dynplate.core.scene import load_scene
     from dynplate.suspension.scene_drift import scene_drift
 
     def rheology(rigidity, *extra):
@@ -316,14 +337,18 @@ def test_flexible_rheology_on_the_quasi_static_manifold(tmp_path, capsys):
     records = {rigidity: rheology(rigidity) for rigidity in (10.0, 100.0)}
     gaps = {k: r["intrinsic_viscosity"] - rigid["intrinsic_viscosity"] for k, r in records.items()}
     assert gaps[10.0] / gaps[100.0] == pytest.approx(100.0, rel=0.05)
-    assert (records[10.0]["normal_stress_coefficient"] / records[100.0]["normal_stress_coefficient"]
-            == pytest.approx(10.0, rel=0.05))
+    assert records[10.0]["normal_stress_coefficient"] / records[100.0]["normal_stress_coefficient"] == pytest.approx(
+        10.0, rel=0.05
+    )
     assert abs(records[100.0]["normal_stress_coefficient"]) > 1e-6 > abs(rigid["normal_stress_coefficient"])
     assert records[10.0]["motion"].startswith("tumbling") and records[10.0]["stresslet_error_estimate"] < 1e-6
     brownian = rheology(10.0, "--peclet", "1e6")
     assert brownian["intrinsic_viscosity"] == pytest.approx(records[10.0]["intrinsic_viscosity"], rel=1e-4)
     stiff = scene_drift(load_scene(tmp_path / "flexible_10.0.toml"))
     phis = np.array([0.0, 0.7, -1.2])
-    flat = np.asarray(_bent_stresslets(stiff.problem.body, jnp.zeros((3, stiff.problem.grid.size)),
-                                       jnp.asarray(phis), jnp.asarray(0.0)))
+    flat = np.asarray(
+        _bent_stresslets(
+            stiff.problem.body, jnp.zeros((3, stiff.problem.grid.size)), jnp.asarray(phis), jnp.asarray(0.0)
+        )
+    )
     np.testing.assert_allclose(to_lab(phis, flat), stiff.flat_law.lab(phis), atol=1e-12 * np.abs(flat).max())

@@ -10,8 +10,8 @@ import h5py
 import numpy as np
 import pytest
 
-from dynplate.io.brownian_file import read_brownian
 from dynplate.cli import json_safe, main
+from dynplate.io.brownian_file import read_brownian
 from dynplate.io.run_file import writer_status
 from integrators.langevin import simulate_langevin
 
@@ -39,7 +39,9 @@ def test_analyze_and_plot_read_a_brownian_file(brownian_file, tmp_path, capsys):
     assert report["outcome"] == "finished" and report["realisations"] == 64 and report["saved_times"] == 101
     for key in ("mean_cos_2phi", "mean_rotation_rate"):
         assert abs(report[key] - report["fokker_planck"][key]) < 5 * report[key + "_error"] + 1e-3
-    assert run_json(capsys, ["plot", str(brownian_file), "-o", str(tmp_path / "b.png"), "--json"])["figure"].endswith("b.png")
+    assert run_json(capsys, ["plot", str(brownian_file), "-o", str(tmp_path / "b.png"), "--json"])["figure"].endswith(
+        "b.png"
+    )
     assert (tmp_path / "b.png").stat().st_size > 0
 
 
@@ -78,14 +80,19 @@ def test_files_that_are_not_run_files_are_named(tmp_path, capsys):
 
     sweep = tmp_path / "sweep.nc"
     xr.Dataset({"phi_c": ("x", [0.1])}, attrs={"sweep_toml": "task = 'omega'", "axes": '["x"]'}).to_netcdf(
-        sweep, engine="h5netcdf")
+        sweep, engine="h5netcdf"
+    )
     other = tmp_path / "other.h5"
     with h5py.File(other, "w") as file:
         file["data"] = np.arange(3)
     text = tmp_path / "notes.txt"
     text.write_text("not a trajectory")
-    for path, said in ((sweep, "is a sweep file"), (other, "not one dynplate simulate wrote (groups: data)"),
-                       (text, "is not an HDF5 file"), (tmp_path / "missing.h5", "does not exist")):
+    for path, said in (
+        (sweep, "is a sweep file"),
+        (other, "not one dynplate simulate wrote (groups: data)"),
+        (text, "is not an HDF5 file"),
+        (tmp_path / "missing.h5", "does not exist"),
+    ):
         for command in ("analyze", "plot"):
             argv = [command, str(path)] + (["-o", str(tmp_path / "x.png")] if command == "plot" else [])
             assert main(argv) == 2

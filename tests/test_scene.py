@@ -35,12 +35,15 @@ def test_toml_round_trip():
 @pytest.mark.parametrize(
     ("data", "message"),
     [
-        ({"platelet": {"shape": "graphene", "aspect_ratio": 10}, "run": {"t_end": 1.0}},
-         "missing required key platelet.slip_length"),
-        ({"platelet": {"shape": "graphene", "slip_length": 1.0}, "run": {"t_end": 1.0}},
-         "missing required key platelet.aspect_ratio"),
-        ({"platelet": {"shape": "graphene", "aspect_ratio": 10, "slip_length": 1.0}},
-         "missing required key run.t_end"),
+        (
+            {"platelet": {"shape": "graphene", "aspect_ratio": 10}, "run": {"t_end": 1.0}},
+            "missing required key platelet.slip_length",
+        ),
+        (
+            {"platelet": {"shape": "graphene", "slip_length": 1.0}, "run": {"t_end": 1.0}},
+            "missing required key platelet.aspect_ratio",
+        ),
+        ({"platelet": {"shape": "graphene", "aspect_ratio": 10, "slip_length": 1.0}}, "missing required key run.t_end"),
         (with_change("platelet", "slip", 1.0), "valid keys in [platelet]: shape, aspect_ratio"),
         (with_change("numerics", "tolerance", 1.0), "numerics.tolerance = 1 is outside the allowed range"),
         (with_change("numerics", "precision", 1.0), "unknown key(s) numerics.precision"),

@@ -42,12 +42,15 @@ def test_low_rigidity_state_is_stable_and_the_search_finds_nothing_spurious(sett
     slope -0.5625); starts far from it (the shape x4 at phi0 = 1.2, where Newton-Krylov once stalled on
     a tiny correction with Omega = -1.09 and called it converged) give no other state."""
     problem, law = setting
-    state = solve_state(problem, 3e-3, np.zeros(problem.grid.size), law.aligned_angle,
-                        law.slope_at_aligned_angle)
+    state = solve_state(problem, 3e-3, np.zeros(problem.grid.size), law.aligned_angle, law.slope_at_aligned_angle)
     assert state is not None and state.deflection < -0.07
     slope = manifold_slope(problem, state)
     assert -0.7 < slope < -0.4
-    others = search_states(problem, 3e-3, [(4.0 * state.theta, 1.2, "x4 at 1.2"),
-                                           (state.theta, state.phi + 0.01, "near")],
-                           law.slope_at_aligned_angle, [state])
+    others = search_states(
+        problem,
+        3e-3,
+        [(4.0 * state.theta, 1.2, "x4 at 1.2"), (state.theta, state.phi + 0.01, "near")],
+        law.slope_at_aligned_angle,
+        [state],
+    )
     assert others == []

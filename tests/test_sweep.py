@@ -9,21 +9,23 @@ import pytest
 import xarray as xr
 
 import dynplate.sweeps.tasks as sweep_tasks
-from dynplate.stokes.critical_slip import critical_slip_length
 from dynplate.cli import main
 from dynplate.core.platelet import Discretization, Platelet
-from dynplate.sweeps.definition import load_sweep
-from dynplate.sweeps.tasks import run_point
-from dynplate.sweeps.runner import run_sweep
 from dynplate.core.validation import ParameterError
+from dynplate.stokes.critical_slip import critical_slip_length
+from dynplate.sweeps.definition import load_sweep
+from dynplate.sweeps.runner import run_sweep
+from dynplate.sweeps.tasks import run_point
 
-TINY = 'resolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n'
+TINY = "resolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n"
 
 
 def sweep_file(tmp_path, axes: str, task: str = "omega", name: str = "sweep.toml"):
     path = tmp_path / name
-    path.write_text(f'task = "{task}"\n[base.platelet]\nshape = "graphene"\naspect_ratio = 10.0\n'
-                    f'slip_length = 0.0\n[base.run]\nt_end = 100.0\n[base.numerics]\n{TINY}[axes]\n{axes}')
+    path.write_text(
+        f'task = "{task}"\n[base.platelet]\nshape = "graphene"\naspect_ratio = 10.0\n'
+        f"slip_length = 0.0\n[base.run]\nt_end = 100.0\n[base.numerics]\n{TINY}[axes]\n{axes}"
+    )
     return path
 
 
@@ -55,8 +57,20 @@ def test_running_scheduler_is_used_through_the_command_line(tmp_path, capsys):
 
     path = sweep_file(tmp_path, '"platelet.slip_over_b" = [0.3, 3.0]\n')
     with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
-        assert main(["sweep", str(path), "-o", str(tmp_path / "remote.nc"), "--scheduler",
-                     cluster.scheduler_address, "--json"]) == 0
+        assert (
+            main(
+                [
+                    "sweep",
+                    str(path),
+                    "-o",
+                    str(tmp_path / "remote.nc"),
+                    "--scheduler",
+                    cluster.scheduler_address,
+                    "--json",
+                ]
+            )
+            == 0
+        )
     assert json.loads(capsys.readouterr().out)["computed"] == 2
     with xr.open_dataset(tmp_path / "remote.nc", engine="h5netcdf") as result:
         for k, (_, tables) in enumerate(load_sweep(path).points()):
@@ -75,8 +89,7 @@ def test_rerun_skips_done_points_and_a_failing_point_is_recorded(tmp_path, monke
         return original(tables, path)
 
     monkeypatch.setitem(sweep_tasks.TASK_FUNCTIONS, "omega", failing_at_30)
-    path = sweep_file(tmp_path, '"platelet.aspect_ratio" = [10.0, 20.0, 30.0, 40.0]\n'
-                                '"platelet.slip_over_b" = [3.0]\n')
+    path = sweep_file(tmp_path, '"platelet.aspect_ratio" = [10.0, 20.0, 30.0, 40.0]\n"platelet.slip_over_b" = [3.0]\n')
     out = tmp_path / "sweep.nc"
     first = run_sweep(load_sweep(path), out, workers=0, progress=False)
     assert first["computed"] == 4 and first["failed"] == 1
@@ -99,14 +112,17 @@ def test_rerun_skips_done_points_and_a_failing_point_is_recorded(tmp_path, monke
         run_sweep(load_sweep(other), out, workers=0, progress=False)
 
 
-@pytest.mark.parametrize("axes, named", [
-    ('"platelet.slip_length" = []\n', "give at least one value"),
-    ('"platelet.slip_length" = { geomspace = [0, 1, 3] }\n', "geomspace needs start and stop > 0"),
-    ('"platelet.slip_length" = { logspace = [0, 1, 3] }\n', "give a list of values"),
-    ('"slip_length" = [0.1]\n', "name a scene key"),
-    ('"platelet.slip_length" = [-1.0]\n', "sweep point (platelet.slip_length = -1.0)"),
-    ('"platelet.colour" = [1.0]\n', "unknown key(s) platelet.colour"),
-])
+@pytest.mark.parametrize(
+    "axes, named",
+    [
+        ('"platelet.slip_length" = []\n', "give at least one value"),
+        ('"platelet.slip_length" = { geomspace = [0, 1, 3] }\n', "geomspace needs start and stop > 0"),
+        ('"platelet.slip_length" = { logspace = [0, 1, 3] }\n', "give a list of values"),
+        ('"slip_length" = [0.1]\n', "name a scene key"),
+        ('"platelet.slip_length" = [-1.0]\n', "sweep point (platelet.slip_length = -1.0)"),
+        ('"platelet.colour" = [1.0]\n', "unknown key(s) platelet.colour"),
+    ],
+)
 def test_bad_sweep_files_are_named_before_any_work(tmp_path, axes, named):
     with pytest.raises(ParameterError) as error:
         load_sweep(sweep_file(tmp_path, axes))
@@ -118,8 +134,10 @@ def test_phase_diagram_boundary_lies_on_the_critical_curve(tmp_path, capsys):
     """A 3 x 6 sweep (a/b = 10, 30, 100; lambda/b geometric from 0.3 to 3) and its plot: in each
     column the last tumbling and the first aligned slip bracket lambda_c/b of critical-slip at that
     a/b, so the boundary lies on the curve to the grid spacing."""
-    path = sweep_file(tmp_path, '"platelet.aspect_ratio" = [10.0, 30.0, 100.0]\n'
-                                '"platelet.slip_over_b" = { geomspace = [0.3, 3.0, 6] }\n')
+    path = sweep_file(
+        tmp_path,
+        '"platelet.aspect_ratio" = [10.0, 30.0, 100.0]\n"platelet.slip_over_b" = { geomspace = [0.3, 3.0, 6] }\n',
+    )
     out = tmp_path / "phase.nc"
     assert main(["sweep", str(path), "-o", str(out), "--workers", "0", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["computed"] == 18
@@ -130,8 +148,9 @@ def test_phase_diagram_boundary_lies_on_the_critical_curve(tmp_path, capsys):
             first_aligned = outcome.index("aligned")
             assert outcome[:first_aligned] == ["tumbling"] * first_aligned and first_aligned > 0
             assert set(outcome[first_aligned:]) == {"aligned"}
-            critical = critical_slip_length(Platelet("graphene", float(aspect)),
-                                            Discretization(resolution=2, joint_levels=0, nodes_per_panel=8))
+            critical = critical_slip_length(
+                Platelet("graphene", float(aspect)), Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+            )
             assert slips[first_aligned - 1] < critical.slip_over_b <= slips[first_aligned]
     figure = tmp_path / "phase.png"
     assert main(["plot-sweep", str(out), "-o", str(figure), "--no-critical-curve", "--json"]) == 0
@@ -148,7 +167,8 @@ def test_phase_diagram_plot_draws_the_critical_curve(tmp_path, capsys):
     assert len(curve["platelet.slip_over_b"]) == 24 and curve["aspect_ratio"][0] == 10.0
     tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
     assert curve["platelet.slip_over_b"][-1] == pytest.approx(
-        critical_slip_length(Platelet("graphene", 100.0), tiny).slip_over_b, rel=1e-12)
+        critical_slip_length(Platelet("graphene", 100.0), tiny).slip_over_b, rel=1e-12
+    )
 
 
 def test_every_task_fills_its_variables(tmp_path):
@@ -156,22 +176,31 @@ def test_every_task_fills_its_variables(tmp_path):
     equilibrium phi_c (rigid graphene above lambda_c), simulate a trajectory file per point with the
     Jeffery period of an r = 2 ellipse."""
     tiny = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
-    critical = run_sweep(load_sweep(sweep_file(tmp_path, '"platelet.aspect_ratio" = [10.0]\n',
-                                               task="critical-slip", name="c.toml")),
-                         tmp_path / "c.nc", workers=0, progress=False)
-    equilibrium = run_sweep(load_sweep(sweep_file(tmp_path, '"platelet.slip_over_b" = [3.0]\n',
-                                                  task="equilibrium", name="e.toml")),
-                            tmp_path / "e.nc", workers=0, progress=False)
+    critical = run_sweep(
+        load_sweep(sweep_file(tmp_path, '"platelet.aspect_ratio" = [10.0]\n', task="critical-slip", name="c.toml")),
+        tmp_path / "c.nc",
+        workers=0,
+        progress=False,
+    )
+    equilibrium = run_sweep(
+        load_sweep(sweep_file(tmp_path, '"platelet.slip_over_b" = [3.0]\n', task="equilibrium", name="e.toml")),
+        tmp_path / "e.nc",
+        workers=0,
+        progress=False,
+    )
     assert critical["failed"] == equilibrium["failed"] == 0
     with xr.open_dataset(tmp_path / "c.nc", engine="h5netcdf") as result:
         assert result.critical_slip_over_b.values[0] == pytest.approx(
-            critical_slip_length(Platelet("graphene", 10.0), tiny).slip_over_b, rel=1e-12)
+            critical_slip_length(Platelet("graphene", 10.0), tiny).slip_over_b, rel=1e-12
+        )
     with xr.open_dataset(tmp_path / "e.nc", engine="h5netcdf") as result:
         assert result.outcome.values[0] == "aligned" and 0.0 < result.phi_c.values[0] < 0.3
     path = tmp_path / "s.toml"
-    path.write_text('task = "simulate"\n[base.platelet]\nshape = "ellipse"\naspect_ratio = 2.0\n'
-                    'slip_length = 0.0\n[base.run]\nt_end = 40.0\nmax_revolutions = 1\n'
-                    f'[base.numerics]\n{TINY}[axes]\n"run.phi0" = [0.0]\n')
+    path.write_text(
+        'task = "simulate"\n[base.platelet]\nshape = "ellipse"\naspect_ratio = 2.0\n'
+        "slip_length = 0.0\n[base.run]\nt_end = 40.0\nmax_revolutions = 1\n"
+        f'[base.numerics]\n{TINY}[axes]\n"run.phi0" = [0.0]\n'
+    )
     simulated = run_sweep(load_sweep(path), tmp_path / "s.nc", workers=0, progress=False)
     assert simulated["failed"] == 0 and (tmp_path / "s.points" / "point-0.h5").is_file()
     with xr.open_dataset(tmp_path / "s.nc", engine="h5netcdf") as result:
@@ -211,11 +240,13 @@ def test_a_changed_base_scene_or_version_recomputes_the_points(tmp_path, monkeyp
     """A sweep whose base is a scene file: edited after a run, the re-run recomputes every point (its
     point_key differs; before: the old results were kept under the new scene); unchanged, it skips
     them; a new dynplate version recomputes them too."""
-    import dynplate
+    from dynplate.runtime import versions
 
     scene = tmp_path / "base.toml"
-    scene.write_text(f'[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\n[run]\nt_end = 1.0\n'
-                     f'[numerics]\n{TINY}')
+    scene.write_text(
+        f'[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\n[run]\nt_end = 1.0\n'
+        f"[numerics]\n{TINY}"
+    )
     path = tmp_path / "sweep.toml"
     path.write_text('task = "omega"\nbase = "base.toml"\n[axes]\n"platelet.slip_over_b" = [0.3, 3.0]\n')
     out = tmp_path / "out.nc"
@@ -229,7 +260,7 @@ def test_a_changed_base_scene_or_version_recomputes_the_points(tmp_path, monkeyp
         assert np.all(result.bretherton.values != before)
         expected = run_point("omega", load_sweep(path).tables((0,)))["bretherton"]
         assert result.bretherton.values[0] == expected
-    monkeypatch.setattr(dynplate, "__version__", "99.0.0")
+    monkeypatch.setattr(versions, "dynplate_version", lambda: "99.0.0")
     assert run_sweep(load_sweep(path), out, workers=0, progress=False)["computed"] == 2
 
 
@@ -239,8 +270,12 @@ def test_absurd_or_duplicated_sweeps_are_refused_before_any_work(tmp_path, monke
     per point (before: 9e4 points took 47 s to load)."""
     import dynplate.core.scene as scene_module
 
-    huge = sweep_file(tmp_path, '"platelet.aspect_ratio" = { linspace = [5, 500, 10000] }\n'
-                                '"platelet.slip_length" = { linspace = [0, 1, 10000] }\n', name="huge.toml")
+    huge = sweep_file(
+        tmp_path,
+        '"platelet.aspect_ratio" = { linspace = [5, 500, 10000] }\n'
+        '"platelet.slip_length" = { linspace = [0, 1, 10000] }\n',
+        name="huge.toml",
+    )
     with pytest.raises(ParameterError, match="more than MAX_POINTS"):
         load_sweep(huge)
     with pytest.raises(ParameterError, match="appears twice"):
@@ -250,8 +285,13 @@ def test_absurd_or_duplicated_sweeps_are_refused_before_any_work(tmp_path, monke
     calls = []
     real = scene_module.scene_from_dict
     monkeypatch.setattr(scene_module, "scene_from_dict", lambda tables: calls.append(1) or real(tables))
-    big = load_sweep(sweep_file(tmp_path, '"platelet.aspect_ratio" = { geomspace = [5, 500, 1000] }\n'
-                                          '"platelet.slip_over_b" = { geomspace = [0.1, 10, 1000] }\n'))
+    big = load_sweep(
+        sweep_file(
+            tmp_path,
+            '"platelet.aspect_ratio" = { geomspace = [5, 500, 1000] }\n'
+            '"platelet.slip_over_b" = { geomspace = [0.1, 10, 1000] }\n',
+        )
+    )
     assert big.shape == (1000, 1000) and len(calls) == 2000
 
 
@@ -259,9 +299,11 @@ def test_a_point_whose_values_combine_badly_is_recorded_not_fatal(tmp_path):
     """Each axis value is valid with the others' first values, but one combination is not (an ellipse
     has one layer): that point is failed with the scene's message, the rest done."""
     path = tmp_path / "mixed.toml"
-    path.write_text('task = "omega"\n[base.platelet]\naspect_ratio = 10.0\nslip_length = 0.0\n[base.run]\n'
-                    f't_end = 1.0\n[base.numerics]\n{TINY}[axes]\n"platelet.shape" = ["graphene", "ellipse"]\n'
-                    '"platelet.layers" = [1, 2]\n')
+    path.write_text(
+        'task = "omega"\n[base.platelet]\naspect_ratio = 10.0\nslip_length = 0.0\n[base.run]\n'
+        f't_end = 1.0\n[base.numerics]\n{TINY}[axes]\n"platelet.shape" = ["graphene", "ellipse"]\n'
+        '"platelet.layers" = [1, 2]\n'
+    )
     summary = run_sweep(load_sweep(path), tmp_path / "mixed.nc", workers=0, progress=False)
     with xr.open_dataset(tmp_path / "mixed.nc", engine="h5netcdf") as result:
         outcomes = result.outcome.values
@@ -279,20 +321,27 @@ def test_a_second_sweep_on_the_same_output_is_refused(tmp_path):
     lock = WriterLock(out)
     try:
         with pytest.raises(ParameterError, match="being written by another run"):
-            run_sweep(load_sweep(sweep_file(tmp_path, '"platelet.slip_over_b" = [0.3]\n')), out, workers=0,
-                      progress=False)
+            run_sweep(
+                load_sweep(sweep_file(tmp_path, '"platelet.slip_over_b" = [0.3]\n')), out, workers=0, progress=False
+            )
     finally:
         lock.release()
-    assert run_sweep(load_sweep(sweep_file(tmp_path, '"platelet.slip_over_b" = [0.3]\n')), out, workers=0,
-                     progress=False)["computed"] == 1
+    assert (
+        run_sweep(load_sweep(sweep_file(tmp_path, '"platelet.slip_over_b" = [0.3]\n')), out, workers=0, progress=False)[
+            "computed"
+        ]
+        == 1
+    )
 
 
 def test_tolerance_chooses_each_points_grid(tmp_path):
     """numerics.tolerance in the base scene: the omega task's points carry an error estimate within it
     (before: ignored, no accuracy field)."""
     path = tmp_path / "tolerance.toml"
-    path.write_text('task = "omega"\n[base.platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\n'
-                    '[base.run]\nt_end = 1.0\n[base.numerics]\ntolerance = 1e-6\n[axes]\n"platelet.slip_over_b" = [3.0]\n')
+    path.write_text(
+        'task = "omega"\n[base.platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\n'
+        '[base.run]\nt_end = 1.0\n[base.numerics]\ntolerance = 1e-6\n[axes]\n"platelet.slip_over_b" = [3.0]\n'
+    )
     run_sweep(load_sweep(path), tmp_path / "tolerance.nc", workers=0, progress=False)
     with xr.open_dataset(tmp_path / "tolerance.nc", engine="h5netcdf") as result:
         assert 0 < result.error_estimate.values[0] <= 1e-6

@@ -20,8 +20,11 @@ IDS = ["graphene a/b=10", "graphene n=3", "graphene a/b=1000", "ellipse", "slip 
 
 
 # a/b = 1000 (22 s of assembly) in the slow set; the fold itself is the same code at every a/b
-@pytest.fixture(scope="module", ids=IDS, params=[pytest.param(k, marks=pytest.mark.slow) if k == 2 else k
-                                                 for k in range(len(BODIES))])
+@pytest.fixture(
+    scope="module",
+    ids=IDS,
+    params=[pytest.param(k, marks=pytest.mark.slow) if k == 2 else k for k in range(len(BODIES))],
+)
 def pair(request):
     platelet, discretization = BODIES[request.param]
     full = assemble_rigid_body(platelet, discretization, symmetric=False)
@@ -82,8 +85,12 @@ def test_quarter_maps_cover_the_surface_and_unfold_inverts_the_symmetry():
     assert 4 * symmetry.region.size == nodes.shape[0]
     assert np.all(nodes[np.asarray(symmetry.region)] > 0)
     for operation, images in zip(symmetry.operations, np.asarray(symmetry.images)):  # g(x_q) is a node
-        np.testing.assert_allclose(nodes[images], nodes[np.asarray(symmetry.region)] @ np.asarray(operation).T,
-                                   rtol=0.0, atol=1e-12 * np.abs(nodes).max())
+        np.testing.assert_allclose(
+            nodes[images],
+            nodes[np.asarray(symmetry.region)] @ np.asarray(operation).T,
+            rtol=0.0,
+            atol=1e-12 * np.abs(nodes).max(),
+        )
     values = np.random.default_rng(0).normal(size=(symmetry.region.size, 2))
     for characters in (ODD, EVEN):
         full = np.asarray(unfold(jnp.asarray(values), symmetry, characters, nodes.shape[0]))
@@ -91,8 +98,9 @@ def test_quarter_maps_cover_the_surface_and_unfold_inverts_the_symmetry():
         expected = characters[1] * values * np.array([-1.0, 1.0])
         np.testing.assert_allclose(full[mirror_x], expected, atol=0)
     with pytest.raises(ValueError, match="mirror"):
-        shifted = surface.__class__(surface.points + 0.01, surface.coefficients, surface.tangent,
-                                    surface.normal, surface.weights)
+        shifted = surface.__class__(
+            surface.points + 0.01, surface.coefficients, surface.tangent, surface.normal, surface.weights
+        )
         quarter_symmetry(shifted)
 
 
@@ -112,8 +120,9 @@ def test_folding_while_assembling_equals_assembling_then_folding(characters):
     near_panels = near_panel_count(surface)
     levels = near_levels(surface, near_panels)
     rows = assemble_operators(surface, near_panels=near_panels, levels=levels, targets=symmetry.region)
-    single, double, near = jax.jit(lambda s, y: assemble_folded_operators(
-        s, y, characters, near_panels=near_panels, levels=levels))(surface, symmetry)
+    single, double, near = jax.jit(
+        lambda s, y: assemble_folded_operators(s, y, characters, near_panels=near_panels, levels=levels)
+    )(surface, symmetry)
     for ours, operator in ((single, rows.single_layer), (double, rows.double_layer)):
         theirs = np.asarray(fold(operator, symmetry, characters))
         np.testing.assert_allclose(np.asarray(ours), theirs, rtol=0.0, atol=1e-15 * np.abs(theirs).max())

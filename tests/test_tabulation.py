@@ -12,31 +12,39 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from dynplate.coupled.coupling import CoupledProblem
-from dynplate.dynamics.period import quasi_static_period
-from dynplate.coupled.stable_state import stable_state
-from dynplate.io.trajectory import read_trajectory
 from dynplate.core.scene import scene_from_dict
+from dynplate.core.validation import ComputationError
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.coupled.stable_state import stable_state
+from dynplate.dynamics.period import quasi_static_period
 from dynplate.dynamics.phase_line import phase_line_outcome
 from dynplate.dynamics.tabulation import NoQuasiStaticState, sample_tolerance, tabulate
 from dynplate.dynamics.trajectory_table import swept_interval, trajectory_table
-from dynplate.numerics.trigonometric import interpolation_error, trig_interpolant
-from dynplate.core.validation import ComputationError
 from dynplate.dynamics.vector_field import FlexibleField, FlexibleState, observe_flexible
+from dynplate.io.trajectory import read_trajectory
+from dynplate.numerics.trigonometric import interpolation_error, trig_interpolant
 from integrators import simulate
 
 TUMBLING = {  # a/b = 10, no slip, rigidity 1, 96 surface nodes (the flexible smoke-test grid)
     "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
     "run": {"t_end": 200.0, "phi0": 0.0, "max_revolutions": 2},
-    "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8, "rtol": 1e-12, "atol": 1e-14,
-                 "chunks": 4, "quasi_static": "tabulated", "tolerance": 4e-11},
+    "numerics": {
+        "resolution": 2,
+        "joint_levels": 0,
+        "nodes_per_panel": 8,
+        "rtol": 1e-12,
+        "atol": 1e-14,
+        "chunks": 4,
+        "quasi_static": "tabulated",
+        "tolerance": 4e-11,
+    },
 }
 OFF_GRID = np.array([0.0123, 0.4567, 1.3, 2.2, 3.0])
 PAPER = {  # the paper's case (slip 8, rigidity 0.1) on the same 96 nodes, from phi0 = 0: it aligns
-    **TUMBLING, "platelet": {**TUMBLING["platelet"], "slip_length": 8.0, "rigidity": 0.1},
+    **TUMBLING,
+    "platelet": {**TUMBLING["platelet"], "slip_length": 8.0, "rigidity": 0.1},
     "run": {"t_end": 200.0, "phi0": 0.0},
-    "numerics": {**{k: v for k, v in TUMBLING["numerics"].items() if k != "tolerance"}, "rtol": 1e-10,
-                 "atol": 1e-12},
+    "numerics": {**{k: v for k, v in TUMBLING["numerics"].items() if k != "tolerance"}, "rtol": 1e-10, "atol": 1e-12},
 }
 
 
@@ -52,7 +60,7 @@ def test_trig_interpolant_reproduces_a_trigonometric_polynomial():
     np.testing.assert_allclose(values[:, 0], _exact(np.asarray(phis)), atol=1e-14)
     np.testing.assert_allclose(values[:, 1], 2 * _exact(np.asarray(phis)), atol=1e-14)
     slope = np.asarray(jax.vmap(interpolant.derivative)(phis))[:, 0]
-    expected = (-2 * np.sin(2 * phis) - 0.8 * np.cos(4 * phis) - 0.3 * np.sin(6 * phis))
+    expected = -2 * np.sin(2 * phis) - 0.8 * np.cos(4 * phis) - 0.3 * np.sin(6 * phis)
     np.testing.assert_allclose(slope, expected, atol=1e-13)
 
 
@@ -63,8 +71,7 @@ def test_interpolation_error_estimate_bounds_the_true_error(points):
     function = lambda phi: 1.0 / (1.0 - 0.6 * np.cos(2 * phi))  # noqa: E731
     samples = function(np.arange(points) * math.pi / points)
     fine = np.linspace(0.0, math.pi, 2001)
-    true = np.max(np.abs(np.asarray(jax.vmap(trig_interpolant(samples))(jnp.asarray(fine)))
-                         - function(fine)))
+    true = np.max(np.abs(np.asarray(jax.vmap(trig_interpolant(samples))(jnp.asarray(fine))) - function(fine)))
     estimate = interpolation_error(samples)
     assert true <= estimate or estimate < 1e-14
     assert 3.0 ** (-points / 4) / 10 < estimate < 5 * 3.0 ** (-points / 4) or estimate < 1e-14
@@ -76,10 +83,13 @@ def tumbling_problem():
     return scene, CoupledProblem(scene.platelet.platelet(), scene.numerics.discretization(), scene.model)
 
 
-@pytest.mark.parametrize("tolerance", [
-    1e-8,  # samples at 1e-9, the trajectory's own equilibrium tolerance
-    pytest.param(1e-11, marks=pytest.mark.slow),  # samples at 1e-12
-])
+@pytest.mark.parametrize(
+    "tolerance",
+    [
+        1e-8,  # samples at 1e-9, the trajectory's own equilibrium tolerance
+        pytest.param(1e-11, marks=pytest.mark.slow),  # samples at 1e-12
+    ],
+)
 def test_table_equals_the_direct_equilibrium_off_its_grid(tumbling_problem, tolerance):
     _, problem = tumbling_problem
     table = tabulate(problem, 1.0, 0.0, tolerance=tolerance)
@@ -118,8 +128,13 @@ def test_tabulated_run_has_the_quasi_static_period(tumbling_problem, tmp_path):
 def test_tabulated_run_aligns_at_the_direct_stable_state(tmp_path):
     # a/b = 10, slip 8, rigidity 1 (aligns); the direct stable state (continuation in rigidity,
     # Anderson on theta and phi together) against the root the tabulated trajectory settles on
-    scene = scene_from_dict({**TUMBLING, "platelet": {**TUMBLING["platelet"], "slip_length": 8.0},
-                             "run": {"t_end": 400.0, "phi0": 0.0, "steady_tolerance": 1e-12}})
+    scene = scene_from_dict(
+        {
+            **TUMBLING,
+            "platelet": {**TUMBLING["platelet"], "slip_length": 8.0},
+            "run": {"t_end": 400.0, "phi0": 0.0, "steady_tolerance": 1e-12},
+        }
+    )
     direct = stable_state(scene)
     trajectory = simulate(scene, tmp_path / "aligned.h5")
     assert trajectory.outcome == "aligned"
@@ -142,8 +157,9 @@ def test_a_manifold_that_jumps_is_refused_before_the_run(tmp_path, monkeypatch):
         return type(observed)(observed.phi, observed.theta + jump), omega, diagnostics
 
     monkeypatch.setattr(tabulation, "observe_flexible", jumping)
-    scene = scene_from_dict({**TUMBLING, "numerics": {k: v for k, v in TUMBLING["numerics"].items()
-                                                      if k != "tolerance"}})
+    scene = scene_from_dict(
+        {**TUMBLING, "numerics": {k: v for k, v in TUMBLING["numerics"].items() if k != "tolerance"}}
+    )
     with pytest.raises(ComputationError, match="not a smooth function of phi"):
         simulate(scene, tmp_path / "jump.h5")
     assert not (tmp_path / "jump.h5").exists()
@@ -204,9 +220,12 @@ def test_tabulated_paper_case_aligns_where_the_direct_run_does(paper_problem, tm
     with pytest.raises(NoQuasiStaticState, match="no quasi-static shape found at phi = 2.5"):
         tabulate(problem, 0.1, 8.0)
     tabulated = simulate(scene, tmp_path / "tabulated.h5")
-    direct = simulate(scene_from_dict({**PAPER, "numerics": {**PAPER["numerics"], "quasi_static": "direct",
-                                                             "rtol": 1e-8, "atol": 1e-10}}),
-                      tmp_path / "direct.h5")
+    direct = simulate(
+        scene_from_dict(
+            {**PAPER, "numerics": {**PAPER["numerics"], "quasi_static": "direct", "rtol": 1e-8, "atol": 1e-10}}
+        ),
+        tmp_path / "direct.h5",
+    )
     assert tabulated.outcome == direct.outcome == "aligned"
     assert tabulated.attributes["table_kind"] == "interval"
     assert direct.attributes.get("branch_jumps") is None  # its slow approach is drift, not a jump

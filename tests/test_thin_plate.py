@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from dynplate import Platelet
+from dynplate.core.validation import ParameterError
 from dynplate.elastic.flat_loads import flat_loads
 from dynplate.stokes.thin_plate import PAPER_C1, thin_plate_traction
-from dynplate.core.validation import ParameterError
 
 
 def test_thin_plate_traction_reaches_the_free_slip_crack_and_the_small_slip_slope_of_eq_15():
@@ -22,8 +22,8 @@ def test_thin_plate_traction_reaches_the_free_slip_crack_and_the_small_slip_slop
         np.testing.assert_allclose(2.0 * slip * tau(x), np.sqrt(1.0 - x**2), rtol=bound)
     slopes = [(1.0 - thin_plate_traction(slip).centre) / slip for slip in (1e-2, 1e-3)]
     deviations = [abs(slope / PAPER_C1 - 1.0) for slope in slopes]
-    assert deviations[1] < 1e-2                  # measured 4.2e-3
-    assert deviations[0] > 5.0 * deviations[1]   # measured 2.7e-2: the slope tends to 4/pi
+    assert deviations[1] < 1e-2  # measured 4.2e-3
+    assert deviations[0] > 5.0 * deviations[1]  # measured 2.7e-2: the slope tends to 4/pi
     with pytest.raises(ParameterError, match="slip_length"):
         thin_plate_traction(0.0)
 

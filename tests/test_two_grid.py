@@ -27,9 +27,15 @@ def fine():
 def test_carried_shape_is_exact_for_panel_polynomials_and_converges():
     coarse = CoupledProblem(PLATELET, COARSE_GRID, BeamModel()).grid
     finer = CoupledProblem(PLATELET, Discretization(6, 8, 4), BeamModel()).grid
-    polynomial = lambda s: 0.3 * s**7 - s**3 + 2.0 * s  # degree 7 < 8 nodes per panel
+
+    def polynomial(s):
+        return 0.3 * s**7 - s**3 + 2.0 * s  # degree 7 < 8 nodes per panel
+
     assert np.abs(coarse.interpolate(polynomial(coarse.s), finer.s) - polynomial(finer.s)).max() < 1e-13
-    smooth = lambda s: np.sin(3.0 * s) * np.exp(s)
+
+    def smooth(s):
+        return np.sin(3.0 * s) * np.exp(s)
+
     # measured 2.3e-7 (16 beam nodes -> 80) and 9.8e-11 (80 -> 16)
     assert np.abs(coarse.interpolate(smooth(coarse.s), finer.s) - smooth(finer.s)).max() < 2e-6
     assert np.abs(finer.interpolate(smooth(finer.s), coarse.s) - smooth(coarse.s)).max() < 1e-9

@@ -34,8 +34,12 @@ def test_platelet_rejects_bad_input(kwargs, named, allowed):
 
 @pytest.mark.parametrize(
     ("kwargs", "named"),
-    [({"resolution": 1}, "resolution"), ({"resolution": 2.5}, "resolution"),
-     ({"resolution": math.nan}, "resolution"), ({"nodes_per_panel": 2}, "nodes_per_panel")],
+    [
+        ({"resolution": 1}, "resolution"),
+        ({"resolution": 2.5}, "resolution"),
+        ({"resolution": math.nan}, "resolution"),
+        ({"nodes_per_panel": 2}, "nodes_per_panel"),
+    ],
 )
 def test_discretization_rejects_bad_input(kwargs, named):
     with pytest.raises(ParameterError, match=named):

@@ -9,8 +9,13 @@ from dynplate.core.limits import DEFAULT_PERIOD_TOLERANCE
 from dynplate.core.validation import check_period_options
 
 
-def equilibrium(scene: SceneLike, *, overrides: Sequence[str] = (), tolerance: float | None = None,
-                progress: Callable[[float, str], None] | None = None) -> Result:
+def equilibrium(
+    scene: SceneLike,
+    *,
+    overrides: Sequence[str] = (),
+    tolerance: float | None = None,
+    progress: Callable[[float, str], None] | None = None,
+) -> Result:
     """phi_c, the deflection n0(-1) and the branch followed to them (``dynplate equilibrium``), with
     the accuracy and health fields; ``tolerance`` (relative, phi_c and n0(-1)) overrides the scene's
     ``numerics.tolerance``. A scene in physical units adds ``physical`` (phi_c in degrees, the
@@ -27,8 +32,9 @@ def equilibrium(scene: SceneLike, *, overrides: Sequence[str] = (), tolerance: f
     return Result("equilibrium", record)
 
 
-def period(scene: SceneLike, *, overrides: Sequence[str] = (), points: int = 32,
-           tolerance: float | None = None) -> Result:
+def period(
+    scene: SceneLike, *, overrides: Sequence[str] = (), points: int = 32, tolerance: float | None = None
+) -> Result:
     """The tumbling period of a flexible platelet, 2 int_0^pi dphi / |Omega|, from ``points``
     quasi-static states doubled until ``tolerance`` (relative) is met (``dynplate period``)."""
     scene = as_scene(scene, overrides, tolerance)

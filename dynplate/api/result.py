@@ -19,8 +19,9 @@ class Result(Mapping):
         fields = self.__dict__.get("_fields", {})
         if name in fields:
             return fields[name]
-        raise AttributeError(f"the {self.__dict__.get('_command', '?')} result has no field {name!r}; "
-                             f"its fields: {', '.join(fields)}")
+        raise AttributeError(
+            f"the {self.__dict__.get('_command', '?')} result has no field {name!r}; its fields: {', '.join(fields)}"
+        )
 
     def __getitem__(self, key: str):
         return self._fields[key]
@@ -38,7 +39,10 @@ class Result(Mapping):
     @property
     def ok(self) -> bool:
         return self._fields.get("converged") is not False and self._fields.get("outcome") not in (
-            "failed", "interrupted", "killed")
+            "failed",
+            "interrupted",
+            "killed",
+        )
 
     def to_dict(self) -> dict:
         """The fields as the command line prints them with --json (NaN as None, infinities as text)."""
@@ -57,8 +61,12 @@ class Result(Mapping):
         table = self._fields[key]
         columns = {name: values for name, values in table.items() if isinstance(values, list)}
         index, *rest = columns
-        return xr.Dataset({name: (index, columns[name]) for name in rest
-                           if len(columns[name]) == len(columns[index])},
-                          coords={index: columns[index]},
-                          attrs={name: value for name, value in table.items()
-                                 if not isinstance(value, (list, dict)) and value is not None})
+        return xr.Dataset(
+            {name: (index, columns[name]) for name in rest if len(columns[name]) == len(columns[index])},
+            coords={index: columns[index]},
+            attrs={
+                name: value
+                for name, value in table.items()
+                if not isinstance(value, (list, dict)) and value is not None
+            },
+        )

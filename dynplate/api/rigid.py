@@ -22,8 +22,13 @@ def _accuracy_request(discretization: Discretization | None, tolerance: float | 
     return None, tolerance, {}
 
 
-def omega(platelet: Platelet, phi: float = 0.0, *, discretization: Discretization | None = None,
-          tolerance: float | None = None) -> Result:
+def omega(
+    platelet: Platelet,
+    phi: float = 0.0,
+    *,
+    discretization: Discretization | None = None,
+    tolerance: float | None = None,
+) -> Result:
     """Omega = dphi/dt of the free rigid ``platelet`` at orientation ``phi`` (radians) in u = y e_x,
     with B, the accuracy fields and the solve's health (``dynplate omega``). ``tolerance``: the
     absolute accuracy of Omega asked for (the discretisation is chosen for it); ``discretization``:
@@ -43,16 +48,34 @@ def omega(platelet: Platelet, phi: float = 0.0, *, discretization: Discretizatio
         refinement = rotation_rate_to_tolerance(platelet, phi, refine_to)
         result = refinement.result
         accuracy = {**refinement.record(), "tolerance": refine_to, "converged": refinement.converged}
-    return Result("omega", {
-        "omega": result.omega, "bretherton": result.bretherton, "phi": phi, "shape": platelet.shape,
-        "aspect_ratio": platelet.aspect_ratio, "layers": platelet.layers, "slip_length": platelet.slip_length,
-        "slip_over_b": platelet.slip_length * platelet.aspect_ratio, **accuracy,
-        "nodes": int(result.nodes.shape[0]), "quadrature_resolved": result.quadrature_resolved,
-        **health_record(result.health, refine_to, "Omega"), "wall_time_s": time.perf_counter() - start})
+    return Result(
+        "omega",
+        {
+            "omega": result.omega,
+            "bretherton": result.bretherton,
+            "phi": phi,
+            "shape": platelet.shape,
+            "aspect_ratio": platelet.aspect_ratio,
+            "layers": platelet.layers,
+            "slip_length": platelet.slip_length,
+            "slip_over_b": platelet.slip_length * platelet.aspect_ratio,
+            **accuracy,
+            "nodes": int(result.nodes.shape[0]),
+            "quadrature_resolved": result.quadrature_resolved,
+            **health_record(result.health, refine_to, "Omega"),
+            "wall_time_s": time.perf_counter() - start,
+        },
+    )
 
 
-def critical_slip(platelet: Platelet, *, rigidity: float = math.inf, method: str = "omega",
-                  discretization: Discretization | None = None, tolerance: float | None = None) -> Result:
+def critical_slip(
+    platelet: Platelet,
+    *,
+    rigidity: float = math.inf,
+    method: str = "omega",
+    discretization: Discretization | None = None,
+    tolerance: float | None = None,
+) -> Result:
     """The critical slip length lambda_c of ``platelet`` (its own slip length is ignored), rigid or at
     ``rigidity`` (``dynplate critical-slip``). ``method``: "omega" (the root of Omega(phi = 0) with
     the shape there) or "trajectory" (the slip separating aligning from tumbling quasi-static
@@ -94,14 +117,29 @@ def critical_slip(platelet: Platelet, *, rigidity: float = math.inf, method: str
         result, accuracy = refinement.result, {**refinement.record(), "tolerance": refine_to}
         converged = result.converged and refinement.converged
     if method == "trajectory":
-        details = {"bracket": [result.low, result.high], "relative_width": result.relative_width,
-                   "outcomes": [o.record() for o in result.outcomes]}
+        details = {
+            "bracket": [result.low, result.high],
+            "relative_width": result.relative_width,
+            "outcomes": [o.record() for o in result.outcomes],
+        }
     else:
         details = {"omega_residual": result.omega_residual}
     if isinstance(result, CriticalSlip) and result.health is not None:
         details |= health_record(result.health, refine_to, "lambda_c (relative)", result.rounding_error)
-    return Result("critical-slip", {
-        "slip_length": result.slip_length, "slip_over_b": result.slip_over_b, "converged": converged,
-        "message": result.message, "method": method, **details, "evaluations": result.evaluations,
-        "aspect_ratio": platelet.aspect_ratio, "layers": platelet.layers, "rigidity": rigidity, **accuracy,
-        "wall_time_s": time.perf_counter() - start})
+    return Result(
+        "critical-slip",
+        {
+            "slip_length": result.slip_length,
+            "slip_over_b": result.slip_over_b,
+            "converged": converged,
+            "message": result.message,
+            "method": method,
+            **details,
+            "evaluations": result.evaluations,
+            "aspect_ratio": platelet.aspect_ratio,
+            "layers": platelet.layers,
+            "rigidity": rigidity,
+            **accuracy,
+            "wall_time_s": time.perf_counter() - start,
+        },
+    )

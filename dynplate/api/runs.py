@@ -9,8 +9,14 @@ from dynplate.api.scenes import SceneLike, as_scene
 from dynplate.core.validation import ParameterError, check_figure_path
 
 
-def simulate(scene: SceneLike, output: str | Path | None = None, *, overrides: Sequence[str] = (),
-             resume: bool = False, progress: Callable[[float, str], None] | None = None):
+def simulate(
+    scene: SceneLike,
+    output: str | Path | None = None,
+    *,
+    overrides: Sequence[str] = (),
+    resume: bool = False,
+    progress: Callable[[float, str], None] | None = None,
+):
     """Integrate the scene (``dynplate simulate``) into ``output`` (default: its ``[output] file``);
     ``resume=True`` continues the run already in ``output``. Returns the
     :class:`~dynplate.io.trajectory.Trajectory` (``to_dict()``: what the command prints), or for a
@@ -24,8 +30,9 @@ def simulate(scene: SceneLike, output: str | Path | None = None, *, overrides: S
     if resume and not output.is_file():
         raise ParameterError(f"--resume {str(output)!r}: no such trajectory file")
     if not resume and output.exists():
-        raise ParameterError(f"output file {str(output)!r} exists; choose another -o, remove it, or "
-                             f"continue it with --resume {output}")
+        raise ParameterError(
+            f"output file {str(output)!r} exists; choose another -o, remove it, or continue it with --resume {output}"
+        )
     require_float64()
     if scene.run.peclet is not None:  # Brownian: Langevin paths (integrators.langevin)
         if resume:
@@ -63,12 +70,19 @@ def brownian_summary(paths) -> dict:
     attributes = paths.attributes
     statistics = path_statistics(paths, paths.t[-1] / 10 if paths.t.size else 0.0)
     density = fourier_solution(Drift.tabulated(*paths.drift_coefficients), float(attributes["peclet"]))
-    return {"outcome": paths.outcome, "message": paths.message, "peclet": attributes.get("peclet"),
-            "bretherton": attributes.get("bretherton"), "realisations": paths.realisations,
-            "saved_times": int(paths.t.size), "t_final": float(paths.t[-1]) if paths.t.size else None,
-            "seed": attributes.get("seed"), **statistics,
-            "fokker_planck": {key: value for key, value in density.record().items() if key.startswith("mean_")},
-            "wall_time_s": attributes.get("wall_time_s")}
+    return {
+        "outcome": paths.outcome,
+        "message": paths.message,
+        "peclet": attributes.get("peclet"),
+        "bretherton": attributes.get("bretherton"),
+        "realisations": paths.realisations,
+        "saved_times": int(paths.t.size),
+        "t_final": float(paths.t[-1]) if paths.t.size else None,
+        "seed": attributes.get("seed"),
+        **statistics,
+        "fokker_planck": {key: value for key, value in density.record().items() if key.startswith("mean_")},
+        "wall_time_s": attributes.get("wall_time_s"),
+    }
 
 
 def plot(path: str | Path, output: str | Path) -> Result:

@@ -14,8 +14,14 @@ from dynplate.suspension.fokker_planck import PECLET_RANGE
 Sweep = tuple[float, float, int] | None  # (start, stop, count), geometric
 
 
-def brownian(scene: SceneLike, *, overrides: Sequence[str] = (), peclet: float | None = None,
-             peclet_sweep: Sweep = None, output: str | Path | None = None) -> Result:
+def brownian(
+    scene: SceneLike,
+    *,
+    overrides: Sequence[str] = (),
+    peclet: float | None = None,
+    peclet_sweep: Sweep = None,
+    output: str | Path | None = None,
+) -> Result:
     """The steady orientation distribution at ``peclet`` (default: the scene's ``run.peclet``, else its
     [physical] temperature and depth): moments, most probable angle, mean rotation rate, critical Pe
     (``dynplate brownian``); ``peclet_sweep`` adds the order parameter and mean rate over a range of
@@ -42,16 +48,26 @@ def brownian(scene: SceneLike, *, overrides: Sequence[str] = (), peclet: float |
         low, high, count = peclet_sweep
         swept = sweep_peclet(drift.drift, np.geomspace(low, high, int(count)))
         bretherton = drift.record["bretherton"]
-        title = (f"B = {bretherton:.6g}" if bretherton is not None
-                 else f"rigidity {scene.platelet.rigidity:g} (quasi-static table)")
+        title = (
+            f"B = {bretherton:.6g}"
+            if bretherton is not None
+            else f"rigidity {scene.platelet.rigidity:g} (quasi-static table)"
+        )
         record["peclet_sweep"] = {**swept, "figure": plot_peclet_sweep(swept, title, output)}
     if scene.physical is not None:
         record["physical"] = scene.physical.results(phi_c=record["phi_c"], peclet=peclet)
     return Result("brownian", {**record, "wall_time_s": time.perf_counter() - start})
 
 
-def rheology(scene: SceneLike, *, overrides: Sequence[str] = (), peclet: float | None = None,
-             peclet_sweep: Sweep = None, slip_sweep: Sweep = None, output: str | Path | None = None) -> Result:
+def rheology(
+    scene: SceneLike,
+    *,
+    overrides: Sequence[str] = (),
+    peclet: float | None = None,
+    peclet_sweep: Sweep = None,
+    slip_sweep: Sweep = None,
+    output: str | Path | None = None,
+) -> Result:
     """The stresslet, intrinsic viscosity and first normal stress coefficient of a dilute suspension of
     the scene's platelets (``dynplate rheology``): Brownian where a Peclet number is given (or the
     scene gives one), deterministic otherwise; ``peclet_sweep`` or ``slip_sweep`` (rigid only) adds
@@ -73,8 +89,12 @@ def rheology(scene: SceneLike, *, overrides: Sequence[str] = (), peclet: float |
     statistics = None
     if brownian_peclet:
         statistics = fourier_solution(drift.drift, scene_peclet(scene, peclet, drift.resistance))
-        record |= {"order_parameter": order_parameter(statistics), "mean_cos_2phi": statistics.mean_cos_2phi,
-                   "mean_sin_2phi": statistics.mean_sin_2phi, "converged": statistics.converged}
+        record |= {
+            "order_parameter": order_parameter(statistics),
+            "mean_cos_2phi": statistics.mean_cos_2phi,
+            "mean_sin_2phi": statistics.mean_sin_2phi,
+            "converged": statistics.converged,
+        }
     rheology = drift.rheology(statistics)
     record |= rheology.record()
     if drift.table is not None:
@@ -87,11 +107,15 @@ def rheology(scene: SceneLike, *, overrides: Sequence[str] = (), peclet: float |
     if slip_sweep is not None:
         low, high, count = slip_sweep
         swept = slip_rheology_sweep(scene, np.geomspace(low, high, int(count)), rheology.peclet)
-        title = f"a/b = {record['aspect_ratio']:g}" + ("" if rheology.peclet is None else
-                                                       f", Pe = {rheology.peclet:.3g}")
+        title = f"a/b = {record['aspect_ratio']:g}" + (
+            "" if rheology.peclet is None else f", Pe = {rheology.peclet:.3g}"
+        )
         record["slip_sweep"] = {**swept, "figure": plot_slip_rheology(swept, title, output)}
     if scene.physical is not None:
         record["physical"] = scene.physical.results(
-            phi_c=record["phi_c"], peclet=rheology.peclet, intrinsic_viscosity=rheology.intrinsic_viscosity,
-            normal_stress_coefficient=rheology.normal_stress_coefficient)
+            phi_c=record["phi_c"],
+            peclet=rheology.peclet,
+            intrinsic_viscosity=rheology.intrinsic_viscosity,
+            normal_stress_coefficient=rheology.normal_stress_coefficient,
+        )
     return Result("rheology", {**record, "wall_time_s": time.perf_counter() - start})

@@ -10,8 +10,11 @@ from dynplate.suspension.fokker_planck import PECLET_RANGE
 def has_peclet(scene: Scene, peclet: float | None) -> bool:
     """A Peclet number is given: ``peclet`` (--peclet), the scene's ``run.peclet``, or its [physical]
     temperature and depth (in that order of precedence, :func:`scene_peclet`)."""
-    return (peclet is not None or scene.run.peclet is not None
-            or (scene.physical is not None and {"temperature_K", "depth_m"} <= set(scene.physical.record())))
+    return (
+        peclet is not None
+        or scene.run.peclet is not None
+        or (scene.physical is not None and {"temperature_K", "depth_m"} <= set(scene.physical.record()))
+    )
 
 
 def check_peclet(scene: Scene, peclet: float | None) -> None:
@@ -19,9 +22,11 @@ def check_peclet(scene: Scene, peclet: float | None) -> None:
     if peclet is not None:
         check_real("--peclet", peclet, minimum=PECLET_RANGE[0], maximum=PECLET_RANGE[1])
     elif not has_peclet(scene, None):
-        raise ParameterError("--peclet is required unless the scene gives run.peclet or its [physical] "
-                             "section gives temperature and depth (the body's extent along the "
-                             "vorticity), from which Pe follows")
+        raise ParameterError(
+            "--peclet is required unless the scene gives run.peclet or its [physical] "
+            "section gives temperature and depth (the body's extent along the "
+            "vorticity), from which Pe follows"
+        )
 
 
 def check_sweep(name: str, sweep: list[float] | None, minimum: float, maximum: float, output) -> None:
@@ -45,9 +50,11 @@ def check_rheology_options(scene: Scene, peclet: float | None, peclet_sweep, sli
     if peclet_sweep is not None and slip_sweep is not None:
         raise ParameterError("--peclet-sweep and --slip-sweep: give one sweep per call")
     if slip_sweep is not None and not scene.platelet.is_rigid:
-        raise ParameterError(f"--slip-sweep with platelet.rigidity = {scene.platelet.rigidity:g}: the slip "
-                             "sweep is rigid-only (a flexible one needs a quasi-static table per slip "
-                             "length; run `dynplate rheology` per slip length, or `dynplate sweep`)")
+        raise ParameterError(
+            f"--slip-sweep with platelet.rigidity = {scene.platelet.rigidity:g}: the slip "
+            "sweep is rigid-only (a flexible one needs a quasi-static table per slip "
+            "length; run `dynplate rheology` per slip length, or `dynplate sweep`)"
+        )
     brownian = has_peclet(scene, peclet)
     if brownian:
         check_peclet(scene, peclet)

@@ -7,8 +7,14 @@ from dynplate.api.result import Result
 from dynplate.core.validation import ParameterError, check_figure_path, check_integer
 
 
-def sweep(sweep_file: str | Path, output: str | Path, *, workers: int = 2, scheduler: str | None = None,
-          progress: bool = False) -> Result:
+def sweep(
+    sweep_file: str | Path,
+    output: str | Path,
+    *,
+    workers: int = 2,
+    scheduler: str | None = None,
+    progress: bool = False,
+) -> Result:
     """Run the sweep file's task over its axes (``dynplate sweep``): ``workers`` local processes (0:
     here, one point after another) or the cluster at ``scheduler``; the points already done in
     ``output`` (same sweep, same scenes) are skipped. ``to_dataset()``: the NetCDF as xarray."""

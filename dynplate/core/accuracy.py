@@ -54,29 +54,30 @@ class Ladder:
 
 
 def _rung(resolution: int, joint_levels: int, nodes_per_panel: int = 16, **errors) -> Rung:
-    return Rung(Discretization(resolution, nodes_per_panel, joint_levels),
-                {k: (v,) if isinstance(v, float) else tuple(v) for k, v in errors.items()})
+    return Rung(
+        Discretization(resolution, nodes_per_panel, joint_levels),
+        {k: (v,) if isinstance(v, float) else tuple(v) for k, v in errors.items()},
+    )
 
 
 # Rigid platelets, measured at a/b = 10, 30, 100, 1000 against resolution 24 / joint_levels 11
 # (a/b = 20 and 300 are held out for the tests): Omega(0) with slip lambda = b, absolute; lambda_c,
 # relative (also used for the rigid phi_c, which follows from the same Omega(0)). The a/b = 1000 floor
 # of lambda_c, ~1.2e-10, is the reference's own.
-RIGID_LADDER = Ladder((
-    _rung(3, 1, omega=(2.7e-8, 8.7e-9, 2.3e-9, 1.5e-10), critical_slip=(1.0e-6, 1.6e-6, 2.6e-6, 5.1e-6)),
-    _rung(4, 2, omega=(2.4e-9, 1.4e-9, 3.6e-10, 2.2e-11), critical_slip=(9.0e-8, 2.7e-7, 4.1e-7, 7.6e-7)),
-    _rung(6, 3, omega=(2.5e-10, 1.1e-10, 5.0e-11, 2.9e-12), critical_slip=(9.4e-9, 2.0e-8, 5.6e-8, 1.0e-7)),
-    _rung(6, 4, omega=(6.4e-11, 2.7e-11, 1.3e-11, 7.4e-13), critical_slip=(2.4e-9, 5.1e-9, 1.4e-8, 2.6e-8)),
-    _rung(8, 5, omega=(8.8e-12, 4.8e-12, 1.1e-12, 1.2e-13), critical_slip=(3.3e-10, 8.8e-10, 1.3e-9, 4.4e-9)),
-    _rung(10, 6, omega=(1.4e-12, 6.3e-13, 2.1e-13, 1.3e-14),
-          critical_slip=(5.3e-11, 1.2e-10, 2.4e-10, 4.9e-10)),
-    _rung(12, 7, omega=(2.9e-13, 1.0e-13, 2.9e-14, 4.7e-15),
-          critical_slip=(1.1e-11, 1.8e-11, 3.3e-11, 1.9e-10)),
-    _rung(14, 8, omega=(5.3e-14, 2.1e-14, 5.4e-15, 3.9e-15),
-          critical_slip=(2.0e-12, 3.8e-12, 6.1e-12, 1.3e-10)),
-    _rung(16, 9, omega=(1.3e-14, 3.8e-15, 6.7e-16, 3.0e-15),
-          critical_slip=(5.0e-13, 6.7e-13, 3.5e-13, 1.2e-10)),
-), aspect_ratios=(10.0, 30.0, 100.0, 1000.0))
+RIGID_LADDER = Ladder(
+    (
+        _rung(3, 1, omega=(2.7e-8, 8.7e-9, 2.3e-9, 1.5e-10), critical_slip=(1.0e-6, 1.6e-6, 2.6e-6, 5.1e-6)),
+        _rung(4, 2, omega=(2.4e-9, 1.4e-9, 3.6e-10, 2.2e-11), critical_slip=(9.0e-8, 2.7e-7, 4.1e-7, 7.6e-7)),
+        _rung(6, 3, omega=(2.5e-10, 1.1e-10, 5.0e-11, 2.9e-12), critical_slip=(9.4e-9, 2.0e-8, 5.6e-8, 1.0e-7)),
+        _rung(6, 4, omega=(6.4e-11, 2.7e-11, 1.3e-11, 7.4e-13), critical_slip=(2.4e-9, 5.1e-9, 1.4e-8, 2.6e-8)),
+        _rung(8, 5, omega=(8.8e-12, 4.8e-12, 1.1e-12, 1.2e-13), critical_slip=(3.3e-10, 8.8e-10, 1.3e-9, 4.4e-9)),
+        _rung(10, 6, omega=(1.4e-12, 6.3e-13, 2.1e-13, 1.3e-14), critical_slip=(5.3e-11, 1.2e-10, 2.4e-10, 4.9e-10)),
+        _rung(12, 7, omega=(2.9e-13, 1.0e-13, 2.9e-14, 4.7e-15), critical_slip=(1.1e-11, 1.8e-11, 3.3e-11, 1.9e-10)),
+        _rung(14, 8, omega=(5.3e-14, 2.1e-14, 5.4e-15, 3.9e-15), critical_slip=(2.0e-12, 3.8e-12, 6.1e-12, 1.3e-10)),
+        _rung(16, 9, omega=(1.3e-14, 3.8e-15, 6.7e-16, 3.0e-15), critical_slip=(5.0e-13, 6.7e-13, 3.5e-13, 1.2e-10)),
+    ),
+    aspect_ratios=(10.0, 30.0, 100.0, 1000.0),
+)
 
 # Flexible platelets (the beam grid follows the surface panels), measured at a/b = 10 against
 # resolution 14 / 8 nodes per panel / joint_levels 8 (examples/accuracy_calibration.py --flexible):
@@ -86,27 +87,37 @@ RIGID_LADDER = Ladder((
 # the one before. 8-node panels: per coupled map they cost 2-4 times less than 16-node panels of the
 # same accuracy (the flexible error comes from the panel size, not the order: e.g. 544 nodes of 8
 # give n0(-1) to 1.5e-7 at 45-60 ms a map, 640 of 16 to 4.3e-7 at 137 ms).
-FLEXIBLE_LADDER = Ladder((
-    _rung(2, 0, 8, omega=4.7e-5, equilibrium=4.5e-4, critical_slip=4.5e-4, period=4.7e-5),
-    _rung(3, 1, 8, omega=4.2e-6, equilibrium=6.5e-5, critical_slip=6.5e-5, period=4.2e-6),
-    _rung(4, 2, 8, omega=4.8e-7, equilibrium=5.7e-6, critical_slip=5.7e-6, period=4.8e-7),
-    _rung(6, 3, 8, omega=4.2e-8, equilibrium=6.0e-7, critical_slip=6.0e-7, period=4.2e-8),
-    _rung(6, 4, 8, omega=1.0e-8, equilibrium=1.5e-7, critical_slip=1.5e-7, period=1.0e-8),
-    _rung(8, 5, 8, omega=1.3e-9, equilibrium=2.1e-8, critical_slip=2.1e-8, period=1.3e-9),
-    _rung(10, 6, 8, omega=2.0e-10, equilibrium=3.3e-9, critical_slip=3.3e-9, period=2.0e-10),
-    _rung(12, 7, 8, omega=3.1e-11, equilibrium=5.7e-10, critical_slip=5.7e-10, period=3.1e-11)), aspect_ratios=(10.0,))
+FLEXIBLE_LADDER = Ladder(
+    (
+        _rung(2, 0, 8, omega=4.7e-5, equilibrium=4.5e-4, critical_slip=4.5e-4, period=4.7e-5),
+        _rung(3, 1, 8, omega=4.2e-6, equilibrium=6.5e-5, critical_slip=6.5e-5, period=4.2e-6),
+        _rung(4, 2, 8, omega=4.8e-7, equilibrium=5.7e-6, critical_slip=5.7e-6, period=4.8e-7),
+        _rung(6, 3, 8, omega=4.2e-8, equilibrium=6.0e-7, critical_slip=6.0e-7, period=4.2e-8),
+        _rung(6, 4, 8, omega=1.0e-8, equilibrium=1.5e-7, critical_slip=1.5e-7, period=1.0e-8),
+        _rung(8, 5, 8, omega=1.3e-9, equilibrium=2.1e-8, critical_slip=2.1e-8, period=1.3e-9),
+        _rung(10, 6, 8, omega=2.0e-10, equilibrium=3.3e-9, critical_slip=3.3e-9, period=2.0e-10),
+        _rung(12, 7, 8, omega=3.1e-11, equilibrium=5.7e-10, critical_slip=5.7e-10, period=3.1e-11),
+    ),
+    aspect_ratios=(10.0,),
+)
 
 
 def discretization_fields(discretization: Discretization) -> dict:
     """``resolution``, ``nodes_per_panel`` and ``joint_levels`` of a record."""
-    return {"resolution": discretization.resolution, "nodes_per_panel": discretization.nodes_per_panel,
-            "joint_levels": discretization.joint_levels}
+    return {
+        "resolution": discretization.resolution,
+        "nodes_per_panel": discretization.nodes_per_panel,
+        "joint_levels": discretization.joint_levels,
+    }
 
 
 def fixed_record(discretization: Discretization, explicit: bool) -> dict:
     """The accuracy fields of a result computed on a given discretisation (no tolerance applied)."""
-    return {"error_estimate": None, "discretization_choice": "explicit" if explicit else "default",
-            **discretization_fields(discretization)}
+    return {
+        "error_estimate": None,
+        "discretization_choice": "explicit" if explicit else "default",
+        **discretization_fields(discretization),
+    }
 
 
 @dataclass(frozen=True)
@@ -130,9 +141,14 @@ class Refinement(Generic[Result]):
 
     def record(self) -> dict:
         """JSON-ready summary: the chosen discretisation, the estimate and the rungs tried."""
-        return {"error_estimate": self.error_estimate, "discretization_choice": "tolerance",
-                **discretization_fields(self.discretization), "rungs": list(self.rungs),
-                "tolerance_met": self.converged, "tolerance_message": self.message}
+        return {
+            "error_estimate": self.error_estimate,
+            "discretization_choice": "tolerance",
+            **discretization_fields(self.discretization),
+            "rungs": list(self.rungs),
+            "tolerance_met": self.converged,
+            "tolerance_message": self.message,
+        }
 
 
 def starting_rung(ladder: Ladder, quantity: str, tolerance: float, aspect_ratio: float) -> int:
@@ -196,17 +212,33 @@ def refine(
                 argument = prepare(d) if waiting is None else waiting.result()
             result = evaluate(argument)
             values = headline(result)
-            rungs.append({**discretization_fields(d), "values": None if values is None else list(values),
-                          "wall_time_s": time.perf_counter() - began})
+            rungs.append(
+                {
+                    **discretization_fields(d),
+                    "values": None if values is None else list(values),
+                    "wall_time_s": time.perf_counter() - began,
+                }
+            )
             if values is None or not all(math.isfinite(v) for v in values):
-                return Refinement(result, d, estimate, False, f"no result at resolution {d.resolution}, "
-                                  f"joint_levels {d.joint_levels}", tuple(rungs))
+                return Refinement(
+                    result,
+                    d,
+                    estimate,
+                    False,
+                    f"no result at resolution {d.resolution}, joint_levels {d.joint_levels}",
+                    tuple(rungs),
+                )
             if previous is not None:
                 estimate = _difference(values, previous, relative)
                 if estimate <= tolerance:
                     return Refinement(result, d, estimate, True, "tolerance met", tuple(rungs))
             previous = values
-    return Refinement(result, ladder.rungs[-1].discretization, estimate, False,
-                      f"tolerance {tolerance:g} not met by the finest rung (estimate {estimate:.2g}): the "
-                      "discretisation error floor, or a tolerance below what float64 allows here",
-                      tuple(rungs))
+    return Refinement(
+        result,
+        ladder.rungs[-1].discretization,
+        estimate,
+        False,
+        f"tolerance {tolerance:g} not met by the finest rung (estimate {estimate:.2g}): the "
+        "discretisation error floor, or a tolerance below what float64 allows here",
+        tuple(rungs),
+    )

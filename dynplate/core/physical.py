@@ -52,14 +52,29 @@ DIMENSIONS = {
     "temperature": ("[temperature]", "a temperature"),
     "depth": ("[length]", "a length"),
 }
-SI_UNITS = {"length": "m", "thickness": "m", "slip_length": "m", "viscosity": "Pa*s", "shear_rate": "1/s",
-            "bending_rigidity": "J", "temperature": "K", "depth": "m"}
+SI_UNITS = {
+    "length": "m",
+    "thickness": "m",
+    "slip_length": "m",
+    "viscosity": "Pa*s",
+    "shear_rate": "1/s",
+    "bending_rigidity": "J",
+    "temperature": "K",
+    "depth": "m",
+}
 REQUIRED = ("length", "slip_length", "viscosity", "shear_rate")
 # The ranges (SI) a [physical] value may take: wide enough for any platelet in any liquid, narrow enough
 # that every nondimensional number derived from them is a finite float.
-RANGES = {"length": (1e-10, 1.0), "thickness": (1e-11, 1.0), "slip_length": (0.0, 1.0),
-          "viscosity": (1e-7, 1e7), "shear_rate": (1e-8, 1e10), "bending_rigidity": (1e-30, 1e-3),
-          "temperature": (1e-3, 1e5), "depth": (1e-10, 1.0)}
+RANGES = {
+    "length": (1e-10, 1.0),
+    "thickness": (1e-11, 1.0),
+    "slip_length": (0.0, 1.0),
+    "viscosity": (1e-7, 1e7),
+    "shear_rate": (1e-8, 1e10),
+    "bending_rigidity": (1e-30, 1e-3),
+    "temperature": (1e-3, 1e5),
+    "depth": (1e-10, 1.0),
+}
 ELECTRONVOLT = 1.602176634e-19  # J (exact, SI 2019)
 
 
@@ -84,24 +99,35 @@ def parse_quantity(key: str, text: object) -> float:
         matches = bool(quantity.check(dimension))
         value = float(quantity.to(SI_UNITS[key]).magnitude) if matches else math.nan
     except Exception as error:
-        raise ParameterError(f"{name} = {text!r}: not a quantity with known units ({error}); e.g. "
-                             f"{_example(key)!r}") from None
+        raise ParameterError(
+            f"{name} = {text!r}: not a quantity with known units ({error}); e.g. {_example(key)!r}"
+        ) from None
     if not matches:
-        raise ParameterError(f"{name} = {text!r} has dimension {quantity.dimensionality}; expected "
-                             f"{described}, e.g. {_example(key)!r}")
+        raise ParameterError(
+            f"{name} = {text!r} has dimension {quantity.dimensionality}; expected {described}, e.g. {_example(key)!r}"
+        )
     if key == "slip_length" and value == 0.0:
         return value  # no slip
     low, high = RANGES[key]
     if not (math.isfinite(value) and value > 0.0 and low <= value <= high):
-        raise ParameterError(f"{name} = {text!r} = {value:g} {SI_UNITS[key]}: must lie in [{low:g}, {high:g}] "
-                             f"{SI_UNITS[key]}" + (" (or be 0: no slip)" if key == "slip_length" else ""))
+        raise ParameterError(
+            f"{name} = {text!r} = {value:g} {SI_UNITS[key]}: must lie in [{low:g}, {high:g}] "
+            f"{SI_UNITS[key]}" + (" (or be 0: no slip)" if key == "slip_length" else "")
+        )
     return value
 
 
 def _example(key: str) -> str:
-    return {"length": "2 um", "thickness": "1.2 nm", "slip_length": "60 nm", "viscosity": "1 mPa s",
-            "shear_rate": "1e4 1/s", "bending_rigidity": "1.44 eV", "temperature": "298 K",
-            "depth": "2 um"}[key]
+    return {
+        "length": "2 um",
+        "thickness": "1.2 nm",
+        "slip_length": "60 nm",
+        "viscosity": "1 mPa s",
+        "shear_rate": "1e4 1/s",
+        "bending_rigidity": "1.44 eV",
+        "temperature": "298 K",
+        "depth": "2 um",
+    }[key]
 
 
 def graphene_bending_rigidity(layers: int, corner_radius_angstrom: float) -> tuple[float, str]:
@@ -110,14 +136,18 @@ def graphene_bending_rigidity(layers: int, corner_radius_angstrom: float) -> tup
         value, source = GRAPHENE_BENDING_RIGIDITY[layers]
         return value * ELECTRONVOLT, source
     if layers > SCALED_LAYERS:
-        raise ParameterError(f"physical.layers = {layers}: no default bending rigidity beyond "
-                             f"{SCALED_LAYERS} layers (sigma_B ~ b^3 holds for n <= {SCALED_LAYERS}); give "
-                             "physical.bending_rigidity")
+        raise ParameterError(
+            f"physical.layers = {layers}: no default bending rigidity beyond "
+            f"{SCALED_LAYERS} layers (sigma_B ~ b^3 holds for n <= {SCALED_LAYERS}); give "
+            "physical.bending_rigidity"
+        )
     ratio = _graphene_half_thickness(layers, corner_radius_angstrom) / _graphene_half_thickness(
-        2, corner_radius_angstrom)
-    value = GRAPHENE_BENDING_RIGIDITY[2][0] * ratio ** 3
-    return value * ELECTRONVOLT, (f"{value:.4g} eV: the bilayer's 35.5 eV (Lindahl et al. 2012) scaled by "
-                                  "(b(n) / b(2))^3 (paper Sec. II A)")
+        2, corner_radius_angstrom
+    )
+    value = GRAPHENE_BENDING_RIGIDITY[2][0] * ratio**3
+    return value * ELECTRONVOLT, (
+        f"{value:.4g} eV: the bilayer's 35.5 eV (Lindahl et al. 2012) scaled by (b(n) / b(2))^3 (paper Sec. II A)"
+    )
 
 
 def _graphene_half_thickness(layers: int, corner_radius_angstrom: float) -> float:
@@ -150,17 +180,26 @@ class PhysicalScene:
 
     def record(self) -> dict:
         """The resolved section as plain JSON values (a rigid body's infinite rigidity left out)."""
-        return {key: value for key, value in asdict(self).items()
-                if value is not None and not (isinstance(value, float) and not math.isfinite(value))}
+        return {
+            key: value
+            for key, value in asdict(self).items()
+            if value is not None and not (isinstance(value, float) and not math.isfinite(value))
+        }
 
     def results(self, **values) -> dict:
         return physical_results(self.record(), **values)
 
 
-def physical_results(record: dict, *, phi_c: float | None = None, period: float | None = None,
-                     deflection: float | None = None, peclet: float | None = None,
-                     intrinsic_viscosity: float | None = None,
-                     normal_stress_coefficient: float | None = None) -> dict:
+def physical_results(
+    record: dict,
+    *,
+    phi_c: float | None = None,
+    period: float | None = None,
+    deflection: float | None = None,
+    peclet: float | None = None,
+    intrinsic_viscosity: float | None = None,
+    normal_stress_coefficient: float | None = None,
+) -> dict:
     """The resolved section (``record``, :meth:`PhysicalScene.record`) with the results given in
     physical units: ``phi_c_deg``, ``period_s`` (period / gamma-dot), ``deflection_nm`` (n0(-1) a),
     ``rotary_diffusivity_per_s`` (D_r = gamma-dot / Pe), and per unit area fraction phi_a of platelets
@@ -168,26 +207,32 @@ def physical_results(record: dict, *, phi_c: float | None = None, period: float 
     viscosity is eta + phi_a times it) and first normal stress difference
     ``normal_stress_difference_Pa`` (eta gamma-dot times the coefficient)."""
     shear_rate, viscosity = record["shear_rate_per_s"], record["viscosity_Pa_s"]
-    out = {"phi_c_deg": None if phi_c is None else math.degrees(phi_c),
-           "period_s": None if period is None else period / shear_rate,
-           "deflection_nm": None if deflection is None else deflection * record["half_length_m"] * 1e9,
-           "rotary_diffusivity_per_s": None if peclet is None else shear_rate / peclet,
-           "viscosity_increment_Pa_s": None if intrinsic_viscosity is None else viscosity * intrinsic_viscosity,
-           "normal_stress_difference_Pa": (None if normal_stress_coefficient is None
-                                           else viscosity * shear_rate * normal_stress_coefficient)}
+    out = {
+        "phi_c_deg": None if phi_c is None else math.degrees(phi_c),
+        "period_s": None if period is None else period / shear_rate,
+        "deflection_nm": None if deflection is None else deflection * record["half_length_m"] * 1e9,
+        "rotary_diffusivity_per_s": None if peclet is None else shear_rate / peclet,
+        "viscosity_increment_Pa_s": None if intrinsic_viscosity is None else viscosity * intrinsic_viscosity,
+        "normal_stress_difference_Pa": (
+            None if normal_stress_coefficient is None else viscosity * shear_rate * normal_stress_coefficient
+        ),
+    }
     return {**record, **{key: value for key, value in out.items() if value is not None}}
 
 
-def resolve_physical(table: dict, shape: str, corner_radius_angstrom: float = DEFAULT_CORNER_RADIUS_ANGSTROM,
-                     *, rigid: bool = False) -> PhysicalScene:
+def resolve_physical(
+    table: dict, shape: str, corner_radius_angstrom: float = DEFAULT_CORNER_RADIUS_ANGSTROM, *, rigid: bool = False
+) -> PhysicalScene:
     """The ``[physical]`` table of a scene (raw TOML values) resolved for a body of ``shape``;
     ``rigid``: the scene makes the body rigid (``platelet.rigidity = "inf"``), so no bending rigidity
     is needed or reported."""
     valid = (*DIMENSIONS, "layers")
     unknown = sorted(set(table) - set(valid))
     if unknown:
-        raise ParameterError(f"unknown key(s) {', '.join(f'physical.{k}' for k in unknown)}; valid keys in "
-                             f"[physical]: {', '.join(valid)}")
+        raise ParameterError(
+            f"unknown key(s) {', '.join(f'physical.{k}' for k in unknown)}; valid keys in "
+            f"[physical]: {', '.join(valid)}"
+        )
     for key in REQUIRED:
         if key not in table:
             raise ParameterError(f"missing required key physical.{key} (e.g. {_example(key)!r})")
@@ -195,17 +240,22 @@ def resolve_physical(table: dict, shape: str, corner_radius_angstrom: float = DE
     a = values["length"] / 2.0
     if shape == "graphene":
         if "thickness" in table:
-            raise ParameterError(f"physical.thickness = {table['thickness']!r} with shape 'graphene': give "
-                                 "physical.layers (the half-thickness is b(n) = (n - 1) d_gg / 2 + xi)")
+            raise ParameterError(
+                f"physical.thickness = {table['thickness']!r} with shape 'graphene': give "
+                "physical.layers (the half-thickness is b(n) = (n - 1) d_gg / 2 + xi)"
+            )
         layers = check_integer("physical.layers", table.get("layers", 1), minimum=1, maximum=100)
         b = _graphene_half_thickness(layers, corner_radius_angstrom)
     else:
         if "layers" in table:
-            raise ParameterError(f"physical.layers = {table['layers']!r} applies to shape 'graphene'; give "
-                                 f"physical.thickness for shape {shape!r}")
+            raise ParameterError(
+                f"physical.layers = {table['layers']!r} applies to shape 'graphene'; give "
+                f"physical.thickness for shape {shape!r}"
+            )
         if "thickness" not in table:
-            raise ParameterError(f"missing required key physical.thickness for shape {shape!r} (its full "
-                                 "thickness 2b, e.g. '1.2 nm')")
+            raise ParameterError(
+                f"missing required key physical.thickness for shape {shape!r} (its full thickness 2b, e.g. '1.2 nm')"
+            )
         layers, b = None, values["thickness"] / 2.0
     if rigid:
         rigidity_J, source = math.inf, "rigid: platelet.rigidity = inf"
@@ -217,8 +267,18 @@ def resolve_physical(table: dict, shape: str, corner_radius_angstrom: float = DE
         rigidity_J, source = math.inf, f"none given for shape {shape!r}: rigid"
     stress = values["shear_rate"] * values["viscosity"]
     return PhysicalScene(
-        inputs=dict(table), half_length_m=a, half_thickness_m=b, slip_length_m=values["slip_length"],
-        shear_rate_per_s=values["shear_rate"], viscosity_Pa_s=values["viscosity"], shear_stress_Pa=stress,
-        bending_rigidity_J=rigidity_J, bending_rigidity_source=source, aspect_ratio=a / b,
-        slip_length=values["slip_length"] / a, rigidity=rigidity_J / (stress * a ** 3),
-        temperature_K=values.get("temperature"), depth_m=values.get("depth"))
+        inputs=dict(table),
+        half_length_m=a,
+        half_thickness_m=b,
+        slip_length_m=values["slip_length"],
+        shear_rate_per_s=values["shear_rate"],
+        viscosity_Pa_s=values["viscosity"],
+        shear_stress_Pa=stress,
+        bending_rigidity_J=rigidity_J,
+        bending_rigidity_source=source,
+        aspect_ratio=a / b,
+        slip_length=values["slip_length"] / a,
+        rigidity=rigidity_J / (stress * a**3),
+        temperature_K=values.get("temperature"),
+        depth_m=values.get("depth"),
+    )

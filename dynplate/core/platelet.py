@@ -53,10 +53,12 @@ class Platelet:
             object.__setattr__(self, "aspect_ratio", 1.0)
         else:
             if self.aspect_ratio is None:
-                raise ParameterError(f"aspect_ratio is required for shape {shape!r}: a number in (1, "
-                                     f"{MAXIMUM_ASPECT_RATIO:g}]")
-            value = check_real("aspect_ratio", self.aspect_ratio, minimum=1.0,
-                               minimum_inclusive=False, maximum=MAXIMUM_ASPECT_RATIO)
+                raise ParameterError(
+                    f"aspect_ratio is required for shape {shape!r}: a number in (1, {MAXIMUM_ASPECT_RATIO:g}]"
+                )
+            value = check_real(
+                "aspect_ratio", self.aspect_ratio, minimum=1.0, minimum_inclusive=False, maximum=MAXIMUM_ASPECT_RATIO
+            )
             object.__setattr__(self, "aspect_ratio", value)
         layers = check_integer("layers", self.layers, minimum=1, maximum=MAXIMUM_LAYERS)
         if shape != "graphene" and layers != 1:
@@ -64,8 +66,11 @@ class Platelet:
         object.__setattr__(self, "layers", layers)
         object.__setattr__(self, "slip_length", check_real("slip_length", self.slip_length, minimum=0.0))
         low, high = CORNER_RADIUS_RANGE_ANGSTROM
-        object.__setattr__(self, "corner_radius_angstrom", check_real(
-            "corner_radius_angstrom", self.corner_radius_angstrom, minimum=low, maximum=high))
+        object.__setattr__(
+            self,
+            "corner_radius_angstrom",
+            check_real("corner_radius_angstrom", self.corner_radius_angstrom, minimum=low, maximum=high),
+        )
 
     @property
     def half_thickness(self) -> float:
@@ -94,11 +99,12 @@ class Discretization:
     joint_levels: int = DEFAULT_JOINT_LEVELS
 
     def __post_init__(self) -> None:
-        for name, (low, high) in (("resolution", RESOLUTION_RANGE),
-                                  ("nodes_per_panel", NODES_PER_PANEL_RANGE),
-                                  ("joint_levels", JOINT_LEVELS_RANGE)):
-            object.__setattr__(self, name, check_integer(name, getattr(self, name), minimum=low,
-                                                         maximum=high))
+        for name, (low, high) in (
+            ("resolution", RESOLUTION_RANGE),
+            ("nodes_per_panel", NODES_PER_PANEL_RANGE),
+            ("joint_levels", JOINT_LEVELS_RANGE),
+        ):
+            object.__setattr__(self, name, check_integer(name, getattr(self, name), minimum=low, maximum=high))
 
 
 def require_float64() -> None:
@@ -107,8 +113,7 @@ def require_float64() -> None:
 
     if not jax.config.jax_enable_x64:
         raise RuntimeError(
-            "dynplate needs float64: call dynplate.enable_float64() (or set JAX_ENABLE_X64=1) "
-            "before computing"
+            "dynplate needs float64: call dynplate.enable_float64() (or set JAX_ENABLE_X64=1) before computing"
         )
 
 

@@ -86,10 +86,9 @@ class PlateletSection:
         rigidity = self.rigidity
         if isinstance(rigidity, str):
             if rigidity.strip().lower() not in ("inf", "infinity"):
-                raise ParameterError(f"platelet.rigidity = {rigidity!r}: give a number > 0 or \"inf\"")
+                raise ParameterError(f'platelet.rigidity = {rigidity!r}: give a number > 0 or "inf"')
             rigidity = math.inf
-        rigidity = check_real("platelet.rigidity", rigidity, minimum=0.0, minimum_inclusive=False,
-                              allow_inf=True)
+        rigidity = check_real("platelet.rigidity", rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
         object.__setattr__(self, "rigidity", rigidity)
         platelet = self.platelet()
         object.__setattr__(self, "aspect_ratio", platelet.aspect_ratio)
@@ -97,8 +96,7 @@ class PlateletSection:
         object.__setattr__(self, "slip_length", platelet.slip_length)
 
     def platelet(self) -> Platelet:
-        return Platelet(self.shape, self.aspect_ratio, self.layers, self.slip_length,
-                        self.corner_radius_angstrom)
+        return Platelet(self.shape, self.aspect_ratio, self.layers, self.slip_length, self.corner_radius_angstrom)
 
     @property
     def is_rigid(self) -> bool:
@@ -122,21 +120,28 @@ class RunSection:
 
     def __post_init__(self) -> None:
         if self.peclet is not None:
-            object.__setattr__(self, "peclet", check_real("run.peclet", self.peclet, minimum=1e-4,
-                                                          maximum=1e9))
-        object.__setattr__(self, "realisations", check_integer("run.realisations", self.realisations,
-                                                               minimum=2, maximum=10**6))
+            object.__setattr__(self, "peclet", check_real("run.peclet", self.peclet, minimum=1e-4, maximum=1e9))
+        object.__setattr__(
+            self, "realisations", check_integer("run.realisations", self.realisations, minimum=2, maximum=10**6)
+        )
         object.__setattr__(self, "seed", check_integer("run.seed", self.seed, minimum=0, maximum=2**31 - 1))
-        object.__setattr__(self, "brownian_dt", check_real("run.brownian_dt", self.brownian_dt, minimum=1e-6,
-                                                           maximum=1.0))
+        object.__setattr__(
+            self, "brownian_dt", check_real("run.brownian_dt", self.brownian_dt, minimum=1e-6, maximum=1.0)
+        )
         object.__setattr__(self, "phi0", check_real("run.phi0", self.phi0))
-        object.__setattr__(self, "t_end", check_real("run.t_end", self.t_end, minimum=0.0,
-                                                     minimum_inclusive=False))
-        object.__setattr__(self, "max_revolutions", check_integer(
-            "run.max_revolutions", self.max_revolutions, minimum=1, maximum=100000))
-        object.__setattr__(self, "steady_tolerance", check_real(
-            "run.steady_tolerance", self.steady_tolerance, minimum=0.0, minimum_inclusive=False,
-            maximum=1e-2))
+        object.__setattr__(self, "t_end", check_real("run.t_end", self.t_end, minimum=0.0, minimum_inclusive=False))
+        object.__setattr__(
+            self,
+            "max_revolutions",
+            check_integer("run.max_revolutions", self.max_revolutions, minimum=1, maximum=100000),
+        )
+        object.__setattr__(
+            self,
+            "steady_tolerance",
+            check_real(
+                "run.steady_tolerance", self.steady_tolerance, minimum=0.0, minimum_inclusive=False, maximum=1e-2
+            ),
+        )
 
 
 @dataclass(frozen=True)
@@ -157,25 +162,26 @@ class NumericsSection:
     def __post_init__(self) -> None:
         self.discretization()
         if self.quasi_static not in QUASI_STATIC_MODES:
-            raise ParameterError(f"numerics.quasi_static = {self.quasi_static!r}: choose one of "
-                                 f"{', '.join(repr(m) for m in QUASI_STATIC_MODES)}")
+            raise ParameterError(
+                f"numerics.quasi_static = {self.quasi_static!r}: choose one of "
+                f"{', '.join(repr(m) for m in QUASI_STATIC_MODES)}"
+            )
         if self.tolerance is not None:
             object.__setattr__(self, "tolerance", check_tolerance("numerics.tolerance", self.tolerance))
-        object.__setattr__(self, "rtol", check_real("numerics.rtol", self.rtol, minimum=1e-14,
-                                                    maximum=1e-2))
-        object.__setattr__(self, "atol", check_real("numerics.atol", self.atol, minimum=1e-16,
-                                                    maximum=1e-2))
-        object.__setattr__(self, "max_steps", check_integer("numerics.max_steps", self.max_steps,
-                                                            minimum=10, maximum=10**8))
-        object.__setattr__(self, "chunks", check_integer("numerics.chunks", self.chunks, minimum=1,
-                                                         maximum=10000))
+        object.__setattr__(self, "rtol", check_real("numerics.rtol", self.rtol, minimum=1e-14, maximum=1e-2))
+        object.__setattr__(self, "atol", check_real("numerics.atol", self.atol, minimum=1e-16, maximum=1e-2))
+        object.__setattr__(
+            self, "max_steps", check_integer("numerics.max_steps", self.max_steps, minimum=10, maximum=10**8)
+        )
+        object.__setattr__(self, "chunks", check_integer("numerics.chunks", self.chunks, minimum=1, maximum=10000))
 
     def discretization(self) -> Discretization:
         """The explicit discretisation, with defaults for the values not given."""
         return Discretization(
             DEFAULT_RESOLUTION if self.resolution is None else self.resolution,
             DEFAULT_NODES_PER_PANEL if self.nodes_per_panel is None else self.nodes_per_panel,
-            DEFAULT_JOINT_LEVELS if self.joint_levels is None else self.joint_levels)
+            DEFAULT_JOINT_LEVELS if self.joint_levels is None else self.joint_levels,
+        )
 
     @property
     def explicit_discretization(self) -> bool:
@@ -213,14 +219,31 @@ class Scene:
 
 
 REQUIRED = {"platelet": ("shape", "slip_length"), "run": ("t_end",)}
-_SECTION_TYPES = {"platelet": PlateletSection, "run": RunSection, "numerics": NumericsSection,
-                  "model": BeamModel, "output": OutputSection}
+_SECTION_TYPES = {
+    "platelet": PlateletSection,
+    "run": RunSection,
+    "numerics": NumericsSection,
+    "model": BeamModel,
+    "output": OutputSection,
+}
 _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio = 'ten'" early
-    "shape": (str,), "file": (str,), "rigidity": (int, float, str),
-    "layers": (int, float), "max_revolutions": (int, float), "resolution": (int, float),
-    "joint_levels": (int, float), "nodes_per_panel": (int, float), "max_steps": (int, float),
-    "chunks": (int, float), "realisations": (int, float), "seed": (int, float), "tension": (bool,), "torque_density": (bool,), "boundary": (str,),
-    "equations": (str,), "quasi_static": (str,),
+    "shape": (str,),
+    "file": (str,),
+    "rigidity": (int, float, str),
+    "layers": (int, float),
+    "max_revolutions": (int, float),
+    "resolution": (int, float),
+    "joint_levels": (int, float),
+    "nodes_per_panel": (int, float),
+    "max_steps": (int, float),
+    "chunks": (int, float),
+    "realisations": (int, float),
+    "seed": (int, float),
+    "tension": (bool,),
+    "torque_density": (bool,),
+    "boundary": (str,),
+    "equations": (str,),
+    "quasi_static": (str,),
 }
 
 
@@ -231,8 +254,9 @@ def _section_from_table(name: str, table: object):
     valid = [f.name for f in fields(cls)]
     unknown = sorted(set(table) - set(valid))
     if unknown:
-        raise ParameterError(f"unknown key(s) {', '.join(f'{name}.{k}' for k in unknown)}; valid keys in "
-                             f"[{name}]: {', '.join(valid)}")
+        raise ParameterError(
+            f"unknown key(s) {', '.join(f'{name}.{k}' for k in unknown)}; valid keys in [{name}]: {', '.join(valid)}"
+        )
     for key, value in table.items():
         expected = _EXPECTED_TYPES.get(key, (int, float))
         if (isinstance(value, bool) and bool not in expected) or not isinstance(value, expected):
@@ -255,22 +279,30 @@ def _with_physical(data: dict) -> tuple[dict, PhysicalScene]:
     platelet = data.get("platelet", {})
     mixed = [key for key in PHYSICAL_KEYS if key in platelet]
     if mixed:
-        raise ParameterError(f"[physical] and platelet.{', platelet.'.join(mixed)} both given: a scene "
-                             "gives the platelet's size and slip either in physical units ([physical]) or "
-                             "nondimensionally ([platelet]), not both")
+        raise ParameterError(
+            f"[physical] and platelet.{', platelet.'.join(mixed)} both given: a scene "
+            "gives the platelet's size and slip either in physical units ([physical]) or "
+            "nondimensionally ([platelet]), not both"
+        )
     rigidity = platelet.get("rigidity")
-    if rigidity is not None and not (isinstance(rigidity, str) and rigidity.strip().lower() in ("inf", "infinity")
-                                     or rigidity == math.inf):
-        raise ParameterError(f"platelet.rigidity = {rigidity!r} with [physical]: only \"inf\" (a rigid "
-                             "body) may be given there; physical.bending_rigidity sets a flexible one")
+    if rigidity is not None and not (
+        isinstance(rigidity, str) and rigidity.strip().lower() in ("inf", "infinity") or rigidity == math.inf
+    ):
+        raise ParameterError(
+            f'platelet.rigidity = {rigidity!r} with [physical]: only "inf" (a rigid '
+            "body) may be given there; physical.bending_rigidity sets a flexible one"
+        )
     shape = platelet.get("shape")
     if not isinstance(shape, str):
         raise ParameterError(f"platelet.shape = {shape!r}: required with [physical] (graphene, ellipse)")
     corner = platelet.get("corner_radius_angstrom", DEFAULT_CORNER_RADIUS_ANGSTROM)
     rigid = rigidity is not None
-    physical = resolve_physical(data["physical"], shape,
-                                corner if isinstance(corner, (int, float)) else DEFAULT_CORNER_RADIUS_ANGSTROM,
-                                rigid=rigid)
+    physical = resolve_physical(
+        data["physical"],
+        shape,
+        corner if isinstance(corner, (int, float)) else DEFAULT_CORNER_RADIUS_ANGSTROM,
+        rigid=rigid,
+    )
     implied = {"aspect_ratio": physical.aspect_ratio, "slip_length": physical.slip_length}
     if shape == "graphene":
         implied["layers"] = data["physical"].get("layers", 1)
@@ -284,8 +316,10 @@ def scene_from_dict(data: dict) -> Scene:
     """Validate a nested dict (parsed TOML) into a :class:`Scene`."""
     unknown = sorted(set(data) - set(_SECTION_TYPES) - {"physical"})
     if unknown:
-        raise ParameterError(f"unknown section(s) {', '.join(f'[{s}]' for s in unknown)}; valid sections: "
-                             f"{', '.join(f'[{s}]' for s in (*_SECTION_TYPES, 'physical'))}")
+        raise ParameterError(
+            f"unknown section(s) {', '.join(f'[{s}]' for s in unknown)}; valid sections: "
+            f"{', '.join(f'[{s}]' for s in (*_SECTION_TYPES, 'physical'))}"
+        )
     for name, table in data.items():
         if not isinstance(table, dict):
             raise ParameterError(f"[{name}] = {table!r}: a section must be a table of key = value lines")
@@ -364,9 +398,15 @@ def scene_to_toml(scene: Scene) -> str:
 
 def with_discretization(scene: Scene, discretization: Discretization) -> Scene:
     """The scene with an explicit discretisation (its tolerance kept, as a record of why)."""
-    return replace(scene, numerics=replace(scene.numerics, resolution=discretization.resolution,
-                                           joint_levels=discretization.joint_levels,
-                                           nodes_per_panel=discretization.nodes_per_panel))
+    return replace(
+        scene,
+        numerics=replace(
+            scene.numerics,
+            resolution=discretization.resolution,
+            joint_levels=discretization.joint_levels,
+            nodes_per_panel=discretization.nodes_per_panel,
+        ),
+    )
 
 
 def with_tolerance(scene: Scene, tolerance: float | None) -> Scene:

@@ -5,8 +5,8 @@ value received and the allowed range, so that a user can fix the input without r
 """
 
 import math
-from pathlib import Path
 from collections.abc import Iterable
+from pathlib import Path
 
 
 class ParameterError(ValueError):
@@ -46,9 +46,7 @@ def check_real(
     allowed = f"{bracket}{low}, {high}]"
     if math.isinf(number) and not allow_inf:
         raise ParameterError(f"{name} = {number} is not finite; allowed range {allowed}")
-    too_low = minimum is not None and (
-        number < minimum or (not minimum_inclusive and number == minimum)
-    )
+    too_low = minimum is not None and (number < minimum or (not minimum_inclusive and number == minimum))
     too_high = maximum is not None and number > maximum
     if too_low or too_high:
         raise ParameterError(f"{name} = {number:g} is outside the allowed range {allowed}")
@@ -112,6 +110,7 @@ def check_figure_path(name: str, path: str | Path) -> Path:
     ``name``: checked before any work."""
     suffix = Path(path).suffix.lower().lstrip(".")
     if suffix not in FIGURE_SUFFIXES:
-        raise ParameterError(f"{name} {str(path)!r}: the figure's suffix must be one of "
-                             f"{', '.join('.' + s for s in FIGURE_SUFFIXES)}")
+        raise ParameterError(
+            f"{name} {str(path)!r}: the figure's suffix must be one of {', '.join('.' + s for s in FIGURE_SUFFIXES)}"
+        )
     return Path(path)

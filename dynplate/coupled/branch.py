@@ -164,8 +164,11 @@ class _Tracker:
         return x, omega, iterations + newton_iterations, message
 
     def converged(self, theta_change: float, theta: np.ndarray, omega: float, constraint: float) -> bool:
-        return (theta_change < self.tolerance * (1.0 + float(np.max(np.abs(theta))))
-                and (not self.find_phi or abs(omega) < self.tolerance) and abs(constraint) < self.tolerance)
+        return (
+            theta_change < self.tolerance * (1.0 + float(np.max(np.abs(theta))))
+            and (not self.find_phi or abs(omega) < self.tolerance)
+            and abs(constraint) < self.tolerance
+        )
 
     def anderson(self, prediction: np.ndarray, direction: np.ndarray):
         m = self.size
@@ -185,8 +188,13 @@ class _Tracker:
         return None, float("nan"), ANDERSON_ITERATIONS, f"no convergence in {ANDERSON_ITERATIONS} iterations"
 
     def newton(self, prediction: np.ndarray, direction: np.ndarray):
-        args = (jnp.asarray(prediction), jnp.asarray(direction), jnp.asarray(self.slip_length_value),
-                jnp.asarray(abs(self.omega_slope)), jnp.asarray(self.tolerance))
+        args = (
+            jnp.asarray(prediction),
+            jnp.asarray(direction),
+            jnp.asarray(self.slip_length_value),
+            jnp.asarray(abs(self.omega_slope)),
+            jnp.asarray(self.tolerance),
+        )
         x, previous = jnp.asarray(prediction), math.inf
         for iteration in range(1, NEWTON_ITERATIONS + 1):
             step = newton_step(self.problem.body, x, *args, self.find_phi)
@@ -210,23 +218,39 @@ class _Tracker:
         theta_new, omega, status = self.problem.evaluate(x[:m], x[m], math.exp(-x[m + 1]), self.slip_length)
         change = float(np.max(np.abs(theta_new - x[:m])))
         bound = CORRECTION_ACCEPTANCE * self.tolerance
-        if (status == COUPLING_OK and change < bound * (1.0 + float(np.max(np.abs(x[:m]))))
-                and (not self.find_phi or abs(omega) < bound)):
+        if (
+            status == COUPLING_OK
+            and change < bound * (1.0 + float(np.max(np.abs(x[:m]))))
+            and (not self.find_phi or abs(omega) < bound)
+        ):
             return x, omega, iterations, "converged"
-        reason = COUPLING_MESSAGES[status] if status != COUPLING_OK else (
-            f"residual {max(change, abs(omega)):.2e} where the correction stalled")
+        reason = (
+            COUPLING_MESSAGES[status]
+            if status != COUPLING_OK
+            else (f"residual {max(change, abs(omega)):.2e} where the correction stalled")
+        )
         return None, float("nan"), iterations, f"Newton-Krylov stalled: {reason}"
 
     def point(self, x: np.ndarray, omega: float, arclength: float, iterations: int) -> BranchPoint:
         m = self.size
-        return BranchPoint(math.exp(-x[m + 1]), x[:m].copy(), float(x[m]), omega,
-                           self.problem.deflection(x[:m]), arclength, iterations)
+        return BranchPoint(
+            math.exp(-x[m + 1]), x[:m].copy(), float(x[m]), omega, self.problem.deflection(x[:m]), arclength, iterations
+        )
 
 
-def track_branch(problem: CoupledProblem, stop_rigidities: list[float], phi0: float, omega_slope: float,
-                 *, find_phi: bool = True, slip_length: float | None = None,
-                 start_rigidity: float = CONTINUATION_START, max_step: float = MAX_STEP,
-                 tolerance: float = DEFAULT_TOLERANCE, progress: Callable | None = None) -> Branch:
+def track_branch(
+    problem: CoupledProblem,
+    stop_rigidities: list[float],
+    phi0: float,
+    omega_slope: float,
+    *,
+    find_phi: bool = True,
+    slip_length: float | None = None,
+    start_rigidity: float = CONTINUATION_START,
+    max_step: float = MAX_STEP,
+    tolerance: float = DEFAULT_TOLERANCE,
+    progress: Callable | None = None,
+) -> Branch:
     """Follow the equilibrium branch from ``start_rigidity`` (flat shape, orientation ``phi0``) down to
     the smallest of ``stop_rigidities``, returning the states at each of them.
 
@@ -234,30 +258,43 @@ def track_branch(problem: CoupledProblem, stop_rigidities: list[float], phi0: fl
     """
     if not stop_rigidities:
         raise ParameterError("stop_rigidities = []: give at least one rigidity to reach")
-    stops = sorted((check_real("stop_rigidities", r, minimum=0.0, minimum_inclusive=False)
-                    for r in stop_rigidities), reverse=True)
+    stops = sorted(
+        (check_real("stop_rigidities", r, minimum=0.0, minimum_inclusive=False) for r in stop_rigidities), reverse=True
+    )
     start_rigidity = max(start_rigidity, stops[0])
     tracker = _Tracker(problem, find_phi, omega_slope, slip_length, tolerance)
     m = tracker.size
-    first = problem.solve(start_rigidity, np.zeros(m), phi0, find_phi=find_phi, omega_slope=omega_slope,
-                          slip_length=slip_length, tolerance=tolerance)
+    first = problem.solve(
+        start_rigidity,
+        np.zeros(m),
+        phi0,
+        find_phi=find_phi,
+        omega_slope=omega_slope,
+        slip_length=slip_length,
+        tolerance=tolerance,
+    )
     if not first.converged:
-        return Branch([], [], False, None, "failed",
-                      f"no equilibrium at the starting rigidity {start_rigidity:g}: {first.status}")
-    points = [BranchPoint(start_rigidity, first.theta, first.phi, first.omega, first.deflection, 0.0,
-                          first.iterations)]
+        return Branch(
+            [], [], False, None, "failed", f"no equilibrium at the starting rigidity {start_rigidity:g}: {first.status}"
+        )
+    points = [BranchPoint(start_rigidity, first.theta, first.phi, first.omega, first.deflection, 0.0, first.iterations)]
     reached: list[BranchPoint] = [points[0]] * sum(1 for r in stops if r == start_rigidity)
     pending = [r for r in stops if r < start_rigidity]
     x_last = tracker.vector(first.theta, first.phi, -math.log(start_rigidity))
     direction = _initial_direction(tracker, x_last)
     if direction is None:
-        return Branch(points, reached, False, None, "failed",
-                      f"no equilibrium just below the starting rigidity {start_rigidity:g}")
+        return Branch(
+            points,
+            reached,
+            False,
+            None,
+            "failed",
+            f"no equilibrium just below the starting rigidity {start_rigidity:g}",
+        )
     step, rejected = min(INITIAL_STEP, max_step), 0
     for _ in range(MAX_STEPS):
         if not pending:
-            return Branch(points, reached, True, None, "reached", "every requested rigidity reached",
-                          rejected)
+            return Branch(points, reached, True, None, "reached", "every requested rigidity reached", rejected)
         prediction = x_last + step * direction
         x, omega, iterations, message = tracker.correct(prediction, direction)
         distance = math.inf if x is None else tracker.norm(x - prediction)
@@ -265,11 +302,20 @@ def track_branch(problem: CoupledProblem, stop_rigidities: list[float], phi0: fl
             rejected += 1
             step /= 2
             if step < MIN_STEP:
-                why = (f"corrector failed: {message}" if x is None else
-                       f"corrected point {distance:.3g} from its prediction")
-                return Branch(points, reached, False, None, "failed",
-                              f"branch tracking stopped below rigidity {points[-1].rigidity:.6g}: steps "
-                              f"exhausted ({why})", rejected)
+                why = (
+                    f"corrector failed: {message}"
+                    if x is None
+                    else f"corrected point {distance:.3g} from its prediction"
+                )
+                return Branch(
+                    points,
+                    reached,
+                    False,
+                    None,
+                    "failed",
+                    f"branch tracking stopped below rigidity {points[-1].rigidity:.6g}: steps exhausted ({why})",
+                    rejected,
+                )
             continue
         chord = x - x_last
         length = tracker.norm(chord)
@@ -277,22 +323,34 @@ def track_branch(problem: CoupledProblem, stop_rigidities: list[float], phi0: fl
         point = tracker.point(x, omega, points[-1].arclength + length, iterations)
         if new_direction[m + 1] < 0.0 and direction[m + 1] > 0.0:
             fold = _locate_fold(tracker, points[-2] if len(points) > 1 else points[-1], points[-1], point)
-            return Branch(points + [point], reached, False, fold, "folded",
-                          f"the branch folds at rigidity {fold.rigidity:.6g} (turning point): it has no "
-                          f"state below that rigidity", rejected)
+            return Branch(
+                points + [point],
+                reached,
+                False,
+                fold,
+                "folded",
+                f"the branch folds at rigidity {fold.rigidity:.6g} (turning point): it has no "
+                f"state below that rigidity",
+                rejected,
+            )
         while pending and point.rigidity <= pending[0]:
             stop = _pin(tracker, points[-1], point, pending.pop(0))
             if stop is None:
-                return Branch(points, reached, False, None, "failed",
-                              "the corrector failed at a requested rigidity inside an accepted step",
-                              rejected)
+                return Branch(
+                    points,
+                    reached,
+                    False,
+                    None,
+                    "failed",
+                    "the corrector failed at a requested rigidity inside an accepted step",
+                    rejected,
+                )
             reached.append(stop)
         points.append(point)
         x_last, direction = x, new_direction
         if progress is not None:
             span = -math.log(stops[-1]) - points[0].mu
-            progress(min(1.0, (point.mu - points[0].mu) / span),
-                     f"rigidity {point.rigidity:.4g}: phi {point.phi:.6f}")
+            progress(min(1.0, (point.mu - points[0].mu) / span), f"rigidity {point.rigidity:.4g}: phi {point.phi:.6f}")
         if tracker.newton_only and iterations > SLOW_NEWTON:
             step *= 0.5
         elif distance < 0.25 * MAX_CORRECTION * step and (not tracker.newton_only or iterations <= 3):
@@ -300,9 +358,17 @@ def track_branch(problem: CoupledProblem, stop_rigidities: list[float], phi0: fl
     return Branch(points, reached, False, None, "failed", f"{MAX_STEPS} steps taken", rejected)
 
 
-def solve_state(problem: CoupledProblem, rigidity: float, theta0: np.ndarray, phi0: float,
-                omega_slope: float, *, find_phi: bool = True, slip_length: float | None = None,
-                tolerance: float = DEFAULT_TOLERANCE) -> BranchPoint | None:
+def solve_state(
+    problem: CoupledProblem,
+    rigidity: float,
+    theta0: np.ndarray,
+    phi0: float,
+    omega_slope: float,
+    *,
+    find_phi: bool = True,
+    slip_length: float | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> BranchPoint | None:
     """The equilibrium at one ``rigidity`` nearest the start (theta0, phi0) by the branch corrector
     with mu held fixed (Anderson, then Newton-Krylov where the fixed point fails); None where neither
     converges. With ``find_phi=False`` phi stays at phi0 (the quasi-static shape there)."""
@@ -355,21 +421,23 @@ def _locate_fold(tracker: _Tracker, a: BranchPoint, b: BranchPoint, c: BranchPoi
     for _ in range(20):
         offsets = np.array([p.arclength for p in triple]) - b.arclength
         # A parabola in arclength through the three states (every component; mu is the last).
-        curvature, slope, value = np.polyfit(offsets, np.stack([tracker.vector(p.theta, p.phi, p.mu)
-                                                                for p in triple]), 2)
+        curvature, slope, value = np.polyfit(
+            offsets, np.stack([tracker.vector(p.theta, p.phi, p.mu) for p in triple]), 2
+        )
         if curvature[-1] >= 0.0:
             break
         vertex = -slope[-1] / (2.0 * curvature[-1])
         derivative = 2.0 * curvature * vertex + slope
-        x, omega, iterations, _ = tracker.correct(curvature * vertex**2 + slope * vertex + value,
-                                                  derivative / tracker.norm(derivative))
+        x, omega, iterations, _ = tracker.correct(
+            curvature * vertex**2 + slope * vertex + value, derivative / tracker.norm(derivative)
+        )
         if x is None:
             break
         point = tracker.point(x, omega, b.arclength + vertex, iterations)
         moved = abs(point.mu - b.mu)
         triple = sorted(triple + [point], key=lambda p: p.arclength)
         best = min(max(max(range(4), key=lambda k: triple[k].mu), 1), 2)
-        triple = triple[best - 1:best + 2]
+        triple = triple[best - 1 : best + 2]
         b = triple[1]
         if moved < FOLD_TOLERANCE:
             break

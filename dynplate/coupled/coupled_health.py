@@ -42,8 +42,9 @@ INVARIANCE = 1e-8  # relative size of the new direction below which the Krylov s
 DIFFERENCE_STEP = 1e-7
 
 
-def _residual(problem: CoupledProblem, x: np.ndarray, rigidity: float, slip_length: float,
-              find_phi: bool) -> tuple[np.ndarray, int]:
+def _residual(
+    problem: CoupledProblem, x: np.ndarray, rigidity: float, slip_length: float, find_phi: bool
+) -> tuple[np.ndarray, int]:
     """F at x = (theta, phi) (without ``find_phi``: G - theta alone) and the coupled map's status."""
     new, omega, status = problem.evaluate(x[:-1], x[-1], rigidity, slip_length)
     value = new - x[:-1]
@@ -61,14 +62,25 @@ class CoupledHealth:
     warnings: list[str]
 
     def record(self) -> dict:
-        return {"coupled_residual": max(self.fixed_point_residual, self.omega_residual),
-                "jacobian_singular_value": self.jacobian_singular_value,
-                "coupled_error_estimate": self.coupled_error_estimate, "warnings": self.warnings}
+        return {
+            "coupled_residual": max(self.fixed_point_residual, self.omega_residual),
+            "jacobian_singular_value": self.jacobian_singular_value,
+            "coupled_error_estimate": self.coupled_error_estimate,
+            "warnings": self.warnings,
+        }
 
 
-def coupled_health(problem: CoupledProblem, rigidity: float, theta: np.ndarray, phi: float, *,
-                   find_phi: bool = True, tolerance: float | None = None, steps: int = ARNOLDI_STEPS,
-                   slip_length: float | None = None) -> CoupledHealth:
+def coupled_health(
+    problem: CoupledProblem,
+    rigidity: float,
+    theta: np.ndarray,
+    phi: float,
+    *,
+    find_phi: bool = True,
+    tolerance: float | None = None,
+    steps: int = ARNOLDI_STEPS,
+    slip_length: float | None = None,
+) -> CoupledHealth:
     """Health of the state (``theta``, ``phi``) of ``problem`` at ``rigidity`` (module docstring);
     ``find_phi=False``: of the shape at the fixed orientation ``phi`` (the Jacobian dG/dtheta - I, what
     a trajectory's quasi-static shape needs). ``slip_length`` overrides the platelet's."""
@@ -106,17 +118,28 @@ def coupled_health(problem: CoupledProblem, rigidity: float, theta: np.ndarray, 
             break
         basis.append(w / norm)
     if not usable:
-        return CoupledHealth(fixed_point, omega, None, None, [
-            f"coupled health not evaluated: the coupled map fails at or next to the state "
-            f"({COUPLING_MESSAGES[status]})"])
+        return CoupledHealth(
+            fixed_point,
+            omega,
+            None,
+            None,
+            [
+                f"coupled health not evaluated: the coupled map fails at or next to the state "
+                f"({COUPLING_MESSAGES[status]})"
+            ],
+        )
     singular = float(np.linalg.svd(hessenberg, compute_uv=False)[-1])
     error = max(fixed_point, omega) / singular if singular > 0.0 else math.inf
     warnings = []
     if not (math.isfinite(singular) and singular >= SINGULAR_WARNING):
-        warnings.append(f"near-singular coupled equilibrium: the smallest singular value of its Jacobian "
-                        f"is about {singular:.1e} (< {SINGULAR_WARNING:g}): the state is at or near a fold, "
-                        "where a nearby rigidity or orientation has no state or another one")
+        warnings.append(
+            f"near-singular coupled equilibrium: the smallest singular value of its Jacobian "
+            f"is about {singular:.1e} (< {SINGULAR_WARNING:g}): the state is at or near a fold, "
+            "where a nearby rigidity or orientation has no state or another one"
+        )
     if tolerance is not None and not error <= tolerance:
-        warnings.append(f"the coupled residual leaves an error of about {error:.1e} in the state, more than "
-                        f"the tolerance {tolerance:.1e}")
+        warnings.append(
+            f"the coupled residual leaves an error of about {error:.1e} in the state, more than "
+            f"the tolerance {tolerance:.1e}"
+        )
     return CoupledHealth(fixed_point, omega, singular, error, warnings)

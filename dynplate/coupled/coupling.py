@@ -48,8 +48,10 @@ QUADRATURE_UNRESOLVED = 2
 NOT_FINITE = 3
 COUPLING_MESSAGES = {
     BEAM_NOT_CONVERGED: "the beam's Newton iteration (axial tension) did not converge",
-    QUADRATURE_UNRESOLVED: ("the bent surface brings panels closer than the smooth quadrature allows "
-                            "(near-field margin below FAR_FIELD_MARGIN): refine numerics.resolution"),
+    QUADRATURE_UNRESOLVED: (
+        "the bent surface brings panels closer than the smooth quadrature allows "
+        "(near-field margin below FAR_FIELD_MARGIN): refine numerics.resolution"
+    ),
     NOT_FINITE: "the BIM or the beam produced a non-finite solution",
 }
 
@@ -80,8 +82,9 @@ def flexible_body(shape: BodyShape, model: BeamModel, *, slip: bool, symmetric: 
     symmetry = point_symmetry(shape.material_s, shape.material_eta) if symmetric else None
     surface = rigid_surface(shape)
     near_panels = near_panel_count(surface, spare=1)
-    return FlexibleBody(shape, beam_grid(shape), symmetry, model, slip, near_panels,
-                        near_levels(surface, near_panels, spare=1))
+    return FlexibleBody(
+        shape, beam_grid(shape), symmetry, model, slip, near_panels, near_levels(surface, near_panels, spare=1)
+    )
 
 
 def bent_free_motion(body: FlexibleBody, theta, phi, slip_length):
@@ -90,16 +93,20 @@ def bent_free_motion(body: FlexibleBody, theta, phi, slip_length):
     surface = deformed_surface(body.shape, body.grid, theta)
     gradient = shear_gradient_in_body_frame(phi)
     if body.symmetry is None:
-        operators = assemble_operators(surface, near_panels=body.near_panels, levels=body.near_levels,
-                                       with_double_layer=body.slip)
+        operators = assemble_operators(
+            surface, near_panels=body.near_panels, levels=body.near_levels, with_double_layer=body.slip
+        )
         factorization = factorize(mobility_matrix(surface, operators, slip_length, slip=body.slip))
         motion = solve_mobility(surface, factorization, gradient)
     else:  # the left half's rows only, folded with the half turn (2x less quadrature, 8x less LU)
-        operators = assemble_operators(surface, near_panels=body.near_panels, levels=body.near_levels,
-                                       with_double_layer=body.slip,
-                                       targets=body.symmetry.region)
-        factorization = factorize(half_mobility_matrix(surface, body.symmetry, operators, slip_length,
-                                                       slip=body.slip))
+        operators = assemble_operators(
+            surface,
+            near_panels=body.near_panels,
+            levels=body.near_levels,
+            with_double_layer=body.slip,
+            targets=body.symmetry.region,
+        )
+        factorization = factorize(half_mobility_matrix(surface, body.symmetry, operators, slip_length, slip=body.slip))
         motion = solve_half_mobility(surface, body.symmetry, factorization, gradient)
     return surface, motion, operators.near_field.margin
 
@@ -121,10 +128,15 @@ def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):
     loads, omega, margin = coupled_loads(body, theta, phi, slip_length)
     beam = solve_beam(body.grid, loads, rigidity, body.model)
     finite = jnp.all(jnp.isfinite(beam.theta)) & jnp.isfinite(omega)
-    status = jnp.where(~finite, NOT_FINITE,
-                       jnp.where(~beam.converged, BEAM_NOT_CONVERGED,
-                                 jnp.where(margin < FAR_FIELD_MARGIN,
-                                           QUADRATURE_UNRESOLVED, COUPLING_OK))).astype(jnp.int32)
+    status = jnp.where(
+        ~finite,
+        NOT_FINITE,
+        jnp.where(
+            ~beam.converged,
+            BEAM_NOT_CONVERGED,
+            jnp.where(margin < FAR_FIELD_MARGIN, QUADRATURE_UNRESOLVED, COUPLING_OK),
+        ),
+    ).astype(jnp.int32)
     return beam.theta, omega, status
 
 
@@ -159,7 +171,7 @@ class AndersonMixing:
     def next(self, x: np.ndarray, g: np.ndarray) -> np.ndarray:
         self.x_history.append(x)
         self.g_history.append(g)
-        self.x_history, self.g_history = self.x_history[-self.memory - 1:], self.g_history[-self.memory - 1:]
+        self.x_history, self.g_history = self.x_history[-self.memory - 1 :], self.g_history[-self.memory - 1 :]
         residuals = [gk - xk for xk, gk in zip(self.x_history, self.g_history)]
         if len(residuals) == 1:
             return x + self.beta * residuals[-1]
@@ -181,8 +193,12 @@ class CoupledProblem:
 
     def __post_init__(self) -> None:
         require_float64()
-        self.body = flexible_body(build_shape(self.platelet, self.discretization), self.model,
-                                  slip=self.platelet.has_slip, symmetric=self.symmetric)
+        self.body = flexible_body(
+            build_shape(self.platelet, self.discretization),
+            self.model,
+            slip=self.platelet.has_slip,
+            symmetric=self.symmetric,
+        )
 
     @property
     def shape(self) -> BodyShape:
@@ -192,21 +208,28 @@ class CoupledProblem:
     def grid(self) -> BeamGrid:
         return self.body.grid
 
-    def evaluate(self, theta: np.ndarray, phi: float, rigidity: float,
-                 slip_length: float | None = None) -> tuple[np.ndarray, float, int]:
+    def evaluate(
+        self, theta: np.ndarray, phi: float, rigidity: float, slip_length: float | None = None
+    ) -> tuple[np.ndarray, float, int]:
         """One coupled map -> (theta_new, Omega, status); ``slip_length`` overrides the platelet's
         (same compiled map)."""
         slip = self.platelet.slip_length if slip_length is None else slip_length
         # numpy arguments: 1 ms a call less than jnp.asarray's (a map on the coarse grid takes 7)
-        theta_new, omega, status = coupled_map(self.body, *(np.asarray(value, dtype=float)
-                                                            for value in (theta, phi, slip, rigidity)))
+        theta_new, omega, status = coupled_map(
+            self.body, *(np.asarray(value, dtype=float) for value in (theta, phi, slip, rigidity))
+        )
         return np.asarray(theta_new), float(omega), int(status)
 
     def warm(self) -> None:
         """Load the coupled map's program for this grid without running it (a problem built in a
         background thread is then ready to iterate)."""
-        coupled_map.warm(self.body, jnp.zeros(self.grid.size), jnp.asarray(0.0),
-                         jnp.asarray(self.platelet.slip_length), jnp.asarray(1.0))
+        coupled_map.warm(
+            self.body,
+            jnp.zeros(self.grid.size),
+            jnp.asarray(0.0),
+            jnp.asarray(self.platelet.slip_length),
+            jnp.asarray(1.0),
+        )
 
     def loads(self, theta: np.ndarray, phi: float, slip_length: float | None = None):
         """The beam loads (:class:`~dynplate.elastic.loads.Loads`, numpy leaves) on the shape ``theta`` at
@@ -218,33 +241,58 @@ class CoupledProblem:
     def deflection(self, theta: np.ndarray) -> float:
         return deflection_of(self.grid, theta)
 
-    def solve(self, rigidity: float, theta0: np.ndarray, phi0: float, *, find_phi: bool,
-              omega_slope: float, tolerance: float = DEFAULT_TOLERANCE,
-              max_iterations: int = DEFAULT_MAX_ITERATIONS, beta: float = 1.0,
-              slip_length: float | None = None) -> CoupledState:
+    def solve(
+        self,
+        rigidity: float,
+        theta0: np.ndarray,
+        phi0: float,
+        *,
+        find_phi: bool,
+        omega_slope: float,
+        tolerance: float = DEFAULT_TOLERANCE,
+        max_iterations: int = DEFAULT_MAX_ITERATIONS,
+        beta: float = 1.0,
+        slip_length: float | None = None,
+    ) -> CoupledState:
         """Fixed point of the coupled map at ``phi0`` (``find_phi=False``) or jointly with
         Omega(phi) = 0 (``find_phi=True``; ``omega_slope`` ~ dOmega/dphi, e.g. of the rigid body, with
         its sign: phi moves by the Newton step -Omega / omega_slope)."""
         if find_phi and not (np.isfinite(omega_slope) and omega_slope != 0.0):
-            raise ValueError(f"omega_slope = {omega_slope!r}: a finite, nonzero dOmega/dphi is needed "
-                             "to update phi")
+            raise ValueError(f"omega_slope = {omega_slope!r}: a finite, nonzero dOmega/dphi is needed to update phi")
         anderson = AndersonMixing(ANDERSON_MEMORY, beta)
         x = np.concatenate([theta0, [phi0]])
         omega = float("nan")
         for iteration in range(1, max_iterations + 1):
             theta_new, omega, status = self.evaluate(x[:-1], x[-1], rigidity, slip_length)
             if status != COUPLING_OK:
-                return self._state(rigidity, x, omega, False, iteration, np.inf,
-                                   f"iteration failed: {COUPLING_MESSAGES[status]}")
+                return self._state(
+                    rigidity, x, omega, False, iteration, np.inf, f"iteration failed: {COUPLING_MESSAGES[status]}"
+                )
             phi_new = x[-1] - omega / omega_slope if find_phi else x[-1]
             g = np.concatenate([theta_new, [phi_new]])
             size = float(np.max(np.abs(g - x)))
             if size < tolerance * (1.0 + np.max(np.abs(x[:-1]))) and (not find_phi or abs(omega) < tolerance):
                 return self._state(rigidity, g, omega, True, iteration, size, "converged")
             x = anderson.next(x, g)
-        return self._state(rigidity, x, omega, False, max_iterations, size,
-                           f"iteration failed: no convergence in {max_iterations} iterations")
+        return self._state(
+            rigidity,
+            x,
+            omega,
+            False,
+            max_iterations,
+            size,
+            f"iteration failed: no convergence in {max_iterations} iterations",
+        )
 
     def _state(self, rigidity, x, omega, converged, iterations, residual, status) -> CoupledState:
-        return CoupledState(rigidity, x[:-1].copy(), float(x[-1]), omega, self.deflection(x[:-1]),
-                            converged, iterations, float(residual), status)
+        return CoupledState(
+            rigidity,
+            x[:-1].copy(),
+            float(x[-1]),
+            omega,
+            self.deflection(x[:-1]),
+            converged,
+            iterations,
+            float(residual),
+            status,
+        )

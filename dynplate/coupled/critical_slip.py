@@ -17,7 +17,6 @@ from dynplate.coupled.coupling import CONTINUATION_START, CoupledProblem
 from dynplate.stokes.critical_slip import CriticalSlip, critical_slip_length
 
 
-
 class _NoShape(Exception):
     """No quasi-static shape at phi = 0 for a slip length of the root solve (message carried)."""
 
@@ -51,24 +50,20 @@ def flexible_critical_slip_length(
     def omega_at_zero(slip_length: float) -> float:
         nonlocal evaluations, shape_guess
         evaluations += 1
-        state = problem.solve(rigidity, shape_guess, 0.0, find_phi=False, omega_slope=1.0,
-                              slip_length=slip_length)
+        state = problem.solve(rigidity, shape_guess, 0.0, find_phi=False, omega_slope=1.0, slip_length=slip_length)
         if not state.converged and rigidity < CONTINUATION_START:
             # Low rigidity: reach the shape by tracking its branch in rigidity at phi = 0 (Sec. III).
             branch = track_branch(problem, [rigidity], 0.0, 1.0, find_phi=False, slip_length=slip_length)
             if not branch.reached:
-                raise _NoShape(f"no quasi-static shape at phi = 0, slip_length = {slip_length:g}: "
-                               f"{branch.message}")
+                raise _NoShape(f"no quasi-static shape at phi = 0, slip_length = {slip_length:g}: {branch.message}")
             state = branch.final
         elif not state.converged:
-            raise _NoShape(f"no quasi-static shape at phi = 0, slip_length = {slip_length:g}: "
-                           f"{state.status}")
+            raise _NoShape(f"no quasi-static shape at phi = 0, slip_length = {slip_length:g}: {state.status}")
         shape_guess = state.theta
         return state.omega
 
     def result(value: float, converged: bool, residual: float, message: str) -> CriticalSlip:
-        return CriticalSlip(value, value / b, converged, evaluations, residual, message,
-                            time.perf_counter() - start)
+        return CriticalSlip(value, value / b, converged, evaluations, residual, message, time.perf_counter() - start)
 
     from scipy.optimize import brentq  # here: 0.2 s of imports stable_state and the period skip
 
@@ -84,15 +79,20 @@ def flexible_critical_slip_length(
         expansions = 0
         while omega_low > 0.0 or omega_high < 0.0:
             if expansions == 12:
-                return result(float("nan"), False, max(omega_low, -omega_high),
-                              f"no sign change of Omega(0) in [{low:g}, {high:g}]")
+                return result(
+                    float("nan"),
+                    False,
+                    max(omega_low, -omega_high),
+                    f"no sign change of Omega(0) in [{low:g}, {high:g}]",
+                )
             if omega_low > 0.0:
                 low, omega_low = 0.8 * low, omega_at_zero(0.8 * low)
             if omega_high < 0.0:
                 high, omega_high = 1.25 * high, omega_at_zero(1.25 * high)
             expansions += 1
-        root, info = brentq(omega_at_zero, low, high, xtol=1e-15 * high, rtol=relative_tolerance,
-                            full_output=True, disp=False)
+        root, info = brentq(
+            omega_at_zero, low, high, xtol=1e-15 * high, rtol=relative_tolerance, full_output=True, disp=False
+        )
         residual = omega_at_zero(root)
     except _NoShape as error:
         return result(float("nan"), False, float("nan"), str(error))
@@ -100,10 +100,16 @@ def flexible_critical_slip_length(
     return result(float(root), bool(info.converged), residual, message)
 
 
-def flexible_critical_slip_to_tolerance(platelet: Platelet, rigidity: float, tolerance: float, *,
-                                        model: BeamModel | None = None) -> Refinement[CriticalSlip]:
+def flexible_critical_slip_to_tolerance(
+    platelet: Platelet, rigidity: float, tolerance: float, *, model: BeamModel | None = None
+) -> Refinement[CriticalSlip]:
     """:func:`flexible_critical_slip_length` on the cheapest rung of the flexible ladder whose lambda_c
     is estimated to be within ``tolerance`` (relative)."""
-    return refine(lambda d: flexible_critical_slip_length(platelet, rigidity, d, model=model),
-                  lambda r: (r.slip_over_b,) if r.converged else None,
-                  FLEXIBLE_LADDER, "critical_slip", tolerance, platelet.aspect_ratio)
+    return refine(
+        lambda d: flexible_critical_slip_length(platelet, rigidity, d, model=model),
+        lambda r: (r.slip_over_b,) if r.converged else None,
+        FLEXIBLE_LADDER,
+        "critical_slip",
+        tolerance,
+        platelet.aspect_ratio,
+    )

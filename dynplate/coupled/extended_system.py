@@ -34,8 +34,7 @@ def metric_weights(size: int) -> np.ndarray:
     return np.concatenate([np.full(size, 1.0 / size), np.ones(2)])
 
 
-def extended_residual(body: FlexibleBody, x, prediction, direction, slip_length, omega_scale,
-                      find_phi: bool):
+def extended_residual(body: FlexibleBody, x, prediction, direction, slip_length, omega_scale, find_phi: bool):
     """(F(x), Omega, status) of the extended system (module docstring)."""
     m = body.grid.size
     theta, phi, mu = x[:m], x[m], x[m + 1]
@@ -61,23 +60,30 @@ class NewtonStep(eqx.Module):
 
 
 @persistent_jit(static_argnames="find_phi")
-def newton_step(body: FlexibleBody, x, prediction, direction, slip_length, omega_scale, tolerance,
-                find_phi: bool) -> NewtonStep:
+def newton_step(
+    body: FlexibleBody, x, prediction, direction, slip_length, omega_scale, tolerance, find_phi: bool
+) -> NewtonStep:
     m = body.grid.size
 
     def residual(y):
         return extended_residual(body, y, prediction, direction, slip_length, omega_scale, find_phi)[0]
 
-    value, omega, status = extended_residual(body, x, prediction, direction, slip_length, omega_scale,
-                                             find_phi)
+    value, omega, status = extended_residual(body, x, prediction, direction, slip_length, omega_scale, find_phi)
     scale = 1.0 + jnp.max(jnp.abs(x[:m]))
-    solved = ((jnp.max(jnp.abs(value[:m])) < tolerance * scale)
-              & ((jnp.abs(omega) < tolerance) | (not find_phi)) & (jnp.abs(value[m + 1]) < tolerance))
+    solved = (
+        (jnp.max(jnp.abs(value[:m])) < tolerance * scale)
+        & ((jnp.abs(omega) < tolerance) | (not find_phi))
+        & (jnp.abs(value[m + 1]) < tolerance)
+    )
     usable = (status == COUPLING_OK) & jnp.all(jnp.isfinite(value))
 
     def solve(_):
-        return gmres(lambda v: jax.jvp(residual, (x,), (v,))[1], -value,
-                     tolerance=NEWTON_KRYLOV_TOLERANCE, max_iterations=min(x.shape[0], MAX_KRYLOV_DIMENSION))
+        return gmres(
+            lambda v: jax.jvp(residual, (x,), (v,))[1],
+            -value,
+            tolerance=NEWTON_KRYLOV_TOLERANCE,
+            max_iterations=min(x.shape[0], MAX_KRYLOV_DIMENSION),
+        )
 
     def skip(_):
         return KrylovSolution(jnp.zeros_like(x), jnp.asarray(0.0), jnp.asarray(0))
@@ -85,14 +91,15 @@ def newton_step(body: FlexibleBody, x, prediction, direction, slip_length, omega
     # The Krylov solve runs only when a step is needed.
     solution = jax.lax.cond(solved | ~usable, skip, solve, None)
     correction = jnp.maximum(jnp.max(jnp.abs(solution.x[:m])) / scale, jnp.max(jnp.abs(solution.x[m:])))
-    return NewtonStep(x + solution.x, solved & usable, correction, omega, status,
-                      solution.relative_residual)
+    return NewtonStep(x + solution.x, solved & usable, correction, omega, status, solution.relative_residual)
 
 
 @persistent_jit(static_argnames="find_phi")
-def extended_jacobian(body: FlexibleBody, x, prediction, direction, slip_length, omega_scale,
-                      find_phi: bool) -> Float[Array, "M2 M2"]:
+def extended_jacobian(
+    body: FlexibleBody, x, prediction, direction, slip_length, omega_scale, find_phi: bool
+) -> Float[Array, "M2 M2"]:
     """The dense Jacobian dF/dx (M + 2 forward-mode derivatives): for checks at small sizes, such as
     the singular values at a fold."""
-    return jax.jacfwd(lambda y: extended_residual(body, y, prediction, direction, slip_length,
-                                                  omega_scale, find_phi)[0])(x)
+    return jax.jacfwd(
+        lambda y: extended_residual(body, y, prediction, direction, slip_length, omega_scale, find_phi)[0]
+    )(x)

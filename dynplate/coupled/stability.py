@@ -43,17 +43,30 @@ class ClassifiedState:
         return "stable" if self.slope < 0.0 else "unstable"
 
     def record(self) -> dict:
-        return {"rigidity": self.point.rigidity, "phi_c": self.point.phi, "deflection": self.point.deflection,
-                "omega_slope": self.slope, "stability": self.stability, "found_by": self.found_by}
+        return {
+            "rigidity": self.point.rigidity,
+            "phi_c": self.point.phi,
+            "deflection": self.point.deflection,
+            "omega_slope": self.slope,
+            "stability": self.stability,
+            "found_by": self.found_by,
+        }
 
 
-def manifold_slope(problem: CoupledProblem, point: BranchPoint, *, step: float = MANIFOLD_STEP,
-                   slip_length: float | None = None, tolerance: float = DEFAULT_TOLERANCE) -> float:
+def manifold_slope(
+    problem: CoupledProblem,
+    point: BranchPoint,
+    *,
+    step: float = MANIFOLD_STEP,
+    slip_length: float | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> float:
     """dOmega*/dphi at the equilibrium ``point`` (module docstring); nan where no shape is found."""
     omegas = []
     for phi in (point.phi - step, point.phi + step):
-        state = solve_state(problem, point.rigidity, point.theta, phi, 1.0, find_phi=False,
-                            slip_length=slip_length, tolerance=tolerance)
+        state = solve_state(
+            problem, point.rigidity, point.theta, phi, 1.0, find_phi=False, slip_length=slip_length, tolerance=tolerance
+        )
         if state is None:
             return math.nan
         omegas.append(state.omega)
@@ -61,13 +74,20 @@ def manifold_slope(problem: CoupledProblem, point: BranchPoint, *, step: float =
 
 
 def same_state(a: BranchPoint, b: BranchPoint) -> bool:
-    return (abs(math.remainder(a.phi - b.phi, math.pi)) < SAME_STATE
-            and float(np.max(np.abs(a.theta - b.theta))) < SAME_STATE * (1.0 + float(np.max(np.abs(a.theta)))))
+    return abs(math.remainder(a.phi - b.phi, math.pi)) < SAME_STATE and float(
+        np.max(np.abs(a.theta - b.theta))
+    ) < SAME_STATE * (1.0 + float(np.max(np.abs(a.theta))))
 
 
-def search_states(problem: CoupledProblem, rigidity: float, starts: Iterable[tuple[np.ndarray, float, str]],
-                  omega_slope: float, known: list[BranchPoint], *,
-                  tolerance: float = DEFAULT_TOLERANCE) -> list[ClassifiedState]:
+def search_states(
+    problem: CoupledProblem,
+    rigidity: float,
+    starts: Iterable[tuple[np.ndarray, float, str]],
+    omega_slope: float,
+    known: list[BranchPoint],
+    *,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> list[ClassifiedState]:
     """Equilibria at ``rigidity`` reached from ``starts`` (theta0, phi0, label) that are none of
     ``known``, each classified by its manifold slope."""
     found: list[ClassifiedState] = []

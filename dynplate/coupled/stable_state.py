@@ -41,24 +41,34 @@ def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
         state = _equilibrium(_flat_start(scene), progress)
         return {**_with_health(state, scene), **fixed_fields(scene), "wall_time_s": time.perf_counter() - start}
     tolerance = scene.numerics.tolerance
-    ladder, quantity = ((RIGID_LADDER, "critical_slip") if scene.platelet.is_rigid else
-                        (FLEXIBLE_LADDER, "equilibrium"))
+    ladder, quantity = (RIGID_LADDER, "critical_slip") if scene.platelet.is_rigid else (FLEXIBLE_LADDER, "equilibrium")
     coarse_tracks: dict = {}
-    refinement = refine(lambda flat: _equilibrium(flat, progress, coarse_tracks),
-                        lambda r: (r.record["phi_c"], r.record["deflection"]) if r.record["converged"] else None,
-                        ladder, quantity, tolerance, scene.platelet.platelet().aspect_ratio,
-                        prepare=lambda d: _flat_start(with_discretization(scene, d)))
+    refinement = refine(
+        lambda flat: _equilibrium(flat, progress, coarse_tracks),
+        lambda r: (r.record["phi_c"], r.record["deflection"]) if r.record["converged"] else None,
+        ladder,
+        quantity,
+        tolerance,
+        scene.platelet.platelet().aspect_ratio,
+        prepare=lambda d: _flat_start(with_discretization(scene, d)),
+    )
     record = _with_health(refinement.result, scene)
-    return {**record, **refinement.record(), "tolerance": tolerance,
-            "converged": record["converged"] and refinement.converged,
-            "wall_time_s": time.perf_counter() - start}
+    return {
+        **record,
+        **refinement.record(),
+        "tolerance": tolerance,
+        "converged": record["converged"] and refinement.converged,
+        "wall_time_s": time.perf_counter() - start,
+    }
 
 
 def fixed_fields(scene: Scene) -> dict:
     """The accuracy fields of a record computed on the scene's own discretisation."""
     numerics = scene.numerics
-    return {**fixed_record(numerics.discretization(), numerics.explicit_discretization),
-            "tolerance": numerics.tolerance}
+    return {
+        **fixed_record(numerics.discretization(), numerics.explicit_discretization),
+        "tolerance": numerics.tolerance,
+    }
 
 
 @dataclass(frozen=True)
@@ -83,8 +93,7 @@ def _flat_start(scene: Scene) -> _FlatStart:
         coupled = background.submit(_coupled_problem, scene)
         fine_map = background.submit(lambda: coupled.result().warm())  # queued behind it
         background.shutdown(wait=False)
-    flat = solve_flat_body(scene.platelet.platelet(), scene.numerics.discretization(),
-                           scene.numerics.tolerance)
+    flat = solve_flat_body(scene.platelet.platelet(), scene.numerics.discretization(), scene.numerics.tolerance)
     if coupled is not None and flat.law.aligns:
         problem = coupled.result()
     elif fine_map is not None:
@@ -116,23 +125,39 @@ class _Equilibrium:
     final: BranchPoint | None = None
 
 
-def _equilibrium(start: _FlatStart, progress: Callable | None, coarse_tracks: dict | None = None
-                 ) -> _Equilibrium:
+def _equilibrium(start: _FlatStart, progress: Callable | None, coarse_tracks: dict | None = None) -> _Equilibrium:
     scene, law = start.scene, start.law
     platelet = scene.platelet.platelet()
-    record = {"rigidity": scene.platelet.rigidity, "slip_length": platelet.slip_length,
-              "aspect_ratio": platelet.aspect_ratio, "layers": platelet.layers,
-              "rigid_bretherton": law.bretherton, **start.health}
+    record = {
+        "rigidity": scene.platelet.rigidity,
+        "slip_length": platelet.slip_length,
+        "aspect_ratio": platelet.aspect_ratio,
+        "layers": platelet.layers,
+        "rigid_bretherton": law.bretherton,
+        **start.health,
+    }
     if not law.aligns:
-        return _Equilibrium({**record, "converged": False, "phi_c": None, "deflection": None,
-                             "status": f"no stable state: the rigid body tumbles (B = {law.bretherton:.6g} "
-                                       "<= 1), so the flexible one has no branch to continue from"})
+        return _Equilibrium(
+            {
+                **record,
+                "converged": False,
+                "phi_c": None,
+                "deflection": None,
+                "status": f"no stable state: the rigid body tumbles (B = {law.bretherton:.6g} "
+                "<= 1), so the flexible one has no branch to continue from",
+            }
+        )
     rigid_phi = law.aligned_angle
     if start.problem is None:
-        return _Equilibrium({**record, "converged": True, "phi_c": rigid_phi, "deflection": 0.0,
-                             "status": "rigid"})
-    branch = track_two_grid(start.problem, [scene.platelet.rigidity], rigid_phi, law.slope_at_aligned_angle,
-                            progress=progress, coarse_tracks=coarse_tracks)
+        return _Equilibrium({**record, "converged": True, "phi_c": rigid_phi, "deflection": 0.0, "status": "rigid"})
+    branch = track_two_grid(
+        start.problem,
+        [scene.platelet.rigidity],
+        rigid_phi,
+        law.slope_at_aligned_angle,
+        progress=progress,
+        coarse_tracks=coarse_tracks,
+    )
     final = branch.final
     record = {
         **record,
@@ -142,15 +167,24 @@ def _equilibrium(start: _FlatStart, progress: Callable | None, coarse_tracks: di
         "status": "converged" if branch.reached else branch.message,
         "branch_status": branch.status,
         "rigid_phi_c": rigid_phi,
-        "branch": [{"rigidity": p.rigidity, "phi_c": p.phi, "deflection": p.deflection,
-                    "arclength": p.arclength, "iterations": p.iterations} for p in branch.points],
+        "branch": [
+            {
+                "rigidity": p.rigidity,
+                "phi_c": p.phi,
+                "deflection": p.deflection,
+                "arclength": p.arclength,
+                "iterations": p.iterations,
+            }
+            for p in branch.points
+        ],
         "rejected_steps": branch.rejected_steps,
         "branch_tracked_on": None if branch.tracked_on is None else discretization_fields(branch.tracked_on),
         "lowest_rigidity_reached": min(p.rigidity for p in branch.points) if branch.points else None,
     }
     if branch.fold is not None:
-        record.update(fold_rigidity=branch.fold.rigidity, fold_phi_c=branch.fold.phi,
-                      fold_deflection=branch.fold.deflection)
+        record.update(
+            fold_rigidity=branch.fold.rigidity, fold_phi_c=branch.fold.phi, fold_deflection=branch.fold.deflection
+        )
     return _Equilibrium(record, start.problem, final)
 
 
@@ -159,22 +193,7 @@ def _with_health(state: _Equilibrium, scene: Scene) -> dict:
     if state.final is None:
         return state.record
     final = state.final
-    coupled = coupled_health(state.problem, final.rigidity, final.theta, final.phi,
-                             tolerance=scene.numerics.tolerance).record()
+    coupled = coupled_health(
+        state.problem, final.rigidity, final.theta, final.phi, tolerance=scene.numerics.tolerance
+    ).record()
     return {**state.record, **coupled, "warnings": state.record["warnings"] + coupled["warnings"]}
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-

@@ -74,10 +74,18 @@ def _much_finer(problem: CoupledProblem, coarse: CoupledProblem) -> bool:
     return problem.shape.material_s.size >= MIN_NODE_RATIO * coarse.shape.material_s.size
 
 
-def track_two_grid(problem: CoupledProblem, stop_rigidities: list[float], phi0: float, omega_slope: float,
-                   *, find_phi: bool = True, slip_length: float | None = None,
-                   tolerance: float = DEFAULT_TOLERANCE, progress: Callable | None = None,
-                   coarse_tracks: dict | None = None) -> Branch:
+def track_two_grid(
+    problem: CoupledProblem,
+    stop_rigidities: list[float],
+    phi0: float,
+    omega_slope: float,
+    *,
+    find_phi: bool = True,
+    slip_length: float | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+    progress: Callable | None = None,
+    coarse_tracks: dict | None = None,
+) -> Branch:
     """:func:`dynplate.coupled.branch.track_branch` (same arguments and result), tracked on the coarse grid
     and corrected on ``problem``'s at each of ``stop_rigidities``; on ``problem``'s grid alone where
     the module docstring says.
@@ -87,16 +95,18 @@ def track_two_grid(problem: CoupledProblem, stop_rigidities: list[float], phi0: 
     the coarse grid's own converged states (to ``tolerance``), whichever fine grid's ``phi0`` started
     them, so only the fine corrections differ."""
     options = dict(find_phi=find_phi, slip_length=slip_length, tolerance=tolerance)
-    key = (problem.platelet, problem.model, problem.symmetric, tuple(stop_rigidities), find_phi,
-           slip_length, tolerance)
+    key = (problem.platelet, problem.model, problem.symmetric, tuple(stop_rigidities), find_phi, slip_length, tolerance)
     if coarse_tracks is not None and key in coarse_tracks:
         coarse, rough = coarse_tracks[key]
         if not _much_finer(problem, coarse):
             coarse = None
     else:
         coarse = coarse_problem(problem)
-        rough = None if coarse is None else track_branch(coarse, stop_rigidities, phi0, omega_slope,
-                                                         progress=progress, **options)
+        rough = (
+            None
+            if coarse is None
+            else track_branch(coarse, stop_rigidities, phi0, omega_slope, progress=progress, **options)
+        )
         if coarse_tracks is not None and coarse is not None:
             coarse_tracks[key] = (coarse, rough)
     if coarse is not None and rough.reached:
@@ -112,8 +122,9 @@ def _carried(coarse: CoupledProblem, fine: CoupledProblem, point: BranchPoint) -
     return replace(point, theta=coarse.grid.interpolate(point.theta, fine.grid.s))
 
 
-def _corrected(fine: CoupledProblem, coarse: CoupledProblem, point: BranchPoint, omega_slope: float,
-               **options) -> BranchPoint | None:
+def _corrected(
+    fine: CoupledProblem, coarse: CoupledProblem, point: BranchPoint, omega_slope: float, **options
+) -> BranchPoint | None:
     """The fine grid's state at ``point``'s rigidity, from the coarse state; None where the
     corrector fails or lands farther than ``TRANSFER_DISTANCE`` from its start."""
     start = _carried(coarse, fine, point)

@@ -23,8 +23,9 @@ from dynplate.dynamics.tabulation import NoQuasiStaticState, QuasiStaticSampler,
 from dynplate.numerics.periodic import periodic_mean
 
 
-def quasi_static_period(scene: Scene, *, points: int = 32, tolerance: float | None = None,
-                        max_points: int = 2048) -> dict:
+def quasi_static_period(
+    scene: Scene, *, points: int = 32, tolerance: float | None = None, max_points: int = 2048
+) -> dict:
     """Full-turn tumbling period of the scene's flexible platelet from the quasi-static Omega(phi).
 
     The trapezoidal rule starts on ``points`` orientations in [0, pi) and doubles them (each new shape
@@ -46,30 +47,46 @@ def quasi_static_period(scene: Scene, *, points: int = 32, tolerance: float | No
     scene = with_tolerance(scene, tolerance)
     tolerance = scene.numerics.tolerance
     if not scene.numerics.refines:
-        return {**fixed_fields(scene), **_period_on_grid(scene, points, tolerance or DEFAULT_PERIOD_TOLERANCE,
-                                                    max_points)}
+        return {
+            **fixed_fields(scene),
+            **_period_on_grid(scene, points, tolerance or DEFAULT_PERIOD_TOLERANCE, max_points),
+        }
     check_period_options(points, tolerance)
     _check_flexible(scene)
     quadrature = tolerance / 4
-    refinement = refine(lambda problem: _period_on_grid(with_discretization(scene, problem.discretization),
-                                                        points, quadrature, max_points, problem),
-                        lambda r: (r["period"],) if r["converged"] else None,
-                        FLEXIBLE_LADDER, "period", tolerance - quadrature,
-                        scene.platelet.platelet().aspect_ratio,
-                        prepare=lambda d: _warm_problem(with_discretization(scene, d)))
+    refinement = refine(
+        lambda problem: _period_on_grid(
+            with_discretization(scene, problem.discretization), points, quadrature, max_points, problem
+        ),
+        lambda r: (r["period"],) if r["converged"] else None,
+        FLEXIBLE_LADDER,
+        "period",
+        tolerance - quadrature,
+        scene.platelet.platelet().aspect_ratio,
+        prepare=lambda d: _warm_problem(with_discretization(scene, d)),
+    )
     result = refinement.result
-    estimate = None if None in (refinement.error_estimate, result["error_estimate"]) else \
-        refinement.error_estimate + result["error_estimate"]
-    return {**result, **refinement.record(), "error_estimate": estimate,
-            "quadrature_error_estimate": result["error_estimate"], "tolerance": tolerance,
-            "converged": result["converged"] and refinement.converged,
-            "wall_time_s": time.perf_counter() - began}
+    estimate = (
+        None
+        if None in (refinement.error_estimate, result["error_estimate"])
+        else refinement.error_estimate + result["error_estimate"]
+    )
+    return {
+        **result,
+        **refinement.record(),
+        "error_estimate": estimate,
+        "quadrature_error_estimate": result["error_estimate"],
+        "tolerance": tolerance,
+        "converged": result["converged"] and refinement.converged,
+        "wall_time_s": time.perf_counter() - began,
+    }
 
 
 def _check_flexible(scene: Scene) -> None:
     if scene.platelet.is_rigid:
-        raise ParameterError("platelet.rigidity = inf: use the rigid period 4 pi / sqrt(1 - B^2) "
-                             "(dynplate omega) for a rigid scene")
+        raise ParameterError(
+            "platelet.rigidity = inf: use the rigid period 4 pi / sqrt(1 - B^2) (dynplate omega) for a rigid scene"
+        )
 
 
 def _warm_problem(scene: Scene) -> CoupledProblem:
@@ -79,8 +96,9 @@ def _warm_problem(scene: Scene) -> CoupledProblem:
     return problem
 
 
-def _period_on_grid(scene: Scene, points: int, tolerance: float, max_points: int,
-                    problem: CoupledProblem | None = None) -> dict:
+def _period_on_grid(
+    scene: Scene, points: int, tolerance: float, max_points: int, problem: CoupledProblem | None = None
+) -> dict:
     """The period on the scene's discretisation (``problem``: its coupled problem, if already built),
     the quadrature to ``tolerance``."""
     points, tolerance = check_period_options(points, tolerance)
@@ -95,8 +113,13 @@ def _period_on_grid(scene: Scene, points: int, tolerance: float, max_points: int
     period, estimate, status, converged, used, sampler = None, None, "converged", False, 0, None
     try:
         sampler = QuasiStaticSampler(problem, rigidity, platelet.slip_length, sample_tolerance(tolerance))
-        mean = periodic_mean(lambda angles: 1.0 / np.abs(sampler.sample(angles)), math.pi,
-                             initial_points=points, tolerance=tolerance, max_points=max_points)
+        mean = periodic_mean(
+            lambda angles: 1.0 / np.abs(sampler.sample(angles)),
+            math.pi,
+            initial_points=points,
+            tolerance=tolerance,
+            max_points=max_points,
+        )
     except NoQuasiStaticState as error:
         status = str(error)
     else:
@@ -104,14 +127,28 @@ def _period_on_grid(scene: Scene, points: int, tolerance: float, max_points: int
         if not (np.all(omegas < 0) or np.all(omegas > 0)):
             status = "Omega changes sign: the platelet aligns (see dynplate equilibrium); no period"
         else:
-            period, estimate, used, converged = (2.0 * math.pi * mean.value, mean.error_estimate / mean.value,
-                                                 mean.points, mean.converged)
+            period, estimate, used, converged = (
+                2.0 * math.pi * mean.value,
+                mean.error_estimate / mean.value,
+                mean.points,
+                mean.converged,
+            )
             if not converged:
-                status = (f"quadrature not converged: estimated relative error {estimate:.2g} > tolerance "
-                          f"{tolerance:g} with {used} points (max_points {max_points})")
+                status = (
+                    f"quadrature not converged: estimated relative error {estimate:.2g} > tolerance "
+                    f"{tolerance:g} with {used} points (max_points {max_points})"
+                )
     phis = np.array(sorted(sampler.found) if sampler is not None else [])
-    return {"converged": converged, "period": period, "error_estimate": estimate, "points": used,
-            "quadrature_tolerance": tolerance, "status": status, **record,
-            "phi": phis.tolist(), "omega": sampler.sample(phis).tolist() if phis.size else [],
-            "deflection": sampler.deflections(phis).tolist() if phis.size else [],
-            "wall_time_s": time.perf_counter() - start}
+    return {
+        "converged": converged,
+        "period": period,
+        "error_estimate": estimate,
+        "points": used,
+        "quadrature_tolerance": tolerance,
+        "status": status,
+        **record,
+        "phi": phis.tolist(),
+        "omega": sampler.sample(phis).tolist() if phis.size else [],
+        "deflection": sampler.deflections(phis).tolist() if phis.size else [],
+        "wall_time_s": time.perf_counter() - start,
+    }

@@ -72,9 +72,15 @@ class PhaseLineOutcome:
         return self.outcome == "aligned"
 
     def record(self) -> dict:
-        return {"slip_length": self.slip_length, "outcome": self.outcome, "phi_c": self.phi_c,
-                "phi_lost": self.phi_lost, "message": self.message,
-                "samples": len(self.samples[0]), "wall_time_s": self.wall_time_s}
+        return {
+            "slip_length": self.slip_length,
+            "outcome": self.outcome,
+            "phi_c": self.phi_c,
+            "phi_lost": self.phi_lost,
+            "message": self.message,
+            "samples": len(self.samples[0]),
+            "wall_time_s": self.wall_time_s,
+        }
 
 
 class _Marcher:
@@ -94,10 +100,17 @@ class _Marcher:
         return self.sampler.found[min(self.sampler.found, key=lambda p: abs(p - phi))][0]
 
 
-def phase_line_outcome(problem: CoupledProblem, rigidity: float, slip_length: float, *, phi0: float = 0.0,
-                       step: float = DEFAULT_STEP, tolerance: float = DEFAULT_EQUILIBRIUM_TOLERANCE,
-                       root_tolerance: float = ROOT_TOLERANCE,
-                       sampler: QuasiStaticSampler | None = None) -> PhaseLineOutcome:
+def phase_line_outcome(
+    problem: CoupledProblem,
+    rigidity: float,
+    slip_length: float,
+    *,
+    phi0: float = 0.0,
+    step: float = DEFAULT_STEP,
+    tolerance: float = DEFAULT_EQUILIBRIUM_TOLERANCE,
+    root_tolerance: float = ROOT_TOLERANCE,
+    sampler: QuasiStaticSampler | None = None,
+) -> PhaseLineOutcome:
     """The outcome of the quasi-static trajectory of ``problem`` from ``phi0`` (module docstring), phi_c
     located to ``root_tolerance`` (absolute; a bracket no wider than that gives its secant point, no
     root solve). ``sampler``: the states to march with and keep (its
@@ -111,9 +124,17 @@ def phase_line_outcome(problem: CoupledProblem, rigidity: float, slip_length: fl
 
     def done(outcome: str, message: str, phi_c=None, lost=None, beyond=None) -> PhaseLineOutcome:
         shape = None if phi_c is None else marcher.shape_near(phi_c)
-        return PhaseLineOutcome(slip_length, outcome, phi_c, lost, message,
-                                (np.array(phis), np.array(omegas)), time.perf_counter() - start, shape,
-                                beyond)
+        return PhaseLineOutcome(
+            slip_length,
+            outcome,
+            phi_c,
+            lost,
+            message,
+            (np.array(phis), np.array(omegas)),
+            time.perf_counter() - start,
+            shape,
+            beyond,
+        )
 
     marcher = None
     try:
@@ -146,16 +167,24 @@ def phase_line_outcome(problem: CoupledProblem, rigidity: float, slip_length: fl
                 return done("aligned", "Omega* changes sign", phi_c=root, beyond=phi)
             if direction < 0.0 and len(omegas) >= 3 and omegas[-2] > max(omegas[-1], omegas[-3]):
                 upper = phis[-3]
-                search = minimize_scalar(lambda p: -marcher.omega(p), bounds=(phi, upper),
-                                         method="bounded", options={"xatol": 1e-10})
+                search = minimize_scalar(
+                    lambda p: -marcher.omega(p), bounds=(phi, upper), method="bounded", options={"xatol": 1e-10}
+                )
                 if -search.fun > 0.0:
                     root = brentq(marcher.omega, search.x, upper, xtol=root_tolerance)
-                    return done("aligned", f"Omega* has a positive maximum {-search.fun:.3g} at phi = "
-                                f"{search.x:.6g}", phi_c=root, beyond=float(search.x))
+                    return done(
+                        "aligned",
+                        f"Omega* has a positive maximum {-search.fun:.3g} at phi = {search.x:.6g}",
+                        phi_c=root,
+                        beyond=float(search.x),
+                    )
     except NoQuasiStaticState as error:
-        return done("failed", f"the quasi-static shape is lost moving from phi0 = {phi0:g} (last shape at "
-                    f"phi = {position:.6g}, none {step / MAX_STEP_HALVINGS_FACTOR:.2g} beyond): {error}",
-                    lost=position + direction * current)
+        return done(
+            "failed",
+            f"the quasi-static shape is lost moving from phi0 = {phi0:g} (last shape at "
+            f"phi = {position:.6g}, none {step / MAX_STEP_HALVINGS_FACTOR:.2g} beyond): {error}",
+            lost=position + direction * current,
+        )
     return done("tumbling", f"no zero of Omega* in a half turn from phi0 = {phi0:g}")
 
 
@@ -182,9 +211,14 @@ class OutcomeCriticalSlip:
         return len(self.outcomes)
 
 
-def bisect_outcomes(classify: Callable[[float], object], estimate: float, half_thickness: float, *,
-                    relative_width: float = DEFAULT_RELATIVE_WIDTH,
-                    progress: Callable | None = None) -> OutcomeCriticalSlip:
+def bisect_outcomes(
+    classify: Callable[[float], object],
+    estimate: float,
+    half_thickness: float,
+    *,
+    relative_width: float = DEFAULT_RELATIVE_WIDTH,
+    progress: Callable | None = None,
+) -> OutcomeCriticalSlip:
     """Bisection in the slip length on ``classify(slip)`` (an outcome with ``.aligns`` and
     ``.outcome``), from the bracket [0.98, 1.05] x ``estimate`` widened by 10% steps until its ends
     disagree (at most MAX_EXPANSIONS), to ``relative_width``."""
@@ -205,8 +239,9 @@ def bisect_outcomes(classify: Callable[[float], object], estimate: float, half_t
 
     def result(converged: bool, message: str, low: float, high: float) -> OutcomeCriticalSlip:
         middle = 0.5 * (low + high)
-        return OutcomeCriticalSlip(middle, middle / half_thickness, low, high, converged, message, outcomes,
-                                   time.perf_counter() - start)
+        return OutcomeCriticalSlip(
+            middle, middle / half_thickness, low, high, converged, message, outcomes, time.perf_counter() - start
+        )
 
     low, high = 0.98 * estimate, 1.05 * estimate
     for _ in range(MAX_EXPANSIONS):
@@ -221,8 +256,9 @@ def bisect_outcomes(classify: Callable[[float], object], estimate: float, half_t
         low, high = high, 1.1 * high
     else:
         last = outcomes[-1]
-        return result(False, f"no trajectory aligns up to slip_length {high:g} (last: {last.outcome}: "
-                      f"{last.message})", low, high)
+        return result(
+            False, f"no trajectory aligns up to slip_length {high:g} (last: {last.outcome}: {last.message})", low, high
+        )
     while (high - low) / high > relative_width:
         middle = 0.5 * (low + high)
         low, high = (low, middle) if aligns(middle) else (middle, high)
@@ -232,8 +268,12 @@ def bisect_outcomes(classify: Callable[[float], object], estimate: float, half_t
 
 
 def trajectory_critical_slip_length(
-    platelet: Platelet, rigidity: float, discretization: Discretization = Discretization(), *,
-    model: BeamModel | None = None, relative_width: float = DEFAULT_RELATIVE_WIDTH,
+    platelet: Platelet,
+    rigidity: float,
+    discretization: Discretization = Discretization(),
+    *,
+    model: BeamModel | None = None,
+    relative_width: float = DEFAULT_RELATIVE_WIDTH,
     progress: Callable | None = None,
 ) -> OutcomeCriticalSlip:
     """lambda_c/a of ``platelet`` at ``rigidity`` by bisection on the outcome of the quasi-static
@@ -242,24 +282,41 @@ def trajectory_critical_slip_length(
     rigidity = check_real("rigidity", rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     rigid = critical_slip_length(platelet, discretization)
     if not rigid.converged:
-        return OutcomeCriticalSlip(math.nan, math.nan, math.nan, math.nan, False,
-                                   f"rigid critical slip: {rigid.message}")
+        return OutcomeCriticalSlip(
+            math.nan, math.nan, math.nan, math.nan, False, f"rigid critical slip: {rigid.message}"
+        )
     if math.isinf(rigidity):
-        return OutcomeCriticalSlip(rigid.slip_length, rigid.slip_over_b, rigid.slip_length,
-                                   rigid.slip_length, True, "rigid: the roots +-phi_c merge at phi = 0, "
-                                   "solved directly")
+        return OutcomeCriticalSlip(
+            rigid.slip_length,
+            rigid.slip_over_b,
+            rigid.slip_length,
+            rigid.slip_length,
+            True,
+            "rigid: the roots +-phi_c merge at phi = 0, solved directly",
+        )
     # any slip > 0 assembles the double layer; each outcome passes its own slip length
-    problem = CoupledProblem(replace(platelet, slip_length=platelet.half_thickness), discretization,
-                             model or BeamModel())
-    return bisect_outcomes(lambda slip: phase_line_outcome(problem, rigidity, slip), rigid.slip_length,
-                           platelet.half_thickness, relative_width=relative_width, progress=progress)
+    problem = CoupledProblem(
+        replace(platelet, slip_length=platelet.half_thickness), discretization, model or BeamModel()
+    )
+    return bisect_outcomes(
+        lambda slip: phase_line_outcome(problem, rigidity, slip),
+        rigid.slip_length,
+        platelet.half_thickness,
+        relative_width=relative_width,
+        progress=progress,
+    )
 
 
-def trajectory_critical_slip_to_tolerance(platelet: Platelet, rigidity: float, tolerance: float, *,
-                                          model: BeamModel | None = None) -> Refinement[OutcomeCriticalSlip]:
+def trajectory_critical_slip_to_tolerance(
+    platelet: Platelet, rigidity: float, tolerance: float, *, model: BeamModel | None = None
+) -> Refinement[OutcomeCriticalSlip]:
     """:func:`trajectory_critical_slip_length` bisected to tolerance/4 on the flexible ladder's rungs
     until two rungs agree to ``tolerance`` (relative, :func:`dynplate.core.accuracy.refine`)."""
-    return refine(lambda d: trajectory_critical_slip_length(platelet, rigidity, d, model=model,
-                                                            relative_width=tolerance / 4),
-                  lambda r: (r.slip_over_b,) if r.converged else None,
-                  FLEXIBLE_LADDER, "critical_slip", tolerance, platelet.aspect_ratio)
+    return refine(
+        lambda d: trajectory_critical_slip_length(platelet, rigidity, d, model=model, relative_width=tolerance / 4),
+        lambda r: (r.slip_over_b,) if r.converged else None,
+        FLEXIBLE_LADDER,
+        "critical_slip",
+        tolerance,
+        platelet.aspect_ratio,
+    )

@@ -41,13 +41,17 @@ def resolve_discretization(scene: Scene, *, tabulated: bool) -> tuple[Scene, dic
         return scene, {k: v for k, v in fixed.items() if v is not None}
     shared = tabulated and not scene.platelet.is_rigid
     refinement = initial_rate_to_tolerance(
-        with_tolerance(scene, (1 - TABLE_SHARE) * numerics.tolerance) if shared else scene)
+        with_tolerance(scene, (1 - TABLE_SHARE) * numerics.tolerance) if shared else scene
+    )
     if not refinement.converged:
         raise ComputationError(f"numerics.tolerance = {numerics.tolerance:g}: {refinement.message}")
     return with_discretization(scene, refinement.discretization), {
-        "discretization_choice": "tolerance", "tolerance": numerics.tolerance,
-        "error_estimate": refinement.error_estimate, **discretization_fields(refinement.discretization),
-        "tolerance_rungs": json.dumps(refinement.rungs)}
+        "discretization_choice": "tolerance",
+        "tolerance": numerics.tolerance,
+        "error_estimate": refinement.error_estimate,
+        **discretization_fields(refinement.discretization),
+        "tolerance_rungs": json.dumps(refinement.rungs),
+    }
 
 
 def initial_rate_to_tolerance(scene: Scene) -> Refinement:
@@ -56,14 +60,29 @@ def initial_rate_to_tolerance(scene: Scene) -> Refinement:
     within the tolerance (absolute, in units of the shear rate). The result is Omega."""
     platelet, phi0, tolerance = scene.platelet.platelet(), scene.run.phi0, scene.numerics.tolerance
     if scene.platelet.is_rigid:
-        return refine(lambda d: rotation_rate(platelet, phi0, d).omega, lambda omega: (omega,),
-                      RIGID_LADDER, "omega", tolerance, platelet.aspect_ratio, relative=False)
+        return refine(
+            lambda d: rotation_rate(platelet, phi0, d).omega,
+            lambda omega: (omega,),
+            RIGID_LADDER,
+            "omega",
+            tolerance,
+            platelet.aspect_ratio,
+            relative=False,
+        )
 
     def omega(discretization: Discretization) -> float | None:
         problem = CoupledProblem(platelet, discretization, scene.model)
-        state = problem.solve(scene.platelet.rigidity, np.zeros(problem.grid.size), phi0, find_phi=False,
-                              omega_slope=1.0)
+        state = problem.solve(
+            scene.platelet.rigidity, np.zeros(problem.grid.size), phi0, find_phi=False, omega_slope=1.0
+        )
         return state.omega if state.converged else None
 
-    return refine(omega, lambda value: None if value is None else (value,), FLEXIBLE_LADDER, "omega",
-                  tolerance, platelet.aspect_ratio, relative=False)
+    return refine(
+        omega,
+        lambda value: None if value is None else (value,),
+        FLEXIBLE_LADDER,
+        "omega",
+        tolerance,
+        platelet.aspect_ratio,
+        relative=False,
+    )

@@ -95,8 +95,7 @@ class QuasiStaticSampler:
             return
         first = self.problem.solve(self.rigidity, flat, 0.0, find_phi=False, omega_slope=1.0)
         if not first.converged and self.rigidity < CONTINUATION_START:
-            branch = track_branch(self.problem, [self.rigidity], 0.0, 1.0, find_phi=False,
-                                  slip_length=self.slip_length)
+            branch = track_branch(self.problem, [self.rigidity], 0.0, 1.0, find_phi=False, slip_length=self.slip_length)
             if not branch.reached:
                 raise NoQuasiStaticState(f"no quasi-static shape at phi = 0: {branch.message}")
             first = branch.final
@@ -122,16 +121,22 @@ class QuasiStaticSampler:
                 if np.isfinite(omega):
                     break
             else:
-                floor = (" (below the coupled map's rounding floor on fine grids, 1e-11 to 1e-10)"
-                         if self.equilibrium_tolerance < 1e-10 else "")
-                raise NoQuasiStaticState(f"no quasi-static shape found at phi = {phi:.6g} to the equilibrium "
-                                         f"tolerance {self.equilibrium_tolerance:g}{floor}")
+                floor = (
+                    " (below the coupled map's rounding floor on fine grids, 1e-11 to 1e-10)"
+                    if self.equilibrium_tolerance < 1e-10
+                    else ""
+                )
+                raise NoQuasiStaticState(
+                    f"no quasi-static shape found at phi = {phi:.6g} to the equilibrium "
+                    f"tolerance {self.equilibrium_tolerance:g}{floor}"
+                )
             self._keep(phi, state, omega)
         return np.array([self.found[float(p)][1] for p in angles])
 
     def _observe(self, phi: float, theta: np.ndarray):
-        state, omega, diagnostics = observe_flexible(self._field, FlexibleState(
-            jnp.asarray(phi, dtype=float), jnp.asarray(theta)), self.args)
+        state, omega, diagnostics = observe_flexible(
+            self._field, FlexibleState(jnp.asarray(phi, dtype=float), jnp.asarray(theta)), self.args
+        )
         return state, float(omega), diagnostics
 
     def _keep(self, phi: float, state: FlexibleState, omega: float) -> None:
@@ -245,18 +250,31 @@ class QuasiStaticTable:
 
     def record(self) -> dict:
         """The table's description as flat attributes (HDF5, JSON)."""
-        interval = {} if self.periodic else {"table_lower": self.layout.interval[0],
-                                              "table_upper": self.layout.interval[1]}
-        return {"quasi_static": "tabulated", "table_kind": "periodic" if self.periodic else "interval",
-                **interval, "table_points": self.points,
-                "table_tolerance": self.tolerance, "table_error_estimate": self.omega_error_estimate,
-                "table_shape_error_estimate": self.theta_error_estimate,
-                "table_wall_time_s": self.wall_time_s}
+        interval = (
+            {} if self.periodic else {"table_lower": self.layout.interval[0], "table_upper": self.layout.interval[1]}
+        )
+        return {
+            "quasi_static": "tabulated",
+            "table_kind": "periodic" if self.periodic else "interval",
+            **interval,
+            "table_points": self.points,
+            "table_tolerance": self.tolerance,
+            "table_error_estimate": self.omega_error_estimate,
+            "table_shape_error_estimate": self.theta_error_estimate,
+            "table_wall_time_s": self.wall_time_s,
+        }
 
 
-def tabulate(problem: CoupledProblem, rigidity: float, slip_length: float, *,
-             tolerance: float = DEFAULT_TABLE_TOLERANCE, initial_points: int = INITIAL_TABLE_POINTS,
-             max_points: int = MAX_TABLE_POINTS, progress=None) -> QuasiStaticTable:
+def tabulate(
+    problem: CoupledProblem,
+    rigidity: float,
+    slip_length: float,
+    *,
+    tolerance: float = DEFAULT_TABLE_TOLERANCE,
+    initial_points: int = INITIAL_TABLE_POINTS,
+    max_points: int = MAX_TABLE_POINTS,
+    progress=None,
+) -> QuasiStaticTable:
     """The pi-periodic quasi-static table of ``problem`` at ``rigidity``, refined by doubling from
     ``initial_points`` angles until both interpolation error estimates are at most ``tolerance`` or
     ``max_points`` would be exceeded, or the estimate stops falling as the angles double
@@ -265,12 +283,25 @@ def tabulate(problem: CoupledProblem, rigidity: float, slip_length: float, *,
     Raises :class:`NoQuasiStaticState` when some angle has no quasi-static shape.
     """
     sampler = QuasiStaticSampler(problem, rigidity, slip_length, sample_tolerance(tolerance))
-    return refine_table(sampler, TableLayout(), tolerance=tolerance, initial_size=initial_points,
-                        max_points=max_points, progress=progress)
+    return refine_table(
+        sampler,
+        TableLayout(),
+        tolerance=tolerance,
+        initial_size=initial_points,
+        max_points=max_points,
+        progress=progress,
+    )
 
 
-def refine_table(sampler: QuasiStaticSampler, layout: TableLayout, *, tolerance: float, initial_size: int,
-                 max_points: int = MAX_TABLE_POINTS, progress=None) -> QuasiStaticTable:
+def refine_table(
+    sampler: QuasiStaticSampler,
+    layout: TableLayout,
+    *,
+    tolerance: float,
+    initial_size: int,
+    max_points: int = MAX_TABLE_POINTS,
+    progress=None,
+) -> QuasiStaticTable:
     """The table of ``layout`` from ``sampler``'s states, its size doubled from ``initial_size`` until
     both estimates meet ``tolerance`` (see :func:`tabulate`). The first angles start from the states
     the sampler already knows where it knows some (:meth:`QuasiStaticSampler.interpolated`), each
@@ -286,19 +317,25 @@ def refine_table(sampler: QuasiStaticSampler, layout: TableLayout, *, tolerance:
         error = max(omega_error, theta_error)
         converged = error <= tolerance
         if progress is not None:
-            progress(min(1.0, math.log2(size / initial_size + 1) / 6),
-                     f"table: {angles.size} angles, error {omega_error:.2g}")
-        status = (f"interpolation error estimates Omega {omega_error:.2g}, theta {theta_error:.2g} exceed "
-                  f"the tolerance {tolerance:g} with {angles.size} angles")
+            progress(
+                min(1.0, math.log2(size / initial_size + 1) / 6),
+                f"table: {angles.size} angles, error {omega_error:.2g}",
+            )
+        status = (
+            f"interpolation error estimates Omega {omega_error:.2g}, theta {theta_error:.2g} exceed "
+            f"the tolerance {tolerance:g} with {angles.size} angles"
+        )
         # A smooth manifold's estimate falls geometrically once resolved; one that does not fall by
         # half on two doublings in a row, far above the samples' own accuracy, has a jump (a switch
         # between solution branches, or a fold) that more angles cannot resolve.
         stalled = error > STALL_RATIO * previous and error > 100 * sampler.equilibrium_tolerance
         stalls = stalls + 1 if stalled else 0
         if not converged and stalls == 2:
-            status += (" and do not fall as the angles double (from "
-                       f"{previous:.2g}): the quasi-static shape is not a smooth function of phi here "
-                       "(it jumps between solution branches or folds)")
+            status += (
+                " and do not fall as the angles double (from "
+                f"{previous:.2g}): the quasi-static shape is not a smooth function of phi here "
+                "(it jumps between solution branches or folds)"
+            )
             break
         if converged or 2 * angles.size > max_points:
             status += f" (max_points {max_points})"
@@ -309,8 +346,19 @@ def refine_table(sampler: QuasiStaticSampler, layout: TableLayout, *, tolerance:
         sampler.sample(finer[1::2], layout.interpolant(theta).at(finer[1::2]))
         angles, size = finer, 2 * size
     status = "converged" if converged else status
-    return QuasiStaticTable(angles, omega, theta, sampler.deflections(angles), omega_error, theta_error,
-                            tolerance, converged, status, time.perf_counter() - start, layout)
+    return QuasiStaticTable(
+        angles,
+        omega,
+        theta,
+        sampler.deflections(angles),
+        omega_error,
+        theta_error,
+        tolerance,
+        converged,
+        status,
+        time.perf_counter() - start,
+        layout,
+    )
 
 
 def table_tolerance(scene) -> float:
@@ -325,25 +373,29 @@ def scene_table(scene, problem: CoupledProblem, progress=None) -> QuasiStaticTab
     to :func:`table_tolerance`. Raises ComputationError where it cannot be made to tolerance."""
     rigidity, tolerance = scene.platelet.rigidity, table_tolerance(scene)
     try:
-        table = tabulate(problem, rigidity, problem.platelet.slip_length, tolerance=tolerance,
-                         progress=progress)
+        table = tabulate(problem, rigidity, problem.platelet.slip_length, tolerance=tolerance, progress=progress)
     except NoQuasiStaticState as error:
-        raise ComputationError(f"the quasi-static table: {error} (rigidity {rigidity:g}); the manifold must "
-                               "exist at every orientation (use numerics.quasi_static = 'direct' for a "
-                               "trajectory)") from None
+        raise ComputationError(
+            f"the quasi-static table: {error} (rigidity {rigidity:g}); the manifold must "
+            "exist at every orientation (use numerics.quasi_static = 'direct' for a "
+            "trajectory)"
+        ) from None
     return converged_table(table)
 
 
 def converged_table(table: QuasiStaticTable) -> QuasiStaticTable:
     """``table``, or ComputationError with its status where it did not reach its tolerance."""
     if not table.converged:
-        raise ComputationError(f"the quasi-static table: {table.status}; loosen numerics.tolerance (or "
-                               "use numerics.quasi_static = 'direct' for a trajectory)")
+        raise ComputationError(
+            f"the quasi-static table: {table.status}; loosen numerics.tolerance (or "
+            "use numerics.quasi_static = 'direct' for a trajectory)"
+        )
     return table
 
 
-def tabulated_rhs(t: Float[Array, ""], phi: Float[Array, ""],
-                  omega: TrigInterpolant | ChebyshevInterpolant) -> Float[Array, ""]:
+def tabulated_rhs(
+    t: Float[Array, ""], phi: Float[Array, ""], omega: TrigInterpolant | ChebyshevInterpolant
+) -> Float[Array, ""]:
     """dphi/dt = Omega*(phi) from the table's interpolant; ``t`` is unused (steady flow)."""
     del t
     return omega(phi)

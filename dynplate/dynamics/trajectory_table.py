@@ -80,11 +80,20 @@ def trajectory_table(scene, problem: CoupledProblem, progress=None) -> QuasiStat
         raise ComputationError(f"the quasi-static table: {error} (rigidity {rigidity:g})") from None
     if progress is not None:
         progress(0.0, "table: marching the phase line")
-    outcome = phase_line_outcome(problem, rigidity, slip_length, phi0=phi0, step=MARCH_STEP,
-                                 root_tolerance=SECANT_ROOT_TOLERANCE, sampler=sampler)
+    outcome = phase_line_outcome(
+        problem,
+        rigidity,
+        slip_length,
+        phi0=phi0,
+        step=MARCH_STEP,
+        root_tolerance=SECANT_ROOT_TOLERANCE,
+        sampler=sampler,
+    )
     if outcome.outcome == "failed":
-        raise ComputationError(f"the quasi-static table: {outcome.message} (rigidity {rigidity:g}); a "
-                               "direct-mode run stops at the same angle, with the steps before it kept")
+        raise ComputationError(
+            f"the quasi-static table: {outcome.message} (rigidity {rigidity:g}); a "
+            "direct-mode run stops at the same angle, with the steps before it kept"
+        )
     if outcome.aligns:
         interval = swept_interval(phi0, outcome.phi_c, outcome.beyond)
         far_end = np.array([interval[1] if interval[0] == phi0 else interval[0]])
@@ -93,9 +102,11 @@ def trajectory_table(scene, problem: CoupledProblem, progress=None) -> QuasiStat
         omega_far = sampler.sample(far_end, sampler.interpolated(far_end, periodic=False))[0]
         if omega_far * math.copysign(1.0, outcome.beyond - phi0) > 0.0:
             interval = (min(phi0, outcome.beyond), max(phi0, outcome.beyond))
-        table = refine_table(sampler, TableLayout(interval), tolerance=tolerance,
-                             initial_size=INITIAL_INTERVAL_DEGREE, progress=progress)
+        table = refine_table(
+            sampler, TableLayout(interval), tolerance=tolerance, initial_size=INITIAL_INTERVAL_DEGREE, progress=progress
+        )
     else:
-        table = refine_table(sampler, TableLayout(), tolerance=tolerance, initial_size=INITIAL_TABLE_POINTS,
-                             progress=progress)
+        table = refine_table(
+            sampler, TableLayout(), tolerance=tolerance, initial_size=INITIAL_TABLE_POINTS, progress=progress
+        )
     return replace(converged_table(table), wall_time_s=time.perf_counter() - start)  # the march included

@@ -54,6 +54,7 @@ SHAPE_RATE_STEP = 1e-5
 SHAPE_RATE_TOLERANCE = 1e-3
 SHAPE_RATES = ("difference", "forward")
 
+
 def _shear_weights(phi: Float[Array, ""]) -> Float[Array, " 3"]:
     return jnp.stack([jnp.ones_like(phi), jnp.cos(2.0 * phi), jnp.sin(2.0 * phi)])
 
@@ -103,8 +104,7 @@ class QuasiStaticSolution(eqx.Module):
     diagnostics: CouplingDiagnostics
 
 
-def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity, max_iterations,
-                 tolerance):
+def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity, max_iterations, tolerance):
     """Quasi-static shape theta* at state.phi, from the carried shape.
 
     Fixed-point iteration of the coupled map G first (one map per iteration), Anderson-accelerated
@@ -117,6 +117,7 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
 
     Returns a :class:`QuasiStaticSolution`.
     """
+
     def mapping(theta, phi):
         return coupled_map(body, theta, phi, slip_length, rigidity)
 
@@ -135,8 +136,7 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
         d_residual = jnp.where(known, residuals[1:] - residuals[:-1], 0.0)
         gamma = jnp.linalg.lstsq(d_residual.T, residual)[0]
         mixed = x + residual - (d_input + d_residual).T @ gamma
-        return (mixed, x, image, omega, k + 1, jnp.max(jnp.abs(residual)), change, status, inputs,
-                residuals)
+        return (mixed, x, image, omega, k + 1, jnp.max(jnp.abs(residual)), change, status, inputs, residuals)
 
     def picard_unfinished(carry):
         _, _, image, _, k, change, previous, status, _, _ = carry
@@ -146,10 +146,10 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
     inf = jnp.asarray(jnp.inf)
     ok = jnp.asarray(COUPLING_OK, dtype=jnp.int32)
     history = jnp.zeros((ANDERSON_MEMORY + 1, state.theta.shape[0]))
-    start = (state.theta, state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, inf, ok,
-             history, history)
+    start = (state.theta, state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, inf, ok, history, history)
     _, input_p, theta_p, omega_p, count_p, change_p, _, status_p, _, _ = jax.lax.while_loop(
-        picard_unfinished, picard, start)
+        picard_unfinished, picard, start
+    )
     picard_found = (status_p == COUPLING_OK) & small(change_p, theta_p) & jnp.isfinite(omega_p)
 
     def newton_step(carry):
@@ -161,33 +161,54 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
             return v - jax.jvp(lambda th: mapping(th, state.phi)[0], (theta,), (v,))[1]
 
         def corrected(_):
-            return theta + gmres(operator, residual, tolerance=NEWTON_KRYLOV_TOLERANCE,
-                                 max_iterations=min(body.grid.size, MAX_KRYLOV_DIMENSION)).x
+            return (
+                theta
+                + gmres(
+                    operator,
+                    residual,
+                    tolerance=NEWTON_KRYLOV_TOLERANCE,
+                    max_iterations=min(body.grid.size, MAX_KRYLOV_DIMENSION),
+                ).x
+            )
 
         # The step's own residual decides convergence; the Krylov solve runs only when it is needed.
         done = small(jnp.max(jnp.abs(residual)), theta) | (status != COUPLING_OK)
-        return (jax.lax.cond(done, lambda _: new, corrected, None), theta, omega, k + 1,
-                jnp.max(jnp.abs(residual)), status)
+        return (
+            jax.lax.cond(done, lambda _: new, corrected, None),
+            theta,
+            omega,
+            k + 1,
+            jnp.max(jnp.abs(residual)),
+            status,
+        )
 
     def newton_unfinished(carry):
         theta, _, _, k, change, status = carry
-        return ((k < NEWTON_ITERATIONS) & ~small(change, theta) & (status == COUPLING_OK)
-                & jnp.all(jnp.isfinite(theta)))
+        return (k < NEWTON_ITERATIONS) & ~small(change, theta) & (status == COUPLING_OK) & jnp.all(jnp.isfinite(theta))
 
     def newton(_):
         theta, last_input, omega, count, change, status = jax.lax.while_loop(
-            newton_unfinished, newton_step,
-            (state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, ok))
+            newton_unfinished, newton_step, (state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, ok)
+        )
         found = (status == COUPLING_OK) & small(change, theta) & jnp.isfinite(omega)
-        return theta, last_input, omega, found, CouplingDiagnostics(
-            count.astype(float), change, jnp.asarray(1.0), status.astype(float))
+        return (
+            theta,
+            last_input,
+            omega,
+            found,
+            CouplingDiagnostics(count.astype(float), change, jnp.asarray(1.0), status.astype(float)),
+        )
 
     def fixed_point(_):
-        return theta_p, input_p, omega_p, picard_found, CouplingDiagnostics(
-            count_p.astype(float), change_p, jnp.asarray(0.0), status_p.astype(float))
+        return (
+            theta_p,
+            input_p,
+            omega_p,
+            picard_found,
+            CouplingDiagnostics(count_p.astype(float), change_p, jnp.asarray(0.0), status_p.astype(float)),
+        )
 
-    theta_star, last_input, omega, found, diagnostics = jax.lax.cond(picard_found, fixed_point, newton,
-                                                                     None)
+    theta_star, last_input, omega, found, diagnostics = jax.lax.cond(picard_found, fixed_point, newton, None)
     return QuasiStaticSolution(theta_star, last_input, omega, found, mapping, diagnostics)
 
 
@@ -243,8 +264,7 @@ class FlexibleField(eqx.Module):
 
         if self.shape_rate == "forward":
             theta_star = equilibrium.theta
-            _, along_phi = jax.jvp(lambda phi: image(theta_star, phi), (state.phi,),
-                                   (jnp.ones_like(state.phi),))
+            _, along_phi = jax.jvp(lambda phi: image(theta_star, phi), (state.phi,), (jnp.ones_like(state.phi),))
 
             def operator(v):
                 return v - jax.jvp(lambda theta: image(theta, state.phi), (theta_star,), (v,))[1]
@@ -257,15 +277,22 @@ class FlexibleField(eqx.Module):
                 scale = step / jnp.maximum(jnp.max(jnp.abs(v)), jnp.finfo(float).tiny)
                 return v - (image(base + scale * v, state.phi) - image_of_base) / scale
 
-        return gmres(operator, along_phi, tolerance=self.sensitivity_tolerance,
-                     max_iterations=min(self.body.grid.size, MAX_KRYLOV_DIMENSION))
+        return gmres(
+            operator,
+            along_phi,
+            tolerance=self.sensitivity_tolerance,
+            max_iterations=min(self.body.grid.size, MAX_KRYLOV_DIMENSION),
+        )
 
     def __call__(self, t, state: FlexibleState, args) -> FlexibleState:
         del t
         equilibrium = self._equilibrium(state, args)
         sensitivity = self._sensitivity(state, equilibrium)
-        ok = (equilibrium.found & jnp.all(jnp.isfinite(sensitivity.x))
-              & (sensitivity.relative_residual <= self.sensitivity_tolerance))
+        ok = (
+            equilibrium.found
+            & jnp.all(jnp.isfinite(sensitivity.x))
+            & (sensitivity.relative_residual <= self.sensitivity_tolerance)
+        )
         nan = jnp.asarray(jnp.nan)
         omega = equilibrium.omega
         return FlexibleState(jnp.where(ok, omega, nan), jnp.where(ok, sensitivity.x * omega, nan))
@@ -277,8 +304,11 @@ class FlexibleField(eqx.Module):
         del t
         equilibrium = self._equilibrium(state, args)
         nan = jnp.asarray(jnp.nan)
-        return (FlexibleState(state.phi, jnp.where(equilibrium.found, equilibrium.theta, nan)),
-                jnp.where(equilibrium.found, equilibrium.omega, nan), equilibrium.diagnostics)
+        return (
+            FlexibleState(state.phi, jnp.where(equilibrium.found, equilibrium.theta, nan)),
+            jnp.where(equilibrium.found, equilibrium.omega, nan),
+            equilibrium.diagnostics,
+        )
 
     def diagnose(self, state: FlexibleState, args) -> FlexibleDiagnosis:
         """What the right-hand side meets at ``state``: equilibrium found or not, and the sensitivity

@@ -55,9 +55,9 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from dynplate.core.model import BeamModel
 from dynplate.elastic.beam_grid import BeamGrid
 from dynplate.elastic.loads import Loads, half_body_fluid_load
-from dynplate.core.model import BeamModel
 
 NEWTON_ITERATIONS = 30
 NEWTON_TOLERANCE = 1e-13
@@ -91,8 +91,7 @@ def _integrate_profile(grid: BeamGrid, u, first_end, second_end):
 def solve_beam(grid: BeamGrid, loads: Loads, rigidity: Float[Array, ""], model: BeamModel) -> BeamSolution:
     """Solve the beam for fixed loads (jit-able; ``model`` static)."""
     # Static weight of the torque density: 0 (off), -1 (reversed, the sign experiment) or 1.
-    q_weight = (0.0 if not model.torque_density else
-                -1.0 if model.equations == "reversed_torque_density" else 1.0)
+    q_weight = 0.0 if not model.torque_density else -1.0 if model.equations == "reversed_torque_density" else 1.0
     q = q_weight * loads.torque_density
     q_slope = q_weight * loads.torque_density_slope
     q_edge = q_weight * loads.torque_density_at_edge
@@ -163,8 +162,9 @@ def solve_beam(grid: BeamGrid, loads: Loads, rigidity: Float[Array, ""], model: 
     return BeamSolution(theta, first, second, tension, shear, converged, iterations, final, edge_residual)
 
 
-def half_body_balance(grid: BeamGrid, loads: Loads, solution: BeamSolution,
-                      rigidity: Float[Array, ""]) -> tuple[Float[Array, " 2"], Float[Array, ""]]:
+def half_body_balance(
+    grid: BeamGrid, loads: Loads, solution: BeamSolution, rigidity: Float[Array, ""]
+) -> tuple[Float[Array, " 2"], Float[Array, ""]]:
     """Force (2,) and torque residuals of the left half body in the solved shape: internal N(0), M(0)
     plus the fluid load (components g_n, g_s, q, F_E, T_E placed on that shape).
 

@@ -80,8 +80,13 @@ def _panel_operators(order: int):
     first = legendre.legvander(nodes, order - 2) @ legendre.legder(np.eye(order), axis=0)
     integrals = legendre.legvander(nodes, order) @ legendre.legint(np.eye(order), lbnd=-1.0, axis=0)
     ends = legendre.legvander(np.array([-1.0, 1.0]), order - 1)
-    return (integrals @ to_coefficients, first @ to_coefficients, ends[0] @ to_coefficients,
-            ends[1] @ to_coefficients, weights)
+    return (
+        integrals @ to_coefficients,
+        first @ to_coefficients,
+        ends[0] @ to_coefficients,
+        ends[1] @ to_coefficients,
+        weights,
+    )
 
 
 def beam_grid(shape: BodyShape) -> BeamGrid:
@@ -91,8 +96,9 @@ def beam_grid(shape: BodyShape) -> BeamGrid:
     order = shape.nodes_per_panel
     s_nodes, eta_nodes = shape.material_s, shape.material_eta
     face_panel = ~shape.in_edge_region
-    left_bottom = [k for k in range(shape.panel_count)
-                   if face_panel[k] and eta_nodes[k, 0] < 0 and s_nodes[k].mean() < 0]
+    left_bottom = [
+        k for k in range(shape.panel_count) if face_panel[k] and eta_nodes[k, 0] < 0 and s_nodes[k].mean() < 0
+    ]
     left_bottom.sort(key=lambda k: s_nodes[k, 0])
     integrate, differentiate, left_row, right_row, reference_weights = _panel_operators(order)
 
@@ -104,7 +110,7 @@ def beam_grid(shape: BodyShape) -> BeamGrid:
         half = 0.5 * (s_nodes[k, -1] - s_nodes[k, 0]) / (gauss_legendre(order)[0][-1])
         block = slice(j * order, (j + 1) * order)
         cumulative[block, block] = half * integrate
-        cumulative[(j + 1) * order:, block] = half * reference_weights  # full panel for later rows
+        cumulative[(j + 1) * order :, block] = half * reference_weights  # full panel for later rows
         derivative[block, block] = differentiate / half
         weights[block] = half * reference_weights
     left_end = np.zeros(count)
@@ -128,11 +134,20 @@ def beam_grid(shape: BodyShape) -> BeamGrid:
     top_nodes[face_beam_index[np.searchsorted(face_nodes, top_left)]] = top_left
     edge = np.flatnonzero(~face)
     return BeamGrid(
-        s=beam_s, weights=weights, cumulative=cumulative, derivative=derivative, left_end=left_end,
-        right_end=right_end, bottom_nodes=bottom_nodes, top_nodes=top_nodes,
-        half_thickness=np.abs(flat_eta[bottom_nodes]), face_nodes=face_nodes,
-        face_beam_index=face_beam_index, face_sign=face_sign,
+        s=beam_s,
+        weights=weights,
+        cumulative=cumulative,
+        derivative=derivative,
+        left_end=left_end,
+        right_end=right_end,
+        bottom_nodes=bottom_nodes,
+        top_nodes=top_nodes,
+        half_thickness=np.abs(flat_eta[bottom_nodes]),
+        face_nodes=face_nodes,
+        face_beam_index=face_beam_index,
+        face_sign=face_sign,
         left_edge_nodes=edge[flat_s[edge] < 0],
-        slender_half_length=shape.slender_half_length, corner_radius=shape.corner_radius,
+        slender_half_length=shape.slender_half_length,
+        corner_radius=shape.corner_radius,
         nodes_per_panel=order,
     )

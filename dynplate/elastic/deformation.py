@@ -43,8 +43,9 @@ def deflection_of(grid: BeamGrid, theta: np.ndarray) -> float:
     """:func:`deflection` of a shape at hand, in numpy (eager JAX would compile, then dispatch, a
     program per operation: 0.18 s the first time, 1 ms a call after; this takes microseconds)."""
     theta = np.asarray(theta, dtype=float)
-    return float(np.asarray(grid.weights) @ np.sin(theta)
-                 + grid.corner_radius * np.sin(np.asarray(grid.left_end) @ theta))
+    return float(
+        np.asarray(grid.weights) @ np.sin(theta) + grid.corner_radius * np.sin(np.asarray(grid.left_end) @ theta)
+    )
 
 
 def deformed_surface(shape: BodyShape, grid: BeamGrid, theta: Float[Array, " M"]) -> Surface:

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 import numpy as np
 
+from dynplate.core.platelet import Discretization, Platelet
 from dynplate.elastic.beam_grid import beam_grid
 from dynplate.elastic.loads import beam_loads
-from dynplate.core.platelet import Discretization, Platelet
 from dynplate.stokes.rigid_body import assemble_rigid_body
 
 
@@ -55,8 +55,9 @@ class FlatLoads:
         return self.edge_torque_density_slope / self.edge_normal
 
 
-def flat_loads(platelet: Platelet, discretization: Discretization = Discretization(),
-               phi: float | None = None) -> FlatLoads:
+def flat_loads(
+    platelet: Platelet, discretization: Discretization = Discretization(), phi: float | None = None
+) -> FlatLoads:
     """Loads on the undeformed ``platelet`` at ``phi``; by default at phi_c where the body aligns, else
     at phi = 0."""
     body = assemble_rigid_body(platelet, discretization)
@@ -68,15 +69,22 @@ def flat_loads(platelet: Platelet, discretization: Discretization = Discretizati
     grid = beam_grid(body.shape)
     loads = beam_loads(grid, body.surface, motion.traction, jnp.zeros(grid.size))
     derivative, right, left = (np.asarray(m) for m in (grid.derivative, grid.right_end, grid.left_end))
-    normal, q, q_slope = (np.asarray(v) for v in (loads.normal, loads.torque_density,
-                                                   loads.torque_density_slope))
+    normal, q, q_slope = (np.asarray(v) for v in (loads.normal, loads.torque_density, loads.torque_density_slope))
     return FlatLoads(
-        platelet=platelet, phi=angle, aligned=aligned, s=np.asarray(grid.s), normal=normal,
-        torque_density=q, torque_density_slope=q_slope,
+        platelet=platelet,
+        phi=angle,
+        aligned=aligned,
+        s=np.asarray(grid.s),
+        normal=normal,
+        torque_density=q,
+        torque_density_slope=q_slope,
         centre_torque_density=float(right @ q),
         centre_normal_slope=float(right @ (derivative @ normal)),
         centre_torque_curvature=float(right @ (derivative @ q_slope)),
-        edge_torque_density=float(loads.torque_density_at_edge), edge_normal=float(left @ normal),
-        edge_torque_density_slope=float(left @ q_slope), edge_force_n=float(loads.edge_force_n),
-        edge_force_s=float(loads.edge_force_s), edge_torque=float(loads.edge_torque),
+        edge_torque_density=float(loads.torque_density_at_edge),
+        edge_normal=float(left @ normal),
+        edge_torque_density_slope=float(left @ q_slope),
+        edge_force_n=float(loads.edge_force_n),
+        edge_force_s=float(loads.edge_force_s),
+        edge_torque=float(loads.edge_torque),
     )

@@ -45,8 +45,7 @@ class Loads(eqx.Module):
     edge_torque: Float[Array, ""]
 
 
-def beam_loads(grid: BeamGrid, surface: Surface, traction: Float[Array, "N 2"],
-               theta: Float[Array, " M"]) -> Loads:
+def beam_loads(grid: BeamGrid, surface: Surface, traction: Float[Array, "N 2"], theta: Float[Array, " M"]) -> Loads:
     """Loads of Eqs. (6-8) on the body whose centerline is given by ``theta`` at the beam nodes."""
     h = jnp.asarray(grid.half_thickness)
     slope = jnp.asarray(grid.derivative) @ theta
@@ -86,10 +85,10 @@ def half_body_fluid_load(grid: BeamGrid, loads: Loads, theta: Float[Array, " M"]
     tangent = jnp.stack([jnp.cos(theta), -jnp.sin(theta)], axis=-1)
     normal = jnp.stack([jnp.sin(theta), jnp.cos(theta)], axis=-1)
     g = loads.tangential[:, None] * tangent + loads.normal[:, None] * normal
-    edge_force = (loads.edge_force_s * jnp.stack([jnp.cos(theta_end), -jnp.sin(theta_end)])
-                  + loads.edge_force_n * jnp.stack([jnp.sin(theta_end), jnp.cos(theta_end)]))
+    edge_force = loads.edge_force_s * jnp.stack(
+        [jnp.cos(theta_end), -jnp.sin(theta_end)]
+    ) + loads.edge_force_n * jnp.stack([jnp.sin(theta_end), jnp.cos(theta_end)])
     weights = jnp.asarray(grid.weights)
     force = weights @ g + edge_force
-    torque = (weights @ (loads.torque_density + _cross(x0, g)) + loads.edge_torque
-              + _cross(x0_end, edge_force))
+    torque = weights @ (loads.torque_density + _cross(x0, g)) + loads.edge_torque + _cross(x0_end, edge_force)
     return force, torque

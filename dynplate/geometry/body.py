@@ -6,10 +6,9 @@ Bent bodies (slender region on a bent centerline, rigid edge pieces) are built b
 
 import jax.numpy as jnp
 
-from dynplate.runtime.program_cache import persistent_jit
-
 from dynplate.geometry.panels import Surface, surface_from_points
 from dynplate.geometry.shapes import BodyShape
+from dynplate.runtime.program_cache import persistent_jit
 
 
 @persistent_jit

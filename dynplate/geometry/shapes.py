@@ -24,9 +24,9 @@ from math import ceil, pi
 import equinox as eqx
 import numpy as np
 
-from dynplate.numerics.legendre import gauss_legendre
 from dynplate.core.limits import INTERLAYER_DISTANCE_ANGSTROM
 from dynplate.core.platelet import Discretization, Platelet
+from dynplate.numerics.legendre import gauss_legendre
 
 
 class BodyShape(eqx.Module):
@@ -118,8 +118,7 @@ class _Segment:
         return self.s_of(u), self.eta_of(u), flags
 
 
-def _arc(center_s: float, center_eta: float, radius: float, start: float, stop: float, panels: int,
-         joint_levels: int):
+def _arc(center_s: float, center_eta: float, radius: float, start: float, stop: float, panels: int, joint_levels: int):
     return _Segment(
         refine_toward_ends(np.linspace(start, stop, panels + 1), joint_levels),
         lambda u: center_s + radius * np.cos(u),
@@ -173,13 +172,13 @@ def graphene(
     length = 1.0 - xi
     face = graded_breakpoints(length, b, resolution)
     first_panel = face[1]
+
     # Edge panels about as long as the first face panel (a little longer: the traction there is smooth).
     def count(arc_length: float) -> int:
         return max(1, ceil(arc_length / (1.5 * first_panel)))
 
     # Breakpoints of a whole face from s = -L to L, mirror-symmetric about s = 0.
-    whole_face = refine_toward_ends(
-        np.concatenate([-length + face, (length - face[::-1])[1:]]), joint_levels)
+    whole_face = refine_toward_ends(np.concatenate([-length + face, (length - face[::-1])[1:]]), joint_levels)
     bottom = _Segment(whole_face, lambda u: u, lambda u: np.full_like(u, -b), False)
     top = _Segment(whole_face, lambda u: -u, lambda u: np.full_like(u, b), False)
 
@@ -193,14 +192,22 @@ def graphene(
         face_panels = count(2 * flat)
         right = [
             _arc(length, -flat, xi, -pi / 2, 0.0, quarter, joint_levels),
-            _Segment(refine_toward_ends(np.linspace(-flat, flat, face_panels + 1), joint_levels), lambda u: np.full_like(u, 1.0),
-                     lambda u: u, True),
+            _Segment(
+                refine_toward_ends(np.linspace(-flat, flat, face_panels + 1), joint_levels),
+                lambda u: np.full_like(u, 1.0),
+                lambda u: u,
+                True,
+            ),
             _arc(length, flat, xi, 0.0, pi / 2, quarter, joint_levels),
         ]
         left = [
             _arc(-length, flat, xi, pi / 2, pi, quarter, joint_levels),
-            _Segment(refine_toward_ends(np.linspace(-flat, flat, face_panels + 1), joint_levels), lambda u: np.full_like(u, -1.0),
-                     lambda u: -u, True),
+            _Segment(
+                refine_toward_ends(np.linspace(-flat, flat, face_panels + 1), joint_levels),
+                lambda u: np.full_like(u, -1.0),
+                lambda u: -u,
+                True,
+            ),
             _arc(-length, -flat, xi, pi, 3 * pi / 2, quarter, joint_levels),
         ]
     segments = [bottom, *right, top, *left]
@@ -229,10 +236,14 @@ def ellipse(aspect_ratio: float, *, resolution: int, nodes_per_panel: int) -> Bo
 def build_shape(platelet: Platelet, discretization: Discretization = Discretization()) -> BodyShape:
     """The panelled profile of ``platelet`` (validated on its construction)."""
     if platelet.shape == "graphene":
-        return graphene(platelet.aspect_ratio, layers=platelet.layers,
-                        corner_radius_angstrom=platelet.corner_radius_angstrom,
-                        resolution=discretization.resolution,
-                        nodes_per_panel=discretization.nodes_per_panel,
-                        joint_levels=discretization.joint_levels)
-    return ellipse(platelet.aspect_ratio, resolution=discretization.resolution,
-                   nodes_per_panel=discretization.nodes_per_panel)
+        return graphene(
+            platelet.aspect_ratio,
+            layers=platelet.layers,
+            corner_radius_angstrom=platelet.corner_radius_angstrom,
+            resolution=discretization.resolution,
+            nodes_per_panel=discretization.nodes_per_panel,
+            joint_levels=discretization.joint_levels,
+        )
+    return ellipse(
+        platelet.aspect_ratio, resolution=discretization.resolution, nodes_per_panel=discretization.nodes_per_panel
+    )

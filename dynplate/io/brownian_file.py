@@ -30,9 +30,11 @@ GROUP = "brownian"
 # Values of phi read or written at a time (256 MB): a million realisations are streamed in blocks of
 # rows, never loaded whole.
 BLOCK_VALUES = 1 << 25
-DESCRIPTIONS = {"t": ("1", "time t times the shear rate"),
-                "realisation": ("1", "index of the Langevin realisation"),
-                "phi": ("rad", "orientation phi (unwrapped) of each realisation")}
+DESCRIPTIONS = {
+    "t": ("1", "time t times the shear rate"),
+    "realisation": ("1", "index of the Langevin realisation"),
+    "phi": ("rad", "orientation phi (unwrapped) of each realisation"),
+}
 
 
 @dataclass(frozen=True)
@@ -72,15 +74,19 @@ class BrownianPaths:
     @property
     def message(self) -> str:
         if self.outcome == "killed":
-            return (f"the run stopped without finishing ({self.writer.describe()}): the file holds "
-                    f"{self.t.size} saved times to t = {self.t[-1] if self.t.size else 0.0:.6g}")
+            return (
+                f"the run stopped without finishing ({self.writer.describe()}): the file holds "
+                f"{self.t.size} saved times to t = {self.t[-1] if self.t.size else 0.0:.6g}"
+            )
         return str(self.attributes.get("message", ""))
 
     @property
     def drift_coefficients(self) -> tuple[np.ndarray, np.ndarray]:
         """(cosines, sines) of the drift Omega(phi) the paths followed."""
-        return tuple(np.asarray(json.loads(value) if isinstance(value, str) else value, dtype=float)
-                     for value in (self.attributes["drift_cosines"], self.attributes["drift_sines"]))
+        return tuple(
+            np.asarray(json.loads(value) if isinstance(value, str) else value, dtype=float)
+            for value in (self.attributes["drift_cosines"], self.attributes["drift_sines"])
+        )
 
 
 class BrownianWriter:
@@ -93,8 +99,13 @@ class BrownianWriter:
         group = file.create_group(GROUP)
         group.create_dataset("t", shape=(0,), maxshape=(None,), dtype="f8", chunks=(256,))
         group.create_dataset("realisation", data=np.arange(realisations))
-        group.create_dataset("phi", shape=(0, realisations), maxshape=(None, realisations), dtype="f8",
-                             chunks=(max(1, min(64, 2 ** 20 // (8 * realisations))), realisations))
+        group.create_dataset(
+            "phi",
+            shape=(0, realisations),
+            maxshape=(None, realisations),
+            dtype="f8",
+            chunks=(max(1, min(64, 2**20 // (8 * realisations))), realisations),
+        )
         for name, (units, long_name) in DESCRIPTIONS.items():
             group[name].attrs.update(units=units, long_name=long_name)
         group["t"].make_scale("t")
@@ -140,15 +151,21 @@ def read_brownian(path: str | Path) -> BrownianPaths:
     with open_for_reading(path) as file:
         group = file[GROUP]
         rows = min(group["t"].shape[0], group["phi"].shape[0])
-        attributes = {key: (value.decode() if isinstance(value, bytes) else
-                            value.item() if isinstance(value, np.generic) else value)
-                      for key, value in file.attrs.items()}
-        return BrownianPaths(group["t"][:rows], int(group["phi"].shape[1]), attributes, Path(path),
-                             writer_status(path))
+        attributes = {
+            key: (
+                value.decode() if isinstance(value, bytes) else value.item() if isinstance(value, np.generic) else value
+            )
+            for key, value in file.attrs.items()
+        }
+        return BrownianPaths(group["t"][:rows], int(group["phi"].shape[1]), attributes, Path(path), writer_status(path))
 
 
-MOMENTS = {"mean_cos_2phi": (np.cos, 2), "mean_sin_2phi": (np.sin, 2), "mean_cos_4phi": (np.cos, 4),
-           "mean_sin_4phi": (np.sin, 4)}
+MOMENTS = {
+    "mean_cos_2phi": (np.cos, 2),
+    "mean_sin_2phi": (np.sin, 2),
+    "mean_cos_4phi": (np.cos, 4),
+    "mean_sin_4phi": (np.sin, 4),
+}
 
 
 def path_statistics(paths: BrownianPaths, burn_in: float) -> dict:

@@ -114,11 +114,15 @@ class WriterLock:
             raise ParameterError(
                 f"output {str(path)!r} is being written by another run (pid {record.get('pid')} on "
                 f"{record.get('host')}, started {record.get('started')}); wait for it to end, or stop "
-                "it (Ctrl-C or SIGTERM keeps every step so far) and then resume") from None
+                "it (Ctrl-C or SIGTERM keeps every step so far) and then resume"
+            ) from None
         handle.seek(0)
         handle.truncate()
-        handle.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
-                                 "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}))
+        handle.write(
+            json.dumps(
+                {"pid": os.getpid(), "host": socket.gethostname(), "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+            )
+        )
         handle.flush()
         self._handle = handle
 
@@ -145,8 +149,7 @@ class CommittedFile:
             working = working_path(self.path)
             if create:
                 if self.path.exists():
-                    raise FileExistsError(f"output file {str(self.path)!r} exists; choose another path or "
-                                          "remove it")
+                    raise FileExistsError(f"output file {str(self.path)!r} exists; choose another path or remove it")
                 self.file = h5py.File(working, "w")
             else:
                 copy_committed(self.path, working)
@@ -162,8 +165,11 @@ class CommittedFile:
         own checkpoints) once 1 / COMMIT_SHARE times the last commit's duration has passed, any other
         once COMMIT_INTERVAL_S has."""
         elapsed = time.perf_counter() - self._last_commit
-        return elapsed >= (self._commit_duration / COMMIT_SHARE if due else
-                           max(COMMIT_INTERVAL_S, self._commit_duration / COMMIT_SHARE))
+        return elapsed >= (
+            self._commit_duration / COMMIT_SHARE
+            if due
+            else max(COMMIT_INTERVAL_S, self._commit_duration / COMMIT_SHARE)
+        )
 
     def commit(self, *, due: bool = True) -> bool:
         """Publish the working file at ``path`` if it is time (:meth:`commit_is_due`). Returns whether
@@ -233,15 +239,17 @@ def file_kind(path: str | Path, command: str) -> str:
     sweep's NetCDF, another HDF5 file)."""
     path = Path(path)
     if not path.is_file():
-        raise ParameterError(f"{command}: file {str(path)!r} does not exist" if not path.is_dir() else
-                             f"{command}: {str(path)!r} is a directory; give a file written by dynplate simulate")
+        raise ParameterError(
+            f"{command}: file {str(path)!r} does not exist"
+            if not path.is_dir()
+            else f"{command}: {str(path)!r} is a directory; give a file written by dynplate simulate"
+        )
     try:
         is_hdf5 = h5py.is_hdf5(path)
     except (OSError, RuntimeError):  # a header too short to tell
         is_hdf5 = False
     if not is_hdf5:
-        raise ParameterError(f"{command}: {str(path)!r} is not an HDF5 file; give a file written by "
-                             "dynplate simulate")
+        raise ParameterError(f"{command}: {str(path)!r} is not an HDF5 file; give a file written by dynplate simulate")
     try:
         with open_for_reading(path) as file:
             groups, attributes = set(file), set(file.attrs)
@@ -252,7 +260,11 @@ def file_kind(path: str | Path, command: str) -> str:
     if "brownian" in groups:
         return "brownian"
     if "sweep_toml" in attributes:
-        raise ParameterError(f"{command}: {str(path)!r} is a sweep file (written by dynplate sweep); use "
-                             "dynplate plot-sweep, or open it with xarray")
-    raise ParameterError(f"{command}: {str(path)!r} is an HDF5 file but not one dynplate simulate wrote "
-                         f"(groups: {', '.join(sorted(groups)) or 'none'})")
+        raise ParameterError(
+            f"{command}: {str(path)!r} is a sweep file (written by dynplate sweep); use "
+            "dynplate plot-sweep, or open it with xarray"
+        )
+    raise ParameterError(
+        f"{command}: {str(path)!r} is an HDF5 file but not one dynplate simulate wrote "
+        f"(groups: {', '.join(sorted(groups)) or 'none'})"
+    )

@@ -12,13 +12,25 @@ from dynplate.io.json_records import json_safe
 from dynplate.io.run_file import WriterStatus, open_for_reading, writer_status
 from dynplate.io.trajectory_file import SHAPE_FIELDS, TRAJECTORY_FIELDS, plain_value
 
-
 # Attributes echoed in a trajectory's summary where the run has them (accuracy, quasi-static mode,
 # health of the flat body's solve).
-SUMMARY_EXTRAS = ("discretization_choice", "tolerance", "error_estimate", "quasi_static", "table_kind",
-                  "table_lower", "table_upper", "table_points", "table_tolerance", "table_error_estimate",
-                  "table_shape_error_estimate", "table_wall_time_s", "solve_residual", "condition_estimate",
-                  "rounding_error_estimate")
+SUMMARY_EXTRAS = (
+    "discretization_choice",
+    "tolerance",
+    "error_estimate",
+    "quasi_static",
+    "table_kind",
+    "table_lower",
+    "table_upper",
+    "table_points",
+    "table_tolerance",
+    "table_error_estimate",
+    "table_shape_error_estimate",
+    "table_wall_time_s",
+    "solve_residual",
+    "condition_estimate",
+    "rounding_error_estimate",
+)
 
 
 def revolutions_summary(half_turn_times: np.ndarray, half_turn_time_error: np.ndarray | None) -> dict:
@@ -30,8 +42,11 @@ def revolutions_summary(half_turn_times: np.ndarray, half_turn_time_error: np.nd
     if full_turns.size == 0:
         return {"revolutions": 0}
     periods = np.diff(np.concatenate([[0.0], full_turns]))
-    summary = {"period": float(full_turns[-1] / full_turns.size), "period_spread": float(np.ptp(periods)),
-               "revolutions": int(full_turns.size)}
+    summary = {
+        "period": float(full_turns[-1] / full_turns.size),
+        "period_spread": float(np.ptp(periods)),
+        "revolutions": int(full_turns.size),
+    }
     if half_turn_time_error is not None and len(half_turn_time_error) == times.size:
         accumulated = float(np.asarray(half_turn_time_error)[1::2][-1])
         summary["period_error_estimate"] = (accumulated + 2.0 * float(np.spacing(full_turns[-1]))) / full_turns.size
@@ -96,13 +111,17 @@ class Trajectory:
     @property
     def message(self) -> str:
         if self.outcome == "killed":
-            return (f"the run stopped without finishing ({self.writer.describe()}): the file holds "
-                    f"{self.t.size} rows to t = {self.t[-1] if self.t.size else 0.0:.6g} and "
-                    f"{self.revolutions} full revolution(s); continue it with "
-                    "`dynplate simulate SCENE --resume FILE`")
+            return (
+                f"the run stopped without finishing ({self.writer.describe()}): the file holds "
+                f"{self.t.size} rows to t = {self.t[-1] if self.t.size else 0.0:.6g} and "
+                f"{self.revolutions} full revolution(s); continue it with "
+                "`dynplate simulate SCENE --resume FILE`"
+            )
         if self.outcome == "running":
-            return (f"run in progress ({self.writer.describe()}): {self.t.size} rows so far, to t = "
-                    f"{self.t[-1] if self.t.size else 0.0:.6g}, {self.revolutions} full revolution(s)")
+            return (
+                f"run in progress ({self.writer.describe()}): {self.t.size} rows so far, to t = "
+                f"{self.t[-1] if self.t.size else 0.0:.6g}, {self.revolutions} full revolution(s)"
+            )
         return str(self.attributes.get("message", ""))
 
     @property
@@ -120,17 +139,30 @@ class Trajectory:
         from dynplate.core.physical import physical_results
 
         attributes = self.attributes
-        physical = ({"physical": physical_results(json.loads(attributes["physical"]), phi_c=self.phi_c,
-                                                  period=self.period)} if "physical" in attributes else {})
-        return json_safe({
-            "outcome": self.outcome, "message": self.message, "phi_c": self.phi_c, "period": self.period,
-            "period_error_estimate": self.period_error_estimate, "revolutions": self.revolutions,
-            "bretherton": attributes.get("bretherton"), "steps": int(self.t.size),
-            "t_final": float(self.t[-1]) if self.t.size else None,
-            "phi_final": float(self.phi[-1]) if self.t.size else None,
-            **{key: attributes[key] for key in SUMMARY_EXTRAS if key in attributes}, **physical,
-            "branch_jumps": self.branch_jumps, "warnings": self.warnings,
-            "wall_time_s": attributes.get("wall_time_s")})
+        physical = (
+            {"physical": physical_results(json.loads(attributes["physical"]), phi_c=self.phi_c, period=self.period)}
+            if "physical" in attributes
+            else {}
+        )
+        return json_safe(
+            {
+                "outcome": self.outcome,
+                "message": self.message,
+                "phi_c": self.phi_c,
+                "period": self.period,
+                "period_error_estimate": self.period_error_estimate,
+                "revolutions": self.revolutions,
+                "bretherton": attributes.get("bretherton"),
+                "steps": int(self.t.size),
+                "t_final": float(self.t[-1]) if self.t.size else None,
+                "phi_final": float(self.phi[-1]) if self.t.size else None,
+                **{key: attributes[key] for key in SUMMARY_EXTRAS if key in attributes},
+                **physical,
+                "branch_jumps": self.branch_jumps,
+                "warnings": self.warnings,
+                "wall_time_s": attributes.get("wall_time_s"),
+            }
+        )
 
     def to_dataset(self):
         """The per-step rows as an xarray Dataset indexed by t (with the shapes where the body bends)."""
@@ -140,8 +172,11 @@ class Trajectory:
         if self.theta is not None:
             data["theta"] = (("t", "s"), self.theta)
             data["centerline"] = (("t", "centerline_s", "component"), self.centerline)
-        return xr.Dataset(data, coords={"t": self.t}, attrs={key: value for key, value in self.attributes.items()
-                                                             if isinstance(value, (str, int, float))})
+        return xr.Dataset(
+            data,
+            coords={"t": self.t},
+            attrs={key: value for key, value in self.attributes.items() if isinstance(value, (str, int, float))},
+        )
 
 
 def read_attributes(path: str | Path) -> tuple[dict, int]:
@@ -173,7 +208,13 @@ def read_trajectory(path: str | Path) -> Trajectory:
         errors = events["half_turn_time_error"][...] if "half_turn_time_error" in events else None
         attributes = {key: plain_value(value) for key, value in file.attrs.items()}
     kept = int(np.sum(half_turns <= arrays["t"][-1])) if rows else 0
-    return Trajectory(arrays["t"], arrays["phi"], arrays["omega"], half_turns[:kept], attributes,
-                      **{name: arrays.get(name) for name in SHAPE_FIELDS},
-                      half_turn_time_error=None if errors is None else errors[:kept],
-                      writer=writer_status(path))
+    return Trajectory(
+        arrays["t"],
+        arrays["phi"],
+        arrays["omega"],
+        half_turns[:kept],
+        attributes,
+        **{name: arrays.get(name) for name in SHAPE_FIELDS},
+        half_turn_time_error=None if errors is None else errors[:kept],
+        writer=writer_status(path),
+    )

@@ -78,8 +78,7 @@ EVENT_FIELDS = ("half_turn_times", "half_turn_time_error")
 # t_end; never an aligned one).
 FINISHED_OUTCOMES = ("aligned", "tumbling", "incomplete")
 # Attributes that describe one outcome; cleared when a run is resumed.
-OUTCOME_ATTRIBUTES = ("phi_c", "period", "period_error_estimate", "period_spread", "omega_slope",
-                      "revolutions")
+OUTCOME_ATTRIBUTES = ("phi_c", "period", "period_error_estimate", "period_spread", "omega_slope", "revolutions")
 # (units, long_name) of every dataset, CF style (units "1": nondimensional, CONVENTIONS.md: lengths by
 # the half-length a, times by 1 / shear rate, rates by the shear rate).
 DESCRIPTIONS = {
@@ -103,8 +102,6 @@ DESCRIPTIONS = {
 TRAILING_DIMENSIONS = {"theta": ("s",), "centerline": ("centerline_s", "component")}
 
 
-
-
 @dataclass
 class SavedState:
     """The last complete row of a trajectory file, where a resumed run continues: time, phi, the
@@ -122,8 +119,6 @@ class SavedState:
     wall_time_s: float
     time_error: float
     next_step: float | None
-
-
 
 
 class TrajectoryWriter:
@@ -147,11 +142,16 @@ class TrajectoryWriter:
             group.create_dataset("s", data=beam_s)
             group.create_dataset("centerline_s", data=np.concatenate([beam_s, -beam_s[::-1]]))
             group.create_dataset("component", data=np.array([0, 1], dtype="i8"))
-            group.create_dataset("theta", shape=(0, beam_nodes), maxshape=(None, beam_nodes), dtype="f8",
-                                 chunks=(64, beam_nodes))
-            group.create_dataset("centerline", shape=(0, 2 * beam_nodes, 2),
-                                 maxshape=(None, 2 * beam_nodes, 2), dtype="f8",
-                                 chunks=(64, 2 * beam_nodes, 2))
+            group.create_dataset(
+                "theta", shape=(0, beam_nodes), maxshape=(None, beam_nodes), dtype="f8", chunks=(64, beam_nodes)
+            )
+            group.create_dataset(
+                "centerline",
+                shape=(0, 2 * beam_nodes, 2),
+                maxshape=(None, 2 * beam_nodes, 2),
+                dtype="f8",
+                chunks=(64, 2 * beam_nodes, 2),
+            )
             for name, dtype in COUPLING_FIELDS.items():
                 group.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(1024,))
         events = self._file.create_group("events")
@@ -173,8 +173,12 @@ class TrajectoryWriter:
         writer._pending, writer._pending_attributes = {}, {}
         events = writer._file["events"]
         if "half_turn_time_error" not in events:  # written before the time error estimates
-            events.create_dataset("half_turn_time_error", data=np.zeros(events["half_turn_times"].shape[0]),
-                                  maxshape=(None,), chunks=(64,))
+            events.create_dataset(
+                "half_turn_time_error",
+                data=np.zeros(events["half_turn_times"].shape[0]),
+                maxshape=(None,),
+                chunks=(64,),
+            )
         _describe(writer._file)
         group = writer._file["trajectory"]
         names = [n for n in (*TRAJECTORY_FIELDS, *SHAPE_FIELDS) if n in group]
@@ -197,14 +201,20 @@ class TrajectoryWriter:
         t = group["t"][...]
         half_turns = [float(x) for x in events["half_turn_times"][...]]
         errors = [float(x) for x in events["half_turn_time_error"][...]]
-        crossing = (float(group["phi"][int(np.argmin(np.abs(t - half_turns[-1])))]) if half_turns
-                    else None)
+        crossing = float(group["phi"][int(np.argmin(np.abs(t - half_turns[-1])))]) if half_turns else None
         next_step = attributes.get("next_step")
-        return SavedState(float(t[-1]), float(group["phi"][rows - 1]),
-                          group["theta"][rows - 1] if "theta" in group else None, half_turns, errors,
-                          crossing, steps, float(attributes.get("wall_time_s", 0.0)),
-                          float(attributes.get("time_error_estimate", errors[-1] if errors else 0.0)),
-                          None if next_step is None else float(next_step))
+        return SavedState(
+            float(t[-1]),
+            float(group["phi"][rows - 1]),
+            group["theta"][rows - 1] if "theta" in group else None,
+            half_turns,
+            errors,
+            crossing,
+            steps,
+            float(attributes.get("wall_time_s", 0.0)),
+            float(attributes.get("time_error_estimate", errors[-1] if errors else 0.0)),
+            None if next_step is None else float(next_step),
+        )
 
     def attribute(self, name: str, default=None):
         if name in self._pending_attributes:
@@ -244,8 +254,14 @@ class TrajectoryWriter:
                 self._file.attrs[key] = value
         self._pending_attributes.clear()
 
-    def append_shapes(self, theta: np.ndarray, centerline: np.ndarray, iterations: np.ndarray,
-                      residual: np.ndarray, newton: np.ndarray) -> None:
+    def append_shapes(
+        self,
+        theta: np.ndarray,
+        centerline: np.ndarray,
+        iterations: np.ndarray,
+        residual: np.ndarray,
+        newton: np.ndarray,
+    ) -> None:
         """Shapes and the coupling diagnostics of the equilibrium behind each (see COUPLING_FIELDS)."""
         self._queue("trajectory/theta", np.asarray(theta, dtype=float))
         self._queue("trajectory/centerline", np.asarray(centerline, dtype=float))
@@ -261,12 +277,16 @@ class TrajectoryWriter:
         for name, value in zip(EVENT_FIELDS, (time, time_error)):
             self._queue(f"events/{name}", np.asarray([value], dtype=float))
 
-    def write_table(self, angles: np.ndarray, omega: np.ndarray, theta: np.ndarray,
-                    deflection: np.ndarray) -> None:
+    def write_table(self, angles: np.ndarray, omega: np.ndarray, theta: np.ndarray, deflection: np.ndarray) -> None:
         """The quasi-static table of a tabulated run (written once, before the steps)."""
         group = self._file.create_group("quasi_static_table")
-        for name, values in (("phi", angles), ("omega", omega), ("theta", theta),
-                             ("deflection", deflection), ("s", self._file["trajectory/s"][...])):
+        for name, values in (
+            ("phi", angles),
+            ("omega", omega),
+            ("theta", theta),
+            ("deflection", deflection),
+            ("s", self._file["trajectory/s"][...]),
+        ):
             group.create_dataset(name, data=np.asarray(values, dtype=float))
         _describe(self._file)
 
@@ -285,8 +305,7 @@ def _describe(file) -> None:
     """Units, long names and dimension scales (time, beam nodes, components; the table's angles),
     so that netCDF readers (h5netcdf, xarray) see named, labelled dimensions. Idempotent: also run on
     a copied file, whose copies carry no scale references."""
-    for group_name, coordinate in (("trajectory", "t"), ("events", "half_turn_times"),
-                                   ("quasi_static_table", "phi")):
+    for group_name, coordinate in (("trajectory", "t"), ("events", "half_turn_times"), ("quasi_static_table", "phi")):
         if group_name not in file:
             continue
         group = file[group_name]
@@ -313,9 +332,3 @@ def plain_value(value):
     if isinstance(value, np.generic):
         return value.item()
     return value
-
-
-
-
-
-

@@ -71,8 +71,7 @@ def chebyshev_interpolant(samples: np.ndarray, lower: float, upper: float) -> Ch
     coefficients = np.fft.fft(even_extension, axis=0).real[: degree + 1] / degree
     coefficients[0] /= 2.0
     coefficients[-1] /= 2.0
-    return ChebyshevInterpolant(jnp.asarray(coefficients), jnp.asarray(float(lower)),
-                                jnp.asarray(float(upper)))
+    return ChebyshevInterpolant(jnp.asarray(coefficients), jnp.asarray(float(lower)), jnp.asarray(float(upper)))
 
 
 def chebyshev_interpolation_error(samples: np.ndarray, lower: float, upper: float) -> float:

@@ -30,8 +30,7 @@ class KrylovSolution(eqx.Module):
     iterations: Int[Array, ""]
 
 
-def gmres(matvec: Callable, b: Float[Array, " M"], *, tolerance: float, max_iterations: int
-          ) -> KrylovSolution:
+def gmres(matvec: Callable, b: Float[Array, " M"], *, tolerance: float, max_iterations: int) -> KrylovSolution:
     """Solve A x = b from x0 = 0 with at most ``max_iterations`` products ``matvec``.
 
     Arnoldi with modified Gram-Schmidt; the small least-squares problem is re-solved after every step
@@ -73,7 +72,8 @@ def gmres(matvec: Callable, b: Float[Array, " M"], *, tolerance: float, max_iter
         return (k < m) & (residual > tolerance * beta)
 
     basis, hessenberg, iterations, residual = jax.lax.while_loop(
-        unfinished, step, (basis, hessenberg, jnp.asarray(0), beta))
+        unfinished, step, (basis, hessenberg, jnp.asarray(0), beta)
+    )
     y, _ = least_squares(hessenberg)
     x = y @ basis[:m]
     return KrylovSolution(x, residual / safe_beta, iterations)

@@ -43,6 +43,7 @@ def legendre_values(t: Float[Array, "..."], order: int, *, compact: bool = False
     t = jnp.asarray(t)
     columns = [jnp.ones_like(t), t]
     if compact and order > 2:
+
         def step(carry, m):
             previous, current = carry
             following = ((2 * m + 1) * t * current - m * previous) / (m + 1)
@@ -65,6 +66,7 @@ def legendre_derivatives(
     t = jnp.asarray(t)
     zeros, ones = jnp.zeros_like(t), jnp.ones_like(t)
     if compact and order > 2:
+
         def step(carry, inputs):
             m, value = inputs
             first_previous, first, second_previous, second = carry
@@ -72,10 +74,13 @@ def legendre_derivatives(
             second_next = second_previous + (2 * m + 1) * first
             return (first, first_next, second, second_next), (first_next, second_next)
 
-        inputs = (jnp.arange(1.0, order - 1), jnp.moveaxis(values[..., 1:order - 1], -1, 0))
+        inputs = (jnp.arange(1.0, order - 1), jnp.moveaxis(values[..., 1 : order - 1], -1, 0))
         _, (first, second) = jax.lax.scan(step, (zeros, ones, zeros, zeros), inputs)
-        return (values, jnp.concatenate([jnp.stack([zeros, ones], -1), jnp.moveaxis(first, 0, -1)], -1),
-                jnp.concatenate([jnp.stack([zeros, zeros], -1), jnp.moveaxis(second, 0, -1)], -1))
+        return (
+            values,
+            jnp.concatenate([jnp.stack([zeros, ones], -1), jnp.moveaxis(first, 0, -1)], -1),
+            jnp.concatenate([jnp.stack([zeros, zeros], -1), jnp.moveaxis(second, 0, -1)], -1),
+        )
     first = [zeros, ones]
     second = [zeros, zeros]
     for m in range(1, order - 1):
@@ -99,16 +104,15 @@ def legendre_divided_differences(
     t = jnp.asarray(t)
     columns = [jnp.zeros_like(t), jnp.ones_like(t)]
     if compact and order > 2:
+
         def step(carry, inputs):
             m, value = inputs
             previous, current = carry
             following = ((2 * m + 1) * (value + t_star * current) - m * previous) / (m + 1)
             return (current, following), following
 
-        inputs = (jnp.arange(1.0, order - 1), jnp.moveaxis(values[..., 1:order - 1], -1, 0))
+        inputs = (jnp.arange(1.0, order - 1), jnp.moveaxis(values[..., 1 : order - 1], -1, 0))
         return _scan_columns(step, tuple(columns), inputs, columns)
     for m in range(1, order - 1):
-        columns.append(
-            ((2 * m + 1) * (values[..., m] + t_star * columns[m]) - m * columns[m - 1]) / (m + 1)
-        )
+        columns.append(((2 * m + 1) * (values[..., m] + t_star * columns[m]) - m * columns[m - 1]) / (m + 1))
     return jnp.stack(columns[:order], axis=-1)

@@ -57,8 +57,13 @@ def rigid_mean_rate(bretherton: float) -> float:
     return -0.5 * math.sqrt((1.0 - bretherton) * (1.0 + bretherton))
 
 
-def _doubled(sample: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], finish: Callable, *,
-             tolerance: float, max_points: int) -> OrbitAverage:
+def _doubled(
+    sample: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+    finish: Callable,
+    *,
+    tolerance: float,
+    max_points: int,
+) -> OrbitAverage:
     """The trapezoidal rule over [0, pi) doubled until ``finish(sums of sample's parts)`` changes by
     at most ``tolerance`` relative to its largest entry. ``sample(angles)`` returns the integrands'
     values, each (angles, ...)."""
@@ -78,22 +83,32 @@ def _doubled(sample: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], fini
         parts = [np.concatenate([part, np.asarray(new, dtype=float)]) for part, new in zip(parts, sample(midpoints))]
 
 
-def orbit_average(function: Callable[[np.ndarray], np.ndarray], omega: Callable[[np.ndarray], np.ndarray], *,
-                  tolerance: float = DEFAULT_TOLERANCE, max_points: int = MAX_POINTS) -> OrbitAverage:
+def orbit_average(
+    function: Callable[[np.ndarray], np.ndarray],
+    omega: Callable[[np.ndarray], np.ndarray],
+    *,
+    tolerance: float = DEFAULT_TOLERANCE,
+    max_points: int = MAX_POINTS,
+) -> OrbitAverage:
     """<function>_orbit for the drift ``omega`` (both called with an array of angles; ``function``
     returns (angles, ...) values), by the doubled trapezoidal rule (module docstring). ``omega`` must
     keep one sign on [0, pi)."""
+
     def sample(angles: np.ndarray):
         weights = 1.0 / np.abs(np.asarray(omega(angles), dtype=float))
         values = np.asarray(function(angles), dtype=float)
         return values * weights.reshape(weights.shape + (1,) * (values.ndim - 1)), weights
 
-    return _doubled(sample, lambda weighted, weights: weighted / weights, tolerance=tolerance,
-                    max_points=max_points)
+    return _doubled(sample, lambda weighted, weights: weighted / weights, tolerance=tolerance, max_points=max_points)
 
 
-def mean_rotation_rate(omega: Callable[[np.ndarray], np.ndarray], *, tolerance: float = DEFAULT_TOLERANCE,
-                       max_points: int = MAX_POINTS) -> OrbitAverage:
+def mean_rotation_rate(
+    omega: Callable[[np.ndarray], np.ndarray], *, tolerance: float = DEFAULT_TOLERANCE, max_points: int = MAX_POINTS
+) -> OrbitAverage:
     """pi / int_0^pi dphi / Omega of a drift of one sign (the run's mean dphi/dt)."""
-    return _doubled(lambda angles: (1.0 / np.asarray(omega(angles), dtype=float),), lambda inverse: 1.0 / inverse,
-                    tolerance=tolerance, max_points=max_points)
+    return _doubled(
+        lambda angles: (1.0 / np.asarray(omega(angles), dtype=float),),
+        lambda inverse: 1.0 / inverse,
+        tolerance=tolerance,
+        max_points=max_points,
+    )

@@ -36,8 +36,9 @@ class PeriodicMean:
     samples: np.ndarray
 
 
-def periodic_mean(sample: Callable[[np.ndarray], np.ndarray], period: float, *, initial_points: int,
-                  tolerance: float, max_points: int) -> PeriodicMean:
+def periodic_mean(
+    sample: Callable[[np.ndarray], np.ndarray], period: float, *, initial_points: int, tolerance: float, max_points: int
+) -> PeriodicMean:
     """Mean over one ``period`` of the function that ``sample(angles) -> values`` evaluates.
 
     ``sample`` is called with the initial angles k period / N, then with each set of midpoints, in

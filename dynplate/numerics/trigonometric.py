@@ -28,13 +28,15 @@ class TrigInterpolant(eqx.Module):
         of angles (saved rows per segment, midpoints), which would compile a jitted version anew each
         time."""
         harmonics = 2.0 * np.arange(self.cosines.shape[0]) * np.asarray(phis, dtype=float)[:, None]
-        return (np.tensordot(np.cos(harmonics), np.asarray(self.cosines), axes=1)
-                + np.tensordot(np.sin(harmonics), np.asarray(self.sines), axes=1))
+        return np.tensordot(np.cos(harmonics), np.asarray(self.cosines), axes=1) + np.tensordot(
+            np.sin(harmonics), np.asarray(self.sines), axes=1
+        )
 
     def derivative(self, phi: Float[Array, ""]) -> Float[Array, "..."]:
         k = jnp.arange(self.cosines.shape[0], dtype=jnp.float64)
-        return (jnp.tensordot(-2.0 * k * jnp.sin(2.0 * k * phi), self.cosines, axes=1)
-                + jnp.tensordot(2.0 * k * jnp.cos(2.0 * k * phi), self.sines, axes=1))
+        return jnp.tensordot(-2.0 * k * jnp.sin(2.0 * k * phi), self.cosines, axes=1) + jnp.tensordot(
+            2.0 * k * jnp.cos(2.0 * k * phi), self.sines, axes=1
+        )
 
 
 def trig_interpolant(samples: np.ndarray) -> TrigInterpolant:

@@ -5,8 +5,6 @@ picks the renderer, so no backend is chosen or switched and nothing stays open i
 from pathlib import Path
 
 
-
-
 def new_figure(rows: int = 1, columns: int = 1, **options):
     """A figure and its axes (``Figure.subplots``), outside pyplot's state."""
     from matplotlib.figure import Figure

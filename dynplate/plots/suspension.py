@@ -1,7 +1,7 @@
 """Plots of a dilute platelet suspension's orientation statistics, intrinsic viscosity and first normal
 stress coefficient against the Peclet number and against the slip length (the sweeps of
-:mod:`dynplate.suspension.fokker_planck` and :mod:`dynplate.suspension.scene_drift`), the aligned region shaded where it lies in
-the swept range."""
+:mod:`dynplate.suspension.fokker_planck` and :mod:`dynplate.suspension.scene_drift`), the aligned region
+shaded where it lies in the swept range."""
 
 import numpy as np
 

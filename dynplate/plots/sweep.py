@@ -10,18 +10,31 @@ from pathlib import Path
 
 import numpy as np
 
-from dynplate.plots.figure import new_figure, save_figure
 from dynplate.core.validation import ComputationError, ParameterError
+from dynplate.plots.figure import new_figure, save_figure
 
 CRITICAL_POINTS = 24  # aspect ratios on the critical curve (geometric over the axis' range)
-LABELS = {"platelet.aspect_ratio": "aspect ratio a/b", "platelet.slip_over_b": "slip length lambda/b",
-          "platelet.slip_length": "slip length lambda/a", "platelet.rigidity": "rigidity sigma-tilde",
-          "platelet.layers": "layers n"}
+LABELS = {
+    "platelet.aspect_ratio": "aspect ratio a/b",
+    "platelet.slip_over_b": "slip length lambda/b",
+    "platelet.slip_length": "slip length lambda/a",
+    "platelet.rigidity": "rigidity sigma-tilde",
+    "platelet.layers": "layers n",
+}
 # What each task's curves (one axis) and map (two axes, the first) show, with their labels.
-TASK_VARIABLES = {"omega": ("phi_c", "period"), "simulate": ("phi_c", "period"),
-                  "equilibrium": ("phi_c", "deflection"), "critical-slip": ("critical_slip_over_b", "critical_slip")}
-VARIABLE_LABELS = {"phi_c": "phi_c (degrees)", "period": "period x shear rate", "deflection": "deflection n0(-1) / a",
-                   "critical_slip_over_b": "critical slip lambda_c / b", "critical_slip": "critical slip lambda_c / a"}
+TASK_VARIABLES = {
+    "omega": ("phi_c", "period"),
+    "simulate": ("phi_c", "period"),
+    "equilibrium": ("phi_c", "deflection"),
+    "critical-slip": ("critical_slip_over_b", "critical_slip"),
+}
+VARIABLE_LABELS = {
+    "phi_c": "phi_c (degrees)",
+    "period": "period x shear rate",
+    "deflection": "deflection n0(-1) / a",
+    "critical_slip_over_b": "critical slip lambda_c / b",
+    "critical_slip": "critical slip lambda_c / a",
+}
 
 
 def _shown(name: str, values: np.ndarray) -> np.ndarray:
@@ -29,15 +42,18 @@ def _shown(name: str, values: np.ndarray) -> np.ndarray:
 
 
 def _geometric(values: np.ndarray) -> bool:
-    return values.size > 2 and bool(np.all(values > 0)) and np.allclose(
-        np.diff(np.log(values)), np.log(values[1] / values[0]), rtol=1e-6)
+    return (
+        values.size > 2
+        and bool(np.all(values > 0))
+        and np.allclose(np.diff(np.log(values)), np.log(values[1] / values[0]), rtol=1e-6)
+    )
 
 
 def critical_curve(base: dict, aspects: np.ndarray, slip_axis: str) -> np.ndarray:
     """lambda_c of the rigid base platelet at each aspect ratio, as lambda/b (``slip_axis`` =
     platelet.slip_over_b) or lambda/a (platelet.slip_length), on the base scene's discretisation."""
-    from dynplate.stokes.critical_slip import critical_slip_length
     from dynplate.core.scene import scene_from_dict
+    from dynplate.stokes.critical_slip import critical_slip_length
 
     values = []
     for aspect in aspects:
@@ -76,13 +92,18 @@ def sweep_figure(path: str | Path, *, draw_critical: bool = True):
     variables = [name for name in TASK_VARIABLES[task] if np.any(np.isfinite(dataset[name].values))]
     if not variables:
         outcomes = sorted(set(dataset["outcome"].values.astype(str).ravel()) - {""}) or ["none run"]
-        raise ComputationError(f"the sweep holds no {' or '.join(TASK_VARIABLES[task])} to draw (outcomes: "
-                               f"{', '.join(outcomes)}); see its message variable")
+        raise ComputationError(
+            f"the sweep holds no {' or '.join(TASK_VARIABLES[task])} to draw (outcomes: "
+            f"{', '.join(outcomes)}); see its message variable"
+        )
     if len(axes) == 1:
         figure = _curves(dataset, axes[0], variables, task)
     elif len(axes) == 2:
-        figure = (_phase_diagram(dataset, axes, draw_critical, record) if task in ("omega", "simulate")
-                  else _map(dataset, axes, variables[0], task))
+        figure = (
+            _phase_diagram(dataset, axes, draw_critical, record)
+            if task in ("omega", "simulate")
+            else _map(dataset, axes, variables[0], task)
+        )
     else:
         raise ParameterError(f"plot-sweep draws one or two axes; this sweep has {len(axes)}: {', '.join(axes)}")
     return figure, record
@@ -90,8 +111,9 @@ def sweep_figure(path: str | Path, *, draw_critical: bool = True):
 
 def _curves(dataset, key: str, variables: list[str], task: str):
     x = dataset[key].values
-    figure, panels = new_figure(len(variables), 1, figsize=(6, 3 * len(variables) + 0.5), sharex=True,
-                                squeeze=False, layout="tight")
+    figure, panels = new_figure(
+        len(variables), 1, figsize=(6, 3 * len(variables) + 0.5), sharex=True, squeeze=False, layout="tight"
+    )
     for panel, name in zip(panels[:, 0], variables):
         panel.plot(x, _shown(name, dataset[name].values), "o-")
         panel.set_ylabel(VARIABLE_LABELS[name])
@@ -136,9 +158,14 @@ def _phase_diagram(dataset, axes: list[str], draw_critical: bool, record: dict):
     aligned = np.ma.masked_where(outcome != "aligned", np.degrees(grid["phi_c"]))
     tumbling = np.ma.masked_where(outcome != "tumbling", grid["period"])
     first = ax.pcolormesh(x, y, aligned.T, shading="nearest", cmap="viridis")
-    second = ax.pcolormesh(x, y, tumbling.T, shading="nearest", cmap="magma_r",
-                           norm=LogNorm() if np.nanmax(tumbling.filled(np.nan), initial=0) > 0
-                           and tumbling.count() else None)
+    second = ax.pcolormesh(
+        x,
+        y,
+        tumbling.T,
+        shading="nearest",
+        cmap="magma_r",
+        norm=LogNorm() if np.nanmax(tumbling.filled(np.nan), initial=0) > 0 and tumbling.count() else None,
+    )
     failed = np.ma.masked_where(~np.isin(outcome, ("failed", "")), np.ones(outcome.shape))
     if failed.count():
         ax.pcolormesh(x, y, failed.T, shading="nearest", cmap="Greys", vmin=0, vmax=2)
@@ -150,10 +177,12 @@ def _phase_diagram(dataset, axes: list[str], draw_critical: bool, record: dict):
         ax.set_yscale("log")
     ax.set_xlabel(LABELS.get(x_key, x_key))
     ax.set_ylabel(LABELS.get(y_key, y_key))
-    if (draw_critical and x_key == "platelet.aspect_ratio"
-            and y_key in ("platelet.slip_over_b", "platelet.slip_length")):
-        aspects = (np.geomspace(x.min(), x.max(), CRITICAL_POINTS) if _geometric(x)
-                   else np.linspace(x.min(), x.max(), CRITICAL_POINTS))
+    if draw_critical and x_key == "platelet.aspect_ratio" and y_key in ("platelet.slip_over_b", "platelet.slip_length"):
+        aspects = (
+            np.geomspace(x.min(), x.max(), CRITICAL_POINTS)
+            if _geometric(x)
+            else np.linspace(x.min(), x.max(), CRITICAL_POINTS)
+        )
         curve = critical_curve(json.loads(dataset.attrs["base_scene"]), aspects, y_key)
         ax.plot(aspects, curve, "w-", lw=2.5)
         ax.plot(aspects, curve, "k--", lw=1.2, label="critical slip lambda_c (critical-slip)")

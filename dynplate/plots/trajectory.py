@@ -13,13 +13,6 @@ from dynplate.core.orientation import wrap_orientation
 from dynplate.plots.figure import new_figure, save_figure
 
 
-
-
-
-
-
-
-
 def plot_trajectory(trajectory, path: str | Path) -> Path:
     """Write :func:`trajectory_figure` to ``path``."""
     return save_figure(trajectory_figure(trajectory), path, dpi=120)
@@ -43,8 +36,13 @@ def trajectory_figure(trajectory):
     bretherton = trajectory.attributes.get("bretherton")
     if bretherton is not None:
         grid = np.linspace(-np.pi / 2, np.pi / 2, 400)
-        right.plot(grid, -0.5 + 0.5 * bretherton * np.cos(2 * grid), "k-", lw=0.8,
-                   label=rf"$-\frac{{1}}{{2}} + \frac{{B}}{{2}}\cos 2\phi$, B = {bretherton:.6f}")
+        right.plot(
+            grid,
+            -0.5 + 0.5 * bretherton * np.cos(2 * grid),
+            "k-",
+            lw=0.8,
+            label=rf"$-\frac{{1}}{{2}} + \frac{{B}}{{2}}\cos 2\phi$, B = {bretherton:.6f}",
+        )
     right.axhline(0.0, color="0.6", lw=0.6)
     right.set_xlabel(r"$\phi$ mod $\pi$ (rad)")
     right.set_ylabel(r"$\Omega = d\phi/dt$")
@@ -80,8 +78,15 @@ def brownian_figure(paths):
     for _, phi in paths.blocks(first):  # the histogram in blocks of rows (any number of paths)
         counts += np.histogram(wrap_orientation(phi).ravel(), edges)[0]
     width = edges[1] - edges[0]
-    right.bar(edges[:-1], counts / max(counts.sum(), 1.0) / width, width=width, align="edge", color="C0",
-              alpha=0.6, label="paths")
+    right.bar(
+        edges[:-1],
+        counts / max(counts.sum(), 1.0) / width,
+        width=width,
+        align="edge",
+        color="C0",
+        alpha=0.6,
+        label="paths",
+    )
     grid = np.linspace(-np.pi / 2, np.pi / 2, 400)
     density = fourier_solution(Drift.tabulated(*paths.drift_coefficients), peclet)
     right.plot(grid, density.density(grid), "k-", lw=1.2, label="Fokker-Planck")

@@ -12,19 +12,18 @@ takes 0.3 s instead of 1.9 s (measured). The stored form is the lowered program,
 on CPU a serialised executable that the compilation cache had served is incomplete (loaded in the next
 process it fails, a fusion "not found"), which is why this module does not store executables.
 
-Key (sha256): the source of every ``.py`` file of the dynplate and integrators packages, the
-function's module and qualified name, the versions of dynplate, JAX, jaxlib, diffrax, equinox,
-lineax, optimistix, NumPy, SciPy and h5py and the ``EQX_ON_ERROR`` switch (:mod:`dynplate.runtime.versions`),
-the backend and device kind, the float64 switch, the arguments' pytree structure (with every static field), the static arguments
-(pickled) and each array argument's shape and dtype. Changing any source file or JAX gives every
-program a new key, so a program of other code or libraries is never loaded (tested); the folder sits inside the
-compilation cache's versioned one (``programs/``) and is deleted with it. A file that cannot be read
-is traced again and rewritten; a program that cannot be exported (a host callback inside) or whose
-static arguments cannot be pickled is compiled in memory only (and not tried again in that process).
-Export's check that every custom call keeps cross-version compatibility is switched off for the
-LAPACK calls (``UNGUARANTEED_LAPACK``): the key pins the jaxlib that lowered the program. Calls under
-a trace (inside another jitted function) and every call while no folder is set go to the plain
-jitted function.
+Key (sha256): the source of every ``.py`` file of the dynplate and integrators packages, the function's module
+and qualified name, the versions of dynplate, JAX, jaxlib, diffrax, equinox, lineax, optimistix, NumPy, SciPy
+and h5py and the ``EQX_ON_ERROR`` switch (:mod:`dynplate.runtime.versions`), the backend and device kind, the
+float64 switch, the arguments' pytree structure (with every static field), the static arguments (pickled) and
+each array argument's shape and dtype. Changing any source file or JAX gives every program a new key, so a
+program of other code or libraries is never loaded (tested); the folder sits inside the compilation cache's
+versioned one (``programs/``) and is deleted with it. A file that cannot be read is traced again and
+rewritten; a program that cannot be exported (a host callback inside) or whose static arguments cannot be
+pickled is compiled in memory only (and not tried again in that process). Export's check that every custom
+call keeps cross-version compatibility is switched off for the LAPACK calls (``UNGUARANTEED_LAPACK``): the key
+pins the jaxlib that lowered the program. Calls under a trace (inside another jitted function) and every call
+while no folder is set go to the plain jitted function.
 """
 
 import hashlib
@@ -45,9 +44,25 @@ _directory: Path | None = None
 # LAPACK calls without JAX's cross-version compatibility guarantee, which export refuses unless told
 # (QR in lineax's solves inside diffrax's event root find, SVD in least squares, ...): the key pins
 # jaxlib and the backend, so a stored program is only ever run by the jaxlib that lowered it.
-UNGUARANTEED_LAPACK = tuple(f"lapack_d{name}_ffi" for name in (
-    "geqrf", "geqp3", "orgqr", "ormqr", "gesdd", "gesvd", "syevd", "geev", "gees", "gehrd", "sytrd",
-    "getrf", "potrf", "trsm"))
+UNGUARANTEED_LAPACK = tuple(
+    f"lapack_d{name}_ffi"
+    for name in (
+        "geqrf",
+        "geqp3",
+        "orgqr",
+        "ormqr",
+        "gesdd",
+        "gesvd",
+        "syevd",
+        "geev",
+        "gees",
+        "gehrd",
+        "sytrd",
+        "getrf",
+        "potrf",
+        "trsm",
+    )
+)
 # Programs exported and stored, and loaded from disk, in this process (what the tests read).
 statistics = {"stored": 0, "loaded": 0}
 
@@ -76,8 +91,14 @@ def _environment() -> tuple:
     from dynplate.runtime.versions import switches, versions
 
     device = jax.devices()[0]
-    return (source_hash(), tuple(sorted(versions().items())), tuple(sorted(switches().items())),
-            jax.default_backend(), device.device_kind, bool(jax.config.jax_enable_x64))
+    return (
+        source_hash(),
+        tuple(sorted(versions().items())),
+        tuple(sorted(switches().items())),
+        jax.default_backend(),
+        device.device_kind,
+        bool(jax.config.jax_enable_x64),
+    )
 
 
 def _leaf_signature(leaf) -> tuple:
@@ -95,8 +116,7 @@ class PersistentProgram:
         self._fun = fun
         self._static_argnames = tuple(static_argnames)
         self._filtered = filtered
-        self._jitted = (_equinox().filter_jit(fun) if filtered
-                        else jax.jit(fun, static_argnames=self._static_argnames))
+        self._jitted = _equinox().filter_jit(fun) if filtered else jax.jit(fun, static_argnames=self._static_argnames)
         self._signature = inspect.signature(fun)
         self._programs: dict[tuple, Future] = {}  # signature -> its program (None: not exportable)
         self._lock = threading.Lock()

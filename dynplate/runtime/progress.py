@@ -19,8 +19,14 @@ class ProgressBar:
     def __init__(self, label: str, *, stream: TextIO | None = None):
         stream = sys.stderr if stream is None else stream  # looked up now, not at import
         self.enabled = not stream.closed and stream.isatty()
-        self._bar = tqdm(total=STEPS, desc=label, file=stream, disable=not self.enabled, leave=True,
-                         bar_format="{desc} {percentage:5.1f}%|{bar:30}| {elapsed}{postfix}")
+        self._bar = tqdm(
+            total=STEPS,
+            desc=label,
+            file=stream,
+            disable=not self.enabled,
+            leave=True,
+            bar_format="{desc} {percentage:5.1f}%|{bar:30}| {elapsed}{postfix}",
+        )
 
     def __call__(self, fraction: float, status: str) -> None:
         if not self.enabled:

@@ -6,8 +6,7 @@ import os
 from functools import cache
 
 # Distributions whose versions change what dynplate computes or compiles.
-RECORDED = ("dynplate", "jax", "jaxlib", "diffrax", "equinox", "lineax", "optimistix", "numpy", "scipy",
-            "h5py")
+RECORDED = ("dynplate", "jax", "jaxlib", "diffrax", "equinox", "lineax", "optimistix", "numpy", "scipy", "h5py")
 # Environment switches that change the compiled programs (equinox's runtime checks: a host callback
 # or NaN).
 SWITCHES = ("EQX_ON_ERROR",)
@@ -28,3 +27,8 @@ def versions() -> dict[str, str]:
 def switches() -> dict[str, str]:
     """The environment switches in SWITCHES as set now ('' where unset)."""
     return {name: os.environ.get(name, "") for name in SWITCHES}
+
+
+def dynplate_version() -> str:
+    """dynplate's own version (``dynplate.__version__``)."""
+    return importlib.metadata.version("dynplate")

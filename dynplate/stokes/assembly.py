@@ -1,11 +1,12 @@
 """Single- and double-layer operators on a discrete surface, as matrices and as apply functions.
 
-Ordering (owned here, STYLE.md rule 6): a density on the surface is an (N, 2) node-major array; its
-flattened vector has component b of node j at index 2 j + b, and the matrices are (2N, 2N) in that
-ordering. Rows may be restricted to a set of T target nodes (``targets``; the matrices are then
-(2T, 2N)): a doubly symmetric body needs only the quarter's rows (:mod:`dynplate.stokes.symmetry`). Nystrom discretisation: (S f)(x_i) = sum_j W_ij f_j with W_ij = G(x_j - x_i) w_j for target
-and panel far apart, and the graded-rule weights of :mod:`dynplate.stokes.quadrature` for the
-``near_panels`` panels nearest to each target (its own panel always among them).
+Ordering (owned here, STYLE.md rule 6): a density on the surface is an (N, 2) node-major array; its flattened
+vector has component b of node j at index 2 j + b, and the matrices are (2N, 2N) in that ordering. Rows may be
+restricted to a set of T target nodes (``targets``; the matrices are then (2T, 2N)): a doubly symmetric body
+needs only the quarter's rows (:mod:`dynplate.stokes.symmetry`). Nystrom discretisation: (S f)(x_i) = sum_j
+W_ij f_j with W_ij = G(x_j - x_i) w_j for target and panel far apart, and the graded-rule weights of
+:mod:`dynplate.stokes.quadrature` for the ``near_panels`` panels nearest to each target (its own panel always
+among them).
 """
 
 import math
@@ -19,7 +20,13 @@ from jaxtyping import Array, Float, Int
 from dynplate.geometry.panels import Surface, panel_index_of_nodes
 from dynplate.numerics.legendre import gauss_legendre, legendre_values
 from dynplate.stokes.kernels import double_layer_kernel, single_layer_kernel
-from dynplate.stokes.quadrature import GRADING_RATIO, closest_parameter, graded_fractions, near_weights, own_panel_weights
+from dynplate.stokes.quadrature import (
+    GRADING_RATIO,
+    closest_parameter,
+    graded_fractions,
+    near_weights,
+    own_panel_weights,
+)
 
 DEFAULT_NEAR_PANELS = 8
 NEAR_LEVELS = 10
@@ -71,8 +78,9 @@ def _all_nodes(surface: Surface) -> Int[Array, " N"]:
     return jnp.arange(surface.nodes.shape[0])
 
 
-def near_field(surface: Surface, near_panels: int = DEFAULT_NEAR_PANELS,
-               targets: Int[Array, " T"] | None = None) -> NearField:
+def near_field(
+    surface: Surface, near_panels: int = DEFAULT_NEAR_PANELS, targets: Int[Array, " T"] | None = None
+) -> NearField:
     """The ``near_panels`` panels nearest each target node (all nodes by default), measured in panel
     lengths from the panel centre."""
     targets = _all_nodes(surface) if targets is None else targets
@@ -94,8 +102,7 @@ def near_field(surface: Surface, near_panels: int = DEFAULT_NEAR_PANELS,
 def _host_geometry(surface: Surface) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Panel coefficients (P, p, 2), nodes (N, 2) and panel lengths (P,) as numpy arrays (eager)."""
     with jax.ensure_compile_time_eval():
-        return (np.asarray(surface.coefficients), np.asarray(surface.nodes),
-                np.asarray(surface.panel_lengths))
+        return (np.asarray(surface.coefficients), np.asarray(surface.nodes), np.asarray(surface.panel_lengths))
 
 
 def _centre_distances(coefficients: np.ndarray, nodes: np.ndarray, lengths: np.ndarray) -> np.ndarray:
@@ -144,8 +151,9 @@ def near_levels(surface: Surface, near_panels: int, spare: int = 0) -> int:
     return int(min(NEAR_LEVELS, max(3, needed + NEAR_LEVEL_MARGIN + spare)))
 
 
-def smooth_blocks(surface: Surface, targets: Int[Array, " T"], sources: Int[Array, " S"] | None = None,
-                  excluded: Array | None = None) -> tuple[Float[Array, "T S 2 2"], Float[Array, "T S 2 2"]]:
+def smooth_blocks(
+    surface: Surface, targets: Int[Array, " T"], sources: Int[Array, " S"] | None = None, excluded: Array | None = None
+) -> tuple[Float[Array, "T S 2 2"], Float[Array, "T S 2 2"]]:
     """Plain Gauss-rule blocks of S and D for every target-source node pair (all nodes as sources by
     default), zero where source = target or where ``excluded`` (T, S) is true."""
     sources = _all_nodes(surface) if sources is None else sources
@@ -160,8 +168,15 @@ def smooth_blocks(surface: Surface, targets: Int[Array, " T"], sources: Int[Arra
     return single, double
 
 
-def near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int,
-                 with_double_layer: bool, targets: Int[Array, " T"], compact: bool = False):
+def near_blocks(
+    surface: Surface,
+    near: NearField,
+    levels: int,
+    batch_size: int,
+    with_double_layer: bool,
+    targets: Int[Array, " T"],
+    compact: bool = False,
+):
     """Near-field weights (T, K, p, 2, 2) for every target and each of its near panels.
 
     A target's own panel (log singularity at a node) by product integration
@@ -183,15 +198,14 @@ def near_blocks(surface: Surface, near: NearField, levels: int, batch_size: int,
             coefficients = surface.coefficients[panel]
             nearest_node = jnp.argmin(jnp.sum((surface.points[panel] - target) ** 2, axis=-1))
             t_star = closest_parameter(coefficients, target, reference_nodes[nearest_node], compact)
-            return near_weights(coefficients, target, t_star, *near_rule,
-                                with_double_layer)
+            return near_weights(coefficients, target, t_star, *near_rule, with_double_layer)
 
         single, double = jax.vmap(one_panel)(panels[1:])  # the first is the own panel
         return (jnp.concatenate([own[0][None], single]), jnp.concatenate([own[1][None], double]))
 
     single, double = jax.lax.map(
-        one_target, (surface.nodes[targets], node_in_panel[targets], near.panels),
-        batch_size=batch_size)
+        one_target, (surface.nodes[targets], node_in_panel[targets], near.panels), batch_size=batch_size
+    )
     # (T, K, 2, 2, p) -> (T, K, p, 2, 2)
     return jnp.moveaxis(single, -1, 2), jnp.moveaxis(double, -1, 2)
 
@@ -229,8 +243,7 @@ def assemble_operators(
     targets = _all_nodes(surface) if targets is None else targets
     near = near_field(surface, near_panels, targets)
     single, double = smooth_blocks(surface, targets)
-    near_single, near_double = near_blocks(surface, near, levels, batch_size, with_double_layer, targets,
-                                            compact)
+    near_single, near_double = near_blocks(surface, near, levels, batch_size, with_double_layer, targets, compact)
     rows = jnp.arange(targets.shape[0])[:, None, None]
     columns = near_columns(near, surface.points.shape[1])
     single = single.at[rows, columns].set(near_single)

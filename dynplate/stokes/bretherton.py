@@ -42,8 +42,7 @@ class BrethertonLaw:
     def aligned_angle(self) -> float:
         """Stable angle phi_c in (0, pi/4) (B > 1), cancellation-free near B = 1."""
         if not self.aligns:
-            raise ValueError(f"Omega(0) = {self.omega_zero:g} <= 0 (B <= 1): the body tumbles and has "
-                             "no phi_c")
+            raise ValueError(f"Omega(0) = {self.omega_zero:g} <= 0 (B <= 1): the body tumbles and has no phi_c")
         return 0.5 * math.atan(2.0 * math.sqrt(self.omega_zero * (1.0 + self.omega_zero)))
 
     @property
@@ -55,6 +54,7 @@ class BrethertonLaw:
     def period(self) -> float:
         """Full-revolution tumbling period (|B| < 1), cancellation-free near B = 1."""
         if not -1.0 < self.omega_zero < 0.0:
-            raise ValueError(f"Omega(0) = {self.omega_zero:g} (B = {self.bretherton:g}): a body with "
-                             "|B| >= 1 does not tumble")
+            raise ValueError(
+                f"Omega(0) = {self.omega_zero:g} (B = {self.bretherton:g}): a body with |B| >= 1 does not tumble"
+            )
         return 2.0 * math.pi / math.sqrt(-self.omega_zero * (1.0 + self.omega_zero))

@@ -18,8 +18,8 @@ import numpy as np
 
 from dynplate.core.accuracy import RIGID_LADDER, Refinement, refine
 from dynplate.core.platelet import Discretization, Platelet
-from dynplate.stokes.rigid_body import OddRigidBody, OddSolve, assemble_odd_body
 from dynplate.stokes.health import SolveHealth
+from dynplate.stokes.rigid_body import OddRigidBody, OddSolve, assemble_odd_body
 
 
 class _Unusable(Exception):
@@ -49,9 +49,15 @@ class CriticalSlip:
     rounding_error: float = float("nan")
 
 
-def _newton_in_bracket(evaluate: Callable[[float], tuple[float, float]], low: float, high: float,
-                       value_low: float, value_high: float, relative_tolerance: float,
-                       max_iterations: int = 60) -> tuple[float, bool]:
+def _newton_in_bracket(
+    evaluate: Callable[[float], tuple[float, float]],
+    low: float,
+    high: float,
+    value_low: float,
+    value_high: float,
+    relative_tolerance: float,
+    max_iterations: int = 60,
+) -> tuple[float, bool]:
     """Root of an increasing f in (low, high), f(low) < 0 < f(high): Newton steps with f' from
     ``evaluate`` (x -> (f, f')), a bisection wherever a step would leave the bracket. Returns the root
     and whether the last step met the tolerance."""
@@ -70,8 +76,12 @@ def _newton_in_bracket(evaluate: Callable[[float], tuple[float, float]], low: fl
 WARM_START_STEPS = 6  # Newton steps from a guess before the bracketed search takes over
 
 
-def _newton_from(evaluate: Callable[[float], tuple[float, float]], guess: float, relative_tolerance: float,
-                 rounding: Callable[[], float] = lambda: 0.0) -> tuple[float, float, float] | None:
+def _newton_from(
+    evaluate: Callable[[float], tuple[float, float]],
+    guess: float,
+    relative_tolerance: float,
+    rounding: Callable[[], float] = lambda: 0.0,
+) -> tuple[float, float, float] | None:
     """Plain Newton from ``guess`` (a root found on a coarser grid): (root, f, f') at the last
     evaluation, or None when a step leaves slip > 0 or the steps do not converge. A step below
     ``relative_tolerance`` or below ``rounding()`` (the relative rounding error of a root from the
@@ -105,7 +115,7 @@ TYPICAL_SLIP_FIT = (0.77176656, 0.35096674, 0.47777099, 0.60504232)  # coefficie
 def typical_critical_slip_over_b(aspect_ratio: float) -> float:
     """The fitted lambda_c / b of single-layer graphene at a/b = ``aspect_ratio`` (Newton's start)."""
     x = 1.0 / aspect_ratio
-    return sum(c * x ** k for k, c in enumerate(TYPICAL_SLIP_FIT))
+    return sum(c * x**k for k, c in enumerate(TYPICAL_SLIP_FIT))
 
 
 def critical_slip_length(
@@ -148,8 +158,7 @@ def critical_slip_length(
         return float(solve.health.rounding_error) / scale if scale > 0.0 else math.inf
 
     def result(value: float, converged: bool, residual: float, message: str) -> CriticalSlip:
-        found = CriticalSlip(value, value / b, converged, evaluations, residual, message,
-                             time.perf_counter() - start)
+        found = CriticalSlip(value, value / b, converged, evaluations, residual, message, time.perf_counter() - start)
         if not (converged and value > 0.0 and solves):
             return found
         nearest = min(solves, key=lambda solve: abs(float(solve.slip_length) - value))
@@ -170,15 +179,17 @@ def critical_slip_length(
         expansions = 0
         while omega_high < 0.0:
             if expansions == 40:
-                return result(float("nan"), False, omega_high,
-                              f"no sign change of Omega(0) up to slip_length = {high:g}: the body tumbles "
-                              "at every slip length")
+                return result(
+                    float("nan"),
+                    False,
+                    omega_high,
+                    f"no sign change of Omega(0) up to slip_length = {high:g}: the body tumbles at every slip length",
+                )
             low, omega_low = high, omega_high
             high *= 2.0
             omega_high = omega_at_zero(high)[0]
             expansions += 1
-        root, converged = _newton_in_bracket(omega_at_zero, low, high, omega_low, omega_high,
-                                             relative_tolerance)
+        root, converged = _newton_in_bracket(omega_at_zero, low, high, omega_low, omega_high, relative_tolerance)
         residual, _ = omega_at_zero(root)
     except _Unusable as error:
         return result(float("nan"), False, float("nan"), f"root solve stopped: {error}")
@@ -198,6 +209,12 @@ def critical_slip_to_tolerance(platelet: Platelet, tolerance: float) -> Refineme
             roots.append(found.slip_length)
         return found
 
-    return refine(on_rung, lambda r: (r.slip_over_b,) if r.converged else None,
-                  RIGID_LADDER, "critical_slip", tolerance, platelet.aspect_ratio,
-                  prepare=lambda d: assemble_odd_body(platelet, d).warm_solves())
+    return refine(
+        on_rung,
+        lambda r: (r.slip_over_b,) if r.converged else None,
+        RIGID_LADDER,
+        "critical_slip",
+        tolerance,
+        platelet.aspect_ratio,
+        prepare=lambda d: assemble_odd_body(platelet, d).warm_solves(),
+    )

@@ -50,13 +50,18 @@ def assemble_folded_operators(
         single = single + image_single * jnp.asarray(sign)
         double = double + image_double * jnp.asarray(sign)
     # each node of the surface is the image of one region node under one operation
-    region_of = jnp.zeros(node_count, dtype=jnp.int_).at[symmetry.images].set(
-        jnp.broadcast_to(jnp.arange(count), symmetry.images.shape))
-    operation_of = jnp.zeros(node_count, dtype=jnp.int_).at[symmetry.images].set(
-        jnp.broadcast_to(jnp.arange(signs.shape[0])[:, None], symmetry.images.shape))
+    region_of = (
+        jnp.zeros(node_count, dtype=jnp.int_)
+        .at[symmetry.images]
+        .set(jnp.broadcast_to(jnp.arange(count), symmetry.images.shape))
+    )
+    operation_of = (
+        jnp.zeros(node_count, dtype=jnp.int_)
+        .at[symmetry.images]
+        .set(jnp.broadcast_to(jnp.arange(signs.shape[0])[:, None], symmetry.images.shape))
+    )
     near_sign = jnp.asarray(signs)[operation_of[columns]][..., None, :]  # (T, K, p, 1, 2): per column b
-    near_single, near_double = near_blocks(surface, near, levels, batch_size, with_double_layer, targets,
-                                            compact)
+    near_single, near_double = near_blocks(surface, near, levels, batch_size, with_double_layer, targets, compact)
     single = single.at[rows, region_of[columns]].add(near_single * near_sign)
     if not with_double_layer:
         return blocks_to_matrix(single), jnp.zeros((2 * count, 2 * count)), near

@@ -29,7 +29,7 @@ from jaxtyping import Array, Float
 
 from dynplate.stokes.solve import Factorization
 
-UNIT_ROUNDOFF = 2.0 ** -53
+UNIT_ROUNDOFF = 2.0**-53
 ROUNDING_SAFETY = 8.0
 HAGER_ITERATIONS = 5
 DEFAULT_DIGITS_TOLERANCE = 1e-10  # warn below ten digits when no tolerance is asked
@@ -53,21 +53,22 @@ def _inverse_norm_estimate(factorization: Factorization) -> Float[Array, ""]:
         x, estimate = carry
         y = jsl.lu_solve(lu_and_pivots, x)
         z = jsl.lu_solve(lu_and_pivots, jnp.where(y >= 0.0, 1.0, -1.0), trans=1)
-        return jax.nn.one_hot(jnp.argmax(jnp.abs(z)), size, dtype=x.dtype), jnp.maximum(estimate,
-                                                                                        jnp.sum(jnp.abs(y)))
+        return jax.nn.one_hot(jnp.argmax(jnp.abs(z)), size, dtype=x.dtype), jnp.maximum(estimate, jnp.sum(jnp.abs(y)))
 
     start = jnp.full(size, 1.0 / size)
     _, estimate = jax.lax.fori_loop(0, HAGER_ITERATIONS, step, (start, jnp.asarray(0.0)))
     return estimate
 
 
-def solve_health(matrix: Float[Array, "M M"], factorization: Factorization, rhs: Float[Array, " M"],
-                 headline: Float[Array, " M"]) -> SolveHealth:
+def solve_health(
+    matrix: Float[Array, "M M"], factorization: Factorization, rhs: Float[Array, " M"], headline: Float[Array, " M"]
+) -> SolveHealth:
     """Health of z = A^-1 b (``factorization`` of ``matrix``) for the headline value ``headline`` . z."""
     solution = factorization.solve(rhs)
     magnitude = jnp.abs(matrix) @ jnp.abs(solution) + jnp.abs(rhs)
     residual = jnp.max(jnp.abs(matrix @ solution - rhs)) / (
-        jnp.max(jnp.sum(jnp.abs(matrix), axis=1)) * jnp.max(jnp.abs(solution)) + jnp.max(jnp.abs(rhs)))
+        jnp.max(jnp.sum(jnp.abs(matrix), axis=1)) * jnp.max(jnp.abs(solution)) + jnp.max(jnp.abs(rhs))
+    )
     condition = jnp.max(jnp.sum(jnp.abs(matrix), axis=0)) * _inverse_norm_estimate(factorization)
     sensitivity = jsl.lu_solve((factorization.lu, factorization.pivots), headline, trans=1)
     rounding = ROUNDING_SAFETY * jnp.maximum(UNIT_ROUNDOFF, residual) * (jnp.abs(sensitivity) @ magnitude)
@@ -79,20 +80,29 @@ def rounding_warnings(rounding_error: float, tolerance: float | None, quantity: 
     than DEFAULT_DIGITS_TOLERANCE); a non-finite estimate is a warning too."""
     allowed = DEFAULT_DIGITS_TOLERANCE if tolerance is None else tolerance
     if not math.isfinite(rounding_error):
-        return [f"the rounding error of {quantity} could not be estimated (non-finite): the solve is "
-                "singular to working precision"]
+        return [
+            f"the rounding error of {quantity} could not be estimated (non-finite): the solve is "
+            "singular to working precision"
+        ]
     if rounding_error > allowed:
-        return [f"ill-conditioned: rounding alone may change {quantity} by {rounding_error:.1e}, more than "
-                f"the {'requested tolerance' if tolerance is not None else 'default health threshold'} "
-                f"{allowed:.1e}"]
+        return [
+            f"ill-conditioned: rounding alone may change {quantity} by {rounding_error:.1e}, more than "
+            f"the {'requested tolerance' if tolerance is not None else 'default health threshold'} "
+            f"{allowed:.1e}"
+        ]
     return []
 
 
-def health_record(health: SolveHealth, tolerance: float | None, quantity: str,
-                  rounding_error: float | None = None) -> dict:
+def health_record(
+    health: SolveHealth, tolerance: float | None, quantity: str, rounding_error: float | None = None
+) -> dict:
     """The JSON / HDF5 fields of one solve's health: ``solve_residual``, ``condition_estimate``,
     ``rounding_error_estimate`` (of ``quantity``; ``rounding_error`` overrides the solve's, for a value
     derived from it) and ``warnings``."""
     rounding = float(health.rounding_error) if rounding_error is None else float(rounding_error)
-    return {"solve_residual": float(health.residual), "condition_estimate": float(health.condition_estimate),
-            "rounding_error_estimate": rounding, "warnings": rounding_warnings(rounding, tolerance, quantity)}
+    return {
+        "solve_residual": float(health.residual),
+        "condition_estimate": float(health.condition_estimate),
+        "rounding_error_estimate": rounding,
+        "warnings": rounding_warnings(rounding, tolerance, quantity),
+    }

@@ -64,7 +64,9 @@ def graded_fractions(levels: int, order: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def closest_parameter(
-    coefficients: Float[Array, "p 2"], target: Float[Array, " 2"], start: Float[Array, ""],
+    coefficients: Float[Array, "p 2"],
+    target: Float[Array, " 2"],
+    start: Float[Array, ""],
     compact: bool = False,
 ) -> Float[Array, ""]:
     """Parameter t* in [-1, 1] of the point of the panel closest to ``target`` (Newton, clipped);
@@ -174,15 +176,17 @@ def own_panel_weights(
     square = jnp.sum(quotient * quotient, axis=-1)
     identity = jnp.eye(2)
     smooth = (-0.5 * jnp.log(square))[:, None, None] * identity + (
-        quotient[:, :, None] * quotient[:, None, :] / square[:, None, None])
+        quotient[:, :, None] * quotient[:, None, :] / square[:, None, None]
+    )
     basis = values @ jnp.asarray(coefficients_matrix(order))  # the panel's Lagrange basis at t
     measure = jnp.asarray(weights) * speed
     log_part = jnp.asarray(log_product_weights(order))[node] * speed
-    single = (jnp.einsum("m,mij,ml->ijl", measure, smooth, basis)
-              - jnp.einsum("m,ml->l", log_part, basis)[None, None, :] * identity[:, :, None]) / (4.0 * jnp.pi)
+    single = (
+        jnp.einsum("m,mij,ml->ijl", measure, smooth, basis)
+        - jnp.einsum("m,ml->l", log_part, basis)[None, None, :] * identity[:, :, None]
+    ) / (4.0 * jnp.pi)
     if not with_double_layer:
         return single, jnp.zeros_like(single)
     normal = jnp.stack([velocity[:, 1], -velocity[:, 0]], axis=-1) / speed[:, None]
-    double = jnp.einsum("m,mij,ml->ijl", measure,
-                        double_layer_kernel((t - t_node)[:, None] * quotient, normal), basis)
+    double = jnp.einsum("m,mij,ml->ijl", measure, double_layer_kernel((t - t_node)[:, None] * quotient, normal), basis)
     return single, double

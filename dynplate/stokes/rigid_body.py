@@ -23,16 +23,23 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from dynplate.stokes.bretherton import BrethertonLaw
-from dynplate.geometry import BodyShape, Surface, build_shape, rigid_surface
 from dynplate.core.platelet import Discretization, Platelet, require_float64
+from dynplate.geometry import BodyShape, Surface, build_shape, rigid_surface
 from dynplate.runtime.program_cache import persistent_jit
-from dynplate.stokes.assembly import FAR_FIELD_MARGIN, BoundaryOperators, assemble_operators, near_levels, near_panel_count
+from dynplate.stokes.assembly import (
+    FAR_FIELD_MARGIN,
+    BoundaryOperators,
+    assemble_operators,
+    near_levels,
+    near_panel_count,
+)
+from dynplate.stokes.bretherton import BrethertonLaw
 from dynplate.stokes.folded_assembly import assemble_folded_operators
+from dynplate.stokes.health import SolveHealth, health_record, solve_health
 from dynplate.stokes.solve import (
     Factorization,
-    MobilitySolution,
     FoldedSystems,
+    MobilitySolution,
     OddSystem,
     SymmetricFactorization,
     factorize,
@@ -48,14 +55,15 @@ from dynplate.stokes.solve import (
     solve_odd_resistance,
     solve_resistance_torque,
 )
-from dynplate.stokes.health import SolveHealth, health_record, solve_health
 from dynplate.stokes.symmetry import EVEN, ODD, NodeSymmetry, quarter_symmetry, unfold
 
-UNIT_FLOWS = np.array([
-    [[0.0, 0.5], [-0.5, 0.0]],  # W: rotation with the vorticity of u = y e_x
-    [[0.0, 0.5], [0.5, 0.0]],  # E1: strain along the body's diagonals
-    [[0.5, 0.0], [0.0, -0.5]],  # E2: strain along the body's axes
-])
+UNIT_FLOWS = np.array(
+    [
+        [[0.0, 0.5], [-0.5, 0.0]],  # W: rotation with the vorticity of u = y e_x
+        [[0.0, 0.5], [0.5, 0.0]],  # E1: strain along the body's diagonals
+        [[0.5, 0.0], [0.0, -0.5]],  # E2: strain along the body's axes
+    ]
+)
 
 
 class RigidField(eqx.Module):
@@ -75,8 +83,9 @@ def rigid_field(surface: Surface, factorization: Factorization) -> RigidField:
     return RigidField(jnp.stack([s.omega for s in solutions]), jnp.stack([s.traction for s in solutions]))
 
 
-_assemble = persistent_jit(assemble_operators, static_argnames=("near_panels", "levels", "batch_size",
-                                                         "with_double_layer", "compact"))
+_assemble = persistent_jit(
+    assemble_operators, static_argnames=("near_panels", "levels", "batch_size", "with_double_layer", "compact")
+)
 
 
 @persistent_jit(static_argnames="slip")
@@ -99,9 +108,11 @@ _fold = persistent_jit(fold_systems, static_argnames="slip")
 
 @persistent_jit
 def _factor_symmetric(systems: FoldedSystems, slip_length) -> SymmetricFactorization:
-    return SymmetricFactorization(factorize(systems.odd.at(slip_length)),
-                                  factorize(systems.even_base + slip_length * systems.even_slip),
-                                  systems.odd.slip)
+    return SymmetricFactorization(
+        factorize(systems.odd.at(slip_length)),
+        factorize(systems.even_base + slip_length * systems.even_slip),
+        systems.odd.slip,
+    )
 
 
 @persistent_jit
@@ -109,8 +120,12 @@ def _symmetric_responses(surface, symmetry, factorization: SymmetricFactorizatio
     """(Omega_E1, dOmega_E1/d(slip), traction of E1 and of E2 at every node)."""
     odd = solve_odd(surface, symmetry, factorization.odd, factorization.odd_slip_derivative)
     count = surface.nodes.shape[0]
-    return (odd.omega, odd.omega_slip_derivative, unfold(odd.traction, symmetry, ODD, count),
-            unfold(solve_even(surface, symmetry, factorization), symmetry, EVEN, count))
+    return (
+        odd.omega,
+        odd.omega_slip_derivative,
+        unfold(odd.traction, symmetry, ODD, count),
+        unfold(solve_even(surface, symmetry, factorization), symmetry, EVEN, count),
+    )
 
 
 @persistent_jit
@@ -127,8 +142,9 @@ def _omega_headline(size: int):
 def _full_health(surface, operators, factorization: Factorization, slip_length, slip: bool) -> SolveHealth:
     """Health of Omega(0) from the whole system (rhs: the shear at phi = 0)."""
     rhs = mobility_rhs(surface, shear_gradient_in_body_frame(jnp.asarray(0.0)))
-    return solve_health(mobility_matrix(surface, operators, slip_length, slip=slip), factorization, rhs,
-                        _omega_headline(rhs.shape[0]))
+    return solve_health(
+        mobility_matrix(surface, operators, slip_length, slip=slip), factorization, rhs, _omega_headline(rhs.shape[0])
+    )
 
 
 @persistent_jit
@@ -153,8 +169,10 @@ class AbstractRigidBody(abc.ABC):
 
     def _check_slip(self, slip_length: float) -> None:
         if slip_length > 0.0 and not self.with_slip:
-            raise ValueError("this RigidBody was assembled without the double layer (with_slip=False); "
-                             "assemble it with with_slip=True to use slip_length > 0")
+            raise ValueError(
+                "this RigidBody was assembled without the double layer (with_slip=False); "
+                "assemble it with with_slip=True to use slip_length > 0"
+            )
 
     @abc.abstractmethod
     def factor(self, slip_length: float):
@@ -208,13 +226,18 @@ class FullRigidBody(AbstractRigidBody):
         return rigid_field(self.surface, factorization)
 
     def health(self, factorization: Factorization, slip_length: float) -> SolveHealth:
-        return _full_health(self.surface, self.operators, factorization, jnp.asarray(slip_length, dtype=float),
-                            slip=self.with_slip)
+        return _full_health(
+            self.surface, self.operators, factorization, jnp.asarray(slip_length, dtype=float), slip=self.with_slip
+        )
 
     def rotation_response(self, slip_length: float) -> tuple[float, np.ndarray]:
         self._check_slip(slip_length)
-        torque, traction = _resistance(self.surface, self.operators, jnp.asarray(slip_length, dtype=float),
-                                       slip=self.with_slip and slip_length > 0.0)
+        torque, traction = _resistance(
+            self.surface,
+            self.operators,
+            jnp.asarray(slip_length, dtype=float),
+            slip=self.with_slip and slip_length > 0.0,
+        )
         return float(torque), np.asarray(traction)
 
 
@@ -237,8 +260,11 @@ class SymmetricRigidBody(AbstractRigidBody):
     def free_motion(self, factorization: SymmetricFactorization, phi: float) -> MobilitySolution:
         omega_e1, _, traction_e1, traction_e2 = self._responses(factorization)
         double = 2.0 * jnp.asarray(phi)
-        return MobilitySolution(jnp.cos(double) * traction_e1 + jnp.sin(double) * traction_e2,
-                                jnp.zeros(2), -0.5 + jnp.cos(double) * omega_e1)
+        return MobilitySolution(
+            jnp.cos(double) * traction_e1 + jnp.sin(double) * traction_e2,
+            jnp.zeros(2),
+            -0.5 + jnp.cos(double) * omega_e1,
+        )
 
     def omega_zero(self, factorization: SymmetricFactorization) -> tuple[float, float]:
         """Omega(phi = 0) and its derivative in the slip length (one more solve with the same LU)."""
@@ -250,17 +276,21 @@ class SymmetricRigidBody(AbstractRigidBody):
 
     def field(self, factorization: SymmetricFactorization) -> RigidField:
         omega_e1, _, traction_e1, traction_e2 = self._responses(factorization)
-        return RigidField(jnp.stack([jnp.asarray(-0.5), omega_e1, jnp.asarray(0.0)]),
-                          jnp.stack([jnp.zeros_like(traction_e1), traction_e1, traction_e2]))
+        return RigidField(
+            jnp.stack([jnp.asarray(-0.5), omega_e1, jnp.asarray(0.0)]),
+            jnp.stack([jnp.zeros_like(traction_e1), traction_e1, traction_e2]),
+        )
 
     def health(self, factorization: SymmetricFactorization, slip_length: float) -> SolveHealth:
-        return _odd_health(self.surface, self.symmetry, self.systems.odd, factorization.odd,
-                           jnp.asarray(slip_length, dtype=float))
+        return _odd_health(
+            self.surface, self.symmetry, self.systems.odd, factorization.odd, jnp.asarray(slip_length, dtype=float)
+        )
 
     def rotation_response(self, slip_length: float) -> tuple[float, np.ndarray]:
         self._check_slip(slip_length)
-        torque, traction = _symmetric_resistance(self.surface, self.symmetry, self.systems,
-                                                 jnp.asarray(slip_length, dtype=float))
+        torque, traction = _symmetric_resistance(
+            self.surface, self.symmetry, self.systems, jnp.asarray(slip_length, dtype=float)
+        )
         return float(torque), np.asarray(traction)
 
 
@@ -282,8 +312,9 @@ class OddSolve(eqx.Module):
 def _assemble_odd(surface: Surface, symmetry: NodeSymmetry, near_panels: int, levels: int):
     """The quarter's rows of S and D folded as they are assembled (:mod:`dynplate.stokes.folded_assembly`)
     into the odd system, in one program (the even class is never formed), and the near-field margin."""
-    single, double, near = assemble_folded_operators(surface, symmetry, ODD, near_panels=near_panels,
-                                                     levels=levels, compact=True)
+    single, double, near = assemble_folded_operators(
+        surface, symmetry, ODD, near_panels=near_panels, levels=levels, compact=True
+    )
     return odd_system(surface, symmetry, single, double), near.margin
 
 
@@ -336,7 +367,10 @@ def assemble_odd_body(platelet: Platelet, discretization: Discretization = Discr
 
 
 def assemble_rigid_body(
-    platelet: Platelet, discretization: Discretization = Discretization(), *, with_slip: bool | None = None,
+    platelet: Platelet,
+    discretization: Discretization = Discretization(),
+    *,
+    with_slip: bool | None = None,
     symmetric: bool = True,
 ) -> AbstractRigidBody:
     """Assemble the boundary integral operators of ``platelet`` (undeformed).
@@ -353,12 +387,12 @@ def assemble_rigid_body(
     near_panels = near_panel_count(surface)
     levels = near_levels(surface, near_panels)
     if not symmetric:
-        operators = _assemble(surface, near_panels=near_panels, levels=levels, with_double_layer=slip,
-                              compact=True)
+        operators = _assemble(surface, near_panels=near_panels, levels=levels, with_double_layer=slip, compact=True)
         return FullRigidBody(shape, surface, operators, slip)
     symmetry = quarter_symmetry(surface)
-    operators = _assemble(surface, near_panels=near_panels, levels=levels, with_double_layer=slip,
-                          targets=symmetry.region, compact=True)
+    operators = _assemble(
+        surface, near_panels=near_panels, levels=levels, with_double_layer=slip, targets=symmetry.region, compact=True
+    )
     systems = _fold(surface, symmetry, operators, slip=slip)
     return SymmetricRigidBody(shape, surface, operators, slip, symmetry, systems)
 

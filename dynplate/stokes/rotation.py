@@ -13,12 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from dynplate.core.accuracy import RIGID_LADDER, Refinement, refine
-from dynplate.stokes.bretherton import BrethertonLaw
 from dynplate.core.platelet import Discretization, Platelet
-from dynplate.stokes.rigid_body import AbstractRigidBody, assemble_rigid_body
+from dynplate.stokes.bretherton import BrethertonLaw
 from dynplate.stokes.health import SolveHealth
-
-
+from dynplate.stokes.rigid_body import AbstractRigidBody, assemble_rigid_body
 
 
 @dataclass(frozen=True)
@@ -45,7 +43,10 @@ class RotationRate:
 
 
 def rotation_rate(
-    platelet: Platelet, phi: float, discretization: Discretization = Discretization(), *,
+    platelet: Platelet,
+    phi: float,
+    discretization: Discretization = Discretization(),
+    *,
     body: AbstractRigidBody | None = None,
 ) -> RotationRate:
     """Rotation rate and traction of ``platelet`` at orientation ``phi`` (radians) in u_inf = y e_x;
@@ -74,25 +75,16 @@ def bretherton_parameter(platelet: Platelet, discretization: Discretization = Di
     return body.law(body.factor(platelet.slip_length)).bretherton
 
 
-
-
-
-
-
-
-
-
-
-
-
-
-
-
 def rotation_rate_to_tolerance(platelet: Platelet, phi: float, tolerance: float) -> Refinement[RotationRate]:
     """:func:`rotation_rate` on the cheapest rung of the rigid ladder whose Omega is estimated to be
     within ``tolerance`` (absolute, in units of the shear rate) of the converged value."""
-    return refine(lambda body: rotation_rate(platelet, phi, body=body), lambda r: (r.omega,), RIGID_LADDER,
-                  "omega", tolerance, platelet.aspect_ratio, relative=False,
-                  prepare=lambda d: assemble_rigid_body(platelet, d))
-
-
+    return refine(
+        lambda body: rotation_rate(platelet, phi, body=body),
+        lambda r: (r.omega,),
+        RIGID_LADDER,
+        "omega",
+        tolerance,
+        platelet.aspect_ratio,
+        relative=False,
+        prepare=lambda d: assemble_rigid_body(platelet, d),
+    )

@@ -152,6 +152,7 @@ def solve_resistance_torque(
 
 # Folded systems of a doubly symmetric body (dynplate.stokes.symmetry): unknowns on the quarter only.
 
+
 def _slip_part(double: Float[Array, "2T 2T"], tangents: Float[Array, "T 2"]) -> Float[Array, "2T 2T"]:
     """(D - I/2) . diag(t t^T): the slip term per unit slip length (the slip map is block diagonal)."""
     count = tangents.shape[0]
@@ -186,8 +187,9 @@ class FoldedSystems(eqx.Module):
     even_slip: Float[Array, "2T 2T"]
 
 
-def odd_system(surface: Surface, symmetry: NodeSymmetry, single: Float[Array, "2T 2T"],
-               double: Float[Array, "2T 2T"] | None) -> OddSystem:
+def odd_system(
+    surface: Surface, symmetry: NodeSymmetry, single: Float[Array, "2T 2T"], double: Float[Array, "2T 2T"] | None
+) -> OddSystem:
     """The odd system from the folded (ODD) single and double layers of the region (``double`` None:
     no slip)."""
     quarter = symmetry.region
@@ -203,16 +205,20 @@ def odd_system(surface: Surface, symmetry: NodeSymmetry, single: Float[Array, "2
     return OddSystem(base, slip_part)
 
 
-def fold_odd_system(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, *, slip: bool
-                    ) -> OddSystem:
+def fold_odd_system(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, *, slip: bool) -> OddSystem:
     """Fold the quarter rows ``operators`` into the odd system alone (what Omega(0) and a root in the
     slip length need)."""
-    return odd_system(surface, symmetry, fold(operators.single_layer, symmetry, ODD),
-                      fold(operators.double_layer, symmetry, ODD) if slip else None)
+    return odd_system(
+        surface,
+        symmetry,
+        fold(operators.single_layer, symmetry, ODD),
+        fold(operators.double_layer, symmetry, ODD) if slip else None,
+    )
 
 
-def fold_systems(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, *, slip: bool
-                 ) -> FoldedSystems:
+def fold_systems(
+    surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, *, slip: bool
+) -> FoldedSystems:
     """Fold the quarter rows ``operators`` once; each slip length then costs a sum and an LU."""
     quarter = symmetry.region
     w = surface.node_weights[quarter]
@@ -253,8 +259,9 @@ def odd_rhs(surface: Surface, symmetry: NodeSymmetry) -> Float[Array, " 2T+1"]:
     return jnp.concatenate([-_strain_velocity(surface.nodes[symmetry.region], flow).reshape(-1), jnp.zeros(1)])
 
 
-def solve_odd(surface: Surface, symmetry: NodeSymmetry, odd: Factorization,
-              slip_derivative: Float[Array, "2T+1 2T+1"]) -> OddResponse:
+def solve_odd(
+    surface: Surface, symmetry: NodeSymmetry, odd: Factorization, slip_derivative: Float[Array, "2T+1 2T+1"]
+) -> OddResponse:
     """Solve the odd system (factors ``odd``, derivative A1 in the slip length) for the unit flow
     E1; dz/d(slip) = -A^-1 A1 z from the same LU factors."""
     z = odd.solve(odd_rhs(surface, symmetry))
@@ -262,16 +269,16 @@ def solve_odd(surface: Surface, symmetry: NodeSymmetry, odd: Factorization,
     return OddResponse(z[-1], dz[-1], z[:-1].reshape(-1, 2))
 
 
-def solve_even(surface: Surface, symmetry: NodeSymmetry, factorization: SymmetricFactorization
-               ) -> Float[Array, "T 2"]:
+def solve_even(surface: Surface, symmetry: NodeSymmetry, factorization: SymmetricFactorization) -> Float[Array, "T 2"]:
     """Traction on the quarter for the unit flow E2 = [[1/2, 0], [0, -1/2]] (Omega = 0, U = 0)."""
     flow = jnp.array([[0.5, 0.0], [0.0, -0.5]])
     rhs = -_strain_velocity(surface.nodes[symmetry.region], flow).reshape(-1)
     return factorization.even.solve(rhs).reshape(-1, 2)
 
 
-def solve_odd_resistance(surface: Surface, symmetry: NodeSymmetry, systems: FoldedSystems,
-                         slip_length: Float[Array, ""]) -> tuple[Float[Array, ""], Float[Array, "T 2"]]:
+def solve_odd_resistance(
+    surface: Surface, symmetry: NodeSymmetry, systems: FoldedSystems, slip_length: Float[Array, ""]
+) -> tuple[Float[Array, ""], Float[Array, "T 2"]]:
     """Torque and traction (on the quarter ``symmetry.region``) of the body rotating at unit rate in
     quiescent fluid (the rotation is odd: folded)."""
     matrix = systems.odd.at(slip_length)[:-1, :-1]
@@ -287,8 +294,10 @@ def solve_odd_resistance(surface: Surface, symmetry: NodeSymmetry, systems: Fold
 # left half (INVARIANT characters of the POINT group). U = 0 and the force rows vanish; the pressure
 # null space p0 n has the symmetry too, so the gauge stays (the deflection folds to 2 n_i (w n)_j^T).
 
-def half_mobility_matrix(surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators,
-                         slip_length: Float[Array, ""], *, slip: bool) -> Float[Array, "2T+1 2T+1"]:
+
+def half_mobility_matrix(
+    surface: Surface, symmetry: NodeSymmetry, operators: BoundaryOperators, slip_length: Float[Array, ""], *, slip: bool
+) -> Float[Array, "2T+1 2T+1"]:
     """The free body's system folded onto the half ``symmetry.region``: unknowns [f on the half (2T),
     Omega]; rows: the integral equation at the half's nodes and zero torque."""
     region = symmetry.region
@@ -298,16 +307,18 @@ def half_mobility_matrix(surface: Surface, symmetry: NodeSymmetry, operators: Bo
     weighted = (surface.node_normals[region] * w[:, None]).reshape(-1)
     operator = -fold(operators.single_layer, symmetry, INVARIANT) + 2.0 * jnp.outer(normal, weighted)
     if slip:
-        operator = operator + slip_length * _slip_part(fold(operators.double_layer, symmetry, INVARIANT),
-                                                       surface.node_tangents[region])
+        operator = operator + slip_length * _slip_part(
+            fold(operators.double_layer, symmetry, INVARIANT), surface.node_tangents[region]
+        )
     rotation = jnp.stack([-y, x], axis=-1).reshape(-1, 1)
     torque = jnp.stack([-w * y, w * x], axis=-1).reshape(1, -1)
     top = jnp.concatenate([operator, -rotation], axis=1)
     return jnp.concatenate([top, jnp.concatenate([torque, jnp.zeros((1, 1))], axis=1)], axis=0)
 
 
-def solve_half_mobility(surface: Surface, symmetry: NodeSymmetry, factorization: Factorization,
-                        velocity_gradient: Float[Array, "2 2"]) -> MobilitySolution:
+def solve_half_mobility(
+    surface: Surface, symmetry: NodeSymmetry, factorization: Factorization, velocity_gradient: Float[Array, "2 2"]
+) -> MobilitySolution:
     """The free body in a linear flow from the half system; the traction is returned at every node."""
     points = surface.nodes[symmetry.region]
     z = factorization.solve(jnp.concatenate([-(points @ velocity_gradient.T).reshape(-1), jnp.zeros(1)]))

@@ -74,8 +74,7 @@ def _nearest_within(points: np.ndarray, queries: np.ndarray, window: float) -> t
     return distance[rows, best], candidates[rows, best]
 
 
-def _node_symmetry(points: np.ndarray, region: np.ndarray, operations: tuple, tolerance: float
-                   ) -> NodeSymmetry:
+def _node_symmetry(points: np.ndarray, region: np.ndarray, operations: tuple, tolerance: float) -> NodeSymmetry:
     window = tolerance * np.abs(points).max()
     if len(operations) * region.size != points.shape[0]:
         raise ValueError("the surface's nodes do not split into mirror-image regions")
@@ -102,8 +101,7 @@ def quarter_symmetry(surface: Surface, *, tolerance: float = 1e-12) -> NodeSymme
     return _node_symmetry(nodes, region, QUARTER, tolerance)
 
 
-def point_symmetry(material_s: np.ndarray, material_eta: np.ndarray, *, tolerance: float = 1e-12
-                   ) -> NodeSymmetry:
+def point_symmetry(material_s: np.ndarray, material_eta: np.ndarray, *, tolerance: float = 1e-12) -> NodeSymmetry:
     """The left half s < 0 of a profile symmetric under (s, eta) -> (-s, -eta), and its images: the
     node map of every shape bent with an odd centerline (a quasi-static shape in shear), found once
     from the material coordinates."""
@@ -135,13 +133,16 @@ def fold(rows: Float[Array, "2T 2N"], symmetry: NodeSymmetry, characters: tuple)
     if signs is not None:
         folded = sum(blocks[:, :, symmetry.images[g], :] * jnp.asarray(sign) for g, sign in enumerate(signs))
     else:
-        folded = sum(jnp.einsum("iajb,bc->iajc", blocks[:, :, symmetry.images[g], :], jnp.asarray(c))
-                     for g, c in enumerate(_operation_coefficients(symmetry, characters)))
+        folded = sum(
+            jnp.einsum("iajb,bc->iajc", blocks[:, :, symmetry.images[g], :], jnp.asarray(c))
+            for g, c in enumerate(_operation_coefficients(symmetry, characters))
+        )
     return folded.reshape(2 * count, 2 * count)
 
 
-def unfold(values: Float[Array, "T 2"], symmetry: NodeSymmetry, characters: tuple,
-           node_count: int) -> Float[Array, "N 2"]:
+def unfold(
+    values: Float[Array, "T 2"], symmetry: NodeSymmetry, characters: tuple, node_count: int
+) -> Float[Array, "N 2"]:
     """Values at every node of a density with the given characters from its values on the region."""
     full = jnp.zeros((node_count, 2))
     for g, c in enumerate(_operation_coefficients(symmetry, characters)):

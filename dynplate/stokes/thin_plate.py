@@ -87,8 +87,9 @@ def thin_plate_traction(slip_length: float, *, tolerance: float = DEFAULT_TOLERA
     less than ``tolerance``. Small slips need many terms (tip layers of width ~lambda); raises
     ParameterError for slip_length <= 0 (use tau = 1) and RuntimeError if MAX_TERMS do not suffice."""
     if not np.isfinite(slip_length) or slip_length <= 0.0:
-        raise ParameterError(f"slip_length = {slip_length!r}: must be a finite number > 0 "
-                             "(no slip gives tau = 1 exactly)")
+        raise ParameterError(
+            f"slip_length = {slip_length!r}: must be a finite number > 0 (no slip gives tau = 1 exactly)"
+        )
     terms, previous = 32, None
     while terms <= MAX_TERMS:
         coefficients, orders = _solve(slip_length, terms)
@@ -96,8 +97,9 @@ def thin_plate_traction(slip_length: float, *, tolerance: float = DEFAULT_TOLERA
         if previous is not None and abs(centre - previous) < tolerance:
             return ThinPlateTraction(slip_length, coefficients, orders, abs(centre - previous))
         previous, terms = centre, 2 * terms
-    raise RuntimeError(f"thin-plate traction at slip_length = {slip_length:g} not converged to "
-                       f"{tolerance:g} with {MAX_TERMS} terms")
+    raise RuntimeError(
+        f"thin-plate traction at slip_length = {slip_length:g} not converged to {tolerance:g} with {MAX_TERMS} terms"
+    )
 
 
 def thin_plate_centre_torque_density(slip_length: float, half_thickness: float) -> float:

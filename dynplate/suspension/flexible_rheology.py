@@ -18,9 +18,12 @@ import jax.numpy as jnp
 import numpy as np
 from jax import lax
 
-from dynplate.suspension.fokker_planck import Drift, OrientationStatistics
+from dynplate.core.validation import ComputationError
 from dynplate.coupled.coupling import CoupledProblem, bent_free_motion
+from dynplate.dynamics.tabulation import QuasiStaticTable
 from dynplate.numerics.orbit_average import orbit_average
+from dynplate.numerics.trigonometric import TrigInterpolant, interpolation_error, trig_interpolant
+from dynplate.suspension.fokker_planck import Drift, OrientationStatistics
 from dynplate.suspension.rheology import (
     StressletLaw,
     SuspensionRheology,
@@ -29,14 +32,12 @@ from dynplate.suspension.rheology import (
     psi_average,
     to_lab,
 )
-from dynplate.dynamics.tabulation import QuasiStaticTable
-from dynplate.numerics.trigonometric import TrigInterpolant, interpolation_error, trig_interpolant
-from dynplate.core.validation import ComputationError
 
 
 @eqx.filter_jit
 def _bent_stresslets(body, thetas, phis, slip_length):
     """Body-frame stresslets (n, 2, 2) of the free bodies bent to ``thetas`` (n, M) at ``phis``."""
+
     def one(carry, inputs):
         theta, phi = inputs
         surface, motion, _ = bent_free_motion(body, theta, phi, slip_length)
@@ -59,17 +60,20 @@ class TabulatedStresslet:
         return self.interpolant.at(np.atleast_1d(phi)).reshape(np.shape(phi) + (2, 2))
 
 
-def tabulated_stresslet(problem: CoupledProblem, table: QuasiStaticTable, slip_length: float
-                        ) -> TabulatedStresslet:
+def tabulated_stresslet(problem: CoupledProblem, table: QuasiStaticTable, slip_length: float) -> TabulatedStresslet:
     """The stresslet of every bent shape of ``table`` (one compiled BIM solve per angle)."""
-    body_frame = np.asarray(_bent_stresslets(problem.body, jnp.asarray(table.theta), jnp.asarray(table.angles),
-                                             jnp.asarray(slip_length, dtype=float)))
+    body_frame = np.asarray(
+        _bent_stresslets(
+            problem.body, jnp.asarray(table.theta), jnp.asarray(table.angles), jnp.asarray(slip_length, dtype=float)
+        )
+    )
     samples = to_lab(table.angles, body_frame)
     return TabulatedStresslet(table.angles, samples, trig_interpolant(samples), interpolation_error(samples))
 
 
-def tabulated_rheology(stresslet: TabulatedStresslet, drift: Drift, flat: StressletLaw,
-                       statistics: OrientationStatistics | None = None) -> SuspensionRheology:
+def tabulated_rheology(
+    stresslet: TabulatedStresslet, drift: Drift, flat: StressletLaw, statistics: OrientationStatistics | None = None
+) -> SuspensionRheology:
     """Deterministic (``statistics`` None) or Brownian rheology of the flexible platelet (module
     docstring); ``flat`` gives the particle area and the thermal couple's stresslet."""
     if statistics is None:
@@ -79,13 +83,21 @@ def tabulated_rheology(stresslet: TabulatedStresslet, drift: Drift, flat: Stress
         else:
             average = orbit_average(stresslet.at, drift)
             if not average.converged:
-                raise ComputationError(f"the orbit average of the stresslet is known only to "
-                                       f"{average.error_estimate:.2g} (relative) with {average.points} "
-                                       "angles: the orbit's bottleneck is too narrow")
+                raise ComputationError(
+                    f"the orbit average of the stresslet is known only to "
+                    f"{average.error_estimate:.2g} (relative) with {average.points} "
+                    "angles: the orbit's bottleneck is too narrow"
+                )
             mean, motion = average.value, "tumbling (time average over the orbit of quasi-static shapes)"
         return SuspensionRheology(mean, np.zeros((2, 2)), flat.area, None, motion)
     brownian = brownian_stress(flat, statistics)
-    hydrodynamic = psi_average(np.asarray(stresslet.interpolant.cosines), np.asarray(stresslet.interpolant.sines),
-                               statistics)
-    return SuspensionRheology(hydrodynamic + brownian, brownian, flat.area, statistics.peclet,
-                              "Brownian (Fokker-Planck average over quasi-static shapes)")
+    hydrodynamic = psi_average(
+        np.asarray(stresslet.interpolant.cosines), np.asarray(stresslet.interpolant.sines), statistics
+    )
+    return SuspensionRheology(
+        hydrodynamic + brownian,
+        brownian,
+        flat.area,
+        statistics.peclet,
+        "Brownian (Fokker-Planck average over quasi-static shapes)",
+    )

@@ -41,7 +41,7 @@ from dynplate.core.orientation import wrap_orientation
 from dynplate.core.validation import ComputationError, ParameterError, check_real
 
 MIN_MODES = 16
-MAX_MODES = 2 ** 20
+MAX_MODES = 2**20
 MODE_TOLERANCE = 1e-17  # |c_k| / c_0 below which the last modes count as resolved
 PECLET_RANGE = (1e-4, 1e9)
 ROOT_SAMPLES = 256  # plus 64 per drift harmonic: the grid on which Omega's sign changes are found
@@ -107,14 +107,17 @@ class Drift:
         """V(phi) with V' = -Omega and V(0) = 0 (not periodic: V(phi + pi) = V(phi) - pi a_0)."""
         m = np.arange(1, self.cosines.size)
         harmonics = 2.0 * m * np.asarray(phi, dtype=float)[..., None]
-        return (-self.cosines[0] * np.asarray(phi, dtype=float)
-                - np.sin(harmonics) @ (self.cosines[1:] / (2 * m))
-                + (np.cos(harmonics) - 1.0) @ (self.sines[1:] / (2 * m)))
+        return (
+            -self.cosines[0] * np.asarray(phi, dtype=float)
+            - np.sin(harmonics) @ (self.cosines[1:] / (2 * m))
+            + (np.cos(harmonics) - 1.0) @ (self.sines[1:] / (2 * m))
+        )
 
 
 def _as_drift(drift: "Drift | float") -> Drift:
-    return drift if isinstance(drift, Drift) else Drift.rigid(check_real("bretherton", drift, minimum=-1e6,
-                                                                          maximum=1e6))
+    return (
+        drift if isinstance(drift, Drift) else Drift.rigid(check_real("bretherton", drift, minimum=-1e6, maximum=1e6))
+    )
 
 
 @dataclass(frozen=True)
@@ -149,15 +152,23 @@ class OrientationStatistics:
             raise ValueError(f"points = {points}: need more than 2K = {2 * modes}")
         spectrum = np.zeros(points, dtype=complex)
         spectrum[: modes + 1] = self.coefficients
-        spectrum[points - modes:] = np.conj(self.coefficients[1:][::-1])
+        spectrum[points - modes :] = np.conj(self.coefficients[1:][::-1])
         return np.arange(points) * math.pi / points, np.real(np.fft.ifft(spectrum)) * points
 
     def record(self) -> dict:
-        return {"peclet": self.peclet, "bretherton": self.bretherton, "mean_cos_2phi": self.mean_cos_2phi,
-                "mean_sin_2phi": self.mean_sin_2phi, "mean_cos_4phi": self.mean_cos_4phi,
-                "mean_sin_4phi": self.mean_sin_4phi, "most_probable_phi": self.most_probable_phi,
-                "mean_rotation_rate": self.mean_rotation_rate, "modes": int(self.coefficients.size - 1),
-                "converged": self.converged, "mode_tail": self.tail}
+        return {
+            "peclet": self.peclet,
+            "bretherton": self.bretherton,
+            "mean_cos_2phi": self.mean_cos_2phi,
+            "mean_sin_2phi": self.mean_sin_2phi,
+            "mean_cos_4phi": self.mean_cos_4phi,
+            "mean_sin_4phi": self.mean_sin_4phi,
+            "most_probable_phi": self.most_probable_phi,
+            "mean_rotation_rate": self.mean_rotation_rate,
+            "modes": int(self.coefficients.size - 1),
+            "converged": self.converged,
+            "mode_tail": self.tail,
+        }
 
 
 BOLTZMANN = 1.380649e-23  # J/K (exact, SI 2019)
@@ -168,8 +179,10 @@ def physical_peclet(record: dict, rotational_resistance: float) -> float:
     temperature and depth): zeta_r = (rotational resistance, in eta a^2 per depth) eta a^2 depth."""
     missing = [key for key in ("temperature_K", "depth_m") if key not in record]
     if missing:
-        raise ParameterError("the Peclet number from physical units needs physical.temperature and "
-                             "physical.depth (the body's extent along the vorticity); give them or --peclet")
+        raise ParameterError(
+            "the Peclet number from physical units needs physical.temperature and "
+            "physical.depth (the body's extent along the vorticity); give them or --peclet"
+        )
     zeta = rotational_resistance * record["viscosity_Pa_s"] * record["half_length_m"] ** 2 * record["depth_m"]
     return record["shear_rate_per_s"] * zeta / (BOLTZMANN * record["temperature_K"])
 
@@ -191,7 +204,7 @@ def _modes(drift: Drift, peclet: float, count: int) -> np.ndarray:
         weight = w[m] if m >= 0 else np.conj(w[-m])
         rows = np.arange(max(0, m), min(k.size, k.size + m))
         banded[bands + m, rows - m] = 2j * k[rows] * weight
-    banded[bands, :] += 4.0 * k ** 2 / peclet
+    banded[bands, :] += 4.0 * k**2 / peclet
     for m in range(-bands, bands + 1):  # the row k = 0 is c_0 = 1 / pi
         column = count - m
         if 0 <= column < k.size:
@@ -209,24 +222,35 @@ def fourier_solution(drift: "Drift | float", peclet: float) -> OrientationStatis
     count = max(MIN_MODES, 4 * drift.harmonics)
     while True:
         coefficients = _modes(drift, peclet, count)
-        tail = float(np.max(np.abs(coefficients[-max(4, count // 8):])) / coefficients[0].real)
+        tail = float(np.max(np.abs(coefficients[-max(4, count // 8) :])) / coefficients[0].real)
         if tail <= MODE_TOLERANCE or count >= MAX_MODES:
             break
         count *= 2
     if not tail <= MODE_TOLERANCE:  # not resolved: no moment is returned from it
         nan = float("nan")
-        return OrientationStatistics(peclet, drift.bretherton, coefficients, nan, nan, nan, nan, nan, nan,
-                                     converged=False, tail=tail)
+        return OrientationStatistics(
+            peclet, drift.bretherton, coefficients, nan, nan, nan, nan, nan, nan, converged=False, tail=tail
+        )
     return replace(_statistics(drift, peclet, coefficients), tail=tail)
 
 
 def _statistics(drift: Drift, peclet: float, coefficients: np.ndarray) -> OrientationStatistics:
     c1, c2 = coefficients[1], coefficients[2]
     w = drift.complex_coefficients
-    mean_rate = math.pi * (w[0].real * coefficients[0].real
-                           + 2.0 * np.sum(w[1:] * np.conj(coefficients[1:w.size])).real)
-    stats = OrientationStatistics(peclet, drift.bretherton, coefficients, math.pi * c1.real, -math.pi * c1.imag,
-                                  math.pi * c2.real, -math.pi * c2.imag, float(mean_rate), 0.0)
+    mean_rate = math.pi * (
+        w[0].real * coefficients[0].real + 2.0 * np.sum(w[1:] * np.conj(coefficients[1 : w.size])).real
+    )
+    stats = OrientationStatistics(
+        peclet,
+        drift.bretherton,
+        coefficients,
+        math.pi * c1.real,
+        -math.pi * c1.imag,
+        math.pi * c2.real,
+        -math.pi * c2.imag,
+        float(mean_rate),
+        0.0,
+    )
     grid, density = stats.density_on_grid(4 * coefficients.size + 64)
     k = int(np.argmax(density))
     left, middle, right = density[k - 1], density[k], density[(k + 1) % grid.size]
@@ -280,9 +304,11 @@ def deterministic_rate(drift: "Drift | float") -> float:
         return 0.0
     rate = mean_rotation_rate(drift)
     if not rate.converged:
-        raise ComputationError(f"the deterministic mean rotation rate of this drift is known only to "
-                               f"{rate.error_estimate:.2g} (relative) with {rate.points} angles: its "
-                               "bottleneck is too narrow")
+        raise ComputationError(
+            f"the deterministic mean rotation rate of this drift is known only to "
+            f"{rate.error_estimate:.2g} (relative) with {rate.points} angles: its "
+            "bottleneck is too narrow"
+        )
     return float(rate.value)
 
 
@@ -297,15 +323,20 @@ def peclet_sweep(drift: "Drift | float", peclets: np.ndarray) -> dict:
     mean rate), as plain lists."""
     drift = _as_drift(drift)
     solutions = [fourier_solution(drift, float(p)) for p in peclets]
-    return {"peclet": [float(p) for p in peclets], "order_parameter": [order_parameter(s) for s in solutions],
-            "mean_cos_2phi": [s.mean_cos_2phi for s in solutions],
-            "mean_rotation_rate": [s.mean_rotation_rate for s in solutions],
-            "converged": [s.converged for s in solutions],
-            "critical_peclet": critical_peclet(drift), "deterministic_rate": deterministic_rate(drift)}
+    return {
+        "peclet": [float(p) for p in peclets],
+        "order_parameter": [order_parameter(s) for s in solutions],
+        "mean_cos_2phi": [s.mean_cos_2phi for s in solutions],
+        "mean_rotation_rate": [s.mean_rotation_rate for s in solutions],
+        "converged": [s.converged for s in solutions],
+        "critical_peclet": critical_peclet(drift),
+        "deterministic_rate": deterministic_rate(drift),
+    }
 
 
-def quadrature_solution(drift: "Drift | float", peclet: float, angles: int = 256,
-                        nodes: int = 400) -> tuple[np.ndarray, np.ndarray]:
+def quadrature_solution(
+    drift: "Drift | float", peclet: float, angles: int = 256, nodes: int = 400
+) -> tuple[np.ndarray, np.ndarray]:
     """(phi, psi) on ``angles`` equally spaced angles of [0, pi), from the flux quadrature (module
     docstring; ``nodes`` Gauss-Legendre nodes in u), normalised by the trapezoidal rule (spectral for
     the periodic psi). For moderate Pe (the integrand's peaks must be resolved by ``nodes``)."""

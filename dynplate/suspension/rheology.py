@@ -42,10 +42,10 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 import numpy as np
 
-from dynplate.suspension.fokker_planck import OrientationStatistics
 from dynplate.numerics.orbit_average import rigid_orbit_moments
-from dynplate.stokes.rigid_body import AbstractRigidBody
 from dynplate.numerics.trigonometric import trig_interpolant
+from dynplate.stokes.rigid_body import AbstractRigidBody
+from dynplate.suspension.fokker_planck import OrientationStatistics
 
 SERIES_SAMPLES = 8  # angles k pi / 8: exact for the degree-2 trigonometric polynomials in 2 phi
 
@@ -81,8 +81,11 @@ class StressletLaw:
     def lab(self, phi: float | np.ndarray) -> np.ndarray:
         """S (..., 2, 2) of the free body in the lab frame at orientation(s) ``phi``."""
         phi = np.asarray(phi, dtype=float)
-        body = (self.responses[0] + np.cos(2 * phi)[..., None, None] * self.responses[1]
-                + np.sin(2 * phi)[..., None, None] * self.responses[2])
+        body = (
+            self.responses[0]
+            + np.cos(2 * phi)[..., None, None] * self.responses[1]
+            + np.sin(2 * phi)[..., None, None] * self.responses[2]
+        )
         return to_lab(phi, body)
 
     def rotation_lab(self, phi: float | np.ndarray) -> np.ndarray:
@@ -129,8 +132,6 @@ def stresslet_at(body: AbstractRigidBody, factorization, slip_length: float, phi
     return rotation @ np.asarray(body_stresslet(body.surface, motion.traction, slip_length)) @ rotation.T
 
 
-
-
 @dataclass(frozen=True)
 class SuspensionRheology:
     """The dilute suspension's coefficients (per area fraction) from the mean particle stresslet
@@ -154,14 +155,18 @@ class SuspensionRheology:
 
     def record(self) -> dict:
         brownian = self.brownian_stresslet
-        return {"intrinsic_viscosity": self.intrinsic_viscosity,
-                "normal_stress_coefficient": self.normal_stress_coefficient,
-                "brownian_intrinsic_viscosity": float(brownian[0, 1] / self.particle_area),
-                "brownian_normal_stress_coefficient": float((brownian[0, 0] - brownian[1, 1])
-                                                            / self.particle_area),
-                "particle_area": self.particle_area, "peclet": self.peclet, "motion": self.motion,
-                "stresslet_xx": float(self.stresslet[0, 0]), "stresslet_xy": float(self.stresslet[0, 1]),
-                "stresslet_yy": float(self.stresslet[1, 1])}
+        return {
+            "intrinsic_viscosity": self.intrinsic_viscosity,
+            "normal_stress_coefficient": self.normal_stress_coefficient,
+            "brownian_intrinsic_viscosity": float(brownian[0, 1] / self.particle_area),
+            "brownian_normal_stress_coefficient": float((brownian[0, 0] - brownian[1, 1]) / self.particle_area),
+            "particle_area": self.particle_area,
+            "peclet": self.peclet,
+            "motion": self.motion,
+            "stresslet_xx": float(self.stresslet[0, 0]),
+            "stresslet_xy": float(self.stresslet[0, 1]),
+            "stresslet_yy": float(self.stresslet[1, 1]),
+        }
 
 
 def deterministic_rheology(law: StressletLaw, bretherton: float) -> SuspensionRheology:
@@ -191,5 +196,6 @@ def brownian_rheology(law: StressletLaw, statistics: OrientationStatistics) -> S
     the Peclet number of ``statistics`` (the steady distribution of this body's drift)."""
     hydrodynamic = psi_average(*_series(law.lab), statistics)
     brownian = brownian_stress(law, statistics)
-    return SuspensionRheology(hydrodynamic + brownian, brownian, law.area, statistics.peclet,
-                              "Brownian (Fokker-Planck average)")
+    return SuspensionRheology(
+        hydrodynamic + brownian, brownian, law.area, statistics.peclet, "Brownian (Fokker-Planck average)"
+    )

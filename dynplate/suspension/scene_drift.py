@@ -8,12 +8,12 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
 
-from dynplate.suspension.fokker_planck import Drift, physical_peclet
 from dynplate.core.scene import Scene
+from dynplate.suspension.fokker_planck import Drift, physical_peclet
 
 if TYPE_CHECKING:  # the solvers load when first used: the checks below run before JAX is imported
-    from dynplate.suspension.rheology import StressletLaw
     from dynplate.stokes.rigid_body import AbstractRigidBody
+    from dynplate.suspension.rheology import StressletLaw
 
 
 @dataclass(frozen=True)
@@ -72,8 +72,8 @@ def scene_drift(scene: Scene) -> SceneDrift:
     """The scene's drift: B from the BIM for a rigid platelet, the quasi-static table for a flexible
     one, on the discretisation its ``numerics.tolerance`` calls for (the record carries the accuracy
     fields, :mod:`dynplate.dynamics.scene_discretization`)."""
-    from dynplate.stokes.rigid_body import assemble_rigid_body
     from dynplate.dynamics.scene_discretization import resolve_discretization
+    from dynplate.stokes.rigid_body import assemble_rigid_body
 
     scene, accuracy = resolve_discretization(scene, tabulated=True)
     platelet = scene.platelet.platelet()
@@ -81,8 +81,12 @@ def scene_drift(scene: Scene) -> SceneDrift:
     body = assemble_rigid_body(platelet, discretization)
     factorization = body.factor(platelet.slip_length)
     resistance = -body.rotational_resistance(platelet.slip_length)
-    record = {"aspect_ratio": platelet.aspect_ratio, "slip_length": platelet.slip_length,
-              "rotational_resistance": resistance, **accuracy}
+    record = {
+        "aspect_ratio": platelet.aspect_ratio,
+        "slip_length": platelet.slip_length,
+        "rotational_resistance": resistance,
+        **accuracy,
+    }
     if scene.platelet.is_rigid:
         law = body.law(factorization)
         drift = Drift.rigid(law.bretherton)
@@ -96,8 +100,12 @@ def scene_drift(scene: Scene) -> SceneDrift:
         interpolant = table.omega_interpolant()
         drift = Drift.tabulated(interpolant.cosines, interpolant.sines)
         stable = drift.stable_roots()
-        record |= {"bretherton": None, "rigidity": scene.platelet.rigidity,
-                   "phi_c": stable[0] if len(stable) == 1 else None, **table.record()}
+        record |= {
+            "bretherton": None,
+            "rigidity": scene.platelet.rigidity,
+            "phi_c": stable[0] if len(stable) == 1 else None,
+            **table.record(),
+        }
         return SceneDrift(drift, resistance, body, factorization, platelet.slip_length, record, problem, table)
     return SceneDrift(drift, resistance, body, factorization, platelet.slip_length, record)
 
@@ -109,33 +117,43 @@ def peclet_rheology_sweep(scene_drift: SceneDrift, peclets) -> dict:
 
     rows = [scene_drift.rheology(fourier_solution(scene_drift.drift, float(p))).record() for p in peclets]
     deterministic = scene_drift.rheology()
-    return {"peclet": [float(p) for p in peclets], **_columns(rows),
-            "deterministic_intrinsic_viscosity": deterministic.intrinsic_viscosity,
-            "deterministic_normal_stress_coefficient": deterministic.normal_stress_coefficient,
-            "critical_peclet": critical_peclet(scene_drift.drift)}
+    return {
+        "peclet": [float(p) for p in peclets],
+        **_columns(rows),
+        "deterministic_intrinsic_viscosity": deterministic.intrinsic_viscosity,
+        "deterministic_normal_stress_coefficient": deterministic.normal_stress_coefficient,
+        "critical_peclet": critical_peclet(scene_drift.drift),
+    }
 
 
 def slip_rheology_sweep(scene: Scene, slips, peclet: float | None) -> dict:
     """Deterministic [eta] and normal stress coefficient (and the Brownian ones at ``peclet``) at each
     slip length of ``slips`` (lambda / a), with B there (B > 1: aligned), as plain lists. One body,
     assembled with the double layer, factored per slip length."""
+    from dynplate.stokes.rigid_body import assemble_rigid_body
     from dynplate.suspension.fokker_planck import fourier_solution
     from dynplate.suspension.rheology import brownian_rheology, deterministic_rheology, stresslet_law
-    from dynplate.stokes.rigid_body import assemble_rigid_body
 
     platelet = scene.platelet.platelet()
     body = assemble_rigid_body(platelet, scene.numerics.discretization(), with_slip=True)
-    out: dict[str, list] = {"slip_length": [], "bretherton": [], "intrinsic_viscosity": [],
-                            "normal_stress_coefficient": []}
+    out: dict[str, list] = {
+        "slip_length": [],
+        "bretherton": [],
+        "intrinsic_viscosity": [],
+        "normal_stress_coefficient": [],
+    }
     brownian_rows = []
     for slip in (float(value) for value in slips):
         factorization = body.factor(slip)
         bretherton = body.law(factorization).bretherton
         law = stresslet_law(body, factorization, slip)
         rheology = deterministic_rheology(law, bretherton)
-        for key, value in (("slip_length", slip), ("bretherton", bretherton),
-                           ("intrinsic_viscosity", rheology.intrinsic_viscosity),
-                           ("normal_stress_coefficient", rheology.normal_stress_coefficient)):
+        for key, value in (
+            ("slip_length", slip),
+            ("bretherton", bretherton),
+            ("intrinsic_viscosity", rheology.intrinsic_viscosity),
+            ("normal_stress_coefficient", rheology.normal_stress_coefficient),
+        ):
             out[key].append(value)
         if peclet is not None:
             brownian_rows.append(brownian_rheology(law, fourier_solution(bretherton, peclet)).record())

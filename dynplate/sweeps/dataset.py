@@ -12,9 +12,18 @@ import numpy as np
 from dynplate.core.validation import ParameterError
 from dynplate.sweeps.definition import Sweep
 
-
-FLOAT_VARIABLES = ("phi_c", "period", "bretherton", "omega", "deflection", "critical_slip",
-                   "critical_slip_over_b", "revolutions", "error_estimate", "wall_time_s")
+FLOAT_VARIABLES = (
+    "phi_c",
+    "period",
+    "bretherton",
+    "omega",
+    "deflection",
+    "critical_slip",
+    "critical_slip_over_b",
+    "revolutions",
+    "error_estimate",
+    "wall_time_s",
+)
 
 
 STRING_VARIABLES = ("outcome", "message", "point_key")
@@ -22,22 +31,29 @@ STRING_VARIABLES = ("outcome", "message", "point_key")
 
 def empty_results(sweep: Sweep) -> dict:
     shape = sweep.shape
-    return {**{name: np.full(shape, np.nan) for name in FLOAT_VARIABLES},
-            **{name: np.full(shape, "", dtype=object) for name in STRING_VARIABLES}}
+    return {
+        **{name: np.full(shape, np.nan) for name in FLOAT_VARIABLES},
+        **{name: np.full(shape, "", dtype=object) for name in STRING_VARIABLES},
+    }
 
 
 def results_dataset(sweep: Sweep, arrays: dict):
     import xarray as xr
 
-    from dynplate import __version__
+    from dynplate.runtime.versions import dynplate_version
 
     dims = list(sweep.axes)
     coords = {key: np.asarray(values) for key, values in sweep.axes.items()}
     data_vars = {name: (dims, values) for name, values in arrays.items()}
-    attrs = {"sweep_toml": sweep.definition, "base_scene": json.dumps(sweep.base), "task": sweep.task,
-             "dynplate_version": __version__,
-             "axes": json.dumps(dims), "Conventions": "CF-1.8",
-             "title": f"dynplate sweep ({sweep.task}) over {', '.join(dims)}"}
+    attrs = {
+        "sweep_toml": sweep.definition,
+        "base_scene": json.dumps(sweep.base),
+        "task": sweep.task,
+        "dynplate_version": dynplate_version(),
+        "axes": json.dumps(dims),
+        "Conventions": "CF-1.8",
+        "title": f"dynplate sweep ({sweep.task}) over {', '.join(dims)}",
+    }
     dataset = xr.Dataset(data_vars, coords=coords, attrs=attrs)
     for name, (units, long_name) in DESCRIPTIONS.items():
         if name in dataset:
@@ -46,7 +62,8 @@ def results_dataset(sweep: Sweep, arrays: dict):
 
 
 DESCRIPTIONS = {
-    "phi_c": ("rad", "stable angle phi_c"), "period": ("1", "full-revolution period times the shear rate"),
+    "phi_c": ("rad", "stable angle phi_c"),
+    "period": ("1", "full-revolution period times the shear rate"),
     "bretherton": ("1", "effective Bretherton parameter B of the flat rigid body"),
     "omega": ("1", "Omega at run.phi0 over the shear rate"),
     "deflection": ("1", "deflection n0(-1) in units of a"),
@@ -79,8 +96,10 @@ def results_so_far(sweep: Sweep, out: Path) -> dict:
         with xr.open_dataset(out, engine="h5netcdf") as previous:
             recorded = previous.attrs.get("sweep_toml")
             if recorded != sweep.definition:
-                raise ParameterError(f"-o {str(out)!r} holds another sweep (its sweep_toml differs); give "
-                                     "another output file or remove it")
+                raise ParameterError(
+                    f"-o {str(out)!r} holds another sweep (its sweep_toml differs); give "
+                    "another output file or remove it"
+                )
             for name in arrays:
                 if name in previous:
                     arrays[name] = previous[name].values.astype(arrays[name].dtype)

@@ -94,10 +94,11 @@ class Sweep:
     @cached_property
     def base_key(self) -> str:
         """What every point's key shares: the task, the base scene's tables and dynplate's version."""
-        from dynplate import __version__
+        from dynplate.runtime.versions import dynplate_version
 
-        return hashlib.sha256(json.dumps([self.task, self.base, __version__], sort_keys=True,
-                                         default=str).encode()).hexdigest()
+        return hashlib.sha256(
+            json.dumps([self.task, self.base, dynplate_version()], sort_keys=True, default=str).encode()
+        ).hexdigest()
 
     def point_key(self, index: tuple[int, ...]) -> str:
         """The point's key: the base key and the point's axis values (module docstring)."""
@@ -117,8 +118,7 @@ def point_tables(base: dict, values: dict) -> dict:
         platelet = tables.setdefault("platelet", {})
         aspect = platelet.get("aspect_ratio")
         if not isinstance(aspect, (int, float)) or isinstance(aspect, bool):
-            raise ParameterError("axes: platelet.slip_over_b needs a numeric platelet.aspect_ratio (base or "
-                                 "axis)")
+            raise ParameterError("axes: platelet.slip_over_b needs a numeric platelet.aspect_ratio (base or axis)")
         platelet["slip_length"] = values["platelet.slip_over_b"] / aspect
     return tables
 
@@ -141,9 +141,12 @@ def _spec_values(name: str, spec: object) -> list:
             raise ParameterError(f"{name} = []: give at least one value")
         return spec
     if isinstance(spec, dict) and len(spec) == 1 and next(iter(spec)) in SPACINGS:
-        (kind, args), = spec.items()
-        if not (isinstance(args, list) and len(args) == 3
-                and all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args)):
+        ((kind, args),) = spec.items()
+        if not (
+            isinstance(args, list)
+            and len(args) == 3
+            and all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args)
+        ):
             raise ParameterError(f"{name} = {spec!r}: {kind} takes [start, stop, count]")
         start, stop, count = args
         count = check_integer(f"{name}.{kind} count", count, minimum=1, maximum=10000)
@@ -153,8 +156,9 @@ def _spec_values(name: str, spec: object) -> list:
             raise ParameterError(f"{name} = {spec!r}: start and stop must be finite")
         spacing = np.geomspace if kind == "geomspace" else np.linspace
         return [float(v) for v in spacing(start, stop, count)]
-    raise ParameterError(f"{name} = {spec!r}: give a list of values or {{ geomspace = [a, b, n] }} / "
-                         "{ linspace = [a, b, n] }")
+    raise ParameterError(
+        f"{name} = {spec!r}: give a list of values or {{ geomspace = [a, b, n] }} / {{ linspace = [a, b, n] }}"
+    )
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -163,8 +167,11 @@ def load_sweep(path: str | Path) -> Sweep:
 
     path = Path(path)
     if not path.is_file():
-        raise ParameterError(f"sweep file {str(path)!r} does not exist" if not path.is_dir() else
-                             f"sweep file {str(path)!r} is a directory; give a TOML file")
+        raise ParameterError(
+            f"sweep file {str(path)!r} does not exist"
+            if not path.is_dir()
+            else f"sweep file {str(path)!r} is a directory; give a TOML file"
+        )
     text = path.read_text(encoding="utf-8")
     try:
         data = tomllib.loads(text)
@@ -189,21 +196,24 @@ def load_sweep(path: str | Path) -> Sweep:
         raise ParameterError(f"base = {base!r}: give a scene file path or a [base] table of scene sections")
     axes_table = data.get("axes")
     if not isinstance(axes_table, dict) or not axes_table:
-        raise ParameterError("[axes] is missing or empty: give at least one \"section.key\" = [values]")
+        raise ParameterError('[axes] is missing or empty: give at least one "section.key" = [values]')
     axes = {}
     for key, spec in axes_table.items():
         if "." not in key:
-            raise ParameterError(f"axes.{key!r}: name a scene key as \"section.key\", e.g. "
-                                 "\"platelet.slip_length\"")
+            raise ParameterError(f'axes.{key!r}: name a scene key as "section.key", e.g. "platelet.slip_length"')
         axes[key] = _axis_values(key, spec)
     for derived, target in DERIVED_KEYS.items():
         if derived in axes and target in axes:
-            raise ParameterError(f"axes {derived!r} and {target!r} both given: {derived} sets {target}, so "
-                                 "every point would appear once per value of the other; give one of them")
+            raise ParameterError(
+                f"axes {derived!r} and {target!r} both given: {derived} sets {target}, so "
+                "every point would appear once per value of the other; give one of them"
+            )
     points = math.prod(len(values) for values in axes.values())
     if points > MAX_POINTS:
-        raise ParameterError(f"[axes]: {' x '.join(str(len(v)) for v in axes.values())} = {points} points, "
-                             f"more than MAX_POINTS = {MAX_POINTS}; sweep fewer values (or split the sweep)")
+        raise ParameterError(
+            f"[axes]: {' x '.join(str(len(v)) for v in axes.values())} = {points} points, "
+            f"more than MAX_POINTS = {MAX_POINTS}; sweep fewer values (or split the sweep)"
+        )
     sweep = Sweep(task, base, axes, text)
     _check_axis_values(sweep, scene_from_dict)
     return sweep
@@ -216,37 +226,9 @@ def _check_axis_values(sweep: Sweep, scene_from_dict: Callable) -> None:
     first = tuple(0 for _ in sweep.axes)
     for axis, key in enumerate(sweep.axes):
         for i in range(len(sweep.axes[key])):
-            index = first[:axis] + (i,) + first[axis + 1:]
+            index = first[:axis] + (i,) + first[axis + 1 :]
             try:
                 scene_from_dict(sweep.tables(index))
             except ParameterError as error:
                 where = ", ".join(f"{k} = {sweep.axes[k][j]!r}" for k, j in zip(sweep.axes, index))
                 raise ParameterError(f"sweep point ({where}): {error}") from None
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-

@@ -11,16 +11,16 @@ import numpy as np
 
 from dynplate.io.run_file import WriterLock
 from dynplate.runtime.signals import terminate_as_interrupt
+from dynplate.sweeps.dataset import STRING_VARIABLES, results_dataset, results_so_far, write_results
 from dynplate.sweeps.definition import Sweep
 from dynplate.sweeps.tasks import run_point
-from dynplate.sweeps.dataset import STRING_VARIABLES, results_dataset, results_so_far, write_results
-
 
 WRITE_INTERVAL_S = 1.0  # OUT is rewritten at most this often while points finish (and at the end)
 
 
-def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 2, scheduler: str | None = None,
-              progress: bool = True) -> dict:
+def run_sweep(
+    sweep: Sweep, out: str | Path, *, workers: int = 2, scheduler: str | None = None, progress: bool = True
+) -> dict:
     """Run the points of ``sweep`` not yet in ``out`` and write ``out`` as they finish (module
     docstring). Returns a summary: points, computed, skipped, failed, file, wall_time_s."""
     start = time.perf_counter()
@@ -33,12 +33,14 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 2, scheduler: str
         lock.release()
 
 
-def _run_locked(sweep: Sweep, out: Path, workers: int, scheduler: str | None, progress: bool,
-                start: float) -> dict:
+def _run_locked(sweep: Sweep, out: Path, workers: int, scheduler: str | None, progress: bool, start: float) -> dict:
     arrays = results_so_far(sweep, out)
     keys = arrays["point_key"]
-    todo = [index for index in sweep.indices()
-            if arrays["outcome"][index] in ("", "failed") or keys[index] != sweep.point_key(index)]
+    todo = [
+        index
+        for index in sweep.indices()
+        if arrays["outcome"][index] in ("", "failed") or keys[index] != sweep.point_key(index)
+    ]
     points_dir = out.with_name(out.stem + ".points")
     if sweep.task == "simulate":
         points_dir.mkdir(exist_ok=True)
@@ -59,8 +61,11 @@ def _run_locked(sweep: Sweep, out: Path, workers: int, scheduler: str | None, pr
             if name == "point_key":
                 continue
             value = result.get(name)
-            arrays[name][index] = ("" if value is None else str(value)) if name in STRING_VARIABLES else (
-                np.nan if value is None else float(value))
+            arrays[name][index] = (
+                ("" if value is None else str(value))
+                if name in STRING_VARIABLES
+                else (np.nan if value is None else float(value))
+            )
         arrays["point_key"][index] = sweep.point_key(index)
         bar.update(1)
         if time.perf_counter() - last_write >= WRITE_INTERVAL_S:
@@ -77,24 +82,32 @@ def _run_locked(sweep: Sweep, out: Path, workers: int, scheduler: str | None, pr
         bar.close()
         write_results(results_dataset(sweep, arrays), out)
     failed = int(np.sum(arrays["outcome"] == "failed"))
-    return {"file": str(out), "task": sweep.task, "points": int(np.prod(sweep.shape)),
-            "computed": len(todo), "skipped": int(np.prod(sweep.shape)) - len(todo), "failed": failed,
-            "wall_time_s": time.perf_counter() - start}
+    return {
+        "file": str(out),
+        "task": sweep.task,
+        "points": int(np.prod(sweep.shape)),
+        "computed": len(todo),
+        "skipped": int(np.prod(sweep.shape)) - len(todo),
+        "failed": failed,
+        "wall_time_s": time.perf_counter() - start,
+    }
 
 
-def _run_on_dask(sweep: Sweep, todo: list, trajectory_path: Callable, record: Callable, workers: int,
-                 scheduler: str | None) -> None:
+def _run_on_dask(
+    sweep: Sweep, todo: list, trajectory_path: Callable, record: Callable, workers: int, scheduler: str | None
+) -> None:
     from distributed import Client, LocalCluster, as_completed
 
     if scheduler is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
         client = Client(cluster)
     else:
         cluster, client = None, Client(scheduler)
     try:
-        futures = {client.submit(run_point, sweep.task, sweep.tables(index), trajectory_path(index),
-                                 pure=False): index for index in todo}
+        futures = {
+            client.submit(run_point, sweep.task, sweep.tables(index), trajectory_path(index), pure=False): index
+            for index in todo
+        }
         for future in as_completed(futures):
             index = futures[future]
             try:

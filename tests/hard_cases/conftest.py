@@ -19,8 +19,12 @@ def hard_case(request):
     """Call with the case's outcome: record(status=..., invariant=..., error=..., bound=...)."""
 
     def record(*, status: str, invariant: str, error: float, bound: float) -> None:
-        request.node.user_properties.append(("hard_case", json.dumps(
-            {"status": status, "invariant": invariant, "error": float(error), "bound": float(bound)})))
+        request.node.user_properties.append(
+            (
+                "hard_case",
+                json.dumps({"status": status, "invariant": invariant, "error": float(error), "bound": float(bound)}),
+            )
+        )
 
     return record
 
@@ -30,8 +34,14 @@ def pytest_runtest_logreport(report):
         return
     for key, value in report.user_properties:
         if key == "hard_case":
-            ROWS.append({"case": _case_name(report.nodeid), **json.loads(value),
-                         "passed": report.passed, "time_s": report.duration})
+            ROWS.append(
+                {
+                    "case": _case_name(report.nodeid),
+                    **json.loads(value),
+                    "passed": report.passed,
+                    "time_s": report.duration,
+                }
+            )
 
 
 def _case_name(nodeid: str) -> str:
@@ -45,8 +55,10 @@ def _case_name(nodeid: str) -> str:
 def _table() -> list[str]:
     lines = ["| case | status | invariant | error | bound | passed | time (s) |", "|---|---|---|---:|---:|---|---:|"]
     for row in sorted(ROWS, key=lambda r: r["case"]):
-        lines.append(f"| {row['case']} | {row['status']} | {row['invariant']} | {row['error']:.2e} | "
-                     f"{row['bound']:.0e} | {'yes' if row['passed'] else 'NO'} | {row['time_s']:.1f} |")
+        lines.append(
+            f"| {row['case']} | {row['status']} | {row['invariant']} | {row['error']:.2e} | "
+            f"{row['bound']:.0e} | {'yes' if row['passed'] else 'NO'} | {row['time_s']:.1f} |"
+        )
     return lines
 
 

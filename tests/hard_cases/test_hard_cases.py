@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, assemble_rigid_body, critical_slip_length
+from dynplate.core.scene import scene_from_dict
 from dynplate.coupled.critical_slip import flexible_critical_slip_length
 from dynplate.coupled.stable_state import stable_state
-from dynplate.core.scene import scene_from_dict
 from integrators import simulate
 
 GRID = Discretization(resolution=3, joint_levels=1)
@@ -24,9 +24,13 @@ def finite(*values) -> bool:
 
 
 def rigid_scene(aspect, slip, *, shape="graphene", t_end=1e4, numerics=None, **run):
-    return scene_from_dict({"platelet": {"shape": shape, "aspect_ratio": aspect, "slip_length": slip},
-                            "run": {"t_end": t_end, **run},
-                            "numerics": {"resolution": 3, "joint_levels": 1, **(numerics or {})}})
+    return scene_from_dict(
+        {
+            "platelet": {"shape": shape, "aspect_ratio": aspect, "slip_length": slip},
+            "run": {"t_end": t_end, **run},
+            "numerics": {"resolution": 3, "joint_levels": 1, **(numerics or {})},
+        }
+    )
 
 
 def bretherton(aspect, slip, discretization=GRID) -> float:
@@ -34,11 +38,16 @@ def bretherton(aspect, slip, discretization=GRID) -> float:
     return body.law(body.factor(slip)).bretherton
 
 
-@pytest.mark.parametrize("aspect", [pytest.param(10.0, marks=pytest.mark.slow),
-                                    pytest.param(100.0, marks=pytest.mark.slow),
-                                    pytest.param(1000.0, marks=pytest.mark.slow),
-                                    pytest.param(5000.0, marks=pytest.mark.slow)],
-                         ids=lambda a: f"rigid a/b={a:g}")
+@pytest.mark.parametrize(
+    "aspect",
+    [
+        pytest.param(10.0, marks=pytest.mark.slow),
+        pytest.param(100.0, marks=pytest.mark.slow),
+        pytest.param(1000.0, marks=pytest.mark.slow),
+        pytest.param(5000.0, marks=pytest.mark.slow),
+    ],
+    ids=lambda a: f"rigid a/b={a:g}",
+)
 def test_thin_rigid_bodies_tumble_with_a_converged_bretherton_parameter(aspect, hard_case):
     """No slip: B < 1 (tumbling) and B on two grids equal to 1e-7 (measured 2e-9 to 4e-10)."""
     coarse, fine = bretherton(aspect, 0.0), bretherton(aspect, 0.0, FINER)
@@ -57,8 +66,7 @@ def test_free_slip_limit_is_reached_smoothly(hard_case):
     values = [body.law(body.factor(s)).bretherton for s in slips]
     ratio = (values[7] - values[6]) / (values[6] - values[5])
     error = abs(ratio / 0.01 - 1.0)
-    hard_case(status="tumbling -> aligned", invariant="first-order approach to free slip", error=error,
-              bound=0.05)
+    hard_case(status="tumbling -> aligned", invariant="first-order approach to free slip", error=error, bound=0.05)
     assert finite(*values) and np.all(np.diff(values) >= 0.0)
     assert values[0] < 1.0 < values[-1] and abs(values[1] - values[0]) < 1e-5
     assert error <= 0.05
@@ -70,8 +78,9 @@ def near_critical(tmp_path_factory):
     critical = critical_slip_length(Platelet("graphene", 10.0), GRID).slip_length
     runs = {}
     for relative in (-1e-3, 1e-3, -1e-6, 1e-6):
-        scene = rigid_scene(10.0, critical * (1 + relative), t_end=1e6, max_revolutions=2,
-                            numerics={"max_steps": 100000})
+        scene = rigid_scene(
+            10.0, critical * (1 + relative), t_end=1e6, max_revolutions=2, numerics={"max_steps": 100000}
+        )
         runs[relative] = simulate(scene, tmp_path_factory.mktemp("near") / f"{relative:g}.h5")
     return runs
 
@@ -100,8 +109,12 @@ def test_critical_slip_grows_with_the_number_of_layers(hard_case):
     assert all(v.converged for v in values)
     ratios = [v.slip_over_b for v in values]
     smallest_rise = float(np.min(np.diff(ratios)))
-    hard_case(status="converged", invariant="lambda_c monotone in layers (smallest rise)", error=max(0.0, -smallest_rise),
-              bound=0.0)
+    hard_case(
+        status="converged",
+        invariant="lambda_c monotone in layers (smallest rise)",
+        error=max(0.0, -smallest_rise),
+        bound=0.0,
+    )
     assert finite(*ratios) and smallest_rise > 0.0
 
 
@@ -135,8 +148,14 @@ def test_jeffery_period_error_follows_the_integrator_tolerance(rtol, tmp_path, h
     """Ellipse r = 5, two revolutions: |T - 2 pi (r + 1/r)| / T below 10 rtol (and 1e-11 at the
     finest, the BIM's own error on this grid). Measured 0.5, 0.63, 0.2 rtol and 1.1e-13."""
     ratio = 5.0
-    scene = rigid_scene(ratio, 0.0, shape="ellipse", t_end=200.0, max_revolutions=2,
-                        numerics={"resolution": 4, "rtol": rtol, "atol": rtol * 1e-2, "max_steps": 200000})
+    scene = rigid_scene(
+        ratio,
+        0.0,
+        shape="ellipse",
+        t_end=200.0,
+        max_revolutions=2,
+        numerics={"resolution": 4, "rtol": rtol, "atol": rtol * 1e-2, "max_steps": 200000},
+    )
     trajectory = simulate(scene, tmp_path / "jeffery.h5")
     error = abs(trajectory.period / (2 * math.pi * (ratio + 1 / ratio)) - 1.0)
     bound = max(10 * rtol, 1e-11)
@@ -148,31 +167,39 @@ def test_near_circle_keeps_jeffery(tmp_path, hard_case):
     """Ellipse of axis ratio 1 + 1e-6: B = (r^2 - 1) / (r^2 + 1) ~ 1e-6 to 1e-12 absolute, and the
     period 2 pi (r + 1/r) from a trajectory (measured 1.3e-16 and 2e-11)."""
     ratio = 1.0 + 1e-6
-    trajectory = simulate(rigid_scene(ratio, 0.0, shape="ellipse", t_end=100.0, max_revolutions=2,
-                                      numerics={"resolution": 4}),
-                          tmp_path / "circle.h5")
-    exact_b = (ratio ** 2 - 1) / (ratio ** 2 + 1)
+    trajectory = simulate(
+        rigid_scene(ratio, 0.0, shape="ellipse", t_end=100.0, max_revolutions=2, numerics={"resolution": 4}),
+        tmp_path / "circle.h5",
+    )
+    exact_b = (ratio**2 - 1) / (ratio**2 + 1)
     error_b = abs(trajectory.attributes["bretherton"] - exact_b)
     error_t = abs(trajectory.period / (2 * math.pi * (ratio + 1 / ratio)) - 1.0)
-    hard_case(status=trajectory.outcome, invariant="Jeffery B and period", error=max(error_b, error_t),
-              bound=1e-9)
+    hard_case(status=trajectory.outcome, invariant="Jeffery B and period", error=max(error_b, error_t), bound=1e-9)
     assert trajectory.outcome == "tumbling" and error_b <= 1e-12 and error_t <= 1e-9
 
 
 def flexible_scene(aspect, slip, rigidity):
-    return scene_from_dict({"platelet": {"shape": "graphene", "aspect_ratio": aspect, "slip_length": slip,
-                                         "rigidity": rigidity}, "run": {"t_end": 1.0}, "numerics": TINY})
+    return scene_from_dict(
+        {
+            "platelet": {"shape": "graphene", "aspect_ratio": aspect, "slip_length": slip, "rigidity": rigidity},
+            "run": {"t_end": 1.0},
+            "numerics": TINY,
+        }
+    )
 
 
 @pytest.mark.slow  # 15-30 s each
-@pytest.mark.parametrize("aspect", [10.0, 100.0, 1000.0],
-                         ids=lambda a: f"flexible a/b={a:g}")
+@pytest.mark.parametrize("aspect", [10.0, 100.0, 1000.0], ids=lambda a: f"flexible a/b={a:g}")
 def test_flexible_equilibrium_is_healthy(aspect, hard_case):
     """Rigidity 1, lambda/b = 8: the stable state converges with its coupled residual below 1e-10 and
     no health warning."""
     record = stable_state(flexible_scene(aspect, 8.0 / aspect, 1.0))
-    hard_case(status="converged" if record["converged"] else record["status"], invariant="coupled residual",
-              error=record.get("coupled_residual", math.inf), bound=1e-10)
+    hard_case(
+        status="converged" if record["converged"] else record["status"],
+        invariant="coupled residual",
+        error=record.get("coupled_residual", math.inf),
+        bound=1e-10,
+    )
     assert record["converged"] and record["warnings"] == [] and finite(record["phi_c"], record["deflection"])
     assert record["coupled_residual"] <= 1e-10
 
@@ -182,8 +209,12 @@ def test_very_stiff_platelet_equals_the_rigid_one(hard_case):
     """Rigidity 1e6: phi_c equals the rigid body's to 1e-6 (measured 7.7e-9) and n0(-1) ~ 1e-8."""
     record = stable_state(flexible_scene(10.0, 0.8, 1e6))
     error = abs(record["phi_c"] - record["rigid_phi_c"])
-    hard_case(status="converged" if record["converged"] else record["status"], invariant="phi_c = rigid",
-              error=error, bound=1e-6)
+    hard_case(
+        status="converged" if record["converged"] else record["status"],
+        invariant="phi_c = rigid",
+        error=error,
+        bound=1e-6,
+    )
     assert record["converged"] and error <= 1e-6 and abs(record["deflection"]) < 1e-6
 
 
@@ -192,8 +223,12 @@ def test_critical_slip_past_the_fold_says_so(hard_case):
     """Rigidity 0.03 at a/b = 10 is below the fold of the quasi-static shape at phi = 0 (0.0424 on this
     grid): no lambda_c from Omega(0), an explicit status and message, no NaN passed off as a value."""
     result = flexible_critical_slip_length(Platelet("graphene", 10.0), 0.03, Discretization(**TINY))
-    hard_case(status="not converged" if not result.converged else "converged", invariant="message names the fold",
-              error=0.0 if "folds" in result.message else 1.0, bound=0.0)
+    hard_case(
+        status="not converged" if not result.converged else "converged",
+        invariant="message names the fold",
+        error=0.0 if "folds" in result.message else 1.0,
+        bound=0.0,
+    )
     assert not result.converged and "folds at rigidity" in result.message
 
 
@@ -202,13 +237,18 @@ def test_thousand_revolutions_keep_their_period(tmp_path, hard_case):
     """Ellipse r = 5 at rtol 1e-10: 1000 revolutions, every half turn found, period spread and drift per
     revolution below the integrator tolerance (measured spread 3e-10, drift 7e-15 per revolution)."""
     ratio = 5.0
-    scene = rigid_scene(ratio, 0.0, shape="ellipse", t_end=40000.0, max_revolutions=1000,
-                        numerics={"resolution": 4, "chunks": 100, "max_steps": 500000})
+    scene = rigid_scene(
+        ratio,
+        0.0,
+        shape="ellipse",
+        t_end=40000.0,
+        max_revolutions=1000,
+        numerics={"resolution": 4, "chunks": 100, "max_steps": 500000},
+    )
     trajectory = simulate(scene, tmp_path / "thousand.h5")
     periods = trajectory.half_turn_times[2::2] - trajectory.half_turn_times[:-2:2]
     spread = float(np.ptp(periods) / periods.mean())
     drift = abs(np.polyfit(np.arange(periods.size), periods, 1)[0]) / periods.mean()
-    hard_case(status=trajectory.outcome, invariant="period spread over 1000 revolutions", error=spread,
-              bound=1e-9)
+    hard_case(status=trajectory.outcome, invariant="period spread over 1000 revolutions", error=spread, bound=1e-9)
     assert trajectory.outcome == "tumbling" and trajectory.half_turn_times.size == 2000
     assert spread <= 1e-9 and drift <= 1e-10

@@ -16,8 +16,8 @@ import pytest
 import xarray as xr
 
 from dynplate import Discretization, Platelet, critical_slip_length
-from dynplate.io.trajectory import read_trajectory
 from dynplate.core.scene import scene_from_dict, scene_to_toml
+from dynplate.io.trajectory import read_trajectory
 from integrators import simulate
 
 TINY = {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8}  # 96 surface nodes
@@ -29,8 +29,7 @@ def closed_form_period(bretherton: float) -> float:
 
 def near_critical_slip(below_over_b: float) -> float:
     """lambda_c - below_over_b * b of single-layer graphene a/b 10 on the TINY grid."""
-    critical = critical_slip_length(Platelet("graphene", 10.0, slip_length=0.0),
-                                    Discretization(**TINY)).slip_length
+    critical = critical_slip_length(Platelet("graphene", 10.0, slip_length=0.0), Discretization(**TINY)).slip_length
     return critical - below_over_b / 10.0
 
 
@@ -44,24 +43,33 @@ LONG_RUNS = [
 
 @pytest.mark.slow
 @pytest.mark.parametrize("shape, aspect, slip, rtol, revolutions, t_end", LONG_RUNS)
-def test_long_runs_end_by_themselves_with_their_period(shape, aspect, slip, rtol, revolutions, t_end,
-                                                       hard_case, tmp_path):
+def test_long_runs_end_by_themselves_with_their_period(
+    shape, aspect, slip, rtol, revolutions, t_end, hard_case, tmp_path
+):
     """Each run reaches its revolutions or t_end (before: 782 Jeffery revolutions at t = 16388, the
     crossing's root find out of steps); its mean period and its last revolution's period equal
     4 pi / sqrt(1 - B^2) of the run's own B within 100 rtol, and the reported estimate covers the
     mean's error (measured: 3e-12 at r = 3 and rtol 1e-10 over 1000 revolutions, the worst single
     revolution 7e-12)."""
     slip = near_critical_slip(2e-6) if slip is None else slip
-    scene = scene_from_dict({"platelet": {"shape": shape, "aspect_ratio": aspect, "slip_length": slip},
-                             "run": {"t_end": t_end, "max_revolutions": revolutions},
-                             "numerics": {**TINY, "rtol": rtol, "atol": rtol / 100, "max_steps": 10**8}})
+    scene = scene_from_dict(
+        {
+            "platelet": {"shape": shape, "aspect_ratio": aspect, "slip_length": slip},
+            "run": {"t_end": t_end, "max_revolutions": revolutions},
+            "numerics": {**TINY, "rtol": rtol, "atol": rtol / 100, "max_steps": 10**8},
+        }
+    )
     trajectory = simulate(scene, tmp_path / "long.h5")
     expected = closed_form_period(trajectory.attributes["bretherton"])
     periods = np.diff(np.concatenate([[0.0], trajectory.half_turn_times[1::2]]))
     worst = float(np.max(np.abs(periods / expected - 1.0)))
     error = abs(trajectory.period / expected - 1.0)
-    hard_case(status=trajectory.outcome, invariant=f"{trajectory.revolutions} periods = 4 pi / sqrt(1 - B^2)",
-              error=worst, bound=100 * rtol)
+    hard_case(
+        status=trajectory.outcome,
+        invariant=f"{trajectory.revolutions} periods = 4 pi / sqrt(1 - B^2)",
+        error=worst,
+        bound=100 * rtol,
+    )
     assert trajectory.outcome == "tumbling"
     assert trajectory.revolutions == revolutions or trajectory.t[-1] == pytest.approx(t_end, rel=1e-12)
     assert worst <= 100 * rtol and abs(periods[-1] / expected - 1.0) <= 100 * rtol
@@ -70,20 +78,25 @@ def test_long_runs_end_by_themselves_with_their_period(shape, aspect, slip, rtol
 
 # The review's killed run on 96 surface nodes: rigid graphene a/b 10, slip 0.05 (lambda/b 0.5).
 def killed_scene(rtol: float, revolutions: int) -> dict:
-    return {"platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.05},
-            "run": {"t_end": 40000.0, "max_revolutions": revolutions},
-            "numerics": {**TINY, "rtol": rtol, "atol": rtol / 100, "chunks": 400, "max_steps": 10**7}}
+    return {
+        "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.05},
+        "run": {"t_end": 40000.0, "max_revolutions": revolutions},
+        "numerics": {**TINY, "rtol": rtol, "atol": rtol / 100, "chunks": 400, "max_steps": 10**7},
+    }
 
 
 # A flexible one whose table is made once (tabulated: a run costs what a rigid one does).
-FLEXIBLE = {"platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
-            "run": {"t_end": 40000.0, "max_revolutions": 120},
-            "numerics": {**TINY, "chunks": 400, "quasi_static": "tabulated", "rtol": 1e-10, "atol": 1e-12,
-                         "max_steps": 10**7}}
+FLEXIBLE = {
+    "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.0, "rigidity": 1.0},
+    "run": {"t_end": 40000.0, "max_revolutions": 120},
+    "numerics": {**TINY, "chunks": 400, "quasi_static": "tabulated", "rtol": 1e-10, "atol": 1e-12, "max_steps": 10**7},
+}
 
-KILLS = [pytest.param(killed_scene(1e-13, 100), id="graphene rtol 1e-13 (the review's run)"),
-         pytest.param(killed_scene(1e-9, 1500), id="graphene rtol 1e-9"),
-         pytest.param(FLEXIBLE, id="flexible tabulated rtol 1e-10")]
+KILLS = [
+    pytest.param(killed_scene(1e-13, 100), id="graphene rtol 1e-13 (the review's run)"),
+    pytest.param(killed_scene(1e-9, 1500), id="graphene rtol 1e-9"),
+    pytest.param(FLEXIBLE, id="flexible tabulated rtol 1e-10"),
+]
 
 
 @pytest.mark.slow
@@ -117,8 +130,12 @@ def test_runs_killed_at_many_moments_open_and_resume_to_the_same_period(spec, ha
             resumed = cut
         assert resumed.outcome == whole.outcome == "tumbling"
         worst = max(worst, abs(resumed.period / whole.period - 1.0))
-    hard_case(status=f"{killed_runs} of 6 killed mid-run, resumed", invariant="period = uninterrupted",
-              error=worst, bound=1e-9)
+    hard_case(
+        status=f"{killed_runs} of 6 killed mid-run, resumed",
+        invariant="period = uninterrupted",
+        error=worst,
+        bound=1e-9,
+    )
     assert killed_runs >= 3 and worst <= 1e-9
 
 
@@ -140,6 +157,5 @@ def test_sigterm_at_several_moments_interrupts_and_resumes(hard_case, tmp_path):
         cut = read_trajectory(path)
         assert status == 143 and cut.outcome == "interrupted" and "SIGTERM" in cut.message, err
         worst = max(worst, abs(simulate(scene, path, resume=True).period / whole.period - 1.0))
-    hard_case(status="interrupted (SIGTERM), resumed", invariant="period = uninterrupted", error=worst,
-              bound=1e-9)
+    hard_case(status="interrupted (SIGTERM), resumed", invariant="period = uninterrupted", error=worst, bound=1e-9)
     assert worst <= 1e-9
