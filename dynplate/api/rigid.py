@@ -4,6 +4,8 @@ to a tolerance."""
 
 import math
 import time
+from collections.abc import Callable
+from typing import Any
 
 from dynplate.api.result import Result
 from dynplate.core.accuracy import fixed_record
@@ -58,7 +60,7 @@ def omega(
             "aspect_ratio": platelet.aspect_ratio,
             "layers": platelet.layers,
             "slip_length": platelet.slip_length,
-            "slip_over_b": platelet.slip_length * platelet.aspect_ratio,
+            "slip_over_b": platelet.slip_length * platelet.ratio,
             **accuracy,
             "nodes": int(result.nodes.shape[0]),
             "quadrature_resolved": result.quadrature_resolved,
@@ -94,6 +96,9 @@ def critical_slip(
     from dynplate.stokes.health import health_record
 
     start = time.perf_counter()
+    at_grid: Callable[[Discretization], Any]
+    refined: Callable[[float], Any]
+    result: Any  # a CriticalSlip, or an OutcomeCriticalSlip of the trajectory method
     # each method imports only its own solvers (the rigid one needs neither diffrax nor optimistix)
     if method == "trajectory":
         from dynplate.dynamics.phase_line import trajectory_critical_slip_length, trajectory_critical_slip_to_tolerance

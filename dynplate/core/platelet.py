@@ -6,6 +6,7 @@ is rejected at once.
 """
 
 from dataclasses import dataclass
+from typing import cast
 
 from dynplate.core.limits import (
     CORNER_RADIUS_RANGE_ANGSTROM,
@@ -73,9 +74,14 @@ class Platelet:
         )
 
     @property
+    def ratio(self) -> float:
+        """a/b, always a number once constructed (1 for the circle)."""
+        return cast(float, self.aspect_ratio)
+
+    @property
     def half_thickness(self) -> float:
         """b/a."""
-        return 1.0 / self.aspect_ratio
+        return 1.0 / self.ratio
 
     @property
     def has_slip(self) -> bool:
@@ -111,7 +117,7 @@ def require_float64() -> None:
     """Raise unless JAX runs in float64: dynplate's accuracy claims assume it."""
     import jax
 
-    if not jax.config.jax_enable_x64:
+    if not jax.config.read("jax_enable_x64"):
         raise RuntimeError(
             "dynplate needs float64: call dynplate.enable_float64() (or set JAX_ENABLE_X64=1) before computing"
         )
