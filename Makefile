@@ -1,15 +1,17 @@
 # Two commands do all the set-up (README): `make run` and `make test`.
-VENV   ?= .venv
-PYTHON ?= python3
-PY      = $(VENV)/bin/python
-STAMP   = $(VENV)/.installed-stamp
+VENV        ?= .venv
+PYTHON      ?= python3
+PY           = $(VENV)/bin/python
+STAMP        = $(VENV)/.installed-stamp
+CONSTRAINTS  = constraints.txt
 
-.PHONY: run test test-slow hardcases bench calibrate convergence sweep phase-diagram rheology-figures studies figures clean
+.PHONY: run test lint test-slow hardcases bench calibrate convergence sweep phase-diagram rheology-figures studies figures tutorials docs docs-site lock clean
 
-$(STAMP): pyproject.toml
+# the pinned versions of constraints.txt (`make lock` refreshes them from pyproject's ranges)
+$(STAMP): pyproject.toml $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -c $(CONSTRAINTS) -e '.[test,docs]'
 	touch $(STAMP)
 
 SCENE ?= examples/scenes/aligned_graphene.toml
@@ -22,26 +24,30 @@ run: $(STAMP)
 	$(VENV)/bin/dynplate analyze $(OUT)
 	$(VENV)/bin/dynplate plot $(OUT) -o $(OUT:.h5=.png)
 
-## test: the fast test suite (what CI runs)
-test: $(STAMP)
+## test: lint, format and type checks, then the fast test suite (what CI runs)
+test: lint
 	$(PY) -m pytest -m "not slow" -q -n 2 --dist loadgroup
+
+## lint: ruff (lint and format, pyproject's configuration) and mypy on the public API
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
 
 ## test-slow: convergence studies marked slow
 test-slow: $(STAMP)
 	$(PY) -m pytest -m slow -q -n 2 --dist loadgroup
 
 ## hardcases: the hard-case table, fast and slow cases (tests/hard_cases; about 4 min on 2 cores),
-## printed and written to outputs/hard_cases.md
+## printed and written to docs/generated/hard_cases.md
 hardcases: $(STAMP)
-	$(PY) -m pytest tests/hard_cases -m "" -q -n 2 --hard-case-table outputs/hard_cases.md
+	$(PY) -m pytest tests/hard_cases -m "" -q -n 2 --hard-case-table docs/generated/hard_cases.md
 
 ## bench: accuracy-versus-time tables of the rigid BIM and of a flexible right-hand side, whole
-## commands timed now and at the baseline revision side by side, and outputs/accuracy_cost.png
+## commands timed now and at the previous release side by side, and the accuracy-cost figure, gathered
+## into docs/generated/performance.md with the machine they were measured on (about 40 min)
 bench: $(STAMP)
-	$(PY) examples/benchmark_bim.py
-	$(PY) examples/benchmark_flexible.py
-	$(PY) examples/benchmark_speed.py
-	$(PY) examples/accuracy_cost.py
+	$(PY) examples/bench_report.py
 
 ## calibrate: the errors of the accuracy ladder (dynplate/core/accuracy.py) against much finer runs
 calibrate: $(STAMP)
@@ -80,5 +86,27 @@ FIGURE_FLAGS ?=
 figures: $(STAMP)
 	$(PY) examples/paper_figures.py $(if $(FIGURES),--only $(FIGURES),) $(FIGURE_FLAGS)
 
+## tutorials: run the tutorials of the documentation (examples/tutorial_*.py), writing their figures
+## and outputs under docs/tutorials/ (about 3 min)
+tutorials: $(STAMP)
+	for script in examples/tutorial_*.py; do $(PY) $$script || exit 1; done
+
+## docs: the tutorials, then the documentation site, built offline into site/ (strict: a warning fails)
+docs: tutorials docs-site
+
+## docs-site: the site alone, from the pages and figures as they are
+docs-site: $(STAMP)
+	$(VENV)/bin/mkdocs build --strict --site-dir site
+
+## lock: constraints.txt refreshed from pyproject's ranges (newest versions that satisfy them)
+lock:
+	rm -rf .venv-lock
+	$(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/pip install --quiet --upgrade pip
+	.venv-lock/bin/pip install --quiet -e '.[test,docs]'
+	(echo "# Pinned versions for make run and make test (pip constraints). Refresh with make lock."; \
+	 .venv-lock/bin/pip freeze --exclude-editable) > $(CONSTRAINTS)
+	rm -rf .venv-lock
+
 clean:
-	rm -rf $(VENV) .pytest_cache
+	rm -rf $(VENV) .pytest_cache site

@@ -2,7 +2,7 @@
 brownian | rheology | sweep | plot-sweep``.
 
 Each subcommand prints a readable table, or with ``--json`` one JSON object on one line (valid JSON:
-NaN as null, infinities as "inf"; the machine-readable contract documented in the README). Bad input
+NaN as null, infinities as "inf"; the machine-readable contract documented in docs/guide/commands.md). Bad input
 exits with status 2 and a message naming the parameter and its allowed range, before any computation
 (and before JAX is imported: the modules imported here are light). A computation that cannot produce
 its result exits with status 1 and says why; a result with ``converged`` false or a failed run exits 1

@@ -1,6 +1,6 @@
 """What accuracy costs in time: error against warm wall time, one curve per method, in one run.
 
-Panels (outputs/accuracy_cost.png, and a table printed for each):
+Panels (docs/generated/accuracy_cost.png, and a table printed for each):
 1. Omega(0) of graphene a/b = 100 with slip lambda = b: the quarter-folded rigid system (default)
    and the whole system, on each rung of the rigid ladder (dynplate.core.accuracy).
 2. lambda_c / b at a/b = 30: each rung (Newton in the slip length), and ``--tolerance`` T = 1e-5 ...
@@ -42,7 +42,7 @@ from dynplate.dynamics.period import quasi_static_period  # noqa: E402
 from dynplate.stokes.critical_slip import critical_slip_length, critical_slip_to_tolerance  # noqa: E402
 from integrators import simulate  # noqa: E402
 
-FIGURE = Path("outputs/accuracy_cost.png")
+FIGURE = Path(__file__).resolve().parents[1] / "docs" / "generated" / "accuracy_cost.png"
 
 
 def warm(function, *args) -> tuple[object, float]:

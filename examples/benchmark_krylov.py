@@ -1,6 +1,6 @@
 """GMRES for the shape sensitivity (I - dG/dtheta) v = dG/dphi: dynplate's own solver
 (dynplate.numerics.krylov) against lineax.GMRES and jax.scipy.sparse.linalg.gmres, side by side in one run
-(issue 11, item 5: keep a library where it is not slower).
+(keep a library where it is not slower).
 
 The system is the one every flexible right-hand side solves: at the paper's case (a/b 10, lambda/a 0.8,
 rigidity 0.1, its stable state) on 96 and 640 surface nodes, the products JVPs of the coupled map.

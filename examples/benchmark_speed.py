@@ -1,5 +1,5 @@
 """What the user waits for: whole `dynplate` commands timed as a new process, now and at a baseline
-revision, side by side in one run (issue: speed), with the values they print.
+revision, side by side in one run, with the values they print.
 
 The baseline is checked out into a temporary git worktree and run with the same virtual environment
 (run from its folder, so that its package is the one imported); `--tolerance` jobs have no baseline
@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_BASELINE = "1304fc9"  # main before the speed work
+DEFAULT_BASELINE = "v0.2.0"  # the release before this one
 
 JOBS = [
     (
@@ -116,7 +116,7 @@ JOBS = [
     ("bad input (omega --aspect-ratio 1)", ["omega", "--aspect-ratio", "1"], None),
 ]
 # no peer in the baseline: --tolerance and the tabulated mode are newer; the aligning paper case took
-# more than 8 minutes a call before this session's direct-mode work (interrupted at t = 4 of about 36)
+# more than 8 minutes a call before the direct mode's speed-ups (interrupted at t = 4 of about 36)
 NOW_ONLY = {
     name
     for name, arguments, _ in JOBS

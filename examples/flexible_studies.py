@@ -4,7 +4,7 @@
   BIM resolution (the beam uses the same panels, so N_f refines with it).
 - Fig. 5: n0(-1) and phi_c against 1/rigidity with and without axial tension.
 - Fig. 8: with and without the torque density q, and with q's sign reversed alone (the experiment
-  behind the README's argument about the paper's sign of q; it breaks the half-body torque balance).
+  behind the argument of docs/guide/flexible.md about the paper's sign of q; it breaks the half-body torque balance).
 - Fig. 11: full edge boundary conditions (Eq. 10) against free ends (Eq. 16), a/b = 10 and 100.
 - The lowest rigidity reached by branch tracking (the paper reports sigma_c ~ 0.09 for a/b = 10,
   lambda-tilde = 8).

@@ -1,4 +1,4 @@
-"""A flexible platelet that tumbles (issue 4, check f): the trajectory's period beside the quadrature
+"""A flexible platelet that tumbles: the trajectory's period beside the quadrature
 of 1/|Omega| over the quasi-static states and the rigid period, and the shape over one turn.
 
 Writes outputs/flexible_tumbling.h5 (the trajectory) and outputs/flexible_tumbling.png. About 10

@@ -1,6 +1,6 @@
-"""Every figure of the paper that the model makes (issue 9, item 4): `make figures` writes
+"""Every figure of the paper that the model makes: `make figures` writes
 outputs/figures/figN.png (titled with the paper's figure number) and outputs/figures/claims.md, the
-paper's quantitative claim beside ours for each figure (the README's tables).
+paper's quantitative claim beside ours for each figure (docs/validation/paper-figures.md).
 
     .venv/bin/python examples/paper_figures.py [--only 2,7,10] [--fine]
 
@@ -8,8 +8,8 @@ Resolution 3 / joint_levels 1 by default (n0(-1) at the paper case within 2e-7 o
 uses resolution 4 / joint_levels 2. Branches are tracked from rigidity 10 (dynplate.coupled.branch); loads on
 flat bodies come from dynplate.elastic.flat_loads; lambda_c from dynplate.coupled.stable_state (Omega(phi = 0)
 root) and dynplate.dynamics.phase_line (trajectory outcomes, the paper's definition). Fig. 1 is a sketch;
-every other figure (2-13) is made, and ``--only branch`` the README's branch diagram
-(outputs/figures/branch.png). Times on 2 cores are in the README.
+every other figure (2-13) is made, and ``--only branch`` the branch diagram
+(outputs/figures/branch.png). Times on 2 cores are in docs/validation/paper-figures.md.
 """
 
 import argparse

@@ -22,7 +22,7 @@ class BeamModel:
         edge loads, shear-free ends B theta''(-L) = q(-L)).
     equations : "derived" (our signs, which balance the half body), "printed" (the paper's printed signs
         of Eqs. 9-10, for comparison) or "reversed_torque_density" (ours with the sign of q alone
-        reversed: the experiment behind the README's argument about the paper's sign of q; it breaks
+        reversed: the experiment behind the argument of docs/guide/flexible.md about the paper's sign of q; it breaks
         the half-body torque balance by 2 int q ds).
     """
 

@@ -97,7 +97,7 @@ class Discretization:
     nodes_per_panel : Gauss-Legendre nodes per panel.
     joint_levels : dyadic refinements, toward each joint of a graphene profile where the curvature
         jumps (face to corner arc), of the panels that meet there. The slip traction is not smooth at
-        a joint, so the error falls like 4^-joint_levels (and like resolution^-2), see README.
+        a joint, so the error falls like 4^-joint_levels (and like resolution^-2), see docs/theory/method.md.
     """
 
     resolution: int = DEFAULT_RESOLUTION

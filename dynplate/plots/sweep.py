@@ -37,6 +37,19 @@ VARIABLE_LABELS = {
 }
 
 
+def _edges(values: np.ndarray) -> np.ndarray:
+    """Cell edges around the axis values: geometric midpoints on a geometric axis (so that a log axis
+    draws every cell its own width), arithmetic ones otherwise; one value gets a cell of +-50%."""
+    values = np.asarray(values, dtype=float)
+    if values.size == 1:
+        return np.array([0.5 * values[0], 1.5 * values[0]]) if values[0] else np.array([-0.5, 0.5])
+    if _geometric(values) or (values.size == 2 and np.all(values > 0)):
+        middle = np.sqrt(values[1:] * values[:-1])
+        return np.concatenate([[values[0] ** 2 / middle[0]], middle, [values[-1] ** 2 / middle[-1]]])
+    middle = 0.5 * (values[1:] + values[:-1])
+    return np.concatenate([[2 * values[0] - middle[0]], middle, [2 * values[-1] - middle[-1]]])
+
+
 def _shown(name: str, values: np.ndarray) -> np.ndarray:
     return np.degrees(values) if name == "phi_c" else values
 
@@ -135,7 +148,7 @@ def _map(dataset, axes: list[str], name: str, task: str):
     x, y = dataset[x_key].values, dataset[y_key].values
     values = np.ma.masked_invalid(_shown(name, dataset[name].transpose(x_key, y_key).values))
     figure, ax = new_figure(figsize=(7.5, 5.5), layout="tight")
-    mesh = ax.pcolormesh(x, y, values.T, shading="nearest", cmap="viridis")
+    mesh = ax.pcolormesh(_edges(x), _edges(y), values.T, shading="flat", cmap="viridis")
     figure.colorbar(mesh, ax=ax, label=VARIABLE_LABELS[name])
     for scale, values_ in ((ax.set_xscale, x), (ax.set_yscale, y)):
         if _geometric(values_):
@@ -157,18 +170,18 @@ def _phase_diagram(dataset, axes: list[str], draw_critical: bool, record: dict):
     figure, ax = new_figure(figsize=(8.5, 5.5), layout="tight")
     aligned = np.ma.masked_where(outcome != "aligned", np.degrees(grid["phi_c"]))
     tumbling = np.ma.masked_where(outcome != "tumbling", grid["period"])
-    first = ax.pcolormesh(x, y, aligned.T, shading="nearest", cmap="viridis")
+    edges = (_edges(x), _edges(y))
+    first = ax.pcolormesh(*edges, aligned.T, shading="flat", cmap="viridis")
     second = ax.pcolormesh(
-        x,
-        y,
+        *edges,
         tumbling.T,
-        shading="nearest",
+        shading="flat",
         cmap="magma_r",
         norm=LogNorm() if np.nanmax(tumbling.filled(np.nan), initial=0) > 0 and tumbling.count() else None,
     )
     failed = np.ma.masked_where(~np.isin(outcome, ("failed", "")), np.ones(outcome.shape))
     if failed.count():
-        ax.pcolormesh(x, y, failed.T, shading="nearest", cmap="Greys", vmin=0, vmax=2)
+        ax.pcolormesh(*edges, failed.T, shading="flat", cmap="Greys", vmin=0, vmax=2)
     figure.colorbar(first, ax=ax, label="aligned: phi_c (degrees)")
     figure.colorbar(second, ax=ax, label="tumbling: period x shear rate")
     if _geometric(x):
