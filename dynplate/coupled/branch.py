@@ -30,6 +30,9 @@ Folds: mu(s) has a maximum (the secant's mu component changes sign). Its locatio
 fitting a parabola through the three points around the maximum and correcting at its vertex until
 the fold rigidity moves by less than ``FOLD_TOLERANCE`` (relative). Past a fold the branch continues
 toward larger rigidity: no state on it reaches the requested rigidity.
+
+One module of a little over 400 lines: the predictor, the two correctors and the fold location share
+the tracker's state along one branch.
 """
 
 import math

@@ -14,6 +14,9 @@ new midpoints are solved) until the estimate meets the tolerance for Omega and f
 absolute: Omega in units of the shear rate, theta in radians). The table is what
 ``[numerics] quasi_static = "tabulated"`` integrates instead of solving the equilibrium in every
 right-hand-side evaluation (``"direct"``, the default and the reference the tests hold this against).
+
+One module of a little over 400 lines: the sampler, the table, its refinement and the run's right-hand
+side share the table's layout and error control, and read best together.
 """
 
 import math

@@ -13,6 +13,9 @@ against.
 
 Compiled functions are keyed on array shapes, so all bodies with the same panel layout share one
 compilation, and the slip length is a traced number (a sweep over it recompiles nothing).
+
+One module of a little over 400 lines: the three rigid bodies (symmetric, odd, full) share one
+interface and are tested against each other; apart, each would repeat the others' assembly calls.
 """
 
 import abc
