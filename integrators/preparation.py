@@ -1,7 +1,7 @@
 """A run's preparation: the system to integrate and its initial state, built from a scene (the flat
 body solved and its health recorded; for a flexible body the coupled problem built on the second core
-meanwhile, and the quasi-static table made or the start shape solved), with the attributes that
-describe it.
+meanwhile, and the quasi-static table made, or the start shape solved and the orbit checked), with
+the attributes that describe it.
 """
 
 import json
@@ -13,8 +13,15 @@ import numpy as np
 from dynplate.core.scene import Scene
 from dynplate.core.validation import ComputationError
 from dynplate.coupled.coupling import CoupledProblem
-from dynplate.dynamics.tabulation import tabulated_observation, tabulated_rhs
-from dynplate.dynamics.trajectory_table import trajectory_table
+from dynplate.dynamics.phase_line import phase_line_outcome
+from dynplate.dynamics.tabulation import (
+    QuasiStaticSampler,
+    sample_tolerance,
+    table_tolerance,
+    tabulated_observation,
+    tabulated_rhs,
+)
+from dynplate.dynamics.trajectory_table import MARCH_STEP, trajectory_table
 from dynplate.dynamics.vector_field import (
     FlexibleField,
     FlexibleState,
@@ -30,8 +37,9 @@ from integrators.system import Progress, System, scalar
 def prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, object, dict]:
     """The system to integrate, its initial state and the attributes that describe it.
 
-    Raises ComputationError when a flexible platelet has no quasi-static shape at run.phi0 (direct
-    mode) or its quasi-static table cannot be made to tolerance (tabulated mode).
+    Raises ComputationError when a flexible platelet has no quasi-static shape at run.phi0 or loses it
+    on its way from there (direct mode), or its quasi-static table cannot be made to tolerance
+    (tabulated mode).
     """
     platelet = scene.platelet.platelet()
     discretization = scene.numerics.discretization()
@@ -86,8 +94,31 @@ def _prepared(
             f"no quasi-static shape at run.phi0 = {scene.run.phi0:g} for rigidity "
             f"{scene.platelet.rigidity:g}: {start.status}"
         )
+    check_orbit(scene, problem, progress)
     system, y0 = direct_system(scene, problem, start.theta)
     return system, y0, {**attributes, "_grid": problem.grid, "quasi_static": "direct"}
+
+
+def check_orbit(scene: Scene, problem: CoupledProblem, progress: Progress | None = None) -> None:
+    """Before a direct run: march the quasi-static phase line from run.phi0 in the direction the
+    platelet turns (steps of ``MARCH_STEP``, each shape continued from the last, as the tabulated mode
+    marches) to its stable state or over a half turn. Where the quasi-static shape is lost on the way,
+    the run could not pass that angle: raise ComputationError with the angle and the reason before any
+    step, instead of after the hours a run may take to reach it."""
+    if progress is not None:
+        progress(0.0, "marching the quasi-static phase line")
+    rigidity, slip_length = scene.platelet.rigidity, problem.platelet.slip_length
+    sampler = QuasiStaticSampler(problem, rigidity, slip_length, sample_tolerance(table_tolerance(scene)))
+    march = phase_line_outcome(
+        problem, rigidity, slip_length, phi0=scene.run.phi0, step=MARCH_STEP, root_tolerance=MARCH_STEP, sampler=sampler
+    )
+    if march.outcome == "failed":
+        raise ComputationError(
+            f"the quasi-static orbit ends before the run could pass it: {march.message} (rigidity "
+            f"{rigidity:g}); the platelet loses its quasi-static shape there (a flexible body compressed "
+            "in the compressional quadrant buckles), which the quasi-static model cannot follow: a "
+            "stiffer platelet, more slip or a start beyond that angle can be run"
+        )
 
 
 def direct_system(scene: Scene, problem: CoupledProblem, theta0: np.ndarray) -> tuple[System, FlexibleState]:

@@ -18,7 +18,8 @@ the last (:class:`~dynplate.dynamics.tabulation.QuasiStaticSampler`), until
   ``dynplate period``'s business: near lambda_c the bottleneck needs far finer sampling than a march);
 - a shape is not found even at step/64 beyond the last one: ``failed`` (the platelet loses its
   quasi-static shape there, e.g. buckling in the compressional quadrant at low rigidity), with the
-  angle, counted as not aligning.
+  angle, counted as not aligning. Where a shape is not found, the march bisects between the last
+  shape and that angle (so it tries each angle once, unless it failed from farther than step/64).
 
 This is the outcome :func:`integrators.simulate` reaches from the same phi0 (tested against it on
 both sides of lambda_c), at the cost of one equilibrium per step instead of a time integration.
@@ -146,19 +147,34 @@ def phase_line_outcome(
     direction = 1.0 if omegas[0] > 0.0 else -1.0
     position, current = phi0, step
     end = phi0 + direction * (math.pi + 2 * step)
-    try:
-        while direction * (end - position) > 0.0:
-            phi = position + direction * current
-            try:
-                omega = marcher.omega(phi)
-            except NoQuasiStaticState:
-                if current <= step / MAX_STEP_HALVINGS_FACTOR:
-                    raise
-                current /= 2.0  # a shape too far from its start: come closer before calling it lost
-                continue
-            phis.append(phi)
-            omegas.append(omega)
-            position, current = phi, min(step, 2.0 * current)
+    # the nearest angle ahead where no shape was found, the position it was tried from, and why: the
+    # march bisects towards it, and calls the shape lost once it failed from within ``closest``
+    closest = step / MAX_STEP_HALVINGS_FACTOR * (1.0 + 1e-9)
+    lost = lost_from = lost_error = None
+    while direction * (end - position) > 0.0:
+        if lost is not None and abs(lost - position) <= closest:
+            if abs(lost - lost_from) <= closest:
+                return done(
+                    "failed",
+                    f"the quasi-static shape is lost moving from phi0 = {phi0:g} (last shape at "
+                    f"phi = {position:.6g}, none {abs(lost - position):.2g} beyond): {lost_error}",
+                    lost=lost,
+                )
+            phi = lost  # it failed from farther away: tried again from here
+        else:
+            reach = current if lost is None else min(current, abs(lost - position) / 2.0)
+            phi = position + direction * reach
+        try:
+            omega = marcher.omega(phi)
+        except NoQuasiStaticState as error:  # a shape too far from its start: come closer before calling it lost
+            lost, lost_from, lost_error = phi, position, error
+            continue
+        if lost is not None and direction * (phi - lost) >= 0.0:
+            lost = None
+        phis.append(phi)
+        omegas.append(omega)
+        position, current = phi, min(step, 2.0 * abs(phi - position))
+        try:  # the root and maximum searches solve shapes between two found ones
             if omega * direction <= 0.0:  # crossed a zero against the motion: a stable state
                 if abs(phi - phis[-2]) <= root_tolerance:  # the secant point is as close as asked
                     root = phis[-2] + (phi - phis[-2]) * omegas[-2] / (omegas[-2] - omega)
@@ -178,13 +194,13 @@ def phase_line_outcome(
                         phi_c=root,
                         beyond=float(search.x),
                     )
-    except NoQuasiStaticState as error:
-        return done(
-            "failed",
-            f"the quasi-static shape is lost moving from phi0 = {phi0:g} (last shape at "
-            f"phi = {position:.6g}, none {step / MAX_STEP_HALVINGS_FACTOR:.2g} beyond): {error}",
-            lost=position + direction * current,
-        )
+        except NoQuasiStaticState as error:
+            return done(
+                "failed",
+                f"the quasi-static shape is lost between phi = {phis[-2]:.6g} and {phi:.6g} while locating "
+                f"the stable state: {error}",
+                lost=phi,
+            )
     return done("tumbling", f"no zero of Omega* in a half turn from phi0 = {phi0:g}")
 
 

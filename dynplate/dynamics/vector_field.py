@@ -40,6 +40,9 @@ PICARD_RATE_LIMIT = 0.5
 # Anderson acceleration of the fixed-point iteration: differences of this many past iterates.
 ANDERSON_MEMORY = 5
 NEWTON_ITERATIONS = 12
+# Newton stops when its residual has not improved on its best for this many steps: where no shape
+# exists (past a fold, as a buckling platelet's) it wanders about a floor instead of converging
+NEWTON_PATIENCE = 3
 NEWTON_KRYLOV_TOLERANCE = 1e-4
 # Change in theta (relative to 1 + max |theta|) at which an equilibrium counts as found: above the
 # coupled map's rounding floor, measured at 1e-11 to 1e-10 on 600-1100 surface nodes (a tighter
@@ -113,7 +116,8 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
     ``PICARD_RATE_LIMIT`` per iteration, or oscillates and diverges as it can at low rigidity,
     Newton-Krylov from the carried shape instead: each step
     solves (I - dG/dtheta) delta = G(theta) - theta by GMRES on JVPs of G (inexact Newton, relative
-    residual ``NEWTON_KRYLOV_TOLERANCE``).
+    residual ``NEWTON_KRYLOV_TOLERANCE``), at most ``NEWTON_ITERATIONS`` steps, and none once
+    ``NEWTON_PATIENCE`` steps have not lowered its best residual (no shape there).
 
     Returns a :class:`QuasiStaticSolution`.
     """
@@ -153,9 +157,10 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
     picard_found = (status_p == COUPLING_OK) & small(change_p, theta_p) & jnp.isfinite(omega_p)
 
     def newton_step(carry):
-        theta, _, _, k, _, _ = carry
+        theta, _, _, k, _, _, best, since_best = carry
         new, omega, status = mapping(theta, state.phi)
         residual = new - theta
+        size = jnp.max(jnp.abs(residual))
 
         def operator(v):
             return v - jax.jvp(lambda th: mapping(th, state.phi)[0], (theta,), (v,))[1]
@@ -178,17 +183,27 @@ def _equilibrium(body: FlexibleBody, state: FlexibleState, slip_length, rigidity
             theta,
             omega,
             k + 1,
-            jnp.max(jnp.abs(residual)),
+            size,
             status,
+            jnp.minimum(best, size),
+            jnp.where(size < best, 0, since_best + 1),
         )
 
     def newton_unfinished(carry):
-        theta, _, _, k, change, status = carry
-        return (k < NEWTON_ITERATIONS) & ~small(change, theta) & (status == COUPLING_OK) & jnp.all(jnp.isfinite(theta))
+        theta, _, _, k, change, status, _, since_best = carry
+        return (
+            (k < NEWTON_ITERATIONS)
+            & (since_best < NEWTON_PATIENCE)
+            & ~small(change, theta)
+            & (status == COUPLING_OK)
+            & jnp.all(jnp.isfinite(theta))
+        )
 
     def newton(_):
-        theta, last_input, omega, count, change, status = jax.lax.while_loop(
-            newton_unfinished, newton_step, (state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, ok)
+        theta, last_input, omega, count, change, status, _, _ = jax.lax.while_loop(
+            newton_unfinished,
+            newton_step,
+            (state.theta, state.theta, jnp.asarray(0.0), jnp.asarray(0), inf, ok, inf, jnp.asarray(0)),
         )
         found = (status == COUPLING_OK) & small(change, theta) & jnp.isfinite(omega)
         return (
