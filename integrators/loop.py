@@ -241,11 +241,14 @@ def integrate(
                     "revolutions": len(state.half_turns) // 2,
                     "message": f"|Omega| < {run.steady_tolerance:g} at a stable root (dOmega/dphi = {slope:.3g})",
                 }
-            return {
-                "outcome": "incomplete",
-                **revolutions_so_far(state),
-                "message": f"stopped at an unstable fixed point phi = {phi:.6g} (dOmega/dphi = {slope:.3g} >= 0)",
-            }
+            if abs(slope) < run.steady_tolerance:  # Omega = 0 about phi too: nothing turns the body
+                message = (
+                    f"at rest at phi = {phi:.6g}: Omega and dOmega/dphi vanish there (a platelet in "
+                    "quiescent fluid does not turn)"
+                )
+            else:
+                message = f"stopped at an unstable fixed point phi = {phi:.6g} (dOmega/dphi = {slope:.3g} >= 0)"
+            return {"outcome": "incomplete", **revolutions_so_far(state), "message": message}
         writer.commit(due=state.t >= boundary * (1 - 1e-12))
         if progress is not None:
             progress(

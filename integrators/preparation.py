@@ -10,6 +10,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import jax.numpy as jnp
 import numpy as np
 
+from dynplate.core.flow import SHEAR
 from dynplate.core.scene import Scene
 from dynplate.core.validation import ComputationError
 from dynplate.coupled.coupling import CoupledProblem
@@ -48,7 +49,7 @@ def prepare(scene: Scene, progress: Progress | None = None) -> tuple[System, obj
     background = ThreadPoolExecutor(max_workers=1)
     coupled = warm = None
     if not scene.platelet.is_rigid:
-        coupled = background.submit(CoupledProblem, platelet, discretization, scene.model)
+        coupled = background.submit(CoupledProblem, platelet, discretization, scene.model, flow=scene.flow)
         if scene.numerics.quasi_static == "direct":
             warm = background.submit(lambda: warm_direct(scene, coupled.result()))
     background.shutdown(wait=False)
@@ -66,9 +67,13 @@ def _prepared(
     """:func:`prepare` once the flat body is solved (``coupled``: the future coupled problem of a
     flexible scene, else None)."""
     attributes = {"bretherton": flat.law.bretherton, **flat.health, "warnings": json.dumps(flat.health["warnings"])}
+    if scene.flow != SHEAR:
+        attributes["flow"] = scene.flow.describe()
     if coupled is None:
         return (
-            System(rigid_rhs, rigid_observation, flat.body.field(flat.factorization), False),
+            System(
+                rigid_rhs, rigid_observation, flat.body.field(flat.factorization).in_flow(scene.flow.weights()), False
+            ),
             scalar(scene.run.phi0),
             attributes,
         )

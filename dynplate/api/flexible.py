@@ -5,6 +5,7 @@ from collections.abc import Callable, Sequence
 
 from dynplate.api.result import Result
 from dynplate.api.scenes import SceneLike, as_scene
+from dynplate.core.flow import require_shear
 from dynplate.core.limits import DEFAULT_PERIOD_TOLERANCE
 from dynplate.core.validation import check_period_options
 
@@ -21,6 +22,7 @@ def equilibrium(
     ``numerics.tolerance``. A scene in physical units adds ``physical`` (phi_c in degrees, the
     deflection in nm)."""
     scene = as_scene(scene, overrides, tolerance)
+    require_shear(scene.flow, "equilibrium")
     from dynplate.core.platelet import require_float64
 
     require_float64()
@@ -38,6 +40,7 @@ def period(
     """The tumbling period of a flexible platelet, 2 int_0^pi dphi / |Omega|, from ``points``
     quasi-static states doubled until ``tolerance`` (relative) is met (``dynplate period``)."""
     scene = as_scene(scene, overrides, tolerance)
+    require_shear(scene.flow, "period")
     check_period_options(points, tolerance or DEFAULT_PERIOD_TOLERANCE)
     from dynplate.core.platelet import require_float64
 

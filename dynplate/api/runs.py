@@ -6,6 +6,7 @@ from pathlib import Path
 
 from dynplate.api.result import Result
 from dynplate.api.scenes import SceneLike, as_scene
+from dynplate.core.flow import require_shear
 from dynplate.core.validation import ParameterError, check_figure_path
 
 
@@ -35,6 +36,7 @@ def simulate(
         )
     require_float64()
     if scene.run.peclet is not None:  # Brownian: Langevin paths (integrators.langevin)
+        require_shear(scene.flow, "a Brownian run (run.peclet)")
         if resume:
             raise ParameterError("--resume: a Brownian run (run.peclet) cannot be continued; run it again")
         from integrators.langevin import simulate_brownian_scene

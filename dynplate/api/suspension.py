@@ -9,6 +9,7 @@ from pathlib import Path
 from dynplate.api.result import Result
 from dynplate.api.scenes import SceneLike, as_scene
 from dynplate.api.suspension_checks import check_peclet, check_rheology_options, check_sweep
+from dynplate.core.flow import require_shear
 from dynplate.suspension.fokker_planck import PECLET_RANGE
 
 Sweep = tuple[float, float, int] | None  # (start, stop, count), geometric
@@ -27,6 +28,7 @@ def brownian(
     (``dynplate brownian``); ``peclet_sweep`` adds the order parameter and mean rate over a range of
     Pe, drawn to ``output`` (``to_dataset("peclet_sweep")``)."""
     scene = as_scene(scene, overrides)
+    require_shear(scene.flow, "brownian")
     check_sweep("--peclet-sweep", list(peclet_sweep) if peclet_sweep else None, *PECLET_RANGE, output)
     check_peclet(scene, peclet)
     from dynplate.core.platelet import require_float64
@@ -73,6 +75,7 @@ def rheology(
     scene gives one), deterministic otherwise; ``peclet_sweep`` or ``slip_sweep`` (rigid only) adds
     them over a range, drawn to ``output``."""
     scene = as_scene(scene, overrides)
+    require_shear(scene.flow, "rheology")
     brownian_peclet = check_rheology_options(scene, peclet, peclet_sweep, slip_sweep, output)
     from dynplate.core.platelet import require_float64
 

@@ -44,6 +44,10 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
                               # "unloaded": no edge loads, shear-free ends (B theta''(-L) = q(-L))
     equations = "derived"     # "derived" (dynplate.elastic.beam) or "printed" (the paper's signs, to compare)
 
+    [flow]                    # the undisturbed flow (dynplate.core.flow); omitted: the paper's shear
+    type = "shear"            # shear u = rate (y, 0) | planar_extension u = rate (-x, y) | quiescent
+    rate = 1.0                # in units of the reference shear rate that time and rigidity use
+
     [output]
     file = "outputs/trajectory.h5"   # used when the CLI gets no -o
 
@@ -63,6 +67,7 @@ import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
+from dynplate.core.flow import Flow
 from dynplate.core.limits import (
     DEFAULT_CORNER_RADIUS_ANGSTROM,
     DEFAULT_JOINT_LEVELS,
@@ -217,6 +222,7 @@ class Scene:
     run: RunSection = field(default_factory=RunSection)
     numerics: NumericsSection = field(default_factory=NumericsSection)
     model: BeamModel = field(default_factory=BeamModel)
+    flow: Flow = field(default_factory=Flow)
     output: OutputSection = field(default_factory=OutputSection)
     physical: PhysicalScene | None = field(default=None, compare=False)
 
@@ -227,6 +233,7 @@ _SECTION_TYPES = {
     "run": RunSection,
     "numerics": NumericsSection,
     "model": BeamModel,
+    "flow": Flow,
     "output": OutputSection,
 }
 _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio = 'ten'" early
@@ -247,6 +254,7 @@ _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio =
     "boundary": (str,),
     "equations": (str,),
     "quasi_static": (str,),
+    "type": (str,),
 }
 
 
@@ -387,8 +395,8 @@ def scene_to_toml(scene: Scene) -> str:
     """The fully resolved scene as TOML text (reads back to an equal Scene)."""
     lines = []
     for name, section in asdict(scene).items():
-        if name == "physical":
-            continue
+        if name == "physical" or (name == "flow" and scene.flow == Flow()):
+            continue  # the default shear is left out: a shear scene's text is what it was before flows
         lines.append(f"[{name}]")
         for key, value in section.items():
             if name == "run" and section["peclet"] is None and key in BROWNIAN_RUN_KEYS:

@@ -15,7 +15,9 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jaxtyping import Array, Float
 
+from dynplate.core.flow import SHEAR, Flow
 from dynplate.core.model import BeamModel
 from dynplate.core.platelet import Discretization, Platelet, require_float64
 from dynplate.elastic.beam import solve_beam
@@ -28,9 +30,9 @@ from dynplate.runtime.program_cache import persistent_jit
 from dynplate.stokes.assembly import FAR_FIELD_MARGIN, assemble_operators, near_levels, near_panel_count
 from dynplate.stokes.solve import (
     factorize,
+    gradient_in_body_frame,
     half_mobility_matrix,
     mobility_matrix,
-    shear_gradient_in_body_frame,
     solve_half_mobility,
     solve_mobility,
 )
@@ -66,7 +68,9 @@ class FlexibleBody(eqx.Module):
     chosen on the undeformed surface with one spare (:func:`dynplate.stokes.assembly.near_panel_count`);
     near_levels : their grading depth, likewise with one spare level (:func:`~dynplate.stokes.assembly.near_levels`);
     symmetry : the half-turn symmetry x -> -x of every shape bent with theta even (the left half and
-    its images), or None to solve the whole system (the reference the folded one is tested against).
+    its images), or None to solve the whole system (the reference the folded one is tested against;
+    every linear flow is odd under x -> -x, so the symmetry holds in each); flow_weights : the
+    undisturbed flow on the unit flows W, E1, E2 (:mod:`dynplate.core.flow`; traced).
     """
 
     shape: BodyShape
@@ -76,22 +80,32 @@ class FlexibleBody(eqx.Module):
     slip: bool = eqx.field(static=True)
     near_panels: int = eqx.field(static=True)
     near_levels: int = eqx.field(static=True)
+    flow_weights: Float[Array, " 3"] = eqx.field(default_factory=lambda: jnp.asarray(SHEAR.weights()))
 
 
-def flexible_body(shape: BodyShape, model: BeamModel, *, slip: bool, symmetric: bool = True) -> FlexibleBody:
+def flexible_body(
+    shape: BodyShape, model: BeamModel, *, slip: bool, symmetric: bool = True, flow: Flow = SHEAR
+) -> FlexibleBody:
     symmetry = point_symmetry(shape.material_s, shape.material_eta) if symmetric else None
     surface = rigid_surface(shape)
     near_panels = near_panel_count(surface, spare=1)
     return FlexibleBody(
-        shape, beam_grid(shape), symmetry, model, slip, near_panels, near_levels(surface, near_panels, spare=1)
+        shape,
+        beam_grid(shape),
+        symmetry,
+        model,
+        slip,
+        near_panels,
+        near_levels(surface, near_panels, spare=1),
+        jnp.asarray(flow.weights()),
     )
 
 
 def bent_free_motion(body: FlexibleBody, theta, phi, slip_length):
-    """Step 2: the free body bent to ``theta`` at ``phi`` in the shear -> (its surface, the
+    """Step 2: the free body bent to ``theta`` at ``phi`` in its flow -> (its surface, the
     MobilitySolution with the traction at every node, near-field margin). Pure and traceable."""
     surface = deformed_surface(body.shape, body.grid, theta)
-    gradient = shear_gradient_in_body_frame(phi)
+    gradient = gradient_in_body_frame(body.flow_weights, phi)
     if body.symmetry is None:
         operators = assemble_operators(
             surface, near_panels=body.near_panels, levels=body.near_levels, with_double_layer=body.slip
@@ -183,12 +197,13 @@ class AndersonMixing:
 
 @dataclass
 class CoupledProblem:
-    """A flexible platelet at given slip: its body and the coupled map."""
+    """A flexible platelet at given slip in ``flow`` (shear by default): its body and the coupled map."""
 
     platelet: Platelet
     discretization: Discretization
     model: BeamModel
     symmetric: bool = True
+    flow: Flow = SHEAR
     body: FlexibleBody = field(init=False)
 
     def __post_init__(self) -> None:
@@ -198,6 +213,7 @@ class CoupledProblem:
             self.model,
             slip=self.platelet.has_slip,
             symmetric=self.symmetric,
+            flow=self.flow,
         )
 
     @property

@@ -26,6 +26,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from dynplate.core.flow import Flow
 from dynplate.core.model import BeamModel
 from dynplate.core.platelet import Discretization, Platelet
 from dynplate.coupled.branch import INITIAL_STEP, MAX_CORRECTION, Branch, BranchPoint, solve_state, track_branch
@@ -41,11 +42,11 @@ TRANSFER_DISTANCE = MAX_CORRECTION * INITIAL_STEP
 def coarse_problem(problem: CoupledProblem) -> CoupledProblem | None:
     """``problem`` on ``COARSE_GRID``, or None where that would not be much cheaper or cannot be
     built (a body too thin for its panels)."""
-    coarse = _coarse_problem(problem.platelet, problem.model, problem.symmetric)
+    coarse = _coarse_problem(problem.platelet, problem.model, problem.symmetric, problem.flow)
     return coarse if coarse is not None and _much_finer(problem, coarse) else None
 
 
-# The coarse problems in use, by platelet, model and symmetry: held only while some caller holds one
+# The coarse problems in use, by platelet, model, symmetry and flow: held only while some caller holds one
 # (every grid of a refinement and the background build that loads its map ask for the same one), so
 # no assembled body outlives the computations that use it.
 _COARSE_PROBLEMS: "weakref.WeakValueDictionary[tuple, CoupledProblem]" = weakref.WeakValueDictionary()
@@ -53,16 +54,16 @@ _COARSE_LOCK = threading.Lock()
 _UNBUILDABLE: set[tuple] = set()
 
 
-def _coarse_problem(platelet: Platelet, model: BeamModel, symmetric: bool) -> CoupledProblem | None:
+def _coarse_problem(platelet: Platelet, model: BeamModel, symmetric: bool, flow: Flow) -> CoupledProblem | None:
     """The coarse grid's problem, built once while it is in use (``_COARSE_PROBLEMS``)."""
-    key = (platelet, model, symmetric)
+    key = (platelet, model, symmetric, flow)
     with _COARSE_LOCK:
         if key in _UNBUILDABLE:
             return None
         problem = _COARSE_PROBLEMS.get(key)
         if problem is None:
             try:
-                problem = CoupledProblem(platelet, COARSE_GRID, model, symmetric)
+                problem = CoupledProblem(platelet, COARSE_GRID, model, symmetric, flow)
             except ValueError:
                 _UNBUILDABLE.add(key)
                 return None

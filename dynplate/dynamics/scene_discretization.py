@@ -59,7 +59,7 @@ def initial_rate_to_tolerance(scene: Scene) -> Refinement:
     Omega at ``run.phi0`` (with the quasi-static shape there, for a flexible body) is estimated to be
     within the tolerance (absolute, in units of the shear rate). The result is Omega."""
     platelet, phi0, tolerance = scene.platelet.platelet(), scene.run.phi0, scene.numerics.tolerance
-    if scene.platelet.is_rigid:
+    if scene.platelet.is_rigid:  # Omega in shear: in any flow Omega is made of the same responses (B)
         return refine(
             lambda d: rotation_rate(platelet, phi0, d).omega,
             lambda omega: (omega,),
@@ -71,7 +71,7 @@ def initial_rate_to_tolerance(scene: Scene) -> Refinement:
         )
 
     def omega(discretization: Discretization) -> float | None:
-        problem = CoupledProblem(platelet, discretization, scene.model)
+        problem = CoupledProblem(platelet, discretization, scene.model, flow=scene.flow)
         state = problem.solve(
             scene.platelet.rigidity, np.zeros(problem.grid.size), phi0, find_phi=False, omega_slope=1.0
         )

@@ -1,7 +1,7 @@
 """The right-hand side dphi/dt = Omega(phi) of a platelet's orientation: pure and jit-able.
 
 Rigid body. In the body frame the system matrix of paper Eq. (13) does not depend on phi: only the
-background shear does, and it decomposes exactly as
+background flow does, and for the shear it decomposes exactly as
 
     R(phi)^T E R(phi) = W + cos(2 phi) E1 + sin(2 phi) E2,
     W = [[0, 1/2], [-1/2, 0]],  E1 = [[0, 1/2], [1/2, 0]],  E2 = [[1/2, 0], [0, -1/2]],
@@ -10,7 +10,8 @@ background shear does, and it decomposes exactly as
 solved for the three unit flows W, E1, E2 (:meth:`dynplate.stokes.rigid_body.AbstractRigidBody.field`); every
 right-hand-side evaluation then
 returns the BIM solution at phi as the same combination of the three responses, exact to rounding and
-O(1) per evaluation. A test checks it against a direct solve at the same phi.
+O(1) per evaluation; any other linear flow (:mod:`dynplate.core.flow`) is another combination. A test
+checks it against a direct solve at the same phi.
 
 Flexible body. The state is (phi, theta at the beam nodes); every evaluation re-solves the quasi-static
 shape at phi from the carried one (Anderson-accelerated fixed point of the coupled map while it
@@ -32,6 +33,7 @@ from dynplate.coupled.coupling import COUPLING_OK, FlexibleBody, coupled_map
 from dynplate.numerics.krylov import gmres
 from dynplate.runtime.program_cache import persistent_jit
 from dynplate.stokes.rigid_body import RigidField
+from dynplate.stokes.solve import flow_weights_in_body_frame
 
 # Largest Krylov space of the GMRES solves (the beam has tens to a few hundred nodes).
 MAX_KRYLOV_DIMENSION = 40
@@ -58,19 +60,15 @@ SHAPE_RATE_TOLERANCE = 1e-3
 SHAPE_RATES = ("difference", "forward")
 
 
-def _shear_weights(phi: Float[Array, ""]) -> Float[Array, " 3"]:
-    return jnp.stack([jnp.ones_like(phi), jnp.cos(2.0 * phi), jnp.sin(2.0 * phi)])
-
-
 def rigid_rhs(t: Float[Array, ""], phi: Float[Array, ""], field: RigidField) -> Float[Array, ""]:
-    """dphi/dt = Omega(phi) for a rigid platelet in u = y e_x; ``t`` is unused (steady flow)."""
+    """dphi/dt = Omega(phi) for a rigid platelet in the field's flow; ``t`` is unused (steady flow)."""
     del t
-    return field.omega_responses @ _shear_weights(phi)
+    return field.omega_responses @ flow_weights_in_body_frame(field.flow_weights, phi)
 
 
 def rigid_traction(phi: Float[Array, ""], field: RigidField) -> Float[Array, "N 2"]:
     """Surface traction (N, 2), body frame, of the free rigid body at orientation phi."""
-    return jnp.einsum("k,kna->na", _shear_weights(phi), field.traction_responses)
+    return jnp.einsum("k,kna->na", flow_weights_in_body_frame(field.flow_weights, phi), field.traction_responses)
 
 
 class FlexibleState(eqx.Module):

@@ -15,6 +15,7 @@ from dynplate.io.trajectory_file import SHAPE_FIELDS, TRAJECTORY_FIELDS, plain_v
 # Attributes echoed in a trajectory's summary where the run has them (accuracy, quasi-static mode,
 # health of the flat body's solve).
 SUMMARY_EXTRAS = (
+    "flow",
     "discretization_choice",
     "tolerance",
     "error_estimate",

@@ -70,14 +70,22 @@ UNIT_FLOWS = np.array(
 
 
 class RigidField(eqx.Module):
-    """Responses of a rigid free body to the unit flows W, E1, E2 (final class).
+    """Responses of a rigid free body to the unit flows W, E1, E2 (final class), in the flow of
+    ``flow_weights``.
 
     omega_responses : (3,) Omega for each unit flow.
     traction_responses : (3, N, 2) surface traction for each unit flow.
+    flow_weights : (3,) the undisturbed flow on W, E1, E2, lab frame (:mod:`dynplate.core.flow`; shear
+        by default). Traced: a run in another flow or at another rate compiles nothing.
     """
 
     omega_responses: Float[Array, " 3"]
     traction_responses: Float[Array, "3 N 2"]
+    flow_weights: Float[Array, " 3"] = eqx.field(default_factory=lambda: jnp.array([1.0, 1.0, 0.0]))
+
+    def in_flow(self, weights) -> "RigidField":
+        """The same body in the flow with lab-frame ``weights`` (w, e1, e2)."""
+        return RigidField(self.omega_responses, self.traction_responses, jnp.asarray(weights, dtype=float))
 
 
 def rigid_field(surface: Surface, factorization: Factorization) -> RigidField:

@@ -109,6 +109,22 @@ def shear_gradient_in_body_frame(phi: Float[Array, ""]) -> Float[Array, "2 2"]:
     return rotation.T @ shear @ rotation
 
 
+def flow_weights_in_body_frame(weights: Float[Array, " 3"], phi: Float[Array, ""]) -> Float[Array, " 3"]:
+    """The lab-frame flow ``weights`` (w, e1, e2) on the unit flows W, E1, E2
+    (:mod:`dynplate.core.flow`) seen from a body at angle phi: R^T G R = w W + (e1 cos 2phi - e2 sin 2phi)
+    E1 + (e1 sin 2phi + e2 cos 2phi) E2 (the rotation W is unchanged, the strain turns by -2 phi)."""
+    c, s = jnp.cos(2.0 * phi), jnp.sin(2.0 * phi)
+    w, e1, e2 = weights[0], weights[1], weights[2]
+    return jnp.stack([w * jnp.ones_like(phi), e1 * c - e2 * s, e1 * s + e2 * c])
+
+
+def gradient_in_body_frame(weights: Float[Array, " 3"], phi: Float[Array, ""]) -> Float[Array, "2 2"]:
+    """Velocity gradient R^T G R of the linear flow with lab-frame ``weights`` in the frame of a body at
+    angle phi."""
+    w, e1, e2 = flow_weights_in_body_frame(weights, phi)
+    return jnp.array([[0.5 * e2, 0.5 * (w + e1)], [0.5 * (e1 - w), -0.5 * e2]])
+
+
 class MobilitySolution(eqx.Module):
     """Traction (N, 2), translation velocity U (2) and rotation rate Omega of a free body."""
 

@@ -56,6 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dynplate.core.flow import require_shear
 from dynplate.core.validation import ParameterError, check_integer
 
 TASKS = ("omega", "critical-slip", "equilibrium", "simulate")
@@ -228,7 +229,9 @@ def _check_axis_values(sweep: Sweep, scene_from_dict: Callable) -> None:
         for i in range(len(sweep.axes[key])):
             index = first[:axis] + (i,) + first[axis + 1 :]
             try:
-                scene_from_dict(sweep.tables(index))
+                scene = scene_from_dict(sweep.tables(index))
+                if sweep.task != "simulate":
+                    require_shear(scene.flow, f"the sweep's {sweep.task} task")
             except ParameterError as error:
                 where = ", ".join(f"{k} = {sweep.axes[k][j]!r}" for k, j in zip(sweep.axes, index))
                 raise ParameterError(f"sweep point ({where}): {error}") from None
