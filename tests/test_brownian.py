@@ -290,6 +290,7 @@ def test_flexible_platelet_brownian_statistics(tmp_path, capsys):
     assert record["mean_rotation_rate"] == pytest.approx(deterministic_rate(drift), rel=1e-5)
 
 
+@pytest.mark.slow  # 16 s; the flexible statistics are checked fast above
 def test_flexible_mean_rate_at_large_peclet_is_the_quasi_static_period(tmp_path, capsys):
     """Two paths, one answer: the flexible platelet's Fokker-Planck mean rotation rate at Pe = 1e6
     (drift from the quasi-static table) against -2 pi / T with T from `dynplate period` (its own

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import jax
+import pytest
 
 import dynplate
 from dynplate.runtime.compilation_cache import cache_directory
@@ -19,6 +20,7 @@ OMEGA = [sys.executable, "-m", "dynplate.cli", "omega", "--shape", "circle", "--
 PROGRAM = """
 import sys
 import jax
+import pytest
 from dynplate.runtime.compilation_cache import enable_compilation_cache
 enable_compilation_cache()
 jax.config.update("jax_enable_x64", True)
@@ -52,6 +54,7 @@ def entries(cache: Path) -> set[str]:
     return {str(path.relative_to(cache)) for path in cache.rglob("*") if path.is_file()}
 
 
+@pytest.mark.slow  # 12 s; the loading process is checked by the fast tests
 def test_second_process_adds_no_entries_and_gives_the_same_result(tmp_path):
     first = json.loads(run(OMEGA, tmp_path))
     filled = entries(tmp_path)
@@ -186,6 +189,8 @@ print("callback" in lowered.as_text())
 """
 
 
+# 35 s: a stored segment is loaded again in the fast test_trajectory_segment_is_stored_and_loaded_by_the_next_process
+@pytest.mark.slow
 def test_the_direct_trajectory_segment_can_be_stored(tmp_path):
     """JAX does not store a program with a host callback in its persistent cache; diffrax's dt0 check
     put one in every trajectory segment (equinox's error_if), so the direct mode's segment was compiled

@@ -26,7 +26,11 @@ TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
 SENSITIVITY_TOLERANCE = 1e-10  # tight enough for the finite-difference check below
 
 
-@pytest.mark.parametrize("slip_length, rigidity, phi", [(0.0, 1.0, 0.3), (8.0, 0.1, 2.6)])
+# the paper's case (slip 8, rigidity 0.1) in the slow suite: 45 s of compilation for a second grid of
+# the same check, kept out of the CI budget
+@pytest.mark.parametrize(
+    "slip_length, rigidity, phi", [(0.0, 1.0, 0.3), pytest.param(8.0, 0.1, 2.6, marks=pytest.mark.slow)]
+)
 def test_differenced_shape_rate_matches_the_forward_mode_one(slip_length, rigidity, phi):
     """The default shape rate (differences of the coupled map about its last input) against forward-mode
     derivatives: Omega is the same number (the equilibrium does not depend on how the rate is taken)

@@ -130,6 +130,7 @@ def _analyze_json(main, path) -> str:
     return out.getvalue()
 
 
+@pytest.mark.slow  # 10 s; make hardcases kills with SIGTERM at several moments
 def test_sigterm_ends_a_run_as_ctrl_c_does_and_it_resumes(tmp_path):
     """SIGTERM (a batch scheduler's time limit) a moment into the run: exit status 143, a message, the
     file closed with outcome interrupted ("terminated (SIGTERM)"), and --resume finishes it with the

@@ -103,6 +103,7 @@ def test_aligned_angle_grows_as_the_square_root_above_lambda_c(near_critical, ha
     assert error <= 1e-3
 
 
+@pytest.mark.slow  # 25 s; make hardcases runs it
 def test_critical_slip_grows_with_the_number_of_layers(hard_case):
     """lambda_c / b at a/b = 10 for 1, 2, 3, 10, 30 layers: 0.812, 1.155, 1.449, 2.681, 3.997."""
     values = [critical_slip_length(Platelet("graphene", 10.0, layers=n), GRID) for n in (1, 2, 3, 10, 30)]
