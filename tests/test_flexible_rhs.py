@@ -118,6 +118,7 @@ def test_equilibrium_tolerance_clears_the_rounding_floor_of_finer_grids():
     assert float(diagnostics.residual) <= EQUILIBRIUM_TOLERANCE * (1 + np.abs(state.theta).max())
 
 
+@pytest.mark.slow  # 18 s at the paper's case; every fast flexible test runs the accelerated iteration
 def test_accelerated_fixed_point_is_the_tight_equilibrium_in_fewer_maps():
     """Slip 8, rigidity 0.1 (the paper's case) on 96 nodes, started 1% off the shape: the coupled map
     has one slowly contracting mode here, so the plain fixed point needs many maps; the Anderson-
