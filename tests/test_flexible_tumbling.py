@@ -61,9 +61,13 @@ def test_flexible_platelet_tumbles_with_the_quasi_static_period(tmp_path):
 
 
 def test_run_where_the_equilibrium_is_lost_fails_with_a_message(tmp_path, monkeypatch):
-    """No quasi-static shape beyond phi = -0.2 (injected): steps are rejected down to the minimum and the
-    run ends ``failed``, naming that phi, with every accepted step kept and no NaN written."""
+    """No quasi-static shape beyond phi = -0.2 (injected). The march before the run finds it and the run
+    is refused, naming the angle; without the march (a loss it could miss), steps are rejected down to
+    the minimum and the run ends ``failed``, naming that phi, with every accepted step kept and no NaN
+    written."""
     import dynplate.dynamics.vector_field as vector_field
+    import integrators.preparation as preparation
+    from dynplate.core.validation import ComputationError
     from dynplate.coupled.coupling import BEAM_NOT_CONVERGED
 
     original = vector_field.coupled_map
@@ -74,7 +78,15 @@ def test_run_where_the_equilibrium_is_lost_fails_with_a_message(tmp_path, monkey
 
     monkeypatch.setattr(vector_field, "coupled_map", lost_beyond)
     jax.clear_caches()  # the right-hand side compiled by the test above must be traced anew
-    trajectory = simulate(scene(t_end=40.0), tmp_path / "lost.h5")
+    try:
+        with pytest.raises(ComputationError, match=r"no quasi-static shape found at phi = -0\.20"):
+            simulate(scene(t_end=40.0), tmp_path / "refused.h5")
+        assert not (tmp_path / "refused.h5").exists()
+        monkeypatch.setattr(preparation, "check_orbit", lambda *args, **kwargs: None)
+        trajectory = simulate(scene(t_end=40.0), tmp_path / "lost.h5")
+    finally:
+        monkeypatch.undo()
+        jax.clear_caches()  # no program traced with the injection outlives this test
     assert trajectory.outcome == "failed"
     assert "no quasi-static shape was found just beyond phi = -0.2" in trajectory.message
     assert trajectory.t.size > 3 and np.all(np.isfinite(trajectory.phi))
