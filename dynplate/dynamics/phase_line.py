@@ -85,7 +85,8 @@ class PhaseLineOutcome:
 
 
 class _Marcher:
-    """Omega*(phi) at any angle, each shape started from the known one nearest in phi."""
+    """Omega*(phi) at any angle, each shape started from the known one nearest in phi alone (a shape
+    not found from there is tried again from nearer by the march, not from a farther start)."""
 
     def __init__(self, sampler: QuasiStaticSampler):
         self.sampler = sampler
@@ -94,7 +95,7 @@ class _Marcher:
         known = self.sampler.found
         if known:
             nearest = min(known, key=lambda p: abs(p - phi))
-            return float(self.sampler.sample(np.array([phi]), known[nearest][0][None])[0])
+            return float(self.sampler.sample(np.array([phi]), known[nearest][0][None], fallback=False)[0])
         return float(self.sampler.sample(np.array([phi]))[0])
 
     def shape_near(self, phi: float) -> np.ndarray:

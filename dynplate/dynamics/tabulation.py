@@ -110,15 +110,17 @@ class QuasiStaticSampler:
     def args(self) -> tuple[Array, Array]:
         return (jnp.asarray(self.slip_length, dtype=float), jnp.asarray(self.rigidity, dtype=float))
 
-    def sample(self, angles: np.ndarray, guesses: np.ndarray | None = None) -> np.ndarray:
+    def sample(self, angles: np.ndarray, guesses: np.ndarray | None = None, *, fallback: bool = True) -> np.ndarray:
         """Omega at ``angles`` (ascending), solving the states not yet known, each from its row of
-        ``guesses`` (angles x M) where given and finite, else from the known states on its left
-        (:meth:`continued`)."""
+        ``guesses`` (angles x M) where given and finite, then (``fallback``), or else, from the known
+        states on its left (:meth:`continued`)."""
         for k, phi in enumerate(float(p) for p in angles):
             if phi in self.found:
                 continue
             guessed = guesses is not None and np.all(np.isfinite(guesses[k]))
-            starts = [guesses[k], self.continued(phi)] if guessed else [self.continued(phi)]
+            starts = (
+                ([guesses[k], self.continued(phi)] if fallback else [guesses[k]]) if guessed else [self.continued(phi)]
+            )
             for theta in starts:  # the given guess, then the continuation from the left
                 state, omega, _ = self._observe(phi, theta)
                 if np.isfinite(omega):
