@@ -93,7 +93,7 @@ FLEXIBLE = {
 }
 
 KILLS = [
-    pytest.param(killed_scene(1e-13, 100), id="graphene rtol 1e-13 (the review's run)"),
+    pytest.param(killed_scene(1e-13, 100), id="graphene rtol 1e-13, 100 revolutions"),
     pytest.param(killed_scene(1e-9, 1500), id="graphene rtol 1e-9"),
     pytest.param(FLEXIBLE, id="flexible tabulated rtol 1e-10"),
 ]
@@ -104,7 +104,7 @@ KILLS = [
 def test_runs_killed_at_many_moments_open_and_resume_to_the_same_period(spec, hard_case, tmp_path):
     """SIGKILL at six random moments of the integration: each time the file opens with plain h5py and
     with xarray, every per-step dataset has the same rows, and --resume (in this process) ends with
-    the uninterrupted period to 1e-9 (before: 4 of 6 resumes of the review's run failed)."""
+    the uninterrupted period to 1e-9 (once, 4 of 6 resumes at rtol 1e-13 failed)."""
     scene = scene_from_dict(spec)
     scene_file = tmp_path / "scene.toml"
     scene_file.write_text(scene_to_toml(scene))
