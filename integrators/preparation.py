@@ -17,13 +17,12 @@ from dynplate.coupled.coupling import CoupledProblem
 from dynplate.dynamics.phase_line import phase_line_outcome
 from dynplate.dynamics.tabulation import (
     QuasiStaticSampler,
-    sample_tolerance,
-    table_tolerance,
     tabulated_observation,
     tabulated_rhs,
 )
 from dynplate.dynamics.trajectory_table import MARCH_STEP, trajectory_table
 from dynplate.dynamics.vector_field import (
+    EQUILIBRIUM_TOLERANCE,
     FlexibleField,
     FlexibleState,
     observe_flexible,
@@ -113,7 +112,8 @@ def check_orbit(scene: Scene, problem: CoupledProblem, progress: Progress | None
     if progress is not None:
         progress(0.0, "marching the quasi-static phase line")
     rigidity, slip_length = scene.platelet.rigidity, problem.platelet.slip_length
-    sampler = QuasiStaticSampler(problem, rigidity, slip_length, sample_tolerance(table_tolerance(scene)))
+    # the run's own equilibrium tolerance: the march and the run's observations share one program
+    sampler = QuasiStaticSampler(problem, rigidity, slip_length, EQUILIBRIUM_TOLERANCE)
     march = phase_line_outcome(
         problem, rigidity, slip_length, phi0=scene.run.phi0, step=MARCH_STEP, root_tolerance=MARCH_STEP, sampler=sampler
     )

@@ -80,7 +80,7 @@ class FlexibleBody(eqx.Module):
     slip: bool = eqx.field(static=True)
     near_panels: int = eqx.field(static=True)
     near_levels: int = eqx.field(static=True)
-    flow_weights: Float[Array, " 3"] = eqx.field(default_factory=lambda: jnp.asarray(SHEAR.weights()))
+    flow_weights: Float[Array, " 3"]
 
 
 def flexible_body(

@@ -26,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from dynplate.core.flow import SHEAR
 from dynplate.core.platelet import Discretization, Platelet, require_float64
 from dynplate.geometry import BodyShape, Surface, build_shape, rigid_surface
 from dynplate.runtime.program_cache import persistent_jit
@@ -81,7 +82,7 @@ class RigidField(eqx.Module):
 
     omega_responses: Float[Array, " 3"]
     traction_responses: Float[Array, "3 N 2"]
-    flow_weights: Float[Array, " 3"] = eqx.field(default_factory=lambda: jnp.array([1.0, 1.0, 0.0]))
+    flow_weights: Float[Array, " 3"] = eqx.field(default_factory=lambda: jnp.asarray(SHEAR.weights()))
 
     def in_flow(self, weights) -> "RigidField":
         """The same body in the flow with lab-frame ``weights`` (w, e1, e2)."""
