@@ -121,8 +121,9 @@ def check_orbit(scene: Scene, problem: CoupledProblem, progress: Progress | None
         raise ComputationError(
             f"the quasi-static orbit ends before the run could pass it: {march.message} (rigidity "
             f"{rigidity:g}); the platelet loses its quasi-static shape there (a flexible body compressed "
-            "in the compressional quadrant buckles), which the quasi-static model cannot follow: a "
-            "stiffer platelet, more slip or a start beyond that angle can be run"
+            "in the compressional quadrant buckles), which the quasi-static model cannot follow: run "
+            'it with model.shape_dynamics = "dynamic" (the shape a state of its own, seeded with '
+            "run.perturbation_mode), or a stiffer platelet, more slip or a start beyond that angle"
         )
 
 

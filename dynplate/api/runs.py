@@ -35,6 +35,16 @@ def simulate(
             f"output file {str(output)!r} exists; choose another -o, remove it, or continue it with --resume {output}"
         )
     require_float64()
+    if scene.model.shape_dynamics == "dynamic":
+        if resume:
+            raise ParameterError("--resume: a dynamic-shape run cannot be continued yet; run it again")
+        if scene.run.peclet is not None:
+            raise ParameterError(
+                "run.peclet: Brownian paths are for the rigid and quasi-static modes, not the dynamic shape"
+            )
+        from integrators.shape_dynamics import simulate_shape
+
+        return simulate_shape(scene, output, progress=progress)
     if scene.run.peclet is not None:  # Brownian: Langevin paths (integrators.langevin)
         require_shear(scene.flow, "a Brownian run (run.peclet)")
         if resume:
@@ -54,7 +64,13 @@ def analyze(path: str | Path) -> Result:
     is when it is not a run file."""
     from dynplate.io.run_file import file_kind
 
-    if file_kind(path, "analyze") == "brownian":
+    kind = file_kind(path, "analyze")
+    if kind == "shape_dynamics":
+        from dynplate.dynamics.shape_analysis import shape_summary
+        from dynplate.io.shape_file import read_shape_run
+
+        return Result("analyze", {**shape_summary(read_shape_run(path)), "file": str(path)})
+    if kind == "brownian":
         from dynplate.io.brownian_file import read_brownian
 
         return Result("analyze", {**brownian_summary(read_brownian(path)), "file": str(path)})
@@ -93,7 +109,13 @@ def plot(path: str | Path, output: str | Path) -> Result:
     check_figure_path("-o", output)
     from dynplate.io.run_file import file_kind
 
-    if file_kind(path, "plot") == "brownian":
+    kind = file_kind(path, "plot")
+    if kind == "shape_dynamics":
+        from dynplate.io.shape_file import read_shape_run
+        from dynplate.plots.shape import plot_shape_run
+
+        return Result("plot", {"figure": str(plot_shape_run(read_shape_run(path), output))})
+    if kind == "brownian":
         from dynplate.io.brownian_file import read_brownian
         from dynplate.plots.trajectory import plot_brownian
 
@@ -102,3 +124,26 @@ def plot(path: str | Path, output: str | Path) -> Result:
     from dynplate.plots.trajectory import plot_trajectory
 
     return Result("plot", {"figure": str(plot_trajectory(read_trajectory(path), output))})
+
+
+def animate(path: str | Path, output: str | Path, *, frames: int = 120) -> Result:
+    """A GIF of a dynamic-shape run's platelet moving (``dynplate animate``). Raises ParameterError for
+    an output that is not .gif, a frame count outside [2, 2000] or a file that is not a dynamic-shape
+    run."""
+    from dynplate.core.validation import check_integer
+
+    if Path(output).suffix.lower() != ".gif":
+        raise ParameterError(f"-o {str(output)!r}: the animation is written as a GIF; give a path ending in .gif")
+    check_integer("--frames", frames, minimum=2, maximum=2000)
+    from dynplate.io.run_file import file_kind
+
+    kind = file_kind(path, "animate")
+    if kind != "shape_dynamics":
+        raise ParameterError(
+            f"animate: {str(path)!r} is a {kind} file; animate shows the shape of a run with "
+            'model.shape_dynamics = "dynamic"'
+        )
+    from dynplate.io.shape_file import read_shape_run
+    from dynplate.plots.shape import animate_shape_run
+
+    return Result("animate", {"animation": str(animate_shape_run(read_shape_run(path), output, frames=frames))})

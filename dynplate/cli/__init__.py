@@ -197,6 +197,12 @@ def _sweep(args: argparse.Namespace) -> dict:
     ).to_dict()
 
 
+def _animate(args: argparse.Namespace) -> dict:
+    from dynplate.api.runs import animate
+
+    return animate(args.trajectory, args.output, frames=args.frames).to_dict()
+
+
 def _plot_sweep(args: argparse.Namespace) -> dict:
     from dynplate.api.sweeps import check_plot_sweep_options, plot_sweep
 
@@ -211,6 +217,7 @@ COMMANDS = {
     "simulate": _simulate,
     "analyze": _analyze,
     "plot": _plot,
+    "animate": _animate,
     "equilibrium": _equilibrium,
     "period": _period,
     "sweep": _sweep,

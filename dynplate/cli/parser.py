@@ -231,6 +231,13 @@ def parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
+    animate = commands.add_parser("animate", help="GIF of the platelet moving, from a dynamic-shape run file")
+    animate.add_argument("trajectory", help="HDF5 file written by dynplate simulate (model.shape_dynamics = dynamic)")
+    animate.add_argument("-o", "--output", required=True, help="animation to write (.gif)")
+    animate.add_argument(
+        "--frames", type=int, default=120, help="frames (states equally spaced in the run; default 120)"
+    )
+    animate.add_argument("--json", action="store_true", help="print one JSON object")
     plot_sweep = commands.add_parser("plot-sweep", help="phase diagram (two axes) or curves (one) of a sweep")
     plot_sweep.add_argument("sweep_file", help="NetCDF file written by dynplate sweep")
     plot_sweep.add_argument("-o", "--output", required=True, help="PNG file to write")

@@ -22,6 +22,8 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     realisations = 256        # ... the paths: how many, from this seed, with this fixed step
     seed = 0
     brownian_dt = 0.01
+    perturbation_mode = "C1"  # the dynamic shape mode's seed: a free-beam mode C1, S1, C2, ... (C
+    perturbation_amplitude = 1e-3  # symmetric, S antisymmetric deflection), max deflection / a
 
     [numerics]
     tolerance = 1e-8          # requested accuracy of the headline result (dynplate.core.accuracy); omit for
@@ -33,6 +35,7 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     atol = 1e-12
     max_steps = 100000        # accepted + rejected steps over the whole run
     chunks = 50               # the run is written to disk (and the progress bar moves) this often
+    shape_modes = 24          # the dynamic shape mode: Chebyshev modes of the tangent angle
     quasi_static = "direct"   # flexible trajectories: "direct" solves the quasi-static shape in every
                               # right-hand side; "tabulated" tabulates Omega*(phi), theta*(phi) once
                               # and interpolates them (dynplate.dynamics.tabulation)
@@ -43,6 +46,7 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     boundary = "full"         # "full": rigid edge pieces load the beam (Eq. 10); "free": Eq. (16);
                               # "unloaded": no edge loads, shear-free ends (B theta''(-L) = q(-L))
     equations = "derived"     # "derived" (dynplate.elastic.beam) or "printed" (the paper's signs, to compare)
+    shape_dynamics = "quasi_static"  # or "dynamic": the shape a state (dynplate.coupled.dynamic_shape)
 
     [flow]                    # the undisturbed flow (dynplate.core.flow); omitted: the paper's shear
     type = "shear"            # shear u = rate (y, 0) | planar_extension u = rate (-x, y) | quiescent
@@ -76,6 +80,7 @@ from dynplate.core.limits import (
     QUASI_STATIC_MODES,
 )
 from dynplate.core.model import BeamModel
+from dynplate.core.perturbation import DEFAULT_SHAPE_MODES, SHAPE_MODES_RANGE, check_perturbation_mode
 from dynplate.core.physical import PhysicalScene, resolve_physical
 from dynplate.core.platelet import Discretization, Platelet
 from dynplate.core.validation import ParameterError, check_integer, check_real, check_tolerance
@@ -125,8 +130,17 @@ class RunSection:
     realisations: int = 256
     seed: int = 0
     brownian_dt: float = 0.01
+    perturbation_mode: str | None = None
+    perturbation_amplitude: float = 1e-3
 
     def __post_init__(self) -> None:
+        if self.perturbation_mode is not None:
+            check_perturbation_mode("run.perturbation_mode", self.perturbation_mode)
+        object.__setattr__(
+            self,
+            "perturbation_amplitude",
+            check_real("run.perturbation_amplitude", self.perturbation_amplitude, minimum=0.0, maximum=0.5),
+        )
         if self.peclet is not None:
             object.__setattr__(self, "peclet", check_real("run.peclet", self.peclet, minimum=1e-4, maximum=1e9))
         object.__setattr__(
@@ -166,9 +180,17 @@ class NumericsSection:
     max_steps: int = 100000
     chunks: int = 50
     quasi_static: str = "direct"
+    shape_modes: int = DEFAULT_SHAPE_MODES
 
     def __post_init__(self) -> None:
         self.discretization()
+        object.__setattr__(
+            self,
+            "shape_modes",
+            check_integer(
+                "numerics.shape_modes", self.shape_modes, minimum=SHAPE_MODES_RANGE[0], maximum=SHAPE_MODES_RANGE[1]
+            ),
+        )
         if self.quasi_static not in QUASI_STATIC_MODES:
             raise ParameterError(
                 f"numerics.quasi_static = {self.quasi_static!r}: choose one of "
@@ -255,6 +277,17 @@ _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio =
     "equations": (str,),
     "quasi_static": (str,),
     "type": (str,),
+    "shape_dynamics": (str,),
+    "perturbation_mode": (str,),
+    "shape_modes": (int, float),
+}
+# Keys written to a scene's TOML only where they differ from their default, so that the text of a scene
+# that does not use them stays what it was before they existed (resume and sweep keys compare it).
+OPTIONAL_KEYS = {
+    ("run", "perturbation_mode"): None,
+    ("run", "perturbation_amplitude"): 1e-3,
+    ("numerics", "shape_modes"): DEFAULT_SHAPE_MODES,
+    ("model", "shape_dynamics"): "quasi_static",
 }
 
 
@@ -344,7 +377,29 @@ def scene_from_dict(data: dict) -> Scene:
     if data["platelet"].get("shape") != "circle" and "aspect_ratio" not in data["platelet"]:
         raise ParameterError("missing required key platelet.aspect_ratio (a/b > 1; omit only for a circle)")
     sections = {name: _section_from_table(name, data.get(name, {})) for name in _SECTION_TYPES}
+    _check_shape_dynamics(sections)
     return Scene(**sections, physical=physical)
+
+
+def _check_shape_dynamics(sections: dict) -> None:
+    """The dynamic shape mode needs a flexible graphene platelet; a seed needs the dynamic mode."""
+    platelet, model, run = sections["platelet"], sections["model"], sections["run"]
+    if model.shape_dynamics == "dynamic":
+        if platelet.is_rigid:
+            raise ParameterError(
+                'model.shape_dynamics = "dynamic" needs a flexible platelet: platelet.rigidity = inf '
+                "(rigid); give a finite rigidity > 0, or drop shape_dynamics"
+            )
+        if platelet.shape != "graphene":
+            raise ParameterError(
+                f'model.shape_dynamics = "dynamic" needs shape "graphene" (a slender span to bend); '
+                f"got {platelet.shape!r}"
+            )
+    elif run.perturbation_mode is not None:
+        raise ParameterError(
+            f"run.perturbation_mode = {run.perturbation_mode!r} seeds the dynamic shape mode: set "
+            'model.shape_dynamics = "dynamic" (the quasi-static shape has no state to seed)'
+        )
 
 
 def _parse_override(text: str) -> tuple[str, str, object]:
@@ -401,6 +456,8 @@ def scene_to_toml(scene: Scene) -> str:
         for key, value in section.items():
             if name == "run" and section["peclet"] is None and key in BROWNIAN_RUN_KEYS:
                 continue  # a deterministic run's text stays what it was before Brownian runs existed
+            if (name, key) in OPTIONAL_KEYS and value == OPTIONAL_KEYS[(name, key)]:
+                continue
             if value is not None:
                 lines.append(f"{key} = {_toml_value(value)}")
         lines.append("")

@@ -230,11 +230,12 @@ def open_for_reading(path: str | Path) -> h5py.File:
             raise error from None
 
 
-FILE_KINDS = ("trajectory", "brownian")
+FILE_KINDS = ("trajectory", "brownian", "shape_dynamics")
 
 
 def file_kind(path: str | Path, command: str) -> str:
-    """What a file given to ``command`` (analyze, plot) holds: "trajectory" or "brownian"; raises
+    """What a file given to ``command`` (analyze, plot) holds: "trajectory", "brownian" or
+    "shape_dynamics" (a dynamic-shape run, :mod:`dynplate.io.shape_file`); raises
     :class:`~dynplate.core.validation.ParameterError` naming what it is otherwise (missing, not HDF5, a
     sweep's NetCDF, another HDF5 file)."""
     path = Path(path)
@@ -259,6 +260,8 @@ def file_kind(path: str | Path, command: str) -> str:
         return "trajectory"
     if "brownian" in groups:
         return "brownian"
+    if "shape_dynamics" in groups:
+        return "shape_dynamics"
     if "sweep_toml" in attributes:
         raise ParameterError(
             f"{command}: {str(path)!r} is a sweep file (written by dynplate sweep); use "

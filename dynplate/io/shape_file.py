@@ -1,0 +1,129 @@
+"""The run file of the dynamic shape mode (group ``shape_dynamics``), written by the commit protocol of
+:mod:`dynplate.io.run_file` and read back for ``analyze``, ``plot`` and ``animate``.
+
+Datasets (one row per saved state; units: lengths in a, time in 1/shear rate, energies in
+eta gdot a^2 per unit depth, powers in eta gdot^2 a^2 per unit depth): t, phi, omega (dphi/dt),
+coefficients (T, K) the state, theta (T, S) and centreline (T, S, 2) in the body frame at the points
+s (S) with quadrature weights, deflection (T, 2) = n0(-1), n0(1), bending_energy, bending_power,
+fluid_power, power_residual, shape_rate (max |dc_k/dt|, k >= 1), translation (T, 2), margin. Each
+per-state dataset carries its unit and is attached to the dimension scale t (and s), so xarray and
+HDFView label them. Attributes: the scene's TOML, the library versions, outcome, message,
+revolutions, period, the seed's mode and amplitude.
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from dynplate.io.run_file import CommittedFile, open_for_reading, writer_status
+
+GROUP = "shape_dynamics"
+UNITS = {
+    "t": "1/shear_rate",
+    "phi": "rad",
+    "omega": "shear_rate",
+    "coefficients": "rad",
+    "theta": "rad",
+    "centreline": "a",
+    "deflection": "a",
+    "bending_energy": "eta*shear_rate*a^2",
+    "bending_power": "eta*shear_rate^2*a^2",
+    "fluid_power": "eta*shear_rate^2*a^2",
+    "power_residual": "1",
+    "shape_rate": "shear_rate",
+    "translation": "a*shear_rate",
+    "margin": "panel_lengths",
+}
+ROW_FIELDS = tuple(key for key in UNITS if key != "t")
+
+
+class ShapeWriter:
+    """Appends saved states to a new dynamic-shape run file and commits them as it goes."""
+
+    def __init__(self, path: str | Path, attributes: dict, s: np.ndarray, weights: np.ndarray, modes: int):
+        self.committed = CommittedFile(path, create=True)
+        file = self.committed.file
+        for key, value in attributes.items():
+            file.attrs[key] = value
+        file.attrs["outcome"] = "running"
+        group = file.create_group(GROUP)
+        s_scale = group.create_dataset("s", data=s)
+        s_scale.attrs["units"] = "a"
+        s_scale.make_scale("s")
+        group.create_dataset("s_weights", data=weights)
+        t = group.create_dataset("t", shape=(0,), maxshape=(None,), dtype=float, chunks=(256,))
+        t.attrs["units"] = UNITS["t"]
+        t.make_scale("t")
+        trailing = {
+            "coefficients": (modes,),
+            "theta": (s.size,),
+            "centreline": (s.size, 2),
+            "deflection": (2,),
+            "translation": (2,),
+        }
+        for key in ROW_FIELDS:
+            shape = trailing.get(key, ())
+            dataset = group.create_dataset(
+                key, shape=(0, *shape), maxshape=(None, *shape), dtype=float, chunks=(64, *shape)
+            )
+            dataset.attrs["units"] = UNITS[key]
+            dataset.dims[0].attach_scale(t)
+            if key in ("theta", "centreline"):
+                dataset.dims[1].attach_scale(s_scale)
+        self.group = group
+        self.committed.commit()
+
+    def append(self, t: np.ndarray, rows: dict) -> None:
+        count = t.size
+        start = self.group["t"].shape[0]
+        for key in ("t", *ROW_FIELDS):
+            dataset = self.group[key]
+            dataset.resize(start + count, axis=0)
+            dataset[start:] = t if key == "t" else np.asarray(rows[key])
+        self.committed.commit(due=False)
+
+    def finish(self, attributes: dict) -> None:
+        for key, value in attributes.items():
+            self.committed.file.attrs[key] = value
+        self.committed.close()
+
+    def close(self) -> None:
+        self.committed.close()
+
+
+@dataclass
+class ShapeRun:
+    """A dynamic-shape run file read back: its datasets (numpy) and attributes."""
+
+    path: Path
+    attributes: dict
+    data: dict = field(repr=False)
+
+    @property
+    def outcome(self) -> str:
+        outcome = str(self.attributes.get("outcome", "unknown"))
+        if outcome == "running" and writer_status(self.path).state != "alive":
+            return "killed"
+        return outcome
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self.data[key]
+
+
+def read_shape_run(path: str | Path) -> ShapeRun:
+    with open_for_reading(path) as file:
+        group = file[GROUP]
+        data = {key: np.asarray(group[key]) for key in group}
+        count = min(data[key].shape[0] for key in ("t", *ROW_FIELDS))  # a row cut short by a kill
+        for key in ("t", *ROW_FIELDS):
+            data[key] = data[key][:count]
+        attributes = {
+            key: (value.item() if isinstance(value, np.generic) else value) for key, value in file.attrs.items()
+        }
+    return ShapeRun(Path(path), attributes, data)
+
+
+def is_shape_run(file: h5py.File) -> bool:
+    return GROUP in file

@@ -1,0 +1,287 @@
+"""``simulate`` in the dynamic shape mode: the shape c(t) (:mod:`dynplate.coupled.dynamic_shape`)
+integrated by diffrax's Kvaerno5 (an implicit, L-stable, adaptive ESDIRK method: the bending term is
+stiff, its fastest rate ~ B (pi a / ds)^3 / 4, so explicit steps are not an option), with the
+Jacobian of :func:`~dynplate.coupled.dynamic_shape.stepped_shape_rates`.
+
+The run advances in chunks (``numerics.chunks`` over ``run.t_end``), each one ``diffeqsolve`` from where
+the last ended, carrying the step size, with ``SAVES_PER_CHUNK`` saved states; one compiled program
+serves every chunk. Each saved state is observed (:func:`~dynplate.coupled.shape_observation.observe_shape`),
+checked (finite, quadrature resolved) and appended to the file, which is committed as it goes
+(:mod:`dynplate.io.shape_file`), so a failed or interrupted run keeps every chunk it completed.
+
+Outcomes: ``aligned`` (the shape and the orientation at rest: max |dc/dt| below ``run.steady_tolerance``),
+``tumbling`` (``run.max_revolutions`` full turns, or at least one by t_end; the period is the mean
+full-turn time between the half-turn crossings, located by cubic Hermite interpolation of the saved
+phi and Omega), ``incomplete`` (t_end without a verdict), ``failed`` (the solver failed, the step
+budget ``numerics.max_steps`` ran out, a value was not finite, or the bent surface left the quadrature's
+resolution) and ``interrupted`` (Ctrl-C or SIGTERM).
+"""
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from dynplate.core.scene import Scene, scene_to_toml
+from dynplate.core.validation import ParameterError
+from dynplate.coupled.dynamic_shape import dynamic_body, stepped_shape_rates
+from dynplate.coupled.shape_observation import observe_shape, seed_coefficients, shape_sampler
+from dynplate.geometry.shapes import build_shape
+from dynplate.io.shape_file import ShapeWriter
+from dynplate.runtime.signals import interruption_name, terminate_as_interrupt
+from dynplate.runtime.versions import versions
+from dynplate.stokes.assembly import FAR_FIELD_MARGIN
+
+SAVES_PER_CHUNK = 20
+INITIAL_STEP = 1e-3
+
+
+@dataclass
+class ShapeRunSummary:
+    """What a dynamic-shape run reports (``to_dict``: what ``simulate`` prints)."""
+
+    outcome: str
+    message: str
+    t_final: float
+    saved: int
+    revolutions: int
+    period: float | None
+    phi_final: float
+    deflection_final: float
+    steps: int
+    rejected_steps: int
+    wall_time_s: float
+    extras: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        record = {key: value for key, value in self.__dict__.items() if key != "extras"}
+        return {**record, **self.extras, "shape_dynamics": "dynamic"}
+
+
+@eqx.filter_jit
+def _chunk(body, sampler, y0, t0, t1, dt0, slip_length, rigidity, rtol, atol, max_steps):
+    """One chunk: diffeqsolve from t0 to t1 (Kvaerno5, PID on rtol/atol), its states at
+    SAVES_PER_CHUNK equally spaced times after t0, each observed."""
+    term = diffrax.ODETerm(lambda t, y, args: stepped_shape_rates(body, y, args[0], args[1]))
+    ts = t0 + (t1 - t0) * jnp.arange(1, SAVES_PER_CHUNK + 1) / SAVES_PER_CHUNK
+    solution = diffrax.diffeqsolve(
+        term,
+        diffrax.Kvaerno5(),
+        t0,
+        t1,
+        dt0,
+        y0,
+        args=(slip_length, rigidity),
+        saveat=diffrax.SaveAt(ts=ts),
+        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
+        max_steps=max_steps,
+        throw=False,
+    )
+    rows = jax.vmap(lambda c: observe_shape(body, sampler, c, slip_length, rigidity))(solution.ys)
+    return ts, solution.ys, rows, solution.result == diffrax.RESULTS.successful, solution.stats
+
+
+@eqx.filter_jit
+def _observe(body, sampler, c, slip_length, rigidity):
+    return observe_shape(body, sampler, c, slip_length, rigidity)
+
+
+def shape_atol(numerics) -> float:
+    """The absolute tolerance on the shape's coefficients (radians of tangent angle): numerics.atol, but
+    not below numerics.rtol. The high Chebyshev modes are small (their size falls with k), so an
+    absolute tolerance far below the relative one asks each of them for more digits than the shape
+    has, and the steps shrink to resolve rounding (a tumbling run took 12x the steps at atol 1e-9 as
+    at 1e-6 for rtol 1e-6, to the same phi within 6e-8)."""
+    return max(numerics.atol, numerics.rtol)
+
+
+def _check_scene(scene: Scene) -> None:
+    if scene.model.shape_dynamics != "dynamic":
+        raise ParameterError('simulate_shape: the scene is not in model.shape_dynamics = "dynamic"')
+    if scene.numerics.tolerance is not None and not scene.numerics.explicit_discretization:
+        raise ParameterError(
+            f"numerics.tolerance = {scene.numerics.tolerance:g}: the dynamic shape mode has no accuracy "
+            "selection yet; give numerics.resolution, joint_levels and nodes_per_panel (or the defaults)"
+        )
+
+
+def half_turn_crossings(t: np.ndarray, phi: np.ndarray, omega: np.ndarray, phi0: float) -> list[float]:
+    """Times at which phi crosses phi0 - k pi (k = 1, 2, ... in the direction it turns), by cubic
+    Hermite interpolation of the saved phi and Omega = dphi/dt on the interval that brackets each."""
+    if t.size < 2:
+        return []
+    direction = -1.0 if phi[-1] < phi0 else 1.0
+    turned = direction * (phi - phi0) / math.pi  # increasing for a tumbling run
+    times = []
+    for k in range(1, int(np.floor(np.max(turned))) + 1):
+        index = int(np.argmax(turned >= k))
+        if index == 0:
+            continue
+        t_a, t_b = t[index - 1], t[index]
+        h = t_b - t_a
+        p_a, p_b = turned[index - 1] - k, turned[index] - k
+        m_a, m_b = direction * omega[index - 1] * h / math.pi, direction * omega[index] * h / math.pi
+        low, high = 0.0, 1.0
+        for _ in range(60):  # bisection on the monotone bracket of the Hermite cubic
+            u = 0.5 * (low + high)
+            value = (
+                (2 * u**3 - 3 * u**2 + 1) * p_a
+                + (u**3 - 2 * u**2 + u) * m_a
+                + (-2 * u**3 + 3 * u**2) * p_b
+                + (u**3 - u**2) * m_b
+            )
+            low, high = (u, high) if value < 0 else (low, u)
+        times.append(float(t_a + h * 0.5 * (low + high)))
+    return times
+
+
+def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRunSummary:
+    """Integrate the scene's platelet in the dynamic shape mode into the new file ``path``."""
+    start = time.perf_counter()
+    _check_scene(scene)
+    path = Path(path)
+    if path.exists():
+        raise FileExistsError(f"output file {str(path)!r} exists; choose another path or remove it")
+    platelet, run, numerics = scene.platelet, scene.run, scene.numerics
+    shape = build_shape(platelet.platelet(), numerics.discretization())
+    body = dynamic_body(shape, scene.flow.weights(), slip=platelet.platelet().has_slip, modes=numerics.shape_modes)
+    sampler = shape_sampler(body.span)
+    c = jnp.asarray(seed_coefficients(body.span, run.phi0, run.perturbation_mode, run.perturbation_amplitude))
+    slip, rigidity = jnp.asarray(platelet.slip_length), jnp.asarray(platelet.rigidity)
+    attributes = {
+        "scene_toml": scene_to_toml(scene),
+        **versions(),
+        "shape_dynamics": "dynamic",
+        "perturbation_mode": run.perturbation_mode or "none",
+        "perturbation_amplitude": run.perturbation_amplitude if run.perturbation_mode else 0.0,
+        "surface_nodes": shape.node_count,
+        "shape_modes": numerics.shape_modes,
+        "flow": json.dumps({"type": scene.flow.type, "rate": scene.flow.rate}),
+        "shape_rtol": numerics.rtol,
+        "shape_atol": shape_atol(numerics),
+    }
+    first = jax.tree_util.tree_map(np.asarray, _observe(body, sampler, c, slip, rigidity))
+    chunk_length = run.t_end / numerics.chunks
+    t0, dt, steps, rejected = 0.0, INITIAL_STEP, 0, 0
+    t_saved, phi_saved, omega_saved = [0.0], [float(first["phi"])], [float(first["omega"])]
+    deflection = float(first["deflection"][0])
+    outcome, message = "incomplete", f"t_end = {run.t_end:g} reached without a verdict"
+    writer = ShapeWriter(path, attributes, sampler.s, sampler.weights, numerics.shape_modes)
+    try:
+        with terminate_as_interrupt():
+            writer.append(np.array([0.0]), {key: np.asarray(value)[None] for key, value in first.items()})
+            while t0 < run.t_end * (1 - 1e-12):
+                t1 = min(t0 + chunk_length, run.t_end)
+                ts, ys, rows, ok, stats = _chunk(
+                    body,
+                    sampler,
+                    c,
+                    jnp.asarray(t0),
+                    jnp.asarray(t1),
+                    jnp.asarray(dt),
+                    slip,
+                    rigidity,
+                    numerics.rtol,
+                    shape_atol(numerics),
+                    numerics.max_steps,
+                )
+                rows = jax.tree_util.tree_map(np.asarray, rows)
+                steps += int(stats["num_accepted_steps"])
+                rejected += int(stats["num_rejected_steps"])
+                ts = np.asarray(ts)
+                good = np.all(np.isfinite(np.asarray(ys)), axis=1) & np.isfinite(rows["power_residual"])
+                good &= rows["margin"] >= FAR_FIELD_MARGIN
+                keep = int(np.argmin(good)) if not np.all(good) else ts.size
+                if not bool(ok):
+                    keep = 0  # the solver stopped inside the chunk: its saves past the stop are not states
+                writer.append(ts[:keep], {key: value[:keep] for key, value in rows.items()})
+                t_saved += list(ts[:keep])
+                phi_saved += list(rows["phi"][:keep])
+                omega_saved += list(rows["omega"][:keep])
+                if keep < ts.size:
+                    outcome = "failed"
+                    if not bool(ok):
+                        message = f"the solver stopped after t = {t_saved[-1]:g}: {_solver_message(stats, numerics)}"
+                    elif rows["margin"][keep] < FAR_FIELD_MARGIN:
+                        message = (
+                            f"at t = {ts[keep]:g} the bent surface brings panels closer than the quadrature "
+                            "resolves: refine numerics.resolution"
+                        )
+                    else:
+                        message = f"a non-finite state at t = {ts[keep]:g}"
+                    break
+                c = ys[-1]
+                deflection = float(rows["deflection"][-1, 0])
+                dt = (t1 - t0) / max(int(stats["num_accepted_steps"]), 1)  # the chunk's mean step
+                t0 = t1
+                if steps + rejected >= numerics.max_steps:
+                    outcome = "failed"
+                    message = f"the step budget numerics.max_steps = {numerics.max_steps} is spent at t = {t0:g}"
+                    break
+                crossings = half_turn_crossings(np.array(t_saved), np.array(phi_saved), np.array(omega_saved), run.phi0)
+                if progress is not None:
+                    progress(
+                        t0 / run.t_end,
+                        f"t = {t0:.4g}, half turns {len(crossings)}, n0(-1) = {rows['deflection'][-1, 0]:.3g}",
+                    )
+                if rows["shape_rate"][-1] < run.steady_tolerance and abs(rows["omega"][-1]) < run.steady_tolerance:
+                    outcome, message = "aligned", f"at rest: |dc/dt| and |Omega| below {run.steady_tolerance:g}"
+                    break
+                if len(crossings) >= 2 * run.max_revolutions:
+                    outcome, message = "tumbling", f"{run.max_revolutions} revolutions"
+                    break
+    except BaseException as error:
+        interrupted = isinstance(error, KeyboardInterrupt)
+        writer.finish(
+            {
+                "outcome": "interrupted" if interrupted else "failed",
+                "message": f"{interruption_name(error)} at t = {t0:g}"
+                if interrupted
+                else f"{type(error).__name__}: {error}",
+            }
+        )
+        raise
+    crossings = half_turn_crossings(np.array(t_saved), np.array(phi_saved), np.array(omega_saved), run.phi0)
+    revolutions = len(crossings) // 2
+    if outcome == "incomplete" and revolutions >= 1:
+        outcome, message = "tumbling", f"t_end reached after {revolutions} revolutions"
+    period = 2.0 * (crossings[-1] - crossings[0]) / (len(crossings) - 1) if len(crossings) >= 3 else None
+    wall = time.perf_counter() - start
+    summary = ShapeRunSummary(
+        outcome=outcome,
+        message=message,
+        t_final=float(t_saved[-1]),
+        saved=len(t_saved),
+        revolutions=revolutions,
+        period=period,
+        phi_final=float(phi_saved[-1]),
+        deflection_final=deflection,
+        steps=steps,
+        rejected_steps=rejected,
+        wall_time_s=wall,
+    )
+    writer.finish(
+        {
+            "outcome": outcome,
+            "message": message,
+            "revolutions": revolutions,
+            "period": period if period is not None else float("nan"),
+            "half_turn_times": json.dumps(crossings),
+            "steps": steps,
+            "rejected_steps": rejected,
+            "wall_time_s": wall,
+        }
+    )
+    return summary
+
+
+def _solver_message(stats, numerics) -> str:
+    accepted, rejected = int(stats["num_accepted_steps"]), int(stats["num_rejected_steps"])
+    return f"{accepted} steps, {rejected} rejected in the chunk (numerics.max_steps = {numerics.max_steps})"
