@@ -70,7 +70,7 @@ def _chunk(body, sampler, y0, t0, t1, dt0, slip_length, rigidity, rtol, atol, ma
     """One chunk: diffeqsolve from t0 to t1 (Kvaerno5, PID on rtol/atol), its states at
     SAVES_PER_CHUNK equally spaced times after t0, each observed."""
     term = diffrax.ODETerm(lambda t, y, args: stepped_shape_rates(body, y, args[0], args[1]))
-    ts = t0 + (t1 - t0) * jnp.arange(1, SAVES_PER_CHUNK + 1) / SAVES_PER_CHUNK
+    ts = t0 + (t1 - t0) * jnp.arange(1, SAVES_PER_CHUNK + 1, dtype=float) / SAVES_PER_CHUNK
     solution = diffrax.diffeqsolve(
         term,
         diffrax.Kvaerno5(),

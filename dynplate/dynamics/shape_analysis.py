@@ -17,9 +17,10 @@ FIT_FLOOR = 1e-12  # amplitudes below this (in a) are rounding, left out of the 
 
 
 def growth_rate(t: np.ndarray, amplitude: np.ndarray) -> float | None:
-    """The least-squares exponential rate of |amplitude|(t) (positive: growth), over the saved states
-    whose amplitude is above FIT_FLOOR; None with fewer than three."""
-    usable = np.abs(amplitude) > FIT_FLOOR
+    """The least-squares exponential rate of |amplitude|(t) (positive: growth) over the run's second
+    half (where a seed's faster modes have died out and the slowest one of its kind is left), from the
+    saved states whose amplitude is above FIT_FLOOR; None with fewer than three."""
+    usable = (np.abs(amplitude) > FIT_FLOOR) & (t >= 0.5 * t[-1])
     if np.count_nonzero(usable) < 3:
         return None
     return float(np.polyfit(t[usable], np.log(np.abs(amplitude[usable])), 1)[0])

@@ -1,0 +1,236 @@
+"""The dynamic shape mode (dynplate.coupled.dynamic_shape): the span's geometry, the right-hand side's
+exact power balance, its linearisation against the integrator's Jacobian, free-plate relaxation rates,
+the steady state against the quasi-static equilibrium, and a whole run through the command line.
+
+All on the coarsest graphene grid (a/b 10, 96 surface nodes) with 16 shape modes, so that the tests
+share their compilations."""
+
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from dynplate import Discretization, Platelet
+from dynplate.cli import main
+from dynplate.core.flow import Flow
+from dynplate.core.model import BeamModel
+from dynplate.core.perturbation import mode_shape, mode_wavenumber
+from dynplate.coupled.coupling import CoupledProblem
+from dynplate.coupled.dynamic_shape import dynamic_body, shape_motion, shape_rates, stepped_shape_rates
+from dynplate.coupled.shape_observation import mode_amplitudes, observe_shape, seed_coefficients, shape_sampler
+from dynplate.elastic.span import chebyshev_coefficients
+from dynplate.geometry.body import rigid_surface
+from dynplate.geometry.shapes import build_shape
+from dynplate.numerics.legendre import gauss_legendre
+
+TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+MODES = 16
+QUIESCENT = Flow("quiescent").weights()
+SHEAR = Flow("shear").weights()
+
+
+def _body(slip_length: float, flow) -> tuple:
+    platelet = Platelet("graphene", 10.0, 1, slip_length)
+    return platelet, dynamic_body(build_shape(platelet, TINY), flow, slip=slip_length > 0, modes=MODES)
+
+
+def _bent(body, amplitude: float = 0.05) -> jnp.ndarray:
+    """A generic bent state: neither symmetric nor antisymmetric, turned by 0.4."""
+    return jnp.asarray(chebyshev_coefficients(lambda x: 0.4 + amplitude * (np.sin(1.3 * x + 0.2) + 0.5 * x**3), MODES))
+
+
+def test_the_straight_span_is_the_undeformed_surface():
+    platelet, body = _body(0.0, QUIESCENT)
+    points = body.span.surface_points(jnp.zeros(MODES))
+    assert float(jnp.max(jnp.abs(points - rigid_surface(build_shape(platelet, TINY)).points))) < 1e-14
+
+
+def test_the_centreline_keeps_its_length():
+    """The span is inextensible by construction: the centreline from -L to L has length 2L whatever
+    the shape (measured on a fine polyline through x0(s))."""
+    _, body = _body(0.0, QUIESCENT)
+    sampler = shape_sampler(body.span)
+    c = _bent(body, amplitude=0.3)
+    s = np.linspace(-body.span.half_length, body.span.half_length, 4001)
+    from dynplate.elastic.span import integration_matrix
+
+    centreline = integration_matrix(s / body.span.half_length, body.span.sample_angle.shape[0], body.span.half_length)
+    samples = np.asarray(body.span.sample_angle @ np.asarray(c))
+    points = centreline @ np.stack([np.cos(samples), np.sin(samples)], axis=-1)
+    length = np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1))
+    assert length == pytest.approx(2 * body.span.half_length, rel=1e-7)
+    assert sampler.s.size == 64
+
+
+@pytest.mark.parametrize("slip_length", [0.0, 0.5])
+def test_power_balance_holds_in_every_right_hand_side(slip_length):
+    """The bending power B c . G dc/dt equals the traction's work on the body int f . u_body dl (the
+    virtual-work rows make them one number, to the solve's rounding), for a bent body in shear."""
+    _, body = _body(slip_length, SHEAR)
+    motion = jax.jit(lambda c: shape_motion(body, c, slip_length, 0.3))(_bent(body))
+    bending, fluid = float(motion.bending_power), float(motion.fluid_power)
+    print(f"slip {slip_length}: bending power {bending:.6e}, fluid power {fluid:.6e}")
+    assert abs(bending) > 1e-4
+    assert abs(bending - fluid) < 1e-10 * abs(bending)
+    assert float(jnp.max(jnp.abs(motion.translation))) < 1.0  # a bounded drift, no blow-up
+
+
+def test_the_integrators_jacobian_is_exact_at_rest_and_close_elsewhere():
+    """The frozen-operator Jacobian of stepped_shape_rates equals the exact one at the straight state in
+    quiescent fluid (nothing moves, so the operators' change multiplies zero), and in shear at a bent
+    state it leaves out only the hydrodynamic interactions' change (a few 1e-3 of the largest entry)."""
+    _, quiet = _body(0.0, QUIESCENT)
+    straight = jnp.zeros(MODES)
+    exact = jax.jacfwd(lambda c: shape_rates(quiet, c, 0.0, 1.0))(straight)
+    stepped = jax.jacfwd(lambda c: stepped_shape_rates(quiet, c, 0.0, 1.0))(straight)
+    assert float(jnp.max(jnp.abs(exact - stepped))) < 1e-9 * float(jnp.max(jnp.abs(exact)))
+    _, shear = _body(0.0, SHEAR)
+    bent = _bent(shear)
+    exact = jax.jacfwd(lambda c: shape_rates(shear, c, 0.0, 1.0))(bent)
+    stepped = jax.jacfwd(lambda c: stepped_shape_rates(shear, c, 0.0, 1.0))(bent)
+    relative = float(jnp.max(jnp.abs(exact - stepped))) / float(jnp.max(jnp.abs(exact)))
+    print(f"frozen-operator Jacobian, bent state in shear: {relative:.2e} of the largest entry")
+    assert relative < 2e-2
+    np.testing.assert_allclose(
+        shape_rates(shear, bent, 0.0, 1.0), stepped_shape_rates(shear, bent, 0.0, 1.0), rtol=0, atol=1e-15
+    )
+
+
+def test_free_plate_relaxation_rates_lie_below_the_zero_thickness_values():
+    """Quiescent fluid: the straight plate's linearisation has the free-plate relaxation rates. The
+    slowest symmetric-deflection (C) and antisymmetric (S) rates at a/b 10, in units of
+    sigma_B / (eta a^3), lie O(b/a) below the zero-thickness values 1.9148 and 11.027 (the slow suite
+    follows them to b/a -> 0); a rigid rotation costs nothing (a zero rate), and the C modes are odd
+    in alpha, the S modes even."""
+    _, body = _body(0.0, QUIESCENT)
+    jacobian = np.asarray(jax.jacfwd(lambda c: shape_rates(body, c, 0.0, 1.0))(jnp.zeros(MODES)))
+    values, vectors = np.linalg.eig(jacobian)
+    order = np.argsort(-values.real)
+    rates = -values.real[order]
+    odd = [np.linalg.norm(vectors[1::2, k]) > np.linalg.norm(vectors[0::2, k]) for k in order]
+    assert abs(rates[0]) < 1e-8 and not odd[0]  # the rotation: alpha shifted uniformly (even)
+    c1 = rates[1:][np.array(odd[1:])][0]
+    s1 = rates[1:][~np.array(odd[1:])][0]
+    print(f"a/b 10, 96 nodes: C1 {c1:.5f}, S1 {s1:.5f}")
+    assert 1.60 < c1 < 1.9148 and 8.5 < s1 < 11.027
+    assert np.max(np.abs(values.imag)) < 1e-8 * np.max(np.abs(values.real))  # a relaxation: real rates
+
+
+def test_the_steady_state_is_the_quasi_static_equilibrium():
+    """The paper's aligned case (a/b 10, slip 8, rigidity 0.1): Newton on dc/dt = 0 from the
+    quasi-static equilibrium converges, to a state whose phi_c and n0(-1) are the quasi-static ones to
+    the two discretisations' difference on this coarse grid (3e-6 at 16 modes; the slow suite refines
+    both to 1e-7)."""
+    slip, rigidity = 8.0, 0.1
+    platelet, body = _body(slip, SHEAR)
+    problem = CoupledProblem(platelet, TINY, BeamModel())
+    state = problem.solve(
+        rigidity, np.zeros(problem.grid.size), 0.1, find_phi=True, omega_slope=-0.5, tolerance=1e-13, max_iterations=200
+    )
+    assert state.converged
+    grid, length = problem.grid, body.span.half_length
+    c = jnp.asarray(
+        chebyshev_coefficients(lambda x: state.phi - grid.interpolate(state.theta, -np.abs(x * length)), MODES)
+    )
+    rates = jax.jit(lambda c: shape_rates(body, c, slip, rigidity))
+    jacobian = jax.jit(jax.jacfwd(lambda c: shape_rates(body, c, slip, rigidity)))
+    residuals = []
+    for _ in range(4):
+        r = rates(c)
+        residuals.append(float(jnp.max(jnp.abs(r))))
+        c = c - jnp.linalg.solve(jacobian(c), r)
+    assert residuals[-1] < 1e-11 and residuals[1] < 1e-3 * residuals[0]  # Newton: quadratic from there
+    record = observe_shape(body, shape_sampler(body.span), c, slip, rigidity)
+    print(f"phi_c dynamic {float(record['phi']):.9f}, quasi-static {state.phi:.9f}")
+    assert float(record["phi"]) == pytest.approx(state.phi, abs=1e-5)
+    assert float(record["deflection"][0]) == pytest.approx(state.deflection, abs=1e-5)
+    deflection = np.asarray(record["deflection"])
+    assert deflection[1] == pytest.approx(-deflection[0], abs=1e-12)  # the half-turn symmetry, not imposed
+
+
+def test_seeds_are_the_free_beam_modes():
+    """A C1 seed of amplitude A projects on C1 with amplitude A and on S1 with none; the modes are
+    orthogonal to the rigid motions (1, x)."""
+    assert mode_wavenumber("C1") == pytest.approx(2.365020372, abs=1e-8)
+    assert mode_wavenumber("S1") == pytest.approx(3.926602312, abs=1e-8)
+    x, w = gauss_legendre(64)
+    for mode in ("C1", "S1", "C2"):
+        shape = mode_shape(mode, np.asarray(x))
+        assert abs(np.sum(w * shape)) < 1e-12 and abs(np.sum(w * shape * x)) < 1e-12
+    _, body = _body(0.0, QUIESCENT)
+    sampler = shape_sampler(body.span)
+    c = jnp.asarray(seed_coefficients(body.span, 0.3, "C1", 1e-3))
+    record = observe_shape(body, sampler, c, 0.0, 1.0)
+    amplitudes = mode_amplitudes(np.asarray(x), sampler.weights, np.asarray(record["centreline"])[None], ("C1", "S1"))
+    assert float(record["phi"]) == pytest.approx(0.3, abs=1e-15)
+    assert amplitudes["C1"][0] == pytest.approx(1e-3, rel=1e-6)
+    assert abs(amplitudes["S1"][0]) < 1e-12
+
+
+QUIESCENT_SCENE = """
+[platelet]
+shape = "graphene"
+aspect_ratio = 10.0
+slip_length = 0.0
+rigidity = 1.0
+
+[run]
+t_end = 1.5
+perturbation_mode = "C1"
+perturbation_amplitude = 1e-3
+
+[model]
+shape_dynamics = "dynamic"
+
+[flow]
+type = "quiescent"
+
+[numerics]
+resolution = 2
+joint_levels = 0
+nodes_per_panel = 8
+shape_modes = 16
+rtol = 1e-9
+atol = 1e-9
+chunks = 3
+"""
+
+
+def test_a_quiescent_run_relaxes_at_the_linear_rate(tmp_path, capsys):
+    """simulate, analyze, plot and animate on a relaxing C1 seed: the fitted C1 rate is the
+    linearisation's slowest C rate (to 1e-4), the power balance holds at every saved state, S1 stays
+    zero, and the figure and the GIF are written."""
+    scene = tmp_path / "relax.toml"
+    scene.write_text(QUIESCENT_SCENE)
+    output = tmp_path / "relax.h5"
+    assert main(["simulate", str(scene), "-o", str(output), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["outcome"] == "incomplete" and record["shape_dynamics"] == "dynamic"
+    assert main(["analyze", str(output), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    _, body = _body(0.0, QUIESCENT)
+    values = np.linalg.eigvals(np.asarray(jax.jacfwd(lambda c: shape_rates(body, c, 0.0, 1.0))(jnp.zeros(MODES))))
+    slowest_c = sorted(-values.real)[1]
+    print(f"fitted C1 rate {summary['mode_growth_rates']['C1']:.6f}, linear {-slowest_c:.6f}")
+    assert summary["mode_growth_rates"]["C1"] == pytest.approx(-slowest_c, rel=1e-4)
+    assert summary["max_power_residual"] < 1e-8
+    assert summary["mode_amplitudes_final"]["S1"] == pytest.approx(0.0, abs=1e-14)
+    # the largest tip deflection is the seed's (relaxing from there): n0(+-1) of C1 relative to the
+    # centre's tangent, w(L) - w(0) plus the edge piece's xi continuing the end slope (x = s / L)
+    length = body.span.half_length
+    tip = mode_shape("C1", 1.0) - mode_shape("C1", 0.0) + (1 - length) / length * mode_shape("C1", 1.0, derivative=True)
+    assert summary["max_deflection_time"] == 0.0
+    assert summary["max_deflection"] == pytest.approx(1e-3 * tip, rel=1e-3)
+    figure, animation = tmp_path / "relax.png", tmp_path / "relax.gif"
+    assert main(["plot", str(output), "-o", str(figure)]) == 0
+    assert main(["animate", str(output), "-o", str(animation), "--frames", "5"]) == 0
+    assert figure.stat().st_size > 10_000 and animation.read_bytes()[:6] == b"GIF89a"
+    import h5py
+
+    with h5py.File(output, "r") as file:  # plain h5py reads it, units on every dataset
+        group = file["shape_dynamics"]
+        assert group["theta"].shape == (group["t"].shape[0], 64)
+        assert group["bending_energy"].attrs["units"] == "eta*shear_rate*a^2"
+        assert file.attrs["perturbation_mode"] == "C1"
