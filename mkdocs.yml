@@ -48,6 +48,7 @@ nav:
       - Accuracy on request and solve health: guide/accuracy.md
       - Sweeps and Dask clusters: guide/sweeps.md
       - Flexible platelets: guide/flexible.md
+      - The dynamic shape mode: guide/dynamic-shape.md
       - Brownian rotation and rheology: guide/brownian-rheology.md
   - Tutorials:
       - Does my flake align, at what angle?: tutorials/align.md

@@ -234,3 +234,40 @@ def test_a_quiescent_run_relaxes_at_the_linear_rate(tmp_path, capsys):
         assert group["theta"].shape == (group["t"].shape[0], 64)
         assert group["bending_energy"].attrs["units"] == "eta*shear_rate*a^2"
         assert file.attrs["perturbation_mode"] == "C1"
+
+
+@pytest.mark.parametrize(
+    "override, named",
+    [
+        ("run.perturbation_mode='X1'", "run.perturbation_mode = 'X1' is not a free-beam mode"),
+        ("run.perturbation_mode='C9'", "run.perturbation_mode = 'C9' is not a free-beam mode"),
+        ("run.perturbation_amplitude=-0.1", "run.perturbation_amplitude"),
+        ("numerics.shape_modes=4", "numerics.shape_modes"),
+        ("platelet.rigidity='inf'", 'model.shape_dynamics = "dynamic" needs a flexible platelet'),
+        ("model.shape_dynamics='wobbly'", "shape_dynamics = 'wobbly' is not one of"),
+        ("model.tension=false", "takes the complete model"),
+        ("flow.type='vortex'", "flow.type"),
+        ("flow.rate=1e9", "flow.rate"),
+    ],
+)
+def test_bad_dynamic_input_is_named_before_any_work(tmp_path, capsys, override, named):
+    scene = tmp_path / "bad.toml"
+    scene.write_text(QUIESCENT_SCENE)
+    output = tmp_path / "bad.h5"
+    assert main(["simulate", str(scene), "-o", str(output), "--set", override]) == 2
+    assert named in capsys.readouterr().err
+    assert not output.exists()
+
+
+def test_a_seed_needs_the_dynamic_mode(tmp_path, capsys):
+    scene = tmp_path / "seeded.toml"
+    scene.write_text(QUIESCENT_SCENE.replace('shape_dynamics = "dynamic"', 'shape_dynamics = "quasi_static"'))
+    assert main(["simulate", str(scene), "-o", str(tmp_path / "x.h5")]) == 2
+    assert "run.perturbation_mode = 'C1' seeds the dynamic shape mode" in capsys.readouterr().err
+
+
+def test_animate_refuses_what_it_cannot_show(tmp_path, capsys):
+    assert main(["animate", str(tmp_path / "none.h5"), "-o", str(tmp_path / "a.gif")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["animate", str(tmp_path / "none.h5"), "-o", str(tmp_path / "a.png")]) == 2
+    assert "give a path ending in .gif" in capsys.readouterr().err
