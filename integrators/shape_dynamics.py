@@ -152,7 +152,7 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
     platelet, run, numerics = scene.platelet, scene.run, scene.numerics
     shape = build_shape(platelet.platelet(), numerics.discretization())
     body = dynamic_body(shape, scene.flow.weights(), slip=platelet.platelet().has_slip, modes=numerics.shape_modes)
-    sampler = shape_sampler(body.span)
+    sampler = shape_sampler(body.span, shape)
     c = jnp.asarray(seed_coefficients(body.span, run.phi0, run.perturbation_mode, run.perturbation_amplitude))
     slip, rigidity = jnp.asarray(platelet.slip_length), jnp.asarray(platelet.rigidity)
     attributes = {
@@ -173,7 +173,7 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
     t_saved, phi_saved, omega_saved = [0.0], [float(first["phi"])], [float(first["omega"])]
     deflection = float(first["deflection"][0])
     outcome, message = "incomplete", f"t_end = {run.t_end:g} reached without a verdict"
-    writer = ShapeWriter(path, attributes, sampler.s, sampler.weights, numerics.shape_modes)
+    writer = ShapeWriter(path, attributes, sampler, numerics.shape_modes)
     try:
         with terminate_as_interrupt():
             writer.append(np.array([0.0]), {key: np.asarray(value)[None] for key, value in first.items()})

@@ -20,6 +20,7 @@ from dynplate.core.perturbation import mode_shape, mode_wavenumber
 from dynplate.coupled.coupling import CoupledProblem
 from dynplate.coupled.dynamic_shape import dynamic_body, shape_motion, shape_rates, stepped_shape_rates
 from dynplate.coupled.shape_observation import mode_amplitudes, observe_shape, seed_coefficients, shape_sampler
+from dynplate.elastic.beam import solve_beam
 from dynplate.elastic.span import chebyshev_coefficients
 from dynplate.geometry.body import rigid_surface
 from dynplate.geometry.shapes import build_shape
@@ -51,7 +52,7 @@ def test_the_centreline_keeps_its_length():
     """The span is inextensible by construction: the centreline from -L to L has length 2L whatever
     the shape (measured on a fine polyline through x0(s))."""
     _, body = _body(0.0, QUIESCENT)
-    sampler = shape_sampler(body.span)
+    sampler = shape_sampler(body.span, build_shape(Platelet("graphene", 10.0), TINY))
     c = _bent(body, amplitude=0.3)
     s = np.linspace(-body.span.half_length, body.span.half_length, 4001)
     from dynplate.elastic.span import integration_matrix
@@ -142,7 +143,18 @@ def test_the_steady_state_is_the_quasi_static_equilibrium():
         residuals.append(float(jnp.max(jnp.abs(r))))
         c = c - jnp.linalg.solve(jacobian(c), r)
     assert residuals[-1] < 1e-11 and residuals[1] < 1e-3 * residuals[0]  # Newton: quadratic from there
-    record = observe_shape(body, shape_sampler(body.span), c, slip, rigidity)
+    sampler = shape_sampler(body.span, build_shape(platelet, TINY))
+    record = observe_shape(body, sampler, c, slip, rigidity)
+    # the tension, recovered from the traction by the force balance of the part before each s, is the
+    # quasi-static beam's (its Lagrange multiplier there too) at the left half's beam nodes
+    beam = solve_beam(problem.grid, problem.loads(state.theta, state.phi), rigidity, BeamModel())
+    left = sampler.cut.s < 0
+    np.testing.assert_allclose(sampler.cut.s[left], problem.grid.s, atol=1e-14)
+    tension = np.asarray(record["tension"])
+    scale = np.abs(beam.tension).max()
+    print(f"tension: max {scale:.4e}, dynamic - quasi-static {np.abs(tension[left] - beam.tension).max():.2e}")
+    assert np.abs(tension[left] - np.asarray(beam.tension)).max() < 1e-4 * scale  # measured 1.2e-5
+    np.testing.assert_allclose(tension[~left][::-1], tension[left], atol=1e-9 * scale)  # even in s
     print(f"phi_c dynamic {float(record['phi']):.9f}, quasi-static {state.phi:.9f}")
     assert float(record["phi"]) == pytest.approx(state.phi, abs=1e-5)
     assert float(record["deflection"][0]) == pytest.approx(state.deflection, abs=1e-5)
@@ -160,7 +172,7 @@ def test_seeds_are_the_free_beam_modes():
         shape = mode_shape(mode, np.asarray(x))
         assert abs(np.sum(w * shape)) < 1e-12 and abs(np.sum(w * shape * x)) < 1e-12
     _, body = _body(0.0, QUIESCENT)
-    sampler = shape_sampler(body.span)
+    sampler = shape_sampler(body.span, build_shape(Platelet("graphene", 10.0), TINY))
     c = jnp.asarray(seed_coefficients(body.span, 0.3, "C1", 1e-3))
     record = observe_shape(body, sampler, c, 0.0, 1.0)
     amplitudes = mode_amplitudes(np.asarray(x), sampler.weights, np.asarray(record["centreline"])[None], ("C1", "S1"))

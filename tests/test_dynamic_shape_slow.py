@@ -53,7 +53,7 @@ def test_the_steady_state_is_the_quasi_static_equilibrium_to_1e_7():
     for _ in range(4):
         c = c - jnp.linalg.solve(jacobian(c), rates(c))
     assert float(jnp.max(jnp.abs(rates(c)))) < 1e-11
-    record = observe_shape(body, shape_sampler(body.span), c, slip, rigidity)
+    record = observe_shape(body, shape_sampler(body.span, build_shape(platelet, grid)), c, slip, rigidity)
     print(f"phi_c {float(record['phi']) - state.phi:.2e}, n0(-1) {float(record['deflection'][0]) - state.deflection:.2e}")
     assert float(record["phi"]) == pytest.approx(state.phi, abs=1e-7)
     assert float(record["deflection"][0]) == pytest.approx(state.deflection, abs=1e-7)

@@ -13,30 +13,58 @@ import numpy as np
 
 from dynplate.core.perturbation import mode_shape
 from dynplate.coupled.dynamic_shape import DynamicBody, shape_motion
-from dynplate.elastic.span import Span, chebyshev_coefficients, chebyshev_values, integration_matrix
+from dynplate.elastic.span import (
+    FaceCut,
+    Span,
+    chebyshev_coefficients,
+    chebyshev_values,
+    face_cut,
+    integration_matrix,
+)
+from dynplate.geometry.panels import surface_from_points
+from dynplate.geometry.shapes import BodyShape
 from dynplate.numerics.legendre import gauss_legendre
 
 SAMPLE_POINTS = 64
 
 
 class ShapeSampler(eqx.Module):
-    """Fixed maps from the state c to the shape at the sample points (numpy leaves)."""
+    """Fixed maps from the state c to the shape at the sample points, and the faces' cut for the
+    tension at the face nodes (numpy leaves)."""
 
     s: np.ndarray
     weights: np.ndarray
     angle: np.ndarray
     centreline: np.ndarray
+    cut: FaceCut
+    cut_angle: np.ndarray
 
 
-def shape_sampler(span: Span, points: int = SAMPLE_POINTS) -> ShapeSampler:
+def shape_sampler(span: Span, shape: BodyShape, points: int = SAMPLE_POINTS) -> ShapeSampler:
     x, w = gauss_legendre(points)
     samples = span.sample_angle.shape[0]
+    cut = face_cut(shape)
     return ShapeSampler(
         s=span.half_length * np.asarray(x),
         weights=span.half_length * np.asarray(w),
         angle=chebyshev_values(np.asarray(x), span.modes),
         centreline=integration_matrix(np.asarray(x), samples, span.half_length),
+        cut=cut,
+        cut_angle=chebyshev_values(cut.s / span.half_length, span.modes),
     )
+
+
+def tension_of(sampler: ShapeSampler, surface_weights, traction, c):
+    """The axial tension l(s) = N(s) . t(s) at the face nodes: N(s) = -(the fluid force on the part of
+    the body before s), the force the part beyond s exerts on it (a massless body: every part is in
+    balance), from the traction per unit s of the two faces over each s, g = f+ dl+/ds + f- dl-/ds,
+    integrated from the left edge piece's force."""
+    cut = sampler.cut
+    load = (traction[cut.top] * surface_weights[cut.top, None] + traction[cut.bottom] * surface_weights[cut.bottom, None]) / jnp.asarray(cut.ds)[:, None]
+    edge_force = jnp.sum(traction[cut.left_edge] * surface_weights[cut.left_edge, None], axis=0)
+    internal = -(edge_force[None, :] + jnp.asarray(cut.cumulative) @ load)
+    alpha = jnp.asarray(sampler.cut_angle) @ c
+    return internal[:, 0] * jnp.cos(alpha) + internal[:, 1] * jnp.sin(alpha)
 
 
 def _rotate(vectors, angle):
@@ -82,6 +110,9 @@ def observe_shape(body: DynamicBody, sampler: ShapeSampler, c, slip_length, rigi
         "shape_rate": jnp.max(jnp.abs(motion.rates[1:])),
         "translation": motion.translation,
         "margin": motion.margin,
+        "tension": tension_of(
+            sampler, surface_from_points(span.surface_points(c)).node_weights, motion.traction, c
+        ),
     }
 
 

@@ -121,6 +121,54 @@ def gram_matrix(modes: int, half_length: float) -> np.ndarray:
     return (derivative * w) @ derivative.T / half_length
 
 
+class FaceCut(eqx.Module):
+    """The faces paired across the span, for the internal force at a cut (final class; numpy leaves).
+
+    bottom, top : (M,) surface-node indices of the two faces over the same s (the bottom face's Gauss
+    nodes, ascending in s over [-L, L]); s : (M,) those arclengths; ds : (M,) their quadrature weights
+    in s; cumulative : (M, M) f -> int_{-L}^{s_i} f ds (exact for a polynomial of degree < p on each
+    panel); left_edge : the nodes of the edge piece s < -L.
+    """
+
+    bottom: np.ndarray
+    top: np.ndarray
+    s: np.ndarray
+    ds: np.ndarray
+    cumulative: np.ndarray
+    left_edge: np.ndarray
+
+
+def face_cut(shape: BodyShape) -> FaceCut:
+    order = shape.nodes_per_panel
+    s_nodes, eta_nodes = np.asarray(shape.material_s), np.asarray(shape.material_eta)
+    face = ~np.asarray(shape.in_edge_region)
+    bottom_panels = sorted(
+        (k for k in range(shape.panel_count) if face[k] and eta_nodes[k, 0] < 0), key=lambda k: s_nodes[k, 0]
+    )
+    nodes, reference_weights = gauss_legendre(order)
+    legendre = np.polynomial.legendre
+    to_coefficients = np.linalg.inv(legendre.legvander(nodes, order - 1))
+    integrate = legendre.legvander(nodes, order) @ legendre.legint(np.eye(order), lbnd=-1.0, axis=0) @ to_coefficients
+    count = len(bottom_panels) * order
+    cumulative, ds = np.zeros((count, count)), np.zeros(count)
+    for j, k in enumerate(bottom_panels):
+        half = 0.5 * (s_nodes[k, -1] - s_nodes[k, 0]) / nodes[-1]
+        block = slice(j * order, (j + 1) * order)
+        cumulative[block, block] = half * integrate
+        cumulative[(j + 1) * order :, block] = half * reference_weights
+        ds[block] = half * reference_weights
+    index = np.arange(s_nodes.size).reshape(s_nodes.shape)
+    bottom = np.concatenate([index[k] for k in bottom_panels])
+    flat_s, flat_eta = s_nodes.ravel(), eta_nodes.ravel()
+    top_candidates = np.flatnonzero(np.repeat(face, order) & (flat_eta > 0))
+    distance = np.abs(flat_s[top_candidates][None, :] - flat_s[bottom][:, None])
+    top = top_candidates[np.argmin(distance, axis=1)]
+    if distance.min(axis=1).max() > 1e-12:
+        raise ValueError("the faces' nodes do not pair across the span")
+    edge = np.flatnonzero(~np.repeat(face, order))
+    return FaceCut(bottom, top, flat_s[bottom], ds, cumulative, edge[flat_s[edge] < 0])
+
+
 def build_span(shape: BodyShape, modes: int = DEFAULT_SHAPE_MODES) -> Span:
     """The span of a graphene-like ``shape`` with ``modes`` Chebyshev modes of alpha."""
     if shape.name != "graphene":

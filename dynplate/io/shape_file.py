@@ -4,7 +4,7 @@
 Datasets (one row per saved state; units: lengths in a, time in 1/shear rate, energies in
 eta gdot a^2 per unit depth, powers in eta gdot^2 a^2 per unit depth): t, phi, omega (dphi/dt),
 coefficients (T, K) the state, theta (T, S) and centreline (T, S, 2) in the body frame at the points
-s (S) with quadrature weights, deflection (T, 2) = n0(-1), n0(1), bending_energy, bending_power,
+s (S) with quadrature weights, the axial tension (T, F) at the face nodes s_face (F), deflection (T, 2) = n0(-1), n0(1), bending_energy, bending_power,
 fluid_power, power_residual, shape_rate (max |dc_k/dt|, k >= 1), translation (T, 2), margin. Each
 per-state dataset carries its unit and is attached to the dimension scale t (and s), so xarray and
 HDFView label them. Attributes: the scene's TOML, the library versions, outcome, message,
@@ -35,6 +35,7 @@ UNITS = {
     "shape_rate": "shear_rate",
     "translation": "a*shear_rate",
     "margin": "panel_lengths",
+    "tension": "eta*shear_rate*a",
 }
 ROW_FIELDS = tuple(key for key in UNITS if key != "t")
 
@@ -42,7 +43,8 @@ ROW_FIELDS = tuple(key for key in UNITS if key != "t")
 class ShapeWriter:
     """Appends saved states to a new dynamic-shape run file and commits them as it goes."""
 
-    def __init__(self, path: str | Path, attributes: dict, s: np.ndarray, weights: np.ndarray, modes: int):
+    def __init__(self, path: str | Path, attributes: dict, sampler, modes: int):
+        s, weights, s_face = sampler.s, sampler.weights, sampler.cut.s
         self.committed = CommittedFile(path, create=True)
         file = self.committed.file
         for key, value in attributes.items():
@@ -53,6 +55,9 @@ class ShapeWriter:
         s_scale.attrs["units"] = "a"
         s_scale.make_scale("s")
         group.create_dataset("s_weights", data=weights)
+        face_scale = group.create_dataset("s_face", data=s_face)
+        face_scale.attrs["units"] = "a"
+        face_scale.make_scale("s_face")
         t = group.create_dataset("t", shape=(0,), maxshape=(None,), dtype=float, chunks=(256,))
         t.attrs["units"] = UNITS["t"]
         t.make_scale("t")
@@ -62,6 +67,7 @@ class ShapeWriter:
             "centreline": (s.size, 2),
             "deflection": (2,),
             "translation": (2,),
+            "tension": (s_face.size,),
         }
         for key in ROW_FIELDS:
             shape = trailing.get(key, ())
@@ -72,6 +78,8 @@ class ShapeWriter:
             dataset.dims[0].attach_scale(t)
             if key in ("theta", "centreline"):
                 dataset.dims[1].attach_scale(s_scale)
+            if key == "tension":
+                dataset.dims[1].attach_scale(face_scale)
         self.group = group
         self.committed.commit()
 
