@@ -5,7 +5,7 @@ PY           = $(VENV)/bin/python
 STAMP        = $(VENV)/.installed-stamp
 CONSTRAINTS  = constraints.txt
 
-.PHONY: run test lint test-slow hardcases bench calibrate convergence sweep phase-diagram rheology-figures studies figures tutorials docs docs-site lock clean
+.PHONY: run test lint test-slow hardcases bench bench-dynamic calibrate convergence sweep phase-diagram rheology-figures studies figures tutorials docs docs-site lock clean
 
 # the pinned versions of constraints.txt (`make lock` refreshes them from pyproject's ranges)
 $(STAMP): pyproject.toml $(CONSTRAINTS)
@@ -48,6 +48,11 @@ hardcases: $(STAMP)
 ## into docs/generated/performance.md with the machine they were measured on (about 40 min)
 bench: $(STAMP)
 	$(PY) examples/bench_report.py
+
+## bench-dynamic: wall seconds per shear time of the dynamic shape mode's buckling case against the
+## surface nodes and the tolerance, side by side (about 10 min)
+bench-dynamic: $(STAMP)
+	$(PY) examples/benchmark_dynamic.py
 
 ## calibrate: the errors of the accuracy ladder (dynplate/core/accuracy.py) against much finer runs
 calibrate: $(STAMP)

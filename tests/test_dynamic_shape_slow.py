@@ -54,7 +54,9 @@ def test_the_steady_state_is_the_quasi_static_equilibrium_to_1e_7():
         c = c - jnp.linalg.solve(jacobian(c), rates(c))
     assert float(jnp.max(jnp.abs(rates(c)))) < 1e-11
     record = observe_shape(body, shape_sampler(body.span, build_shape(platelet, grid)), c, slip, rigidity)
-    print(f"phi_c {float(record['phi']) - state.phi:.2e}, n0(-1) {float(record['deflection'][0]) - state.deflection:.2e}")
+    print(
+        f"phi_c {float(record['phi']) - state.phi:.2e}, n0(-1) {float(record['deflection'][0]) - state.deflection:.2e}"
+    )
     assert float(record["phi"]) == pytest.approx(state.phi, abs=1e-7)
     assert float(record["deflection"][0]) == pytest.approx(state.deflection, abs=1e-7)
 
@@ -81,7 +83,9 @@ def test_free_plate_rates_approach_the_zero_thickness_values():
     for column, exact, name in ((0, C1_RATE, "C1"), (1, S1_RATE, "S1")):
         values = rates[:, column]
         limit = _extrapolated(thickness, values)
-        print(f"{name}: {dict(zip(ratios.tolist(), values.round(5).tolist()))}, extrapolated {limit:.4f}, zero thickness {exact}")
+        print(
+            f"{name}: {dict(zip(ratios.tolist(), values.round(5).tolist()))}, extrapolated {limit:.4f}, zero thickness {exact}"
+        )
         assert np.all(np.diff(values) > 0) and np.all(values < exact)
         assert limit == pytest.approx(exact, rel=5e-3)
 

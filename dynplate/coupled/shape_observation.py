@@ -60,7 +60,9 @@ def tension_of(sampler: ShapeSampler, surface_weights, traction, c):
     balance), from the traction per unit s of the two faces over each s, g = f+ dl+/ds + f- dl-/ds,
     integrated from the left edge piece's force."""
     cut = sampler.cut
-    load = (traction[cut.top] * surface_weights[cut.top, None] + traction[cut.bottom] * surface_weights[cut.bottom, None]) / jnp.asarray(cut.ds)[:, None]
+    load = (
+        traction[cut.top] * surface_weights[cut.top, None] + traction[cut.bottom] * surface_weights[cut.bottom, None]
+    ) / jnp.asarray(cut.ds)[:, None]
     edge_force = jnp.sum(traction[cut.left_edge] * surface_weights[cut.left_edge, None], axis=0)
     internal = -(edge_force[None, :] + jnp.asarray(cut.cumulative) @ load)
     alpha = jnp.asarray(sampler.cut_angle) @ c
@@ -110,9 +112,7 @@ def observe_shape(body: DynamicBody, sampler: ShapeSampler, c, slip_length, rigi
         "shape_rate": jnp.max(jnp.abs(motion.rates[1:])),
         "translation": motion.translation,
         "margin": motion.margin,
-        "tension": tension_of(
-            sampler, surface_from_points(span.surface_points(c)).node_weights, motion.traction, c
-        ),
+        "tension": tension_of(sampler, surface_from_points(span.surface_points(c)).node_weights, motion.traction, c),
     }
 
 

@@ -1,0 +1,72 @@
+"""Cost of the dynamic shape mode (``make bench-dynamic``): seconds of wall time per shear time of the
+buckling case (graphene a/b 10, no slip, rigidity 0.1, C1 seed 1e-3) against the surface nodes and the
+tolerance, measured side by side in one run, each after its compilation (a first short run).
+
+Prints a table: nodes, shape modes, rtol, accepted and rejected steps, wall seconds per shear time over
+the first ``SPAN`` shear times (the start of the first compressional passage), and the ratio to the
+cheapest row."""
+
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp  # noqa: E402
+
+from dynplate.core.flow import Flow  # noqa: E402
+from dynplate.core.platelet import Discretization, Platelet  # noqa: E402
+from dynplate.coupled.dynamic_shape import dynamic_body  # noqa: E402
+from dynplate.coupled.shape_observation import seed_coefficients, shape_sampler  # noqa: E402
+from dynplate.geometry.shapes import build_shape  # noqa: E402
+from integrators.shape_dynamics import _chunk  # noqa: E402
+
+SPAN = 4.0
+CASES = [  # (discretisation, shape modes, rtol)
+    (Discretization(resolution=2, joint_levels=0, nodes_per_panel=8), 16, 1e-4),
+    (Discretization(resolution=2, joint_levels=0, nodes_per_panel=8), 16, 1e-6),
+    (Discretization(resolution=3, joint_levels=1, nodes_per_panel=8), 24, 1e-6),
+]
+
+
+def measure(discretization: Discretization, modes: int, rtol: float) -> dict:
+    platelet = Platelet("graphene", 10.0, 1, 0.0)
+    shape = build_shape(platelet, discretization)
+    body = dynamic_body(shape, Flow().weights(), slip=False, modes=modes)
+    sampler = shape_sampler(body.span, shape)
+    c = jnp.asarray(seed_coefficients(body.span, 0.0, "C1", 1e-3))
+    args = (jnp.asarray(0.0), jnp.asarray(0.1), rtol, rtol, 100000)
+
+    def run(t1: float):
+        return _chunk(body, sampler, c, jnp.asarray(0.0), jnp.asarray(t1), jnp.asarray(1e-3), *args)
+
+    jax.block_until_ready(run(0.01))  # compile
+    start = time.perf_counter()
+    _, _, _, ok, stats = jax.block_until_ready(run(SPAN))
+    wall = time.perf_counter() - start
+    return {
+        "nodes": shape.node_count,
+        "modes": modes,
+        "rtol": rtol,
+        "ok": bool(ok),
+        "steps": int(stats["num_accepted_steps"]),
+        "rejected": int(stats["num_rejected_steps"]),
+        "seconds_per_shear_time": wall / SPAN,
+    }
+
+
+def main() -> None:
+    rows = [measure(*case) for case in CASES]
+    cheapest = min(row["seconds_per_shear_time"] for row in rows)
+    print(f"dynamic shape mode, buckling case, first {SPAN:g} shear times")
+    print(f"{'nodes':>6} {'modes':>6} {'rtol':>8} {'steps':>6} {'rejected':>9} {'s / shear time':>15} {'ratio':>6}")
+    for row in rows:
+        print(
+            f"{row['nodes']:>6} {row['modes']:>6} {row['rtol']:>8.0e} {row['steps']:>6} {row['rejected']:>9} "
+            f"{row['seconds_per_shear_time']:>15.2f} {row['seconds_per_shear_time'] / cheapest:>6.2f}"
+        )
+    assert all(row["ok"] for row in rows), "a benchmark run failed"
+
+
+if __name__ == "__main__":
+    main()
