@@ -83,9 +83,8 @@ def test_free_plate_rates_approach_the_zero_thickness_values():
     for column, exact, name in ((0, C1_RATE, "C1"), (1, S1_RATE, "S1")):
         values = rates[:, column]
         limit = _extrapolated(thickness, values)
-        print(
-            f"{name}: {dict(zip(ratios.tolist(), values.round(5).tolist()))}, extrapolated {limit:.4f}, zero thickness {exact}"
-        )
+        measured = dict(zip(ratios.tolist(), values.round(5).tolist()))
+        print(f"{name}: {measured}, extrapolated {limit:.4f}, zero thickness {exact}")
         assert np.all(np.diff(values) > 0) and np.all(values < exact)
         assert limit == pytest.approx(exact, rel=5e-3)
 
