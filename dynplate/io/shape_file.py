@@ -5,10 +5,11 @@ Datasets (one row per saved state; units: lengths in a, time in 1/shear rate, en
 eta gdot a^2 per unit depth, powers in eta gdot^2 a^2 per unit depth): t, phi, omega (dphi/dt),
 coefficients (T, K) the state, theta (T, S) and centreline (T, S, 2) in the body frame at the points
 s (S) with quadrature weights, the axial tension (T, F) at the face nodes s_face (F), deflection
-(T, 2) = n0(-1), n0(1), bending_energy, bending_power, fluid_power, power_residual, shape_rate (max |dc_k/dt|, k >= 1), translation (T, 2), margin. Each
-per-state dataset carries its unit and is attached to the dimension scale t (and s), so xarray and
-HDFView label them. Attributes: the scene's TOML, the library versions, outcome, message,
-revolutions, period, the seed's mode and amplitude.
+(T, 2) = n0(-1), n0(1), bending_energy, bending_power, fluid_power, power_residual, shape_rate
+(max |dc_k/dt|, k >= 1), translation (T, 2), margin. Each per-state dataset carries its unit and is
+attached to the dimension scale t (and s or s_face), so xarray and HDFView label them. Attributes:
+the scene's TOML, the library versions, outcome, message, revolutions, period, the seed's mode and
+amplitude.
 """
 
 from dataclasses import dataclass, field
