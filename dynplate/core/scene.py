@@ -62,7 +62,7 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     viscosity = "1 mPa s"
     shear_rate = "1e4 1/s"
 
-One module of a little over 400 lines: the scene's sections, their validation and their TOML in and
+One module of a little under 500 lines: the scene's sections, their validation and their TOML in and
 out are one schema; most of its length is the sections' checks and this header's layout.
 """
 
