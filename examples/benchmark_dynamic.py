@@ -6,7 +6,10 @@ Prints a table: nodes, shape modes, rtol, accepted and rejected steps, wall seco
 the first ``SPAN`` shear times (the start of the first compressional passage), and the ratio to the
 cheapest row."""
 
+import os
+import platform
 import time
+from pathlib import Path
 
 import jax
 
@@ -55,17 +58,27 @@ def measure(discretization: Discretization, modes: int, rtol: float) -> dict:
     }
 
 
+TABLE = Path(__file__).resolve().parents[1] / "docs" / "generated" / "dynamic_performance.md"
+
+
 def main() -> None:
     rows = [measure(*case) for case in CASES]
     cheapest = min(row["seconds_per_shear_time"] for row in rows)
-    print(f"dynamic shape mode, buckling case, first {SPAN:g} shear times")
-    print(f"{'nodes':>6} {'modes':>6} {'rtol':>8} {'steps':>6} {'rejected':>9} {'s / shear time':>15} {'ratio':>6}")
+    lines = [
+        f"Buckling case, first {SPAN:g} shear times, {os.cpu_count()} cores ({platform.machine()}), "
+        "written by `make bench-dynamic`.",
+        "",
+        "| surface nodes | shape modes | rtol | steps | rejected | wall s per shear time | ratio |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for row in rows:
-        print(
-            f"{row['nodes']:>6} {row['modes']:>6} {row['rtol']:>8.0e} {row['steps']:>6} {row['rejected']:>9} "
-            f"{row['seconds_per_shear_time']:>15.2f} {row['seconds_per_shear_time'] / cheapest:>6.2f}"
+        lines.append(
+            f"| {row['nodes']} | {row['modes']} | {row['rtol']:.0e} | {row['steps']} | {row['rejected']} | "
+            f"{row['seconds_per_shear_time']:.2f} | {row['seconds_per_shear_time'] / cheapest:.2f} |"
         )
+    print("\n".join(lines))
     assert all(row["ok"] for row in rows), "a benchmark run failed"
+    TABLE.write_text("\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":

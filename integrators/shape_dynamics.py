@@ -70,7 +70,9 @@ def _chunk(body, sampler, y0, t0, t1, dt0, slip_length, rigidity, rtol, atol, ma
     """One chunk: diffeqsolve from t0 to t1 (Kvaerno5, PID on rtol/atol), its states at
     SAVES_PER_CHUNK equally spaced times after t0, each observed."""
     term = diffrax.ODETerm(lambda t, y, args: stepped_shape_rates(body, y, args[0], args[1]))
-    ts = t0 + (t1 - t0) * jnp.arange(1, SAVES_PER_CHUNK + 1, dtype=float) / SAVES_PER_CHUNK
+    # the last save is t1 itself (the fraction's rounding may not land on it)
+    fractions = jnp.arange(1, SAVES_PER_CHUNK, dtype=float) / SAVES_PER_CHUNK
+    ts = jnp.concatenate([jnp.minimum(t0 + (t1 - t0) * fractions, t1), t1[None]])
     solution = diffrax.diffeqsolve(
         term,
         diffrax.Kvaerno5(),
@@ -252,7 +254,9 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
     revolutions = len(crossings) // 2
     if outcome == "incomplete" and revolutions >= 1:
         outcome, message = "tumbling", f"t_end reached after {revolutions} revolutions"
-    period = 2.0 * (crossings[-1] - crossings[0]) / (len(crossings) - 1) if len(crossings) >= 3 else None
+    # a run that starts on a crossing level (phi(0) = phi0: a straight or C-seeded start) counts from t = 0
+    levels = [0.0, *crossings] if abs(phi_saved[0] - run.phi0) < 1e-12 else crossings
+    period = 2.0 * (levels[-1] - levels[0]) / (len(levels) - 1) if len(levels) >= 3 else None
     wall = time.perf_counter() - start
     summary = ShapeRunSummary(
         outcome=outcome,

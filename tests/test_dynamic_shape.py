@@ -283,3 +283,29 @@ def test_animate_refuses_what_it_cannot_show(tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
     assert main(["animate", str(tmp_path / "none.h5"), "-o", str(tmp_path / "a.png")]) == 2
     assert "give a path ending in .gif" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("rigidity", [2.0, 1.2])
+def test_planar_extension_buckles_above_the_onset_and_not_below(tmp_path, rigidity):
+    """Compression along the platelet (planar extension u = (-x, y), no slip), C1 seed: the straight
+    state's C modes have rates linear in the rigidity, J = A_flow + B A_bend; on this grid the onset is
+    Lambda_c = 1 / B_c = 0.6334 (it rises to 0.6552 at a/b 100 and toward the zero-thickness 0.66415 as
+    b/a -> 0, in the slow suite). A run at rigidity 2 (Lambda 0.5) relaxes, one at 1.2 (Lambda 0.83)
+    buckles, each at the slowest C rate of its linearisation (to 1e-3 relative)."""
+    from dynplate.core.scene import scene_from_toml
+    from dynplate.dynamics.shape_analysis import shape_summary
+    from dynplate.io.shape_file import read_shape_run
+    from integrators.shape_dynamics import simulate_shape
+
+    text = QUIESCENT_SCENE.replace('type = "quiescent"', 'type = "planar_extension"')
+    text = text.replace("rigidity = 1.0", f"rigidity = {rigidity}").replace("t_end = 1.5", "t_end = 3.0")
+    output = tmp_path / "extension.h5"
+    simulate_shape(scene_from_toml(text), output)
+    rate = shape_summary(read_shape_run(output))["mode_growth_rates"]["C1"]
+    _, body = _body(0.0, Flow("planar_extension").weights())
+    jacobian = np.asarray(jax.jacfwd(lambda c: shape_rates(body, c, 0.0, rigidity))(jnp.zeros(MODES)))
+    odd = np.arange(1, MODES, 2)
+    linear = float(np.max(np.linalg.eigvals(jacobian[np.ix_(odd, odd)]).real))
+    print(f"rigidity {rigidity}: fitted C1 rate {rate:.6f}, linearisation {linear:.6f}")
+    assert (rate > 0) == (rigidity < 1 / 0.6334) and (linear > 0) == (rate > 0)
+    assert rate == pytest.approx(linear, rel=1e-3)
