@@ -285,6 +285,7 @@ def test_animate_refuses_what_it_cannot_show(tmp_path, capsys):
     assert "give a path ending in .gif" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # two runs of their own compiled program in a fresh process: ~3 min of the CI budget
 @pytest.mark.parametrize("rigidity", [2.0, 1.2])
 def test_planar_extension_buckles_above_the_onset_and_not_below(tmp_path, rigidity):
     """Compression along the platelet (planar extension u = (-x, y), no slip), C1 seed: the straight
