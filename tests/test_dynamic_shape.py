@@ -310,3 +310,12 @@ def test_planar_extension_buckles_above_the_onset_and_not_below(tmp_path, rigidi
     print(f"rigidity {rigidity}: fitted C1 rate {rate:.6f}, linearisation {linear:.6f}")
     assert (rate > 0) == (rigidity < 1 / 0.6334) and (linear > 0) == (rate > 0)
     assert rate == pytest.approx(linear, rel=1e-3)
+
+
+def test_a_dynamic_run_says_it_cannot_be_resumed_yet(tmp_path, capsys):
+    scene = tmp_path / "relax.toml"
+    scene.write_text(QUIESCENT_SCENE)
+    stopped = tmp_path / "stopped.h5"
+    stopped.write_bytes(b"")
+    assert main(["simulate", str(scene), "--resume", str(stopped)]) == 2
+    assert "a dynamic-shape run cannot be continued yet" in capsys.readouterr().err
