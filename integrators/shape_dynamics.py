@@ -20,7 +20,7 @@ resolution) and ``interrupted`` (Ctrl-C or SIGTERM).
 import json
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import diffrax
@@ -58,11 +58,9 @@ class ShapeRunSummary:
     steps: int
     rejected_steps: int
     wall_time_s: float
-    extras: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        record = {key: value for key, value in self.__dict__.items() if key != "extras"}
-        return {**record, **self.extras, "shape_dynamics": "dynamic"}
+        return {**self.__dict__, "shape_dynamics": "dynamic"}
 
 
 @eqx.filter_jit

@@ -17,6 +17,8 @@ shape whose deflection is A w_C1 / max |w_C1| (A in units of the half-length a).
 import math
 import re
 
+import numpy as np
+
 from dynplate.core.validation import ParameterError
 
 DEFAULT_SHAPE_MODES = 24
@@ -63,8 +65,6 @@ def mode_wavenumber(mode: str) -> float:
 def mode_shape(mode: str, x, derivative: bool = False):
     """w(x) of a free-beam mode on x = s / L in [-1, 1] (numpy), normalised to max |w| = 1, or its
     derivative dw/dx of that normalised shape."""
-    import numpy as np
-
     kappa = mode_wavenumber(mode)
     x = np.asarray(x, dtype=float)
     grid = np.linspace(-1.0, 1.0, 2001)

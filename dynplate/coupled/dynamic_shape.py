@@ -64,13 +64,15 @@ def dynamic_body(shape: BodyShape, flow_weights, *, slip: bool, modes: int) -> D
 
 class ShapeMotion(eqx.Module):
     """One right-hand side's solution: dc/dt, the midpoint velocity U, the traction f (N, 2) on the
-    surface, the surface velocity (N, 2), the bending energy and power, the traction's work rate on
-    the body and the near-field margin of the bent surface (below FAR_FIELD_MARGIN: unresolved)."""
+    surface, the surface velocity (N, 2), the surface's quadrature weights (N,), the bending energy and
+    power, the traction's work rate on the body and the near-field margin of the bent surface (below
+    FAR_FIELD_MARGIN: unresolved)."""
 
     rates: Float[Array, " K"]
     translation: Float[Array, " 2"]
     traction: Float[Array, "N 2"]
     velocity: Float[Array, "N 2"]
+    surface_weights: Float[Array, " N"]
     bending_energy: Float[Array, ""]
     bending_power: Float[Array, ""]
     fluid_power: Float[Array, ""]
@@ -96,10 +98,12 @@ def _generalised_forces(span: Span, c, traction) -> Float[Array, " 2+K"]:
 
 class _Solve(eqx.Module):
     """What one right-hand side's solve leaves for its derivative: the factors of the system, its
-    solution z = [f, U, dc/dt], the double layer and the lab-frame velocity gradient."""
+    solution z = [f, U, dc/dt], the coordinates' motions, the double layer and the lab-frame velocity
+    gradient."""
 
     factors: tuple
     solution: Float[Array, " M"]
+    motions: Float[Array, "2N 2+K"]
     double_layer: Float[Array, "2N 2N"]
     gradient: Float[Array, "2 2"]
     motion: ShapeMotion
@@ -134,12 +138,13 @@ def _solve(body: DynamicBody, c, slip_length, rigidity) -> _Solve:
         translation=generalised_velocity[:2],
         traction=traction.reshape(count, 2),
         velocity=velocity.reshape(count, 2),
+        surface_weights=surface.node_weights,
         bending_energy=span.bending_energy(c, rigidity),
         bending_power=energy_gradient @ rates,
         fluid_power=(traction * weights[:, 0]) @ velocity,
         margin=operators.near_field.margin,
     )
-    return _Solve(factors, solution, operators.double_layer, gradient, motion)
+    return _Solve(factors, solution, motions, operators.double_layer, gradient, motion)
 
 
 def shape_motion(body: DynamicBody, c, slip_length, rigidity) -> ShapeMotion:
@@ -177,7 +182,7 @@ def _stepped_shape_rates_jvp(primals, tangents):
     generalised_velocity = solved.solution[2 * count :]
     # The motions' change at fixed rates, and the nodes' displacement, along c_tangent.
     motion_change = jax.jvp(lambda x: _motions(span, x) @ generalised_velocity, (c,), (c_tangent,))[1]
-    displacement = (_motions(span, c)[:, 2:] @ c_tangent).reshape(count, 2)
+    displacement = (solved.motions[:, 2:] @ c_tangent).reshape(count, 2)
     force_change = jax.jvp(lambda x: _generalised_forces(span, x, traction), (c,), (c_tangent,))[1]
     rhs_change = jnp.concatenate(
         [

@@ -21,7 +21,6 @@ from dynplate.elastic.span import (
     face_cut,
     integration_matrix,
 )
-from dynplate.geometry.panels import surface_from_points
 from dynplate.geometry.shapes import BodyShape
 from dynplate.numerics.legendre import gauss_legendre
 
@@ -112,7 +111,7 @@ def observe_shape(body: DynamicBody, sampler: ShapeSampler, c, slip_length, rigi
         "shape_rate": jnp.max(jnp.abs(motion.rates[1:])),
         "translation": motion.translation,
         "margin": motion.margin,
-        "tension": tension_of(sampler, surface_from_points(span.surface_points(c)).node_weights, motion.traction, c),
+        "tension": tension_of(sampler, motion.surface_weights, motion.traction, c),
     }
 
 

@@ -65,10 +65,6 @@ class Span(eqx.Module):
     def modes(self) -> int:
         return self.gram.shape[0]
 
-    def angle(self, c: Float[Array, " K"], s: np.ndarray) -> Float[Array, "..."]:
-        """alpha at arclengths ``s`` in [-L, L]."""
-        return jnp.asarray(chebyshev_values(np.asarray(s) / self.half_length, self.modes)) @ c
-
     def surface_points(self, c: Float[Array, " K"]) -> Float[Array, "P p 2"]:
         """Lab-frame surface nodes of the shape ``c``, centreline through the origin at s = 0."""
         tangent_samples = _unit(jnp.asarray(self.sample_angle) @ c)
