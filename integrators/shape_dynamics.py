@@ -33,6 +33,7 @@ from dynplate.core.scene import Scene, scene_to_toml
 from dynplate.core.validation import ParameterError
 from dynplate.coupled.dynamic_shape import dynamic_body, stepped_shape_rates
 from dynplate.coupled.shape_observation import observe_shape, seed_coefficients, shape_sampler
+from dynplate.geometry.body import rigid_surface
 from dynplate.geometry.shapes import build_shape
 from dynplate.io.shape_file import ShapeWriter
 from dynplate.runtime.signals import interruption_name, terminate_as_interrupt
@@ -166,6 +167,7 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
         "flow": json.dumps({"type": scene.flow.type, "rate": scene.flow.rate}),
         "shape_rtol": numerics.rtol,
         "shape_atol": shape_atol(numerics),
+        "particle_area": _area(shape),
     }
     first = jax.tree_util.tree_map(np.asarray, _observe(body, sampler, c, slip, rigidity))
     chunk_length = run.t_end / numerics.chunks
@@ -276,12 +278,20 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
             "revolutions": revolutions,
             "period": period if period is not None else float("nan"),
             "half_turn_times": json.dumps(crossings),
+            "turn_levels": json.dumps(levels),
             "steps": steps,
             "rejected_steps": rejected,
             "wall_time_s": wall,
         }
     )
     return summary
+
+
+def _area(shape) -> float:
+    """The flat body's area, 1/2 closed integral of x . n dl: the bent body's too (each cross-section is
+    carried rigidly, symmetric about its centreline point, so bending moves area but adds none)."""
+    surface = rigid_surface(shape)
+    return 0.5 * float(jnp.sum(surface.node_weights * jnp.sum(surface.nodes * surface.node_normals, axis=1)))
 
 
 def _solver_message(stats, numerics) -> str:

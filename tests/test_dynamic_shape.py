@@ -17,7 +17,7 @@ from dynplate.cli import main
 from dynplate.core.flow import Flow
 from dynplate.core.model import BeamModel
 from dynplate.core.perturbation import mode_shape, mode_wavenumber
-from dynplate.coupled.coupling import CoupledProblem
+from dynplate.coupled.coupling import CoupledProblem, bent_free_motion
 from dynplate.coupled.dynamic_shape import dynamic_body, shape_motion, shape_rates, stepped_shape_rates
 from dynplate.coupled.shape_observation import mode_amplitudes, observe_shape, seed_coefficients, shape_sampler
 from dynplate.elastic.beam import solve_beam
@@ -25,6 +25,8 @@ from dynplate.elastic.span import chebyshev_coefficients
 from dynplate.geometry.body import rigid_surface
 from dynplate.geometry.shapes import build_shape
 from dynplate.numerics.legendre import gauss_legendre
+from dynplate.stokes.stresslet import body_stresslet
+from dynplate.suspension.rheology import to_lab
 
 TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
 MODES = 16
@@ -160,6 +162,12 @@ def test_the_steady_state_is_the_quasi_static_equilibrium():
     assert float(record["deflection"][0]) == pytest.approx(state.deflection, abs=1e-5)
     deflection = np.asarray(record["deflection"])
     assert deflection[1] == pytest.approx(-deflection[0], abs=1e-12)  # the half-turn symmetry, not imposed
+    # at rest the stresslet is the quasi-static shape's (the rheology of the aligned flexible platelet)
+    surface, motion, _ = bent_free_motion(problem.body, jnp.asarray(state.theta), state.phi, slip)
+    quasi_static = to_lab(state.phi, np.asarray(body_stresslet(surface, motion.traction, slip)))
+    dynamic = np.asarray(record["stresslet"])
+    print(f"stresslet dynamic {dynamic}, quasi-static {quasi_static.reshape(-1)[[0, 1, 3]]}")
+    np.testing.assert_allclose(dynamic, quasi_static.reshape(-1)[[0, 1, 3]], atol=1e-5 * np.abs(quasi_static).max())
 
 
 def test_seeds_are_the_free_beam_modes():
@@ -229,6 +237,7 @@ def test_a_quiescent_run_relaxes_at_the_linear_rate(tmp_path, capsys):
     assert summary["mode_growth_rates"]["C1"] == pytest.approx(-slowest_c, rel=1e-4)
     assert summary["max_power_residual"] < 1e-8
     assert summary["mode_amplitudes_final"]["S1"] == pytest.approx(0.0, abs=1e-14)
+    assert "intrinsic_viscosity" not in summary and summary["rheology_motion"].startswith("neither")
     # the largest tip deflection is the seed's (relaxing from there): n0(+-1) of C1 relative to the
     # centre's tangent, w(L) - w(0) plus the edge piece's xi continuing the end slope (x = s / L)
     length = body.span.half_length
@@ -246,6 +255,7 @@ def test_a_quiescent_run_relaxes_at_the_linear_rate(tmp_path, capsys):
         assert group["theta"].shape == (group["t"].shape[0], 64)
         assert group["bending_energy"].attrs["units"] == "eta*shear_rate*a^2"
         assert file.attrs["perturbation_mode"] == "C1"
+        assert group["stresslet"].shape == (group["t"].shape[0], 3) and file.attrs["particle_area"] > 0
 
 
 @pytest.mark.parametrize(

@@ -121,7 +121,7 @@ def test_the_stresslet_is_the_far_field_coefficient_of_the_bim_velocity():
     slip at two angles and for the rotating body (its rotlet is tangential)."""
     import jax.numpy as jnp
 
-    from dynplate.suspension.rheology import body_stresslet
+    from dynplate.stokes.stresslet import body_stresslet
 
     slip = 0.8
     body = assemble_rigid_body(Platelet("graphene", 10.0, slip_length=slip), TINY)

@@ -36,6 +36,7 @@ from dynplate.geometry.panels import surface_from_points
 from dynplate.geometry.shapes import BodyShape
 from dynplate.stokes.assembly import FAR_FIELD_MARGIN, assemble_operators, near_levels, near_panel_count
 from dynplate.stokes.solve import background_velocity, gradient_in_body_frame, traction_operator
+from dynplate.stokes.stresslet import body_stresslet
 
 
 class DynamicBody(eqx.Module):
@@ -76,6 +77,7 @@ class ShapeMotion(eqx.Module):
     bending_energy: Float[Array, ""]
     bending_power: Float[Array, ""]
     fluid_power: Float[Array, ""]
+    stresslet: Float[Array, "2 2"]
     margin: Float[Array, ""]
 
     @property
@@ -142,6 +144,9 @@ def _solve(body: DynamicBody, c, slip_length, rigidity) -> _Solve:
         bending_energy=span.bending_energy(c, rigidity),
         bending_power=energy_gradient @ rates,
         fluid_power=(traction * weights[:, 0]) @ velocity,
+        stresslet=body_stresslet(
+            surface, traction.reshape(count, 2), slip_length if body.slip else 0.0, velocity.reshape(count, 2)
+        ),
         margin=operators.near_field.margin,
     )
     return _Solve(factors, solution, motions, operators.double_layer, gradient, motion)

@@ -78,7 +78,8 @@ def observe_shape(body: DynamicBody, sampler: ShapeSampler, c, slip_length, rigi
     centreline at the sample points, the tips' deflection n0(-1), n0(1), the bending energy, its rate,
     the traction's work rate on the body, the power-balance residual (their difference over the
     larger of |bending power| and the dissipation scale, module :mod:`dynplate.coupled.dynamic_shape`),
-    |dc/dt|, the midpoint velocity and the near-field margin."""
+    |dc/dt|, the midpoint velocity, the near-field margin, the lab-frame stresslet (S_xx, S_xy, S_yy)
+    and the tension at the face nodes."""
     span = body.span
     motion = shape_motion(body, c, slip_length, rigidity)
     centre = jnp.asarray(span.centre)
@@ -111,6 +112,7 @@ def observe_shape(body: DynamicBody, sampler: ShapeSampler, c, slip_length, rigi
         "shape_rate": jnp.max(jnp.abs(motion.rates[1:])),
         "translation": motion.translation,
         "margin": motion.margin,
+        "stresslet": motion.stresslet.reshape(-1)[jnp.array([0, 1, 3])],
         "tension": tension_of(sampler, motion.surface_weights, motion.traction, c),
     }
 

@@ -1,11 +1,13 @@
 """What a dynamic-shape run file says (``analyze``): the outcome, the period, the free-beam mode
 amplitudes and their fitted exponential rates, the power-balance health figure, the largest deflection
-and when it occurred. Numpy only."""
+and when it occurred, and the dilute suspension's [eta] and N1 coefficient from the recorded
+stresslet (at rest, or time-averaged over whole revolutions). Numpy and scipy only."""
 
 import json
 import math
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from dynplate.core.perturbation import mode_names
 from dynplate.coupled.shape_observation import mode_amplitudes
@@ -29,6 +31,46 @@ def growth_rate(t: np.ndarray, amplitude: np.ndarray) -> float | None:
 def shape_amplitudes(run: ShapeRun) -> dict[str, np.ndarray]:
     x = np.asarray(gauss_legendre(run["s"].size)[0])
     return mode_amplitudes(x, run["s_weights"], run["centreline"], ANALYSED_MODES)
+
+
+def time_average(t: np.ndarray, values: np.ndarray, start: float, end: float) -> tuple[np.ndarray, float]:
+    """The mean of ``values`` (T, ...) over [start, end] from the not-a-knot cubic spline through the
+    saved states, and an error estimate: its difference from the same mean through every other state
+    (the spline's error falls like h^4, so this bounds the finer one's generously)."""
+    if end <= start:
+        raise ValueError(f"time_average: empty window [{start:g}, {end:g}]")
+    mean = CubicSpline(t, values, axis=0).integrate(start, end) / (end - start)
+    coarse = CubicSpline(t[::2], values[::2], axis=0).integrate(start, end) / (end - start)
+    return mean, float(np.max(np.abs(mean - coarse)))
+
+
+def shape_rheology(run: ShapeRun) -> dict:
+    """[eta] = <S_xy> / A_p and the first normal stress coefficient <S_xx - S_yy> / A_p per area fraction
+    (:mod:`dynplate.suspension.rheology`), A_p the body's area: at the final state of a run at rest, else
+    averaged over the whole revolutions after the first (the seed's transient; the one revolution of a
+    run that has only one), between the turn levels the period counts."""
+    t, stresslet = run["t"], run["stresslet"]
+    area = float(run.attributes["particle_area"])
+    coefficients = np.stack([stresslet[:, 1], stresslet[:, 0] - stresslet[:, 2]], axis=1) / area
+    levels = json.loads(run.attributes.get("turn_levels", "[]"))
+    turns = (len(levels) - 1) // 2
+    if run.outcome == "aligned":
+        mean, error, window, motion = coefficients[-1], 0.0, [float(t[-1])] * 2, "at rest (the final state)"
+    elif turns >= 1 and t.size >= 8:
+        used = turns - 1 if turns >= 2 else 1
+        window = [float(levels[-1 - 2 * used]), float(levels[-1])]
+        mean, error = time_average(t, coefficients, *window)
+        motion = f"time average over the last {used} revolution{'s' if used > 1 else ''}"
+    else:
+        return {"rheology_motion": "neither at rest nor one whole revolution: no average"}
+    return {
+        "intrinsic_viscosity": float(mean[0]),
+        "normal_stress_coefficient": float(mean[1]),
+        "rheology_error_estimate": error,
+        "rheology_window": window,
+        "rheology_motion": motion,
+        "particle_area": area,
+    }
 
 
 def shape_summary(run: ShapeRun) -> dict:
@@ -59,4 +101,5 @@ def shape_summary(run: ShapeRun) -> dict:
         "steps": attributes.get("steps"),
         "rejected_steps": attributes.get("rejected_steps"),
         "wall_time_s": attributes.get("wall_time_s"),
+        **(shape_rheology(run) if t.size else {}),
     }

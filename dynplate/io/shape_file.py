@@ -6,10 +6,11 @@ eta gdot a^2 per unit depth, powers in eta gdot^2 a^2 per unit depth): t, phi, o
 coefficients (T, K) the state, theta (T, S) and centreline (T, S, 2) in the body frame at the points
 s (S) with quadrature weights, the axial tension (T, F) at the face nodes s_face (F), deflection
 (T, 2) = n0(-1), n0(1), bending_energy, bending_power, fluid_power, power_residual, shape_rate
-(max |dc_k/dt|, k >= 1), translation (T, 2), margin. Each per-state dataset carries its unit and is
+(max |dc_k/dt|, k >= 1), translation (T, 2), margin, stresslet (T, 3) = the lab-frame S_xx, S_xy,
+S_yy. Each per-state dataset carries its unit and is
 attached to the dimension scale t (and s or s_face), so xarray and HDFView label them. Attributes:
 the scene's TOML, the library versions, outcome, message, revolutions, period, the seed's mode and
-amplitude.
+amplitude, the flat body's area particle_area (a^2, per unit depth: the area fraction's unit).
 """
 
 from dataclasses import dataclass, field
@@ -37,6 +38,7 @@ UNITS = {
     "translation": "a*shear_rate",
     "margin": "panel_lengths",
     "tension": "eta*shear_rate*a",
+    "stresslet": "eta*shear_rate*a^2",
 }
 ROW_FIELDS = tuple(key for key in UNITS if key != "t")
 
@@ -69,6 +71,7 @@ class ShapeWriter:
             "deflection": (2,),
             "translation": (2,),
             "tension": (s_face.size,),
+            "stresslet": (3,),
         }
         for key in ROW_FIELDS:
             shape = trailing.get(key, ())

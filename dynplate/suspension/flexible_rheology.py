@@ -23,11 +23,11 @@ from dynplate.coupled.coupling import CoupledProblem, bent_free_motion
 from dynplate.dynamics.tabulation import QuasiStaticTable
 from dynplate.numerics.orbit_average import orbit_average
 from dynplate.numerics.trigonometric import TrigInterpolant, interpolation_error, trig_interpolant
+from dynplate.stokes.stresslet import body_stresslet
 from dynplate.suspension.fokker_planck import Drift, OrientationStatistics
 from dynplate.suspension.rheology import (
     StressletLaw,
     SuspensionRheology,
-    body_stresslet,
     brownian_stress,
     psi_average,
     to_lab,

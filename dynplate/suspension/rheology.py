@@ -1,18 +1,13 @@
 """The particle stresslet of a rigid platelet in shear and the dilute suspension's intrinsic viscosity
 and first normal stress coefficient, deterministic and Brownian.
 
-Stresslet (2D, per unit depth; eta = shear rate = a = 1):
-
-    S_ij = closed integral of [ (x_i f_j + x_j f_i) / 2 - (u_i n_j + u_j n_i) ] dl,
-
-f = sigma . n the traction on the body (n outward), u the fluid velocity on the surface. The rigid
-motion's part of u integrates to zero (its gradient is antisymmetric), so only the slip velocity
-u_sl = lambda (f . t) t remains in the second term. It is the coefficient of the disturbance's far
-field, u_r -> -(x . S . x) / (2 pi r^3) (tested against the BIM velocity). For a body with two mirror
-symmetries the responses to the unit flows W, E1, E2 (:data:`dynplate.stokes.rigid_body.UNIT_FLOWS`) give the
-body-frame stresslet at every phi, S_b(phi) = S_W + cos 2phi S_E1 + sin 2phi S_E2 (the body-frame
-shear is W + cos 2phi E1 + sin 2phi E2), and the lab-frame one is R S_b R^T. In a dilute suspension of
-area fraction phi_a (number density n = phi_a / A_p) the particle stress is n S, so
+Stresslet S (2D, per unit depth; eta = shear rate = a = 1) of the traction and the slip velocity
+(:func:`dynplate.stokes.stresslet.body_stresslet`: the rigid motion's part integrates to zero).
+For a body with two mirror symmetries the responses to the unit flows W, E1, E2
+(:data:`dynplate.stokes.rigid_body.UNIT_FLOWS`) give the body-frame stresslet at every phi, S_b(phi) =
+S_W + cos 2phi S_E1 + sin 2phi S_E2 (the body-frame shear is W + cos 2phi E1 + sin 2phi E2), and the
+lab-frame one is R S_b R^T. In a dilute suspension of area fraction phi_a (number density n = phi_a /
+A_p) the particle stress is n S, so
 
     intrinsic viscosity [eta] = S_xy / A_p,   first normal stress coefficient (S_xx - S_yy) / A_p,
 
@@ -45,6 +40,7 @@ import numpy as np
 from dynplate.numerics.orbit_average import rigid_orbit_moments
 from dynplate.numerics.trigonometric import trig_interpolant
 from dynplate.stokes.rigid_body import AbstractRigidBody
+from dynplate.stokes.stresslet import body_stresslet
 from dynplate.suspension.fokker_planck import OrientationStatistics
 
 SERIES_SAMPLES = 8  # angles k pi / 8: exact for the degree-2 trigonometric polynomials in 2 phi
@@ -99,17 +95,6 @@ class StressletLaw:
     def normal_stress_coefficient(self, phi) -> np.ndarray:
         stress = self.lab(phi)
         return (stress[..., 0, 0] - stress[..., 1, 1]) / self.area
-
-
-def body_stresslet(surface, traction, slip_length: float):
-    """S (2, 2) of the traction (N, 2) on ``surface``, both in the body frame (module docstring)."""
-    x, n = surface.nodes, surface.node_normals
-    t = surface.tangent.reshape(-1, 2)
-    w = surface.weights.reshape(-1)
-    moment = jnp.einsum("n,ni,nj->ij", w, x, traction)
-    slip_velocity = slip_length * jnp.sum(traction * t, axis=1)[:, None] * t
-    velocity = jnp.einsum("n,ni,nj->ij", w, slip_velocity, n)
-    return 0.5 * (moment + moment.T) - (velocity + velocity.T)
 
 
 def stresslet_law(body: AbstractRigidBody, factorization, slip_length: float) -> StressletLaw:
