@@ -38,14 +38,14 @@ def measure(discretization: Discretization, modes: int, rtol: float) -> dict:
     body = dynamic_body(shape, Flow().weights(), slip=False, modes=modes)
     sampler = shape_sampler(body.span, shape)
     c = jnp.asarray(seed_coefficients(body.span, 0.0, "C1", 1e-3))
-    args = (jnp.asarray(0.0), jnp.asarray(0.1), rtol, rtol, 100000)
+    args = (jnp.asarray(0.0), jnp.asarray(0.1), jnp.asarray(0.0), rtol, rtol, 100000)
 
     def run(t1: float):
         return _chunk(body, sampler, c, jnp.asarray(0.0), jnp.asarray(t1), jnp.asarray(1e-3), *args)
 
     jax.block_until_ready(run(0.01))  # compile
     start = time.perf_counter()
-    _, _, _, ok, stats = jax.block_until_ready(run(SPAN))
+    _, _, _, ok, stats, _ = jax.block_until_ready(run(SPAN))
     wall = time.perf_counter() - start
     return {
         "nodes": shape.node_count,

@@ -9,12 +9,14 @@ serves every chunk. Each saved state is observed (:func:`~dynplate.coupled.shape
 checked (finite, quadrature resolved) and appended to the file, which is committed as it goes
 (:mod:`dynplate.io.shape_file`), so a failed or interrupted run keeps every chunk it completed.
 
-Outcomes: ``aligned`` (the shape and the orientation at rest: max |dc/dt| below ``run.steady_tolerance``),
-``tumbling`` (``run.max_revolutions`` full turns, or at least one by t_end; the period is the mean
-full-turn time between the half-turn crossings, located by cubic Hermite interpolation of the saved
-phi and Omega), ``incomplete`` (t_end without a verdict), ``failed`` (the solver failed, the step
-budget ``numerics.max_steps`` ran out, a value was not finite, or the bent surface left the quadrature's
-resolution) and ``interrupted`` (Ctrl-C or SIGTERM).
+Outcomes: ``aligned`` (the shape and the orientation at rest: max |dc/dt| below
+``run.steady_tolerance``), ``tumbling`` (``run.max_revolutions`` full turns, or at least one by t_end;
+the period is the mean full-turn time between the half-turn crossings, located by cubic Hermite
+interpolation of the saved phi and Omega; its error estimate the time shifts of phi's step errors summed
+to the last full turn, :mod:`integrators.shape_controller`, over the turns), ``incomplete`` (t_end
+without a verdict), ``failed`` (the solver failed, the step budget ``numerics.max_steps`` ran out, a
+value was not finite, or the bent surface left the quadrature's resolution) and ``interrupted`` (Ctrl-C
+or SIGTERM).
 """
 
 import json
@@ -39,6 +41,7 @@ from dynplate.io.shape_file import ShapeWriter
 from dynplate.runtime.signals import interruption_name, terminate_as_interrupt
 from dynplate.runtime.versions import versions
 from dynplate.stokes.assembly import FAR_FIELD_MARGIN
+from integrators.shape_controller import ShapeStepController
 
 SAVES_PER_CHUNK = 20
 INITIAL_STEP = 1e-3
@@ -54,6 +57,7 @@ class ShapeRunSummary:
     saved: int
     revolutions: int
     period: float | None
+    period_error_estimate: float | None
     phi_final: float
     deflection_final: float
     steps: int
@@ -65,9 +69,10 @@ class ShapeRunSummary:
 
 
 @eqx.filter_jit
-def _chunk(body, sampler, y0, t0, t1, dt0, slip_length, rigidity, rtol, atol, max_steps):
-    """One chunk: diffeqsolve from t0 to t1 (Kvaerno5, PID on rtol/atol), its states at
-    SAVES_PER_CHUNK equally spaced times after t0, each observed."""
+def _chunk(body, sampler, y0, t0, t1, dt0, slip_length, rigidity, time_error, rtol, atol, max_steps):
+    """One chunk: diffeqsolve from t0 to t1 (Kvaerno5, PID on rtol/atol summing the time shifts of
+    phi's step errors from ``time_error`` on, :mod:`integrators.shape_controller`), its states at
+    SAVES_PER_CHUNK equally spaced times after t0, each observed, and the time error at t1."""
     term = diffrax.ODETerm(lambda t, y, args: stepped_shape_rates(body, y, args[0], args[1]))
     # the last save is t1 itself (the fraction's rounding may not land on it)
     fractions = jnp.arange(1, SAVES_PER_CHUNK, dtype=float) / SAVES_PER_CHUNK
@@ -80,13 +85,16 @@ def _chunk(body, sampler, y0, t0, t1, dt0, slip_length, rigidity, rtol, atol, ma
         dt0,
         y0,
         args=(slip_length, rigidity),
-        saveat=diffrax.SaveAt(ts=ts),
-        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
+        saveat=diffrax.SaveAt(ts=ts, controller_state=True),
+        stepsize_controller=ShapeStepController(
+            diffrax.PIDController(rtol=rtol, atol=atol), jnp.asarray(body.span.centre), time_error
+        ),
         max_steps=max_steps,
         throw=False,
     )
     rows = jax.vmap(lambda c: observe_shape(body, sampler, c, slip_length, rigidity))(solution.ys)
-    return ts, solution.ys, rows, solution.result == diffrax.RESULTS.successful, solution.stats
+    ok = solution.result == diffrax.RESULTS.successful
+    return ts, solution.ys, rows, ok, solution.stats, solution.controller_state.time_error
 
 
 @eqx.filter_jit
@@ -173,6 +181,8 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
     chunk_length = run.t_end / numerics.chunks
     t0, dt, steps, rejected = 0.0, INITIAL_STEP, 0, 0
     t_saved, phi_saved, omega_saved = [0.0], [float(first["phi"])], [float(first["omega"])]
+    time_error, time_error_saved = 0.0, [0.0]
+    first["time_error"] = np.zeros(())
     deflection = float(first["deflection"][0])
     outcome, message = "incomplete", f"t_end = {run.t_end:g} reached without a verdict"
     writer = ShapeWriter(path, attributes, sampler, numerics.shape_modes)
@@ -181,7 +191,7 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
             writer.append(np.array([0.0]), {key: np.asarray(value)[None] for key, value in first.items()})
             while t0 < run.t_end * (1 - 1e-12):
                 t1 = min(t0 + chunk_length, run.t_end)
-                ts, ys, rows, ok, stats = _chunk(
+                ts, ys, rows, ok, stats, chunk_time_error = _chunk(
                     body,
                     sampler,
                     c,
@@ -190,11 +200,14 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
                     jnp.asarray(dt),
                     slip,
                     rigidity,
+                    jnp.asarray(time_error),
                     numerics.rtol,
                     shape_atol(numerics),
                     numerics.max_steps,
                 )
                 rows = jax.tree_util.tree_map(np.asarray, rows)
+                # the chunk's saves carry its end's time error (the sum only grows: an upper bound)
+                rows["time_error"] = np.full(SAVES_PER_CHUNK, float(chunk_time_error))
                 steps += int(stats["num_accepted_steps"])
                 rejected += int(stats["num_rejected_steps"])
                 ts = np.asarray(ts)
@@ -207,6 +220,7 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
                 t_saved += list(ts[:keep])
                 phi_saved += list(rows["phi"][:keep])
                 omega_saved += list(rows["omega"][:keep])
+                time_error_saved += list(rows["time_error"][:keep])
                 if keep < ts.size:
                     outcome = "failed"
                     if not bool(ok):
@@ -219,7 +233,7 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
                     else:
                         message = f"a non-finite state at t = {ts[keep]:g}"
                     break
-                c = ys[-1]
+                c, time_error = ys[-1], float(chunk_time_error)
                 deflection = float(rows["deflection"][-1, 0])
                 dt = (t1 - t0) / max(int(stats["num_accepted_steps"]), 1)  # the chunk's mean step
                 t0 = t1
@@ -257,6 +271,10 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
     # a run that starts on a crossing level (phi(0) = phi0: a straight or C-seeded start) counts from t = 0
     levels = [0.0, *crossings] if abs(phi_saved[0] - run.phi0) < 1e-12 else crossings
     period = 2.0 * (levels[-1] - levels[0]) / (len(levels) - 1) if len(levels) >= 3 else None
+    period_error = None
+    if period is not None:  # the shifts summed up to the last level (the first save at or after it)
+        last = min(int(np.searchsorted(np.array(t_saved), levels[-1])), len(t_saved) - 1)
+        period_error = 2.0 * time_error_saved[last] / (len(levels) - 1)
     wall = time.perf_counter() - start
     summary = ShapeRunSummary(
         outcome=outcome,
@@ -265,6 +283,7 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
         saved=len(t_saved),
         revolutions=revolutions,
         period=period,
+        period_error_estimate=period_error,
         phi_final=float(phi_saved[-1]),
         deflection_final=deflection,
         steps=steps,
@@ -277,6 +296,7 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
             "message": message,
             "revolutions": revolutions,
             "period": period if period is not None else float("nan"),
+            "period_error_estimate": period_error if period_error is not None else float("nan"),
             "half_turn_times": json.dumps(crossings),
             "turn_levels": json.dumps(levels),
             "steps": steps,

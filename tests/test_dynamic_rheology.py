@@ -2,14 +2,14 @@
 and its averages (dynplate.dynamics.shape_analysis): the far field of the deforming body's disturbance,
 the rigid limit, the quasi-static steady state, and the time average over whole revolutions."""
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from dynplate import Discretization, Platelet, assemble_rigid_body
 from dynplate.core.flow import Flow
-from dynplate.coupled.dynamic_shape import dynamic_body, shape_motion, stepped_shape_rates
+from dynplate.coupled.dynamic_shape import dynamic_body, shape_motion
+from dynplate.coupled.slaved_shape import slaved_shape
 from dynplate.dynamics.shape_analysis import shape_rheology, time_average
 from dynplate.elastic.span import chebyshev_coefficients
 from dynplate.geometry.panels import surface_from_points
@@ -78,26 +78,6 @@ def test_the_deforming_bodys_stresslet_is_its_far_field_coefficient():
     np.testing.assert_allclose(stresslet, stresslet.T, atol=1e-14 * scale)
 
 
-def _slaved_shape(body, phi, slip_length, rigidities):
-    """The shapes at orientation phi whose deformation rates vanish (dc_k/dt = 0, k >= 1, with c_0 = phi
-    held: the quasi-static shape of a turning platelet) at each rigidity, by Newton with the
-    integrator's Jacobian (frozen operators: exact but for the O(1) hydrodynamic part, negligible
-    against the O(B) bending one, so it converges by ~1/B a step)."""
-
-    def rates(rest, rigidity):
-        return stepped_shape_rates(body, jnp.concatenate([jnp.array([phi]), rest]), slip_length, rigidity)[1:]
-
-    residual, jacobian = jax.jit(rates), jax.jit(jax.jacfwd(rates))
-    shapes = []
-    for rigidity in rigidities:
-        rest = jnp.zeros(MODES - 1)
-        for _ in range(6):
-            rest = rest - jnp.linalg.solve(jacobian(rest, rigidity), residual(rest, rigidity))
-        assert float(jnp.max(jnp.abs(residual(rest, rigidity)))) < 1e-12
-        shapes.append(jnp.concatenate([jnp.array([phi]), rest]))
-    return shapes
-
-
 def test_a_stiff_platelet_has_the_rigid_stresslet():
     """At phi = 0.3 on its quasi-static shape, a stiff platelet's stresslet tends to the rigid solver's
     (the same surface nodes) like 1 / rigidity: the shape's deflection is O(1/B). (At the straight
@@ -108,7 +88,10 @@ def test_a_stiff_platelet_has_the_rigid_stresslet():
     rigid_body = assemble_rigid_body(platelet, TINY)
     rigid = stresslet_at(rigid_body, rigid_body.factor(slip), slip, phi)
     errors = []
-    for rigidity, c in zip((1e3, 1e5), _slaved_shape(body, phi, slip, (1e3, 1e5))):
+    for rigidity in (1e3, 1e5):
+        shape = slaved_shape(body, phi, slip, rigidity)
+        assert shape.converged, shape.message
+        c = jnp.asarray(shape.coefficients)
         errors.append(np.abs(np.asarray(shape_motion(body, c, slip, rigidity).stresslet) - rigid).max())
     print(f"dynamic - rigid at rigidity 1e3, 1e5: {errors[0]:.2e}, {errors[1]:.2e} (|S| {np.abs(rigid).max():.3f})")
     assert errors[1] < 1e-6 * np.abs(rigid).max()

@@ -1,6 +1,6 @@
 """Slow studies of the dynamic shape mode (``make test-slow``): the steady state against the
 quasi-static equilibrium on a refined grid, the free-plate relaxation rates and the extensional
-buckling onset followed to b/a -> 0 against the zero-thickness values."""
+buckling onset followed to b/a -> 0 against the zero-thickness values, and the quasi-static limit."""
 
 import jax
 import jax.numpy as jnp
@@ -107,3 +107,105 @@ def test_extensional_buckling_onset_approaches_the_zero_thickness_value():
     print(f"extension onset Lambda_c: {dict(zip(ratios.tolist(), onsets.round(5).tolist()))}, extrapolated {limit:.5f}")
     assert np.all(np.diff(onsets) > 0) and np.all(onsets < EXTENSION_ONSET)
     assert limit == pytest.approx(EXTENSION_ONSET, rel=1e-2)
+
+
+def test_the_dynamic_shape_tends_to_the_quasi_static_one_like_rigidity_to_the_minus_2():
+    """Check e: a/b 10, no slip (tumbling), rigidity 10, 100, 1000, 96 nodes and 16 modes. From the
+    quasi-static shape at phi = 0 (:func:`~dynplate.coupled.slaved_shape.slaved_shape`, the same
+    discretisation, so the comparison carries no discretisation error) the dynamic run goes 3 shear
+    times (rtol 1e-10); its tip deflection n0(-1) against the quasi-static shape's at the same phi
+    differs by the shape's lag, falling like rigidity^-2 (measured 7.8e-8, 8.6e-10, 8.6e-12: slope
+    -1.98 over 10 ... 1000, -1.96 and -2.00 per decade)."""
+    import diffrax
+
+    from dynplate.coupled.dynamic_shape import stepped_shape_rates
+    from dynplate.coupled.slaved_shape import slaved_shape
+
+    grid = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+    shape = build_shape(Platelet("graphene", 10.0), grid)
+    body = dynamic_body(shape, Flow().weights(), slip=False, modes=16)
+    sampler = shape_sampler(body.span, shape)
+    deflection = jax.jit(lambda c, rigidity: observe_shape(body, sampler, c, 0.0, rigidity)["deflection"][0])
+    term = diffrax.ODETerm(lambda t, y, rigidity: stepped_shape_rates(body, y, 0.0, rigidity))
+
+    @jax.jit
+    def run(c0, rigidity):
+        controller = diffrax.PIDController(rtol=1e-10, atol=1e-10)
+        return diffrax.diffeqsolve(
+            term,
+            diffrax.Kvaerno5(),
+            0.0,
+            3.0,
+            1e-3,
+            c0,
+            args=rigidity,
+            stepsize_controller=controller,
+            max_steps=10_000,
+        ).ys[-1]
+
+    rigidities = np.array([10.0, 100.0, 1000.0])
+    lags = []
+    for rigidity in rigidities:
+        start = slaved_shape(body, 0.0, 0.0, rigidity)
+        assert start.converged, start.message
+        c = run(jnp.asarray(start.coefficients), rigidity)
+        phi = float(jnp.asarray(body.span.centre) @ c)
+        assert -0.2 < phi < -0.05  # it turns (the slow part of the orbit)
+        reference = slaved_shape(body, phi, 0.0, rigidity)
+        assert reference.converged, reference.message
+        lags.append(
+            abs(float(deflection(c, rigidity)) - float(deflection(jnp.asarray(reference.coefficients), rigidity)))
+        )
+    slope = np.polyfit(np.log(rigidities), np.log(lags), 1)[0]
+    print(f"lags {lags}, slope {slope:.3f}")
+    assert slope == pytest.approx(-2.0, abs=0.1)
+
+
+BUCKLING_SCENE = """
+[platelet]
+shape = "graphene"
+aspect_ratio = 10.0
+slip_length = 0.0
+rigidity = 0.1
+
+[run]
+t_end = 100.0
+max_revolutions = 1
+perturbation_mode = "C1"
+perturbation_amplitude = 1e-3
+
+[model]
+shape_dynamics = "dynamic"
+
+[numerics]
+resolution = 2
+joint_levels = 0
+nodes_per_panel = 8
+shape_modes = 16
+rtol = {rtol}
+atol = {rtol}
+chunks = 50
+max_steps = 100000
+"""
+
+
+def test_halving_the_tolerance_moves_the_period_less_than_its_error_estimate(tmp_path):
+    """Check f on the buckling case (a/b 10, no slip, rigidity 0.1, C1 seed), one revolution at rtol 1e-4
+    and 5e-5: the period moves by less than the first run's error estimate (measured 6.3e-5 against
+    2.4e-3, the second's 1.6e-3), and the power balance holds at every saved state to 1e-8."""
+    from dynplate.cli import main
+    from dynplate.dynamics.shape_analysis import shape_summary
+    from dynplate.io.shape_file import read_shape_run
+
+    summaries = []
+    for rtol in (1e-4, 5e-5):
+        scene, output = tmp_path / f"buckling_{rtol:g}.toml", tmp_path / f"buckling_{rtol:g}.h5"
+        scene.write_text(BUCKLING_SCENE.format(rtol=rtol))
+        assert main(["simulate", str(scene), "-o", str(output)]) == 0
+        summaries.append(shape_summary(read_shape_run(output)))
+    coarse, fine = summaries
+    print({key: [s[key] for s in summaries] for key in ("period", "period_error_estimate", "max_power_residual")})
+    assert coarse["outcome"] == fine["outcome"] == "tumbling"
+    assert abs(coarse["period"] - fine["period"]) < coarse["period_error_estimate"]
+    assert fine["period_error_estimate"] < coarse["period_error_estimate"]
+    assert max(coarse["max_power_residual"], fine["max_power_residual"]) < 1e-8

@@ -73,6 +73,10 @@ def shape_rheology(run: ShapeRun) -> dict:
     }
 
 
+def _finite(value) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
 def shape_summary(run: ShapeRun) -> dict:
     t = run["t"]
     amplitudes = shape_amplitudes(run)
@@ -87,7 +91,8 @@ def shape_summary(run: ShapeRun) -> dict:
         "saved": int(t.size),
         "t_final": float(t[-1]) if t.size else None,
         "revolutions": attributes.get("revolutions"),
-        "period": None if period is None or not math.isfinite(period) else float(period),
+        "period": _finite(period),
+        "period_error_estimate": _finite(attributes.get("period_error_estimate")),
         "half_turn_times": json.loads(attributes.get("half_turn_times", "[]")),
         "perturbation_mode": attributes.get("perturbation_mode"),
         "perturbation_amplitude": attributes.get("perturbation_amplitude"),

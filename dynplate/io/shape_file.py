@@ -1,16 +1,17 @@
 """The run file of the dynamic shape mode (group ``shape_dynamics``), written by the commit protocol of
 :mod:`dynplate.io.run_file` and read back for ``analyze``, ``plot`` and ``animate``.
 
-Datasets (one row per saved state; units: lengths in a, time in 1/shear rate, energies in
-eta gdot a^2 per unit depth, powers in eta gdot^2 a^2 per unit depth): t, phi, omega (dphi/dt),
-coefficients (T, K) the state, theta (T, S) and centreline (T, S, 2) in the body frame at the points
-s (S) with quadrature weights, the axial tension (T, F) at the face nodes s_face (F), deflection
-(T, 2) = n0(-1), n0(1), bending_energy, bending_power, fluid_power, power_residual, shape_rate
-(max |dc_k/dt|, k >= 1), translation (T, 2), margin, stresslet (T, 3) = the lab-frame S_xx, S_xy,
-S_yy. Each per-state dataset carries its unit and is
-attached to the dimension scale t (and s or s_face), so xarray and HDFView label them. Attributes:
-the scene's TOML, the library versions, outcome, message, revolutions, period, the seed's mode and
-amplitude, the flat body's area particle_area (a^2, per unit depth: the area fraction's unit).
+Datasets (one row per saved state; units: lengths in a, time in 1/shear rate, energies in eta gdot a^2
+per unit depth, powers in eta gdot^2 a^2 per unit depth): t, phi, omega (dphi/dt), coefficients (T, K)
+the state, theta (T, S) and centreline (T, S, 2) in the body frame at the points s (S) with quadrature
+weights, the axial tension (T, F) at the face nodes s_face (F), deflection (T, 2) = n0(-1), n0(1),
+bending_energy, bending_power, fluid_power, power_residual, shape_rate (max |dc_k/dt|, k >= 1),
+translation (T, 2), margin, stresslet (T, 3) = the lab-frame S_xx, S_xy, S_yy, time_error (the time
+shifts of phi's step errors summed to the end of the state's chunk: the run's time error estimate). Each
+per-state dataset carries its unit and is attached to the dimension scale t (and s or s_face), so xarray
+and HDFView label them. Attributes: the scene's TOML, the library versions, outcome, message,
+revolutions, period and its error estimate, the seed's mode and amplitude, the flat body's area
+particle_area (a^2, per unit depth: the area fraction's unit).
 """
 
 from dataclasses import dataclass, field
@@ -39,6 +40,7 @@ UNITS = {
     "margin": "panel_lengths",
     "tension": "eta*shear_rate*a",
     "stresslet": "eta*shear_rate*a^2",
+    "time_error": "1/shear_rate",
 }
 ROW_FIELDS = tuple(key for key in UNITS if key != "t")
 
@@ -128,8 +130,9 @@ def read_shape_run(path: str | Path) -> ShapeRun:
     with open_for_reading(path) as file:
         group = file[GROUP]
         data = {key: np.asarray(group[key]) for key in group}
-        count = min(data[key].shape[0] for key in ("t", *ROW_FIELDS))  # a row cut short by a kill
-        for key in ("t", *ROW_FIELDS):
+        rows = [key for key in ("t", *ROW_FIELDS) if key in data]  # a file may predate a field
+        count = min(data[key].shape[0] for key in rows)  # a row cut short by a kill
+        for key in rows:
             data[key] = data[key][:count]
         attributes = {
             key: (value.item() if isinstance(value, np.generic) else value) for key, value in file.attrs.items()
