@@ -5,7 +5,7 @@ PY           = $(VENV)/bin/python
 STAMP        = $(VENV)/.installed-stamp
 CONSTRAINTS  = constraints.txt
 
-.PHONY: run test lint test-slow hardcases bench bench-dynamic calibrate convergence sweep phase-diagram rheology-figures studies figures tutorials docs docs-site lock clean
+.PHONY: run test lint test-slow hardcases bench bench-dynamic buckling-study calibrate convergence sweep phase-diagram rheology-figures studies figures tutorials docs docs-site lock clean
 
 # the pinned versions of constraints.txt (`make lock` refreshes them from pyproject's ranges)
 $(STAMP): pyproject.toml $(CONSTRAINTS)
@@ -53,6 +53,12 @@ bench: $(STAMP)
 ## surface nodes and the tolerance, side by side (about 10 min)
 bench-dynamic: $(STAMP)
 	$(PY) examples/benchmark_dynamic.py
+
+## buckling-study: the dynamic shape mode's buckling case at rigidity 0.3, 0.2, 0.1 (three revolutions
+## each: period, C1 growth per compressional passage, [eta], N1), written to docs/generated/buckling_study.md
+## (about 15 minutes)
+buckling-study: $(STAMP)
+	$(PY) examples/buckling_study.py
 
 ## calibrate: the errors of the accuracy ladder (dynplate/core/accuracy.py) against much finer runs
 calibrate: $(STAMP)

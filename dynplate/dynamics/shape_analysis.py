@@ -1,7 +1,8 @@
 """What a dynamic-shape run file says (``analyze``): the outcome, the period, the free-beam mode
 amplitudes and their fitted exponential rates, the power-balance health figure, the largest deflection
-and when it occurred, and the dilute suspension's [eta] and N1 coefficient from the recorded
-stresslet (at rest, or time-averaged over whole revolutions). Numpy and scipy only."""
+and when it occurred, the C1 mode's growth in each compressional passage, and the dilute suspension's
+[eta] and N1 coefficient from the recorded stresslet (at rest, or time-averaged over whole
+revolutions). Numpy and scipy only."""
 
 import json
 import math
@@ -9,6 +10,7 @@ import math
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from dynplate.core.flow import Flow
 from dynplate.core.perturbation import mode_names
 from dynplate.coupled.shape_observation import mode_amplitudes
 from dynplate.io.shape_file import ShapeRun
@@ -31,6 +33,38 @@ def growth_rate(t: np.ndarray, amplitude: np.ndarray) -> float | None:
 def shape_amplitudes(run: ShapeRun) -> dict[str, np.ndarray]:
     x = np.asarray(gauss_legendre(run["s"].size)[0])
     return mode_amplitudes(x, run["s_weights"], run["centreline"], ANALYSED_MODES)
+
+
+def compression_passages(run: ShapeRun, amplitudes: dict[str, np.ndarray]) -> list[dict]:
+    """The saved states' runs in which the flow compresses the platelet along its length (the axial
+    strain rate t . E . t < 0 at its orientation phi, t = (cos phi, sin phi): in the shear the quarter
+    -pi/2 < phi < 0 mod pi), each with its start and end times, the C1 amplitude (in a) at entry, its
+    largest and at exit, ``growth`` = largest / entry, the largest tip deflection and whether the
+    passage ended before the run did."""
+    flow = json.loads(run.attributes.get("flow", '{"type": "shear", "rate": 1.0}'))
+    gradient = Flow(flow["type"], flow["rate"]).gradient()
+    strain = 0.5 * (gradient + gradient.T)
+    phi = run["phi"]
+    tangent = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    compressed = np.einsum("ti,ij,tj->t", tangent, strain, tangent) < 0.0
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], compressed.astype(int), [0]])))
+    c1, tips = np.abs(amplitudes["C1"]), np.abs(run["deflection"]).max(axis=1)
+    passages = []
+    for start, stop in zip(edges[::2], edges[1::2]):
+        entry = c1[start]
+        passages.append(
+            {
+                "t_start": float(run["t"][start]),
+                "t_end": float(run["t"][stop - 1]),
+                "c1_entry": float(entry),
+                "c1_max": float(c1[start:stop].max()),
+                "c1_exit": float(c1[stop - 1]),
+                "growth": float(c1[start:stop].max() / entry) if entry > FIT_FLOOR else None,
+                "max_deflection": float(tips[start:stop].max()),
+                "complete": bool(stop < phi.size and start > 0),
+            }
+        )
+    return passages
 
 
 def time_average(t: np.ndarray, values: np.ndarray, start: float, end: float) -> tuple[np.ndarray, float]:
@@ -98,6 +132,7 @@ def shape_summary(run: ShapeRun) -> dict:
         "perturbation_amplitude": attributes.get("perturbation_amplitude"),
         "mode_growth_rates": {name: growth_rate(t, values) for name, values in amplitudes.items()},
         "mode_amplitudes_final": {name: float(values[-1]) for name, values in amplitudes.items()} if t.size else {},
+        "compression_passages": compression_passages(run, amplitudes) if t.size else [],
         "max_power_residual": float(np.max(run["power_residual"])) if t.size else None,
         "max_deflection": float(tips[largest].max()) if largest is not None else None,
         "max_deflection_time": float(t[largest]) if largest is not None else None,
