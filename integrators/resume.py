@@ -1,4 +1,5 @@
-"""Continuing a trajectory file: what may be resumed, with which scene, and the run state at its last row.
+"""Continuing a trajectory file or a dynamic-shape run file: what may be resumed, with which scene, and
+the run state at its last row.
 
 A run may be continued when it was interrupted (Ctrl-C, SIGTERM), failed, or killed (its file says
 "running" and no process holds its lock, :mod:`dynplate.io.run_file`), and also when it ended by itself
@@ -14,7 +15,8 @@ from pathlib import Path
 
 from dynplate.core.scene import Scene, scene_from_toml, scene_to_toml
 from dynplate.core.validation import ParameterError
-from dynplate.io.run_file import writer_status
+from dynplate.io.run_file import open_for_reading, writer_status
+from dynplate.io.shape_file import is_shape_run, read_shape_run
 from dynplate.io.trajectory import read_attributes, read_last_time
 from dynplate.io.trajectory_file import FINISHED_OUTCOMES, SavedState
 
@@ -29,7 +31,7 @@ def check_resumable(path: Path, scene: Scene) -> None:
     if not path.is_file():
         raise ParameterError(f"{name}: no such trajectory file")
     try:
-        attributes, rows = read_attributes(path)
+        attributes, rows, t_last = _saved_rows(path)
     except (OSError, KeyError) as error:
         raise ParameterError(f"{name}: not a readable dynplate trajectory file ({error})") from None
     if rows == 0:
@@ -46,7 +48,7 @@ def check_resumable(path: Path, scene: Scene) -> None:
     finished = f"{name}: its run has finished (outcome {outcome!r}: {attributes.get('message', '')})"
     if outcome == "aligned":
         raise ParameterError(f"{finished}; nothing to continue")
-    t_last, run = read_last_time(path), scene.run
+    run = scene.run
     try:
         recorded_end = scene_from_toml(str(attributes.get("scene_toml", ""))).run.t_end
     except (ParameterError, ValueError):
@@ -60,6 +62,18 @@ def check_resumable(path: Path, scene: Scene) -> None:
         raise ParameterError(
             f"{finished}; raise run.max_revolutions above {revolutions} (--set run.max_revolutions=...) to go further"
         )
+
+
+def _saved_rows(path: Path) -> tuple[dict, int, float]:
+    """The root attributes, the rows every per-step dataset holds and the last row's time, of a
+    trajectory file or a dynamic-shape run file."""
+    with open_for_reading(path) as file:
+        shape_run = is_shape_run(file)
+    if shape_run:
+        run = read_shape_run(path)
+        return run.attributes, int(run["t"].size), float(run["t"][-1]) if run["t"].size else 0.0
+    attributes, rows = read_attributes(path)
+    return attributes, rows, read_last_time(path) if rows else 0.0
 
 
 def _with_limits(scene: Scene, limits: Scene) -> Scene:

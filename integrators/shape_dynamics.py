@@ -22,7 +22,7 @@ or SIGTERM).
 import json
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import diffrax
@@ -37,10 +37,11 @@ from dynplate.coupled.dynamic_shape import dynamic_body, stepped_shape_rates
 from dynplate.coupled.shape_observation import observe_shape, seed_coefficients, shape_sampler
 from dynplate.geometry.body import rigid_surface
 from dynplate.geometry.shapes import build_shape
-from dynplate.io.shape_file import ShapeWriter
+from dynplate.io.shape_file import ShapeWriter, read_shape_run
 from dynplate.runtime.signals import interruption_name, terminate_as_interrupt
 from dynplate.runtime.versions import versions
 from dynplate.stokes.assembly import FAR_FIELD_MARGIN
+from integrators.resume import check_resumable, check_same_scene
 from integrators.shape_controller import ShapeStepController
 
 SAVES_PER_CHUNK = 20
@@ -151,56 +152,120 @@ def half_turn_crossings(t: np.ndarray, phi: np.ndarray, omega: np.ndarray, phi0:
     return times
 
 
-def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRunSummary:
-    """Integrate the scene's platelet in the dynamic shape mode into the new file ``path``."""
+@dataclass
+class _Position:
+    """Where a run stands: the last state c at time t, the next step, the steps and rejected steps,
+    the time error, the wall seconds of the runs it resumes, the saved t, phi, Omega and time error
+    (for the half turns and the period) and the times it was resumed at."""
+
+    t: float
+    c: jnp.ndarray
+    dt: float
+    steps: int
+    rejected: int
+    time_error: float
+    earlier_wall: float
+    deflection: float
+    t_saved: list = field(default_factory=list)
+    phi_saved: list = field(default_factory=list)
+    omega_saved: list = field(default_factory=list)
+    time_error_saved: list = field(default_factory=list)
+    resumed_at: list = field(default_factory=list)
+
+    def crossings(self, phi0: float) -> list[float]:
+        return half_turn_crossings(np.array(self.t_saved), np.array(self.phi_saved), np.array(self.omega_saved), phi0)
+
+
+def _resumed(path: Path) -> _Position:
+    saved = read_shape_run(path)
+    attributes = saved.attributes
+    return _Position(
+        t=float(saved["t"][-1]),
+        c=jnp.asarray(saved["coefficients"][-1]),
+        dt=float(attributes.get("next_step", INITIAL_STEP)),
+        steps=int(attributes.get("steps", 0)),
+        rejected=int(attributes.get("rejected_steps", 0)),
+        time_error=float(saved["time_error"][-1]),
+        earlier_wall=float(attributes.get("wall_time_s", 0.0)),
+        deflection=float(saved["deflection"][-1, 0]),
+        t_saved=list(saved["t"]),
+        phi_saved=list(saved["phi"]),
+        omega_saved=list(saved["omega"]),
+        time_error_saved=list(saved["time_error"]),
+        resumed_at=[*json.loads(str(attributes.get("resumed_at", "[]"))), float(saved["t"][-1])],
+    )
+
+
+def _started(c, first: dict) -> _Position:
+    return _Position(
+        t=0.0,
+        c=c,
+        dt=INITIAL_STEP,
+        steps=0,
+        rejected=0,
+        time_error=0.0,
+        earlier_wall=0.0,
+        deflection=float(first["deflection"][0]),
+        t_saved=[0.0],
+        phi_saved=[float(first["phi"])],
+        omega_saved=[float(first["omega"])],
+        time_error_saved=[0.0],
+    )
+
+
+def simulate_shape(scene: Scene, path: str | Path, *, progress=None, resume: bool = False) -> ShapeRunSummary:
+    """Integrate the scene's platelet in the dynamic shape mode into the new file ``path``, or with
+    ``resume`` continue the run in ``path`` from its last saved state (the scene the file's, but for
+    :data:`integrators.resume.RESUMABLE_CHANGES`; the time error, the steps, the half turns and the
+    next step size carried on, so it ends where an uninterrupted run would)."""
     start = time.perf_counter()
     _check_scene(scene)
     path = Path(path)
-    if path.exists():
+    if resume:
+        check_resumable(path, scene)
+        check_same_scene(path, scene)
+    elif path.exists():
         raise FileExistsError(f"output file {str(path)!r} exists; choose another path or remove it")
     platelet, run, numerics = scene.platelet, scene.run, scene.numerics
     shape = build_shape(platelet.platelet(), numerics.discretization())
     body = dynamic_body(shape, scene.flow.weights(), slip=platelet.platelet().has_slip, modes=numerics.shape_modes)
     sampler = shape_sampler(body.span, shape)
-    c = jnp.asarray(seed_coefficients(body.span, run.phi0, run.perturbation_mode, run.perturbation_amplitude))
     slip, rigidity = jnp.asarray(platelet.slip_length), jnp.asarray(platelet.rigidity)
-    attributes = {
-        "scene_toml": scene_to_toml(scene),
-        **versions(),
-        "shape_dynamics": "dynamic",
-        "perturbation_mode": run.perturbation_mode or "none",
-        "perturbation_amplitude": run.perturbation_amplitude if run.perturbation_mode else 0.0,
-        "surface_nodes": shape.node_count,
-        "shape_modes": numerics.shape_modes,
-        "flow": json.dumps({"type": scene.flow.type, "rate": scene.flow.rate}),
-        "shape_rtol": numerics.rtol,
-        "shape_atol": shape_atol(numerics),
-        "particle_area": _area(shape),
-    }
-    first = jax.tree_util.tree_map(np.asarray, _observe(body, sampler, c, slip, rigidity))
+    if resume:
+        at = _resumed(path)
+        writer = ShapeWriter.resume(path)
+        writer.set_attributes(
+            {
+                "scene_toml": scene_to_toml(scene),
+                "outcome": "running",
+                "message": f"run in progress (resumed at t = {at.t:g})",
+                "resumed_at": json.dumps(at.resumed_at),
+            }
+        )
+        writer.committed.commit()
+    else:
+        c = jnp.asarray(seed_coefficients(body.span, run.phi0, run.perturbation_mode, run.perturbation_amplitude))
+        first = jax.tree_util.tree_map(np.asarray, _observe(body, sampler, c, slip, rigidity))
+        first["time_error"] = np.zeros(())
+        at = _started(c, first)
+        writer = ShapeWriter(path, _attributes(scene, shape), sampler, numerics.shape_modes)
+        writer.append(np.array([0.0]), {key: np.asarray(value)[None] for key, value in first.items()})
     chunk_length = run.t_end / numerics.chunks
-    t0, dt, steps, rejected = 0.0, INITIAL_STEP, 0, 0
-    t_saved, phi_saved, omega_saved = [0.0], [float(first["phi"])], [float(first["omega"])]
-    time_error, time_error_saved = 0.0, [0.0]
-    first["time_error"] = np.zeros(())
-    deflection = float(first["deflection"][0])
     outcome, message = "incomplete", f"t_end = {run.t_end:g} reached without a verdict"
-    writer = ShapeWriter(path, attributes, sampler, numerics.shape_modes)
     try:
         with terminate_as_interrupt():
-            writer.append(np.array([0.0]), {key: np.asarray(value)[None] for key, value in first.items()})
-            while t0 < run.t_end * (1 - 1e-12):
-                t1 = min(t0 + chunk_length, run.t_end)
+            while at.t < run.t_end * (1 - 1e-12):
+                t1 = min(at.t + chunk_length, run.t_end)
                 ts, ys, rows, ok, stats, chunk_time_error = _chunk(
                     body,
                     sampler,
-                    c,
-                    jnp.asarray(t0),
+                    at.c,
+                    jnp.asarray(at.t),
                     jnp.asarray(t1),
-                    jnp.asarray(dt),
+                    jnp.asarray(at.dt),
                     slip,
                     rigidity,
-                    jnp.asarray(time_error),
+                    jnp.asarray(at.time_error),
                     numerics.rtol,
                     shape_atol(numerics),
                     numerics.max_steps,
@@ -208,44 +273,43 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
                 rows = jax.tree_util.tree_map(np.asarray, rows)
                 # the chunk's saves carry its end's time error (the sum only grows: an upper bound)
                 rows["time_error"] = np.full(SAVES_PER_CHUNK, float(chunk_time_error))
-                steps += int(stats["num_accepted_steps"])
-                rejected += int(stats["num_rejected_steps"])
+                at.steps += int(stats["num_accepted_steps"])
+                at.rejected += int(stats["num_rejected_steps"])
                 ts = np.asarray(ts)
                 good = np.all(np.isfinite(np.asarray(ys)), axis=1) & np.isfinite(rows["power_residual"])
                 good &= rows["margin"] >= FAR_FIELD_MARGIN
                 keep = int(np.argmin(good)) if not np.all(good) else ts.size
                 if not bool(ok):
                     keep = 0  # the solver stopped inside the chunk: its saves past the stop are not states
+                next_step = (t1 - at.t) / max(int(stats["num_accepted_steps"]), 1)  # the chunk's mean step
+                # committed with the states: what a resumed run carries on from
+                writer.set_attributes(
+                    {
+                        "steps": at.steps,
+                        "rejected_steps": at.rejected,
+                        "wall_time_s": _wall(start, at.earlier_wall),
+                        "next_step": next_step,
+                    }
+                )
                 writer.append(ts[:keep], {key: value[:keep] for key, value in rows.items()})
-                t_saved += list(ts[:keep])
-                phi_saved += list(rows["phi"][:keep])
-                omega_saved += list(rows["omega"][:keep])
-                time_error_saved += list(rows["time_error"][:keep])
+                at.t_saved += list(ts[:keep])
+                at.phi_saved += list(rows["phi"][:keep])
+                at.omega_saved += list(rows["omega"][:keep])
+                at.time_error_saved += list(rows["time_error"][:keep])
                 if keep < ts.size:
-                    outcome = "failed"
-                    if not bool(ok):
-                        message = f"the solver stopped after t = {t_saved[-1]:g}: {_solver_message(stats, numerics)}"
-                    elif rows["margin"][keep] < FAR_FIELD_MARGIN:
-                        message = (
-                            f"at t = {ts[keep]:g} the bent surface brings panels closer than the quadrature "
-                            "resolves: refine numerics.resolution"
-                        )
-                    else:
-                        message = f"a non-finite state at t = {ts[keep]:g}"
+                    outcome, message = "failed", _failure(ok, stats, numerics, rows, ts, keep, at.t_saved[-1])
                     break
-                c, time_error = ys[-1], float(chunk_time_error)
-                deflection = float(rows["deflection"][-1, 0])
-                dt = (t1 - t0) / max(int(stats["num_accepted_steps"]), 1)  # the chunk's mean step
-                t0 = t1
-                if steps + rejected >= numerics.max_steps:
+                at.c, at.time_error, at.dt, at.t = ys[-1], float(chunk_time_error), next_step, t1
+                at.deflection = float(rows["deflection"][-1, 0])
+                if at.steps + at.rejected >= numerics.max_steps:
                     outcome = "failed"
-                    message = f"the step budget numerics.max_steps = {numerics.max_steps} is spent at t = {t0:g}"
+                    message = f"the step budget numerics.max_steps = {numerics.max_steps} is spent at t = {at.t:g}"
                     break
-                crossings = half_turn_crossings(np.array(t_saved), np.array(phi_saved), np.array(omega_saved), run.phi0)
+                crossings = at.crossings(run.phi0)
                 if progress is not None:
                     progress(
-                        t0 / run.t_end,
-                        f"t = {t0:.4g}, half turns {len(crossings)}, n0(-1) = {rows['deflection'][-1, 0]:.3g}",
+                        at.t / run.t_end,
+                        f"t = {at.t:.4g}, half turns {len(crossings)}, n0(-1) = {rows['deflection'][-1, 0]:.3g}",
                     )
                 if rows["shape_rate"][-1] < run.steady_tolerance and abs(rows["omega"][-1]) < run.steady_tolerance:
                     outcome, message = "aligned", f"at rest: |dc/dt| and |Omega| below {run.steady_tolerance:g}"
@@ -258,36 +322,36 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
         writer.finish(
             {
                 "outcome": "interrupted" if interrupted else "failed",
-                "message": f"{interruption_name(error)} at t = {t0:g}"
+                "message": f"{interruption_name(error)} at t = {at.t:g}"
                 if interrupted
                 else f"{type(error).__name__}: {error}",
             }
         )
         raise
-    crossings = half_turn_crossings(np.array(t_saved), np.array(phi_saved), np.array(omega_saved), run.phi0)
+    crossings = at.crossings(run.phi0)
     revolutions = len(crossings) // 2
     if outcome == "incomplete" and revolutions >= 1:
         outcome, message = "tumbling", f"t_end reached after {revolutions} revolutions"
     # a run that starts on a crossing level (phi(0) = phi0: a straight or C-seeded start) counts from t = 0
-    levels = [0.0, *crossings] if abs(phi_saved[0] - run.phi0) < 1e-12 else crossings
+    levels = [0.0, *crossings] if abs(at.phi_saved[0] - run.phi0) < 1e-12 else crossings
     period = 2.0 * (levels[-1] - levels[0]) / (len(levels) - 1) if len(levels) >= 3 else None
     period_error = None
     if period is not None:  # the shifts summed up to the last level (the first save at or after it)
-        last = min(int(np.searchsorted(np.array(t_saved), levels[-1])), len(t_saved) - 1)
-        period_error = 2.0 * time_error_saved[last] / (len(levels) - 1)
-    wall = time.perf_counter() - start
+        last = min(int(np.searchsorted(np.array(at.t_saved), levels[-1])), len(at.t_saved) - 1)
+        period_error = 2.0 * at.time_error_saved[last] / (len(levels) - 1)
+    wall = _wall(start, at.earlier_wall)
     summary = ShapeRunSummary(
         outcome=outcome,
         message=message,
-        t_final=float(t_saved[-1]),
-        saved=len(t_saved),
+        t_final=float(at.t_saved[-1]),
+        saved=len(at.t_saved),
         revolutions=revolutions,
         period=period,
         period_error_estimate=period_error,
-        phi_final=float(phi_saved[-1]),
-        deflection_final=deflection,
-        steps=steps,
-        rejected_steps=rejected,
+        phi_final=float(at.phi_saved[-1]),
+        deflection_final=at.deflection,
+        steps=at.steps,
+        rejected_steps=at.rejected,
         wall_time_s=wall,
     )
     writer.finish(
@@ -299,12 +363,48 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None) -> ShapeRun
             "period_error_estimate": period_error if period_error is not None else float("nan"),
             "half_turn_times": json.dumps(crossings),
             "turn_levels": json.dumps(levels),
-            "steps": steps,
-            "rejected_steps": rejected,
+            "steps": at.steps,
+            "rejected_steps": at.rejected,
             "wall_time_s": wall,
         }
     )
     return summary
+
+
+def _failure(ok, stats, numerics, rows: dict, ts: np.ndarray, keep: int, t_last: float) -> str:
+    """Why a chunk's states stop at ``keep``: the solver stopped, the quadrature lost the bent surface,
+    or a value was not finite."""
+    if not bool(ok):
+        return f"the solver stopped after t = {t_last:g}: {_solver_message(stats, numerics)}"
+    if rows["margin"][keep] < FAR_FIELD_MARGIN:
+        return (
+            f"at t = {ts[keep]:g} the bent surface brings panels closer than the quadrature resolves: "
+            "refine numerics.resolution"
+        )
+    return f"a non-finite state at t = {ts[keep]:g}"
+
+
+def _attributes(scene: Scene, shape) -> dict:
+    """The new run file's attributes: the scene, the versions, the seed and the numerics."""
+    run, numerics = scene.run, scene.numerics
+    return {
+        "scene_toml": scene_to_toml(scene),
+        **versions(),
+        "shape_dynamics": "dynamic",
+        "perturbation_mode": run.perturbation_mode or "none",
+        "perturbation_amplitude": run.perturbation_amplitude if run.perturbation_mode else 0.0,
+        "surface_nodes": shape.node_count,
+        "shape_modes": numerics.shape_modes,
+        "flow": json.dumps({"type": scene.flow.type, "rate": scene.flow.rate}),
+        "shape_rtol": numerics.rtol,
+        "shape_atol": shape_atol(numerics),
+        "particle_area": _area(shape),
+    }
+
+
+def _wall(start: float, earlier: float) -> float:
+    """Wall seconds of this process's run plus those of the runs it resumes."""
+    return earlier + time.perf_counter() - start
 
 
 def _area(shape) -> float:

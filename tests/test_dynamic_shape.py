@@ -322,10 +322,44 @@ def test_planar_extension_buckles_above_the_onset_and_not_below(tmp_path, rigidi
     assert rate == pytest.approx(linear, rel=1e-3)
 
 
-def test_a_dynamic_run_says_it_cannot_be_resumed_yet(tmp_path, capsys):
+def _interrupt_after(t_stop: float):
+    def progress(_fraction: float, message: str) -> None:  # the chunk loop reports "t = ..., ..."
+        if float(message[4:].split(",")[0]) > t_stop:
+            raise KeyboardInterrupt
+
+    return progress
+
+
+def test_an_interrupted_dynamic_run_resumes_to_the_uninterrupted_state(tmp_path, capsys):
+    """The quiescent relaxation, interrupted after its first chunk (t = 0.5) and resumed from the
+    command line, ends where the uninterrupted run ends (to rounding: it carries on the step size, the
+    time error and the steps), with every state saved once, the resume time recorded and its steps added; another
+    scene, or a run with nothing left to do, is refused by name, and a larger run.t_end goes on."""
+    from dynplate.api.runs import simulate
+    from dynplate.core.scene import load_scene
+    from dynplate.io.shape_file import read_shape_run
+
     scene = tmp_path / "relax.toml"
     scene.write_text(QUIESCENT_SCENE)
-    stopped = tmp_path / "stopped.h5"
-    stopped.write_bytes(b"")
-    assert main(["simulate", str(scene), "--resume", str(stopped)]) == 2
-    assert "a dynamic-shape run cannot be continued yet" in capsys.readouterr().err
+    whole, cut = tmp_path / "whole.h5", tmp_path / "cut.h5"
+    simulate(load_scene(scene), whole)
+    with pytest.raises(KeyboardInterrupt):
+        simulate(load_scene(scene), cut, progress=_interrupt_after(0.4))
+    stopped = read_shape_run(cut)
+    assert stopped.outcome == "interrupted" and stopped["t"][-1] == pytest.approx(0.5)
+    assert main(["simulate", str(scene), "--resume", str(cut), "--set", "platelet.rigidity=2"]) == 2
+    assert "written for another scene" in capsys.readouterr().err
+    assert main(["simulate", str(scene), "--resume", str(cut), "--json"]) == 0
+    capsys.readouterr()
+    resumed, reference = read_shape_run(cut), read_shape_run(whole)
+    assert resumed.outcome == reference.outcome == "incomplete"
+    np.testing.assert_allclose(resumed["t"], reference["t"], rtol=1e-14)
+    scale = np.abs(reference["coefficients"][-1]).max()
+    np.testing.assert_allclose(resumed["coefficients"], reference["coefficients"], rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(resumed["time_error"], reference["time_error"], rtol=1e-10)
+    assert json.loads(resumed.attributes["resumed_at"]) == [pytest.approx(0.5)]
+    assert resumed.attributes["steps"] > stopped.attributes["steps"] > 0
+    assert main(["simulate", str(scene), "--resume", str(cut)]) == 2
+    assert "raise run.t_end above 1.5" in capsys.readouterr().err
+    assert main(["simulate", str(scene), "--resume", str(cut), "--set", "run.t_end=2.0"]) == 0
+    assert read_shape_run(cut)["t"][-1] == pytest.approx(2.0, rel=1e-15)

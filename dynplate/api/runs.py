@@ -36,15 +36,13 @@ def simulate(
         )
     require_float64()
     if scene.model.shape_dynamics == "dynamic":
-        if resume:
-            raise ParameterError("--resume: a dynamic-shape run cannot be continued yet; run it again")
         if scene.run.peclet is not None:
             raise ParameterError(
                 "run.peclet: Brownian paths are for the rigid and quasi-static modes, not the dynamic shape"
             )
         from integrators.shape_dynamics import simulate_shape
 
-        return simulate_shape(scene, output, progress=progress)
+        return simulate_shape(scene, output, progress=progress, resume=resume)
     if scene.run.peclet is not None:  # Brownian: Langevin paths (integrators.langevin)
         require_shear(scene.flow, "a Brownian run (run.peclet)")
         if resume:

@@ -89,6 +89,22 @@ class ShapeWriter:
         self.group = group
         self.committed.commit()
 
+    @classmethod
+    def resume(cls, path: str | Path) -> "ShapeWriter":
+        """Continue the committed file at ``path``: its per-state datasets cut to the rows all of them
+        hold (a kill between two datasets' appends), new states appended after them."""
+        writer = cls.__new__(cls)
+        writer.committed = CommittedFile(path, create=False)
+        writer.group = writer.committed.file[GROUP]
+        count = min(writer.group[key].shape[0] for key in ("t", *ROW_FIELDS))
+        for key in ("t", *ROW_FIELDS):
+            writer.group[key].resize(count, axis=0)
+        return writer
+
+    def set_attributes(self, attributes: dict) -> None:
+        for key, value in attributes.items():
+            self.committed.file.attrs[key] = value
+
     def append(self, t: np.ndarray, rows: dict) -> None:
         count = t.size
         start = self.group["t"].shape[0]
