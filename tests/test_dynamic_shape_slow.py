@@ -209,3 +209,38 @@ def test_halving_the_tolerance_moves_the_period_less_than_its_error_estimate(tmp
     assert abs(coarse["period"] - fine["period"]) < coarse["period_error_estimate"]
     assert fine["period_error_estimate"] < coarse["period_error_estimate"]
     assert max(coarse["max_power_residual"], fine["max_power_residual"]) < 1e-8
+
+
+def test_a_stiff_platelet_turns_with_the_rigid_period():
+    """Check d: rigidity 1e4, no slip, a/b 10 (tumbling), 96 nodes and 16 modes, from the quasi-static
+    shape at phi = 0 for exactly the rigid solver's period on the same nodes (rtol 1e-6): phi returns
+    to -2 pi to 2.5e-8, a time error of 2.5e-8 of the period (its distance from the rigid one: the
+    flexible correction is O(rigidity^-2))."""
+    import diffrax
+
+    from dynplate import assemble_rigid_body
+    from dynplate.coupled.dynamic_shape import stepped_shape_rates
+    from dynplate.coupled.slaved_shape import slaved_shape
+
+    rigidity = 1e4
+    grid = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+    platelet = Platelet("graphene", 10.0)
+    body = dynamic_body(build_shape(platelet, grid), Flow().weights(), slip=False, modes=16)
+    rigid = assemble_rigid_body(platelet, grid)
+    law = rigid.law(rigid.factor(0.0))
+    start = slaved_shape(body, 0.0, 0.0, rigidity)
+    assert start.converged, start.message
+    solution = diffrax.diffeqsolve(
+        diffrax.ODETerm(lambda t, y, args: stepped_shape_rates(body, y, 0.0, rigidity)),
+        diffrax.Kvaerno5(),
+        0.0,
+        law.period,
+        1e-3,
+        jnp.asarray(start.coefficients),
+        stepsize_controller=diffrax.PIDController(rtol=1e-6, atol=1e-6),
+        max_steps=20_000,
+    )
+    phi = float(jnp.asarray(body.span.centre) @ solution.ys[-1])
+    relative_time_error = abs(phi + 2 * np.pi) / abs(law.omega(0.0)) / law.period
+    print(f"phi(T) + 2 pi = {phi + 2 * np.pi:.3e}: {relative_time_error:.2e} of the period")
+    assert relative_time_error < 1e-6
