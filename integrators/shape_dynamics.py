@@ -36,6 +36,7 @@ from dynplate.core.validation import ParameterError
 from dynplate.coupled.dynamic_shape import dynamic_body, stepped_shape_rates
 from dynplate.coupled.shape_observation import observe_shape, seed_coefficients, shape_sampler
 from dynplate.geometry.body import rigid_surface
+from dynplate.geometry.panels import enclosed_area
 from dynplate.geometry.shapes import build_shape
 from dynplate.io.shape_file import ShapeWriter, read_shape_run
 from dynplate.runtime.signals import interruption_name, terminate_as_interrupt
@@ -410,8 +411,7 @@ def _wall(start: float, earlier: float) -> float:
 def _area(shape) -> float:
     """The flat body's area, 1/2 closed integral of x . n dl: the bent body's too (each cross-section is
     carried rigidly, symmetric about its centreline point, so bending moves area but adds none)."""
-    surface = rigid_surface(shape)
-    return 0.5 * float(jnp.sum(surface.node_weights * jnp.sum(surface.nodes * surface.node_normals, axis=1)))
+    return float(enclosed_area(rigid_surface(shape)))
 
 
 def _solver_message(stats, numerics) -> str:

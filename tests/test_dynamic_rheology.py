@@ -5,6 +5,7 @@ the rigid limit, the quasi-static steady state, and the time average over whole 
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from far_field import extrapolated_modes
 
 from dynplate import Discretization, Platelet, assemble_rigid_body
 from dynplate.core.flow import Flow
@@ -15,7 +16,6 @@ from dynplate.elastic.span import chebyshev_coefficients
 from dynplate.geometry.panels import surface_from_points
 from dynplate.geometry.shapes import build_shape
 from dynplate.io.shape_file import ShapeRun
-from dynplate.stokes.kernels import double_layer_kernel, single_layer_kernel
 from dynplate.stokes.stresslet import body_stresslet
 from dynplate.suspension.rheology import stresslet_at
 
@@ -27,23 +27,6 @@ SHEAR = Flow("shear").weights()
 def _body(slip_length: float):
     platelet = Platelet("graphene", 10.0, 1, slip_length)
     return platelet, dynamic_body(build_shape(platelet, TINY), SHEAR, slip=slip_length > 0, modes=MODES)
-
-
-def _disturbance(surface, traction, surface_velocity, points):
-    """The disturbance velocity -S[f] + D[u] at far ``points``, u the fluid's velocity on the surface."""
-    x, n, w = np.asarray(surface.nodes), np.asarray(surface.node_normals), np.asarray(surface.node_weights)
-    r = x[None] - points[:, None]
-    single = np.asarray(single_layer_kernel(jnp.asarray(r)))
-    double = np.asarray(double_layer_kernel(jnp.asarray(r), jnp.asarray(np.broadcast_to(n, r.shape))))
-    return -np.einsum("pnij,nj,n->pi", single, traction, w) + np.einsum("pnij,nj,n->pi", double, surface_velocity, w)
-
-
-def _far_field_modes(surface, traction, surface_velocity, radius, count=64):
-    """The cos 2theta and sin 2theta modes of r u_r on the circle of ``radius``."""
-    theta = np.arange(count) * 2 * np.pi / count
-    direction = np.stack([np.cos(theta), np.sin(theta)], axis=1)
-    radial = radius * np.sum(_disturbance(surface, traction, surface_velocity, radius * direction) * direction, 1)
-    return np.array([2 * np.mean(radial * np.cos(2 * theta)), 2 * np.mean(radial * np.sin(2 * theta))])
 
 
 def test_the_deforming_bodys_stresslet_is_its_far_field_coefficient():
@@ -65,9 +48,7 @@ def test_the_deforming_bodys_stresslet_is_its_far_field_coefficient():
     fluid_velocity = velocity + slip * np.sum(traction * tangent, axis=1)[:, None] * tangent
     stresslet = np.asarray(motion.stresslet)
     expected = np.array([-(stresslet[0, 0] - stresslet[1, 1]) / (4 * np.pi), -stresslet[0, 1] / (2 * np.pi)])
-    modes = [_far_field_modes(surface, traction, fluid_velocity, r) for r in (50.0, 100.0, 200.0)]
-    once = [(4 * fine - coarse) / 3 for coarse, fine in zip(modes, modes[1:])]
-    extrapolated = (16 * once[1] - once[0]) / 15
+    _, extrapolated = extrapolated_modes(surface, traction, fluid_velocity)
     scale = np.abs(stresslet).max()
     print(f"far field - stresslet: {np.abs(extrapolated - expected).max() / scale:.2e} of |S|")
     np.testing.assert_allclose(extrapolated, expected, atol=1e-8 * scale)

@@ -88,31 +88,6 @@ def test_rheology_command(tmp_path, capsys):
     assert record["stresslet_xy"] == pytest.approx(1.2 * np.pi, rel=1e-10)
 
 
-def _disturbance(surface, traction, slip_length, points):
-    """The BIM's disturbance velocity -S[f] + D[u_sl] at ``points`` off the surface (the exterior
-    representation of dynplate.stokes.solve's integral equation; the rigid motion's double layer
-    vanishes outside), by the panels' own quadrature (exact to rounding at these distances)."""
-    import jax.numpy as jnp
-
-    from dynplate.stokes.kernels import double_layer_kernel, single_layer_kernel
-
-    x, n = np.asarray(surface.nodes), np.asarray(surface.node_normals)
-    t, w = np.asarray(surface.node_tangents), np.asarray(surface.node_weights)
-    slip_velocity = slip_length * np.sum(traction * t, axis=1)[:, None] * t
-    r = x[None] - points[:, None]
-    single = np.asarray(single_layer_kernel(jnp.asarray(r)))
-    double = np.asarray(double_layer_kernel(jnp.asarray(r), jnp.asarray(np.broadcast_to(n, r.shape))))
-    return -np.einsum("pnij,nj,n->pi", single, traction, w) + np.einsum("pnij,nj,n->pi", double, slip_velocity, w)
-
-
-def _far_field_modes(surface, traction, slip_length, radius, count=64):
-    """The cos 2theta and sin 2theta modes of r u_r on the circle of ``radius``."""
-    theta = np.arange(count) * 2 * np.pi / count
-    direction = np.stack([np.cos(theta), np.sin(theta)], axis=1)
-    radial = radius * np.sum(_disturbance(surface, traction, slip_length, radius * direction) * direction, 1)
-    return np.array([2 * np.mean(radial * np.cos(2 * theta)), 2 * np.mean(radial * np.sin(2 * theta))])
-
-
 def test_the_stresslet_is_the_far_field_coefficient_of_the_bim_velocity():
     """Check c: far from a force- and torque-free body the disturbance is the stresslet's,
     u_r = -(n . S . n) / (2 pi r) + O(r^-3) (the point symmetry removes the r^-2 terms), so the cos 2theta
@@ -120,6 +95,7 @@ def test_the_stresslet_is_the_far_field_coefficient_of_the_bim_velocity():
     steps from r = 50, 100, 200 give them to 1e-10 of |S| (measured 1e-14), for the free body with
     slip at two angles and for the rotating body (its rotlet is tangential)."""
     import jax.numpy as jnp
+    from far_field import extrapolated_modes
 
     from dynplate.stokes.stresslet import body_stresslet
 
@@ -130,9 +106,9 @@ def test_the_stresslet_is_the_far_field_coefficient_of_the_bim_velocity():
     for traction in [*tractions, body.rotation_response(slip)[1]]:
         stresslet = np.asarray(body_stresslet(body.surface, jnp.asarray(traction), slip))
         expected = np.array([-(stresslet[0, 0] - stresslet[1, 1]) / (4 * np.pi), -stresslet[0, 1] / (2 * np.pi)])
-        modes = [_far_field_modes(body.surface, traction, slip, r) for r in (50.0, 100.0, 200.0)]
-        once = [(4 * fine - coarse) / 3 for coarse, fine in zip(modes, modes[1:])]
-        extrapolated = (16 * once[1] - once[0]) / 15
+        tangent = np.asarray(body.surface.node_tangents)
+        slip_velocity = slip * np.sum(traction * tangent, axis=1)[:, None] * tangent
+        modes, extrapolated = extrapolated_modes(body.surface, traction, slip_velocity)
         np.testing.assert_allclose(extrapolated, expected, atol=1e-10 * np.abs(stresslet).max())
         assert np.max(np.abs(modes[0] - expected)) > 1e-6 * np.abs(stresslet).max()  # the r^-3 terms are there
 

@@ -66,6 +66,11 @@ def surface_from_points(points: Float[Array, "P p 2"]) -> Surface:
     return Surface(points, coefficients, tangent, normal, jnp.asarray(gauss_weights) * speed)
 
 
+def enclosed_area(surface: Surface) -> Float[Array, ""]:
+    """The area the closed surface encloses, 1/2 closed integral of x . n dl."""
+    return 0.5 * jnp.sum(surface.node_weights * jnp.sum(surface.nodes * surface.node_normals, axis=1))
+
+
 def panel_index_of_nodes(panel_count: int, order: int) -> np.ndarray:
     """(N,) panel number of each flattened node."""
     return np.repeat(np.arange(panel_count), order)

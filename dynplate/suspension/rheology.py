@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 import numpy as np
 
+from dynplate.geometry.panels import enclosed_area
 from dynplate.numerics.orbit_average import rigid_orbit_moments
 from dynplate.numerics.trigonometric import trig_interpolant
 from dynplate.stokes.rigid_body import AbstractRigidBody
@@ -104,8 +105,7 @@ def stresslet_law(body: AbstractRigidBody, factorization, slip_length: float) ->
     responses = [body_stresslet(body.surface, traction, slip_length) for traction in field.traction_responses]
     torque, traction = body.rotation_response(slip_length)
     rotation = body_stresslet(body.surface, jnp.asarray(traction), slip_length)
-    x, n, w = body.surface.nodes, body.surface.node_normals, body.surface.weights.reshape(-1)
-    area = 0.5 * float(jnp.sum(w * jnp.sum(x * n, axis=1)))
+    area = float(enclosed_area(body.surface))
     return StressletLaw(np.asarray(jnp.stack(responses)), np.asarray(rotation), -torque, area)
 
 
