@@ -35,6 +35,7 @@ from dynplate.core.scene import Scene, scene_to_toml
 from dynplate.core.validation import ParameterError
 from dynplate.coupled.dynamic_shape import dynamic_body, stepped_shape_rates
 from dynplate.coupled.shape_observation import observe_shape, seed_coefficients, shape_sampler
+from dynplate.coupled.slaved_shape import slaved_shape
 from dynplate.geometry.body import rigid_surface
 from dynplate.geometry.panels import enclosed_area
 from dynplate.geometry.shapes import build_shape
@@ -214,6 +215,21 @@ def _started(c, first: dict) -> _Position:
     )
 
 
+def _initial_state(body, run, slip_length: float, rigidity: float) -> np.ndarray:
+    """The run's first state: the straight plate at phi0 or, with ``run.initial_shape = "quasi_static"``,
+    the quasi-static shape there (:func:`~dynplate.coupled.slaved_shape.slaved_shape`), the seed's
+    deflection added. A quasi-static shape that does not exist at phi0 is refused before any work."""
+    if run.initial_shape == "straight":
+        return seed_coefficients(body.span, run.phi0, run.perturbation_mode, run.perturbation_amplitude)
+    start = slaved_shape(body, run.phi0, slip_length, rigidity)
+    if not start.converged:
+        raise ParameterError(
+            f'run.initial_shape = "quasi_static": no quasi-static shape found at run.phi0 = {run.phi0:g} '
+            f'({start.message}); start "straight" or from another phi0'
+        )
+    return start.coefficients + seed_coefficients(body.span, 0.0, run.perturbation_mode, run.perturbation_amplitude)
+
+
 def simulate_shape(scene: Scene, path: str | Path, *, progress=None, resume: bool = False) -> ShapeRunSummary:
     """Integrate the scene's platelet in the dynamic shape mode into the new file ``path``, or with
     ``resume`` continue the run in ``path`` from its last saved state (the scene the file's, but for
@@ -245,7 +261,7 @@ def simulate_shape(scene: Scene, path: str | Path, *, progress=None, resume: boo
         )
         writer.committed.commit()
     else:
-        c = jnp.asarray(seed_coefficients(body.span, run.phi0, run.perturbation_mode, run.perturbation_amplitude))
+        c = jnp.asarray(_initial_state(body, run, float(platelet.slip_length), float(platelet.rigidity)))
         first = jax.tree_util.tree_map(np.asarray, _observe(body, sampler, c, slip, rigidity))
         first["time_error"] = np.zeros(())
         at = _started(c, first)
@@ -394,6 +410,7 @@ def _attributes(scene: Scene, shape) -> dict:
         "shape_dynamics": "dynamic",
         "perturbation_mode": run.perturbation_mode or "none",
         "perturbation_amplitude": run.perturbation_amplitude if run.perturbation_mode else 0.0,
+        "initial_shape": run.initial_shape,
         "surface_nodes": shape.node_count,
         "shape_modes": numerics.shape_modes,
         "flow": json.dumps({"type": scene.flow.type, "rate": scene.flow.rate}),

@@ -17,6 +17,7 @@ from dynplate.cli import main
 from dynplate.core.flow import Flow
 from dynplate.core.model import BeamModel
 from dynplate.core.perturbation import mode_shape, mode_wavenumber
+from dynplate.core.validation import ParameterError
 from dynplate.coupled.coupling import CoupledProblem, bent_free_motion
 from dynplate.coupled.dynamic_shape import dynamic_body, shape_motion, shape_rates, stepped_shape_rates
 from dynplate.coupled.shape_observation import mode_amplitudes, observe_shape, seed_coefficients, shape_sampler
@@ -270,6 +271,7 @@ def test_a_quiescent_run_relaxes_at_the_linear_rate(tmp_path, capsys):
         ("model.tension=false", "takes the complete model"),
         ("flow.type='vortex'", "flow.type"),
         ("flow.rate=1e9", "flow.rate"),
+        ("run.initial_shape='bent'", "run.initial_shape = 'bent': expected one of 'straight', 'quasi_static'"),
     ],
 )
 def test_bad_dynamic_input_is_named_before_any_work(tmp_path, capsys, override, named):
@@ -286,6 +288,50 @@ def test_a_seed_needs_the_dynamic_mode(tmp_path, capsys):
     scene.write_text(QUIESCENT_SCENE.replace('shape_dynamics = "dynamic"', 'shape_dynamics = "quasi_static"'))
     assert main(["simulate", str(scene), "-o", str(tmp_path / "x.h5")]) == 2
     assert "run.perturbation_mode = 'C1' seeds the dynamic shape mode" in capsys.readouterr().err
+
+
+def test_a_quasi_static_start_needs_the_dynamic_mode(tmp_path, capsys):
+    scene = tmp_path / "start.toml"
+    text = QUIESCENT_SCENE.replace('shape_dynamics = "dynamic"', 'shape_dynamics = "quasi_static"')
+    scene.write_text(text.replace('perturbation_mode = "C1"\n', 'initial_shape = "quasi_static"\n'))
+    assert main(["simulate", str(scene), "-o", str(tmp_path / "x.h5")]) == 2
+    assert "run.initial_shape = 'quasi_static' starts the dynamic shape mode" in capsys.readouterr().err
+
+
+def test_a_run_can_start_at_the_quasi_static_shape(tmp_path):
+    """run.initial_shape = "quasi_static" (the paper's aligned case, away from its equilibrium): the
+    first state is the quasi-static shape at phi0 (the deformation rates zero to 1e-10 of Omega, the
+    body turning rigidly), with the seed added where one is given; a phi0 where Newton fails is refused
+    by name before a file exists."""
+    from dynplate.core.scene import scene_from_toml
+    from dynplate.io.shape_file import read_shape_run
+    from integrators.shape_dynamics import simulate_shape
+
+    slip, rigidity, phi0 = 8.0, 0.1, 0.3
+    text = (
+        QUIESCENT_SCENE.replace('type = "quiescent"', 'type = "shear"')
+        .replace("slip_length = 0.0", f"slip_length = {slip}")
+        .replace("rigidity = 1.0", f"rigidity = {rigidity}")
+        .replace("t_end = 1.5", f't_end = 1e-3\nphi0 = {phi0}\ninitial_shape = "quasi_static"')
+        .replace("chunks = 3", "chunks = 1")
+    )
+    _, body = _body(slip, SHEAR)
+    output = tmp_path / "start.h5"
+    simulate_shape(scene_from_toml(text), output)
+    run = read_shape_run(output)
+    assert run.attributes["initial_shape"] == "quasi_static"
+    first = np.asarray(run["coefficients"][0])
+    rates = np.asarray(
+        shape_rates(body, jnp.asarray(first - seed_coefficients(body.span, 0.0, "C1", 1e-3)), slip, rigidity)
+    )
+    print(f"|dc_k/dt| (k >= 1) {np.abs(rates[1:]).max():.1e} at the start less its seed, Omega {rates[0]:.4f}")
+    assert float(body.span.centre @ first) == pytest.approx(phi0, abs=1e-12)
+    assert np.abs(rates[1:]).max() < 1e-10 * abs(rates[0])
+    # a soft plate without slip in the compressional quadrant (measured: Newton stalls at max |F| 1.1)
+    compressed = text.replace(f"slip_length = {slip}", "slip_length = 0.0").replace(f"phi0 = {phi0}", "phi0 = 2.0")
+    with pytest.raises(ParameterError, match="no quasi-static shape found at run.phi0 = 2"):
+        simulate_shape(scene_from_toml(compressed.replace("rigidity = 0.1", "rigidity = 0.02")), tmp_path / "never.h5")
+    assert not (tmp_path / "never.h5").exists()
 
 
 def test_animate_refuses_what_it_cannot_show(tmp_path, capsys):

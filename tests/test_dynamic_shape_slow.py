@@ -244,3 +244,61 @@ def test_a_stiff_platelet_turns_with_the_rigid_period():
     relative_time_error = abs(phi + 2 * np.pi) / abs(law.omega(0.0)) / law.period
     print(f"phi(T) + 2 pi = {phi + 2 * np.pi:.3e}: {relative_time_error:.2e} of the period")
     assert relative_time_error < 1e-6
+
+
+def test_a_run_settles_at_the_steady_state(tmp_path):
+    """Check a by a run: the paper's aligned case (a/b 10, slip 8, rigidity 0.1) on 96 nodes and 16
+    modes, started at its quasi-static shape at phi0 = 0.3, away from the equilibrium, integrated by
+    ``simulate`` (rtol 1e-6) until |dc/dt| and |Omega| fall below 1e-9: it ends aligned at the steady
+    state that Newton finds on the same grid, phi_c and n0(-1) to 1e-7 (measured 3.0e-11 and 3.2e-12;
+    the run 30 shear times, about 150 s). That
+    steady state is the quasi-static equilibrium to 6.1e-8 on the refined grid (the first test here)."""
+    from dynplate.core.scene import scene_from_toml
+    from dynplate.coupled.slaved_shape import slaved_shape
+    from dynplate.io.shape_file import read_shape_run
+    from integrators.shape_dynamics import simulate_shape
+
+    slip, rigidity = 8.0, 0.1
+    text = f"""
+[platelet]
+shape = "graphene"
+aspect_ratio = 10.0
+slip_length = {slip}
+rigidity = {rigidity}
+
+[run]
+t_end = 100.0
+phi0 = 0.3
+initial_shape = "quasi_static"
+steady_tolerance = 1e-9
+
+[model]
+shape_dynamics = "dynamic"
+
+[numerics]
+resolution = 2
+joint_levels = 0
+nodes_per_panel = 8
+shape_modes = 16
+rtol = 1e-6
+atol = 1e-6
+chunks = 20
+"""
+    output = tmp_path / "settle.h5"
+    summary = simulate_shape(scene_from_toml(text), output)
+    assert summary.outcome == "aligned", summary.message
+    grid = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
+    platelet = Platelet("graphene", 10.0, 1, slip)
+    body = dynamic_body(build_shape(platelet, grid), Flow().weights(), slip=True, modes=16)
+    rates = jax.jit(lambda c: shape_rates(body, c, slip, rigidity))
+    jacobian = jax.jit(jax.jacfwd(lambda c: shape_rates(body, c, slip, rigidity)))
+    c = jnp.asarray(slaved_shape(body, summary.phi_final, slip, rigidity).coefficients)
+    for _ in range(6):  # Newton on dc/dt = 0 (phi free) from the slaved shape at the run's end
+        c = c - jnp.linalg.solve(jacobian(c), rates(c))
+    assert float(jnp.max(jnp.abs(rates(c)))) < 1e-12
+    steady = observe_shape(body, shape_sampler(body.span, build_shape(platelet, grid)), c, slip, rigidity)
+    run = read_shape_run(output)
+    phi_error = float(run["phi"][-1]) - float(steady["phi"])
+    deflection_error = float(run["deflection"][-1, 0]) - float(steady["deflection"][0])
+    print(f"run's end - steady state: phi_c {phi_error:.2e}, n0(-1) {deflection_error:.2e}")
+    assert abs(phi_error) < 1e-7 and abs(deflection_error) < 1e-7

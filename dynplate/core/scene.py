@@ -24,6 +24,8 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     brownian_dt = 0.01
     perturbation_mode = "C1"  # the dynamic shape mode's seed: a free-beam mode C1, S1, C2, ... (C
     perturbation_amplitude = 1e-3  # symmetric, S antisymmetric deflection), max deflection / a
+    initial_shape = "straight"  # the dynamic shape mode's start: "straight" or "quasi_static" (the
+                                # quasi-static shape at phi0, the seed added to it)
 
     [numerics]
     tolerance = 1e-8          # requested accuracy of the headline result (dynplate.core.accuracy); omit for
@@ -85,6 +87,8 @@ from dynplate.core.physical import PhysicalScene, resolve_physical
 from dynplate.core.platelet import Discretization, Platelet
 from dynplate.core.validation import ParameterError, check_integer, check_real, check_tolerance
 
+INITIAL_SHAPES = ("straight", "quasi_static")  # where a dynamic-shape run starts (run.initial_shape)
+
 
 @dataclass(frozen=True)
 class PlateletSection:
@@ -120,7 +124,8 @@ class PlateletSection:
 class RunSection:
     """``peclet``: rotary Peclet number (None: deterministic): a Brownian run's Langevin paths
     (integrators.langevin) use it with ``realisations``, ``seed`` and the fixed step ``brownian_dt``,
-    and the brownian and rheology commands where --peclet is not given."""
+    and the brownian and rheology commands where --peclet is not given. ``perturbation_mode``,
+    ``perturbation_amplitude`` and ``initial_shape``: the dynamic shape mode's seed and start."""
 
     phi0: float = 0.0
     t_end: float = 200.0
@@ -132,8 +137,13 @@ class RunSection:
     brownian_dt: float = 0.01
     perturbation_mode: str | None = None
     perturbation_amplitude: float = 1e-3
+    initial_shape: str = "straight"
 
     def __post_init__(self) -> None:
+        if self.initial_shape not in INITIAL_SHAPES:
+            raise ParameterError(
+                f"run.initial_shape = {self.initial_shape!r}: expected one of {', '.join(map(repr, INITIAL_SHAPES))}"
+            )
         if self.perturbation_mode is not None:
             check_perturbation_mode("run.perturbation_mode", self.perturbation_mode)
         object.__setattr__(
@@ -279,6 +289,7 @@ _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio =
     "type": (str,),
     "shape_dynamics": (str,),
     "perturbation_mode": (str,),
+    "initial_shape": (str,),
     "shape_modes": (int, float),
 }
 # Keys written to a scene's TOML only where they differ from their default, so that the text of a scene
@@ -286,6 +297,7 @@ _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio =
 OPTIONAL_KEYS = {
     ("run", "perturbation_mode"): None,
     ("run", "perturbation_amplitude"): 1e-3,
+    ("run", "initial_shape"): "straight",
     ("numerics", "shape_modes"): DEFAULT_SHAPE_MODES,
     ("model", "shape_dynamics"): "quasi_static",
 }
@@ -399,6 +411,11 @@ def _check_shape_dynamics(sections: dict) -> None:
         raise ParameterError(
             f"run.perturbation_mode = {run.perturbation_mode!r} seeds the dynamic shape mode: set "
             'model.shape_dynamics = "dynamic" (the quasi-static shape has no state to seed)'
+        )
+    elif run.initial_shape != "straight":
+        raise ParameterError(
+            f"run.initial_shape = {run.initial_shape!r} starts the dynamic shape mode: set "
+            'model.shape_dynamics = "dynamic" (the quasi-static mode is always at its quasi-static shape)'
         )
 
 

@@ -2,11 +2,15 @@
 deformation rates vanish, dc_k/dt = 0 for k >= 1 (the body turns rigidly at dc_0/dt = Omega, the
 quasi-static model's motion), with phi = alpha(0) = centre . c.
 
-Newton on F(c) = [centre . c - phi, dc_1/dt, ..., dc_{K-1}/dt] with the integrator's Jacobian
-(:func:`~dynplate.coupled.dynamic_shape.stepped_shape_rates`: exact but for the hydrodynamic operators'
-change with the shape, so it converges linearly, by a factor ~1 / rigidity a step where the bending
-dominates). The starting state of a dynamic run that should begin without the straight plate's
-transient, and the reference of the quasi-static limit (the dynamic shape lags it by O(rigidity^-2)).
+Newton on F(c) = [centre . c - phi, dc_1/dt, ..., dc_{K-1}/dt] with the exact Jacobian
+(:func:`~dynplate.coupled.dynamic_shape.shape_rates` differentiated through the quadrature's
+assembly, ~12 right-hand sides a step, once per run). The integrator's cheaper Jacobian, which leaves
+out the hydrodynamic operators' change with the shape, does not do here: for a soft slippery plate
+(the paper case, slip 8, rigidity 0.1) its iteration came down to 3e-8 and then diverged.
+
+The starting state of a dynamic run that should begin without the straight plate's transient
+(``run.initial_shape = "quasi_static"``), and the reference of the quasi-static limit (the dynamic
+shape lags it by O(rigidity^-2)).
 """
 
 from dataclasses import dataclass
@@ -16,7 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from dynplate.coupled.dynamic_shape import DynamicBody, stepped_shape_rates
+from dynplate.coupled.dynamic_shape import DynamicBody, shape_rates
 
 
 @dataclass(frozen=True)
@@ -36,7 +40,7 @@ def _newton_step(body: DynamicBody, c, phi, slip_length, rigidity):
     centre = jnp.asarray(body.span.centre)
 
     def equations(x):
-        return jnp.concatenate([(centre @ x - phi)[None], stepped_shape_rates(body, x, slip_length, rigidity)[1:]])
+        return jnp.concatenate([(centre @ x - phi)[None], shape_rates(body, x, slip_length, rigidity)[1:]])
 
     residual = equations(c)
     return c - jnp.linalg.solve(jax.jacfwd(equations)(c), residual), jnp.max(jnp.abs(residual))

@@ -129,6 +129,7 @@ def shape_summary(run: ShapeRun) -> dict:
         "period_error_estimate": _finite(attributes.get("period_error_estimate")),
         "half_turn_times": json.loads(attributes.get("half_turn_times", "[]")),
         "perturbation_mode": attributes.get("perturbation_mode"),
+        "initial_shape": attributes.get("initial_shape", "straight"),
         "perturbation_amplitude": attributes.get("perturbation_amplitude"),
         "mode_growth_rates": {name: growth_rate(t, values) for name, values in amplitudes.items()},
         "mode_amplitudes_final": {name: float(values[-1]) for name, values in amplitudes.items()} if t.size else {},
