@@ -161,18 +161,18 @@ def test_the_dynamic_shape_tends_to_the_quasi_static_one_like_rigidity_to_the_mi
     assert slope == pytest.approx(-2.0, abs=0.1)
 
 
-BUCKLING_SCENE = """
+def _scene_96(slip_length: float, rigidity: float, run: str, rtol: float, chunks: int) -> str:
+    """A dynamic-mode scene on the 96-node grid with 16 shape modes: graphene a/b 10, the given slip,
+    rigidity and [run] keys, rtol = atol."""
+    return f"""
 [platelet]
 shape = "graphene"
 aspect_ratio = 10.0
-slip_length = 0.0
-rigidity = 0.1
+slip_length = {slip_length}
+rigidity = {rigidity}
 
 [run]
-t_end = 100.0
-max_revolutions = 1
-perturbation_mode = "C1"
-perturbation_amplitude = 1e-3
+{run}
 
 [model]
 shape_dynamics = "dynamic"
@@ -184,9 +184,14 @@ nodes_per_panel = 8
 shape_modes = 16
 rtol = {rtol}
 atol = {rtol}
-chunks = 50
-max_steps = 100000
+chunks = {chunks}
 """
+
+
+BUCKLING_RUN = """t_end = 100.0
+max_revolutions = 1
+perturbation_mode = "C1"
+perturbation_amplitude = 1e-3"""
 
 
 def test_halving_the_tolerance_moves_the_period_less_than_its_error_estimate(tmp_path):
@@ -200,7 +205,7 @@ def test_halving_the_tolerance_moves_the_period_less_than_its_error_estimate(tmp
     summaries = []
     for rtol in (1e-4, 5e-5):
         scene, output = tmp_path / f"buckling_{rtol:g}.toml", tmp_path / f"buckling_{rtol:g}.h5"
-        scene.write_text(BUCKLING_SCENE.format(rtol=rtol))
+        scene.write_text(_scene_96(0.0, 0.1, BUCKLING_RUN, rtol, chunks=50))
         assert main(["simulate", str(scene), "-o", str(output)]) == 0
         summaries.append(shape_summary(read_shape_run(output)))
     coarse, fine = summaries
@@ -259,31 +264,8 @@ def test_a_run_settles_at_the_steady_state(tmp_path):
     from integrators.shape_dynamics import simulate_shape
 
     slip, rigidity = 8.0, 0.1
-    text = f"""
-[platelet]
-shape = "graphene"
-aspect_ratio = 10.0
-slip_length = {slip}
-rigidity = {rigidity}
-
-[run]
-t_end = 100.0
-phi0 = 0.3
-initial_shape = "quasi_static"
-steady_tolerance = 1e-9
-
-[model]
-shape_dynamics = "dynamic"
-
-[numerics]
-resolution = 2
-joint_levels = 0
-nodes_per_panel = 8
-shape_modes = 16
-rtol = 1e-6
-atol = 1e-6
-chunks = 20
-"""
+    run = 't_end = 100.0\nphi0 = 0.3\ninitial_shape = "quasi_static"\nsteady_tolerance = 1e-9'
+    text = _scene_96(slip, rigidity, run, 1e-6, chunks=20)
     output = tmp_path / "settle.h5"
     summary = simulate_shape(scene_from_toml(text), output)
     assert summary.outcome == "aligned", summary.message
