@@ -49,7 +49,7 @@ hardcases: $(STAMP)
 bench: $(STAMP)
 	$(PY) examples/bench_report.py
 
-## bench-dynamic: wall seconds per shear time of the dynamic shape mode's buckling case against the
+## bench-dynamic: wall seconds per revolution of the dynamic shape mode's buckling case against the
 ## surface nodes and the tolerance, side by side (about 10 min)
 bench-dynamic: $(STAMP)
 	$(PY) examples/benchmark_dynamic.py

@@ -15,7 +15,13 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPTS = ("benchmark_bim.py", "benchmark_flexible.py", "benchmark_speed.py", "accuracy_cost.py")
+SCRIPTS = (
+    "benchmark_bim.py",
+    "benchmark_flexible.py",
+    "benchmark_speed.py",
+    "accuracy_cost.py",
+    "benchmark_dynamic.py",
+)
 REPORT = ROOT / "docs" / "generated" / "performance.md"
 
 
