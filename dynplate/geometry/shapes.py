@@ -70,18 +70,19 @@ class BodyShape(eqx.Module):
         return self.material_s.size
 
 
-def graded_breakpoints(length: float, scale: float, panels: int) -> np.ndarray:
+def graded_breakpoints(length, scale, panels: int):
     """Distances 0 = d_0 < ... < d_panels = length from an edge, graded geometrically toward it.
 
     d_k = scale ((1 + length/scale)^(k/panels) - 1): near the edge a panel is as long as about
     (distance + scale) ln(1 + length/scale) / panels, so the panels resolve the edge boundary layer of
-    width ~ scale and every panel shrinks like 1/panels under refinement.
+    width ~ scale and every panel shrinks like 1/panels under refinement (``length`` and ``scale`` may
+    be traced).
     """
     fraction = np.arange(panels + 1) / panels
     return scale * ((1.0 + length / scale) ** fraction - 1.0)
 
 
-def refine_toward_ends(breakpoints: np.ndarray, levels: int) -> np.ndarray:
+def refine_toward_ends(breakpoints, levels: int, xp=np):
     """Split the first and last interval geometrically (ratio 1/2, ``levels`` times) toward the ends.
 
     The ends of a graphene profile segment are joints where the curvature jumps (face to corner arc);
@@ -89,58 +90,113 @@ def refine_toward_ends(breakpoints: np.ndarray, levels: int) -> np.ndarray:
     """
     if levels == 0:
         return breakpoints
-    if breakpoints.size == 2:  # one interval: halve it first so that the two ends refine apart
-        breakpoints = np.array([breakpoints[0], breakpoints.mean(), breakpoints[1]])
+    if breakpoints.shape[0] == 2:  # one interval: halve it first so that the two ends refine apart
+        breakpoints = xp.stack([breakpoints[0], 0.5 * (breakpoints[0] + breakpoints[1]), breakpoints[1]])
     halves = 0.5 ** np.arange(levels, 0, -1)
     first = breakpoints[0] + (breakpoints[1] - breakpoints[0]) * halves
     last = breakpoints[-1] - (breakpoints[-1] - breakpoints[-2]) * halves[::-1]
-    return np.concatenate([breakpoints[:1], first, breakpoints[1:-1], last, breakpoints[-1:]])
-
-
-def _panel_nodes(breakpoints: np.ndarray, nodes: np.ndarray) -> np.ndarray:
-    """Parameter values (P, p) of the Gauss nodes on consecutive intervals [u_k, u_{k+1}]."""
-    left, right = breakpoints[:-1, None], breakpoints[1:, None]
-    return 0.5 * (left + right) + 0.5 * (right - left) * nodes[None, :]
+    return xp.concatenate([breakpoints[:1], first, breakpoints[1:-1], last, breakpoints[-1:]])
 
 
 @dataclass(frozen=True)
 class _Segment:
     """One smooth piece of the profile: (s, eta) as a function of a parameter on given breakpoints."""
 
-    breakpoints: np.ndarray
+    breakpoints: object
     s_of: object
     eta_of: object
     in_edge_region: bool
 
-    def nodes(self, reference_nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        u = _panel_nodes(self.breakpoints, reference_nodes)
-        flags = np.full(u.shape[0], self.in_edge_region)
-        return self.s_of(u), self.eta_of(u), flags
+    def nodes(self, reference_nodes: np.ndarray, xp=np) -> tuple:
+        left, right = self.breakpoints[:-1, None], self.breakpoints[1:, None]
+        u = 0.5 * (left + right) + 0.5 * (right - left) * reference_nodes[None, :]
+        return self.s_of(u), self.eta_of(u), np.full(u.shape[0], self.in_edge_region)
 
 
-def _arc(center_s: float, center_eta: float, radius: float, start: float, stop: float, panels: int, joint_levels: int):
+def _arc(center_s, center_eta, radius, start, stop, panels: int, joint_levels: int, xp=np) -> _Segment:
     return _Segment(
-        refine_toward_ends(np.linspace(start, stop, panels + 1), joint_levels),
-        lambda u: center_s + radius * np.cos(u),
-        lambda u: center_eta + radius * np.sin(u),
+        refine_toward_ends(xp.linspace(start, stop, panels + 1), joint_levels, xp),
+        lambda u: center_s + radius * xp.cos(u),
+        lambda u: center_eta + radius * xp.sin(u),
         True,
     )
 
 
-def _assemble(name, aspect_ratio, layers, corner_radius, slender_half_length, segments, order):
+def _profile(segments: list[_Segment], order: int, xp=np) -> tuple:
+    """(material_s, material_eta, in_edge_region) of the segments' panels, ``order`` nodes each."""
     reference_nodes, _ = gauss_legendre(order)
-    parts = [segment.nodes(reference_nodes) for segment in segments]
-    return BodyShape(
-        name=name,
-        aspect_ratio=aspect_ratio,
-        layers=layers,
-        half_thickness=1.0 / aspect_ratio,
-        corner_radius=corner_radius,
-        slender_half_length=slender_half_length,
-        material_s=np.concatenate([p[0] for p in parts]),
-        material_eta=np.concatenate([p[1] for p in parts]),
-        in_edge_region=np.concatenate([p[2] for p in parts]),
+    parts = [segment.nodes(reference_nodes, xp) for segment in segments]
+    return (
+        xp.concatenate([p[0] for p in parts]),
+        xp.concatenate([p[1] for p in parts]),
+        np.concatenate([p[2] for p in parts]),
     )
+
+
+@dataclass(frozen=True)
+class _GrapheneLayout:
+    """The panel counts of a graphene profile that the breakpoints do not fix: the edge's arcs and (n > 1)
+    its flat end face, chosen for the aspect ratio the platelet has (static under differentiation)."""
+
+    arc_panels: int
+    face_panels: int
+
+
+def _graphene_dimensions(aspect_ratio, layers: int, corner_radius_angstrom: float) -> tuple:
+    """(b, xi, L) in units of a: half-thickness, corner radius and slender half-length."""
+    b = 1.0 / aspect_ratio
+    b_angstrom = (layers - 1) * INTERLAYER_DISTANCE_ANGSTROM / 2 + corner_radius_angstrom
+    xi = b * corner_radius_angstrom / b_angstrom
+    return b, xi, 1.0 - xi
+
+
+def _graphene_layout(aspect_ratio: float, layers: int, corner_radius_angstrom: float, resolution: int):
+    b, xi, length = _graphene_dimensions(aspect_ratio, layers, corner_radius_angstrom)
+    first_panel = float(graded_breakpoints(length, b, resolution)[1])
+
+    # Edge panels about as long as the first face panel (a little longer: the traction there is smooth).
+    def count(arc_length: float) -> int:
+        return max(1, ceil(arc_length / (1.5 * first_panel)))
+
+    if layers == 1:
+        return _GrapheneLayout(2 * count(pi * xi / 2), 0)
+    return _GrapheneLayout(count(pi * xi / 2), count(2 * (b - xi)))
+
+
+def _graphene_segments(
+    aspect_ratio, layers: int, corner_radius_angstrom: float, resolution: int, joint_levels: int, layout, xp=np
+) -> list[_Segment]:
+    b, xi, length = _graphene_dimensions(aspect_ratio, layers, corner_radius_angstrom)
+    face = graded_breakpoints(length, b, resolution)
+    # Breakpoints of a whole face from s = -L to L, mirror-symmetric about s = 0.
+    whole_face = refine_toward_ends(xp.concatenate([-length + face, (length - face[::-1])[1:]]), joint_levels, xp)
+    bottom = _Segment(whole_face, lambda u: u, lambda u: xp.full_like(u, -b), False)
+    top = _Segment(whole_face, lambda u: -u, lambda u: xp.full_like(u, b), False)
+    if layers == 1:
+        right = [_arc(length, 0.0, xi, -pi / 2, pi / 2, layout.arc_panels, joint_levels, xp)]
+        left = [_arc(-length, 0.0, xi, pi / 2, 3 * pi / 2, layout.arc_panels, joint_levels, xp)]
+        return [bottom, *right, top, *left]
+    quarter, flat = layout.arc_panels, b - xi
+
+    def end_face(side: float) -> _Segment:
+        return _Segment(
+            refine_toward_ends(xp.linspace(-flat, flat, layout.face_panels + 1), joint_levels, xp),
+            lambda u: xp.full_like(u, side),
+            lambda u: side * u,
+            True,
+        )
+
+    right = [
+        _arc(length, -flat, xi, -pi / 2, 0.0, quarter, joint_levels, xp),
+        end_face(1.0),
+        _arc(length, flat, xi, 0.0, pi / 2, quarter, joint_levels, xp),
+    ]
+    left = [
+        _arc(-length, flat, xi, pi / 2, pi, quarter, joint_levels, xp),
+        end_face(-1.0),
+        _arc(-length, -flat, xi, pi, 3 * pi / 2, quarter, joint_levels, xp),
+    ]
+    return [bottom, *right, top, *left]
 
 
 def graphene(
@@ -165,53 +221,20 @@ def graphene(
     nodes_per_panel : Gauss-Legendre nodes per panel.
     joint_levels : dyadic refinements of the panels at each joint where the curvature jumps.
     """
-    xi_angstrom, order = corner_radius_angstrom, nodes_per_panel
-    b = 1.0 / aspect_ratio
-    b_angstrom = (layers - 1) * INTERLAYER_DISTANCE_ANGSTROM / 2 + xi_angstrom
-    xi = b * xi_angstrom / b_angstrom
-    length = 1.0 - xi
-    face = graded_breakpoints(length, b, resolution)
-    first_panel = face[1]
+    layout = _graphene_layout(aspect_ratio, layers, corner_radius_angstrom, resolution)
+    segments = _graphene_segments(aspect_ratio, layers, corner_radius_angstrom, resolution, joint_levels, layout)
+    _, xi, length = _graphene_dimensions(aspect_ratio, layers, corner_radius_angstrom)
+    return _body_shape("graphene", aspect_ratio, layers, xi, length, _profile(segments, nodes_per_panel))
 
-    # Edge panels about as long as the first face panel (a little longer: the traction there is smooth).
-    def count(arc_length: float) -> int:
-        return max(1, ceil(arc_length / (1.5 * first_panel)))
 
-    # Breakpoints of a whole face from s = -L to L, mirror-symmetric about s = 0.
-    whole_face = refine_toward_ends(np.concatenate([-length + face, (length - face[::-1])[1:]]), joint_levels)
-    bottom = _Segment(whole_face, lambda u: u, lambda u: np.full_like(u, -b), False)
-    top = _Segment(whole_face, lambda u: -u, lambda u: np.full_like(u, b), False)
-
-    if layers == 1:
-        arc_panels = 2 * count(pi * xi / 2)
-        right = [_arc(length, 0.0, xi, -pi / 2, pi / 2, arc_panels, joint_levels)]
-        left = [_arc(-length, 0.0, xi, pi / 2, 3 * pi / 2, arc_panels, joint_levels)]
+def _ellipse_segment(aspect_ratio, resolution: int, circle: bool, xp=np) -> _Segment:
+    if circle:
+        quadrant = np.linspace(0.0, pi / 2, resolution + 1)
     else:
-        quarter = count(pi * xi / 2)
-        flat = b - xi
-        face_panels = count(2 * flat)
-        right = [
-            _arc(length, -flat, xi, -pi / 2, 0.0, quarter, joint_levels),
-            _Segment(
-                refine_toward_ends(np.linspace(-flat, flat, face_panels + 1), joint_levels),
-                lambda u: np.full_like(u, 1.0),
-                lambda u: u,
-                True,
-            ),
-            _arc(length, flat, xi, 0.0, pi / 2, quarter, joint_levels),
-        ]
-        left = [
-            _arc(-length, flat, xi, pi / 2, pi, quarter, joint_levels),
-            _Segment(
-                refine_toward_ends(np.linspace(-flat, flat, face_panels + 1), joint_levels),
-                lambda u: np.full_like(u, -1.0),
-                lambda u: -u,
-                True,
-            ),
-            _arc(-length, -flat, xi, pi, 3 * pi / 2, quarter, joint_levels),
-        ]
-    segments = [bottom, *right, top, *left]
-    return _assemble("graphene", aspect_ratio, layers, xi, length, segments, order)
+        quadrant = graded_breakpoints(pi / 2, 1.0 / aspect_ratio, resolution)
+    tips_to_sides = xp.concatenate([quadrant, (pi - quadrant[::-1])[1:]])
+    angles = xp.concatenate([tips_to_sides - pi, tips_to_sides[1:]])  # from -pi to pi, anticlockwise
+    return _Segment(angles, lambda u: xp.cos(u), lambda u: xp.sin(u) / aspect_ratio, False)
 
 
 def ellipse(aspect_ratio: float, *, resolution: int, nodes_per_panel: int) -> BodyShape:
@@ -221,16 +244,47 @@ def ellipse(aspect_ratio: float, *, resolution: int, nodes_per_panel: int) -> Bo
     graded in t toward the tips, where the radius of curvature 1/r^2 is smallest (equal panels for the
     circle).
     """
-    r, order = aspect_ratio, nodes_per_panel
-    if r == 1.0:
-        quadrant = np.linspace(0.0, pi / 2, resolution + 1)
+    circle = aspect_ratio == 1.0
+    segment = _ellipse_segment(aspect_ratio, resolution, circle)
+    name = "circle" if circle else "ellipse"
+    return _body_shape(name, aspect_ratio, 1, 0.0, 1.0, _profile([segment], nodes_per_panel))
+
+
+def _body_shape(name, aspect_ratio, layers, corner_radius, slender_half_length, profile) -> BodyShape:
+    material_s, material_eta, in_edge_region = profile
+    return BodyShape(
+        name=name,
+        aspect_ratio=aspect_ratio,
+        layers=layers,
+        half_thickness=1.0 / aspect_ratio,
+        corner_radius=corner_radius,
+        slender_half_length=slender_half_length,
+        material_s=material_s,
+        material_eta=material_eta,
+        in_edge_region=in_edge_region,
+    )
+
+
+def material_profile(platelet: Platelet, discretization: Discretization, aspect_ratio):
+    """(material_s, material_eta), each (P, p), of ``platelet``'s profile at the aspect ratio
+    ``aspect_ratio`` (a traced scalar: jax.numpy throughout), on the panel layout of the platelet's
+    own aspect ratio: the nodes as a smooth function of a/b at a fixed layout, what the derivative of
+    a result in a/b differentiates (:mod:`dynplate.sensitivity`). At ``platelet.aspect_ratio`` it is
+    :func:`build_shape`'s profile to rounding."""
+    import jax.numpy as jnp
+
+    if platelet.shape == "graphene":
+        layers, radius = platelet.layers, platelet.corner_radius_angstrom
+        layout = _graphene_layout(platelet.aspect_ratio, layers, radius, discretization.resolution)
+        segments = _graphene_segments(
+            aspect_ratio, layers, radius, discretization.resolution, discretization.joint_levels, layout, jnp
+        )
     else:
-        quadrant = graded_breakpoints(pi / 2, 1.0 / r, resolution)
-    tips_to_sides = np.concatenate([quadrant, (pi - quadrant[::-1])[1:]])
-    angles = np.concatenate([tips_to_sides - pi, tips_to_sides[1:]])  # from -pi to pi, anticlockwise
-    segment = _Segment(angles, lambda u: np.cos(u), lambda u: np.sin(u) / r, False)
-    name = "circle" if r == 1.0 else "ellipse"
-    return _assemble(name, r, 1, 0.0, 1.0, [segment], order)
+        if platelet.aspect_ratio == 1.0:
+            raise ValueError("the circle has no aspect ratio to differentiate in")
+        segments = [_ellipse_segment(aspect_ratio, discretization.resolution, False, jnp)]
+    material_s, material_eta, _ = _profile(segments, discretization.nodes_per_panel, jnp)
+    return material_s, material_eta
 
 
 def build_shape(platelet: Platelet, discretization: Discretization = Discretization()) -> BodyShape:

@@ -142,7 +142,7 @@ def _symmetric_responses(surface, symmetry, factorization: SymmetricFactorizatio
 
 @persistent_jit
 def _symmetric_resistance(surface, symmetry, systems: FoldedSystems, slip_length):
-    torque, traction = solve_odd_resistance(surface, symmetry, systems, slip_length)
+    torque, traction = solve_odd_resistance(surface, symmetry, systems.odd, slip_length)
     return torque, unfold(traction, symmetry, ODD, surface.nodes.shape[0])
 
 

@@ -293,11 +293,11 @@ def solve_even(surface: Surface, symmetry: NodeSymmetry, factorization: Symmetri
 
 
 def solve_odd_resistance(
-    surface: Surface, symmetry: NodeSymmetry, systems: FoldedSystems, slip_length: Float[Array, ""]
+    surface: Surface, symmetry: NodeSymmetry, odd: OddSystem, slip_length: Float[Array, ""]
 ) -> tuple[Float[Array, ""], Float[Array, "T 2"]]:
     """Torque and traction (on the quarter ``symmetry.region``) of the body rotating at unit rate in
-    quiescent fluid (the rotation is odd: folded)."""
-    matrix = systems.odd.at(slip_length)[:-1, :-1]
+    quiescent fluid (the rotation is odd: folded onto the odd system ``odd``)."""
+    matrix = odd.at(slip_length)[:-1, :-1]
     quarter = symmetry.region
     x, y = surface.nodes[quarter, 0], surface.nodes[quarter, 1]
     traction = jnp.linalg.solve(matrix, jnp.stack([-y, x], axis=-1).reshape(-1)).reshape(-1, 2)

@@ -191,11 +191,9 @@ def _check_peclet(peclet: float) -> float:
     return check_real("peclet", peclet, minimum=PECLET_RANGE[0], maximum=PECLET_RANGE[1])
 
 
-def _modes(drift: Drift, peclet: float, count: int) -> np.ndarray:
-    """c_0..c_K of the Galerkin system truncated at |k| <= K = count (module docstring): all 2K + 1
-    modes in one banded solve (bandwidth M), whose solution has c_{-k} = conj(c_k)."""
-    from scipy.linalg import solve_banded
-
+def galerkin_bands(drift: Drift, peclet: float, count: int) -> np.ndarray:
+    """The Galerkin matrix over |k| <= K = ``count`` (module docstring) in banded storage (bandwidth M
+    = ``drift.harmonics``: a[i, i - m] at [M + m, i - m]), the row k = 0 being c_0 = 1/pi's."""
     bands = drift.harmonics
     w = drift.complex_coefficients
     k = np.arange(-count, count + 1)
@@ -209,9 +207,18 @@ def _modes(drift: Drift, peclet: float, count: int) -> np.ndarray:
         column = count - m
         if 0 <= column < k.size:
             banded[bands + m, column] = 1.0 if m == 0 else 0.0
-    rhs = np.zeros(k.size, dtype=complex)
+    return banded
+
+
+def _modes(drift: Drift, peclet: float, count: int) -> np.ndarray:
+    """c_0..c_K of the Galerkin system truncated at |k| <= K = count: all 2K + 1 modes in one banded
+    solve, whose solution has c_{-k} = conj(c_k)."""
+    from scipy.linalg import solve_banded
+
+    rhs = np.zeros(2 * count + 1, dtype=complex)
     rhs[count] = 1.0 / math.pi
-    return solve_banded((bands, bands), banded, rhs)[count:]
+    bands = drift.harmonics
+    return solve_banded((bands, bands), galerkin_bands(drift, peclet, count), rhs)[count:]
 
 
 def fourier_solution(drift: "Drift | float", peclet: float) -> OrientationStatistics:

@@ -1,0 +1,78 @@
+"""Derivatives of a flexible platelet's stable state in its slip length and rigidity, by the implicit
+function theorem.
+
+The stable state x = (theta, phi_c) solves R(x; p) = 0 with R = (G(theta, phi; p) - theta, Omega(theta,
+phi; p)) (the coupled map's fixed point and zero rotation, :func:`~dynplate.coupled.coupling.coupled_step`)
+and p = (lambda/a, sigma-tilde). Then dx/dp = -(dR/dx)^-1 dR/dp, solved by GMRES
+(:mod:`dynplate.numerics.krylov`) whose products are forward-mode passes through one linearisation of
+the map (one compiled program per panel layout), dR/dp from two more. n0(-1) = sum_j w_j sin theta_j + xi sin theta(-L) is differentiated
+analytically. The derivatives are the discretised state's, on the grid the state is computed on.
+"""
+
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from dynplate.coupled.coupling import CoupledProblem, FlexibleBody, coupled_step, flexible_body
+from dynplate.numerics.krylov import gmres
+from dynplate.runtime.program_cache import persistent_jit
+
+SLIP_LENGTH, RIGIDITY = "slip_length", "rigidity"
+
+
+KRYLOV_TOLERANCE = 1e-12  # relative residual of each solve with dR/dx
+
+
+@persistent_jit
+def _state_derivatives(body: FlexibleBody, theta, phi, slip_length, rigidity):
+    """(dx/dp (M + 1, 2), the Krylov solves' largest relative residual)."""
+
+    def residual(x, p):
+        new, omega, _ = coupled_step(body, x[:-1], x[-1], p[0], p[1])
+        return jnp.concatenate([new - x[:-1], omega[None]])
+
+    x, p = jnp.concatenate([theta, phi[None]]), jnp.stack([slip_length, rigidity])
+    _, along_x = jax.linearize(lambda y: residual(y, p), x)
+    _, along_p = jax.linearize(lambda q: residual(x, q), p)
+    forcing = jax.vmap(along_p)(jnp.eye(2))
+
+    def solve(b):
+        return gmres(along_x, -b, tolerance=KRYLOV_TOLERANCE, max_iterations=x.size)
+
+    solutions = jax.vmap(solve)(forcing)
+    return solutions.x.T, jnp.max(solutions.relative_residual)
+
+
+@dataclass(frozen=True)
+class StateDerivatives:
+    """d phi_c and d n0(-1) in ``slip_length`` and ``rigidity`` (dicts keyed by them), with the relative
+    residual the Krylov solves with dR/dx reached (``KRYLOV_TOLERANCE`` unless dR/dx is near singular:
+    at a fold, where the derivatives diverge)."""
+
+    phi_c: dict
+    deflection: dict
+    krylov_residual: float
+
+
+def state_derivatives(problem: CoupledProblem, theta: np.ndarray, phi: float, rigidity: float) -> StateDerivatives:
+    """The derivatives of the stable state (``theta``, ``phi``) of ``problem`` at ``rigidity`` (a state
+    the equilibrium found; its slip length is the platelet's). A body assembled without the double layer
+    (no slip) is rebuilt with it: the derivative in the slip length needs it."""
+    body = problem.body
+    if not body.slip:
+        body = flexible_body(problem.shape, problem.model, slip=True, symmetric=problem.symmetric, flow=problem.flow)
+    derivative, krylov_residual = _state_derivatives(
+        body, *(jnp.asarray(v, dtype=float) for v in (theta, phi, problem.platelet.slip_length, rigidity))
+    )
+    derivative = np.asarray(derivative)
+    grid = problem.grid
+    left_end = np.asarray(grid.left_end)
+    gradient = np.asarray(grid.weights) * np.cos(theta) + grid.corner_radius * np.cos(left_end @ theta) * left_end
+    keys = (SLIP_LENGTH, RIGIDITY)
+    return StateDerivatives(
+        {key: float(derivative[-1, k]) for k, key in enumerate(keys)},
+        {key: float(gradient @ derivative[:-1, k]) for k, key in enumerate(keys)},
+        float(krylov_residual),
+    )

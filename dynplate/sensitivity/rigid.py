@@ -1,0 +1,128 @@
+"""Derivatives of a rigid platelet's results in its aspect ratio a/b and slip length lambda/a.
+
+Omega(0) comes from the quarter-folded odd system (:class:`~dynplate.stokes.rigid_body.OddRigidBody`),
+here assembled as a function of a/b: the nodes move smoothly with a/b on the panel layout of the
+platelet's own a/b (:func:`~dynplate.geometry.shapes.material_profile`), and one forward-mode pass
+through the profile, the assembly and the solve gives dOmega(0)/d(a/b) and dOmega(0)/d(slip) at the
+cost of about two solves. The derivative is the discretised result's, on the grid the result is
+computed on. From it, exactly:
+
+- B = 1 + 2 Omega(0):  dB = 2 dOmega(0);
+- Omega(phi) = -1/2 + (B/2) cos 2phi:  dOmega(phi) = cos 2phi dOmega(0);
+- phi_c = arccos(1/B)/2 (B > 1):  dphi_c = dB / (2 B sqrt(B^2 - 1));
+- lambda_c (Omega(0; a/b, lambda_c) = 0, implicit function theorem):
+  dlambda_c/d(a/b) = -(dOmega(0)/d(a/b)) / (dOmega(0)/d(slip));
+- the rotational resistance (torque per unit rotation rate), from the same odd system.
+"""
+
+import math
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+
+from dynplate.core.platelet import Discretization, Platelet, require_float64
+from dynplate.geometry import build_shape, rigid_surface, surface_from_points
+from dynplate.geometry.shapes import material_profile
+from dynplate.runtime.program_cache import persistent_jit
+from dynplate.stokes.assembly import near_levels, near_panel_count
+from dynplate.stokes.folded_assembly import assemble_folded_operators
+from dynplate.stokes.solve import factorize, odd_system, solve_odd, solve_odd_resistance
+from dynplate.stokes.symmetry import ODD, quarter_symmetry
+
+ASPECT_RATIO, SLIP_LENGTH = "aspect_ratio", "slip_length"
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """What the differentiated program keeps static: the platelet (its panel layout) and the grid."""
+
+    platelet: Platelet
+    discretization: Discretization
+    near_panels: int
+    levels: int
+
+
+def _odd_outputs(aspect_ratio, slip_length, symmetry, layout: _Layout):
+    """(Omega(0), rotational resistance) at (a/b, lambda/a) on the layout's panels."""
+    material_s, material_eta = material_profile(layout.platelet, layout.discretization, aspect_ratio)
+    surface = surface_from_points(jnp.stack([material_s, material_eta], axis=-1))
+    single, double, _ = assemble_folded_operators(
+        surface, symmetry, ODD, near_panels=layout.near_panels, levels=layout.levels, compact=True
+    )
+    system = odd_system(surface, symmetry, single, double)
+    omega_zero = solve_odd(surface, symmetry, factorize(system.at(slip_length)), system.slip).omega - 0.5
+    return jnp.stack([omega_zero, solve_odd_resistance(surface, symmetry, system, slip_length)[0]])
+
+
+@persistent_jit(static_argnames="layout")
+def _odd_tangents(aspect_ratio, slip_length, symmetry, layout: _Layout):
+    """(values (2,), derivatives (2, 2)): Omega(0) and the resistance, and their derivatives in
+    (a/b, slip), by two forward-mode passes."""
+
+    def outputs(parameters):
+        return _odd_outputs(parameters[0], parameters[1], symmetry, layout)
+
+    parameters = jnp.stack([aspect_ratio, slip_length])
+    values, jvp = jax.linearize(outputs, parameters)
+    return values, jax.vmap(jvp, out_axes=1)(jnp.eye(2))
+
+
+@dataclass(frozen=True)
+class RigidDerivatives:
+    """Omega(0) and the rotational resistance of a rigid platelet with their derivatives in a/b and
+    slip (``omega_zero_derivative``, ``resistance_derivative``: dicts keyed "aspect_ratio",
+    "slip_length"), on one discretisation."""
+
+    omega_zero: float
+    resistance: float
+    omega_zero_derivative: dict
+    resistance_derivative: dict
+
+    @property
+    def bretherton(self) -> float:
+        return 1.0 + 2.0 * self.omega_zero
+
+    def bretherton_derivative(self) -> dict:
+        """dB = 2 dOmega(0)."""
+        return {key: 2.0 * value for key, value in self.omega_zero_derivative.items()}
+
+    def omega_derivative(self, phi: float) -> dict:
+        """dOmega(phi) = cos 2phi dOmega(0)."""
+        return {key: math.cos(2.0 * phi) * value for key, value in self.omega_zero_derivative.items()}
+
+    def aligned_angle_derivative(self) -> dict | None:
+        """dphi_c = dB / (2 B sqrt(B^2 - 1)); None where the body tumbles (B <= 1)."""
+        b = self.bretherton
+        if not b > 1.0:
+            return None
+        return {key: value / (2.0 * b * math.sqrt(b * b - 1.0)) for key, value in self.bretherton_derivative().items()}
+
+    def critical_slip_derivative(self) -> dict:
+        """dlambda_c/d(a/b) at a root Omega(0) = 0 (implicit function theorem); these derivatives must be
+        taken at lambda_c."""
+        return {ASPECT_RATIO: -self.omega_zero_derivative[ASPECT_RATIO] / self.omega_zero_derivative[SLIP_LENGTH]}
+
+
+def rigid_derivatives(
+    platelet: Platelet, discretization: Discretization = Discretization(), slip_length: float | None = None
+) -> RigidDerivatives:
+    """Omega(0), the resistance and their derivatives for ``platelet`` (at ``slip_length`` instead of
+    its own where given) on ``discretization``."""
+    require_float64()
+    if platelet.shape == "circle":
+        raise ValueError("a circle has no aspect ratio: its Omega = -1/2 at every slip length")
+    slip = platelet.slip_length if slip_length is None else slip_length
+    surface = rigid_surface(build_shape(platelet, discretization))
+    near_panels = near_panel_count(surface)
+    layout = _Layout(platelet, discretization, near_panels, near_levels(surface, near_panels))
+    values, derivatives = _odd_tangents(
+        jnp.asarray(platelet.aspect_ratio, dtype=float), jnp.asarray(slip, dtype=float), quarter_symmetry(surface), layout
+    )
+    keys = (ASPECT_RATIO, SLIP_LENGTH)
+    return RigidDerivatives(
+        float(values[0]),
+        float(values[1]),
+        {key: float(derivatives[0, k]) for k, key in enumerate(keys)},
+        {key: float(derivatives[1, k]) for k, key in enumerate(keys)},
+    )
