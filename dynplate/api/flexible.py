@@ -4,7 +4,7 @@ and the tumbling period of a flexible one from its quasi-static states, neither 
 from collections.abc import Callable, Sequence
 
 from dynplate.api.result import Result
-from dynplate.api.scenes import SceneLike, as_scene
+from dynplate.api.scenes import SceneLike, as_scene, with_sensitivities
 from dynplate.core.flow import require_shear
 from dynplate.core.limits import DEFAULT_PERIOD_TOLERANCE
 from dynplate.core.validation import check_period_options
@@ -16,12 +16,14 @@ def equilibrium(
     overrides: Sequence[str] = (),
     tolerance: float | None = None,
     progress: Callable[[float, str], None] | None = None,
+    sensitivities: bool | None = None,
 ) -> Result:
     """phi_c, the deflection n0(-1) and the branch followed to them (``dynplate equilibrium``), with
     the accuracy and health fields; ``tolerance`` (relative, phi_c and n0(-1)) overrides the scene's
     ``numerics.tolerance``. A scene in physical units adds ``physical`` (phi_c in degrees, the
-    deflection in nm)."""
-    scene = as_scene(scene, overrides, tolerance)
+    deflection in nm). ``sensitivities`` (default: the scene's ``numerics.sensitivities``) adds the
+    exact derivatives of phi_c and n0(-1) (:mod:`dynplate.sensitivity.tasks`)."""
+    scene = with_sensitivities(as_scene(scene, overrides, tolerance), sensitivities)
     require_shear(scene.flow, "equilibrium")
     from dynplate.core.platelet import require_float64
 

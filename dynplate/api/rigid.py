@@ -30,11 +30,13 @@ def omega(
     *,
     discretization: Discretization | None = None,
     tolerance: float | None = None,
+    sensitivities: bool = False,
 ) -> Result:
     """Omega = dphi/dt of the free rigid ``platelet`` at orientation ``phi`` (radians) in u = y e_x,
     with B, the accuracy fields and the solve's health (``dynplate omega``). ``tolerance``: the
     absolute accuracy of Omega asked for (the discretisation is chosen for it); ``discretization``:
-    a fixed one instead."""
+    a fixed one instead. ``sensitivities``: add dOmega and dB in a/b and the slip length
+    (:mod:`dynplate.sensitivity.tasks`)."""
     from dynplate.core.platelet import require_float64
 
     phi = check_real("phi", phi)
@@ -50,24 +52,26 @@ def omega(
         refinement = rotation_rate_to_tolerance(platelet, phi, refine_to)
         result = refinement.result
         accuracy = {**refinement.record(), "tolerance": refine_to, "converged": refinement.converged}
-    return Result(
-        "omega",
-        {
-            "omega": result.omega,
-            "bretherton": result.bretherton,
-            "phi": phi,
-            "shape": platelet.shape,
-            "aspect_ratio": platelet.aspect_ratio,
-            "layers": platelet.layers,
-            "slip_length": platelet.slip_length,
-            "slip_over_b": platelet.slip_length * platelet.ratio,
-            **accuracy,
-            "nodes": int(result.nodes.shape[0]),
-            "quadrature_resolved": result.quadrature_resolved,
-            **health_record(result.health, refine_to, "Omega"),
-            "wall_time_s": time.perf_counter() - start,
-        },
-    )
+    record = {
+        "omega": result.omega,
+        "bretherton": result.bretherton,
+        "phi": phi,
+        "shape": platelet.shape,
+        "aspect_ratio": platelet.aspect_ratio,
+        "layers": platelet.layers,
+        "slip_length": platelet.slip_length,
+        "slip_over_b": platelet.slip_length * platelet.ratio,
+        **accuracy,
+        "nodes": int(result.nodes.shape[0]),
+        "quadrature_resolved": result.quadrature_resolved,
+        **health_record(result.health, refine_to, "Omega"),
+        "wall_time_s": time.perf_counter() - start,
+    }
+    if sensitivities:
+        from dynplate.sensitivity.tasks import discretization_of, omega_sensitivities
+
+        record["sensitivities"] = omega_sensitivities(platelet, discretization_of(record), phi)
+    return Result("omega", record)
 
 
 def critical_slip(
@@ -77,12 +81,14 @@ def critical_slip(
     method: str = "omega",
     discretization: Discretization | None = None,
     tolerance: float | None = None,
+    sensitivities: bool = False,
 ) -> Result:
     """The critical slip length lambda_c of ``platelet`` (its own slip length is ignored), rigid or at
     ``rigidity`` (``dynplate critical-slip``). ``method``: "omega" (the root of Omega(phi = 0) with
     the shape there) or "trajectory" (the slip separating aligning from tumbling quasi-static
     trajectories from phi0 = 0, the paper's definition). ``tolerance``: the relative accuracy of
-    lambda_c asked for; ``discretization``: a fixed one instead."""
+    lambda_c asked for; ``discretization``: a fixed one instead. ``sensitivities``: add dlambda_c in
+    a/b (rigid) or in the rigidity (flexible, method "omega")."""
     from functools import partial
 
     from dynplate.core.platelet import require_float64
@@ -90,6 +96,11 @@ def critical_slip(
     rigidity = check_real("rigidity", rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     if method not in CRITICAL_SLIP_METHODS:
         raise ParameterError(f"method = {method!r}: choose one of {', '.join(CRITICAL_SLIP_METHODS)}")
+    if sensitivities and method == "trajectory":
+        raise ParameterError(
+            "--sensitivities with method = 'trajectory': the bisection on trajectory outcomes has no "
+            "derivative; use method 'omega'"
+        )
     fixed, refine_to, accuracy = _accuracy_request(discretization, tolerance)
     require_float64()
     from dynplate.stokes.critical_slip import CriticalSlip
@@ -131,20 +142,22 @@ def critical_slip(
         details = {"omega_residual": result.omega_residual}
     if isinstance(result, CriticalSlip) and result.health is not None:
         details |= health_record(result.health, refine_to, "lambda_c (relative)", result.rounding_error)
-    return Result(
-        "critical-slip",
-        {
-            "slip_length": result.slip_length,
-            "slip_over_b": result.slip_over_b,
-            "converged": converged,
-            "message": result.message,
-            "method": method,
-            **details,
-            "evaluations": result.evaluations,
-            "aspect_ratio": platelet.aspect_ratio,
-            "layers": platelet.layers,
-            "rigidity": rigidity,
-            **accuracy,
-            "wall_time_s": time.perf_counter() - start,
-        },
-    )
+    record = {
+        "slip_length": result.slip_length,
+        "slip_over_b": result.slip_over_b,
+        "converged": converged,
+        "message": result.message,
+        "method": method,
+        **details,
+        "evaluations": result.evaluations,
+        "aspect_ratio": platelet.aspect_ratio,
+        "layers": platelet.layers,
+        "rigidity": rigidity,
+        **accuracy,
+        "wall_time_s": time.perf_counter() - start,
+    }
+    if sensitivities and converged and result.slip_length > 0.0:
+        from dynplate.sensitivity.tasks import critical_slip_sensitivities, discretization_of
+
+        record["sensitivities"] = critical_slip_sensitivities(platelet, discretization_of(record), result, rigidity)
+    return Result("critical-slip", record)

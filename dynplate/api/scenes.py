@@ -2,6 +2,7 @@
 overrides, and the tolerance a command asks of it."""
 
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from dynplate.core.scene import Scene, load_scene, with_tolerance
@@ -18,6 +19,13 @@ def as_scene(scene: SceneLike, overrides: Sequence[str] = (), tolerance: float |
     elif overrides:
         raise TypeError("overrides apply to a scene file; edit a Scene with dataclasses.replace")
     return with_tolerance(scene, None if tolerance is None else check_tolerance("tolerance", tolerance))
+
+
+def with_sensitivities(scene: Scene, sensitivities: bool | None) -> Scene:
+    """``scene`` with ``numerics.sensitivities`` set to ``sensitivities`` (None: as the scene has it)."""
+    if sensitivities is None or sensitivities == scene.numerics.sensitivities:
+        return scene
+    return replace(scene, numerics=replace(scene.numerics, sensitivities=bool(sensitivities)))
 
 
 def scene_name(scene: SceneLike) -> str:

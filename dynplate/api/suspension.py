@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from dynplate.api.result import Result
-from dynplate.api.scenes import SceneLike, as_scene
+from dynplate.api.scenes import SceneLike, as_scene, with_sensitivities
 from dynplate.api.suspension_checks import check_peclet, check_rheology_options, check_sweep
 from dynplate.core.flow import require_shear
 from dynplate.suspension.fokker_planck import PECLET_RANGE
@@ -22,12 +22,14 @@ def brownian(
     peclet: float | None = None,
     peclet_sweep: Sweep = None,
     output: str | Path | None = None,
+    sensitivities: bool | None = None,
 ) -> Result:
     """The steady orientation distribution at ``peclet`` (default: the scene's ``run.peclet``, else its
     [physical] temperature and depth): moments, most probable angle, mean rotation rate, critical Pe
     (``dynplate brownian``); ``peclet_sweep`` adds the order parameter and mean rate over a range of
-    Pe, drawn to ``output`` (``to_dataset("peclet_sweep")``)."""
-    scene = as_scene(scene, overrides)
+    Pe, drawn to ``output`` (``to_dataset("peclet_sweep")``). ``sensitivities`` (default: the scene's
+    ``numerics.sensitivities``) adds the moments' exact derivatives (:mod:`dynplate.sensitivity.tasks`)."""
+    scene = with_sensitivities(as_scene(scene, overrides), sensitivities)
     require_shear(scene.flow, "brownian")
     check_sweep("--peclet-sweep", list(peclet_sweep) if peclet_sweep else None, *PECLET_RANGE, output)
     check_peclet(scene, peclet)
@@ -37,15 +39,23 @@ def brownian(
     import numpy as np
 
     from dynplate.plots.suspension import plot_peclet_sweep
-    from dynplate.suspension.fokker_planck import critical_peclet, fourier_solution
+    from dynplate.suspension.fokker_planck import critical_peclet, fourier_solution, order_parameter
     from dynplate.suspension.fokker_planck import peclet_sweep as sweep_peclet
     from dynplate.suspension.scene_drift import scene_drift, scene_peclet
 
     start = time.perf_counter()
     drift = scene_drift(scene)
+    peclet_from_physical = peclet is None and scene.run.peclet is None
     peclet = scene_peclet(scene, peclet, drift.resistance)
     statistics = fourier_solution(drift.drift, peclet)
     record = {**statistics.record(), **drift.record, "critical_peclet": critical_peclet(drift.drift)}
+    record["order_parameter"] = order_parameter(statistics)
+    if scene.numerics.sensitivities and statistics.converged:
+        from dynplate.sensitivity.tasks import brownian_sensitivities
+
+        record["sensitivities"] = brownian_sensitivities(
+            scene, drift, statistics, peclet_from_physical=peclet_from_physical
+        )
     if peclet_sweep is not None:
         low, high, count = peclet_sweep
         swept = sweep_peclet(drift.drift, np.geomspace(low, high, int(count)))

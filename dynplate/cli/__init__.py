@@ -71,7 +71,9 @@ def _omega(args: argparse.Namespace) -> dict:
     discretization = _discretization(args)
     check_real("phi", args.phi)
     enable_float64()
-    return omega(platelet, args.phi, discretization=discretization, tolerance=args.tolerance).to_dict()
+    return omega(
+        platelet, args.phi, discretization=discretization, tolerance=args.tolerance, sensitivities=args.sensitivities
+    ).to_dict()
 
 
 def _critical_slip(args: argparse.Namespace) -> dict:
@@ -82,7 +84,12 @@ def _critical_slip(args: argparse.Namespace) -> dict:
     check_real("rigidity", args.rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     enable_float64()
     return critical_slip(
-        platelet, rigidity=args.rigidity, method=args.method, discretization=discretization, tolerance=args.tolerance
+        platelet,
+        rigidity=args.rigidity,
+        method=args.method,
+        discretization=discretization,
+        tolerance=args.tolerance,
+        sensitivities=args.sensitivities,
     ).to_dict()
 
 
@@ -136,7 +143,7 @@ def _equilibrium(args: argparse.Namespace) -> dict:
 
     bar = ProgressBar(f"equilibrium {Path(args.scene).name}")
     try:
-        return equilibrium(scene, progress=bar).to_dict()
+        return equilibrium(scene, progress=bar, sensitivities=args.sensitivities or None).to_dict()
     finally:
         bar.close()
 
@@ -162,7 +169,11 @@ def _brownian(args: argparse.Namespace) -> dict:
     check_peclet(scene, args.peclet)
     enable_float64()
     return brownian(
-        scene, peclet=args.peclet, peclet_sweep=_sweep_option(args.peclet_sweep), output=args.output
+        scene,
+        peclet=args.peclet,
+        peclet_sweep=_sweep_option(args.peclet_sweep),
+        output=args.output,
+        sensitivities=args.sensitivities or None,
     ).to_dict()
 
 
@@ -184,6 +195,7 @@ def _rheology(args: argparse.Namespace) -> dict:
         peclet_sweep=_sweep_option(args.peclet_sweep),
         slip_sweep=_sweep_option(args.slip_sweep),
         output=args.output,
+        sensitivities=args.sensitivities or None,
     ).to_dict()
 
 

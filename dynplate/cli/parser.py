@@ -62,6 +62,15 @@ def _add_sweep(command: argparse.ArgumentParser, option: str, text: str) -> None
     )
 
 
+def _add_sensitivities(command: argparse.ArgumentParser, what: str) -> None:
+    command.add_argument(
+        "--sensitivities",
+        action="store_true",
+        help=f"add the exact derivatives of {what} (forward mode through the solves, implicit "
+        "differentiation at roots; no finite differences)",
+    )
+
+
 def _add_overrides(command: argparse.ArgumentParser) -> None:
     command.add_argument(
         "--set",
@@ -91,6 +100,7 @@ def parser() -> argparse.ArgumentParser:
     omega.add_argument("--slip-length", type=float, default=0.0, help="lambda/a >= 0")
     omega.add_argument("--phi", type=float, default=0.0, help="orientation angle (radians)")
     _add_discretization(omega, "Omega (absolute, in units of the shear rate)")
+    _add_sensitivities(omega, "Omega and B in a/b and the slip length")
 
     critical = commands.add_parser(
         "critical-slip",
@@ -115,6 +125,7 @@ def parser() -> argparse.ArgumentParser:
         "bisection to --tolerance/4, default width 1e-4)",
     )
     _add_discretization(critical, "lambda_c (relative)")
+    _add_sensitivities(critical, "lambda_c in a/b (rigid) or the rigidity (flexible, --method omega)")
 
     simulate = commands.add_parser("simulate", help="integrate phi(t) for a scene, write an HDF5 trajectory")
     simulate.add_argument("scene", help="scene file (TOML), see examples/scenes/")
@@ -138,6 +149,7 @@ def parser() -> argparse.ArgumentParser:
     equilibrium.add_argument("scene", help="scene file (TOML) with a finite platelet.rigidity")
     _add_overrides(equilibrium)
     _add_scene_tolerance(equilibrium, "phi_c and n0(-1)")
+    _add_sensitivities(equilibrium, "phi_c and n0(-1) in the scene's parameters (also numerics.sensitivities)")
     equilibrium.add_argument("--json", action="store_true", help="print one JSON object")
 
     period = commands.add_parser(
@@ -182,6 +194,7 @@ def parser() -> argparse.ArgumentParser:
     )
     _add_sweep(brownian, "--peclet-sweep", "the order parameter and mean rotation rate at COUNT Pe from START to STOP")
     brownian.add_argument("-o", "--output", default=None, help="PNG of the Pe sweep")
+    _add_sensitivities(brownian, "the moments in Pe and the scene's parameters (also numerics.sensitivities)")
     _add_overrides(brownian)
     brownian.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -209,6 +222,9 @@ def parser() -> argparse.ArgumentParser:
         "[eta] and the normal stress coefficient at COUNT slip lengths lambda/a (Brownian too with a Pe)",
     )
     rheology.add_argument("-o", "--output", default=None, help="PNG of the sweep")
+    _add_sensitivities(
+        rheology, "[eta] and the normal stress coefficient in the scene's parameters (also numerics.sensitivities)"
+    )
     _add_overrides(rheology)
     rheology.add_argument("--json", action="store_true", help="print one JSON object")
 

@@ -38,6 +38,8 @@ TOML layout (all lengths in units of the half-length a, time in 1/shear rate)::
     max_steps = 100000        # accepted + rejected steps over the whole run
     chunks = 50               # the run is written to disk (and the progress bar moves) this often
     shape_modes = 24          # the dynamic shape mode: Chebyshev modes of the tangent angle
+    sensitivities = false     # equilibrium, brownian, rheology: add the exact derivatives of the
+                              # results in the scene's parameters (dynplate.sensitivity)
     quasi_static = "direct"   # flexible trajectories: "direct" solves the quasi-static shape in every
                               # right-hand side; "tabulated" tabulates Omega*(phi), theta*(phi) once
                               # and interpolates them (dynplate.dynamics.tabulation)
@@ -191,9 +193,12 @@ class NumericsSection:
     chunks: int = 50
     quasi_static: str = "direct"
     shape_modes: int = DEFAULT_SHAPE_MODES
+    sensitivities: bool = False
 
     def __post_init__(self) -> None:
         self.discretization()
+        if not isinstance(self.sensitivities, bool):
+            raise ParameterError(f"numerics.sensitivities = {self.sensitivities!r}: give true or false")
         object.__setattr__(
             self,
             "shape_modes",
@@ -291,6 +296,7 @@ _EXPECTED_TYPES = {  # what a TOML value may be, by key: catches "aspect_ratio =
     "perturbation_mode": (str,),
     "initial_shape": (str,),
     "shape_modes": (int, float),
+    "sensitivities": (bool,),
 }
 # Keys written to a scene's TOML only where they differ from their default, so that the text of a scene
 # that does not use them stays what it was before they existed (resume and sweep keys compare it).
@@ -299,6 +305,7 @@ OPTIONAL_KEYS = {
     ("run", "perturbation_amplitude"): 1e-3,
     ("run", "initial_shape"): "straight",
     ("numerics", "shape_modes"): DEFAULT_SHAPE_MODES,
+    ("numerics", "sensitivities"): False,
     ("model", "shape_dynamics"): "quasi_static",
 }
 

@@ -97,7 +97,7 @@ def flexible_critical_slip_length(
     except _NoShape as error:
         return result(float("nan"), False, float("nan"), str(error))
     message = "converged" if info.converged else f"Brent root solve stopped: {info.flag}"
-    return result(float(root), bool(info.converged), residual, message)
+    return replace(result(float(root), bool(info.converged), residual, message), root_shape=shape_guess)
 
 
 def flexible_critical_slip_to_tolerance(

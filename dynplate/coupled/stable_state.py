@@ -118,9 +118,11 @@ def _coupled_problem(scene: Scene) -> CoupledProblem:
 @dataclass(frozen=True)
 class _Equilibrium:
     """A stable state without its coupled health: the JSON-ready ``record``, and the ``problem`` and
-    ``final`` branch state the health is computed from (None where there is none)."""
+    ``final`` branch state the health is computed from (None where there is none), on the grid of
+    ``scene``."""
 
     record: dict
+    scene: Scene
     problem: CoupledProblem | None = None
     final: BranchPoint | None = None
 
@@ -145,11 +147,14 @@ def _equilibrium(start: _FlatStart, progress: Callable | None, coarse_tracks: di
                 "deflection": None,
                 "status": f"no stable state: the rigid body tumbles (B = {law.bretherton:.6g} "
                 "<= 1), so the flexible one has no branch to continue from",
-            }
+            },
+            scene,
         )
     rigid_phi = law.aligned_angle
     if start.problem is None:
-        return _Equilibrium({**record, "converged": True, "phi_c": rigid_phi, "deflection": 0.0, "status": "rigid"})
+        return _Equilibrium(
+            {**record, "converged": True, "phi_c": rigid_phi, "deflection": 0.0, "status": "rigid"}, scene
+        )
     branch = track_two_grid(
         start.problem,
         [scene.platelet.rigidity],
@@ -185,15 +190,32 @@ def _equilibrium(start: _FlatStart, progress: Callable | None, coarse_tracks: di
         record.update(
             fold_rigidity=branch.fold.rigidity, fold_phi_c=branch.fold.phi, fold_deflection=branch.fold.deflection
         )
-    return _Equilibrium(record, start.problem, final)
+    return _Equilibrium(record, scene, start.problem, final)
 
 
 def _with_health(state: _Equilibrium, scene: Scene) -> dict:
-    """The state's record with the coupled health of its final state, where it has one."""
+    """The state's record with the coupled health of its final state, where it has one, and its
+    sensitivities where the scene asks for them."""
+    record = state.record
+    if state.final is not None:
+        final = state.final
+        coupled = coupled_health(
+            state.problem, final.rigidity, final.theta, final.phi, tolerance=scene.numerics.tolerance
+        ).record()
+        record = {**record, **coupled, "warnings": record["warnings"] + coupled["warnings"]}
+    if scene.numerics.sensitivities:
+        record = {**record, "sensitivities": _sensitivities(state, scene)}
+    return record
+
+
+def _sensitivities(state: _Equilibrium, scene: Scene) -> dict | None:
+    """The derivatives of phi_c and n0(-1) (:mod:`dynplate.sensitivity.tasks`); None where there is no
+    converged stable state to differentiate."""
+    from dynplate.sensitivity.tasks import flexible_equilibrium_sensitivities, rigid_equilibrium_sensitivities
+
+    if not state.record["converged"]:
+        return None
     if state.final is None:
-        return state.record
+        return rigid_equilibrium_sensitivities(scene, state.scene.numerics.discretization())
     final = state.final
-    coupled = coupled_health(
-        state.problem, final.rigidity, final.theta, final.phi, tolerance=scene.numerics.tolerance
-    ).record()
-    return {**state.record, **coupled, "warnings": state.record["warnings"] + coupled["warnings"]}
+    return flexible_equilibrium_sensitivities(scene, state.problem, final.theta, final.phi, final.rigidity)

@@ -16,7 +16,8 @@ computed on. From it, exactly:
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import jax
 import jax.numpy as jnp
@@ -27,7 +28,8 @@ from dynplate.geometry.shapes import material_profile
 from dynplate.runtime.program_cache import persistent_jit
 from dynplate.stokes.assembly import near_levels, near_panel_count
 from dynplate.stokes.folded_assembly import assemble_folded_operators
-from dynplate.stokes.solve import factorize, odd_system, solve_odd, solve_odd_resistance
+from dynplate.stokes.rigid_body import OddRigidBody, assemble_odd_body
+from dynplate.stokes.solve import OddSystem, factorize, odd_system, solve_odd, solve_odd_resistance
 from dynplate.stokes.symmetry import ODD, quarter_symmetry
 
 ASPECT_RATIO, SLIP_LENGTH = "aspect_ratio", "slip_length"
@@ -98,28 +100,72 @@ class RigidDerivatives:
             return None
         return {key: value / (2.0 * b * math.sqrt(b * b - 1.0)) for key, value in self.bretherton_derivative().items()}
 
+    def aligned_angle(self) -> float | None:
+        """phi_c = arctan(2 sqrt(Omega(0) (1 + Omega(0)))) / 2 (cancellation-free near B = 1); None
+        where the body tumbles."""
+        w = self.omega_zero
+        return 0.5 * math.atan(2.0 * math.sqrt(w * (1.0 + w))) if w > 0.0 else None
+
+    def period(self) -> float | None:
+        """The tumbling period 2 pi / sqrt(1 - B^2) (|B| < 1), else None."""
+        b = self.bretherton
+        return 2.0 * math.pi / math.sqrt((1.0 - b) * (1.0 + b)) if abs(b) < 1.0 else None
+
+    def period_derivative(self) -> dict | None:
+        """dT = 2 pi B dB / (1 - B^2)^(3/2); None where the body does not tumble."""
+        b = self.bretherton
+        if not abs(b) < 1.0:
+            return None
+        factor = 2.0 * math.pi * b / ((1.0 - b) * (1.0 + b)) ** 1.5
+        return {key: factor * value for key, value in self.bretherton_derivative().items()}
+
     def critical_slip_derivative(self) -> dict:
         """dlambda_c/d(a/b) at a root Omega(0) = 0 (implicit function theorem); these derivatives must be
         taken at lambda_c."""
         return {ASPECT_RATIO: -self.omega_zero_derivative[ASPECT_RATIO] / self.omega_zero_derivative[SLIP_LENGTH]}
 
 
+@persistent_jit
+def _slip_tangents(surface, symmetry, system: OddSystem, slip_length):
+    """(values (2,), derivatives (2, 1)) of Omega(0) and the resistance in the slip alone: the
+    assembled odd system is the same at every slip length."""
+
+    def outputs(slip):
+        omega_zero = solve_odd(surface, symmetry, factorize(system.at(slip)), system.slip).omega - 0.5
+        return jnp.stack([omega_zero, solve_odd_resistance(surface, symmetry, system, slip)[0]])
+
+    values, derivative = jax.jvp(outputs, (slip_length,), (jnp.ones_like(slip_length),))
+    return values, derivative[:, None]
+
+
+@lru_cache(maxsize=8)
+def _odd_body(platelet: Platelet, discretization: Discretization) -> OddRigidBody:
+    """The odd system of a platelet (its slip length set to 0: the assembly does not depend on it), kept
+    for the next evaluation at another slip length (a fit of the slip assembles once)."""
+    return assemble_odd_body(platelet, discretization)
+
+
 def rigid_derivatives(
-    platelet: Platelet, discretization: Discretization = Discretization(), slip_length: float | None = None
+    platelet: Platelet, discretization: Discretization = Discretization(), *, aspect_ratio: bool = True
 ) -> RigidDerivatives:
-    """Omega(0), the resistance and their derivatives for ``platelet`` (at ``slip_length`` instead of
-    its own where given) on ``discretization``."""
+    """Omega(0), the resistance and their derivatives for ``platelet`` on ``discretization``: in the
+    slip length, and in a/b where ``aspect_ratio`` (the costlier pass through the assembly)."""
     require_float64()
     if platelet.shape == "circle":
         raise ValueError("a circle has no aspect ratio: its Omega = -1/2 at every slip length")
-    slip = platelet.slip_length if slip_length is None else slip_length
-    surface = rigid_surface(build_shape(platelet, discretization))
-    near_panels = near_panel_count(surface)
-    layout = _Layout(platelet, discretization, near_panels, near_levels(surface, near_panels))
-    values, derivatives = _odd_tangents(
-        jnp.asarray(platelet.aspect_ratio, dtype=float), jnp.asarray(slip, dtype=float), quarter_symmetry(surface), layout
-    )
-    keys = (ASPECT_RATIO, SLIP_LENGTH)
+    slip = jnp.asarray(platelet.slip_length, dtype=float)
+    if aspect_ratio:
+        surface = rigid_surface(build_shape(platelet, discretization))
+        near_panels = near_panel_count(surface)
+        layout = _Layout(platelet, discretization, near_panels, near_levels(surface, near_panels))
+        values, derivatives = _odd_tangents(
+            jnp.asarray(platelet.aspect_ratio, dtype=float), slip, quarter_symmetry(surface), layout
+        )
+        keys: tuple[str, ...] = (ASPECT_RATIO, SLIP_LENGTH)
+    else:
+        body = _odd_body(replace(platelet, slip_length=0.0), discretization)
+        values, derivatives = _slip_tangents(body.surface, body.symmetry, body.system, slip)
+        keys = (SLIP_LENGTH,)
     return RigidDerivatives(
         float(values[0]),
         float(values[1]),

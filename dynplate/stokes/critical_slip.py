@@ -36,6 +36,8 @@ class CriticalSlip:
     health : the health of the last solve at the root (:mod:`dynplate.stokes.health`; None where there
         is no root or for a flexible body);  rounding_error : the relative rounding error of lambda_c
         it implies, rounding_error(Omega) / (lambda_c |dOmega(0)/d(slip)|).
+    root_shape : a flexible body's quasi-static tangent angles theta at phi = 0 at the root (None for a
+        rigid one), what the root's derivative in the rigidity starts from.
     """
 
     slip_length: float
@@ -47,6 +49,7 @@ class CriticalSlip:
     wall_time_s: float
     health: SolveHealth | None = None
     rounding_error: float = float("nan")
+    root_shape: np.ndarray | None = None
 
 
 def _newton_in_bracket(

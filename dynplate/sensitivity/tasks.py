@@ -1,0 +1,233 @@
+"""The ``sensitivities`` field of each command's record: the derivative of each headline result with
+respect to each continuous scene parameter (keys as a scene or ``--set`` names them), and in physical
+units as well where the scene has a ``[physical]`` section (:mod:`dynplate.sensitivity.physical`).
+
+Which parameters each result is differentiated in:
+
+- omega, critical-slip (rigid), a rigid scene's equilibrium, Brownian statistics and rheology:
+  ``platelet.aspect_ratio`` and ``platelet.slip_length`` (forward mode through the BIM,
+  :mod:`dynplate.sensitivity.rigid`);
+- a flexible scene's equilibrium: ``platelet.slip_length`` and ``platelet.rigidity`` (the implicit
+  function theorem at the stable state, :mod:`dynplate.sensitivity.equilibrium`); the flexible
+  critical slip: ``platelet.rigidity``;
+- Brownian statistics: ``run.peclet`` as well (the Fokker-Planck tangent,
+  :mod:`dynplate.sensitivity.brownian`).
+
+What is not differentiated is listed under ``not_differentiated`` with the reason.
+"""
+
+import time
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from dynplate.core.platelet import Discretization, Platelet
+from dynplate.core.scene import Scene
+from dynplate.sensitivity.physical import (
+    ASPECT_RATIO,
+    PECLET,
+    PHYSICAL_UNITS,
+    RIGIDITY,
+    SLIP_LENGTH,
+    nondimensional_jacobian,
+    physical_derivatives,
+    physical_parameters,
+)
+from dynplate.sensitivity.rigid import RigidDerivatives, rigid_derivatives
+
+if TYPE_CHECKING:
+    from dynplate.coupled.coupling import CoupledProblem
+
+METHOD = (
+    "exact: forward-mode derivatives through the assembly and solves, the implicit function theorem at "
+    "roots and fixed points (no finite differences), on the discretisation the results are computed on"
+)
+FLEXIBLE_ASPECT_RATIO = (
+    "not differentiated for a flexible platelet (its beam grid and edge pieces are laid out for one a/b)"
+)
+_SCENE_KEYS = {"aspect_ratio": ASPECT_RATIO, "slip_length": SLIP_LENGTH, "rigidity": RIGIDITY, "peclet": PECLET}
+
+
+def _keyed(derivatives: dict) -> dict:
+    """Derivatives keyed by the solver's names -> keyed by the scene's."""
+    return {_SCENE_KEYS[key]: value for key, value in derivatives.items()}
+
+
+def discretization_of(record: dict) -> Discretization:
+    """The discretisation a record's results were computed on (its accuracy fields)."""
+    return Discretization(record["resolution"], record["nodes_per_panel"], record["joint_levels"])
+
+
+def sensitivity_record(
+    parameters: dict,
+    derivatives: dict,
+    *,
+    started: float,
+    not_differentiated: dict | None = None,
+    physical: dict | None = None,
+) -> dict:
+    """The ``sensitivities`` field: {result: {parameter: derivative}} at the ``parameters``' values."""
+    record = {"parameters": parameters, "derivatives": derivatives, "method": METHOD}
+    if not_differentiated:
+        record["not_differentiated"] = not_differentiated
+    if physical:
+        record |= physical
+    return record | {"wall_time_s": time.perf_counter() - started}
+
+
+def _physical_part(
+    scene: Scene, values: dict, derivatives: dict, *, peclet: float | None = None, rigid: RigidDerivatives | None = None
+) -> dict | None:
+    """The physical-units part of a record, where the scene has a [physical] section: ``peclet`` where
+    the Peclet number comes from it (then ``rigid``'s resistance derivatives enter)."""
+    if scene.physical is None:
+        return None
+    parameters = physical_parameters(scene.physical, rigid=scene.platelet.is_rigid)
+    jacobian = nondimensional_jacobian(
+        scene.physical,
+        parameters,
+        peclet=peclet,
+        resistance=None if rigid is None else rigid.resistance,
+        resistance_derivative=None if rigid is None else rigid.resistance_derivative,
+    )
+    # an input that moves a number the results are not differentiated in (a flexible body's a/b) has no
+    # derivative: it is listed, not reported without that share
+    differentiated = set().union(*(row.keys() for row in derivatives.values()))
+    missing = {
+        key: f"moves {', '.join(sorted(q for q in jacobian if key in jacobian[q] and q not in differentiated))}, "
+        "which is not differentiated"
+        for key in parameters
+        if any(key in jacobian[q] and q not in differentiated for q in jacobian)
+    }
+    kept = {key: value for key, value in parameters.items() if key not in missing}
+    part = {
+        "physical_parameters": kept,
+        "physical_units": {key: PHYSICAL_UNITS[key] for key in kept},
+        "physical_derivatives": physical_derivatives(scene.physical, kept, jacobian, values, derivatives),
+    }
+    return part | ({"physical_not_differentiated": missing} if missing else {})
+
+
+def omega_sensitivities(platelet: Platelet, discretization: Discretization, phi: float) -> dict:
+    """dOmega(phi) and dB of a rigid platelet."""
+    started = time.perf_counter()
+    parameters = {SLIP_LENGTH: platelet.slip_length}
+    if platelet.shape == "circle":  # Omega = -1/2 at every slip length: the circle has no slip to feel
+        zero = {SLIP_LENGTH: 0.0}
+        return sensitivity_record(
+            parameters,
+            {"omega": zero, "bretherton": zero},
+            started=started,
+            not_differentiated={ASPECT_RATIO: "a circle has none"},
+        )
+    rigid = rigid_derivatives(platelet, discretization)
+    return sensitivity_record(
+        {ASPECT_RATIO: platelet.aspect_ratio, **parameters},
+        {"omega": _keyed(rigid.omega_derivative(phi)), "bretherton": _keyed(rigid.bretherton_derivative())},
+        started=started,
+    )
+
+
+def critical_slip_sensitivities(
+    platelet: Platelet, discretization: Discretization, found, rigidity: float, model=None
+) -> dict:
+    """dlambda_c (and d(lambda_c / b)) of the critical slip ``found``: in a/b for a rigid body, in the
+    rigidity for a flexible one (at the shape ``found.root_shape``)."""
+    started = time.perf_counter()
+    slip = found.slip_length
+    if found.root_shape is None:
+        rigid = rigid_derivatives(replace(platelet, slip_length=slip), discretization)
+        d_slip = rigid.critical_slip_derivative()["aspect_ratio"]
+        ratio = platelet.aspect_ratio
+        return sensitivity_record(
+            {ASPECT_RATIO: platelet.aspect_ratio},
+            {"slip_length": {ASPECT_RATIO: d_slip}, "slip_over_b": {ASPECT_RATIO: ratio * d_slip + slip}},
+            started=started,
+        )
+    from dynplate.core.model import BeamModel
+    from dynplate.coupled.coupling import CoupledProblem
+    from dynplate.sensitivity.equilibrium import critical_slip_derivative
+
+    problem = CoupledProblem(replace(platelet, slip_length=slip), discretization, model or BeamModel())
+    d_slip, residual = critical_slip_derivative(problem, np.asarray(found.root_shape), slip, rigidity)
+    return sensitivity_record(
+        {RIGIDITY: rigidity},
+        {"slip_length": {RIGIDITY: d_slip}, "slip_over_b": {RIGIDITY: d_slip * platelet.aspect_ratio}},
+        started=started,
+        not_differentiated={ASPECT_RATIO: FLEXIBLE_ASPECT_RATIO},
+    ) | {"krylov_residual": residual}
+
+
+def rigid_equilibrium_sensitivities(scene: Scene, discretization: Discretization) -> dict:
+    """dphi_c (and dn0(-1) = 0) of a rigid scene that aligns."""
+    started = time.perf_counter()
+    platelet = scene.platelet.platelet()
+    rigid = rigid_derivatives(platelet, discretization)
+    derivatives = {
+        "phi_c": _keyed(rigid.aligned_angle_derivative()),
+        "deflection": {ASPECT_RATIO: 0.0, SLIP_LENGTH: 0.0},
+    }
+    values = {"phi_c": rigid.aligned_angle(), "deflection": 0.0}
+    return sensitivity_record(
+        {ASPECT_RATIO: platelet.aspect_ratio, SLIP_LENGTH: platelet.slip_length},
+        derivatives,
+        started=started,
+        physical=_physical_part(scene, values, derivatives),
+    )
+
+
+def flexible_equilibrium_sensitivities(
+    scene: Scene, problem: "CoupledProblem", theta: np.ndarray, phi: float, rigidity: float
+) -> dict:
+    """dphi_c and dn0(-1) of a flexible scene's stable state (``theta``, ``phi``) on ``problem``."""
+    from dynplate.elastic.deformation import deflection_of
+    from dynplate.sensitivity.equilibrium import state_derivatives
+
+    started = time.perf_counter()
+    state = state_derivatives(problem, theta, phi, rigidity)
+    derivatives = {"phi_c": _keyed(state.phi_c), "deflection": _keyed(state.deflection)}
+    values = {"phi_c": phi, "deflection": deflection_of(problem.grid, theta)}
+    return sensitivity_record(
+        {SLIP_LENGTH: problem.platelet.slip_length, RIGIDITY: rigidity},
+        derivatives,
+        started=started,
+        not_differentiated={ASPECT_RATIO: FLEXIBLE_ASPECT_RATIO},
+        physical=_physical_part(scene, values, derivatives),
+    ) | {"krylov_residual": state.krylov_residual}
+
+
+BROWNIAN_RESULTS = ("mean_cos_2phi", "mean_sin_2phi", "order_parameter", "mean_rotation_rate")
+
+
+def brownian_sensitivities(scene: Scene, drift, statistics, *, peclet_from_physical: bool) -> dict:
+    """The Brownian moments' derivatives: in Pe always, in a/b and slip through B for a rigid
+    platelet (``drift`` a :class:`~dynplate.suspension.scene_drift.SceneDrift`, ``statistics`` its
+    steady distribution)."""
+    from dynplate.sensitivity.brownian import statistics_derivative
+
+    started = time.perf_counter()
+    platelet = scene.platelet.platelet()
+    peclet = statistics.peclet
+    along = {PECLET: statistics_derivative(drift.drift, statistics, d_peclet=1.0)}
+    parameters = {PECLET: peclet}
+    not_differentiated = {}
+    rigid = None
+    if platelet.shape != "circle" and (
+        scene.platelet.is_rigid or (scene.physical is not None and peclet_from_physical)
+    ):
+        rigid = rigid_derivatives(platelet, discretization_of(drift.record))
+    if scene.platelet.is_rigid and rigid is not None:
+        for key, value in _keyed(rigid.bretherton_derivative()).items():
+            along[key] = statistics_derivative(drift.drift, statistics, d_cosines=np.array([0.0, 0.5 * value]))
+        parameters |= {ASPECT_RATIO: platelet.aspect_ratio, SLIP_LENGTH: platelet.slip_length}
+    elif not scene.platelet.is_rigid:
+        reason = "the quasi-static table's drift Omega*(phi) is not differentiated"
+        not_differentiated = {ASPECT_RATIO: reason, SLIP_LENGTH: reason, RIGIDITY: reason}
+    derivatives = {name: {key: moments[name] for key, moments in along.items()} for name in BROWNIAN_RESULTS}
+    values = {name: getattr(statistics, name, None) for name in BROWNIAN_RESULTS}
+    values["order_parameter"] = float(np.hypot(statistics.mean_cos_2phi, statistics.mean_sin_2phi))
+    physical = _physical_part(scene, values, derivatives, peclet=peclet if peclet_from_physical else None, rigid=rigid)
+    return sensitivity_record(
+        parameters, derivatives, started=started, not_differentiated=not_differentiated, physical=physical
+    ) | {"peclet_from": "physical" if peclet_from_physical else "given"}
