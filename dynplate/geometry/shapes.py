@@ -265,28 +265,6 @@ def _body_shape(name, aspect_ratio, layers, corner_radius, slender_half_length, 
     )
 
 
-def material_profile(platelet: Platelet, discretization: Discretization, aspect_ratio):
-    """(material_s, material_eta), each (P, p), of ``platelet``'s profile at the aspect ratio
-    ``aspect_ratio`` (a traced scalar: jax.numpy throughout), on the panel layout of the platelet's
-    own aspect ratio: the nodes as a smooth function of a/b at a fixed layout, what the derivative of
-    a result in a/b differentiates (:mod:`dynplate.sensitivity`). At ``platelet.aspect_ratio`` it is
-    :func:`build_shape`'s profile to rounding."""
-    import jax.numpy as jnp
-
-    if platelet.shape == "graphene":
-        layers, radius = platelet.layers, platelet.corner_radius_angstrom
-        layout = _graphene_layout(platelet.aspect_ratio, layers, radius, discretization.resolution)
-        segments = _graphene_segments(
-            aspect_ratio, layers, radius, discretization.resolution, discretization.joint_levels, layout, jnp
-        )
-    else:
-        if platelet.aspect_ratio == 1.0:
-            raise ValueError("the circle has no aspect ratio to differentiate in")
-        segments = [_ellipse_segment(aspect_ratio, discretization.resolution, False, jnp)]
-    material_s, material_eta, _ = _profile(segments, discretization.nodes_per_panel, jnp)
-    return material_s, material_eta
-
-
 def build_shape(platelet: Platelet, discretization: Discretization = Discretization()) -> BodyShape:
     """The panelled profile of ``platelet`` (validated on its construction)."""
     if platelet.shape == "graphene":
@@ -301,3 +279,52 @@ def build_shape(platelet: Platelet, discretization: Discretization = Discretizat
     return ellipse(
         platelet.aspect_ratio, resolution=discretization.resolution, nodes_per_panel=discretization.nodes_per_panel
     )
+
+
+@dataclass(frozen=True)
+class ProfileLayout:
+    """What fixes a profile's panels apart from a/b (hashable: a static argument of compiled code):
+    the shape, graphene's layers and corner radius, the discretisation and graphene's edge panel counts
+    (chosen for one a/b, :func:`profile_layout`)."""
+
+    shape: str
+    layers: int
+    corner_radius_angstrom: float
+    discretization: Discretization
+    edge: _GrapheneLayout | None
+
+
+def profile_layout(platelet: Platelet, discretization: Discretization) -> ProfileLayout:
+    """The layout of ``platelet``'s profile at its own a/b."""
+    if platelet.shape == "circle":
+        raise ValueError("the circle has no aspect ratio to differentiate in")
+    edge = None
+    if platelet.shape == "graphene":
+        edge = _graphene_layout(
+            platelet.aspect_ratio, platelet.layers, platelet.corner_radius_angstrom, discretization.resolution
+        )
+    return ProfileLayout(platelet.shape, platelet.layers, platelet.corner_radius_angstrom, discretization, edge)
+
+
+def material_profile(layout: ProfileLayout, aspect_ratio):
+    """(material_s, material_eta), each (P, p), of the profile at the aspect ratio ``aspect_ratio`` (a
+    traced scalar: jax.numpy throughout) on a fixed panel ``layout``: the nodes as a smooth function of
+    a/b, what the derivative of a result in a/b differentiates (:mod:`dynplate.sensitivity`). At the
+    a/b the layout was made for it is :func:`build_shape`'s profile to rounding."""
+    import jax.numpy as jnp
+
+    grid = layout.discretization
+    if layout.shape == "graphene":
+        segments = _graphene_segments(
+            aspect_ratio,
+            layout.layers,
+            layout.corner_radius_angstrom,
+            grid.resolution,
+            grid.joint_levels,
+            layout.edge,
+            jnp,
+        )
+    else:
+        segments = [_ellipse_segment(aspect_ratio, grid.resolution, False, jnp)]
+    material_s, material_eta, _ = _profile(segments, grid.nodes_per_panel, jnp)
+    return material_s, material_eta

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 
 from dynplate.core.platelet import Discretization, Platelet, require_float64
 from dynplate.geometry import build_shape, rigid_surface, surface_from_points
-from dynplate.geometry.shapes import material_profile
+from dynplate.geometry.shapes import ProfileLayout, material_profile, profile_layout
 from dynplate.runtime.program_cache import persistent_jit
 from dynplate.stokes.assembly import near_levels, near_panel_count
 from dynplate.stokes.folded_assembly import assemble_folded_operators
@@ -37,17 +37,17 @@ ASPECT_RATIO, SLIP_LENGTH = "aspect_ratio", "slip_length"
 
 @dataclass(frozen=True)
 class _Layout:
-    """What the differentiated program keeps static: the platelet (its panel layout) and the grid."""
+    """What the differentiated program keeps static: the profile's panel layout and the near field's
+    sizes (a/b and the slip are traced: a fit in either compiles once)."""
 
-    platelet: Platelet
-    discretization: Discretization
+    profile: ProfileLayout
     near_panels: int
     levels: int
 
 
 def _odd_outputs(aspect_ratio, slip_length, symmetry, layout: _Layout):
     """(Omega(0), rotational resistance) at (a/b, lambda/a) on the layout's panels."""
-    material_s, material_eta = material_profile(layout.platelet, layout.discretization, aspect_ratio)
+    material_s, material_eta = material_profile(layout.profile, aspect_ratio)
     surface = surface_from_points(jnp.stack([material_s, material_eta], axis=-1))
     single, double, _ = assemble_folded_operators(
         surface, symmetry, ODD, near_panels=layout.near_panels, levels=layout.levels, compact=True
@@ -157,7 +157,7 @@ def rigid_derivatives(
     if aspect_ratio:
         surface = rigid_surface(build_shape(platelet, discretization))
         near_panels = near_panel_count(surface)
-        layout = _Layout(platelet, discretization, near_panels, near_levels(surface, near_panels))
+        layout = _Layout(profile_layout(platelet, discretization), near_panels, near_levels(surface, near_panels))
         values, derivatives = _odd_tangents(
             jnp.asarray(platelet.aspect_ratio, dtype=float), slip, quarter_symmetry(surface), layout
         )

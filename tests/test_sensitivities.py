@@ -1,0 +1,160 @@
+"""Exact sensitivities against central finite differences whose step is refined until they settle
+(check: 1e-6 relative), on the discretisation the results are computed on."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from dynplate.core.platelet import Discretization, Platelet
+from dynplate.geometry.shapes import _graphene_layout
+from dynplate.sensitivity.brownian import statistics_derivative
+from dynplate.sensitivity.rigid import rigid_derivatives
+from dynplate.stokes.critical_slip import critical_slip_length
+from dynplate.stokes.rigid_body import assemble_odd_body
+from dynplate.suspension.fokker_planck import Drift, fourier_solution, order_parameter
+
+PAPER = Platelet("graphene", 10.0, 1, 8.0)  # a/b 10, lambda-tilde 8 (paper Sec. IV)
+GRID = Discretization(4, 8, 2)
+AGREEMENT = 1e-6
+
+
+def settled_difference(function, x: float, first_step: float = 1e-2, settle: float = 1e-7) -> float:
+    """Central differences (f(x + h) - f(x - h)) / 2h with h = first_step |x| / 10^k, k = 0, 1, ...,
+    until two in a row agree to ``settle`` (relative): the truncation error (~h^2) has fallen below
+    it and rounding (~eps / h) has not yet risen above it."""
+    previous = None
+    for k in range(6):
+        h = first_step * abs(x) / 10**k
+        estimate = (function(x + h) - function(x - h)) / (2 * h)
+        if previous is not None and abs(estimate - previous) <= settle * abs(estimate):
+            return estimate
+        previous = estimate
+    raise AssertionError(f"the finite differences did not settle: last {previous}")
+
+
+def relative(a: float, b: float) -> float:
+    return abs(a - b) / abs(b)
+
+
+@pytest.fixture(scope="module")
+def odd_body():
+    return assemble_odd_body(PAPER, GRID)
+
+
+def test_bretherton_and_aligned_angle_in_the_slip(odd_body):
+    exact = rigid_derivatives(PAPER, GRID, aspect_ratio=False)
+
+    def omega_zero(slip):
+        return float(odd_body.solve_at(slip).omega)
+
+    def phi_c(slip):
+        w = omega_zero(slip)
+        return 0.5 * math.atan(2 * math.sqrt(w * (1 + w)))
+
+    assert relative(exact.bretherton, 1 + 2 * omega_zero(PAPER.slip_length)) < 1e-13
+    d_bretherton = settled_difference(lambda s: 1 + 2 * omega_zero(s), PAPER.slip_length)
+    assert relative(exact.bretherton_derivative()["slip_length"], d_bretherton) < AGREEMENT
+    d_phi = settled_difference(phi_c, PAPER.slip_length)
+    assert relative(exact.aligned_angle_derivative()["slip_length"], d_phi) < AGREEMENT
+
+
+def test_the_slip_alone_and_the_pass_through_the_assembly_agree():
+    slip_only = rigid_derivatives(PAPER, GRID, aspect_ratio=False)
+    both = rigid_derivatives(PAPER, GRID)
+    assert relative(both.omega_zero_derivative["slip_length"], slip_only.omega_zero_derivative["slip_length"]) < 1e-10
+    assert relative(both.resistance_derivative["slip_length"], slip_only.resistance_derivative["slip_length"]) < 1e-10
+    assert relative(both.resistance, slip_only.resistance) < 1e-12
+
+
+def test_critical_slip_in_the_aspect_ratio():
+    """dlambda_c/d(a/b) by the implicit function theorem against lambda_c re-solved at a/b +- h (the
+    panel layout is the same there: the derivative is that of the discretised lambda_c)."""
+    platelet = replace(PAPER, slip_length=0.0)
+
+    def lambda_c(aspect_ratio):
+        moved = replace(platelet, aspect_ratio=aspect_ratio)
+        assert _graphene_layout(aspect_ratio, 1, 2.5, GRID.resolution) == _graphene_layout(10.0, 1, 2.5, GRID.resolution)
+        found = critical_slip_length(moved, GRID, relative_tolerance=1e-15)
+        assert found.converged
+        return found.slip_length
+
+    root = lambda_c(10.0)
+    exact = rigid_derivatives(replace(platelet, slip_length=root), GRID).critical_slip_derivative()["aspect_ratio"]
+    assert relative(exact, settled_difference(lambda_c, 10.0, first_step=1e-3)) < AGREEMENT
+
+
+def test_order_parameter_in_the_peclet_number():
+    drift, peclet = Drift.rigid(1.05), 300.0
+    statistics = fourier_solution(drift, peclet)
+    exact = statistics_derivative(drift, statistics, d_peclet=1.0)
+
+    def moment(name):
+        return lambda pe: getattr(fourier_solution(drift, pe), name)
+
+    for name in ("mean_cos_2phi", "mean_sin_2phi", "mean_rotation_rate"):
+        assert relative(exact[name], settled_difference(moment(name), peclet)) < AGREEMENT, name
+    order = settled_difference(lambda pe: order_parameter(fourier_solution(drift, pe)), peclet)
+    assert relative(exact["order_parameter"], order) < AGREEMENT
+
+
+def test_moments_in_the_bretherton_parameter():
+    drift = Drift.rigid(0.9)  # tumbling: the mean rate is far from zero
+    statistics = fourier_solution(drift, 50.0)
+    exact = statistics_derivative(drift, statistics, d_cosines=np.array([0.0, 0.5]))
+    for name in ("mean_cos_2phi", "mean_rotation_rate"):
+        numeric = settled_difference(lambda b: getattr(fourier_solution(Drift.rigid(b), 50.0), name), 0.9)
+        assert relative(exact[name], numeric) < AGREEMENT, name
+
+
+def _scene(tmp_path, text: str) -> str:
+    path = tmp_path / "scene.toml"
+    path.write_text(text + "\n[run]\nt_end = 10.0\n[numerics]\nresolution = 4\nnodes_per_panel = 8\njoint_levels = 2\n")
+    return str(path)
+
+
+PAPER_FLEXIBLE = '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 8.0\nrigidity = 0.1\n'
+
+
+def test_flexible_stable_state_in_the_rigidity_and_the_slip(tmp_path):
+    """d n0(-1)/d(rigidity) and dphi_c/d(slip) of the paper case (implicit function theorem) against
+    the equilibrium re-solved (continuation from rigidity 10) at rigidity +- h and slip +- h."""
+    from dynplate.api.flexible import equilibrium
+
+    scene = _scene(tmp_path, PAPER_FLEXIBLE)
+    record = equilibrium(scene, sensitivities=True).to_dict()
+    derivatives = record["sensitivities"]["derivatives"]
+    assert record["sensitivities"]["krylov_residual"] < 1e-10
+
+    def solved(key: str, name: str):
+        return lambda value: equilibrium(scene, overrides=[f"platelet.{key}={value!r}"]).to_dict()[name]
+
+    numeric = settled_difference(solved("rigidity", "deflection"), 0.1)
+    assert relative(derivatives["deflection"]["platelet.rigidity"], numeric) < AGREEMENT
+    numeric = settled_difference(solved("slip_length", "phi_c"), 8.0)
+    assert relative(derivatives["phi_c"]["platelet.slip_length"], numeric) < AGREEMENT
+
+
+def test_physical_units_by_the_chain_rule(tmp_path):
+    """dphi_c_deg/d(physical.slip_length) and d/d(physical.length) of a rigid flake in physical units
+    against the equilibrium re-solved with the inputs moved (the scene's strings rewritten)."""
+    from dynplate.api.flexible import equilibrium
+
+    def scene_at(slip_nm: float, length_nm: float) -> str:
+        return _scene(
+            tmp_path,
+            '[platelet]\nshape = "graphene"\nrigidity = "inf"\n[physical]\n'
+            f'length = "{length_nm!r} nm"\nlayers = 3\nslip_length = "{slip_nm!r} nm"\n'
+            'viscosity = "1 mPa s"\nshear_rate = "1e3 1/s"\n',
+        )
+
+    record = equilibrium(scene_at(10.0, 40.0), sensitivities=True).to_dict()
+    physical = record["sensitivities"]["physical_derivatives"]["phi_c_deg"]
+    assert record["sensitivities"]["physical_units"]["physical.slip_length"] == "m"
+    by_slip = settled_difference(lambda nm: equilibrium(scene_at(nm, 40.0)).to_dict()["physical"]["phi_c_deg"], 10.0)
+    assert relative(physical["physical.slip_length"] * 1e-9, by_slip) < AGREEMENT
+    by_length = settled_difference(
+        lambda nm: equilibrium(scene_at(10.0, nm)).to_dict()["physical"]["phi_c_deg"], 40.0, first_step=1e-4
+    )
+    assert relative(physical["physical.length"] * 1e-9, by_length) < AGREEMENT
