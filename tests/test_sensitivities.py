@@ -158,3 +158,57 @@ def test_physical_units_by_the_chain_rule(tmp_path):
         lambda nm: equilibrium(scene_at(10.0, nm)).to_dict()["physical"]["phi_c_deg"], 40.0, first_step=1e-4
     )
     assert relative(physical["physical.length"] * 1e-9, by_length) < AGREEMENT
+
+
+@pytest.mark.parametrize(
+    ("slip", "peclet"),
+    [(8.0, None), (0.02, None), (8.0, 30.0)],
+    ids=["aligned", "tumbling", "brownian"],
+)
+def test_intrinsic_viscosity_in_the_slip_and_the_aspect_ratio(slip, peclet):
+    """d[eta] and dN of the deterministic (aligned, tumbling) and Brownian suspension against the
+    rheology re-solved at slip +- h and a/b +- h; and in Pe."""
+    from dynplate.sensitivity.rheology import brownian_derivative, deterministic_derivative, law_derivatives
+    from dynplate.stokes.rigid_body import assemble_rigid_body
+    from dynplate.suspension.rheology import brownian_rheology, deterministic_rheology, stresslet_law
+
+    def coefficients(aspect_ratio: float, slip_length: float, pe: float | None) -> np.ndarray:
+        platelet = replace(PAPER, aspect_ratio=aspect_ratio, slip_length=slip_length)
+        body = assemble_rigid_body(platelet, GRID, with_slip=True)
+        factors = body.factor(slip_length)
+        law, bretherton = stresslet_law(body, factors, slip_length), body.law(factors).bretherton
+        found = (
+            deterministic_rheology(law, bretherton)
+            if pe is None
+            else brownian_rheology(law, fourier_solution(Drift.rigid(bretherton), pe))
+        )
+        return np.array([found.intrinsic_viscosity, found.normal_stress_coefficient])
+
+    laws = law_derivatives(replace(PAPER, slip_length=slip), GRID)
+    bretherton = 1 + 2 * laws.omega_zero
+    drift = Drift.rigid(bretherton)
+    statistics = None if peclet is None else fourier_solution(drift, peclet)
+    assert (bretherton > 1) == (slip == 8.0)
+    for key, value, index in (("slip_length", slip, 1), ("aspect_ratio", 10.0, 0)):
+        tangent, d_omega = laws.tangents[key]
+        if peclet is None:
+            exact = deterministic_derivative(laws.law, tangent, bretherton, 2 * d_omega)
+        else:
+            exact = brownian_derivative(laws.law, tangent, drift, statistics, 2 * d_omega, 0.0)
+        for k in range(2):  # [eta], then N1's coefficient (zero by symmetry when tumbling)
+            if peclet is None and slip < 1 and k == 1:
+                assert abs(exact[k]) < 1e-10
+                continue
+
+            def moved(x, k=k, index=index):
+                point = [10.0, slip]
+                point[index] = x
+                return coefficients(*point, peclet)[k]
+
+            assert relative(exact[k], settled_difference(moved, value, first_step=1e-3)) < AGREEMENT, (key, k)
+    if peclet is not None:
+        from dynplate.sensitivity.rheology import zero_tangent
+
+        exact = brownian_derivative(laws.law, zero_tangent(laws.law), drift, statistics, 0.0, 1.0)
+        numeric = settled_difference(lambda pe: coefficients(10.0, slip, pe)[0], peclet)
+        assert relative(exact[0], numeric) < AGREEMENT

@@ -79,12 +79,15 @@ def rheology(
     peclet_sweep: Sweep = None,
     slip_sweep: Sweep = None,
     output: str | Path | None = None,
+    sensitivities: bool | None = None,
 ) -> Result:
     """The stresslet, intrinsic viscosity and first normal stress coefficient of a dilute suspension of
     the scene's platelets (``dynplate rheology``): Brownian where a Peclet number is given (or the
     scene gives one), deterministic otherwise; ``peclet_sweep`` or ``slip_sweep`` (rigid only) adds
-    them over a range, drawn to ``output``."""
-    scene = as_scene(scene, overrides)
+    them over a range, drawn to ``output``. ``sensitivities`` (default: the scene's
+    ``numerics.sensitivities``) adds the exact derivatives of [eta] and the normal stress coefficient
+    (:mod:`dynplate.sensitivity.tasks`)."""
+    scene = with_sensitivities(as_scene(scene, overrides), sensitivities)
     require_shear(scene.flow, "rheology")
     brownian_peclet = check_rheology_options(scene, peclet, peclet_sweep, slip_sweep, output)
     from dynplate.core.platelet import require_float64
@@ -100,6 +103,7 @@ def rheology(
     drift = scene_drift(scene)
     record = dict(drift.record)
     statistics = None
+    peclet_from_physical = peclet is None and scene.run.peclet is None
     if brownian_peclet:
         statistics = fourier_solution(drift.drift, scene_peclet(scene, peclet, drift.resistance))
         record |= {
@@ -110,6 +114,12 @@ def rheology(
         }
     rheology = drift.rheology(statistics)
     record |= rheology.record()
+    if scene.numerics.sensitivities and (statistics is None or statistics.converged):
+        from dynplate.sensitivity.tasks import rheology_sensitivities
+
+        record["sensitivities"] = rheology_sensitivities(
+            scene, drift, statistics, rheology, peclet_from_physical=peclet_from_physical
+        )
     if drift.table is not None:
         record["stresslet_error_estimate"] = drift.bent_stresslets.error_estimate
     title = f"a/b = {record['aspect_ratio']:g}, lambda/a = {record['slip_length']:g}"

@@ -24,24 +24,15 @@ def _complex(cosines: np.ndarray, sines: np.ndarray) -> np.ndarray:
     return w
 
 
-def statistics_derivative(
-    drift: Drift,
-    statistics: OrientationStatistics,
-    *,
-    d_cosines: np.ndarray | None = None,
-    d_sines: np.ndarray | None = None,
-    d_peclet: float = 0.0,
-) -> dict:
-    """The derivatives of the moments (``MOMENTS``) of ``statistics`` (the converged solution for
-    ``drift`` at its Pe) along the drift change (``d_cosines``, ``d_sines``: of Drift's a_m, b_m) and
-    the Pe change ``d_peclet``."""
+def coefficients_derivative(
+    drift: Drift, statistics: OrientationStatistics, dw: np.ndarray, d_peclet: float
+) -> np.ndarray:
+    """dc_0 .. dc_K of ``statistics`` (the converged solution for ``drift`` at its Pe) along the change
+    ``dw`` of the drift's complex coefficients w_0 .. w_M and ``d_peclet`` of Pe (module docstring)."""
     from scipy.linalg import solve_banded
 
     peclet, coefficients = statistics.peclet, statistics.coefficients
     count, bands = coefficients.size - 1, drift.harmonics
-    zeros = np.zeros(bands + 1)
-    dw = _complex(zeros + (zeros if d_cosines is None else d_cosines), zeros + (zeros if d_sines is None else d_sines))
-    w = drift.complex_coefficients
     full = np.concatenate([np.conj(coefficients[1:][::-1]), coefficients])  # c_{-K} .. c_K
     k = np.arange(-count, count + 1)
     change = 4.0 * k**2 * (-d_peclet / peclet**2) * full
@@ -54,7 +45,24 @@ def statistics_derivative(
             shifted[:m] = full[-m:]
         change += 2j * k * weight * shifted
     change[count] = 0.0  # the normalisation row
-    dc = -solve_banded((bands, bands), galerkin_bands(drift, peclet, count), change)[count:]
+    return -solve_banded((bands, bands), galerkin_bands(drift, peclet, count), change)[count:]
+
+
+def statistics_derivative(
+    drift: Drift,
+    statistics: OrientationStatistics,
+    *,
+    d_cosines: np.ndarray | None = None,
+    d_sines: np.ndarray | None = None,
+    d_peclet: float = 0.0,
+) -> dict:
+    """The derivatives of the moments (``MOMENTS``) of ``statistics`` (the converged solution for
+    ``drift`` at its Pe) along the drift change (``d_cosines``, ``d_sines``: of Drift's a_m, b_m) and
+    the Pe change ``d_peclet``."""
+    zeros = np.zeros(drift.harmonics + 1)
+    dw = _complex(zeros + (zeros if d_cosines is None else d_cosines), zeros + (zeros if d_sines is None else d_sines))
+    dc = coefficients_derivative(drift, statistics, dw, d_peclet)
+    coefficients, w = statistics.coefficients, drift.complex_coefficients
     c1, dc1 = coefficients[1], dc[1]
     mean_rate = math.pi * (
         dw[0].real * coefficients[0].real

@@ -231,3 +231,61 @@ def brownian_sensitivities(scene: Scene, drift, statistics, *, peclet_from_physi
     return sensitivity_record(
         parameters, derivatives, started=started, not_differentiated=not_differentiated, physical=physical
     ) | {"peclet_from": "physical" if peclet_from_physical else "given"}
+
+
+RHEOLOGY_RESULTS = ("intrinsic_viscosity", "normal_stress_coefficient")
+
+
+def rheology_sensitivities(scene: Scene, drift, statistics, rheology, *, peclet_from_physical: bool) -> dict:
+    """d[eta] and d(normal stress coefficient) of a rigid platelet suspension in a/b and slip (and Pe
+    where Brownian: ``statistics`` the steady distribution, else None) (:mod:`dynplate.sensitivity.rheology`);
+    a flexible one's tabulated stresslets are not differentiated."""
+    from dynplate.sensitivity.rheology import (
+        brownian_derivative,
+        deterministic_derivative,
+        law_derivatives,
+        zero_tangent,
+    )
+
+    started = time.perf_counter()
+    platelet = scene.platelet.platelet()
+    if not scene.platelet.is_rigid or platelet.shape == "circle":
+        reason = (
+            "a flexible platelet's tabulated stresslets are not differentiated"
+            if not scene.platelet.is_rigid
+            else "a circle has no aspect ratio"
+        )
+        return sensitivity_record(
+            {}, {}, started=started, not_differentiated={ASPECT_RATIO: reason, SLIP_LENGTH: reason}
+        )
+    laws = law_derivatives(platelet, discretization_of(drift.record))
+    bretherton = 1.0 + 2.0 * laws.omega_zero
+    along: dict = {}
+    for key, (tangent, d_omega) in laws.tangents.items():
+        if statistics is None:
+            along[key] = deterministic_derivative(laws.law, tangent, bretherton, 2.0 * d_omega)
+        else:
+            along[key] = brownian_derivative(laws.law, tangent, drift.drift, statistics, 2.0 * d_omega, 0.0)
+    parameters = {ASPECT_RATIO: platelet.aspect_ratio, SLIP_LENGTH: platelet.slip_length}
+    if statistics is not None:
+        along["peclet"] = brownian_derivative(laws.law, zero_tangent(laws.law), drift.drift, statistics, 0.0, 1.0)
+        parameters[PECLET] = statistics.peclet
+    derivatives = {
+        name: {_SCENE_KEYS[key]: pair[index] for key, pair in along.items()}
+        for index, name in enumerate(RHEOLOGY_RESULTS)
+    }
+    values = {
+        "intrinsic_viscosity": rheology.intrinsic_viscosity,
+        "normal_stress_coefficient": rheology.normal_stress_coefficient,
+    }
+    rigid = None
+    if statistics is not None and peclet_from_physical:
+        rigid = rigid_derivatives(platelet, discretization_of(drift.record))
+    physical = _physical_part(
+        scene,
+        values,
+        derivatives,
+        peclet=statistics.peclet if statistics is not None and peclet_from_physical else None,
+        rigid=rigid,
+    )
+    return sensitivity_record(parameters, derivatives, started=started, physical=physical)

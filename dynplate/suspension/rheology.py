@@ -53,7 +53,7 @@ def to_lab(phi: np.ndarray, body: np.ndarray) -> np.ndarray:
     return rotation @ body @ np.swapaxes(rotation, -1, -2)
 
 
-def _series(function) -> tuple[np.ndarray, np.ndarray]:
+def lab_series(function) -> tuple[np.ndarray, np.ndarray]:
     """Cosine and sine coefficients (k = 0 .. 4, 2, 2) in 2k phi of a lab-frame stresslet law."""
     interpolant = trig_interpolant(function(np.arange(SERIES_SAMPLES) * np.pi / SERIES_SAMPLES))
     return np.asarray(interpolant.cosines), np.asarray(interpolant.sines)
@@ -162,7 +162,7 @@ def deterministic_rheology(law: StressletLaw, bretherton: float) -> SuspensionRh
         phi_c = 0.5 * np.arccos(1.0 / bretherton)
         stresslet, motion = law.lab(phi_c), "aligned"
     else:  # the stresslet's series in 2k phi against the orbit's exact moments
-        cosines, _ = _series(law.lab)
+        cosines, _ = lab_series(law.lab)
         moments = rigid_orbit_moments(bretherton, cosines.shape[0] - 1)
         stresslet = np.tensordot(moments, cosines, axes=1)
         motion = "tumbling (time average over the orbit)"
@@ -171,7 +171,7 @@ def deterministic_rheology(law: StressletLaw, bretherton: float) -> SuspensionRh
 
 def brownian_stress(law: StressletLaw, statistics: OrientationStatistics) -> np.ndarray:
     """The thermal couple's stresslet (1/Pe) < dS_rot / dphi >_psi (module docstring)."""
-    cosines, sines = _series(law.rotation_lab)
+    cosines, sines = lab_series(law.rotation_lab)
     k = 2.0 * np.arange(cosines.shape[0])[:, None, None]
     return psi_average(k * sines, -k * cosines, statistics) / statistics.peclet
 
@@ -179,7 +179,7 @@ def brownian_stress(law: StressletLaw, statistics: OrientationStatistics) -> np.
 def brownian_rheology(law: StressletLaw, statistics: OrientationStatistics) -> SuspensionRheology:
     """The psi-average of the free body's stresslet plus the thermal couple's (module docstring), at
     the Peclet number of ``statistics`` (the steady distribution of this body's drift)."""
-    hydrodynamic = psi_average(*_series(law.lab), statistics)
+    hydrodynamic = psi_average(*lab_series(law.lab), statistics)
     brownian = brownian_stress(law, statistics)
     return SuspensionRheology(
         hydrodynamic + brownian, brownian, law.area, statistics.peclet, "Brownian (Fokker-Planck average)"
