@@ -1,5 +1,5 @@
-"""Command line: ``dynplate omega | critical-slip | simulate | analyze | plot | equilibrium | period |
-brownian | rheology | sweep | plot-sweep``.
+"""Command line: ``dynplate omega | critical-slip | simulate | analyze | plot | animate | equilibrium |
+period | brownian | rheology | infer | sweep | plot-sweep``.
 
 Each subcommand prints a readable table, or with ``--json`` one JSON object on one line (valid JSON:
 NaN as null, infinities as "inf"; the machine-readable contract documented in docs/guide/commands.md). Bad input
@@ -199,6 +199,21 @@ def _rheology(args: argparse.Namespace) -> dict:
     ).to_dict()
 
 
+def _infer(args: argparse.Namespace) -> dict:
+    from dynplate.api.inference import infer
+
+    return infer(
+        args.scene,
+        args.observe,
+        args.fit,
+        overrides=args.set,
+        peclet=args.peclet,
+        profile=args.profile,
+        output=args.output,
+        before_work=enable_float64,
+    ).to_dict()
+
+
 def _sweep(args: argparse.Namespace) -> dict:
     from dynplate.api.sweeps import check_sweep_options, sweep
 
@@ -236,6 +251,7 @@ COMMANDS = {
     "plot-sweep": _plot_sweep,
     "brownian": _brownian,
     "rheology": _rheology,
+    "infer": _infer,
 }
 
 

@@ -228,6 +228,37 @@ def parser() -> argparse.ArgumentParser:
     _add_overrides(rheology)
     rheology.add_argument("--json", action="store_true", help="print one JSON object")
 
+    infer = commands.add_parser(
+        "infer",
+        help="fit scene parameters (slip length, rigidity, ...) to measured orientations, periods or "
+        "viscosities: best fit, standard errors, correlations",
+    )
+    infer.add_argument("scene", help="scene file (TOML): the model, and where the fitted parameters start")
+    infer.add_argument(
+        "--observe",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE+-SIGMA",
+        help="a measurement and its standard deviation (repeatable): phi_c, phi_c_deg, deflection, "
+        "deflection_nm, period, period_s, mean_cos_2phi, order_parameter, intrinsic_viscosity",
+    )
+    infer.add_argument(
+        "--fit",
+        action="append",
+        default=[],
+        metavar="KEY",
+        help="a parameter to fit (repeatable): platelet.slip_length, platelet.rigidity, platelet.aspect_ratio, "
+        "run.peclet, or physical.slip_length, physical.length, physical.bending_rigidity, ... in a scene "
+        "in physical units",
+    )
+    infer.add_argument(
+        "--profile", default=None, metavar="KEY", help="also chi^2 along this fitted parameter, plotted to -o"
+    )
+    infer.add_argument("--peclet", type=float, default=None, help="Pe for Brownian observables (default: the scene's)")
+    infer.add_argument("-o", "--output", default=None, help="PNG of the profile")
+    _add_overrides(infer)
+    infer.add_argument("--json", action="store_true", help="print one JSON object")
+
     sweep = commands.add_parser("sweep", help="run a task over a grid of scene values on Dask, write NetCDF")
     sweep.add_argument("sweep", help="sweep file (TOML): task, base scene, [axes]; see examples/sweeps/")
     sweep.add_argument(

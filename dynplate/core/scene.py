@@ -488,6 +488,20 @@ def scene_to_toml(scene: Scene) -> str:
     return "\n".join(lines)
 
 
+def scene_with_physical(scene: Scene, changes: dict) -> Scene:
+    """A scene in physical units with some of its [physical] inputs replaced (``changes``: {key: text
+    with units}) and everything they imply resolved again."""
+    if scene.physical is None:
+        raise ParameterError("the scene has no [physical] section to change")
+    data = tomllib.loads(scene_to_toml(scene))
+    platelet = {key: value for key, value in data["platelet"].items() if key not in (*PHYSICAL_KEYS, "rigidity")}
+    if scene.physical.bending_rigidity_source.startswith("rigid:"):
+        platelet["rigidity"] = "inf"
+    data["platelet"] = platelet
+    data["physical"] = {**scene.physical.inputs, **changes}
+    return scene_from_dict(data)
+
+
 def with_discretization(scene: Scene, discretization: Discretization) -> Scene:
     """The scene with an explicit discretisation (its tolerance kept, as a record of why)."""
     return replace(

@@ -80,6 +80,8 @@ def nondimensional_jacobian(
         }
         # zeta_r's share: d ln|zeta| = (d zeta / zeta) along a/b and slip
         for key, along in ((ASPECT_RATIO, "aspect_ratio"), (SLIP_LENGTH, "slip_length")):
+            if along not in resistance_derivative:
+                continue  # not differentiated (a fit that holds a/b fixed)
             share = resistance_derivative[along] / resistance
             for name, value in jacobian[key].items():
                 logarithmic[name] = logarithmic.get(name, 0.0) + share * value
@@ -87,8 +89,16 @@ def nondimensional_jacobian(
     return jacobian
 
 
+def chained(parameters: dict, jacobian: dict, by_parameter: dict) -> dict:
+    """{physical key: sum_q dR/dq dq/dp} of one result R from its nondimensional derivatives."""
+    return {
+        key: sum(by_parameter.get(q, 0.0) * column.get(key, 0.0) for q, column in jacobian.items())
+        for key in parameters
+    }
+
+
 # nondimensional result -> (its name in physical units, factor, explicit derivatives of the factor)
-def _physical_output(name: str, value: float, physical: PhysicalScene) -> tuple[str, float, dict]:
+def physical_output(name: str, value: float, physical: PhysicalScene) -> tuple[str, float, dict]:
     a, rate, eta = physical.half_length_m, physical.shear_rate_per_s, physical.viscosity_Pa_s
     if name == "phi_c":
         return "phi_c_deg", 180.0 / math.pi, {}
@@ -116,10 +126,9 @@ def physical_derivatives(
     for result, by_parameter in derivatives.items():
         if values.get(result) is None:
             continue
-        name, factor, explicit = _physical_output(result, values[result], physical)
-        row = {}
-        for key in parameters:
-            chained = sum(by_parameter.get(q, 0.0) * column.get(key, 0.0) for q, column in jacobian.items())
-            row[key] = factor * chained + explicit.get(key, 0.0)
-        out[name] = row
+        name, factor, explicit = physical_output(result, values[result], physical)
+        out[name] = {
+            key: factor * value + explicit.get(key, 0.0)
+            for key, value in chained(parameters, jacobian, by_parameter).items()
+        }
     return out
