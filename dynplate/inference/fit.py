@@ -47,31 +47,61 @@ def _weighted(model: ForwardModel, values: np.ndarray) -> tuple[Prediction, np.n
 
 def least_squares(model: ForwardModel, start: np.ndarray, free: list[int] | None = None) -> LeastSquares:
     """Minimise chi^2 over the parameters ``free`` (indices; default all), the others held at ``start``."""
-    import jax
     import jax.numpy as jnp
     import optimistix as optx
 
     parameters = model.parameters
     free = list(range(len(parameters))) if free is None else free
-    observations = len(model.observations)
+    u0 = jnp.array([parameters[k].to_free(float(start[k])) for k in free])
+    solution = _solver(model, tuple(free))(u0, jnp.asarray(start, dtype=float), _observed(model))
+    values = _values(model, free, np.asarray(solution.value), np.asarray(start, dtype=float))
+    prediction, residuals = _weighted(model, values)
+    converged = bool(solution.result == optx.RESULTS.successful) and bool(np.all(np.isfinite(residuals)))
+    message = "converged" if converged else "least squares stopped before converging"
+    if solution.result != optx.RESULTS.successful:
+        message += f" ({solution.result})"
+    if prediction.message and not np.all(np.isfinite(residuals)):
+        message = f"least squares stopped where the model gives no value: {prediction.message}"
+    return LeastSquares(values, prediction, residuals, converged, int(solution.stats["num_steps"]), message)
+
+
+def _observed(model: ForwardModel):
+    import jax.numpy as jnp
+
+    return jnp.array([[o.value, o.sigma] for o in model.observations])
+
+
+def _values(model: ForwardModel, free: list[int], u: np.ndarray, start: np.ndarray) -> np.ndarray:
+    values = np.array(start, dtype=float)
+    for index, k in enumerate(free):
+        values[k] = model.parameters[k].from_free(float(u[index]))
+    return values
+
+
+def _solver(model: ForwardModel, free: tuple[int, ...]):
+    """The compiled Levenberg-Marquardt solve over ``free`` of this model, (u0, start, observed) ->
+    solution, built once per model and set of free parameters (a refit with new observed values, or a
+    profile's next point, compiles nothing)."""
+    if free in model.solvers:
+        return model.solvers[free]
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+    import optimistix as optx
+
+    parameters, observations = model.parameters, len(model.observations)
     cache: dict = {}
 
-    def values_of(u: np.ndarray) -> np.ndarray:
-        values = np.array(start, dtype=float)
-        for index, k in enumerate(free):
-            values[k] = parameters[k].from_free(float(u[index]))
-        return values
-
-    def evaluate(u) -> tuple[np.ndarray, np.ndarray]:
-        u = np.asarray(u, dtype=float)
-        key = u.tobytes()
+    def evaluate(u, start, observed) -> tuple[np.ndarray, np.ndarray]:
+        u, start, observed = (np.asarray(a, dtype=float) for a in (u, start, observed))
+        key = u.tobytes() + start.tobytes() + observed.tobytes()
         if key not in cache:
             try:
-                prediction, residuals = _weighted(model, values_of(u))
-                sigma = np.array([o.sigma for o in model.observations])
+                prediction = model(_values(model, list(free), u, start))
+                residuals = (prediction.values - observed[:, 0]) / observed[:, 1]
                 slopes = np.array([parameters[k].slope(float(u[i])) for i, k in enumerate(free)])
-                jacobian = prediction.jacobian[:, free] * slopes[None, :] / sigma[:, None]
-            except Exception:  # an unusable trial point (a scene value out of range, no solution): a failed step
+                jacobian = prediction.jacobian[:, list(free)] * slopes[None, :] / observed[:, 1:2]
+            except Exception:  # an unusable trial point (a value out of range, no solution): a failed step
                 residuals, jacobian = np.full(observations, np.nan), np.full((observations, len(free)), np.nan)
             cache.clear()
             cache[key] = (residuals, jacobian)
@@ -83,30 +113,27 @@ def least_squares(model: ForwardModel, start: np.ndarray, free: list[int] | None
     )
 
     @jax.custom_jvp
-    def residual(u):
-        return jax.pure_callback(lambda v: evaluate(v)[0], shapes[0], u)
+    def residual(u, start, observed):
+        return jax.pure_callback(lambda *a: evaluate(*a)[0], shapes[0], u, start, observed)
 
     @residual.defjvp
     def residual_jvp(primals, tangents):
-        (u,), (du,) = primals, tangents
-        value, jacobian = jax.pure_callback(evaluate, shapes, u)
-        return value, jacobian @ du
+        value, jacobian = jax.pure_callback(evaluate, shapes, *primals)
+        return value, jacobian @ tangents[0]
 
-    u0 = jnp.array([parameters[k].to_free(float(start[k])) for k in free])
-    solution = optx.least_squares(
-        lambda u, _: residual(u),
-        optx.LevenbergMarquardt(rtol=RTOL, atol=ATOL),
-        u0,
-        max_steps=MAX_STEPS,
-        throw=False,
-    )
-    values = values_of(np.asarray(solution.value))
-    prediction, residuals = _weighted(model, values)
-    converged = bool(solution.result == optx.RESULTS.successful) and bool(np.all(np.isfinite(residuals)))
-    message = "converged" if converged else f"least squares stopped: {optx.RESULTS[solution.result] or 'no value'}"
-    if prediction.message and not np.all(np.isfinite(residuals)):
-        message = f"least squares stopped where the model gives no value: {prediction.message}"
-    return LeastSquares(values, prediction, residuals, converged, int(solution.stats["num_steps"]), message)
+    @eqx.filter_jit
+    def solve(u0, start, observed):
+        return optx.least_squares(
+            lambda u, args: residual(u, *args),
+            optx.LevenbergMarquardt(rtol=RTOL, atol=ATOL),
+            u0,
+            args=(start, observed),
+            max_steps=MAX_STEPS,
+            throw=False,
+        )
+
+    model.solvers[free] = solve
+    return solve
 
 
 @dataclass(frozen=True)

@@ -57,6 +57,7 @@ class ForwardModel:
         self.tasks = {o.task for o in observations}
         self.with_aspect_ratio = any(p.key in _CHANGES_ASPECT_RATIO for p in parameters)
         self.evaluations = 0
+        self.solvers: dict = {}  # compiled least-squares solves by free parameters (dynplate.inference.fit)
 
     def __call__(self, values) -> Prediction:
         self.evaluations += 1

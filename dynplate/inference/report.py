@@ -14,7 +14,9 @@ from dynplate.inference.observations import Observation
 from dynplate.inference.parameters import FitParameter, current_value
 
 PROFILE_POINTS = 21
-PROFILE_WIDTH = 3.0  # the profile spans the best fit +- this many standard errors
+PROFILE_WIDTH = 3.0  # the profile spans the best fit +- this many standard errors ...
+PROFILE_SPAN = 4.0  # ... but at most this far in the free coordinate u
+LINEAR_LIMIT = 0.3  # a standard error above this share of its value: the linearised interval is not to be trusted
 EDGE = 30.0  # |u| beyond which a fitted parameter sits at the edge of its range (e^30 ~ 1e13)
 
 
@@ -101,6 +103,12 @@ def run_fit(
     elif at_edge:
         converged = False
         message = f"{', '.join(at_edge)} ran to the edge of its range: the observations do not bound it"
+    warnings = [
+        f"{p.key}: the standard error is {e / abs(v):.0%} of the value, too wide for the linearised interval "
+        "(Gauss-Newton) to hold; the profile (--profile) shows the interval chi^2 gives"
+        for p, v, e in zip(parameters, fitted.values, spread.standard_errors)
+        if math.isfinite(e) and v != 0.0 and e > LINEAR_LIMIT * abs(v)
+    ]
     record = {
         **base,
         "fit": _by_key(parameters, fitted.values),
@@ -119,6 +127,7 @@ def run_fit(
         "message": message,
         "steps": fitted.steps,
         "evaluations": model.evaluations,
+        "warnings": warnings,
     }
     if profile is not None and converged:
         record["profile"] = chi2_profile(model, fitted.values, spread.standard_errors, profile, chi2, output)
@@ -126,27 +135,48 @@ def run_fit(
 
 
 def chi2_profile(model: ForwardModel, best: np.ndarray, errors: np.ndarray, key: str, chi2: float, output) -> dict:
-    """chi^2 minimised over the other parameters at PROFILE_POINTS values of ``key`` across the best
-    fit +- PROFILE_WIDTH standard errors (inside the parameter's range), drawn to ``output``."""
+    """chi^2 minimised over the other parameters at PROFILE_POINTS values of ``key``, spaced evenly in
+    its free coordinate u across u* +- PROFILE_WIDTH standard errors (at most +- PROFILE_SPAN: a factor
+    e^4 for a parameter moved in its logarithm), drawn to ``output``; with the interval where
+    Delta chi^2 <= 1 (an end None where the profile stays below 1: the data do not bound that side)."""
     from dynplate.plots.inference import plot_profile
 
     index = [p.key for p in model.parameters].index(key)
     parameter = model.parameters[index]
-    low = max(best[index] - PROFILE_WIDTH * errors[index], parameter.low + 1e-3 * (best[index] - parameter.low))
-    high = min(best[index] + PROFILE_WIDTH * errors[index], parameter.high)
-    grid = np.linspace(low, high, PROFILE_POINTS)
+    centre = parameter.to_free(float(best[index]))
+    half = min(PROFILE_WIDTH * errors[index] / parameter.slope(centre), PROFILE_SPAN)
+    grid = np.array([parameter.from_free(u) for u in np.linspace(centre - half, centre + half, PROFILE_POINTS)])
     others = [k for k in range(len(model.parameters)) if k != index]
+    observed = np.array([o.value for o in model.observations])
+    sigma = np.array([o.sigma for o in model.observations])
     values = []
     for x in grid:
         start = np.array(best, dtype=float)
         start[index] = x
         if others:
-            found = least_squares(model, start, others)
-            values.append(float(np.sum(found.residuals**2)))
+            values.append(float(np.sum(least_squares(model, start, others).residuals ** 2)))
         else:
-            observed = np.array([o.value for o in model.observations])
-            sigma = np.array([o.sigma for o in model.observations])
             values.append(float(np.sum(((model(start).values - observed) / sigma) ** 2)))
-    delta = [v - chi2 for v in values]
-    figure = plot_profile(grid, np.array(delta), key, parameter.unit, best[index], errors[index], output)
-    return {"parameter": key, "values": [float(x) for x in grid], "chi2": values, "delta_chi2": delta, "figure": figure}
+    delta = np.array(values) - chi2
+    interval = [
+        _crossing(grid[: PROFILE_POINTS // 2 + 1][::-1], delta[: PROFILE_POINTS // 2 + 1][::-1]),
+        _crossing(grid[PROFILE_POINTS // 2 :], delta[PROFILE_POINTS // 2 :]),
+    ]
+    figure = plot_profile(grid, delta, key, parameter.unit, best[index], errors[index], output)
+    return {
+        "parameter": key,
+        "values": [float(x) for x in grid],
+        "chi2": values,
+        "delta_chi2": [float(d) for d in delta],
+        "interval": interval,
+        "figure": figure,
+    }
+
+
+def _crossing(values: np.ndarray, delta: np.ndarray) -> float | None:
+    """Where Delta chi^2 first reaches 1 going out from the best fit (linear between samples), or None."""
+    for k in range(1, values.size):
+        if delta[k] >= 1.0:
+            share = (1.0 - delta[k - 1]) / (delta[k] - delta[k - 1])
+            return float(values[k - 1] + share * (values[k] - values[k - 1]))
+    return None
