@@ -21,6 +21,7 @@ SCRIPTS = (
     "benchmark_speed.py",
     "accuracy_cost.py",
     "benchmark_dynamic.py",
+    "benchmark_inference.py",
 )
 REPORT = ROOT / "docs" / "generated" / "performance.md"
 

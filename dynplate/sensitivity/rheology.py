@@ -83,10 +83,11 @@ class _Layout:
 
 @persistent_jit(static_argnames="layout")
 def _law_tangents(aspect_ratio, slip_length, symmetry, layout: _Layout):
-    """(law vector, its derivatives (20, 2) in (a/b, slip)) through the assembly."""
+    """(law vector, its derivatives (20, 2) in (a/b, slip)): one forward-mode pass through the assembly
+    along a/b; the slip's derivative needs the solves alone (the systems are affine in it)."""
 
-    def law(parameters):
-        material_s, material_eta = material_profile(layout.profile, parameters[0])
+    def assembled(ratio):
+        material_s, material_eta = material_profile(layout.profile, ratio)
         surface = surface_from_points(jnp.stack([material_s, material_eta], axis=-1))
         operators = assemble_operators(
             surface,
@@ -96,10 +97,14 @@ def _law_tangents(aspect_ratio, slip_length, symmetry, layout: _Layout):
             targets=symmetry.region,
             compact=True,
         )
-        return _law_vector(surface, symmetry, fold_systems(surface, symmetry, operators, slip=True), parameters[1])
+        return surface, fold_systems(surface, symmetry, operators, slip=True)
 
-    values, along = jax.linearize(law, jnp.stack([aspect_ratio, slip_length]))
-    return values, jax.vmap(along, out_axes=1)(jnp.eye(2))
+    body, along = jax.jvp(assembled, (aspect_ratio,), (jnp.ones_like(aspect_ratio),))
+    values, by_ratio = jax.jvp(lambda b: _law_vector(b[0], symmetry, b[1], slip_length), (body,), (along,))
+    _, by_slip = jax.jvp(
+        lambda slip: _law_vector(body[0], symmetry, body[1], slip), (slip_length,), (jnp.ones_like(slip_length),)
+    )
+    return values, jnp.stack([by_ratio, by_slip], axis=1)
 
 
 @persistent_jit

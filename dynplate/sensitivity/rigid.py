@@ -4,7 +4,7 @@ Omega(0) comes from the quarter-folded odd system (:class:`~dynplate.stokes.rigi
 here assembled as a function of a/b: the nodes move smoothly with a/b on the panel layout of the
 platelet's own a/b (:func:`~dynplate.geometry.shapes.material_profile`), and one forward-mode pass
 through the profile, the assembly and the solve gives dOmega(0)/d(a/b) and dOmega(0)/d(slip) at the
-cost of about two solves. The derivative is the discretised result's, on the grid the result is
+cost of about two assemblies. The derivative is the discretised result's, on the grid the result is
 computed on. From it, exactly:
 
 - B = 1 + 2 Omega(0):  dB = 2 dOmega(0);
@@ -45,14 +45,18 @@ class _Layout:
     levels: int
 
 
-def _odd_outputs(aspect_ratio, slip_length, symmetry, layout: _Layout):
-    """(Omega(0), rotational resistance) at (a/b, lambda/a) on the layout's panels."""
+def _odd_assembly(aspect_ratio, symmetry, layout: _Layout):
+    """(surface, odd system) at a/b on the layout's panels."""
     material_s, material_eta = material_profile(layout.profile, aspect_ratio)
     surface = surface_from_points(jnp.stack([material_s, material_eta], axis=-1))
     single, double, _ = assemble_folded_operators(
         surface, symmetry, ODD, near_panels=layout.near_panels, levels=layout.levels, compact=True
     )
-    system = odd_system(surface, symmetry, single, double)
+    return surface, odd_system(surface, symmetry, single, double)
+
+
+def _odd_outputs(surface, symmetry, system: OddSystem, slip_length):
+    """(Omega(0), rotational resistance) of the assembled odd system at ``slip_length``."""
     omega_zero = solve_odd(surface, symmetry, factorize(system.at(slip_length)), system.slip).omega - 0.5
     return jnp.stack([omega_zero, solve_odd_resistance(surface, symmetry, system, slip_length)[0]])
 
@@ -60,14 +64,20 @@ def _odd_outputs(aspect_ratio, slip_length, symmetry, layout: _Layout):
 @persistent_jit(static_argnames="layout")
 def _odd_tangents(aspect_ratio, slip_length, symmetry, layout: _Layout):
     """(values (2,), derivatives (2, 2)): Omega(0) and the resistance, and their derivatives in
-    (a/b, slip), by two forward-mode passes."""
-
-    def outputs(parameters):
-        return _odd_outputs(parameters[0], parameters[1], symmetry, layout)
-
-    parameters = jnp.stack([aspect_ratio, slip_length])
-    values, jvp = jax.linearize(outputs, parameters)
-    return values, jax.vmap(jvp, out_axes=1)(jnp.eye(2))
+    (a/b, slip). One forward-mode pass through the assembly (along a/b; the system is affine in the
+    slip, so the slip's derivative needs the solves alone)."""
+    assembled, along = jax.jvp(
+        lambda ratio: _odd_assembly(ratio, symmetry, layout), (aspect_ratio,), (jnp.ones_like(aspect_ratio),)
+    )
+    values, by_ratio = jax.jvp(
+        lambda body: _odd_outputs(body[0], symmetry, body[1], slip_length), (assembled,), (along,)
+    )
+    _, by_slip = jax.jvp(
+        lambda slip: _odd_outputs(assembled[0], symmetry, assembled[1], slip),
+        (slip_length,),
+        (jnp.ones_like(slip_length),),
+    )
+    return values, jnp.stack([by_ratio, by_slip], axis=1)
 
 
 @dataclass(frozen=True)
@@ -129,12 +139,9 @@ class RigidDerivatives:
 def _slip_tangents(surface, symmetry, system: OddSystem, slip_length):
     """(values (2,), derivatives (2, 1)) of Omega(0) and the resistance in the slip alone: the
     assembled odd system is the same at every slip length."""
-
-    def outputs(slip):
-        omega_zero = solve_odd(surface, symmetry, factorize(system.at(slip)), system.slip).omega - 0.5
-        return jnp.stack([omega_zero, solve_odd_resistance(surface, symmetry, system, slip)[0]])
-
-    values, derivative = jax.jvp(outputs, (slip_length,), (jnp.ones_like(slip_length),))
+    values, derivative = jax.jvp(
+        lambda slip: _odd_outputs(surface, symmetry, system, slip), (slip_length,), (jnp.ones_like(slip_length),)
+    )
     return values, derivative[:, None]
 
 
