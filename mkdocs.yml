@@ -50,11 +50,13 @@ nav:
       - Flexible platelets: guide/flexible.md
       - The dynamic shape mode: guide/dynamic-shape.md
       - Brownian rotation and rheology: guide/brownian-rheology.md
+      - Sensitivities and inference: guide/inference.md
   - Tutorials:
       - Does my flake align, at what angle?: tutorials/align.md
       - A phase diagram on a Dask cluster: tutorials/phase-diagram.md
       - A flexible platelet at the paper's case: tutorials/flexible.md
       - Orientation statistics and viscosity: tutorials/suspension.md
+      - What slip length does a measured angle imply?: tutorials/infer.md
   - Theory:
       - The model: theory/model.md
       - The numerical method: theory/method.md

@@ -2,7 +2,8 @@
 
 Public API: every command of the command line as a function (:mod:`dynplate.api`): :func:`omega`,
 :func:`critical_slip`, :func:`simulate`, :func:`analyze`, :func:`plot`, :func:`equilibrium`,
-:func:`period`, :func:`brownian`, :func:`rheology`, :func:`sweep`, :func:`plot_sweep`, each returning a
+:func:`period`, :func:`brownian`, :func:`rheology`, :func:`infer`, :func:`sweep`, :func:`plot_sweep`, each
+returning a
 result with the fields the command prints; the scenes they take (:class:`Scene`, :func:`load_scene`)
 and the lower-level answers for a rigid body (:class:`Platelet`, :class:`Discretization`,
 :func:`rotation_rate`, :func:`bretherton_parameter`, :func:`critical_slip_length`). Call
@@ -28,6 +29,8 @@ _EXPORTS = {
     "period": "api.flexible",
     "brownian": "api.suspension",
     "rheology": "api.suspension",
+    "infer": "api.inference",
+    "sensitivities": "api.inference",
     "sweep": "api.sweeps",
     "plot_sweep": "api.sweeps",
     "Result": "api.result",
@@ -62,6 +65,7 @@ def __getattr__(name: str):
 
 if TYPE_CHECKING:  # explicit imports for type checkers and IDEs
     from dynplate.api.flexible import equilibrium, period  # noqa: F401
+    from dynplate.api.inference import infer, sensitivities  # noqa: F401
     from dynplate.api.result import Result  # noqa: F401
     from dynplate.api.rigid import critical_slip, omega  # noqa: F401
     from dynplate.api.runs import analyze, plot, simulate  # noqa: F401

@@ -139,7 +139,7 @@ def test_documents_speak_of_the_project_alone(path):
 
 
 def test_every_tutorial_is_a_script_whose_figure_the_site_shows():
-    for name in ("align", "phase_diagram", "flexible", "suspension"):
+    for name in ("align", "phase_diagram", "flexible", "suspension", "infer"):
         script = ROOT / "examples" / f"tutorial_{name}.py"
         page = ROOT / "docs" / "tutorials" / f"{name.replace('_', '-')}.md"
         assert script.is_file() and f"examples/tutorial_{name}.py" in page.read_text()

@@ -17,7 +17,9 @@ from dynplate.inference.observations import observation
 from dynplate.inference.parameters import fit_parameter
 
 GRID = "\n[numerics]\nresolution = 4\nnodes_per_panel = 8\njoint_levels = 2\n"
-RIGID = '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = {slip!r}\nrigidity = "inf"\n[run]\nt_end = 10.0\n'
+RIGID = (
+    '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = {slip!r}\nrigidity = "inf"\n[run]\nt_end = 10.0\n'
+)
 
 
 def _scene(tmp_path, text: str, name: str = "scene.toml") -> str:
@@ -46,7 +48,10 @@ def test_one_slip_length_from_phi_c_round_trip(tmp_path):
     assert record["standard_errors"]["platelet.slip_length"] > 0.0
 
 
-FLEXIBLE = '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = {slip!r}\nrigidity = {rigidity!r}\n[run]\nt_end = 10.0\n'
+FLEXIBLE = (
+    '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = {slip!r}\nrigidity = {rigidity!r}\n'
+    "[run]\nt_end = 10.0\n"
+)
 
 
 @pytest.mark.slow  # about 100 s: a stable state by continuation at each of ~10 evaluations

@@ -15,6 +15,8 @@ from dynplate.stokes.critical_slip import critical_slip_length
 from dynplate.stokes.rigid_body import assemble_odd_body
 from dynplate.suspension.fokker_planck import Drift, fourier_solution, order_parameter
 
+# one worker runs them all: the differentiated programs compile once per process
+pytestmark = pytest.mark.xdist_group("sensitivities")
 PAPER = Platelet("graphene", 10.0, 1, 8.0)  # a/b 10, lambda-tilde 8 (paper Sec. IV)
 GRID = Discretization(4, 8, 2)
 AGREEMENT = 1e-6
@@ -75,7 +77,9 @@ def test_critical_slip_in_the_aspect_ratio():
 
     def lambda_c(aspect_ratio):
         moved = replace(platelet, aspect_ratio=aspect_ratio)
-        assert _graphene_layout(aspect_ratio, 1, 2.5, GRID.resolution) == _graphene_layout(10.0, 1, 2.5, GRID.resolution)
+        assert _graphene_layout(aspect_ratio, 1, 2.5, GRID.resolution) == _graphene_layout(
+            10.0, 1, 2.5, GRID.resolution
+        )
         found = critical_slip_length(moved, GRID, relative_tolerance=1e-15)
         assert found.converged
         return found.slip_length
@@ -145,17 +149,18 @@ def test_physical_units_by_the_chain_rule(tmp_path):
         return _scene(
             tmp_path,
             '[platelet]\nshape = "graphene"\nrigidity = "inf"\n[physical]\n'
-            f'length = "{length_nm!r} nm"\nlayers = 3\nslip_length = "{slip_nm!r} nm"\n'
+            f'length = "{length_nm!r} nm"\nlayers = 1\nslip_length = "{slip_nm!r} nm"\n'
             'viscosity = "1 mPa s"\nshear_rate = "1e3 1/s"\n',
         )
 
-    record = equilibrium(scene_at(10.0, 40.0), sensitivities=True).to_dict()
+    # a 5 nm flake: a/b = 10, the panel layout (and compiled program) of the tests above
+    record = equilibrium(scene_at(0.25, 5.0), sensitivities=True).to_dict()
     physical = record["sensitivities"]["physical_derivatives"]["phi_c_deg"]
     assert record["sensitivities"]["physical_units"]["physical.slip_length"] == "m"
-    by_slip = settled_difference(lambda nm: equilibrium(scene_at(nm, 40.0)).to_dict()["physical"]["phi_c_deg"], 10.0)
+    by_slip = settled_difference(lambda nm: equilibrium(scene_at(nm, 5.0)).to_dict()["physical"]["phi_c_deg"], 0.25)
     assert relative(physical["physical.slip_length"] * 1e-9, by_slip) < AGREEMENT
     by_length = settled_difference(
-        lambda nm: equilibrium(scene_at(10.0, nm)).to_dict()["physical"]["phi_c_deg"], 40.0, first_step=1e-4
+        lambda nm: equilibrium(scene_at(0.25, nm)).to_dict()["physical"]["phi_c_deg"], 5.0, first_step=1e-4
     )
     assert relative(physical["physical.length"] * 1e-9, by_length) < AGREEMENT
 

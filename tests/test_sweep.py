@@ -13,6 +13,7 @@ from dynplate.cli import main
 from dynplate.core.platelet import Discretization, Platelet
 from dynplate.core.validation import ParameterError
 from dynplate.stokes.critical_slip import critical_slip_length
+from dynplate.sweeps.blocks import blocks, run_block
 from dynplate.sweeps.definition import load_sweep
 from dynplate.sweeps.runner import run_sweep
 from dynplate.sweeps.tasks import run_point
@@ -30,23 +31,50 @@ def sweep_file(tmp_path, axes: str, task: str = "omega", name: str = "sweep.toml
 
 
 def test_local_cluster_equals_the_serial_run(tmp_path):
-    """Two points on a real 2-worker distributed.LocalCluster, each equal (to the bit) to run_point
-    called here, and the file opens in xarray with the axis as its coordinate."""
+    """Two points on a real 2-worker distributed.LocalCluster (one block: they share an assembly), equal
+    to the bit to the block run here and to rounding to run_point, point by point; the file opens in
+    xarray with the axis as its coordinate."""
     sweep = load_sweep(sweep_file(tmp_path, '"platelet.slip_over_b" = [0.3, 3.0]\n'))
     summary = run_sweep(sweep, tmp_path / "cluster.nc", workers=2, progress=False)
     assert summary["computed"] == 2 and summary["failed"] == 0
     with xr.open_dataset(tmp_path / "cluster.nc", engine="h5netcdf") as result:
         assert list(result.indexes) == ["platelet.slip_over_b"]
         np.testing.assert_array_equal(result["platelet.slip_over_b"].values, [0.3, 3.0])
+        here = run_block("omega", [tables for _, tables in sweep.points()], [None, None])
         for k, (index, tables) in enumerate(sweep.points()):
             serial = run_point("omega", tables)
-            assert result.outcome.values[k] == serial["outcome"]
-            assert result.bretherton.values[k] == serial["bretherton"]
-            assert result.omega.values[k] == serial["omega"]
+            assert result.outcome.values[k] == serial["outcome"] == here[k]["outcome"]
+            assert result.bretherton.values[k] == here[k]["bretherton"]
+            assert result.omega.values[k] == here[k]["omega"]
+            assert result.bretherton.values[k] == pytest.approx(serial["bretherton"], rel=1e-13, abs=0)
+            assert result.omega.values[k] == pytest.approx(serial["omega"], rel=1e-13, abs=1e-15)
         assert list(result.outcome.values) == ["tumbling", "aligned"]  # lambda_c/b = 0.81 between them
         assert result.phi_c.attrs["units"] == "rad" and "sweep_toml" in result.attrs
     assert main(["plot-sweep", str(tmp_path / "cluster.nc"), "-o", str(tmp_path / "curves.png")]) == 0
     assert (tmp_path / "curves.png").stat().st_size > 10_000  # one axis: the curves
+
+
+def test_points_that_differ_in_the_slip_share_one_assembly(tmp_path, monkeypatch):
+    """2 aspect ratios x 4 slips: two blocks of 4, each one assembly (counted), every point equal to
+    run_point's to rounding."""
+    import dynplate.stokes.rigid_body as rigid_body
+
+    axes = '"platelet.aspect_ratio" = [10.0, 30.0]\n"platelet.slip_length" = [0.0, 0.01, 0.05, 0.2]\n'
+    sweep = load_sweep(sweep_file(tmp_path, axes))
+    grouped = blocks("omega", list(sweep.indices()), sweep.tables)
+    assert [len(block) for block in grouped] == [4, 4]
+    assemblies = []
+    original = rigid_body.assemble_odd_body
+    monkeypatch.setattr(rigid_body, "assemble_odd_body", lambda *a: assemblies.append(a) or original(*a))
+    summary = run_sweep(sweep, tmp_path / "blocks.nc", workers=0, progress=False)
+    assert len(assemblies) == 2 and summary["failed"] == 0
+    with xr.open_dataset(tmp_path / "blocks.nc", engine="h5netcdf") as result:
+        for index, tables in sweep.points():
+            found = {name: result[name].values[index] for name in ("outcome", "bretherton", "omega")}
+            serial = run_point("omega", tables)
+            assert found["outcome"] == serial["outcome"]
+            assert found["bretherton"] == pytest.approx(serial["bretherton"], rel=1e-13, abs=0)
+            assert found["omega"] == pytest.approx(serial["omega"], rel=1e-13, abs=1e-15)
 
 
 @pytest.mark.slow  # a second cluster: 30 s
@@ -73,8 +101,11 @@ def test_running_scheduler_is_used_through_the_command_line(tmp_path, capsys):
         )
     assert json.loads(capsys.readouterr().out)["computed"] == 2
     with xr.open_dataset(tmp_path / "remote.nc", engine="h5netcdf") as result:
-        for k, (_, tables) in enumerate(load_sweep(path).points()):
-            assert result.bretherton.values[k] == run_point("omega", tables)["bretherton"]
+        points = [tables for _, tables in load_sweep(path).points()]
+        here = run_block("omega", points, [None] * len(points))
+        for k, tables in enumerate(points):
+            assert result.bretherton.values[k] == here[k]["bretherton"]
+            assert result.bretherton.values[k] == pytest.approx(run_point("omega", tables)["bretherton"], rel=1e-13)
 
 
 def test_rerun_skips_done_points_and_a_failing_point_is_recorded(tmp_path, monkeypatch):
@@ -215,7 +246,9 @@ def test_sweep_killed_with_sigkill_is_continued(tmp_path):
     import sys
     import time
 
-    path = sweep_file(tmp_path, '"platelet.slip_over_b" = { geomspace = [0.3, 30, 20] }\n')
+    # ten geometries (ten blocks of two slip lengths): the points finish a block at a time
+    axes = '"platelet.aspect_ratio" = { geomspace = [5, 50, 10] }\n"platelet.slip_over_b" = [0.3, 3.0]\n'
+    path = sweep_file(tmp_path, axes)
     out = tmp_path / "killed.nc"
     command = [sys.executable, "-m", "dynplate.cli", "sweep", str(path), "-o", str(out), "--workers", "0"]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -259,7 +292,7 @@ def test_a_changed_base_scene_or_version_recomputes_the_points(tmp_path, monkeyp
     with xr.open_dataset(out, engine="h5netcdf") as result:
         assert np.all(result.bretherton.values != before)
         expected = run_point("omega", load_sweep(path).tables((0,)))["bretherton"]
-        assert result.bretherton.values[0] == expected
+        assert result.bretherton.values[0] == pytest.approx(expected, rel=1e-13)  # shared assembly: rounding
     monkeypatch.setattr(versions, "dynplate_version", lambda: "99.0.0")
     assert run_sweep(load_sweep(path), out, workers=0, progress=False)["computed"] == 2
 

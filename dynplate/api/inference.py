@@ -23,6 +23,7 @@ def sensitivities(
         raise ParameterError(f"task = {task!r}: choose one of {', '.join(SENSITIVITY_TASKS)}")
     from dynplate.api import flexible, suspension
 
+    headline: tuple[str, ...]
     if task == "equilibrium":
         result = flexible.equilibrium(scene, overrides=overrides, sensitivities=True)
         headline = ("phi_c", "deflection")

@@ -18,6 +18,7 @@ PROFILE_WIDTH = 3.0  # the profile spans the best fit +- this many standard erro
 PROFILE_SPAN = 4.0  # ... but at most this far in the free coordinate u
 LINEAR_LIMIT = 0.3  # a standard error above this share of its value: the linearised interval is not to be trusted
 EDGE = 30.0  # |u| beyond which a fitted parameter sits at the edge of its range (e^30 ~ 1e13)
+FLAT = 1e-3  # a parameter whose change by one unit of u (a factor e) moves no prediction by this many sigma
 
 
 def _fixed_grid(scene: Scene) -> tuple[Scene, dict]:
@@ -88,6 +89,15 @@ def run_fit(
     chi2 = float(np.sum(residuals**2)) if np.all(np.isfinite(residuals)) else math.nan
     u = [p.to_free(float(v)) for p, v in zip(parameters, fitted.values)]
     at_edge = [p.key for p, value in zip(parameters, u) if abs(value) > EDGE]
+    sigma = np.array([o.sigma for o in observations])
+    moves = [
+        float(np.max(np.abs(fitted.prediction.jacobian[:, k]) * p.slope(u[k]) / sigma))
+        for k, p in enumerate(parameters)
+    ]
+    flat = [p.key for p, move in zip(parameters, moves) if not move >= FLAT]
+    closest = ", ".join(
+        f"{o.name} = {m:.6g} ({r:+.2g} sigma)" for o, m, r in zip(observations, fitted.prediction.values, residuals)
+    )
     unexplained = [o.name for o, r in zip(observations, residuals) if not abs(r) <= RESIDUAL_WARNING]
     message = fitted.message
     converged = fitted.converged and spread.determined
@@ -100,9 +110,15 @@ def run_fit(
             f"{', '.join(f'{r:+.3g} sigma' for o, r in zip(observations, residuals) if o.name in unexplained)}"
             + (f", with {', '.join(at_edge)} at the edge of its range" if at_edge else "")
         )
-    elif at_edge:
+    elif at_edge or flat:
         converged = False
-        message = f"{', '.join(at_edge)} ran to the edge of its range: the observations do not bound it"
+        running = at_edge or flat
+        where = ", ".join(f"{p.key} = {v:.3g}" for p, v in zip(parameters, fitted.values) if p.key in running)
+        message = (
+            f"{', '.join(running)} ran to {where}"
+            ", where the observations no longer depend on it: they bound it from one side only (the profile, "
+            f"--profile, shows which); the closest the model comes: {closest}"
+        )
     warnings = [
         f"{p.key}: the standard error is {e / abs(v):.0%} of the value, too wide for the linearised interval "
         "(Gauss-Newton) to hold; the profile (--profile) shows the interval chi^2 gives"
@@ -162,7 +178,7 @@ def chi2_profile(model: ForwardModel, best: np.ndarray, errors: np.ndarray, key:
         _crossing(grid[: PROFILE_POINTS // 2 + 1][::-1], delta[: PROFILE_POINTS // 2 + 1][::-1]),
         _crossing(grid[PROFILE_POINTS // 2 :], delta[PROFILE_POINTS // 2 :]),
     ]
-    figure = plot_profile(grid, delta, key, parameter.unit, best[index], errors[index], output)
+    figure = plot_profile(grid, delta, key, parameter.unit, best[index], errors[index], interval, output)
     return {
         "parameter": key,
         "values": [float(x) for x in grid],

@@ -129,9 +129,7 @@ def omega_sensitivities(platelet: Platelet, discretization: Discretization, phi:
     )
 
 
-def critical_slip_sensitivities(
-    platelet: Platelet, discretization: Discretization, found, rigidity: float, model=None
-) -> dict:
+def critical_slip_sensitivities(platelet: Platelet, discretization: Discretization, found, rigidity: float) -> dict:
     """dlambda_c (and d(lambda_c / b)) of the critical slip ``found``: in a/b for a rigid body, in the
     rigidity for a flexible one (at the shape ``found.root_shape``)."""
     started = time.perf_counter()
@@ -149,7 +147,7 @@ def critical_slip_sensitivities(
     from dynplate.coupled.coupling import CoupledProblem
     from dynplate.sensitivity.equilibrium import critical_slip_derivative
 
-    problem = CoupledProblem(replace(platelet, slip_length=slip), discretization, model or BeamModel())
+    problem = CoupledProblem(replace(platelet, slip_length=slip), discretization, BeamModel())
     d_slip, residual = critical_slip_derivative(problem, np.asarray(found.root_shape), slip, rigidity)
     return sensitivity_record(
         {RIGIDITY: rigidity},

@@ -22,6 +22,7 @@ import abc
 from dataclasses import dataclass
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -336,6 +337,18 @@ def _solve_odd_at(surface, symmetry, system: OddSystem, slip_length) -> OddSolve
     odd = solve_odd(surface, symmetry, factorization, system.slip)
     health = _odd_health(surface, symmetry, system, factorization, slip_length)
     return OddSolve(odd.omega - 0.5, odd.omega_slip_derivative, health, slip_length)
+
+
+@persistent_jit
+def solve_odd_batch(surface, symmetry, system: OddSystem, slip_lengths) -> Float[Array, " S"]:
+    """Omega(0) at each of ``slip_lengths`` (S,) from one assembled odd system: one batched program, an
+    LU per slip length (what a sweep over the slip shares, :mod:`dynplate.sweeps.blocks`)."""
+    rhs = odd_rhs(surface, symmetry)
+
+    def omega_zero(slip_length):
+        return factorize(system.at(slip_length)).solve(rhs)[-1] - 0.5
+
+    return jax.vmap(omega_zero)(slip_lengths)
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,6 @@
-"""Running a sweep: the points not yet done in OUT (by their keys), serially or on a Dask cluster
-(local or at a scheduler's address), OUT rewritten as they finish, one process at a time (a lock).
+"""Running a sweep: the points not yet done in OUT (by their keys), in blocks that share work
+(:mod:`dynplate.sweeps.blocks`), serially or on a Dask cluster (local or at a scheduler's address; a
+block is one task), OUT rewritten as they finish, one process at a time (a lock).
 """
 
 import math
@@ -11,9 +12,9 @@ import numpy as np
 
 from dynplate.io.run_file import WriterLock
 from dynplate.runtime.signals import terminate_as_interrupt
+from dynplate.sweeps.blocks import blocks, run_block
 from dynplate.sweeps.dataset import STRING_VARIABLES, results_dataset, results_so_far, write_results
 from dynplate.sweeps.definition import Sweep
-from dynplate.sweeps.tasks import run_point
 
 WRITE_INTERVAL_S = 1.0  # OUT is rewritten at most this often while points finish (and at the end)
 
@@ -72,12 +73,15 @@ def _run_locked(sweep: Sweep, out: Path, workers: int, scheduler: str | None, pr
             write_results(results_dataset(sweep, arrays), out)
             last_write = time.perf_counter()
 
+    grouped = blocks(sweep.task, todo, sweep.tables)
     try:
         if workers == 0 and scheduler is None:
-            for index in todo:
-                record(index, run_point(sweep.task, sweep.tables(index), trajectory_path(index)))
+            for block in grouped:
+                results = run_block(sweep.task, [sweep.tables(i) for i in block], [trajectory_path(i) for i in block])
+                for index, result in zip(block, results):
+                    record(index, result)
         else:
-            _run_on_dask(sweep, todo, trajectory_path, record, workers, scheduler)
+            _run_on_dask(sweep, grouped, trajectory_path, record, workers, scheduler)
     finally:
         bar.close()
         write_results(results_dataset(sweep, arrays), out)
@@ -94,7 +98,7 @@ def _run_locked(sweep: Sweep, out: Path, workers: int, scheduler: str | None, pr
 
 
 def _run_on_dask(
-    sweep: Sweep, todo: list, trajectory_path: Callable, record: Callable, workers: int, scheduler: str | None
+    sweep: Sweep, grouped: list, trajectory_path: Callable, record: Callable, workers: int, scheduler: str | None
 ) -> None:
     from distributed import Client, LocalCluster, as_completed
 
@@ -105,16 +109,23 @@ def _run_on_dask(
         cluster, client = None, Client(scheduler)
     try:
         futures = {
-            client.submit(run_point, sweep.task, sweep.tables(index), trajectory_path(index), pure=False): index
-            for index in todo
+            client.submit(
+                run_block,
+                sweep.task,
+                [sweep.tables(index) for index in block],
+                [trajectory_path(index) for index in block],
+                pure=False,
+            ): block
+            for block in grouped
         }
         for future in as_completed(futures):
-            index = futures[future]
+            block = futures[future]
             try:
-                result = future.result()
+                results = future.result()
             except Exception as error:  # the worker died or the task raised what run_point does not catch
-                result = {"outcome": "failed", "message": f"{type(error).__name__}: {error}"}
-            record(index, result)
+                results = [{"outcome": "failed", "message": f"{type(error).__name__}: {error}"}] * len(block)
+            for index, result in zip(block, results):
+                record(index, result)
     finally:
         client.close()
         if cluster is not None:
