@@ -5,7 +5,7 @@ PY           = $(VENV)/bin/python
 STAMP        = $(VENV)/.installed-stamp
 CONSTRAINTS  = constraints.txt
 
-.PHONY: run test lint test-slow hardcases bench bench-dynamic buckling-study calibrate convergence sweep phase-diagram rheology-figures studies figures tutorials docs docs-site lock clean
+.PHONY: run test lint test-slow hardcases bench bench-dynamic buckling-study calibrate convergence sweep phase-diagram atlas rheology-figures studies figures tutorials docs docs-site lock clean
 
 # the pinned versions of constraints.txt (`make lock` refreshes them from pyproject's ranges)
 $(STAMP): pyproject.toml $(CONSTRAINTS)
@@ -77,6 +77,13 @@ sweep: $(STAMP)
 phase-diagram: $(STAMP)
 	$(VENV)/bin/dynplate sweep examples/sweeps/phase_diagram.toml -o outputs/phase_diagram.nc --workers 2 --json
 	$(VENV)/bin/dynplate plot-sweep outputs/phase_diagram.nc -o outputs/phase_diagram.png --json
+
+## atlas: the rigid graphene atlas, 10^4 points (a/b x lambda/b x layers, examples/sweeps/atlas.toml) on a
+## 2-worker Dask cluster, outputs/atlas.nc and a phase diagram per layer count in outputs/atlas.png
+## (resumable: run again after a kill)
+atlas: $(STAMP)
+	$(VENV)/bin/dynplate sweep examples/sweeps/atlas.toml -o outputs/atlas.nc --workers 2 --json
+	$(VENV)/bin/dynplate plot-sweep outputs/atlas.nc -o outputs/atlas.png --json
 
 ## rheology-figures: [eta] and N1 of a dilute suspension against Pe (aligned graphene, a/b 10, lambda/a 8)
 ## and against the slip length (a/b 10, Pe 100): docs/rheology_peclet.png, docs/rheology_slip.png (20 s)

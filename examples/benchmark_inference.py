@@ -2,7 +2,8 @@
 
 1. Sensitivities against the plain solve: each command's API call with and without
    ``sensitivities=True``, in one process after a first call of each (compilation), timed alternately
-   (median of 3), and their ratio (target: at most 3).
+   (median of 3): their ratio, and the derivatives' own cost (the difference) against the plain solve
+   (target: at most 3).
 2. A one-parameter rigid fit from phi_c, as a whole ``dynplate infer`` process (target: within 10 s):
    the first run with an empty compilation cache (everything traced and compiled), then the median of 3
    runs with that cache warm (what a user's second fit costs).
@@ -59,7 +60,7 @@ def sensitivity_rows() -> list[str]:
                 call(flag)
                 times.append(time.perf_counter() - start)
         a, b = statistics.median(plain), statistics.median(exact)
-        rows.append(f"| {name} | {a:.2f} | {b:.2f} | {b / a:.2f} |")
+        rows.append(f"| {name} | {a:.2f} | {b:.2f} | {b / a:.2f} | {(b - a) / a:.2f} |")
     return rows
 
 
@@ -75,8 +76,8 @@ def main() -> None:
     lines = [
         f"Exact sensitivities and a fit, {os.cpu_count()} cores ({platform.machine()}), written by `make bench`.",
         "",
-        "| command | plain s | with sensitivities s | ratio |",
-        "|---|---|---|---|",
+        "| command | plain s | with sensitivities s | ratio | derivatives alone / plain |",
+        "|---|---|---|---|---|",
         *sensitivity_rows(),
         "",
     ]

@@ -1,9 +1,10 @@
 """Pictures of a sweep (``dynplate plot-sweep``): for two axes of an omega or simulate sweep the
-aligned/tumbling phase diagram, the aligned cells coloured by phi_c (degrees) and the tumbling ones by
-the period, with the rigid critical slip curve lambda_c(a/b) on top where the axes are the aspect
-ratio and a slip length, and for the other tasks a map of their headline variable; for one axis the
-curves of the task's variables (``TASK_VARIABLES``) that hold data. A sweep with nothing to draw is
-refused (ComputationError), never drawn as empty panels."""
+aligned/tumbling phase diagram (three axes: one per value of the third, the layers of an atlas), the
+aligned cells coloured by phi_c (degrees) and the tumbling ones by the period, with the rigid critical
+slip curve lambda_c(a/b) on top where the axes are the aspect ratio and a slip length, and for the
+other tasks a map of their headline variable; for one axis the curves of the task's variables
+(``TASK_VARIABLES``) that hold data. A sweep with nothing to draw is refused (ComputationError), never
+drawn as empty panels."""
 
 import json
 from pathlib import Path
@@ -117,8 +118,13 @@ def sweep_figure(path: str | Path, *, draw_critical: bool = True):
             if task in ("omega", "simulate")
             else _map(dataset, axes, variables[0], task)
         )
+    elif len(axes) == 3 and task in ("omega", "simulate"):
+        figure = _faceted(dataset, axes, draw_critical, record)
     else:
-        raise ParameterError(f"plot-sweep draws one or two axes; this sweep has {len(axes)}: {', '.join(axes)}")
+        raise ParameterError(
+            f"plot-sweep draws one or two axes (three for an omega or simulate sweep: one phase diagram "
+            f"per value of the third); this sweep has {len(axes)}: {', '.join(axes)}"
+        )
     return figure, record
 
 
@@ -160,46 +166,116 @@ def _map(dataset, axes: list[str], name: str, task: str):
 
 
 def _phase_diagram(dataset, axes: list[str], draw_critical: bool, record: dict):
-    from matplotlib.colors import LogNorm
-
     x_key, y_key = _ordered(dataset, axes)
+    figure, ax = new_figure(figsize=(8.5, 5.5), layout="tight")
+    norms = _phase_norms(dataset)
+    first, second = _draw_phase(ax, dataset, x_key, y_key, norms)
+    figure.colorbar(first, ax=ax, label="aligned: phi_c (degrees)")
+    figure.colorbar(second, ax=ax, label="tumbling: period x shear rate")
+    if draw_critical and _has_critical_axes(x_key, y_key):
+        record["critical_curve"] = _draw_critical(
+            ax, json.loads(dataset.attrs["base_scene"]), dataset[x_key].values, y_key
+        )
+        ax.legend(loc="lower right")
+    ax.set_title(f"{dataset.attrs['task']}: aligned (phi_c) or tumbling (period)")
+    return figure
+
+
+def _faceted(dataset, axes: list[str], draw_critical: bool, record: dict):
+    """Three axes: one phase diagram per value of the axis that is neither the aspect ratio nor a slip
+    (the layers of an atlas), on shared colour scales, each with its own critical curve."""
+    facet = next((key for key in reversed(axes) if key not in ("platelet.aspect_ratio", *SLIP_AXES)), axes[-1])
+    plane = [key for key in axes if key != facet]
+    x_key, y_key = _ordered(dataset, plane)
+    values = dataset[facet].values
+    columns = min(5, values.size)
+    rows = -(-values.size // columns)
+    figure, panels = new_figure(
+        rows,
+        columns,
+        figsize=(3.2 * columns + 1.5, 2.8 * rows + 0.6),
+        squeeze=False,
+        sharex=True,
+        sharey=True,
+        layout="constrained",
+    )
+    norms = _phase_norms(dataset)
+    curves = {}
+    for k, value in enumerate(values):
+        ax = panels[k // columns, k % columns]
+        plane_data = dataset.sel({facet: value})
+        first, second = _draw_phase(ax, plane_data, x_key, y_key, norms)
+        ax.set_title(f"{LABELS.get(facet, facet)} = {value:g}", fontsize=9)
+        if draw_critical and _has_critical_axes(x_key, y_key):
+            base = json.loads(dataset.attrs["base_scene"])
+            section, name = facet.split(".", 1)
+            base.setdefault(section, {})[name] = value.item() if hasattr(value, "item") else value
+            curves[f"{value:g}"] = _draw_critical(ax, base, dataset[x_key].values, y_key)
+        if k // columns != rows - 1:
+            ax.set_xlabel("")
+        if k % columns:
+            ax.set_ylabel("")
+    for k in range(values.size, rows * columns):
+        panels[k // columns, k % columns].set_visible(False)
+    figure.colorbar(first, ax=panels, label="aligned: phi_c (degrees)", shrink=0.8)
+    figure.colorbar(second, ax=panels, label="tumbling: period x shear rate", shrink=0.8)
+    figure.suptitle(f"{dataset.attrs['task']}: aligned (phi_c) or tumbling (period), by {LABELS.get(facet, facet)}")
+    if curves:
+        record["critical_curves"] = curves
+    return figure
+
+
+SLIP_AXES = ("platelet.slip_over_b", "platelet.slip_length")
+
+
+def _has_critical_axes(x_key: str, y_key: str) -> bool:
+    return x_key == "platelet.aspect_ratio" and y_key in SLIP_AXES
+
+
+def _phase_norms(dataset) -> tuple:
+    """Colour scales shared by every panel: phi_c in degrees from 0, the period on a log scale."""
+    from matplotlib.colors import LogNorm, Normalize
+
+    outcome = dataset["outcome"].values.astype(str)
+    phi = np.degrees(dataset["phi_c"].values[outcome == "aligned"])
+    period = dataset["period"].values[outcome == "tumbling"]
+    phi_norm = Normalize(0.0, float(np.nanmax(phi)) if phi.size and np.any(np.isfinite(phi)) else 1.0)
+    finite = period[np.isfinite(period) & (period > 0)]
+    period_norm = LogNorm(float(finite.min()), float(finite.max())) if finite.size > 1 else None
+    return phi_norm, period_norm
+
+
+def _draw_phase(ax, dataset, x_key: str, y_key: str, norms: tuple):
+    """The aligned cells by phi_c, the tumbling ones by the period and failed ones grey on ``ax``."""
     x, y = dataset[x_key].values, dataset[y_key].values
     order = (x_key, y_key)
     grid = {name: dataset[name].transpose(*order).values for name in ("phi_c", "period")}
     outcome = dataset["outcome"].transpose(*order).values.astype(str)
-    figure, ax = new_figure(figsize=(8.5, 5.5), layout="tight")
     aligned = np.ma.masked_where(outcome != "aligned", np.degrees(grid["phi_c"]))
     tumbling = np.ma.masked_where(outcome != "tumbling", grid["period"])
     edges = (_edges(x), _edges(y))
-    first = ax.pcolormesh(*edges, aligned.T, shading="flat", cmap="viridis")
-    second = ax.pcolormesh(
-        *edges,
-        tumbling.T,
-        shading="flat",
-        cmap="magma_r",
-        norm=LogNorm() if np.nanmax(tumbling.filled(np.nan), initial=0) > 0 and tumbling.count() else None,
-    )
+    first = ax.pcolormesh(*edges, aligned.T, shading="flat", cmap="viridis", norm=norms[0])
+    second = ax.pcolormesh(*edges, tumbling.T, shading="flat", cmap="magma_r", norm=norms[1])
     failed = np.ma.masked_where(~np.isin(outcome, ("failed", "")), np.ones(outcome.shape))
     if failed.count():
         ax.pcolormesh(*edges, failed.T, shading="flat", cmap="Greys", vmin=0, vmax=2)
-    figure.colorbar(first, ax=ax, label="aligned: phi_c (degrees)")
-    figure.colorbar(second, ax=ax, label="tumbling: period x shear rate")
     if _geometric(x):
         ax.set_xscale("log")
     if _geometric(y):
         ax.set_yscale("log")
     ax.set_xlabel(LABELS.get(x_key, x_key))
     ax.set_ylabel(LABELS.get(y_key, y_key))
-    if draw_critical and x_key == "platelet.aspect_ratio" and y_key in ("platelet.slip_over_b", "platelet.slip_length"):
-        aspects = (
-            np.geomspace(x.min(), x.max(), CRITICAL_POINTS)
-            if _geometric(x)
-            else np.linspace(x.min(), x.max(), CRITICAL_POINTS)
-        )
-        curve = critical_curve(json.loads(dataset.attrs["base_scene"]), aspects, y_key)
-        ax.plot(aspects, curve, "w-", lw=2.5)
-        ax.plot(aspects, curve, "k--", lw=1.2, label="critical slip lambda_c (critical-slip)")
-        ax.legend(loc="lower right")
-        record["critical_curve"] = {"aspect_ratio": aspects.tolist(), y_key: curve.tolist()}
-    ax.set_title(f"{dataset.attrs['task']}: aligned (phi_c) or tumbling (period)")
-    return figure
+    return first, second
+
+
+def _draw_critical(ax, base: dict, x: np.ndarray, y_key: str) -> dict:
+    """The rigid critical curve of ``base`` over the range of ``x`` on ``ax``; its points."""
+    aspects = (
+        np.geomspace(x.min(), x.max(), CRITICAL_POINTS)
+        if _geometric(x)
+        else np.linspace(x.min(), x.max(), CRITICAL_POINTS)
+    )
+    curve = critical_curve(base, aspects, y_key)
+    ax.plot(aspects, curve, "w-", lw=2.5)
+    ax.plot(aspects, curve, "k--", lw=1.2, label="critical slip lambda_c (critical-slip)")
+    return {"aspect_ratio": aspects.tolist(), y_key: curve.tolist()}
