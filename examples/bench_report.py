@@ -22,6 +22,7 @@ SCRIPTS = (
     "accuracy_cost.py",
     "benchmark_dynamic.py",
     "benchmark_inference.py",
+    "benchmark_sweeps.py",
 )
 REPORT = ROOT / "docs" / "generated" / "performance.md"
 
