@@ -5,16 +5,7 @@ to draw."""
 from dynplate.core.scene import Scene
 from dynplate.core.validation import ParameterError, check_figure_path, check_integer, check_real
 from dynplate.suspension.fokker_planck import PECLET_RANGE
-
-
-def has_peclet(scene: Scene, peclet: float | None) -> bool:
-    """A Peclet number is given: ``peclet`` (--peclet), the scene's ``run.peclet``, or its [physical]
-    temperature and depth (in that order of precedence, :func:`scene_peclet`)."""
-    return (
-        peclet is not None
-        or scene.run.peclet is not None
-        or (scene.physical is not None and {"temperature_K", "depth_m"} <= set(scene.physical.record()))
-    )
+from dynplate.suspension.scene_drift import has_peclet
 
 
 def check_peclet(scene: Scene, peclet: float | None) -> None:

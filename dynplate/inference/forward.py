@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dynplate.api.suspension_checks import has_peclet
 from dynplate.core.scene import Scene
 from dynplate.inference.observations import Observation
 from dynplate.inference.parameters import FitParameter, scene_at
@@ -28,6 +27,7 @@ from dynplate.sensitivity.physical import (
     nondimensional_jacobian,
     physical_output,
 )
+from dynplate.suspension.scene_drift import has_peclet
 
 _KEYS = {"aspect_ratio": ASPECT_RATIO, "slip_length": SLIP_LENGTH, "rigidity": RIGIDITY}
 _CHANGES_ASPECT_RATIO = ("platelet.aspect_ratio", "physical.length", "physical.thickness")

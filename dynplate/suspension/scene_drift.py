@@ -58,6 +58,16 @@ class SceneDrift:
         return brownian_rheology(self.flat_law, statistics)
 
 
+def has_peclet(scene: Scene, peclet: float | None) -> bool:
+    """A Peclet number is given: ``peclet`` (--peclet), the scene's ``run.peclet``, or its [physical]
+    temperature and depth (in that order of precedence, :func:`scene_peclet`)."""
+    return (
+        peclet is not None
+        or scene.run.peclet is not None
+        or (scene.physical is not None and {"temperature_K", "depth_m"} <= set(scene.physical.record()))
+    )
+
+
 def scene_peclet(scene: Scene, peclet: float | None, resistance: float) -> float:
     """``peclet`` if given, else the scene's ``run.peclet``, else shear rate zeta_r depth / kT from
     its [physical] section."""
