@@ -62,6 +62,14 @@ def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
     }
 
 
+def stable_state_on_grid(scene: Scene) -> tuple[dict, CoupledProblem | None, BranchPoint | None]:
+    """The stable state on the scene's own grid (no tolerance ladder), with the coupled problem and
+    the final branch state (None for a rigid scene or where there is none): what a fit starts its
+    next evaluation from (:mod:`dynplate.inference.forward`)."""
+    state = _equilibrium(_flat_start(scene), None)
+    return {**_with_health(state, scene), **fixed_fields(scene)}, state.problem, state.final
+
+
 def fixed_fields(scene: Scene) -> dict:
     """The accuracy fields of a record computed on the scene's own discretisation."""
     numerics = scene.numerics

@@ -21,7 +21,7 @@ import numpy as np
 from dynplate.inference.forward import ForwardModel, Prediction
 
 IDENTIFIABILITY = 1e10  # largest condition number of J^T W J for the parameters to count as determined
-RTOL, ATOL = 1e-10, 1e-12  # optimistix's Levenberg-Marquardt stopping tolerances (on u and on the residuals)
+RTOL, ATOL = 1e-9, 1e-11  # optimistix's Levenberg-Marquardt stopping tolerances (on u and on the residuals)
 MAX_STEPS = 100
 RESIDUAL_WARNING = 3.0  # a best fit leaving |r_i| above this many sigma is not a description of the data
 

@@ -30,6 +30,7 @@ from dynplate.sensitivity.physical import (
 from dynplate.suspension.scene_drift import has_peclet
 
 _KEYS = {"aspect_ratio": ASPECT_RATIO, "slip_length": SLIP_LENGTH, "rigidity": RIGIDITY}
+CORRECTOR_TOLERANCE = 1e-13  # a corrected state's fixed-point change: far below the fit's tolerance
 _CHANGES_ASPECT_RATIO = ("platelet.aspect_ratio", "physical.length", "physical.thickness")
 
 
@@ -58,6 +59,7 @@ class ForwardModel:
         self.with_aspect_ratio = any(p.key in _CHANGES_ASPECT_RATIO for p in parameters)
         self.evaluations = 0
         self.solvers: dict = {}  # compiled least-squares solves by free parameters (dynplate.inference.fit)
+        self._warm = None  # a flexible platelet's (problem, last stable state, |dOmega/dphi| of the rigid body)
 
     def __call__(self, values) -> Prediction:
         self.evaluations += 1
@@ -171,13 +173,47 @@ class ForwardModel:
         derivatives["intrinsic_viscosity"] = row
 
     def _flexible(self, scene: Scene):
-        from dataclasses import replace
+        """The stable state and its derivatives: from the previous evaluation's state by the corrector
+        (:func:`~dynplate.coupled.branch.solve_state`, the slip and the rigidity moved), else by
+        continuation from rigidity 10 (:func:`~dynplate.coupled.stable_state.stable_state_on_grid`)."""
+        from dynplate.sensitivity.equilibrium import state_derivatives
 
-        from dynplate.coupled.stable_state import stable_state
+        slip, rigidity = scene.platelet.slip_length, scene.platelet.rigidity
+        found = self._corrected(slip, rigidity)
+        if found is None:
+            from dataclasses import replace
 
-        record = stable_state(replace(scene, numerics=replace(scene.numerics, sensitivities=True)))
-        if not record["converged"] or record.get("sensitivities") is None:
-            return {}, {}, {}, f"no stable state: {record['status']}"
-        derivatives = record["sensitivities"]["derivatives"]
-        results = {"phi_c": record["phi_c"], "deflection": record["deflection"]}
+            from dynplate.coupled.stable_state import stable_state_on_grid
+
+            plain = replace(scene, numerics=replace(scene.numerics, sensitivities=False))
+            record, problem, final = stable_state_on_grid(plain)
+            if not record["converged"] or final is None:
+                return {}, {}, {}, f"no stable state: {record['status']}"
+            self._warm = (problem, final, record["rigid_bretherton"] * math.sin(2.0 * record["rigid_phi_c"]))
+            found = final
+        problem = self._warm[0]
+        state = state_derivatives(problem, found.theta, found.phi, rigidity, slip)
+        results = {"phi_c": found.phi, "deflection": problem.deflection(found.theta)}
+        derivatives = {
+            "phi_c": {SLIP_LENGTH: state.phi_c["slip_length"], RIGIDITY: state.phi_c["rigidity"]},
+            "deflection": {SLIP_LENGTH: state.deflection["slip_length"], RIGIDITY: state.deflection["rigidity"]},
+        }
         return results, derivatives, {}, None
+
+    def _corrected(self, slip: float, rigidity: float):
+        """The state at (slip, rigidity) corrected from the last one found (to CORRECTOR_TOLERANCE), or
+        None (no last state, a body assembled without the double layer asked for slip, or the corrector
+        failed)."""
+        if self._warm is None:
+            return None
+        from dynplate.coupled.branch import solve_state
+
+        problem, last, slope = self._warm
+        if slip > 0.0 and not problem.body.slip:
+            return None
+        point = solve_state(
+            problem, rigidity, last.theta, last.phi, -slope, slip_length=slip, tolerance=CORRECTOR_TOLERANCE
+        )
+        if point is not None:
+            self._warm = (problem, point, slope)
+        return point

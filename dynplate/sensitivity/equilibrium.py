@@ -75,12 +75,15 @@ class StateDerivatives:
     krylov_residual: float
 
 
-def state_derivatives(problem: CoupledProblem, theta: np.ndarray, phi: float, rigidity: float) -> StateDerivatives:
-    """The derivatives of the stable state (``theta``, ``phi``) of ``problem`` at ``rigidity`` (a state
-    the equilibrium found; its slip length is the platelet's)."""
+def state_derivatives(
+    problem: CoupledProblem, theta: np.ndarray, phi: float, rigidity: float, slip_length: float | None = None
+) -> StateDerivatives:
+    """The derivatives of the stable state (``theta``, ``phi``) of ``problem`` at ``rigidity`` and
+    ``slip_length`` (default: the platelet's), a state the equilibrium found."""
+    slip = problem.platelet.slip_length if slip_length is None else slip_length
     derivative, krylov_residual = _implicit_derivatives(
         _with_slip(problem),
-        *(jnp.asarray(v, dtype=float) for v in (theta, phi, phi, problem.platelet.slip_length, rigidity)),
+        *(jnp.asarray(v, dtype=float) for v in (theta, phi, phi, slip, rigidity)),
         solve_for="phi",
     )
     derivative = np.asarray(derivative)
