@@ -247,26 +247,3 @@ def test_trajectory_segment_is_stored_and_loaded_by_the_next_process(tmp_path):
     second, second_run = process("second.h5")
     assert second["segment"] == [True] and second["stored"] == 0 and second["loaded"] == first["stored"]
     assert second_run["period"] == first_run["period"]
-
-
-def test_cache_entries_are_written_whole_or_not_at_all(tmp_path, monkeypatch):
-    """JAX's file cache entry goes through a temporary name and a rename: a writer that dies while
-    writing leaves no entry for a later process to read truncated (and crash on)."""
-    from jax._src.lru_cache import LRUCache
-
-    from dynplate.runtime import compilation_cache
-
-    compilation_cache._write_entries_atomically()
-    cache = LRUCache(str(tmp_path), max_size=-1)  # as JAX makes it: no eviction, no lock
-    cache.put("whole", b"x" * 1000)
-    assert cache.get("whole") == b"x" * 1000
-
-    def killed(*args):
-        raise KeyboardInterrupt  # the writer dies between writing and renaming
-
-    monkeypatch.setattr(
-        compilation_cache.__dict__["os"] if "os" in compilation_cache.__dict__ else os, "replace", killed
-    )
-    with pytest.raises(KeyboardInterrupt):
-        cache.put("torn", b"y" * 1000)
-    assert cache.get("torn") is None

@@ -63,38 +63,7 @@ def enable_compilation_cache() -> Path | None:
     directory.mkdir(parents=True, exist_ok=True)
     programs = os.environ.get(PROGRAM_SWITCH, "").strip().lower() != OFF
     enable_program_cache(directory / PROGRAMS if programs else None)
-    _write_entries_atomically()
     jax.config.update("jax_compilation_cache_dir", str(directory))
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
     return directory
-
-
-def _write_entries_atomically() -> None:
-    """JAX's file cache writes an entry in place (``LRUCache.put``: ``write_bytes``), so a process that
-    reads it while another one writes it (two test workers, two sweep workers), or after its writer was
-    killed, gets a truncated executable and crashes (a segmentation fault in
-    ``get_executable_and_time``, seen under pytest-xdist). Entries are written under a temporary name
-    and renamed instead; where JAX's cache is not that class (another version) or evicts under its own
-    lock, it is left as it is."""
-    try:
-        from jax._src import lru_cache
-    except ImportError:
-        return
-    cache = getattr(lru_cache, "LRUCache", None)
-    suffix = getattr(lru_cache, "_CACHE_SUFFIX", None)
-    if cache is None or suffix is None or getattr(cache.put, "atomic", False):
-        return
-    from dynplate.runtime.program_cache import write_atomically
-
-    original = cache.put
-
-    def put(self, key: str, value: bytes) -> None:
-        if self.eviction_enabled or not isinstance(self.path, Path) or not key:
-            return original(self, key, value)
-        path = self.path / f"{key}{suffix}"
-        if not path.exists():
-            write_atomically(path, value)
-
-    put.atomic = True  # type: ignore[attr-defined]
-    cache.put = put

@@ -229,7 +229,7 @@ class PersistentProgram:
         # The output's structure travels as a pytree of leaf indices: a pickled PyTreeDef of
         # equinox modules does not unpickle, their instances do.
         skeleton = jax.tree_util.tree_unflatten(output["tree"], list(range(output["tree"].num_leaves)))
-        write_atomically(path, pickle.dumps((bytes(serialized), skeleton)))
+        _write_atomically(path, pickle.dumps((bytes(serialized), skeleton)))
         statistics["stored"] += 1
         return _structured(exported, skeleton, leaves)
 
@@ -265,9 +265,7 @@ def persistent_filter_jit(fun: Callable) -> PersistentProgram:
     return PersistentProgram(fun, filtered=True)
 
 
-def write_atomically(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` under a temporary name in its folder and rename it: a reader sees the
-    whole file or none, also when the writer is killed."""
+def _write_atomically(path: Path, data: bytes) -> None:
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=".writing-")
     with os.fdopen(handle, "wb") as file:
         file.write(data)
