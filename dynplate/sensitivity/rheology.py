@@ -26,12 +26,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from dynplate.core.platelet import Discretization, Platelet, require_float64
-from dynplate.geometry import build_shape, rigid_surface, surface_from_points
+from dynplate.geometry import surface_from_points
 from dynplate.geometry.panels import enclosed_area
-from dynplate.geometry.shapes import ProfileLayout, material_profile, profile_layout
+from dynplate.geometry.shapes import material_profile
 from dynplate.runtime.program_cache import persistent_jit
 from dynplate.sensitivity.brownian import coefficients_derivative
-from dynplate.stokes.assembly import assemble_operators, near_levels, near_panel_count
+from dynplate.sensitivity.rigid import DifferentiatedLayout, differentiated_layout
+from dynplate.stokes.assembly import assemble_operators
 from dynplate.stokes.rigid_body import SymmetricRigidBody, assemble_rigid_body
 from dynplate.stokes.solve import (
     FoldedSystems,
@@ -43,7 +44,7 @@ from dynplate.stokes.solve import (
     solve_odd_resistance,
 )
 from dynplate.stokes.stresslet import body_stresslet
-from dynplate.stokes.symmetry import EVEN, ODD, quarter_symmetry, unfold
+from dynplate.stokes.symmetry import EVEN, ODD, unfold
 from dynplate.suspension.fokker_planck import Drift, OrientationStatistics
 from dynplate.suspension.rheology import StressletLaw, brownian_stress, lab_series, psi_average
 
@@ -74,15 +75,8 @@ def _law_vector(surface, symmetry, systems: FoldedSystems, slip_length):
     )
 
 
-@dataclass(frozen=True)
-class _Layout:
-    profile: ProfileLayout
-    near_panels: int
-    levels: int
-
-
 @persistent_jit(static_argnames="layout")
-def _law_tangents(aspect_ratio, slip_length, symmetry, layout: _Layout):
+def _law_tangents(aspect_ratio, slip_length, symmetry, layout: DifferentiatedLayout):
     """(law vector, its derivatives (20, 2) in (a/b, slip)): one forward-mode pass through the assembly
     along a/b; the slip's derivative needs the solves alone (the systems are affine in it)."""
 
@@ -146,12 +140,8 @@ def law_derivatives(platelet: Platelet, discretization: Discretization, *, aspec
         raise ValueError("a circle has no aspect ratio")
     slip = jnp.asarray(platelet.slip_length, dtype=float)
     if aspect_ratio:
-        surface = rigid_surface(build_shape(platelet, discretization))
-        near_panels = near_panel_count(surface)
-        layout = _Layout(profile_layout(platelet, discretization), near_panels, near_levels(surface, near_panels))
-        values, derivatives = _law_tangents(
-            jnp.asarray(platelet.aspect_ratio, dtype=float), slip, quarter_symmetry(surface), layout
-        )
+        layout, symmetry = differentiated_layout(platelet, discretization)
+        values, derivatives = _law_tangents(jnp.asarray(platelet.aspect_ratio, dtype=float), slip, symmetry, layout)
         keys: tuple[str, ...] = (ASPECT_RATIO, SLIP_LENGTH)
     else:
         body = _symmetric_body(replace(platelet, slip_length=0.0), discretization)

@@ -36,16 +36,27 @@ ASPECT_RATIO, SLIP_LENGTH = "aspect_ratio", "slip_length"
 
 
 @dataclass(frozen=True)
-class _Layout:
-    """What the differentiated program keeps static: the profile's panel layout and the near field's
-    sizes (a/b and the slip are traced: a fit in either compiles once)."""
+class DifferentiatedLayout:
+    """What a program differentiated in a/b keeps static: the profile's panel layout and the near
+    field's sizes (a/b and the slip are traced: a fit in either compiles once)."""
 
     profile: ProfileLayout
     near_panels: int
     levels: int
 
 
-def _odd_assembly(aspect_ratio, symmetry, layout: _Layout):
+def differentiated_layout(platelet: Platelet, discretization: Discretization) -> tuple[DifferentiatedLayout, object]:
+    """The static layout of ``platelet`` on ``discretization`` and its quarter symmetry, for the
+    programs that differentiate through the assembly (here and :mod:`dynplate.sensitivity.rheology`)."""
+    surface = rigid_surface(build_shape(platelet, discretization))
+    near_panels = near_panel_count(surface)
+    layout = DifferentiatedLayout(
+        profile_layout(platelet, discretization), near_panels, near_levels(surface, near_panels)
+    )
+    return layout, quarter_symmetry(surface)
+
+
+def _odd_assembly(aspect_ratio, symmetry, layout: DifferentiatedLayout):
     """(surface, odd system) at a/b on the layout's panels."""
     material_s, material_eta = material_profile(layout.profile, aspect_ratio)
     surface = surface_from_points(jnp.stack([material_s, material_eta], axis=-1))
@@ -62,7 +73,7 @@ def _odd_outputs(surface, symmetry, system: OddSystem, slip_length):
 
 
 @persistent_jit(static_argnames="layout")
-def _odd_tangents(aspect_ratio, slip_length, symmetry, layout: _Layout):
+def _odd_tangents(aspect_ratio, slip_length, symmetry, layout: DifferentiatedLayout):
     """(values (2,), derivatives (2, 2)): Omega(0) and the resistance, and their derivatives in
     (a/b, slip). One forward-mode pass through the assembly (along a/b; the system is affine in the
     slip, so the slip's derivative needs the solves alone)."""
@@ -162,12 +173,8 @@ def rigid_derivatives(
         raise ValueError("a circle has no aspect ratio: its Omega = -1/2 at every slip length")
     slip = jnp.asarray(platelet.slip_length, dtype=float)
     if aspect_ratio:
-        surface = rigid_surface(build_shape(platelet, discretization))
-        near_panels = near_panel_count(surface)
-        layout = _Layout(profile_layout(platelet, discretization), near_panels, near_levels(surface, near_panels))
-        values, derivatives = _odd_tangents(
-            jnp.asarray(platelet.aspect_ratio, dtype=float), slip, quarter_symmetry(surface), layout
-        )
+        layout, symmetry = differentiated_layout(platelet, discretization)
+        values, derivatives = _odd_tangents(jnp.asarray(platelet.aspect_ratio, dtype=float), slip, symmetry, layout)
         keys: tuple[str, ...] = (ASPECT_RATIO, SLIP_LENGTH)
     else:
         body = _odd_body(replace(platelet, slip_length=0.0), discretization)
