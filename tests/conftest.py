@@ -5,6 +5,9 @@ import sys
 from pathlib import Path
 
 import jax
+import pytest
+
+from dynplate.runtime.memory_maps import release_compiled_programs
 
 # tests/ importable from every test folder (helpers such as processes.py)
 sys.path.insert(0, str(Path(__file__).parent))
@@ -15,3 +18,12 @@ os.environ.setdefault("DYNPLATE_PROGRAM_CACHE", "off")
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_dtype_promotion", "strict")
+
+
+@pytest.fixture(autouse=True)
+def _free_compiled_programs():
+    """After each test, free the worker's compiled programs once they hold three quarters of the memory mappings a
+    process may have: a worker that compiles the whole suite's programs would otherwise exceed
+    vm.max_map_count and be aborted inside LLVM (dynplate.runtime.memory_maps)."""
+    yield
+    release_compiled_programs()

@@ -25,9 +25,9 @@ def equilibrium(
     exact derivatives of phi_c and n0(-1) (:mod:`dynplate.sensitivity.tasks`)."""
     scene = with_sensitivities(as_scene(scene, overrides, tolerance), sensitivities)
     require_shear(scene.flow, "equilibrium")
-    from dynplate.core.platelet import require_float64
+    from dynplate.api.preflight import before_computing
 
-    require_float64()
+    before_computing()
     from dynplate.coupled.stable_state import stable_state
 
     record = stable_state(scene, progress=progress)
@@ -44,9 +44,9 @@ def period(
     scene = as_scene(scene, overrides, tolerance)
     require_shear(scene.flow, "period")
     check_period_options(points, tolerance or DEFAULT_PERIOD_TOLERANCE)
-    from dynplate.core.platelet import require_float64
+    from dynplate.api.preflight import before_computing
 
-    require_float64()
+    before_computing()
     from dynplate.dynamics.period import quasi_static_period
 
     record = quasi_static_period(scene, points=points)

@@ -101,9 +101,9 @@ def infer(
         raise ParameterError("--profile needs -o FIGURE.png for its plot")
     if before_work is not None:
         before_work()
-    from dynplate.core.platelet import require_float64
+    from dynplate.api.preflight import before_computing
 
-    require_float64()
+    before_computing()
     from dynplate.inference.report import run_fit
 
     start = time.perf_counter()

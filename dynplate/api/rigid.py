@@ -37,11 +37,11 @@ def omega(
     absolute accuracy of Omega asked for (the discretisation is chosen for it); ``discretization``:
     a fixed one instead. ``sensitivities``: add dOmega and dB in a/b and the slip length
     (:mod:`dynplate.sensitivity.tasks`)."""
-    from dynplate.core.platelet import require_float64
+    from dynplate.api.preflight import before_computing
 
     phi = check_real("phi", phi)
     fixed, refine_to, accuracy = _accuracy_request(discretization, tolerance)
-    require_float64()
+    before_computing()
     from dynplate.stokes.health import health_record
     from dynplate.stokes.rotation import rotation_rate, rotation_rate_to_tolerance
 
@@ -91,7 +91,7 @@ def critical_slip(
     a/b (rigid) or in the rigidity (flexible, method "omega")."""
     from functools import partial
 
-    from dynplate.core.platelet import require_float64
+    from dynplate.api.preflight import before_computing
 
     rigidity = check_real("rigidity", rigidity, minimum=0.0, minimum_inclusive=False, allow_inf=True)
     if method not in CRITICAL_SLIP_METHODS:
@@ -102,7 +102,7 @@ def critical_slip(
             "derivative; use method 'omega'"
         )
     fixed, refine_to, accuracy = _accuracy_request(discretization, tolerance)
-    require_float64()
+    before_computing()
     from dynplate.stokes.critical_slip import CriticalSlip
     from dynplate.stokes.health import health_record
 

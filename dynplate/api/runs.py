@@ -24,7 +24,7 @@ def simulate(
     Brownian scene (``run.peclet``) a :class:`Result` of its paths' statistics. Raises ParameterError
     before any work for a bad scene or output (an existing file without ``resume``, a missing one
     with it)."""
-    from dynplate.core.platelet import require_float64
+    from dynplate.api.preflight import before_computing
 
     scene = as_scene(scene, overrides)
     output = Path(output if output is not None else scene.output.file)
@@ -34,7 +34,7 @@ def simulate(
         raise ParameterError(
             f"output file {str(output)!r} exists; choose another -o, remove it, or continue it with --resume {output}"
         )
-    require_float64()
+    before_computing()
     if scene.model.shape_dynamics == "dynamic":
         if scene.run.peclet is not None:
             raise ParameterError(

@@ -33,9 +33,9 @@ def brownian(
     require_shear(scene.flow, "brownian")
     check_sweep("--peclet-sweep", list(peclet_sweep) if peclet_sweep else None, *PECLET_RANGE, output)
     check_peclet(scene, peclet)
-    from dynplate.core.platelet import require_float64
+    from dynplate.api.preflight import before_computing
 
-    require_float64()
+    before_computing()
     import numpy as np
 
     from dynplate.plots.suspension import plot_peclet_sweep
@@ -90,9 +90,9 @@ def rheology(
     scene = with_sensitivities(as_scene(scene, overrides), sensitivities)
     require_shear(scene.flow, "rheology")
     brownian_peclet = check_rheology_options(scene, peclet, peclet_sweep, slip_sweep, output)
-    from dynplate.core.platelet import require_float64
+    from dynplate.api.preflight import before_computing
 
-    require_float64()
+    before_computing()
     import numpy as np
 
     from dynplate.plots.suspension import plot_peclet_rheology, plot_slip_rheology

@@ -19,9 +19,9 @@ def sweep(
     here, one point after another) or the cluster at ``scheduler``; the points already done in
     ``output`` (same sweep, same scenes) are skipped. ``to_dataset()``: the NetCDF as xarray."""
     definition, workers = check_sweep_options(sweep_file, workers, scheduler)
-    from dynplate.core.platelet import require_float64
+    from dynplate.api.preflight import before_computing
 
-    require_float64()
+    before_computing()
     from dynplate.sweeps.runner import run_sweep
 
     return Result("sweep", run_sweep(definition, output, workers=workers, scheduler=scheduler, progress=progress))
@@ -31,9 +31,9 @@ def plot_sweep(path: str | Path, output: str | Path, *, critical_curve: bool = T
     """The sweep file's figure (``dynplate plot-sweep``): the phase diagram (two axes) with the rigid
     critical slip curve where the axes allow, or the curves of the task's variables (one axis)."""
     check_plot_sweep_options(path, output)
-    from dynplate.core.platelet import require_float64
+    from dynplate.api.preflight import before_computing
 
-    require_float64()
+    before_computing()
     from dynplate.plots.sweep import plot_sweep as draw
 
     return Result("plot-sweep", draw(path, output, draw_critical=critical_curve))

@@ -32,6 +32,7 @@ import os
 import pickle
 import tempfile
 import threading
+import weakref
 from collections.abc import Callable
 from concurrent.futures import Future
 from functools import cache
@@ -65,6 +66,7 @@ UNGUARANTEED_LAPACK = tuple(
 )
 # Programs exported and stored, and loaded from disk, in this process (what the tests read).
 statistics = {"stored": 0, "loaded": 0}
+_instances: "weakref.WeakSet[PersistentProgram]" = weakref.WeakSet()
 
 
 def enable_program_cache(directory: Path | None) -> None:
@@ -122,6 +124,12 @@ class PersistentProgram:
         self._lock = threading.Lock()
         self.__wrapped__ = fun
         self.__doc__ = fun.__doc__
+        _instances.add(self)
+
+    def forget(self) -> None:
+        """Drop the compiled programs this instance holds (loaded again from disk at the next call)."""
+        with self._lock:
+            self._programs.clear()
 
     def __call__(self, *args, **kwargs):
         prepared = self._prepared(args, kwargs)
@@ -232,6 +240,12 @@ class PersistentProgram:
         _write_atomically(path, pickle.dumps((bytes(serialized), skeleton)))
         statistics["stored"] += 1
         return _structured(exported, skeleton, leaves)
+
+
+def forget_programs() -> None:
+    """Drop the compiled programs of every :class:`PersistentProgram` (dynplate.runtime.memory_maps)."""
+    for program in list(_instances):
+        program.forget()
 
 
 def _equinox():

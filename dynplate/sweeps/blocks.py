@@ -46,8 +46,10 @@ def blocks(task: str, todo: list, tables: Callable[[tuple], dict]) -> list[list]
 
 def run_block(task: str, tables: list[dict], trajectory_paths: list) -> list[dict]:
     """The results of a block's points (a Dask task, or here): shared where :func:`block_key` allows."""
+    from dynplate.runtime.memory_maps import release_compiled_programs
     from dynplate.sweeps.tasks import run_point
 
+    release_compiled_programs()  # a worker that went through many panel layouts (runtime.memory_maps)
     if len(tables) == 1 or block_key(task, tables[0]) is None:
         return [run_point(task, t, p) for t, p in zip(tables, trajectory_paths)]
     return _omega_block(tables)
