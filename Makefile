@@ -5,7 +5,7 @@ PY           = $(VENV)/bin/python
 STAMP        = $(VENV)/.installed-stamp
 CONSTRAINTS  = constraints.txt
 
-.PHONY: run test lint test-slow hardcases bench bench-dynamic buckling-study calibrate convergence sweep phase-diagram atlas rheology-figures studies figures tutorials docs docs-site lock clean
+.PHONY: run test lint test-slow hardcases bench bench-dynamic buckling-study calibrate convergence sweep phase-diagram atlas flexible-atlas rheology-figures studies figures tutorials docs docs-site lock clean
 
 # the pinned versions of constraints.txt (`make lock` refreshes them from pyproject's ranges)
 $(STAMP): pyproject.toml $(CONSTRAINTS)
@@ -84,6 +84,13 @@ phase-diagram: $(STAMP)
 atlas: $(STAMP)
 	$(VENV)/bin/dynplate sweep examples/sweeps/atlas.toml -o outputs/atlas.nc --workers 2 --json
 	$(VENV)/bin/dynplate plot-sweep outputs/atlas.nc -o outputs/atlas.png --json
+
+## flexible-atlas: the flexible graphene atlas, 500 quasi-static tabulated trajectories (a/b x lambda/b x
+## rigidity, examples/sweeps/flexible_atlas.toml) on a 2-worker Dask cluster, outputs/flexible_atlas.nc and a
+## phase diagram per rigidity in outputs/flexible_atlas.png (about 10 min)
+flexible-atlas: $(STAMP)
+	$(VENV)/bin/dynplate sweep examples/sweeps/flexible_atlas.toml -o outputs/flexible_atlas.nc --workers 2 --json
+	$(VENV)/bin/dynplate plot-sweep outputs/flexible_atlas.nc -o outputs/flexible_atlas.png --json
 
 ## rheology-figures: [eta] and N1 of a dilute suspension against Pe (aligned graphene, a/b 10, lambda/a 8)
 ## and against the slip length (a/b 10, Pe 100): docs/rheology_peclet.png, docs/rheology_slip.png (20 s)

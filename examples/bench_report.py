@@ -23,6 +23,7 @@ SCRIPTS = (
     "benchmark_dynamic.py",
     "benchmark_inference.py",
     "benchmark_sweeps.py",
+    "benchmark_targets.py",
 )
 REPORT = ROOT / "docs" / "generated" / "performance.md"
 

@@ -95,3 +95,53 @@ def test_the_atlas_on_a_real_cluster_equals_the_local_run(tmp_path):
         for name in ("bretherton", "omega", "phi_c", "period"):
             np.testing.assert_allclose(cluster[name].values, local[name].values, rtol=1e-12, atol=1e-15)
         assert set(cluster.outcome.values.ravel().astype(str)) == {"aligned", "tumbling"}
+
+
+def test_the_flexible_atlas_is_a_tabulated_sweep_of_500_points():
+    from pathlib import Path
+
+    sweep = load_sweep(Path(__file__).resolve().parents[1] / "examples" / "sweeps" / "flexible_atlas.toml")
+    assert sweep.task == "simulate" and sweep.shape == (5, 10, 10)
+    assert list(sweep.axes) == ["platelet.aspect_ratio", "platelet.slip_over_b", "platelet.rigidity"]
+    assert sweep.base["numerics"]["quasi_static"] == "tabulated"
+
+
+def test_a_rigidity_facet_draws_the_one_rigid_curve_once(tmp_path, capsys, monkeypatch):
+    """A flexible sweep faceted by rigidity (outcomes filled in, nothing solved): every panel shows the
+    rigid critical curve of its base, computed once and labelled rigid; failed cells (no quasi-static
+    shape) are drawn apart from the aligned and tumbling ones."""
+    import numpy as np
+
+    import dynplate.plots.sweep as sweep_plot
+    from dynplate.sweeps.dataset import empty_results, results_dataset, write_results
+
+    path = tmp_path / "flexible.toml"
+    path.write_text(
+        'task = "simulate"\n[base.platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.0\n'
+        f'rigidity = 1.0\n[base.run]\nt_end = 1.0\n[base.numerics]\n{TINY}quasi_static = "tabulated"\n[axes]\n'
+        '"platelet.aspect_ratio" = [5.0, 10.0, 20.0]\n"platelet.slip_over_b" = [0.1, 1.0, 10.0]\n'
+        '"platelet.rigidity" = [0.1, 1.0]\n'
+    )
+    sweep = load_sweep(path)
+    arrays = empty_results(sweep)
+    slip = np.asarray(sweep.axes["platelet.slip_over_b"])[None, :, None] * np.ones(sweep.shape)
+    arrays["outcome"][...] = np.where(slip > 0.5, "aligned", "tumbling")
+    arrays["outcome"][0, 0, 0] = "failed"
+    arrays["phi_c"][...] = np.where(slip > 0.5, 0.1, np.nan)
+    arrays["period"][...] = np.where(slip > 0.5, np.nan, 30.0 + slip)
+    write_results(results_dataset(sweep, arrays), tmp_path / "flexible.nc")
+    calls = []
+    real_curve = sweep_plot.critical_curve
+
+    def counted(base, aspects, slip_axis):
+        calls.append(base)
+        return real_curve(base, aspects, slip_axis)
+
+    monkeypatch.setattr(sweep_plot, "critical_curve", counted)
+    monkeypatch.setattr(sweep_plot, "CRITICAL_POINTS", 3)
+    figure, record = sweep_plot.sweep_figure(tmp_path / "flexible.nc")
+    assert len(calls) == 1 and "rigidity" not in calls[0]["platelet"]
+    assert set(record["critical_curves"]) == {"0.1", "1"}
+    assert record["critical_curves"]["0.1"] == record["critical_curves"]["1"]
+    labels = [line.get_label() for ax in figure.axes for line in ax.get_lines()]
+    assert "rigid critical slip lambda_c (critical-slip)" in labels

@@ -239,3 +239,33 @@ def test_tabulated_paper_case_aligns_where_the_direct_run_does(paper_problem, tm
     assert settled(tabulated) == pytest.approx(settled(direct), abs=1e-10)
     assert settled(tabulated) == pytest.approx(stable_state(scene)["phi_c"], abs=1e-10)
     assert np.all(np.isfinite(tabulated.theta))
+
+
+def test_a_shape_lost_between_the_marched_angles_is_a_named_refusal(tumbling_problem, monkeypatch):
+    """The table samples angles the phase line's march stepped over; where one has no quasi-static
+    shape (injected here; found so at a/b 80, rigidity 0.14, lambda/b 0.05), the table is refused with
+    the angle and what to do, as a march that loses the shape is: never an unexplained exception (the
+    march and its states stubbed: only the refusal is under test)."""
+    import dynplate.dynamics.trajectory_table as trajectory_tables
+    from dynplate.dynamics.phase_line import PhaseLineOutcome
+    from dynplate.dynamics.tabulation import NoQuasiStaticState
+
+    def lost(*args, **kwargs):
+        raise NoQuasiStaticState("no quasi-static shape found at phi = 2.06167 to the equilibrium tolerance 1e-09")
+
+    def tumbles(problem, rigidity, slip_length, **kwargs):  # the march's answer for this scene
+        return PhaseLineOutcome(slip_length, "tumbling", None, None, "no zero in a half turn", ([], []), 0.0)
+
+    class Sampler:  # the states at run.phi0 are found (nothing solved here)
+        def __init__(self, *args):
+            pass
+
+        def sample(self, *args):
+            return np.zeros(1)
+
+    monkeypatch.setattr(trajectory_tables, "QuasiStaticSampler", Sampler)
+    monkeypatch.setattr(trajectory_tables, "phase_line_outcome", tumbles)
+    monkeypatch.setattr(trajectory_tables, "refine_table", lost)
+    scene, problem = tumbling_problem
+    with pytest.raises(ComputationError, match=r"phi = 2.06167 .*between the angles the phase line marched.*dynamic"):
+        trajectory_table(scene, problem)

@@ -94,6 +94,20 @@ def trajectory_table(scene, problem: CoupledProblem, progress=None) -> QuasiStat
             f"the quasi-static table: {outcome.message} (rigidity {rigidity:g}); a "
             "direct-mode run stops at the same angle, with the steps before it kept"
         )
+    try:
+        table = _refined(sampler, outcome, phi0, tolerance, progress)
+    except NoQuasiStaticState as error:  # an angle between the march's, reached by the table alone
+        raise ComputationError(
+            f"the quasi-static table: {error} (rigidity {rigidity:g}), between the angles the phase line "
+            "marched; the platelet loses its quasi-static shape there (compressed, a flexible body buckles): "
+            'run it with model.shape_dynamics = "dynamic", or a stiffer platelet or more slip'
+        ) from None
+    return replace(converged_table(table), wall_time_s=time.perf_counter() - start)  # the march included
+
+
+def _refined(sampler: QuasiStaticSampler, outcome, phi0: float, tolerance: float, progress) -> QuasiStaticTable:
+    """The table on the swept interval (aligned) or over every orientation (tumbling), refined to
+    ``tolerance``; raises NoQuasiStaticState where an angle of it has no shape."""
     if outcome.aligns:
         interval = swept_interval(phi0, outcome.phi_c, outcome.beyond)
         far_end = np.array([interval[1] if interval[0] == phi0 else interval[0]])
@@ -102,11 +116,9 @@ def trajectory_table(scene, problem: CoupledProblem, progress=None) -> QuasiStat
         omega_far = sampler.sample(far_end, sampler.interpolated(far_end, periodic=False))[0]
         if omega_far * math.copysign(1.0, outcome.beyond - phi0) > 0.0:
             interval = (min(phi0, outcome.beyond), max(phi0, outcome.beyond))
-        table = refine_table(
+        return refine_table(
             sampler, TableLayout(interval), tolerance=tolerance, initial_size=INITIAL_INTERVAL_DEGREE, progress=progress
         )
-    else:
-        table = refine_table(
-            sampler, TableLayout(), tolerance=tolerance, initial_size=INITIAL_TABLE_POINTS, progress=progress
-        )
-    return replace(converged_table(table), wall_time_s=time.perf_counter() - start)  # the march included
+    return refine_table(
+        sampler, TableLayout(), tolerance=tolerance, initial_size=INITIAL_TABLE_POINTS, progress=progress
+    )

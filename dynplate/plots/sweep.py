@@ -7,6 +7,7 @@ other tasks a map of their headline variable; for one axis the curves of the tas
 drawn as empty panels."""
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -200,7 +201,8 @@ def _faceted(dataset, axes: list[str], draw_critical: bool, record: dict):
         layout="constrained",
     )
     norms = _phase_norms(dataset)
-    curves = {}
+    curves: dict = {}
+    drawn: dict = {}  # the rigid curve of each base: a rigidity facet draws one curve in every panel
     for k, value in enumerate(values):
         ax = panels[k // columns, k % columns]
         plane_data = dataset.sel({facet: value})
@@ -210,7 +212,7 @@ def _faceted(dataset, axes: list[str], draw_critical: bool, record: dict):
             base = json.loads(dataset.attrs["base_scene"])
             section, name = facet.split(".", 1)
             base.setdefault(section, {})[name] = value.item() if hasattr(value, "item") else value
-            curves[f"{value:g}"] = _draw_critical(ax, base, dataset[x_key].values, y_key)
+            curves[f"{value:g}"] = _draw_critical(ax, base, dataset[x_key].values, y_key, drawn)
         if k // columns != rows - 1:
             ax.set_xlabel("")
         if k % columns:
@@ -268,14 +270,24 @@ def _draw_phase(ax, dataset, x_key: str, y_key: str, norms: tuple):
     return first, second
 
 
-def _draw_critical(ax, base: dict, x: np.ndarray, y_key: str) -> dict:
-    """The rigid critical curve of ``base`` over the range of ``x`` on ``ax``; its points."""
+def _draw_critical(ax, base: dict, x: np.ndarray, y_key: str, drawn: dict | None = None) -> dict:
+    """The rigid critical curve of ``base`` over the range of ``x`` on ``ax``; its points. ``drawn``:
+    the curves already computed, by the base scene without its rigidity (filled here)."""
     aspects = (
         np.geomspace(x.min(), x.max(), CRITICAL_POINTS)
         if _geometric(x)
         else np.linspace(x.min(), x.max(), CRITICAL_POINTS)
     )
-    curve = critical_curve(base, aspects, y_key)
+    platelet = base.get("platelet", {})
+    rigid_base = {**base, "platelet": {k: v for k, v in platelet.items() if k != "rigidity"}}
+    key = json.dumps(rigid_base, sort_keys=True, default=str)
+    drawn = {} if drawn is None else drawn
+    if key not in drawn:
+        drawn[key] = critical_curve(rigid_base, aspects, y_key)
+    curve = drawn[key]
+    flexible = platelet.get("rigidity") not in (None, "inf") and math.isfinite(float(platelet["rigidity"]))
     ax.plot(aspects, curve, "w-", lw=2.5)
-    ax.plot(aspects, curve, "k--", lw=1.2, label="critical slip lambda_c (critical-slip)")
+    ax.plot(
+        aspects, curve, "k--", lw=1.2, label=f"{'rigid ' if flexible else ''}critical slip lambda_c (critical-slip)"
+    )
     return {"aspect_ratio": aspects.tolist(), y_key: curve.tolist()}

@@ -1,0 +1,167 @@
+"""The whole commands that have speed targets, each run as a new process (warm caches: the median of
+``--runs`` after one warm-up run) against its target, with its wall time split into stages, side by
+side in one run.
+
+Stages (columns): ``start`` the interpreter's, ``jax`` its import, ``dynplate`` the import of
+dynplate.cli with what it imports; inside the command JAX's own timers (jax.monitoring): ``trace``
+Python into jaxprs, ``lower`` to StableHLO, ``programs`` deserialising stored programs
+(dynplate.runtime.program_cache), ``compile`` XLA's compilation or the load from the persistent
+compilation cache; ``rest`` the rest of the command (computation, files, Python; a sweep's Dask
+workers and what they compile); ``exit`` the interpreter's. A fixed NumPy workload (dense LU solves,
+the machine's yardstick: examples/yardstick.py) is timed before and after, and each total is also
+given in yardsticks, so that a slow hour shows as a larger yardstick rather than as slower code.
+
+Prints the table and writes it to docs/generated/command_targets.md (all jobs only).
+
+Run:  .venv/bin/python examples/benchmark_targets.py [--runs N] [--only TEXT]
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TABLE = ROOT / "docs" / "generated" / "command_targets.md"
+sys.path.insert(0, str(ROOT / "examples"))
+
+from yardstick import yardstick_seconds  # noqa: E402
+
+TUMBLING = "examples/scenes/flexible_tumbling.toml"
+# (name, arguments, target seconds or None); {output} is a fresh path of each run
+JOBS = [
+    ("--help", ["--help"], None),
+    ("omega a/b=1000", ["omega", "--aspect-ratio", "1000", "--slip-length", "0.001", "--json"], None),
+    (
+        "critical-slip a/b=30 --tolerance 1e-9",
+        ["critical-slip", "--aspect-ratio", "30", "--tolerance", "1e-9", "--json"],
+        3.0,
+    ),
+    ("equilibrium, paper case", ["equilibrium", "examples/scenes/flexible_graphene.toml", "--json"], 5.0),
+    (
+        "simulate tumbling, tabulated, 3 rev, 1e-6",
+        ["simulate", TUMBLING, "-o", "{output}.h5", "--set", "numerics.quasi_static=tabulated"]
+        + ["--set", "numerics.tolerance=1e-6", "--json"],
+        10.0,
+    ),
+    (
+        "sweep: phase diagram, 192 points, 2 workers",
+        ["sweep", "examples/sweeps/phase_diagram.toml", "-o", "{output}.nc", "--workers", "2", "--json"],
+        10.0,
+    ),
+    (
+        "sweep: rigid atlas, 10^4 points, 2 workers",
+        ["sweep", "examples/sweeps/atlas.toml", "-o", "{output}.nc", "--workers", "2", "--json"],
+        600.0,
+    ),
+]
+SLOW = {"sweep: rigid atlas, 10^4 points, 2 workers"}  # one measured run (after none: its caches are the phase
+# diagram's programs of other layouts, filled by its first run)
+
+# Runs inside the measured process: stage clocks around the imports, JAX's event timers and the
+# stored programs' deserialisation summed over the command, printed as the last line of stderr.
+DRIVER = r"""
+import json, sys, time
+began = time.time()
+import jax
+after_jax = time.time()
+import dynplate.cli
+after_dynplate = time.time()
+from jax import monitoring, export
+sums = {}
+def listen(event, seconds, **_):
+    sums[event] = sums.get(event, 0.0) + seconds
+monitoring.register_event_duration_secs_listener(listen)
+deserialize = export.deserialize
+def timed(*args, **kwargs):
+    start = time.perf_counter()
+    try:
+        return deserialize(*args, **kwargs)
+    finally:
+        sums["stored programs"] = sums.get("stored programs", 0.0) + time.perf_counter() - start
+export.deserialize = timed
+command = time.time()
+try:
+    dynplate.cli.main(sys.argv[1:])
+except SystemExit:
+    pass
+ended = time.time()
+print(json.dumps({"began": began, "jax": after_jax - began, "dynplate": after_dynplate - after_jax,
+                  "command": ended - command, "ended": ended, "events": sums}), file=sys.stderr)
+"""
+EVENTS = {
+    "trace": "/jax/core/compile/jaxpr_trace_duration",
+    "lower": "/jax/core/compile/jaxpr_to_mlir_module_duration",
+    "compile": "/jax/core/compile/backend_compile_duration",
+}
+STAGES = ("start", "jax", "dynplate", "trace", "lower", "programs", "compile", "rest", "exit")
+
+
+def measure(arguments: list[str], folder: Path, run: int) -> dict:
+    """One new process running the command; its stages in seconds and the whole wall time."""
+    output = folder / f"run{run}"
+    arguments = [a.replace("{output}", str(output)) for a in arguments]
+    spawned = time.time()
+    done = subprocess.run(
+        [sys.executable, "-c", DRIVER, *arguments], cwd=ROOT, capture_output=True, text=True, env=os.environ
+    )
+    finished = time.time()
+    record = json.loads(done.stderr.strip().splitlines()[-1])
+    events = record["events"]
+    inside = {name: events.get(key, 0.0) for name, key in EVENTS.items()}
+    inside["programs"] = events.get("stored programs", 0.0)
+    stages = {
+        "start": record["began"] - spawned,
+        "jax": record["jax"],
+        "dynplate": record["dynplate"],
+        **inside,
+        "rest": record["command"] - sum(inside.values()),
+        "exit": finished - record["ended"],
+    }
+    return {"stages": stages, "total": finished - spawned}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=3, help="measured runs per command after a warm-up (median)")
+    parser.add_argument("--only", action="append", default=[], metavar="TEXT", help="jobs whose name has TEXT")
+    options = parser.parse_args()
+    jobs = [job for job in JOBS if not options.only or any(text in job[0] for text in options.only)]
+    with tempfile.TemporaryDirectory() as scratch:
+        folder = Path(scratch)
+        before = yardstick_seconds()
+        lines = [
+            f"{os.cpu_count()} CPU cores; seconds per whole process, median of {options.runs} after a warm-up "
+            "run (caches filled; the 10^4-point atlas: one run); yardstick: a fixed NumPy workload "
+            f"(examples/yardstick.py) timed before and after, {before:.3f} s before",
+            f"{'command':<44}" + "".join(f"{s:>9}" for s in STAGES) + f"{'total':>9}{'target':>8}{'/yardstick':>11}",
+        ]
+        print("\n".join(lines), flush=True)
+        for run_index, (name, arguments, target) in enumerate(jobs):
+            slow = name in SLOW
+            if not slow:
+                measure(arguments, folder, 1000 + run_index)  # fills the caches
+            runs = [measure(arguments, folder, 10 * run_index + k) for k in range(1 if slow else options.runs)]
+            stages = {s: statistics.median(r["stages"][s] for r in runs) for s in STAGES}
+            total = statistics.median(r["total"] for r in runs)
+            line = (
+                f"{name:<44}"
+                + "".join(f"{stages[s]:>9.2f}" for s in STAGES)
+                + f"{total:>9.2f}{'' if target is None else format(target, '.0f'):>8}{total / before:>11.1f}"
+            )
+            lines.append(line)
+            print(line, flush=True)
+        after = yardstick_seconds()
+        lines.append(f"yardstick after: {after:.3f} s (before {before:.3f} s)")
+        print(lines[-1])
+    if not options.only:
+        TABLE.write_text("```text\n" + "\n".join(lines) + "\n```\n")
+
+
+if __name__ == "__main__":
+    main()
