@@ -35,7 +35,6 @@ from yardstick import yardstick_seconds  # noqa: E402
 TUMBLING = "examples/scenes/flexible_tumbling.toml"
 # (name, arguments, target seconds or None); {output} is a fresh path of each run
 JOBS = [
-    ("--help", ["--help"], None),
     ("omega a/b=1000", ["omega", "--aspect-ratio", "1000", "--slip-length", "0.001", "--json"], None),
     (
         "critical-slip a/b=30 --tolerance 1e-9",
@@ -66,7 +65,7 @@ SLOW = {"sweep: rigid atlas, 10^4 points, 2 workers"}  # one measured run (after
 # Runs inside the measured process: stage clocks around the imports, JAX's event timers and the
 # stored programs' deserialisation summed over the command, printed as the last line of stderr.
 DRIVER = r"""
-import json, sys, time
+import json, os, sys, time
 began = time.time()
 import jax
 after_jax = time.time()
@@ -93,6 +92,9 @@ except SystemExit:
 ended = time.time()
 print(json.dumps({"began": began, "jax": after_jax - began, "dynplate": after_dynplate - after_jax,
                   "command": ended - command, "ended": ended, "events": sums}), file=sys.stderr)
+sys.stdout.flush()
+sys.stderr.flush()
+os._exit(0)  # as the dynplate command ends (dynplate.cli.run)
 """
 EVENTS = {
     "trace": "/jax/core/compile/jaxpr_trace_duration",

@@ -201,3 +201,25 @@ def test_bad_input_is_refused_before_jax_loads(tmp_path):
         )
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
         assert out.stdout.split("\n")[0] == "2 []", (argv, out.stdout, out.stderr)
+
+
+def test_the_command_ends_its_process_at_once_with_its_status_and_whole_output(tmp_path):
+    """`python -m dynplate.cli` (the installed `dynplate` runs the same dynplate.cli.run): the process
+    ends without the interpreter's teardown, so its exit status and everything it printed and wrote
+    must already be out: a JSON line read whole, a trajectory file that opens, a refusal's status 2."""
+    import h5py
+
+    out = tmp_path / "jeffery.h5"
+    scene = tmp_path / "jeffery.toml"
+    scene.write_text(
+        '[platelet]\nshape = "ellipse"\naspect_ratio = 3\nslip_length = 0.0\n[run]\nt_end = 2.0\n'
+        "[numerics]\nresolution = 2\njoint_levels = 0\n"
+    )
+    command = [sys.executable, "-m", "dynplate.cli"]
+    done = subprocess.run([*command, "simulate", str(scene), "-o", str(out), "--json"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout.strip().splitlines()[-1])["file"] == str(out)
+    with h5py.File(out, "r") as file:
+        assert file["trajectory/t"].shape[0] > 1
+    refused = subprocess.run([*command, "omega", "--aspect-ratio", "1"], capture_output=True, text=True)
+    assert refused.returncode == 2 and "aspect_ratio = 1 is outside" in refused.stderr

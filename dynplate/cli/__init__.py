@@ -11,6 +11,7 @@ too. Ctrl-C exits 130 and SIGTERM 143, a run's file keeping every step so far.
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -288,3 +289,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     _emit(record, getattr(args, "json", False))
     failed = record.get("converged") is False or record.get("outcome") in ("failed", "interrupted")
     return 1 if failed else 0
+
+
+def run() -> None:
+    """The ``dynplate`` command: :func:`main`, then the process ends at once, its output flushed (every
+    file a command writes is closed before it returns). The interpreter's teardown, which frees every
+    compiled program one by one, took 0.3-0.7 s of each command (measured: omega at a/b 1000, 2.2-2.8 s
+    whole against 1.9-2.2 s); an exception that escapes :func:`main` takes the usual way out."""
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)

@@ -1,7 +1,5 @@
 """``python -m dynplate.cli``: the ``dynplate`` command."""
 
-import sys
+from dynplate.cli import run
 
-from dynplate.cli import main
-
-sys.exit(main())
+run()
