@@ -131,14 +131,12 @@ def test_a_rigidity_facet_draws_the_one_rigid_curve_once(tmp_path, capsys, monke
     arrays["period"][...] = np.where(slip > 0.5, np.nan, 30.0 + slip)
     write_results(results_dataset(sweep, arrays), tmp_path / "flexible.nc")
     calls = []
-    real_curve = sweep_plot.critical_curve
 
-    def counted(base, aspects, slip_axis):
+    def counted(base, aspects, slip_axis):  # the curve's own solves are tested above
         calls.append(base)
-        return real_curve(base, aspects, slip_axis)
+        return 0.8 - 0.01 * np.log(aspects)
 
     monkeypatch.setattr(sweep_plot, "critical_curve", counted)
-    monkeypatch.setattr(sweep_plot, "CRITICAL_POINTS", 3)
     figure, record = sweep_plot.sweep_figure(tmp_path / "flexible.nc")
     assert len(calls) == 1 and "rigidity" not in calls[0]["platelet"]
     assert set(record["critical_curves"]) == {"0.1", "1"}

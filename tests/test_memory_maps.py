@@ -28,10 +28,10 @@ def program(k):
 
 releasing = sys.argv[1] == "release"
 x = jnp.linspace(0.0, 1.0, 64)
-functions = [program(k) for k in range(9)]
+functions = [program(k) for k in range(7)]
 first = functions[0](x)
 start = mapping_count()
-budget = 250  # mappings above the start allowed before a release
+budget = 150  # mappings above the start allowed before a release
 counts, released = [], 0
 for f in functions[1:]:
     f(x).block_until_ready()
@@ -79,10 +79,10 @@ def test_freed_programs_give_their_mappings_back_and_run_again():
     freed = _run(PROGRAMS, "release")
     per_program = kept["counts"][-1] / len(kept["counts"])
     assert per_program > 30  # every program maps memory of its own (kernels, constants, data)
-    assert kept["counts"] == sorted(kept["counts"]) and kept["counts"][-1] > 250 + 2 * per_program
+    assert kept["counts"] == sorted(kept["counts"]) and kept["counts"][-1] > 150 + 2 * per_program
     assert freed["released"] >= 1
     assert min(freed["counts"]) < per_program  # a release gives back all the mappings programs took
-    assert max(freed["counts"]) < 250 + 2 * per_program  # bounded by the budget and one program
+    assert max(freed["counts"]) < 150 + 2 * per_program  # bounded by the budget and one program
     assert freed["equal"] and kept["equal"]  # a freed program compiles again to the same result
 
 
