@@ -266,7 +266,7 @@ def test_sweep_killed_with_sigkill_is_continued(tmp_path):
     summary = run_sweep(load_sweep(path), out, workers=0, progress=False)
     assert summary["skipped"] >= done and summary["computed"] == 20 - summary["skipped"]
     with xr.open_dataset(out, engine="h5netcdf") as result:
-        assert set(result.outcome.values) == {"aligned", "tumbling"}
+        assert set(result.outcome.values.ravel()) == {"aligned", "tumbling"}
 
 
 def test_a_changed_base_scene_or_version_recomputes_the_points(tmp_path, monkeypatch):
