@@ -30,7 +30,7 @@ import numpy as np
 
 from dynplate.core.validation import ComputationError
 from dynplate.coupled.coupling import CoupledProblem
-from dynplate.dynamics.phase_line import phase_line_outcome
+from dynplate.dynamics.phase_line import PhaseLineOutcome, phase_line_outcome
 from dynplate.dynamics.tabulation import (
     INITIAL_TABLE_POINTS,
     NoQuasiStaticState,
@@ -105,7 +105,9 @@ def trajectory_table(scene, problem: CoupledProblem, progress=None) -> QuasiStat
     return replace(converged_table(table), wall_time_s=time.perf_counter() - start)  # the march included
 
 
-def _refined(sampler: QuasiStaticSampler, outcome, phi0: float, tolerance: float, progress) -> QuasiStaticTable:
+def _refined(
+    sampler: QuasiStaticSampler, outcome: PhaseLineOutcome, phi0: float, tolerance: float, progress
+) -> QuasiStaticTable:
     """The table on the swept interval (aligned) or over every orientation (tumbling), refined to
     ``tolerance``; raises NoQuasiStaticState where an angle of it has no shape."""
     if outcome.aligns:

@@ -285,7 +285,7 @@ def _draw_critical(ax, base: dict, x: np.ndarray, y_key: str, drawn: dict | None
     if key not in drawn:
         drawn[key] = critical_curve(rigid_base, aspects, y_key)
     curve = drawn[key]
-    flexible = platelet.get("rigidity") not in (None, "inf") and math.isfinite(float(platelet["rigidity"]))
+    flexible = math.isfinite(float(platelet.get("rigidity", math.inf)))  # "inf" in a scene: rigid
     ax.plot(aspects, curve, "w-", lw=2.5)
     ax.plot(
         aspects, curve, "k--", lw=1.2, label=f"{'rigid ' if flexible else ''}critical slip lambda_c (critical-slip)"
