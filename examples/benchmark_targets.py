@@ -9,7 +9,9 @@ Python into jaxprs, ``lower`` to StableHLO, ``programs`` deserialising stored pr
 compilation cache; ``rest`` the rest of the command (computation, files, Python; a sweep's Dask
 workers and what they compile); ``exit`` the interpreter's. A fixed NumPy workload (dense LU solves,
 the machine's yardstick: examples/yardstick.py) is timed before and after, and each total is also
-given in yardsticks, so that a slow hour shows as a larger yardstick rather than as slower code.
+given in yardsticks, so that a slow hour shows as a larger yardstick rather than as slower code. The
+critical slip length is also computed by the NumPy reference solver (examples/numpy_reference.py) on
+the rungs dynplate chose, timed in the same run.
 
 Prints the table and writes it to docs/generated/command_targets.md (all jobs only).
 
@@ -125,7 +127,33 @@ def measure(arguments: list[str], folder: Path, run: int) -> dict:
         "rest": record["command"] - sum(inside.values()),
         "exit": finished - record["ended"],
     }
-    return {"stages": stages, "total": finished - spawned}
+    return {"stages": stages, "total": finished - spawned, "stdout": done.stdout}
+
+
+REFERENCE_OF = "critical-slip a/b=30 --tolerance 1e-9"  # the job the NumPy reference solver is timed against
+
+
+def reference_line(found: dict, total: float, runs: int, yardstick: float) -> str:
+    """The NumPy reference solver (examples/numpy_reference.py) on the rungs dynplate chose, each run a
+    new process; its solve (assembly and root, without the surface it is handed) against dynplate's whole
+    process, and the two lambda_c."""
+    rungs = [f"{r['resolution']},{r['nodes_per_panel']},{r['joint_levels']}" for r in found["rungs"]]
+    command = [sys.executable, "examples/numpy_reference.py", "--aspect-ratio", str(found["aspect_ratio"])]
+    command += [a for rung in rungs for a in ("--rung", rung)]
+    records = []
+    for _ in range(runs):
+        started = time.time()
+        done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, check=True)
+        records.append({**json.loads(done.stdout), "process": time.time() - started})
+    solve = statistics.median(r["stages_s"]["assembly"] + r["stages_s"]["root"] for r in records)
+    process = statistics.median(r["process"] for r in records)
+    agreement = abs(records[0]["slip_over_b"] - found["slip_over_b"]) / found["slip_over_b"]
+    return (
+        f"{'  NumPy reference, same rungs (solve)':<44}{'':>{9 * len(STAGES)}}"
+        f"{solve:>9.2f}{'':>8}{solve / yardstick:>11.1f}"
+        f"\n  reference process {process:.2f} s; dynplate's whole process {solve / total:.1f}x ahead of the reference's"
+        f" solve alone (target 5x); lambda_c/b {found['slip_over_b']:.12f}, the reference's agrees to {agreement:.1e}"
+    )
 
 
 def main() -> None:
@@ -158,6 +186,9 @@ def main() -> None:
             )
             lines.append(line)
             print(line, flush=True)
+            if name == REFERENCE_OF:
+                lines.append(reference_line(json.loads(runs[-1]["stdout"]), total, options.runs, before))
+                print(lines[-1], flush=True)
         after = yardstick_seconds()
         lines.append(f"yardstick after: {after:.3f} s (before {before:.3f} s)")
         print(lines[-1])
