@@ -7,6 +7,7 @@ share their compilations."""
 
 import json
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -33,6 +34,30 @@ TINY = Discretization(resolution=2, joint_levels=0, nodes_per_panel=8)
 MODES = 16
 QUIESCENT = Flow("quiescent").weights()
 SHEAR = Flow("shear").weights()
+
+
+@eqx.filter_jit
+def _rates(body, c, slip_length, rigidity, stepped=False):
+    """dc/dt compiled once per body layout (eager, every primitive would compile on its own)."""
+    return (stepped_shape_rates if stepped else shape_rates)(body, c, slip_length, rigidity)
+
+
+@eqx.filter_jit
+def _jacobian(body, c, slip_length, rigidity, stepped=False):
+    """d(dc/dt)/dc, exact or the integrator's (``stepped``), compiled once per body layout."""
+    return jax.jacfwd(lambda x: _rates(body, x, slip_length, rigidity, stepped))(c)
+
+
+def rates_at(body, c, slip_length: float, rigidity: float, stepped: bool = False):
+    return _rates(
+        body, jnp.asarray(c), jnp.asarray(slip_length, dtype=float), jnp.asarray(rigidity, dtype=float), stepped
+    )
+
+
+def jacobian_at(body, c, slip_length: float, rigidity: float, stepped: bool = False):
+    return _jacobian(
+        body, jnp.asarray(c), jnp.asarray(slip_length, dtype=float), jnp.asarray(rigidity, dtype=float), stepped
+    )
 
 
 def _body(slip_length: float, flow) -> tuple:
@@ -87,18 +112,18 @@ def test_the_integrators_jacobian_is_exact_at_rest_and_close_elsewhere():
     state it leaves out only the hydrodynamic interactions' change (a few 1e-3 of the largest entry)."""
     _, quiet = _body(0.0, QUIESCENT)
     straight = jnp.zeros(MODES)
-    exact = jax.jacfwd(lambda c: shape_rates(quiet, c, 0.0, 1.0))(straight)
-    stepped = jax.jacfwd(lambda c: stepped_shape_rates(quiet, c, 0.0, 1.0))(straight)
+    exact = jacobian_at(quiet, straight, 0.0, 1.0)
+    stepped = jacobian_at(quiet, straight, 0.0, 1.0, stepped=True)
     assert float(jnp.max(jnp.abs(exact - stepped))) < 1e-9 * float(jnp.max(jnp.abs(exact)))
     _, shear = _body(0.0, SHEAR)
     bent = _bent(shear)
-    exact = jax.jacfwd(lambda c: shape_rates(shear, c, 0.0, 1.0))(bent)
-    stepped = jax.jacfwd(lambda c: stepped_shape_rates(shear, c, 0.0, 1.0))(bent)
+    exact = jacobian_at(shear, bent, 0.0, 1.0)
+    stepped = jacobian_at(shear, bent, 0.0, 1.0, stepped=True)
     relative = float(jnp.max(jnp.abs(exact - stepped))) / float(jnp.max(jnp.abs(exact)))
     print(f"frozen-operator Jacobian, bent state in shear: {relative:.2e} of the largest entry")
     assert relative < 2e-2
     np.testing.assert_allclose(
-        shape_rates(shear, bent, 0.0, 1.0), stepped_shape_rates(shear, bent, 0.0, 1.0), rtol=0, atol=1e-15
+        rates_at(shear, bent, 0.0, 1.0), rates_at(shear, bent, 0.0, 1.0, stepped=True), rtol=0, atol=1e-15
     )
 
 
@@ -109,7 +134,7 @@ def test_free_plate_relaxation_rates_lie_below_the_zero_thickness_values():
     follows them to b/a -> 0); a rigid rotation costs nothing (a zero rate), and the C modes are odd
     in alpha, the S modes even."""
     _, body = _body(0.0, QUIESCENT)
-    jacobian = np.asarray(jax.jacfwd(lambda c: shape_rates(body, c, 0.0, 1.0))(jnp.zeros(MODES)))
+    jacobian = np.asarray(jacobian_at(body, jnp.zeros(MODES), 0.0, 1.0))
     values, vectors = np.linalg.eig(jacobian)
     order = np.argsort(-values.real)
     rates = -values.real[order]
@@ -138,13 +163,11 @@ def test_the_steady_state_is_the_quasi_static_equilibrium():
     c = jnp.asarray(
         chebyshev_coefficients(lambda x: state.phi - grid.interpolate(state.theta, -np.abs(x * length)), MODES)
     )
-    rates = jax.jit(lambda c: shape_rates(body, c, slip, rigidity))
-    jacobian = jax.jit(jax.jacfwd(lambda c: shape_rates(body, c, slip, rigidity)))
     residuals = []
     for _ in range(4):
-        r = rates(c)
+        r = rates_at(body, c, slip, rigidity)
         residuals.append(float(jnp.max(jnp.abs(r))))
-        c = c - jnp.linalg.solve(jacobian(c), r)
+        c = c - jnp.linalg.solve(jacobian_at(body, c, slip, rigidity), r)
     assert residuals[-1] < 1e-11 and residuals[1] < 1e-3 * residuals[0]  # Newton: quadratic from there
     sampler = shape_sampler(body.span, build_shape(platelet, TINY))
     record = observe_shape(body, sampler, c, slip, rigidity)
@@ -232,7 +255,7 @@ def test_a_quiescent_run_relaxes_at_the_linear_rate(tmp_path, capsys):
     assert main(["analyze", str(output), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     _, body = _body(0.0, QUIESCENT)
-    values = np.linalg.eigvals(np.asarray(jax.jacfwd(lambda c: shape_rates(body, c, 0.0, 1.0))(jnp.zeros(MODES))))
+    values = np.linalg.eigvals(np.asarray(jacobian_at(body, jnp.zeros(MODES), 0.0, 1.0)))
     slowest_c = sorted(-values.real)[1]
     print(f"fitted C1 rate {summary['mode_growth_rates']['C1']:.6f}, linear {-slowest_c:.6f}")
     assert summary["mode_growth_rates"]["C1"] == pytest.approx(-slowest_c, rel=1e-4)
@@ -321,9 +344,7 @@ def test_a_run_can_start_at_the_quasi_static_shape(tmp_path):
     run = read_shape_run(output)
     assert run.attributes["initial_shape"] == "quasi_static"
     first = np.asarray(run["coefficients"][0])
-    rates = np.asarray(
-        shape_rates(body, jnp.asarray(first - seed_coefficients(body.span, 0.0, "C1", 1e-3)), slip, rigidity)
-    )
+    rates = np.asarray(rates_at(body, first - seed_coefficients(body.span, 0.0, "C1", 1e-3), slip, rigidity))
     print(f"|dc_k/dt| (k >= 1) {np.abs(rates[1:]).max():.1e} at the start less its seed, Omega {rates[0]:.4f}")
     assert float(body.span.centre @ first) == pytest.approx(phi0, abs=1e-12)
     assert np.abs(rates[1:]).max() < 1e-10 * abs(rates[0])
@@ -360,7 +381,7 @@ def test_planar_extension_buckles_above_the_onset_and_not_below(tmp_path, rigidi
     simulate_shape(scene_from_toml(text), output)
     rate = shape_summary(read_shape_run(output))["mode_growth_rates"]["C1"]
     _, body = _body(0.0, Flow("planar_extension").weights())
-    jacobian = np.asarray(jax.jacfwd(lambda c: shape_rates(body, c, 0.0, rigidity))(jnp.zeros(MODES)))
+    jacobian = np.asarray(jacobian_at(body, jnp.zeros(MODES), 0.0, rigidity))
     odd = np.arange(1, MODES, 2)
     linear = float(np.max(np.linalg.eigvals(jacobian[np.ix_(odd, odd)]).real))
     print(f"rigidity {rigidity}: fitted C1 rate {rate:.6f}, linearisation {linear:.6f}")
