@@ -72,6 +72,21 @@ def test_slip_and_rigidity_together_from_phi_c_and_deflection_round_trip(tmp_pat
     assert -1 < record["correlations"]["platelet.slip_length"]["platelet.rigidity"] < 1
 
 
+@pytest.mark.slow  # about 70 s: one continuation, then a corrected stable state at each evaluation
+def test_a_flexible_aspect_ratio_from_phi_c_round_trip(tmp_path):
+    """A flexible platelet's a/b (slip 8, rigidity 0.1, the coarsest grid): its phi_c at a/b 10, fitted
+    from a/b 10.5, gives a/b back (the Jacobian through the body moved with a/b)."""
+    tiny = "\n[numerics]\nresolution = 2\nnodes_per_panel = 8\njoint_levels = 0\n"
+    truth = tmp_path / "truth.toml"
+    truth.write_text(FLEXIBLE.format(slip=8.0, rigidity=0.1) + tiny)
+    phi_c = _predicted(str(truth), "phi_c", "platelet.aspect_ratio")
+    start = tmp_path / "start.toml"
+    start.write_text(FLEXIBLE.format(slip=8.0, rigidity=0.1).replace("aspect_ratio = 10", "aspect_ratio = 10.5") + tiny)
+    record = infer(str(start), {"phi_c": (phi_c, 1e-3)}, ["platelet.aspect_ratio"]).to_dict()
+    assert record["converged"] is True, record["message"]
+    assert abs(record["fit"]["platelet.aspect_ratio"] / 10.0 - 1) < 1e-6
+
+
 def test_standard_error_matches_the_spread_of_noisy_refits(tmp_path):
     """200 refits of phi_c + Gaussian noise (sigma 2e-3 rad, seed 0): the spread of the fitted slip
     lengths against the Gauss-Newton standard error, within 20 %."""

@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from differences import relative, settled_difference
 
 from dynplate.core.platelet import Discretization, Platelet
 from dynplate.geometry.shapes import _graphene_layout
@@ -20,24 +21,6 @@ pytestmark = pytest.mark.xdist_group("sensitivities")
 PAPER = Platelet("graphene", 10.0, 1, 8.0)  # a/b 10, lambda-tilde 8 (paper Sec. IV)
 GRID = Discretization(4, 8, 2)
 AGREEMENT = 1e-6
-
-
-def settled_difference(function, x: float, first_step: float = 1e-2, settle: float = 1e-7) -> float:
-    """Central differences (f(x + h) - f(x - h)) / 2h with h = first_step |x| / 10^k, k = 0, 1, ...,
-    until two in a row agree to ``settle`` (relative): the truncation error (~h^2) has fallen below
-    it and rounding (~eps / h) has not yet risen above it."""
-    previous = None
-    for k in range(6):
-        h = first_step * abs(x) / 10**k
-        estimate = (function(x + h) - function(x - h)) / (2 * h)
-        if previous is not None and abs(estimate - previous) <= settle * abs(estimate):
-            return estimate
-        previous = estimate
-    raise AssertionError(f"the finite differences did not settle: last {previous}")
-
-
-def relative(a: float, b: float) -> float:
-    return abs(a - b) / abs(b)
 
 
 @pytest.fixture(scope="module")
@@ -121,23 +104,62 @@ def _scene(tmp_path, text: str) -> str:
 PAPER_FLEXIBLE = '[platelet]\nshape = "graphene"\naspect_ratio = 10\nslip_length = 8.0\nrigidity = 0.1\n'
 
 
-def test_flexible_stable_state_in_the_rigidity_and_the_slip(tmp_path):
-    """d n0(-1)/d(rigidity) and dphi_c/d(slip) of the paper case (implicit function theorem) against
-    the equilibrium re-solved (continuation from rigidity 10) at rigidity +- h and slip +- h."""
+def test_flexible_stable_state_in_the_slip_the_rigidity_and_the_aspect_ratio(tmp_path):
+    """dphi_c and dn0(-1) of the paper case in the slip, the rigidity and a/b (implicit function theorem;
+    along a/b the body moves on its panel layout), as ``equilibrium --sensitivities`` reports them,
+    against the stable state re-solved at each parameter +- h from the state (the coarsest grid)."""
     from dynplate.api.flexible import equilibrium
+    from dynplate.core.model import BeamModel
+    from dynplate.coupled.coupling import CoupledProblem
+    from dynplate.geometry.shapes import profile_layout
 
-    scene = _scene(tmp_path, PAPER_FLEXIBLE)
-    record = equilibrium(scene, sensitivities=True).to_dict()
-    derivatives = record["sensitivities"]["derivatives"]
-    assert record["sensitivities"]["krylov_residual"] < 1e-10
+    scene = tmp_path / "scene.toml"
+    scene.write_text(
+        PAPER_FLEXIBLE + "[run]\nt_end = 10.0\n[numerics]\nresolution = 2\nnodes_per_panel = 8\njoint_levels = 0\n"
+    )
+    record = equilibrium(str(scene), sensitivities=True).to_dict()
+    sensitivities = record["sensitivities"]
+    assert sensitivities["krylov_residual"] < 1e-10 and "not_differentiated" not in sensitivities
+    tiny = Discretization(2, 8, 0)
+    problem = CoupledProblem(PAPER, tiny, BeamModel())
 
-    def solved(key: str, name: str):
-        return lambda value: equilibrium(scene, overrides=[f"platelet.{key}={value!r}"]).to_dict()[name]
+    def solved(on: CoupledProblem, rigidity: float, slip: float | None, start):
+        found = on.solve(
+            rigidity,
+            start.theta if start else np.zeros(on.grid.size),
+            start.phi if start else record["phi_c"],
+            find_phi=True,
+            omega_slope=-0.5,
+            tolerance=1e-13,
+            max_iterations=200,
+            slip_length=slip,
+        )
+        assert found.converged
+        return found
 
-    numeric = settled_difference(solved("rigidity", "deflection"), 0.1)
-    assert relative(derivatives["deflection"]["platelet.rigidity"], numeric) < AGREEMENT
-    numeric = settled_difference(solved("slip_length", "phi_c"), 8.0)
-    assert relative(derivatives["phi_c"]["platelet.slip_length"], numeric) < AGREEMENT
+    state = solved(problem, 0.1, None, None)
+    assert state.phi == pytest.approx(record["phi_c"], abs=1e-9)
+
+    def moved(key: str):
+        def at(value: float) -> np.ndarray:
+            if key == "aspect_ratio":
+                other = replace(PAPER, aspect_ratio=value)
+                assert profile_layout(other, tiny) == profile_layout(PAPER, tiny)  # the layout differentiated on
+                on = CoupledProblem(other, tiny, BeamModel())
+                found = solved(on, 0.1, None, state)
+            else:
+                on = problem
+                found = solved(on, value if key == "rigidity" else 0.1, value if key == "slip_length" else None, state)
+            return np.array([found.phi, on.deflection(found.theta)])
+
+        return at
+
+    for key, value in (("slip_length", 8.0), ("rigidity", 0.1), ("aspect_ratio", 10.0)):
+        numeric = settled_difference(moved(key), value, first_step=1e-3)
+        for k, name in enumerate(("phi_c", "deflection")):
+            exact = sensitivities["derivatives"][name][f"platelet.{key}"]
+            print(f"d{name}/d({key}) {exact:.10e} ({numeric[k]:.10e})")
+            assert relative(exact, numeric[k]) < AGREEMENT
 
 
 def test_physical_units_by_the_chain_rule(tmp_path):

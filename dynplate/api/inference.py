@@ -86,15 +86,6 @@ def infer(
     if peclet is not None:
         peclet = check_real("peclet", peclet, minimum=1e-4, maximum=1e9)
     check_observations(scene, found, peclet)
-    if not scene.platelet.is_rigid:
-        moved = [
-            p.key for p in parameters if p.key in ("platelet.aspect_ratio", "physical.length", "physical.thickness")
-        ]
-        if moved:
-            raise ParameterError(
-                f"--fit {moved[0]!r}: a flexible platelet's stable state is not differentiated in a/b; fit "
-                "the slip length or the rigidity"
-            )
     if profile is not None and profile not in fit:
         raise ParameterError(f"--profile {profile!r}: profile one of the fitted parameters ({', '.join(fit)})")
     if profile is not None and output is None:

@@ -45,8 +45,8 @@ class BeamGrid(eqx.Module):
     face_beam_index: np.ndarray
     face_sign: np.ndarray
     left_edge_nodes: np.ndarray
-    slender_half_length: float = eqx.field(static=True)
-    corner_radius: float = eqx.field(static=True)
+    slender_half_length: float
+    corner_radius: float
     nodes_per_panel: int = eqx.field(static=True)
 
     @property
@@ -70,7 +70,7 @@ class BeamGrid(eqx.Module):
         return np.einsum("ij,ij->i", basis, np.asarray(values).reshape(-1, order)[panel])
 
 
-def _panel_operators(order: int):
+def reference_panel_operators(order: int):
     """Reference-panel matrices: cumulative integral from -1, derivative, values at -1 and +1 (numpy:
     eager JAX would compile a program per operation, 0.2 s per grid)."""
     legendre = np.polynomial.legendre
@@ -100,7 +100,7 @@ def beam_grid(shape: BodyShape) -> BeamGrid:
         k for k in range(shape.panel_count) if face_panel[k] and eta_nodes[k, 0] < 0 and s_nodes[k].mean() < 0
     ]
     left_bottom.sort(key=lambda k: s_nodes[k, 0])
-    integrate, differentiate, left_row, right_row, reference_weights = _panel_operators(order)
+    integrate, differentiate, left_row, right_row, reference_weights = reference_panel_operators(order)
 
     count = len(left_bottom) * order
     cumulative = np.zeros((count, count))

@@ -43,16 +43,17 @@ class BodyShape(eqx.Module):
     material_s, material_eta : (P, p) arrays, (s, eta) at the Gauss nodes of each panel.
     in_edge_region : (P,) bool, panel lies in an edge region |s| > L.
 
-    A pytree (final class): the arrays are its leaves, so compiled functions of a shape are keyed on
-    the panel layout and the scalars, not on the object's identity.
+    A pytree (final class): the arrays and the four lengths are its leaves, so compiled functions of a
+    shape are keyed on the panel layout, not on a/b or the object's identity (one program serves every
+    a/b of a layout).
     """
 
     name: str = eqx.field(static=True)
-    aspect_ratio: float = eqx.field(static=True)
+    aspect_ratio: float
     layers: int = eqx.field(static=True)
-    half_thickness: float = eqx.field(static=True)
-    corner_radius: float = eqx.field(static=True)
-    slender_half_length: float = eqx.field(static=True)
+    half_thickness: float
+    corner_radius: float
+    slender_half_length: float
     material_s: np.ndarray
     material_eta: np.ndarray
     in_edge_region: np.ndarray

@@ -179,7 +179,7 @@ class ForwardModel:
         from dynplate.sensitivity.equilibrium import state_derivatives
 
         slip, rigidity = scene.platelet.slip_length, scene.platelet.rigidity
-        found = self._corrected(slip, rigidity)
+        found = self._corrected(scene, slip, rigidity)
         if found is None:
             from dataclasses import replace
 
@@ -194,21 +194,26 @@ class ForwardModel:
         problem = self._warm[0]
         state = state_derivatives(problem, found.theta, found.phi, rigidity, slip)
         results = {"phi_c": found.phi, "deflection": problem.deflection(found.theta)}
-        derivatives = {
-            "phi_c": {SLIP_LENGTH: state.phi_c["slip_length"], RIGIDITY: state.phi_c["rigidity"]},
-            "deflection": {SLIP_LENGTH: state.deflection["slip_length"], RIGIDITY: state.deflection["rigidity"]},
-        }
+        derivatives = {"phi_c": _keyed(state.phi_c), "deflection": _keyed(state.deflection)}
         return results, derivatives, {}, None
 
-    def _corrected(self, slip: float, rigidity: float):
-        """The state at (slip, rigidity) corrected from the last one found (to CORRECTOR_TOLERANCE), or
-        None (no last state, a body assembled without the double layer asked for slip, or the corrector
-        failed)."""
+    def _corrected(self, scene: Scene, slip: float, rigidity: float):
+        """The state at (slip, rigidity) corrected from the last one found (to CORRECTOR_TOLERANCE), on
+        the last problem or, where a/b moved, on the scene's own (the last shape carried over where the
+        beam grids match), or None (no last state, a body assembled without the double layer asked for
+        slip, grids that differ, or the corrector failed)."""
         if self._warm is None:
             return None
         from dynplate.coupled.branch import solve_state
 
         problem, last, slope = self._warm
+        if problem.platelet.aspect_ratio != scene.platelet.aspect_ratio:
+            from dynplate.coupled.stable_state import scene_problem
+
+            problem = scene_problem(scene)
+            if problem.grid.size != last.theta.size:
+                return None
+            self._warm = (problem, last, slope)
         if slip > 0.0 and not problem.body.slip:
             return None
         point = solve_state(

@@ -1,14 +1,16 @@
-"""Derivatives of a flexible platelet's stable state in its slip length and rigidity, and of its
-critical slip in the rigidity, by the implicit function theorem.
+"""Derivatives of a flexible platelet's stable state in its slip length, rigidity and aspect ratio,
+and of its critical slip in the rigidity and aspect ratio, by the implicit function theorem.
 
 The stable state x = (theta, phi_c) solves R(x; p) = 0 with R = (G(theta, phi; p) - theta,
 Omega(theta, phi; p)) (the coupled map's fixed point and zero rotation,
-:func:`~dynplate.coupled.coupling.coupled_step`) and p = (lambda/a, sigma-tilde). Then
+:func:`~dynplate.coupled.coupling.coupled_step`) and p = (lambda/a, sigma-tilde, a/b), the body moved
+with a/b on its panel layout (:mod:`dynplate.sensitivity.flexible_geometry`). Then
 dx/dp = -(dR/dx)^-1 dR/dp, solved by GMRES (:mod:`dynplate.numerics.krylov`) whose products are
-forward-mode passes through one linearisation of the map (one compiled program per panel layout), dR/dp
-from two more. The critical slip is the same system with the slip unknown at phi = 0. n0(-1) =
-sum_j w_j sin theta_j + xi sin theta(-L) is differentiated analytically. The derivatives are the
-discretised state's, on the grid the state is computed on.
+forward-mode passes through one linearisation of the map (one compiled program per panel layout),
+dR/dp from three more (the one along a/b through the assembly). The critical slip is the same system
+with the slip unknown at phi = 0. n0(-1) = sum_j w_j sin theta_j + xi sin theta(-L) is differentiated
+analytically in theta, and in a/b at fixed theta (w_j and xi/a move with it) by one more forward
+pass. The derivatives are the discretised state's, on the grid the state is computed on.
 """
 
 from dataclasses import dataclass
@@ -18,36 +20,47 @@ import jax.numpy as jnp
 import numpy as np
 
 from dynplate.coupled.coupling import CoupledProblem, FlexibleBody, coupled_step, flexible_body
+from dynplate.elastic.deformation import deflection
+from dynplate.geometry.shapes import ProfileLayout, profile_layout
 from dynplate.numerics.krylov import gmres
 from dynplate.runtime.program_cache import persistent_jit
+from dynplate.sensitivity.flexible_geometry import body_at_aspect_ratio
 
-SLIP_LENGTH, RIGIDITY = "slip_length", "rigidity"
+SLIP_LENGTH, RIGIDITY, ASPECT_RATIO = "slip_length", "rigidity", "aspect_ratio"
 
 
 KRYLOV_TOLERANCE = 1e-12  # relative residual of each solve with dR/dx
 
 
-@persistent_jit(static_argnames="solve_for")
-def _implicit_derivatives(body: FlexibleBody, theta, unknown, phi, slip_length, rigidity, solve_for: str):
-    """(dx/dp (M + 1, 2), the Krylov solves' largest relative residual) with x = (theta, ``unknown``):
-    ``solve_for`` "phi" (the stable state: unknown phi, p = (slip, rigidity)) or "slip_length" (the
-    critical slip: unknown slip at the fixed ``phi``; only the column of p = rigidity is meaningful)."""
+@persistent_jit(static_argnames=("solve_for", "layout"))
+def _implicit_derivatives(
+    body: FlexibleBody, theta, unknown, phi, slip_length, rigidity, aspect_ratio, solve_for: str, layout: ProfileLayout
+):
+    """(dx/dp (M + 1, 3), dn0(-1)/d(a/b) at fixed theta, the Krylov solves' largest relative residual)
+    with x = (theta, ``unknown``) and p = (slip, rigidity, a/b), the body moved with a/b on ``layout``
+    (:mod:`dynplate.sensitivity.flexible_geometry`): ``solve_for`` "phi" (the stable state: unknown phi)
+    or "slip_length" (the critical slip: unknown slip at the fixed ``phi``; the slip's column is then
+    not meaningful)."""
 
     def residual(x, p):
         orientation, slip = (x[-1], p[0]) if solve_for == "phi" else (phi, x[-1])
-        new, omega, _ = coupled_step(body, x[:-1], orientation, slip, p[1])
+        moved = body_at_aspect_ratio(body, layout, p[2])
+        new, omega, _ = coupled_step(moved, x[:-1], orientation, slip, p[1])
         return jnp.concatenate([new - x[:-1], omega[None]])
 
-    x, p = jnp.concatenate([theta, unknown[None]]), jnp.stack([slip_length, rigidity])
+    x, p = jnp.concatenate([theta, unknown[None]]), jnp.stack([slip_length, rigidity, aspect_ratio])
     _, along_x = jax.linearize(lambda y: residual(y, p), x)
     _, along_p = jax.linearize(lambda q: residual(x, q), p)
-    forcing = jax.vmap(along_p)(jnp.eye(2))
+    forcing = jax.vmap(along_p)(jnp.eye(3))
 
     def solve(b):
         return gmres(along_x, -b, tolerance=KRYLOV_TOLERANCE, max_iterations=x.size)
 
     solutions = jax.vmap(solve)(forcing)
-    return solutions.x.T, jnp.max(solutions.relative_residual)
+    _, deflection_along_aspect_ratio = jax.jvp(
+        lambda ratio: deflection(body_at_aspect_ratio(body, layout, ratio).grid, theta), (aspect_ratio,), (1.0,)
+    )
+    return solutions.x.T, deflection_along_aspect_ratio, jnp.max(solutions.relative_residual)
 
 
 def _with_slip(problem: CoupledProblem) -> FlexibleBody:
@@ -81,30 +94,39 @@ def state_derivatives(
     """The derivatives of the stable state (``theta``, ``phi``) of ``problem`` at ``rigidity`` and
     ``slip_length`` (default: the platelet's), a state the equilibrium found."""
     slip = problem.platelet.slip_length if slip_length is None else slip_length
-    derivative, krylov_residual = _implicit_derivatives(
+    derivative, explicit, krylov_residual = _implicit_derivatives(
         _with_slip(problem),
-        *(jnp.asarray(v, dtype=float) for v in (theta, phi, phi, slip, rigidity)),
+        *(jnp.asarray(v, dtype=float) for v in (theta, phi, phi, slip, rigidity, problem.platelet.aspect_ratio)),
         solve_for="phi",
+        layout=profile_layout(problem.platelet, problem.discretization),
     )
     derivative = np.asarray(derivative)
     gradient = _deflection_gradient(problem, theta)
-    keys = (SLIP_LENGTH, RIGIDITY)
+    keys = (SLIP_LENGTH, RIGIDITY, ASPECT_RATIO)
+    deflection_derivative = {key: float(gradient @ derivative[:-1, k]) for k, key in enumerate(keys)}
+    deflection_derivative[ASPECT_RATIO] += float(explicit)  # the weights and xi/a move with a/b too
     return StateDerivatives(
         {key: float(derivative[-1, k]) for k, key in enumerate(keys)},
-        {key: float(gradient @ derivative[:-1, k]) for k, key in enumerate(keys)},
+        deflection_derivative,
         float(krylov_residual),
     )
 
 
 def critical_slip_derivative(
     problem: CoupledProblem, theta: np.ndarray, slip_length: float, rigidity: float
-) -> tuple[float, float]:
-    """(dlambda_c/d(rigidity), the Krylov residual) at the flexible critical slip ``slip_length``, where
-    the quasi-static shape ``theta`` at phi = 0 has Omega = 0 (:mod:`dynplate.coupled.critical_slip`):
-    the unknowns (theta, lambda_c) of the fixed point and Omega(0) = 0 move with the rigidity."""
-    derivative, krylov_residual = _implicit_derivatives(
+) -> tuple[dict, float]:
+    """({rigidity: dlambda_c/d(rigidity), aspect_ratio: dlambda_c/d(a/b)}, the Krylov residual) at the
+    flexible critical slip ``slip_length``, where the quasi-static shape ``theta`` at phi = 0 has
+    Omega = 0 (:mod:`dynplate.coupled.critical_slip`): the unknowns (theta, lambda_c) of the fixed point
+    and Omega(0) = 0 move with the rigidity and a/b."""
+    derivative, _, krylov_residual = _implicit_derivatives(
         _with_slip(problem),
-        *(jnp.asarray(v, dtype=float) for v in (theta, slip_length, 0.0, slip_length, rigidity)),
+        *(
+            jnp.asarray(v, dtype=float)
+            for v in (theta, slip_length, 0.0, slip_length, rigidity, problem.platelet.aspect_ratio)
+        ),
         solve_for="slip_length",
+        layout=profile_layout(problem.platelet, problem.discretization),
     )
-    return float(np.asarray(derivative)[-1, 1]), float(krylov_residual)
+    row = np.asarray(derivative)[-1]
+    return {RIGIDITY: float(row[1]), ASPECT_RATIO: float(row[2])}, float(krylov_residual)

@@ -7,9 +7,10 @@ Which parameters each result is differentiated in:
 - omega, critical-slip (rigid), a rigid scene's equilibrium, Brownian statistics and rheology:
   ``platelet.aspect_ratio`` and ``platelet.slip_length`` (forward mode through the BIM,
   :mod:`dynplate.sensitivity.rigid`);
-- a flexible scene's equilibrium: ``platelet.slip_length`` and ``platelet.rigidity`` (the implicit
-  function theorem at the stable state, :mod:`dynplate.sensitivity.equilibrium`); the flexible
-  critical slip: ``platelet.rigidity``;
+- a flexible scene's equilibrium: ``platelet.aspect_ratio``, ``platelet.slip_length`` and
+  ``platelet.rigidity`` (the implicit function theorem at the stable state, with the body moved with
+  a/b on its panel layout, :mod:`dynplate.sensitivity.equilibrium`); the flexible critical slip:
+  ``platelet.rigidity`` and ``platelet.aspect_ratio``;
 - Brownian statistics: ``run.peclet`` as well (the Fokker-Planck tangent,
   :mod:`dynplate.sensitivity.brownian`).
 
@@ -42,9 +43,6 @@ if TYPE_CHECKING:
 METHOD = (
     "exact: forward-mode derivatives through the assembly and solves, the implicit function theorem at "
     "roots and fixed points (no finite differences), on the discretisation the results are computed on"
-)
-FLEXIBLE_ASPECT_RATIO = (
-    "not differentiated for a flexible platelet (its beam grid and edge pieces are laid out for one a/b)"
 )
 _SCENE_KEYS = {"aspect_ratio": ASPECT_RATIO, "slip_length": SLIP_LENGTH, "rigidity": RIGIDITY, "peclet": PECLET}
 
@@ -149,11 +147,14 @@ def critical_slip_sensitivities(platelet: Platelet, discretization: Discretizati
 
     problem = CoupledProblem(replace(platelet, slip_length=slip), discretization, BeamModel())
     d_slip, residual = critical_slip_derivative(problem, np.asarray(found.root_shape), slip, rigidity)
+    ratio = platelet.aspect_ratio
     return sensitivity_record(
-        {RIGIDITY: rigidity},
-        {"slip_length": {RIGIDITY: d_slip}, "slip_over_b": {RIGIDITY: d_slip * platelet.aspect_ratio}},
+        {RIGIDITY: rigidity, ASPECT_RATIO: ratio},
+        {
+            "slip_length": _keyed(d_slip),
+            "slip_over_b": {RIGIDITY: ratio * d_slip["rigidity"], ASPECT_RATIO: ratio * d_slip["aspect_ratio"] + slip},
+        },
         started=started,
-        not_differentiated={ASPECT_RATIO: FLEXIBLE_ASPECT_RATIO},
     ) | {"krylov_residual": residual}
 
 
@@ -187,10 +188,9 @@ def flexible_equilibrium_sensitivities(
     derivatives = {"phi_c": _keyed(state.phi_c), "deflection": _keyed(state.deflection)}
     values = {"phi_c": phi, "deflection": deflection_of(problem.grid, theta)}
     return sensitivity_record(
-        {SLIP_LENGTH: problem.platelet.slip_length, RIGIDITY: rigidity},
+        {ASPECT_RATIO: problem.platelet.aspect_ratio, SLIP_LENGTH: problem.platelet.slip_length, RIGIDITY: rigidity},
         derivatives,
         started=started,
-        not_differentiated={ASPECT_RATIO: FLEXIBLE_ASPECT_RATIO},
         physical=_physical_part(scene, values, derivatives),
     ) | {"krylov_residual": state.krylov_residual}
 
