@@ -23,7 +23,7 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-from dynplate.api.flexible import equilibrium  # noqa: E402
+from dynplate.api.flexible import equilibrium, period  # noqa: E402
 from dynplate.api.rigid import omega  # noqa: E402
 from dynplate.api.suspension import brownian, rheology  # noqa: E402
 from dynplate.core.platelet import Platelet  # noqa: E402
@@ -35,6 +35,7 @@ CASES = [
     ("omega, rigid a/b 10, slip 8", lambda s: omega(Platelet("graphene", 10.0, 1, 8.0), 0.3, sensitivities=s)),
     ("equilibrium, rigid a/b 10, slip 8", lambda s: equilibrium(SCENES / "aligned_graphene.toml", sensitivities=s)),
     ("equilibrium, paper case (flexible)", lambda s: equilibrium(SCENES / "flexible_graphene.toml", sensitivities=s)),
+    ("period, flexible tumbling", lambda s: period(SCENES / "flexible_tumbling.toml", sensitivities=s)),
     ("brownian, graphene in NMP", lambda s: brownian(SCENES / "graphene_in_nmp.toml", sensitivities=s)),
     ("rheology, rigid a/b 10, slip 8", lambda s: rheology(SCENES / "aligned_graphene.toml", sensitivities=s)),
 ]

@@ -37,11 +37,18 @@ def equilibrium(
 
 
 def period(
-    scene: SceneLike, *, overrides: Sequence[str] = (), points: int = 32, tolerance: float | None = None
+    scene: SceneLike,
+    *,
+    overrides: Sequence[str] = (),
+    points: int = 32,
+    tolerance: float | None = None,
+    sensitivities: bool | None = None,
 ) -> Result:
     """The tumbling period of a flexible platelet, 2 int_0^pi dphi / |Omega|, from ``points``
-    quasi-static states doubled until ``tolerance`` (relative) is met (``dynplate period``)."""
-    scene = as_scene(scene, overrides, tolerance)
+    quasi-static states doubled until ``tolerance`` (relative) is met (``dynplate period``).
+    ``sensitivities`` (default: the scene's ``numerics.sensitivities``) adds the period's exact
+    derivatives in the slip, the rigidity and a/b (:mod:`dynplate.sensitivity.quasi_static`)."""
+    scene = with_sensitivities(as_scene(scene, overrides, tolerance), sensitivities)
     require_shear(scene.flow, "period")
     check_period_options(points, tolerance or DEFAULT_PERIOD_TOLERANCE)
     from dynplate.api.preflight import before_computing
@@ -49,7 +56,7 @@ def period(
     before_computing()
     from dynplate.dynamics.period import quasi_static_period
 
-    record = quasi_static_period(scene, points=points)
+    record = quasi_static_period(scene, points=points, sensitivities=scene.numerics.sensitivities)
     if scene.physical is not None:
         record["physical"] = scene.physical.results(period=record.get("period"))
     return Result("period", record)

@@ -156,7 +156,7 @@ def _period(args: argparse.Namespace) -> dict:
     scene = as_scene(args.scene, args.set, args.tolerance)
     check_period_options(args.points, args.tolerance or DEFAULT_PERIOD_TOLERANCE)
     enable_float64()
-    return period(scene, points=args.points).to_dict()
+    return period(scene, points=args.points, sensitivities=args.sensitivities or None).to_dict()
 
 
 def _brownian(args: argparse.Namespace) -> dict:

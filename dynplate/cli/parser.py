@@ -170,6 +170,7 @@ def parser() -> argparse.ArgumentParser:
         "quadrature and, unless the scene fixes it, discretisation; without it, "
         f"the quadrature alone to {DEFAULT_PERIOD_TOLERANCE:g} on the scene's grid",
     )
+    _add_sensitivities(period, "the period in the slip, the rigidity and a/b (also numerics.sensitivities)")
     _add_overrides(period)
     period.add_argument("--json", action="store_true", help="print one JSON object")
 

@@ -21,10 +21,16 @@ from dynplate.coupled.coupling import CoupledProblem
 from dynplate.coupled.stable_state import fixed_fields, scene_problem
 from dynplate.dynamics.tabulation import NoQuasiStaticState, QuasiStaticSampler, sample_tolerance
 from dynplate.numerics.periodic import periodic_mean
+from dynplate.sensitivity.tasks import discretization_of
 
 
 def quasi_static_period(
-    scene: Scene, *, points: int = 32, tolerance: float | None = None, max_points: int = 2048
+    scene: Scene,
+    *,
+    points: int = 32,
+    tolerance: float | None = None,
+    max_points: int = 2048,
+    sensitivities: bool = False,
 ) -> dict:
     """Full-turn tumbling period of the scene's flexible platelet from the quasi-static Omega(phi).
 
@@ -41,22 +47,25 @@ def quasi_static_period(
     Returns a JSON-ready dict: ``converged`` (the error estimate met the tolerance with every state
     found and Omega of one sign), ``period`` (None where there is none), ``error_estimate``
     (relative), ``points`` used, ``status``, the discretisation, and the ``phi``, ``omega`` and
-    ``deflection`` samples.
+    ``deflection`` samples. ``sensitivities``: the period's derivatives in the slip, the rigidity and
+    a/b as well (:mod:`dynplate.sensitivity.quasi_static`), on the quadrature's angles and grid.
     """
     began = time.perf_counter()
     scene = with_tolerance(scene, tolerance)
     tolerance = scene.numerics.tolerance
+    kept: dict | None = {} if sensitivities else None
     if not scene.numerics.refines:
-        return {
+        record = {
             **fixed_fields(scene),
-            **_period_on_grid(scene, points, tolerance or DEFAULT_PERIOD_TOLERANCE, max_points),
+            **_period_on_grid(scene, points, tolerance or DEFAULT_PERIOD_TOLERANCE, max_points, kept=kept),
         }
+        return _with_sensitivities(scene, record, kept)
     check_period_options(points, tolerance)
     _check_flexible(scene)
     quadrature = tolerance / 4
     refinement = refine(
         lambda problem: _period_on_grid(
-            with_discretization(scene, problem.discretization), points, quadrature, max_points, problem
+            with_discretization(scene, problem.discretization), points, quadrature, max_points, problem, kept
         ),
         lambda r: (r["period"],) if r["converged"] else None,
         FLEXIBLE_LADDER,
@@ -71,15 +80,31 @@ def quasi_static_period(
         if None in (refinement.error_estimate, result["error_estimate"])
         else refinement.error_estimate + result["error_estimate"]
     )
-    return {
+    record = {
         **result,
         **refinement.record(),
         "error_estimate": estimate,
         "quadrature_error_estimate": result["error_estimate"],
         "tolerance": tolerance,
         "converged": result["converged"] and refinement.converged,
-        "wall_time_s": time.perf_counter() - began,
     }
+    return _with_sensitivities(scene, record, kept) | {"wall_time_s": time.perf_counter() - began}
+
+
+def _with_sensitivities(scene: Scene, record: dict, kept: dict | None) -> dict:
+    """``record`` with its ``sensitivities`` where asked for (``kept``: the quadrature's states by grid)
+    and a period was found."""
+    if kept is None:
+        return record
+    states = kept.get(discretization_of(record))
+    if record["period"] is None or states is None:
+        return record | {"sensitivities": None}
+    from dynplate.sensitivity.tasks import period_sensitivities
+
+    problem, sampler, angles = states
+    thetas = np.stack([sampler.found[float(phi)][0] for phi in angles])
+    omegas = sampler.sample(angles)
+    return record | {"sensitivities": period_sensitivities(scene, problem, thetas, angles, omegas, record["period"])}
 
 
 def _check_flexible(scene: Scene) -> None:
@@ -97,10 +122,16 @@ def _warm_problem(scene: Scene) -> CoupledProblem:
 
 
 def _period_on_grid(
-    scene: Scene, points: int, tolerance: float, max_points: int, problem: CoupledProblem | None = None
+    scene: Scene,
+    points: int,
+    tolerance: float,
+    max_points: int,
+    problem: CoupledProblem | None = None,
+    kept: dict | None = None,
 ) -> dict:
     """The period on the scene's discretisation (``problem``: its coupled problem, if already built),
-    the quadrature to ``tolerance``."""
+    the quadrature to ``tolerance``; ``kept`` (by discretisation) receives the problem, the states and
+    the quadrature's angles, for the period's derivatives."""
     points, tolerance = check_period_options(points, tolerance)
     max_points = check_integer("max_points", max_points, minimum=points, maximum=1 << 16)
     _check_flexible(scene)
@@ -133,6 +164,8 @@ def _period_on_grid(
                 mean.points,
                 mean.converged,
             )
+            if kept is not None:
+                kept[problem.discretization] = (problem, sampler, mean.angles)
             if not converged:
                 status = (
                     f"quadrature not converged: estimated relative error {estimate:.2g} > tolerance "

@@ -1,13 +1,13 @@
-"""The forward model of a fit: the observed quantities and their exact Jacobian in the fitted
-parameters at one set of values, from the building blocks of :mod:`dynplate.sensitivity`.
-
-A rigid platelet is evaluated directly (the odd system for Omega(0), B, phi_c, the period and zeta_r;
-the stresslet law for [eta]; the Fokker-Planck solution and its tangent for the Brownian moments), its
-assembled system kept between evaluations where a/b is not fitted (a fit of the slip assembles once).
-A flexible one's stable state is :func:`~dynplate.coupled.stable_state.stable_state` with its
-sensitivities. Values in physical units, and derivatives in physical inputs, follow by the chain rule
-(:mod:`dynplate.sensitivity.physical`). A quantity the model does not produce at these values (phi_c
-of a platelet that tumbles, the period of one that aligns, no stable state) is NaN, with the reason.
+"""The forward model of a fit: the observed quantities and their exact Jacobian in the fitted parameters at
+one set of values, from the building blocks of :mod:`dynplate.sensitivity`. A rigid platelet is
+evaluated directly (the odd system for Omega(0), B, phi_c, the period and zeta_r; the stresslet law for
+[eta]; the Fokker-Planck solution and its tangent for the Brownian moments), its assembled system kept
+between evaluations where a/b is not fitted (a fit of the slip assembles once). A flexible one's stable
+state is :func:`~dynplate.coupled.stable_state.stable_state` with its sensitivities, its period
+:func:`~dynplate.dynamics.period.quasi_static_period` with its own. Values in physical units, and
+derivatives in physical inputs, follow by the chain rule (:mod:`dynplate.sensitivity.physical`). A
+quantity the model does not produce at these values (phi_c of a platelet that tumbles, the period of one
+that aligns, no stable state) is NaN, with the reason.
 """
 
 import math
@@ -173,6 +173,23 @@ class ForwardModel:
         derivatives["intrinsic_viscosity"] = row
 
     def _flexible(self, scene: Scene):
+        """The stable state and its derivatives (:meth:`_stable_state`) where phi_c or n0(-1) is
+        observed, the quasi-static period and its derivatives where the period is."""
+        results, derivatives, message = {}, {}, None
+        if self.tasks - {"period"}:
+            results, derivatives, _, message = self._stable_state(scene)
+        if "period" in self.tasks:
+            from dynplate.dynamics.period import quasi_static_period
+
+            record = quasi_static_period(scene, sensitivities=True)
+            if record["period"] is None:
+                message = f"no period: {record['status']}"
+            else:
+                results["period"] = record["period"]
+                derivatives["period"] = record["sensitivities"]["derivatives"]["period"]
+        return results, derivatives, {}, message
+
+    def _stable_state(self, scene: Scene):
         """The stable state and its derivatives: from the previous evaluation's state by the corrector
         (:func:`~dynplate.coupled.branch.solve_state`, the slip and the rigidity moved), else by
         continuation from rigidity 10 (:func:`~dynplate.coupled.stable_state.stable_state_on_grid`)."""

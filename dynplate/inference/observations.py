@@ -14,8 +14,8 @@ OBSERVABLES = {
     "phi_c_deg": ("phi_c", "equilibrium", "the aligned angle in degrees"),
     "deflection": ("deflection", "equilibrium", "the edge deflection n0(-1) in units of a"),
     "deflection_nm": ("deflection", "equilibrium", "the edge deflection in nm ([physical])"),
-    "period": ("period", "period", "the tumbling period of a rigid platelet, in 1/shear rate"),
-    "period_s": ("period", "period", "the tumbling period of a rigid platelet in seconds ([physical])"),
+    "period": ("period", "period", "the tumbling period, in 1/shear rate (a flexible one's quasi-static)"),
+    "period_s": ("period", "period", "the tumbling period in seconds ([physical])"),
     "mean_cos_2phi": ("mean_cos_2phi", "brownian", "<cos 2phi> of the Brownian orientation distribution"),
     "order_parameter": ("order_parameter", "brownian", "the order parameter |<e^{2i phi}>| (Brownian)"),
     "intrinsic_viscosity": ("intrinsic_viscosity", "rheology", "[eta] per area fraction"),
@@ -78,11 +78,6 @@ def check_observations(scene: Scene, observations: list[Observation], peclet: fl
     for o in observations:
         if o.name in PHYSICAL_ONLY and scene.physical is None:
             raise ParameterError(f"observation {o.name!r} is in physical units: the scene has no [physical] section")
-        if o.task == "period" and not scene.platelet.is_rigid:
-            raise ParameterError(
-                f"observation {o.name!r}: the period is fitted for a rigid platelet only (a flexible one's "
-                "quasi-static period is not differentiated)"
-            )
         if o.task == "brownian" and peclet is None and scene.run.peclet is None:
             if scene.physical is None or scene.physical.temperature_K is None or scene.physical.depth_m is None:
                 raise ParameterError(

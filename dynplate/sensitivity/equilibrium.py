@@ -63,7 +63,7 @@ def _implicit_derivatives(
     return solutions.x.T, deflection_along_aspect_ratio, jnp.max(solutions.relative_residual)
 
 
-def _with_slip(problem: CoupledProblem) -> FlexibleBody:
+def with_slip(problem: CoupledProblem) -> FlexibleBody:
     """The problem's body, rebuilt with the double layer where it was assembled without (no slip): a
     derivative in the slip length needs it."""
     if problem.body.slip:
@@ -95,7 +95,7 @@ def state_derivatives(
     ``slip_length`` (default: the platelet's), a state the equilibrium found."""
     slip = problem.platelet.slip_length if slip_length is None else slip_length
     derivative, explicit, krylov_residual = _implicit_derivatives(
-        _with_slip(problem),
+        with_slip(problem),
         *(jnp.asarray(v, dtype=float) for v in (theta, phi, phi, slip, rigidity, problem.platelet.aspect_ratio)),
         solve_for="phi",
         layout=profile_layout(problem.platelet, problem.discretization),
@@ -120,7 +120,7 @@ def critical_slip_derivative(
     Omega = 0 (:mod:`dynplate.coupled.critical_slip`): the unknowns (theta, lambda_c) of the fixed point
     and Omega(0) = 0 move with the rigidity and a/b."""
     derivative, _, krylov_residual = _implicit_derivatives(
-        _with_slip(problem),
+        with_slip(problem),
         *(
             jnp.asarray(v, dtype=float)
             for v in (theta, slip_length, 0.0, slip_length, rigidity, problem.platelet.aspect_ratio)

@@ -1,0 +1,67 @@
+"""The quasi-static tumbling period of a flexible platelet differentiated in the slip, the rigidity and
+a/b (dynplate.sensitivity.quasi_static) against the period recomputed at each parameter +- h on the same
+quadrature angles (check: 1e-6 relative, as every sensitivity)."""
+
+import json
+
+import pytest
+from differences import relative, settled_difference
+
+from dynplate.cli import main
+from dynplate.core.scene import scene_from_dict
+from dynplate.dynamics.period import quasi_static_period
+
+pytestmark = pytest.mark.xdist_group("period_sensitivities")
+SCENE = {
+    "platelet": {"shape": "graphene", "aspect_ratio": 10.0, "slip_length": 0.02, "rigidity": 1.0},
+    "run": {"t_end": 100.0},
+    "numerics": {"resolution": 2, "joint_levels": 0, "nodes_per_panel": 8},
+}
+POINTS = 8  # the quadrature held at these angles, so that every period is the same discrete sum
+TOLERANCE = 1e-10  # each state solved to 1e-11
+
+
+def _period(section: str, key: str, value: float, sensitivities: bool = False) -> dict:
+    tables = {name: dict(table) for name, table in SCENE.items()}
+    tables[section][key] = value
+    return quasi_static_period(
+        scene_from_dict(tables), points=POINTS, tolerance=TOLERANCE, max_points=POINTS, sensitivities=sensitivities
+    )
+
+
+def test_the_period_in_the_slip_the_rigidity_and_the_aspect_ratio():
+    """The derivatives of the period on POINTS angles against the period recomputed on them at each
+    parameter +- h (measured agreement: 1.5e-10 in the slip, 1.1e-8 in the rigidity, 7e-11 in a/b)."""
+    record = _period("platelet", "rigidity", 1.0, sensitivities=True)
+    assert record["period"] is not None and record["points"] == POINTS
+    sensitivities = record["sensitivities"]
+    assert sensitivities["krylov_residual"] < 1e-10
+    assert sensitivities["parameters"] == {
+        "platelet.aspect_ratio": 10.0,
+        "platelet.slip_length": 0.02,
+        "platelet.rigidity": 1.0,
+    }
+    for key, value in (("slip_length", 0.02), ("rigidity", 1.0), ("aspect_ratio", 10.0)):
+        numeric = settled_difference(lambda v: _period("platelet", key, v)["period"], value, first_step=1e-3)
+        exact = sensitivities["derivatives"]["period"][f"platelet.{key}"]
+        print(f"dT/d({key}) {exact:.10e} ({numeric:.10e})")
+        assert relative(exact, numeric) < 1e-6
+
+
+def test_the_period_command_reports_its_sensitivities(tmp_path, capsys):
+    """``period --sensitivities`` adds the record, keyed as the scene names the parameters (a loose
+    tolerance: the record's form is checked here, its values above)."""
+    scene = tmp_path / "scene.toml"
+    scene.write_text(
+        '[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.02\nrigidity = 1.0\n'
+        "[run]\nt_end = 100.0\n[numerics]\nresolution = 2\njoint_levels = 0\nnodes_per_panel = 8\n"
+    )
+    command = ["period", str(scene), "--points", str(POINTS), "--tolerance", "0.1", "--sensitivities", "--json"]
+    assert main(command) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert set(record["sensitivities"]["derivatives"]["period"]) == {
+        "platelet.aspect_ratio",
+        "platelet.slip_length",
+        "platelet.rigidity",
+    }
+    assert record["sensitivities"]["derivatives"]["period"]["platelet.slip_length"] > 0  # slip slows the turn
