@@ -35,7 +35,7 @@ def test_the_period_in_the_slip_the_rigidity_and_the_aspect_ratio():
     record = _period("platelet", "rigidity", 1.0, sensitivities=True)
     assert record["period"] is not None and record["points"] == POINTS
     sensitivities = record["sensitivities"]
-    assert sensitivities["krylov_residual"] < 1e-10
+    assert sensitivities["solve_residual"] < 1e-10 and sensitivities["angles_differentiated"] == POINTS
     assert sensitivities["parameters"] == {
         "platelet.aspect_ratio": 10.0,
         "platelet.slip_length": 0.02,
@@ -65,3 +65,29 @@ def test_the_period_command_reports_its_sensitivities(tmp_path, capsys):
         "platelet.rigidity",
     }
     assert record["sensitivities"]["derivatives"]["period"]["platelet.slip_length"] > 0  # slip slows the turn
+
+
+def test_the_period_derivative_interpolates_dOmega_between_the_angles_it_computes(monkeypatch):
+    """dOmega*/dp is computed on every (N/K)th angle and interpolated by its Fourier series: for a
+    smooth pi-periodic stand-in (exp(cos 2 phi) and kin) on N = 128 angles, dT equals the sum over all
+    angles to 1e-12 from K = 32 (K = 16 and 32 agree to 1.7e-11, within the tolerance 1e-10), each
+    computed angle once."""
+    import numpy as np
+
+    from dynplate.sensitivity import quasi_static
+
+    phis = np.arange(128) * np.pi / 128
+    omegas = -0.5 + 0.3 * np.cos(2 * phis)
+    calls = []
+
+    def stand_in(problem, thetas, angles, slip, rigidity):
+        calls.append(len(angles))
+        columns = [np.exp(np.cos(2 * angles)), np.sin(2 * angles) ** 2, np.cos(4 * angles + 0.3)]
+        return np.stack(columns, axis=1), 0.0
+
+    monkeypatch.setattr(quasi_static, "omega_derivatives", stand_in)
+    found = quasi_static.period_derivatives(None, np.zeros((128, 1)), phis, omegas, 0.0, 1.0, 1e-10)
+    assert found.nodes == 32 and sum(calls) == found.nodes  # 8, 16, 32: each angle computed once
+    exact = stand_in(None, None, phis, 0.0, 1.0)[0]
+    full = 2 * np.pi * np.mean((-np.sign(omegas) / omegas**2)[:, None] * exact, axis=0)
+    np.testing.assert_allclose(list(found.period.values()), full, rtol=1e-12)

@@ -104,7 +104,10 @@ def _with_sensitivities(scene: Scene, record: dict, kept: dict | None) -> dict:
     problem, sampler, angles = states
     thetas = np.stack([sampler.found[float(phi)][0] for phi in angles])
     omegas = sampler.sample(angles)
-    return record | {"sensitivities": period_sensitivities(scene, problem, thetas, angles, omegas, record["period"])}
+    tolerance = record["quadrature_tolerance"]
+    return record | {
+        "sensitivities": period_sensitivities(scene, problem, thetas, angles, omegas, record["period"], tolerance)
+    }
 
 
 def _check_flexible(scene: Scene) -> None:

@@ -1,27 +1,29 @@
 """Derivatives of a flexible platelet's quasi-static rotation rate Omega*(phi) and of its tumbling period
 in the slip length, the rigidity and the aspect ratio, by the implicit function theorem at each state.
-
 At a fixed orientation phi the quasi-static shape theta* solves G(theta; phi, p) = theta (the coupled
-map, :func:`~dynplate.coupled.coupling.coupled_step`), p = (lambda/a, sigma-tilde, a/b), and
-Omega* = Omega(theta*; phi, p). Then dtheta*/dp = (I - dG/dtheta)^-1 dG/dp (GMRES with forward-mode
-products of one linearisation of the map) and dOmega*/dp = dOmega/dp + dOmega/dtheta dtheta*/dp; along
-a/b the body moves on its panel layout (:mod:`dynplate.sensitivity.flexible_geometry`). The period
-T = 2 pi mean(1 / |Omega*|) over the quadrature's N uniform angles in [0, pi)
-(:func:`~dynplate.dynamics.period.quasi_static_period`) gives dT/dp = -2 pi mean(sign(Omega*) dOmega*/dp
-/ Omega*^2), the derivative of the discrete period on its own angles and grid.
+map, :func:`~dynplate.coupled.coupling.coupled_step`), p = (lambda/a, sigma-tilde, a/b), and Omega* =
+Omega(theta*; phi, p). Then dtheta*/dp = (I - dG/dtheta)^-1 dG/dp (the Jacobian formed by one batch of
+forward-mode passes, one LU for the three parameters) and dOmega*/dp = dOmega/dp + dOmega/dtheta
+dtheta*/dp; along a/b the body moves on its panel layout
+(:mod:`dynplate.sensitivity.flexible_geometry`). The period T = 2 pi mean(1 / |Omega*|) over the
+quadrature's N uniform angles in [0, pi) (:func:`~dynplate.dynamics.period.quasi_static_period`) gives
+dT/dp = -2 pi mean(sign(Omega*) dOmega*/dp / Omega*^2), the derivative of the discrete period on its own
+angles and grid; dOmega*/dp is computed on a subset of the angles and interpolated by its Fourier series
+to the rest, the subset doubled until dT settles to the period's tolerance (:func:`period_derivatives`).
 """
 
 import math
+from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from scipy.signal import resample
 
 from dynplate.coupled.coupling import CoupledProblem, FlexibleBody, coupled_step
 from dynplate.geometry.shapes import ProfileLayout, profile_layout
-from dynplate.numerics.krylov import gmres
 from dynplate.runtime.program_cache import persistent_jit
-from dynplate.sensitivity.equilibrium import KRYLOV_TOLERANCE, with_slip
+from dynplate.sensitivity.equilibrium import with_slip
 from dynplate.sensitivity.flexible_geometry import body_at_aspect_ratio
 
 PARAMETERS = ("slip_length", "rigidity", "aspect_ratio")
@@ -29,7 +31,7 @@ PARAMETERS = ("slip_length", "rigidity", "aspect_ratio")
 
 @persistent_jit(static_argnames="layout")
 def _omega_tangent(body: FlexibleBody, theta, phi, slip_length, rigidity, aspect_ratio, layout: ProfileLayout):
-    """(dOmega*/dp (3,), the largest relative residual of the Krylov solves) at the quasi-static state
+    """(dOmega*/dp (3,), the relative residual of the linear solve) at the quasi-static state
     ``theta`` at ``phi``: one program for every state of a layout, whatever their number."""
     p = jnp.stack([slip_length, rigidity, aspect_ratio])
 
@@ -37,23 +39,20 @@ def _omega_tangent(body: FlexibleBody, theta, phi, slip_length, rigidity, aspect
         new, omega, _ = coupled_step(body_at_aspect_ratio(body, layout, q[2]), x, phi, q[0], q[1])
         return new - x, omega
 
-    _, along_theta = jax.linearize(lambda y: step(y, p), theta)
-    _, along_p = jax.linearize(lambda q: step(theta, q), p)
-    shape_forcing, omega_forcing = jax.vmap(along_p)(jnp.eye(3))
-
-    def solve(b):
-        return gmres(lambda v: along_theta(v)[0], -b, tolerance=KRYLOV_TOLERANCE, max_iterations=theta.size)
-
-    solutions = jax.vmap(solve)(shape_forcing)
-    omega_change = jax.vmap(lambda v: along_theta(v)[1])(solutions.x)
-    return omega_forcing + omega_change, jnp.max(solutions.relative_residual)
+    # the map's Jacobian in theta formed whole (M forward passes in one batch: cheaper than three
+    # Krylov solves of up to M products each), then one LU for the three right-hand sides
+    shape_jacobian, omega_gradient = jax.jacfwd(lambda y: step(y, p))(theta)
+    shape_forcing, omega_forcing = jax.jacfwd(lambda q: step(theta, q))(p)
+    change = jnp.linalg.solve(shape_jacobian, -shape_forcing)  # (M, 3): dtheta*/dp
+    residual = jnp.linalg.norm(shape_jacobian @ change + shape_forcing) / jnp.linalg.norm(shape_forcing)
+    return omega_forcing + omega_gradient @ change, residual
 
 
 def omega_derivatives(
     problem: CoupledProblem, thetas: np.ndarray, phis: np.ndarray, slip_length: float, rigidity: float
 ) -> tuple[np.ndarray, float]:
     """dOmega*/d(slip, rigidity, a/b) (N, 3) at the quasi-static states ``thetas`` (N, M) at ``phis``
-    of ``problem``, and the Krylov solves' largest relative residual."""
+    of ``problem``, and the largest relative residual of their linear solves."""
     body = with_slip(problem)
     layout = profile_layout(problem.platelet, problem.discretization)
     scalars = [jnp.asarray(v, dtype=float) for v in (slip_length, rigidity, problem.platelet.aspect_ratio)]
@@ -68,8 +67,61 @@ def omega_derivatives(
     return np.stack([np.asarray(t) for t in tangents]), float(max(float(r) for r in residuals))
 
 
-def period_derivatives(omegas: np.ndarray, omega_tangents: np.ndarray) -> dict:
-    """dT/dp by parameter name from Omega* (N,) on the period's uniform angles and dOmega*/dp (N, 3)."""
+FIRST_NODES = 8  # the quadrature angles dOmega*/dp starts on (every N/8th), doubled until dT settles
+
+
+@dataclass(frozen=True)
+class PeriodDerivatives:
+    """dT/dp by parameter name, and how they were made: dOmega*/dp computed at ``nodes`` of the
+    quadrature's angles and interpolated to the rest, with the estimated relative error of dT from the
+    last doubling (0 when every angle was computed) and the linear solves' largest relative residual."""
+
+    period: dict
+    nodes: int
+    error_estimate: float
+    residual: float
+
+
+def period_derivatives(
+    problem: CoupledProblem,
+    thetas: np.ndarray,
+    phis: np.ndarray,
+    omegas: np.ndarray,
+    slip_length: float,
+    rigidity: float,
+    tolerance: float,
+) -> PeriodDerivatives:
+    """dT/d(slip, rigidity, a/b) of the period T = 2 pi mean(1/|Omega*|) on the quadrature's N uniform
+    angles ``phis`` in [0, pi) (states ``thetas``, rates ``omegas``): dT/dp = -2 pi mean(sign(Omega*)
+    dOmega*/dp / Omega*^2). dOmega*/dp, smooth and pi-periodic in phi, is computed on every (N/K)th angle
+    and interpolated to the others by its Fourier series (spectrally accurate), K = 8, 16, ... doubled
+    until dT changes by at most ``tolerance`` (relative; the period's own) or K = N."""
+    count = len(phis)
     weights = -np.sign(omegas) / omegas**2
-    change = 2.0 * math.pi * np.mean(weights[:, None] * omega_tangents, axis=0)
-    return {name: float(value) for name, value in zip(PARAMETERS, change)}
+    computed: dict[int, np.ndarray] = {}
+    residuals = [0.0]
+
+    def tangents_on(indices) -> np.ndarray:
+        missing = [i for i in indices if i not in computed]
+        if missing:
+            found, residual = omega_derivatives(problem, thetas[missing], phis[missing], slip_length, rigidity)
+            computed.update(zip(missing, found))
+            residuals.append(residual)
+        return np.stack([computed[i] for i in indices])
+
+    nodes, previous, estimate = min(FIRST_NODES, count), None, 0.0
+    while True:
+        coarse = tangents_on(list(range(0, count, count // nodes)))
+        on_all = coarse if nodes == count else resample(coarse, count, axis=0)
+        change = 2.0 * math.pi * np.mean(weights[:, None] * on_all, axis=0)
+        if nodes == count:
+            estimate = 0.0 if previous is None else float(np.max(np.abs(change - previous) / np.abs(change)))
+            break
+        if previous is not None:
+            estimate = float(np.max(np.abs(change - previous) / np.abs(change)))
+            if estimate <= tolerance:
+                break
+        previous, nodes = change, min(2 * nodes, count)
+    return PeriodDerivatives(
+        {name: float(value) for name, value in zip(PARAMETERS, change)}, nodes, estimate, max(residuals)
+    )

@@ -195,22 +195,27 @@ def flexible_equilibrium_sensitivities(
     ) | {"krylov_residual": state.krylov_residual}
 
 
-def period_sensitivities(scene: Scene, problem: "CoupledProblem", thetas, phis, omegas, period: float) -> dict:
+def period_sensitivities(
+    scene: Scene, problem: "CoupledProblem", thetas, phis, omegas, period: float, tolerance: float
+) -> dict:
     """dT of a flexible platelet's quasi-static period in the slip, the rigidity and a/b, from the
-    quadrature's states (``thetas`` at ``phis``, rotation rates ``omegas``) on ``problem``."""
-    from dynplate.sensitivity.quasi_static import omega_derivatives, period_derivatives
+    quadrature's states (``thetas`` at ``phis``, rotation rates ``omegas``) on ``problem``, to the
+    period's quadrature ``tolerance`` (:func:`~dynplate.sensitivity.quasi_static.period_derivatives`)."""
+    from dynplate.sensitivity.quasi_static import period_derivatives
 
     started = time.perf_counter()
     platelet = problem.platelet
     rigidity = scene.platelet.rigidity
-    tangents, residual = omega_derivatives(problem, thetas, phis, platelet.slip_length, rigidity)
-    derivatives = {"period": _keyed(period_derivatives(np.asarray(omegas), tangents))}
+    found = period_derivatives(
+        problem, np.asarray(thetas), np.asarray(phis), np.asarray(omegas), platelet.slip_length, rigidity, tolerance
+    )
+    derivatives = {"period": _keyed(found.period)}
     return sensitivity_record(
         {ASPECT_RATIO: platelet.aspect_ratio, SLIP_LENGTH: platelet.slip_length, RIGIDITY: rigidity},
         derivatives,
         started=started,
         physical=_physical_part(scene, {"period": period}, derivatives),
-    ) | {"krylov_residual": residual}
+    ) | {"solve_residual": found.residual, "angles_differentiated": found.nodes, "error_estimate": found.error_estimate}
 
 
 BROWNIAN_RESULTS = ("mean_cos_2phi", "mean_sin_2phi", "order_parameter", "mean_rotation_rate")
