@@ -88,18 +88,18 @@ def test_a_flexible_aspect_ratio_from_phi_c_round_trip(tmp_path):
 
 
 @pytest.mark.slow  # about 2 minutes: a quasi-static period and its derivatives at each evaluation
-def test_a_flexible_rigidity_from_the_period_round_trip(tmp_path):
-    """A tumbling flexible platelet (slip 0.02, the coarsest grid): its quasi-static period at rigidity 1,
-    fitted from rigidity 1.5, gives the rigidity back."""
-    tiny = "\n[numerics]\nresolution = 2\nnodes_per_panel = 8\njoint_levels = 0\n"
+def test_a_flexible_slip_length_from_the_period_round_trip(tmp_path):
+    """A tumbling flexible platelet (rigidity 1, the coarsest grid): its quasi-static period at slip
+    0.02, fitted from slip 0.03, gives the slip back (the period to 1e-9 at each evaluation)."""
+    tiny = "\n[numerics]\nresolution = 2\nnodes_per_panel = 8\njoint_levels = 0\ntolerance = 1e-9\n"
     truth = tmp_path / "truth.toml"
     truth.write_text(FLEXIBLE.format(slip=0.02, rigidity=1.0) + tiny)
-    period = _predicted(str(truth), "period", "platelet.rigidity")
+    period = _predicted(str(truth), "period", "platelet.slip_length")
     start = tmp_path / "start.toml"
-    start.write_text(FLEXIBLE.format(slip=0.02, rigidity=1.5) + tiny)
-    record = infer(str(start), {"period": (period, 1e-3 * period)}, ["platelet.rigidity"]).to_dict()
+    start.write_text(FLEXIBLE.format(slip=0.03, rigidity=1.0) + tiny)
+    record = infer(str(start), {"period": (period, 1e-3 * period)}, ["platelet.slip_length"]).to_dict()
     assert record["converged"] is True, record["message"]
-    assert abs(record["fit"]["platelet.rigidity"] - 1.0) < 1e-6
+    assert abs(record["fit"]["platelet.slip_length"] / 0.02 - 1) < 1e-6
 
 
 def test_standard_error_matches_the_spread_of_noisy_refits(tmp_path):
