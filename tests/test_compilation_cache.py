@@ -80,9 +80,9 @@ def test_a_changed_program_is_compiled_anew(tmp_path):
     assert len(entries(tmp_path) - before) >= 1
 
 
-def test_second_process_loads_the_programs_instead_of_tracing(tmp_path):
-    """A rigid and a flexible command: the second process traces no stored program, loads every one
-    the first stored, and prints the same results (bit for bit)."""
+def _loading_processes(tmp_path):
+    """(cache folder, process): each call of ``process`` runs the rigid and the flexible command in a new
+    process on that cache and returns (omega, phi_c, n0(-1), the stored programs' counts)."""
     scene = tmp_path / "flexible.toml"
     scene.write_text(FLEXIBLE)
     cache = tmp_path / "cache"
@@ -102,6 +102,13 @@ def test_second_process_loads_the_programs_instead_of_tracing(tmp_path):
             json.loads(done.stderr.splitlines()[-1]),
         )
 
+    return cache, process
+
+
+def test_second_process_loads_the_programs_instead_of_tracing(tmp_path):
+    """A rigid and a flexible command: the second process traces no stored program, loads every one
+    the first stored, and prints the same results (bit for bit)."""
+    cache, process = _loading_processes(tmp_path)
     *first, counts = process()
     programs = {path.name for path in cache.rglob("programs/*")}
     assert counts["stored"] >= 5 and counts["loaded"] == 0 and len(programs) == counts["stored"]
@@ -109,9 +116,16 @@ def test_second_process_loads_the_programs_instead_of_tracing(tmp_path):
     assert reloaded == {"stored": 0, "loaded": counts["stored"]}
     assert {path.name for path in cache.rglob("programs/*")} == programs
     assert second == first
-    # Stored again while JAX's compilation cache holds every compiled program (as after an edit of
-    # the source that leaves the programs unchanged), then loaded: a serialised executable failed
-    # here (why the module stores StableHLO).
+
+
+@pytest.mark.slow  # 35 s: four processes
+def test_programs_stored_over_a_full_compilation_cache_load(tmp_path):
+    """Stored again while JAX's compilation cache holds every compiled program (as after an edit of the
+    source that leaves the programs unchanged), then loaded: a serialised executable failed here (why
+    the module stores StableHLO)."""
+    cache, process = _loading_processes(tmp_path)
+    *first, _ = process()
+    programs = {path.name for path in cache.rglob("programs/*")}
     for path in cache.rglob("programs/*"):
         path.unlink()
     *stored, counts = process()

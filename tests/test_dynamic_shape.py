@@ -321,11 +321,11 @@ def test_a_quasi_static_start_needs_the_dynamic_mode(tmp_path, capsys):
     assert "run.initial_shape = 'quasi_static' starts the dynamic shape mode" in capsys.readouterr().err
 
 
-def test_a_run_can_start_at_the_quasi_static_shape(tmp_path):
+def test_a_run_can_start_at_the_quasi_static_shape(tmp_path, monkeypatch):
     """run.initial_shape = "quasi_static" (the paper's aligned case, away from its equilibrium): the
     first state is the quasi-static shape at phi0 (the deformation rates zero to 1e-10 of Omega, the
     body turning rigidly), with the seed added where one is given; a phi0 where Newton fails is refused
-    by name before a file exists."""
+    by name before a file exists (the Newton failure stood in for; a real one in the slow suite)."""
     from dynplate.core.scene import scene_from_toml
     from dynplate.io.shape_file import read_shape_run
     from integrators.shape_dynamics import simulate_shape
@@ -348,10 +348,32 @@ def test_a_run_can_start_at_the_quasi_static_shape(tmp_path):
     print(f"|dc_k/dt| (k >= 1) {np.abs(rates[1:]).max():.1e} at the start less its seed, Omega {rates[0]:.4f}")
     assert float(body.span.centre @ first) == pytest.approx(phi0, abs=1e-12)
     assert np.abs(rates[1:]).max() < 1e-10 * abs(rates[0])
-    # a soft plate without slip in the compressional quadrant (measured: Newton stalls at max |F| 1.1)
-    compressed = text.replace(f"slip_length = {slip}", "slip_length = 0.0").replace(f"phi0 = {phi0}", "phi0 = 2.0")
+    # where Newton fails (a stand-in here; a real case in the slow suite) the run is refused by name
+    import integrators.shape_dynamics as shape_dynamics
+    from dynplate.coupled.slaved_shape import SlavedShape
+
+    failed = SlavedShape(first, 1.1, 30, False, "max |F| = 1.1 after 30 Newton steps")
+    monkeypatch.setattr(shape_dynamics, "slaved_shape", lambda *args, **kwargs: failed)
+    with pytest.raises(ParameterError, match="no quasi-static shape found at run.phi0 = 0.3"):
+        simulate_shape(scene_from_toml(text), tmp_path / "never.h5")
+    assert not (tmp_path / "never.h5").exists()
+
+
+@pytest.mark.slow  # 40 s: thirty Newton steps that do not converge
+def test_a_quasi_static_start_where_newton_fails_is_refused_before_a_file_exists(tmp_path):
+    """A soft plate without slip in the compressional quadrant (rigidity 0.02, phi0 = 2; measured:
+    Newton stalls at max |F| 1.1): refused by name, no file written."""
+    from dynplate.core.scene import scene_from_toml
+    from integrators.shape_dynamics import simulate_shape
+
+    text = (
+        QUIESCENT_SCENE.replace('type = "quiescent"', 'type = "shear"')
+        .replace("rigidity = 1.0", "rigidity = 0.02")
+        .replace("t_end = 1.5", 't_end = 1e-3\nphi0 = 2.0\ninitial_shape = "quasi_static"')
+        .replace("chunks = 3", "chunks = 1")
+    )
     with pytest.raises(ParameterError, match="no quasi-static shape found at run.phi0 = 2"):
-        simulate_shape(scene_from_toml(compressed.replace("rigidity = 0.1", "rigidity = 0.02")), tmp_path / "never.h5")
+        simulate_shape(scene_from_toml(text), tmp_path / "never.h5")
     assert not (tmp_path / "never.h5").exists()
 
 
