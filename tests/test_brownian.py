@@ -392,3 +392,29 @@ def test_numerics_tolerance_chooses_the_grid_of_brownian_and_rheology(tmp_path, 
         assert main([command, str(scene), "--peclet", "100", "--json"]) == 0
         record = json.loads(capsys.readouterr().out)
         assert record["discretization_choice"] == "tolerance" and 0 < record["error_estimate"] <= 1e-6
+
+
+@pytest.mark.slow  # about 1 minute: a quasi-static table for each of twelve differences
+def test_flexible_statistics_in_the_slip_the_rigidity_and_the_aspect_ratio(tmp_path):
+    """<cos 2phi> of a flexible platelet (slip 0.02, rigidity 1, Pe 10) differentiated through its
+    quasi-static drift (dOmega*/dp at the table's angles, carried to the drift's Fourier coefficients)
+    against the statistics recomputed, table and all, at each parameter +- h (1e-6 relative)."""
+    from differences import relative, settled_difference
+
+    from dynplate.api.suspension import brownian
+
+    text = FLEXIBLE.replace("slip_length = 0.0", "slip_length = 0.02")
+    scene = tmp_path / "flexible.toml"
+    scene.write_text(text)
+    record = brownian(str(scene), peclet=10.0, sensitivities=True).to_dict()
+    sensitivities = record["sensitivities"]
+    assert "not_differentiated" not in sensitivities and sensitivities["solve_residual"] < 1e-10
+    for key, value in (("slip_length", 0.02), ("rigidity", 1.0), ("aspect_ratio", 10.0)):
+        numeric = settled_difference(
+            lambda v: brownian(str(scene), peclet=10.0, overrides=[f"platelet.{key}={v!r}"]).to_dict()["mean_cos_2phi"],
+            value,
+            first_step=1e-3,
+        )
+        exact = sensitivities["derivatives"]["mean_cos_2phi"][f"platelet.{key}"]
+        print(f"d<cos 2phi>/d({key}) {exact:.10e} ({numeric:.10e})")
+        assert relative(exact, numeric) < 1e-6

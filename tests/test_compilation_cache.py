@@ -118,7 +118,7 @@ def test_second_process_loads_the_programs_instead_of_tracing(tmp_path):
     assert second == first
 
 
-@pytest.mark.slow  # 35 s: four processes
+@pytest.mark.slow  # 45 s: three processes
 def test_programs_stored_over_a_full_compilation_cache_load(tmp_path):
     """Stored again while JAX's compilation cache holds every compiled program (as after an edit of the
     source that leaves the programs unchanged), then loaded: a serialised executable failed here (why

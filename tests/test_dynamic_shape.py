@@ -359,7 +359,7 @@ def test_a_run_can_start_at_the_quasi_static_shape(tmp_path, monkeypatch):
     assert not (tmp_path / "never.h5").exists()
 
 
-@pytest.mark.slow  # 40 s: thirty Newton steps that do not converge
+@pytest.mark.slow  # 35 s: thirty Newton steps that do not converge
 def test_a_quasi_static_start_where_newton_fails_is_refused_before_a_file_exists(tmp_path):
     """A soft plate without slip in the compressional quadrant (rigidity 0.02, phi0 = 2; measured:
     Newton stalls at max |F| 1.1): refused by name, no file written."""

@@ -44,7 +44,7 @@ def test_the_moved_body_is_the_body_built_at_its_aspect_ratio():
             np.testing.assert_allclose(value, getattr(built.grid, name), rtol=0, atol=1e-13 * scale, err_msg=name)
 
 
-@pytest.mark.slow  # 36 s: twelve flexible roots; the stable state's a/b derivative is in the fast suite
+@pytest.mark.slow  # 60 s: twelve flexible roots; the stable state's a/b derivative is in the fast suite
 def test_flexible_critical_slip_in_the_aspect_ratio():
     """dlambda_c/d(a/b) of a flexible platelet (rigidity 1: the unknowns (theta, lambda_c) at phi = 0)
     against lambda_c re-solved at a/b +- h (Brent on Omega(0) with the shape's fixed point); measured

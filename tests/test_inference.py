@@ -87,7 +87,7 @@ def test_a_flexible_aspect_ratio_from_phi_c_round_trip(tmp_path):
     assert abs(record["fit"]["platelet.aspect_ratio"] / 10.0 - 1) < 1e-6
 
 
-@pytest.mark.slow  # about 2 minutes: a quasi-static period and its derivatives at each evaluation
+@pytest.mark.slow  # about 5 minutes: a quasi-static period to 1e-9 and its derivatives at each evaluation
 def test_a_flexible_slip_length_from_the_period_round_trip(tmp_path):
     """A tumbling flexible platelet (rigidity 1, the coarsest grid): its quasi-static period at slip
     0.02, fitted from slip 0.03, gives the slip back (the period to 1e-9 at each evaluation)."""

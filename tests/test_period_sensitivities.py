@@ -29,7 +29,7 @@ def _period(section: str, key: str, value: float, sensitivities: bool = False) -
     )
 
 
-@pytest.mark.slow  # 40 s: thirteen periods; the fast suite checks the record and the interpolation
+@pytest.mark.slow  # 60 s: thirteen periods; the fast suite checks the record and the interpolation
 def test_the_period_in_the_slip_the_rigidity_and_the_aspect_ratio():
     """The derivatives of the period on POINTS angles against the period recomputed on them at each
     parameter +- h (measured agreement: 1.5e-10 in the slip, 1.1e-8 in the rigidity, 7e-11 in a/b)."""

@@ -87,7 +87,7 @@ def check_observations(scene: Scene, observations: list[Observation], peclet: fl
         if o.task == "brownian" and not scene.platelet.is_rigid:
             raise ParameterError(
                 f"observation {o.name!r}: Brownian statistics are fitted for a rigid platelet only (a "
-                "flexible one's tabulated drift is not differentiated)"
+                "flexible one's are differentiated, `brownian --sensitivities`, but not yet fitted)"
             )
         if o.task == "rheology" and not scene.platelet.is_rigid:
             raise ParameterError(

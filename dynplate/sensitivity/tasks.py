@@ -12,7 +12,8 @@ Which parameters each result is differentiated in:
   a/b on its panel layout, :mod:`dynplate.sensitivity.equilibrium`); the flexible critical slip:
   ``platelet.rigidity`` and ``platelet.aspect_ratio``;
 - Brownian statistics: ``run.peclet`` as well (the Fokker-Planck tangent,
-  :mod:`dynplate.sensitivity.brownian`).
+  :mod:`dynplate.sensitivity.brownian`), and a flexible platelet's a/b, slip and rigidity through its
+  quasi-static drift; a flexible period: a/b, slip and rigidity (:mod:`dynplate.sensitivity.quasi_static`).
 
 What is not differentiated is listed under ``not_differentiated`` with the reason.
 """
@@ -223,13 +224,16 @@ BROWNIAN_RESULTS = ("mean_cos_2phi", "mean_sin_2phi", "order_parameter", "mean_r
 
 def brownian_sensitivities(scene: Scene, drift, statistics, *, peclet_from_physical: bool) -> dict:
     """The Brownian moments' derivatives: in Pe always, in a/b and slip through B for a rigid
-    platelet (``drift`` a :class:`~dynplate.suspension.scene_drift.SceneDrift`, ``statistics`` its
-    steady distribution)."""
+    platelet, in a/b, slip and rigidity through the quasi-static drift Omega*(phi) for a flexible one
+    (dOmega*/dp at the table's angles, :mod:`dynplate.sensitivity.quasi_static`, carried to the drift's
+    Fourier coefficients) (``drift`` a :class:`~dynplate.suspension.scene_drift.SceneDrift`,
+    ``statistics`` its steady distribution)."""
     from dynplate.sensitivity.brownian import statistics_derivative
 
     started = time.perf_counter()
     platelet = scene.platelet.platelet()
     peclet = statistics.peclet
+    solve_residual = None
     along = {PECLET: statistics_derivative(drift.drift, statistics, d_peclet=1.0)}
     parameters = {PECLET: peclet}
     not_differentiated = {}
@@ -242,16 +246,35 @@ def brownian_sensitivities(scene: Scene, drift, statistics, *, peclet_from_physi
         for key, value in _keyed(rigid.bretherton_derivative()).items():
             along[key] = statistics_derivative(drift.drift, statistics, d_cosines=np.array([0.0, 0.5 * value]))
         parameters |= {ASPECT_RATIO: platelet.aspect_ratio, SLIP_LENGTH: platelet.slip_length}
+    elif not scene.platelet.is_rigid and drift.table is not None and drift.table.periodic:
+        from dynplate.sensitivity.quasi_static import PARAMETERS, omega_derivatives
+
+        table = drift.table
+        tangents, residual = omega_derivatives(
+            drift.problem, table.theta, table.angles, platelet.slip_length, scene.platelet.rigidity
+        )
+        for k, name in enumerate(PARAMETERS):  # the drift's Fourier coefficients are linear in its samples
+            change = table.layout.interpolant(tangents[:, k])
+            along[_SCENE_KEYS[name]] = statistics_derivative(
+                drift.drift, statistics, d_cosines=np.asarray(change.cosines), d_sines=np.asarray(change.sines)
+            )
+        parameters |= {
+            ASPECT_RATIO: platelet.aspect_ratio,
+            SLIP_LENGTH: platelet.slip_length,
+            RIGIDITY: scene.platelet.rigidity,
+        }
+        solve_residual = residual
     elif not scene.platelet.is_rigid:
-        reason = "the quasi-static table's drift Omega*(phi) is not differentiated"
+        reason = "the quasi-static table covers part of a turn only (an aligning trajectory's)"
         not_differentiated = {ASPECT_RATIO: reason, SLIP_LENGTH: reason, RIGIDITY: reason}
     derivatives = {name: {key: moments[name] for key, moments in along.items()} for name in BROWNIAN_RESULTS}
     values = {name: getattr(statistics, name, None) for name in BROWNIAN_RESULTS}
     values["order_parameter"] = float(np.hypot(statistics.mean_cos_2phi, statistics.mean_sin_2phi))
     physical = _physical_part(scene, values, derivatives, peclet=peclet if peclet_from_physical else None, rigid=rigid)
-    return sensitivity_record(
+    record = sensitivity_record(
         parameters, derivatives, started=started, not_differentiated=not_differentiated, physical=physical
     ) | {"peclet_from": "physical" if peclet_from_physical else "given"}
+    return record if solve_residual is None else record | {"solve_residual": solve_residual}
 
 
 RHEOLOGY_RESULTS = ("intrinsic_viscosity", "normal_stress_coefficient")
