@@ -10,6 +10,7 @@ from differences import relative, settled_difference
 from dynplate.cli import main
 from dynplate.core.scene import scene_from_dict
 from dynplate.dynamics.period import quasi_static_period
+from dynplate.sensitivity.tasks import period_with_sensitivities
 
 pytestmark = pytest.mark.xdist_group("period_sensitivities")
 SCENE = {
@@ -24,9 +25,8 @@ TOLERANCE = 1e-10  # each state solved to 1e-11
 def _period(section: str, key: str, value: float, sensitivities: bool = False) -> dict:
     tables = {name: dict(table) for name, table in SCENE.items()}
     tables[section][key] = value
-    return quasi_static_period(
-        scene_from_dict(tables), points=POINTS, tolerance=TOLERANCE, max_points=POINTS, sensitivities=sensitivities
-    )
+    compute = period_with_sensitivities if sensitivities else quasi_static_period
+    return compute(scene_from_dict(tables), points=POINTS, tolerance=TOLERANCE, max_points=POINTS)
 
 
 @pytest.mark.slow  # 60 s: thirteen periods; the fast suite checks the record and the interpolation
@@ -49,9 +49,15 @@ def test_the_period_in_the_slip_the_rigidity_and_the_aspect_ratio():
         assert relative(exact, numeric) < 1e-6
 
 
-def test_the_period_command_reports_its_sensitivities(tmp_path, capsys):
-    """``period --sensitivities`` adds the record, keyed as the scene names the parameters (a loose
-    tolerance: the record's form is checked here, its values above)."""
+def test_the_period_command_reports_its_sensitivities(tmp_path, capsys, monkeypatch):
+    """``period --sensitivities`` adds the record, keyed as the scene names the parameters, from
+    dOmega*/dp at its states (a stand-in for them here, 1 in each parameter: dT/dp is then
+    -2 pi mean(sign(Omega*) / Omega*^2) for every parameter; the true derivatives are checked above)."""
+    import numpy as np
+
+    from dynplate.sensitivity import quasi_static
+
+    monkeypatch.setattr(quasi_static, "omega_derivatives", lambda p, thetas, *_: (np.ones((len(thetas), 3)), 0.0))
     scene = tmp_path / "scene.toml"
     scene.write_text(
         '[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.02\nrigidity = 1.0\n'
@@ -65,7 +71,11 @@ def test_the_period_command_reports_its_sensitivities(tmp_path, capsys):
         "platelet.slip_length",
         "platelet.rigidity",
     }
-    assert record["sensitivities"]["derivatives"]["period"]["platelet.slip_length"] > 0  # slip slows the turn
+    omegas = np.array(record["omega"])
+    expected = -2 * np.pi * np.mean(np.sign(omegas) / omegas**2)
+    assert record["points"] == len(omegas)
+    for value in record["sensitivities"]["derivatives"]["period"].values():
+        assert value == pytest.approx(expected, rel=1e-12)
 
 
 def test_the_period_derivative_interpolates_dOmega_between_the_angles_it_computes(monkeypatch):

@@ -54,9 +54,14 @@ def period(
     from dynplate.api.preflight import before_computing
 
     before_computing()
-    from dynplate.dynamics.period import quasi_static_period
+    if scene.numerics.sensitivities:
+        from dynplate.sensitivity.tasks import period_with_sensitivities
 
-    record = quasi_static_period(scene, points=points, sensitivities=scene.numerics.sensitivities)
+        record = period_with_sensitivities(scene, points=points)
+    else:
+        from dynplate.dynamics.period import quasi_static_period
+
+        record = quasi_static_period(scene, points=points)
     if scene.physical is not None:
         record["physical"] = scene.physical.results(period=record.get("period"))
     return Result("period", record)

@@ -21,7 +21,6 @@ from dynplate.coupled.coupling import CoupledProblem
 from dynplate.coupled.stable_state import fixed_fields, scene_problem
 from dynplate.dynamics.tabulation import NoQuasiStaticState, QuasiStaticSampler, sample_tolerance
 from dynplate.numerics.periodic import periodic_mean
-from dynplate.sensitivity.tasks import discretization_of
 
 
 def quasi_static_period(
@@ -30,7 +29,7 @@ def quasi_static_period(
     points: int = 32,
     tolerance: float | None = None,
     max_points: int = 2048,
-    sensitivities: bool = False,
+    kept: dict | None = None,
 ) -> dict:
     """Full-turn tumbling period of the scene's flexible platelet from the quasi-static Omega(phi).
 
@@ -47,19 +46,18 @@ def quasi_static_period(
     Returns a JSON-ready dict: ``converged`` (the error estimate met the tolerance with every state
     found and Omega of one sign), ``period`` (None where there is none), ``error_estimate``
     (relative), ``points`` used, ``status``, the discretisation, and the ``phi``, ``omega`` and
-    ``deflection`` samples. ``sensitivities``: the period's derivatives in the slip, the rigidity and
-    a/b as well (:mod:`dynplate.sensitivity.quasi_static`), on the quadrature's angles and grid.
+    ``deflection`` samples. ``kept`` (a dict) receives, by discretisation, the coupled problem, the
+    quasi-static states and the quadrature's angles: what the period's derivatives are taken from
+    (:func:`dynplate.sensitivity.tasks.period_with_sensitivities`).
     """
     began = time.perf_counter()
     scene = with_tolerance(scene, tolerance)
     tolerance = scene.numerics.tolerance
-    kept: dict | None = {} if sensitivities else None
     if not scene.numerics.refines:
-        record = {
+        return {
             **fixed_fields(scene),
             **_period_on_grid(scene, points, tolerance or DEFAULT_PERIOD_TOLERANCE, max_points, kept=kept),
         }
-        return _with_sensitivities(scene, record, kept)
     check_period_options(points, tolerance)
     _check_flexible(scene)
     quadrature = tolerance / 4
@@ -80,33 +78,14 @@ def quasi_static_period(
         if None in (refinement.error_estimate, result["error_estimate"])
         else refinement.error_estimate + result["error_estimate"]
     )
-    record = {
+    return {
         **result,
         **refinement.record(),
         "error_estimate": estimate,
         "quadrature_error_estimate": result["error_estimate"],
         "tolerance": tolerance,
         "converged": result["converged"] and refinement.converged,
-    }
-    return _with_sensitivities(scene, record, kept) | {"wall_time_s": time.perf_counter() - began}
-
-
-def _with_sensitivities(scene: Scene, record: dict, kept: dict | None) -> dict:
-    """``record`` with its ``sensitivities`` where asked for (``kept``: the quadrature's states by grid)
-    and a period was found."""
-    if kept is None:
-        return record
-    states = kept.get(discretization_of(record))
-    if record["period"] is None or states is None:
-        return record | {"sensitivities": None}
-    from dynplate.sensitivity.tasks import period_sensitivities
-
-    problem, sampler, angles = states
-    thetas = np.stack([sampler.found[float(phi)][0] for phi in angles])
-    omegas = sampler.sample(angles)
-    tolerance = record["quadrature_tolerance"]
-    return record | {
-        "sensitivities": period_sensitivities(scene, problem, thetas, angles, omegas, record["period"], tolerance)
+        "wall_time_s": time.perf_counter() - began,
     }
 
 

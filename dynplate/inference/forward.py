@@ -4,7 +4,7 @@ evaluated directly (the odd system for Omega(0), B, phi_c, the period and zeta_r
 [eta]; the Fokker-Planck solution and its tangent for the Brownian moments), its assembled system kept
 between evaluations where a/b is not fitted (a fit of the slip assembles once). A flexible one's stable
 state is :func:`~dynplate.coupled.stable_state.stable_state` with its sensitivities, its period
-:func:`~dynplate.dynamics.period.quasi_static_period` with its own. Values in physical units, and
+:func:`~dynplate.sensitivity.tasks.period_with_sensitivities`. Values in physical units, and
 derivatives in physical inputs, follow by the chain rule (:mod:`dynplate.sensitivity.physical`). A
 quantity the model does not produce at these values (phi_c of a platelet that tumbles, the period of one
 that aligns, no stable state) is NaN, with the reason.
@@ -179,9 +179,9 @@ class ForwardModel:
         if self.tasks - {"period"}:
             results, derivatives, _, message = self._stable_state(scene)
         if "period" in self.tasks:
-            from dynplate.dynamics.period import quasi_static_period
+            from dynplate.sensitivity.tasks import period_with_sensitivities
 
-            record = quasi_static_period(scene, sensitivities=True)
+            record = period_with_sensitivities(scene)
             if record["period"] is None:
                 message = f"no period: {record['status']}"
             else:

@@ -196,6 +196,24 @@ def flexible_equilibrium_sensitivities(
     ) | {"krylov_residual": state.krylov_residual}
 
 
+def period_with_sensitivities(scene: Scene, **options) -> dict:
+    """:func:`~dynplate.dynamics.period.quasi_static_period` (``options`` its keywords) with its
+    ``sensitivities`` (None where no period was found), from the states of the grid it reports."""
+    from dynplate.dynamics.period import quasi_static_period
+
+    kept: dict = {}
+    record = quasi_static_period(scene, kept=kept, **options)
+    states = kept.get(discretization_of(record))
+    if record["period"] is None or states is None:
+        return record | {"sensitivities": None}
+    problem, sampler, angles = states
+    thetas = np.stack([sampler.found[float(phi)][0] for phi in angles])
+    derivatives = period_sensitivities(
+        scene, problem, thetas, angles, sampler.sample(angles), record["period"], record["quadrature_tolerance"]
+    )
+    return record | {"sensitivities": derivatives}
+
+
 def period_sensitivities(
     scene: Scene, problem: "CoupledProblem", thetas, phis, omegas, period: float, tolerance: float
 ) -> dict:
