@@ -89,6 +89,24 @@ def reference_panel_operators(order: int):
     )
 
 
+def panel_geometry(s, order: int, xp=np):
+    """(weights (M,), cumulative (M, M), derivative (M, M)) of the beam nodes ``s`` (M,), panel after
+    panel of ``order`` Gauss nodes each, in ``xp`` (numpy for a grid built once; jax.numpy where the
+    nodes are traced, :mod:`dynplate.sensitivity.flexible_geometry`)."""
+    panels = s.reshape(-1, order)
+    half = 0.5 * (panels[:, -1] - panels[:, 0]) / gauss_legendre(order)[0][-1]  # (P,)
+    integrate, differentiate, _, _, reference_weights = reference_panel_operators(order)
+    count = panels.shape[0]
+    column_half = xp.repeat(half, order)
+    # a panel's own block integrates within it; the rows after it take its whole integral
+    cumulative = (
+        xp.kron(xp.eye(count), integrate)
+        + xp.kron(xp.tril(xp.ones((count, count)), -1), xp.ones((order, 1)) * reference_weights[None, :])
+    ) * column_half[None, :]
+    derivative = xp.kron(xp.eye(count), differentiate) / column_half[:, None]
+    return column_half * xp.tile(xp.asarray(reference_weights), count), cumulative, derivative
+
+
 def beam_grid(shape: BodyShape) -> BeamGrid:
     """Build the beam grid of a graphene-like ``shape`` (its slender faces must be mirror-symmetric)."""
     if shape.name != "graphene":
@@ -100,19 +118,10 @@ def beam_grid(shape: BodyShape) -> BeamGrid:
         k for k in range(shape.panel_count) if face_panel[k] and eta_nodes[k, 0] < 0 and s_nodes[k].mean() < 0
     ]
     left_bottom.sort(key=lambda k: s_nodes[k, 0])
-    integrate, differentiate, left_row, right_row, reference_weights = reference_panel_operators(order)
+    _, _, left_row, right_row, _ = reference_panel_operators(order)
 
     count = len(left_bottom) * order
-    cumulative = np.zeros((count, count))
-    derivative = np.zeros((count, count))
-    weights = np.zeros(count)
-    for j, k in enumerate(left_bottom):
-        half = 0.5 * (s_nodes[k, -1] - s_nodes[k, 0]) / (gauss_legendre(order)[0][-1])
-        block = slice(j * order, (j + 1) * order)
-        cumulative[block, block] = half * integrate
-        cumulative[(j + 1) * order :, block] = half * reference_weights  # full panel for later rows
-        derivative[block, block] = differentiate / half
-        weights[block] = half * reference_weights
+    weights, cumulative, derivative = panel_geometry(s_nodes[left_bottom].reshape(-1), order)
     left_end = np.zeros(count)
     left_end[:order] = left_row
     right_end = np.zeros(count)

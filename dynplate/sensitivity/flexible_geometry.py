@@ -17,32 +17,20 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from dynplate.coupled.coupling import FlexibleBody
-from dynplate.elastic.beam_grid import BeamGrid, reference_panel_operators
+from dynplate.elastic.beam_grid import BeamGrid, panel_geometry
 from dynplate.geometry.shapes import ProfileLayout, material_profile
-from dynplate.numerics.legendre import gauss_legendre
 
 
 def grid_on_profile(grid: BeamGrid, material_s, material_eta, corner_radius) -> BeamGrid:
     """``grid`` with its geometry rebuilt from the (traced) profile (material_s, material_eta) and
     corner radius xi/a; the grid's panels are the bottom face's, in the order of its nodes."""
-    order = grid.nodes_per_panel
     flat_s, flat_eta = material_s.reshape(-1), material_eta.reshape(-1)
     s = flat_s[grid.bottom_nodes]
-    panels = s.reshape(-1, order)
-    half = 0.5 * (panels[:, -1] - panels[:, 0]) / gauss_legendre(order)[0][-1]  # (panels,)
-    integrate, differentiate, _, _, reference_weights = reference_panel_operators(order)
-    count = panels.shape[0]
-    column_half = jnp.repeat(half, order)
-    # a panel's own block integrates within it; the rows after it take its whole integral
-    cumulative = (
-        jnp.kron(jnp.eye(count), integrate)
-        + jnp.kron(jnp.tril(jnp.ones((count, count)), -1), jnp.ones((order, 1)) * reference_weights[None, :])
-    ) * column_half[None, :]
-    derivative = jnp.kron(jnp.eye(count), differentiate) / column_half[:, None]
+    weights, cumulative, derivative = panel_geometry(s, grid.nodes_per_panel, jnp)
     return replace(
         grid,
         s=s,
-        weights=column_half * jnp.tile(jnp.asarray(reference_weights), count),
+        weights=weights,
         cumulative=cumulative,
         derivative=derivative,
         half_thickness=jnp.abs(flat_eta[grid.bottom_nodes]),
@@ -53,8 +41,7 @@ def grid_on_profile(grid: BeamGrid, material_s, material_eta, corner_radius) -> 
 
 def body_at_aspect_ratio(body: FlexibleBody, layout: ProfileLayout, aspect_ratio) -> FlexibleBody:
     """``body`` (made for its shape's a/b on ``layout``) at the traced ``aspect_ratio``: its profile and
-    beam grid moved to that a/b. To be used inside a traced function only (the grid's corner radius and
-    slender half-length, static in a body built eagerly, are traced here)."""
+    beam grid moved to that a/b (inside a traced function: the arrays and lengths are then traced)."""
     material_s, material_eta = material_profile(layout, aspect_ratio)
     corner_radius = body.shape.corner_radius * body.shape.aspect_ratio / aspect_ratio  # xi/a ~ b/a
     shape = eqx.tree_at(lambda sh: (sh.material_s, sh.material_eta), body.shape, (material_s, material_eta))
