@@ -147,6 +147,32 @@ def test_sensitivities_api(tmp_path):
     assert set(result["derivatives"]["phi_c"]) == {"platelet.aspect_ratio", "platelet.slip_length"}
 
 
+@pytest.mark.slow  # a few minutes: a quasi-static table and its tangents at each evaluation
+def test_flexible_slip_and_rigidity_from_brownian_order_and_viscosity_round_trip(tmp_path):
+    """A flexible platelet at Pe 10 (the coarsest grid): its <cos 2phi> and Brownian [eta] at slip
+    0.02 and rigidity 1, fitted from slip 0.03 and rigidity 1.5, give both back (the Jacobian through
+    the quasi-static table: dOmega*/dp and dS*/dp at each of its states)."""
+    tiny = "\n[numerics]\nresolution = 2\nnodes_per_panel = 8\njoint_levels = 0\n"
+    truth = tmp_path / "truth.toml"
+    truth.write_text(FLEXIBLE.format(slip=0.02, rigidity=1.0) + tiny)
+    loaded = load_scene(str(truth))
+    names = ("mean_cos_2phi", "intrinsic_viscosity")
+    model = ForwardModel(
+        loaded,
+        [fit_parameter(loaded, "platelet.slip_length"), fit_parameter(loaded, "platelet.rigidity")],
+        [observation(name, 0.0, 1.0) for name in names],
+        peclet=10.0,
+    )
+    values = model(np.array([0.02, 1.0])).values
+    start = tmp_path / "start.toml"
+    start.write_text(FLEXIBLE.format(slip=0.03, rigidity=1.5) + tiny)
+    observed = {name: (float(v), 1e-3 * abs(float(v))) for name, v in zip(names, values)}
+    record = infer(str(start), observed, ["platelet.slip_length", "platelet.rigidity"], peclet=10.0).to_dict()
+    assert record["converged"] is True, record["message"]
+    assert abs(record["fit"]["platelet.slip_length"] / 0.02 - 1) < 1e-6
+    assert abs(record["fit"]["platelet.rigidity"] / 1.0 - 1) < 1e-6
+
+
 @pytest.mark.parametrize(
     ("extra", "named"),
     [

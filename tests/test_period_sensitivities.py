@@ -57,7 +57,13 @@ def test_the_period_command_reports_its_sensitivities(tmp_path, capsys, monkeypa
 
     from dynplate.sensitivity import quasi_static
 
-    monkeypatch.setattr(quasi_static, "omega_derivatives", lambda p, thetas, *_: (np.ones((len(thetas), 3)), 0.0))
+    monkeypatch.setattr(
+        quasi_static,
+        "state_tangents",
+        lambda p, thetas, *_: quasi_static.StateTangents(
+            np.ones((len(thetas), 3)), np.zeros((len(thetas), 3, 2, 2)), 0.0
+        ),
+    )
     scene = tmp_path / "scene.toml"
     scene.write_text(
         '[platelet]\nshape = "graphene"\naspect_ratio = 10.0\nslip_length = 0.02\nrigidity = 1.0\n'
@@ -94,11 +100,11 @@ def test_the_period_derivative_interpolates_dOmega_between_the_angles_it_compute
     def stand_in(problem, thetas, angles, slip, rigidity):
         calls.append(len(angles))
         columns = [np.exp(np.cos(2 * angles)), np.sin(2 * angles) ** 2, np.cos(4 * angles + 0.3)]
-        return np.stack(columns, axis=1), 0.0
+        return quasi_static.StateTangents(np.stack(columns, axis=1), np.zeros((len(angles), 3, 2, 2)), 0.0)
 
-    monkeypatch.setattr(quasi_static, "omega_derivatives", stand_in)
+    monkeypatch.setattr(quasi_static, "state_tangents", stand_in)
     found = quasi_static.period_derivatives(None, np.zeros((128, 1)), phis, omegas, 0.0, 1.0, 1e-10)
     assert found.nodes == 32 and sum(calls) == found.nodes  # 8, 16, 32: each angle computed once
-    exact = stand_in(None, None, phis, 0.0, 1.0)[0]
+    exact = stand_in(None, None, phis, 0.0, 1.0).omega
     full = 2 * np.pi * np.mean((-np.sign(omegas) / omegas**2)[:, None] * exact, axis=0)
     np.testing.assert_allclose(list(found.period.values()), full, rtol=1e-12)

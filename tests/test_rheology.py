@@ -328,3 +328,118 @@ def test_flexible_rheology_on_the_quasi_static_manifold(tmp_path, capsys):
         )
     )
     np.testing.assert_allclose(to_lab(phis, flat), stiff.flat_law.lab(phis), atol=1e-12 * np.abs(flat).max())
+
+
+@pytest.mark.parametrize("bretherton", [0.7, 1.3])
+def test_tabulated_rheology_derivatives_reduce_to_the_rigid_closed_forms(bretherton):
+    """The flexible suspension's derivatives (tabulated stresslets, the drift's root or the orbit's
+    trapezoidal average, the Fokker-Planck tangent) against the rigid ones (phi_c in closed form, the
+    orbit's exact moments) on a table made from a rigid law, with a random tangent law and dB per
+    parameter: deterministic to 1e-10, Brownian (Pe 5) to 1e-10, aligned (B = 1.3) and tumbling
+    (B = 0.7)."""
+    from types import SimpleNamespace
+
+    from dynplate.numerics.trigonometric import trig_interpolant
+    from dynplate.sensitivity.flexible_rheology import flexible_rheology_derivatives
+    from dynplate.sensitivity.quasi_static import PARAMETERS, StateTangents
+    from dynplate.sensitivity.rheology import (
+        LawDerivatives,
+        brownian_derivative,
+        deterministic_derivative,
+        zero_tangent,
+    )
+    from dynplate.suspension.flexible_rheology import TabulatedStresslet
+    from dynplate.suspension.fokker_planck import Drift
+
+    generator = np.random.default_rng(7)
+
+    def random_law(area):
+        symmetric = generator.normal(size=(4, 2, 2))
+        symmetric = symmetric + np.swapaxes(symmetric, 1, 2)
+        return StressletLaw(symmetric[:3], symmetric[3], 1.0, area)
+
+    law = random_law(2.0)
+    tangents = {name: random_law(generator.normal()) for name in ("slip_length", "aspect_ratio")}
+    d_bretherton = dict(zip(PARAMETERS, generator.normal(size=3)))
+    angles = np.arange(32) * np.pi / 32
+
+    def body_frame(chosen):
+        return (
+            chosen.responses[0]
+            + np.cos(2 * angles)[:, None, None] * chosen.responses[1]
+            + np.sin(2 * angles)[:, None, None] * chosen.responses[2]
+        )
+
+    omega = -0.5 + 0.5 * bretherton * np.cos(2 * angles)
+    samples = law.lab(angles)
+    interpolant = trig_interpolant(omega)
+    table = SimpleNamespace(angles=angles, omega=omega, omega_interpolant=lambda: interpolant)
+    drift = SimpleNamespace(
+        table=table,
+        drift=Drift.tabulated(interpolant.cosines, interpolant.sines),
+        bent_stresslets=TabulatedStresslet(angles, samples, trig_interpolant(samples), 0.0),
+    )
+    law_tangents = {**tangents, "rigidity": zero_tangent(law)}
+    state = StateTangents(
+        np.stack([0.5 * d_bretherton[name] * np.cos(2 * angles) for name in PARAMETERS], axis=1),
+        np.stack([body_frame(law_tangents[name]) for name in PARAMETERS], axis=1),
+        0.0,
+    )
+    flat = LawDerivatives(law, 0.5 * (bretherton - 1.0), {name: (t, 0.0) for name, t in tangents.items()})
+    found = flexible_rheology_derivatives(drift, state, flat, None)
+    for name in PARAMETERS:
+        expected = deterministic_derivative(law, law_tangents[name], bretherton, d_bretherton[name])
+        np.testing.assert_allclose(found[name], expected, rtol=1e-10, atol=1e-12)
+    statistics = fourier_solution(drift.drift, 5.0)
+    found = flexible_rheology_derivatives(drift, state, flat, statistics)
+    rigid_statistics = fourier_solution(bretherton, 5.0)
+    for name in (*PARAMETERS, "peclet"):
+        expected = brownian_derivative(
+            law,
+            law_tangents.get(name, zero_tangent(law)),
+            Drift.rigid(bretherton),
+            rigid_statistics,
+            d_bretherton.get(name, 0.0),
+            1.0 if name == "peclet" else 0.0,
+        )
+        np.testing.assert_allclose(found[name], expected, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.slow  # 1-2 minutes each: a quasi-static table for each difference
+@pytest.mark.parametrize(
+    "slip, peclet, motion",
+    [(0.02, None, "tumbling"), (0.3, None, "aligned"), (0.02, 10.0, "Brownian")],
+)
+def test_flexible_rheology_sensitivities_equal_settled_differences(tmp_path, slip, peclet, motion):
+    """[eta] and the normal stress coefficient of a flexible platelet (a/b 10, rigidity 1) differentiated
+    through its tabulated stresslets (dS*/dp and dOmega*/dp at every state of the table) against the
+    rheology recomputed, table and all, at each parameter +- h (1e-6 relative); Pe as well where
+    Brownian."""
+    from differences import relative, settled_difference
+
+    from dynplate.api.suspension import rheology
+
+    scene = tmp_path / "flexible.toml"
+    scene.write_text(FLEXIBLE_SCENE.format(rigidity=1.0).replace("slip_length = 0.0", f"slip_length = {slip}"))
+    record = rheology(str(scene), peclet=peclet, sensitivities=True).to_dict()
+    assert record["motion"].startswith(motion)
+    sensitivities = record["sensitivities"]
+    assert "not_differentiated" not in sensitivities and sensitivities["solve_residual"] < 1e-10
+
+    def coefficients(key, value):
+        overrides, at = ([f"platelet.{key}={value!r}"], peclet) if key != "peclet" else ([], value)
+        found = rheology(str(scene), peclet=at, overrides=overrides).to_dict()
+        return np.array([found["intrinsic_viscosity"], found["normal_stress_coefficient"]])
+
+    parameters = {"slip_length": slip, "rigidity": 1.0, "aspect_ratio": 10.0}
+    if peclet is not None:
+        parameters["peclet"] = peclet
+    for key, value in parameters.items():
+        # settled to 5e-7: the aligned d[eta]/d(rigidity) is ~1e-3 of [eta] itself, so rounding
+        # (eps [eta] / h) keeps consecutive differences 1e-7 to 7e-7 apart (measured)
+        numeric = settled_difference(lambda v: coefficients(key, v), value, first_step=1e-3, settle=5e-7)
+        name = "run.peclet" if key == "peclet" else f"platelet.{key}"
+        derivatives = sensitivities["derivatives"]
+        exact = [derivatives["intrinsic_viscosity"][name], derivatives["normal_stress_coefficient"][name]]
+        print(f"d([eta], N)/d({key}) {exact} ({numeric})")
+        assert max(relative(e, n) for e, n in zip(exact, numeric)) < 1e-6

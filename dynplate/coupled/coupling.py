@@ -132,6 +132,14 @@ def coupled_loads(body: FlexibleBody, theta, phi, slip_length):
     return beam_loads(body.grid, surface, motion.traction, theta), motion.omega, margin
 
 
+def coupled_response(body: FlexibleBody, theta, phi, slip_length, rigidity):
+    """Steps 2 and 3 with what passes between them: (the beam's solution, the surface bent to
+    ``theta``, its free motion at ``phi``, the near-field margin). Pure and traceable."""
+    surface, motion, margin = bent_free_motion(body, theta, phi, slip_length)
+    beam = solve_beam(body.grid, beam_loads(body.grid, surface, motion.traction, theta), rigidity, body.model)
+    return beam, surface, motion, margin
+
+
 def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):
     """One coupled map (Steps 2 and 3): (theta, phi) -> (theta_new, Omega, status).
 
@@ -139,8 +147,8 @@ def coupled_step(body: FlexibleBody, theta, phi, slip_length, rigidity):
     Newton iteration failed, the bent surface left a pair on the smooth rule too close (near-field
     margin), or something was not finite. Pure and traceable (forward-mode differentiable).
     """
-    loads, omega, margin = coupled_loads(body, theta, phi, slip_length)
-    beam = solve_beam(body.grid, loads, rigidity, body.model)
+    beam, _, motion, margin = coupled_response(body, theta, phi, slip_length, rigidity)
+    omega = motion.omega
     finite = jnp.all(jnp.isfinite(beam.theta)) & jnp.isfinite(omega)
     status = jnp.where(
         ~finite,

@@ -4,7 +4,8 @@ evaluated directly (the odd system for Omega(0), B, phi_c, the period and zeta_r
 [eta]; the Fokker-Planck solution and its tangent for the Brownian moments), its assembled system kept
 between evaluations where a/b is not fitted (a fit of the slip assembles once). A flexible one's stable
 state is :func:`~dynplate.coupled.stable_state.stable_state` with its sensitivities, its period
-:func:`~dynplate.sensitivity.tasks.period_with_sensitivities`. Values in physical units, and
+:func:`~dynplate.sensitivity.tasks.period_with_sensitivities`, its Brownian moments and [eta] those of
+its quasi-static table (:mod:`dynplate.sensitivity.tasks`). Values in physical units, and
 derivatives in physical inputs, follow by the chain rule (:mod:`dynplate.sensitivity.physical`). A
 quantity the model does not produce at these values (phi_c of a platelet that tumbles, the period of one
 that aligns, no stable state) is NaN, with the reason.
@@ -174,10 +175,13 @@ class ForwardModel:
 
     def _flexible(self, scene: Scene):
         """The stable state and its derivatives (:meth:`_stable_state`) where phi_c or n0(-1) is
-        observed, the quasi-static period and its derivatives where the period is."""
-        results, derivatives, message = {}, {}, None
-        if self.tasks - {"period"}:
+        observed, the quasi-static period and its derivatives where the period is, the Brownian moments
+        and [eta] where they are (:meth:`_suspension`)."""
+        results, derivatives, context, message = {}, {}, {}, None
+        if self.tasks & {"equilibrium"}:
             results, derivatives, _, message = self._stable_state(scene)
+        if self.tasks & {"brownian", "rheology"}:
+            message = self._suspension(scene, results, derivatives, context) or message
         if "period" in self.tasks:
             from dynplate.sensitivity.tasks import period_with_sensitivities
 
@@ -187,7 +191,50 @@ class ForwardModel:
             else:
                 results["period"] = record["period"]
                 derivatives["period"] = record["sensitivities"]["derivatives"]["period"]
-        return results, derivatives, {}, message
+        return results, derivatives, context, message
+
+    def _suspension(self, scene: Scene, results: dict, derivatives: dict, context: dict) -> str | None:
+        """A flexible platelet's Brownian moments and [eta] with their derivatives, through its
+        quasi-static table (the commands' own, :mod:`dynplate.sensitivity.tasks`); the reason where the
+        table cannot be made."""
+        from dynplate.core.validation import ComputationError
+        from dynplate.sensitivity.tasks import brownian_sensitivities, rheology_sensitivities, table_tangents
+        from dynplate.suspension.fokker_planck import fourier_solution, order_parameter
+        from dynplate.suspension.scene_drift import scene_drift
+
+        try:
+            drift = scene_drift(scene)
+        except ComputationError as error:
+            return f"no quasi-static table: {error}"
+        tangents = table_tangents(scene, drift)  # one set for the moments and [eta]
+        statistics, from_physical = None, False
+        if "brownian" in self.tasks or has_peclet(scene, self.peclet):
+            peclet, from_physical = self._peclet(scene, -drift.resistance)
+            statistics = fourier_solution(drift.drift, peclet)
+            if from_physical:
+                from dynplate.sensitivity.rigid import rigid_derivatives
+
+                rigid = rigid_derivatives(scene.platelet.platelet(), scene.numerics.discretization())
+                context |= {
+                    "peclet": peclet,
+                    "resistance": rigid.resistance,
+                    "resistance_derivative": rigid.resistance_derivative,
+                }
+        if "brownian" in self.tasks:
+            record = brownian_sensitivities(
+                scene, drift, statistics, peclet_from_physical=from_physical, tangents=tangents
+            )
+            results |= {"mean_cos_2phi": statistics.mean_cos_2phi, "order_parameter": order_parameter(statistics)}
+            for name in ("mean_cos_2phi", "order_parameter"):
+                derivatives[name] = record["derivatives"][name]
+        if "rheology" in self.tasks:
+            rheology = drift.rheology(statistics)
+            record = rheology_sensitivities(
+                scene, drift, statistics, rheology, peclet_from_physical=from_physical, tangents=tangents
+            )
+            results["intrinsic_viscosity"] = rheology.intrinsic_viscosity
+            derivatives["intrinsic_viscosity"] = record["derivatives"]["intrinsic_viscosity"]
+        return None
 
     def _stable_state(self, scene: Scene):
         """The stable state and its derivatives: from the previous evaluation's state by the corrector

@@ -84,16 +84,6 @@ def check_observations(scene: Scene, observations: list[Observation], peclet: fl
                     f"observation {o.name!r} needs a Peclet number: give run.peclet, or physical.temperature "
                     "and physical.depth"
                 )
-        if o.task == "brownian" and not scene.platelet.is_rigid:
-            raise ParameterError(
-                f"observation {o.name!r}: Brownian statistics are fitted for a rigid platelet only (a "
-                "flexible one's are differentiated, `brownian --sensitivities`, but not yet fitted)"
-            )
-        if o.task == "rheology" and not scene.platelet.is_rigid:
-            raise ParameterError(
-                f"observation {o.name!r}: [eta] is fitted for a rigid platelet only (a flexible one's "
-                "tabulated stresslets are not differentiated)"
-            )
         if (
             o.name in ("phi_c", "phi_c_deg")
             and not -math.pi / 2 < (math.radians(o.value) if o.name == "phi_c_deg" else o.value) < math.pi / 2

@@ -18,7 +18,9 @@ from dynplate.suspension.fokker_planck import Drift, OrientationStatistics, gale
 MOMENTS = ("mean_cos_2phi", "mean_sin_2phi", "mean_cos_4phi", "mean_sin_4phi", "mean_rotation_rate", "order_parameter")
 
 
-def _complex(cosines: np.ndarray, sines: np.ndarray) -> np.ndarray:
+def complex_change(cosines: np.ndarray, sines: np.ndarray) -> np.ndarray:
+    """The drift's complex coefficients w_0 .. w_M (as :attr:`Drift.complex_coefficients`) from its
+    cosine and sine coefficients a_m, b_m (or their changes)."""
     w = 0.5 * (cosines - 1j * sines)
     w[0] = cosines[0]
     return w
@@ -60,7 +62,9 @@ def statistics_derivative(
     ``drift`` at its Pe) along the drift change (``d_cosines``, ``d_sines``: of Drift's a_m, b_m) and
     the Pe change ``d_peclet``."""
     zeros = np.zeros(drift.harmonics + 1)
-    dw = _complex(zeros + (zeros if d_cosines is None else d_cosines), zeros + (zeros if d_sines is None else d_sines))
+    dw = complex_change(
+        zeros + (zeros if d_cosines is None else d_cosines), zeros + (zeros if d_sines is None else d_sines)
+    )
     dc = coefficients_derivative(drift, statistics, dw, d_peclet)
     coefficients, w = statistics.coefficients, drift.complex_coefficients
     c1, dc1 = coefficients[1], dc[1]

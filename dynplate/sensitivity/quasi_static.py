@@ -4,7 +4,8 @@ At a fixed orientation phi the quasi-static shape theta* solves G(theta; phi, p)
 map, :func:`~dynplate.coupled.coupling.coupled_step`), p = (lambda/a, sigma-tilde, a/b), and Omega* =
 Omega(theta*; phi, p). Then dtheta*/dp = (I - dG/dtheta)^-1 dG/dp (the Jacobian formed by one batch of
 forward-mode passes, one LU for the three parameters) and dOmega*/dp = dOmega/dp + dOmega/dtheta
-dtheta*/dp; along a/b the body moves on its panel layout
+dtheta*/dp, and the bent body's stresslet S* (:mod:`dynplate.suspension.flexible_rheology`) likewise,
+from the same passes; along a/b the body moves on its panel layout
 (:mod:`dynplate.sensitivity.flexible_geometry`). The period T = 2 pi mean(1 / |Omega*|) over the
 quadrature's N uniform angles in [0, pi) (:func:`~dynplate.dynamics.period.quasi_static_period`) gives
 dT/dp = -2 pi mean(sign(Omega*) dOmega*/dp / Omega*^2), the derivative of the discrete period on its own
@@ -20,51 +21,68 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.signal import resample
 
-from dynplate.coupled.coupling import CoupledProblem, FlexibleBody, coupled_step
+from dynplate.coupled.coupling import CoupledProblem, FlexibleBody, coupled_response
 from dynplate.geometry.shapes import ProfileLayout, profile_layout
 from dynplate.runtime.program_cache import persistent_jit
 from dynplate.sensitivity.equilibrium import with_slip
 from dynplate.sensitivity.flexible_geometry import body_at_aspect_ratio
+from dynplate.stokes.stresslet import body_stresslet
 
 PARAMETERS = ("slip_length", "rigidity", "aspect_ratio")
 
 
 @persistent_jit(static_argnames="layout")
-def _omega_tangent(body: FlexibleBody, theta, phi, slip_length, rigidity, aspect_ratio, layout: ProfileLayout):
-    """(dOmega*/dp (3,), the relative residual of the linear solve) at the quasi-static state
-    ``theta`` at ``phi``: one program for every state of a layout, whatever their number."""
+def _state_tangent(body: FlexibleBody, theta, phi, slip_length, rigidity, aspect_ratio, layout: ProfileLayout):
+    """(dOmega*/dp (3,), dS*/dp (3, 2, 2) of the body-frame stresslet, the relative residual of the
+    linear solve) at the quasi-static state ``theta`` at ``phi``: one program for every state of a
+    layout, whatever their number."""
     p = jnp.stack([slip_length, rigidity, aspect_ratio])
 
     def step(x, q):
-        new, omega, _ = coupled_step(body_at_aspect_ratio(body, layout, q[2]), x, phi, q[0], q[1])
-        return new - x, omega
+        beam, surface, motion, _ = coupled_response(body_at_aspect_ratio(body, layout, q[2]), x, phi, q[0], q[1])
+        return beam.theta - x, motion.omega, body_stresslet(surface, motion.traction, q[0])
 
     # the map's Jacobian in theta formed whole (M forward passes in one batch: cheaper than three
     # Krylov solves of up to M products each), then one LU for the three right-hand sides
-    shape_jacobian, omega_gradient = jax.jacfwd(lambda y: step(y, p))(theta)
-    shape_forcing, omega_forcing = jax.jacfwd(lambda q: step(theta, q))(p)
+    shape_jacobian, omega_gradient, stresslet_gradient = jax.jacfwd(lambda y: step(y, p))(theta)
+    shape_forcing, omega_forcing, stresslet_forcing = jax.jacfwd(lambda q: step(theta, q))(p)
     change = jnp.linalg.solve(shape_jacobian, -shape_forcing)  # (M, 3): dtheta*/dp
     residual = jnp.linalg.norm(shape_jacobian @ change + shape_forcing) / jnp.linalg.norm(shape_forcing)
-    return omega_forcing + omega_gradient @ change, residual
+    stresslet = stresslet_forcing + jnp.einsum("ijm,mk->ijk", stresslet_gradient, change)
+    return omega_forcing + omega_gradient @ change, jnp.moveaxis(stresslet, -1, 0), residual
 
 
-def omega_derivatives(
+@dataclass(frozen=True)
+class StateTangents:
+    """dOmega*/dp (N, 3) and dS*/dp (N, 3, 2, 2) (body frame) at N quasi-static states, p = (slip,
+    rigidity, a/b), and the largest relative residual of their linear solves."""
+
+    omega: np.ndarray
+    stresslet: np.ndarray
+    residual: float
+
+
+def state_tangents(
     problem: CoupledProblem, thetas: np.ndarray, phis: np.ndarray, slip_length: float, rigidity: float
-) -> tuple[np.ndarray, float]:
-    """dOmega*/d(slip, rigidity, a/b) (N, 3) at the quasi-static states ``thetas`` (N, M) at ``phis``
-    of ``problem``, and the largest relative residual of their linear solves."""
+) -> StateTangents:
+    """The tangents (:class:`StateTangents`) at the quasi-static states ``thetas`` (N, M) at ``phis``
+    of ``problem``."""
     body = with_slip(problem)
     layout = profile_layout(problem.platelet, problem.discretization)
     scalars = [jnp.asarray(v, dtype=float) for v in (slip_length, rigidity, problem.platelet.aspect_ratio)]
-    tangents, residuals = zip(
+    omegas, stresslets, residuals = zip(
         *(
-            _omega_tangent(
+            _state_tangent(
                 body, jnp.asarray(theta, dtype=float), jnp.asarray(phi, dtype=float), *scalars, layout=layout
             )
             for theta, phi in zip(thetas, phis)
         )
     )
-    return np.stack([np.asarray(t) for t in tangents]), float(max(float(r) for r in residuals))
+    return StateTangents(
+        np.stack([np.asarray(t) for t in omegas]),
+        np.stack([np.asarray(t) for t in stresslets]),
+        float(max(float(r) for r in residuals)),
+    )
 
 
 FIRST_NODES = 8  # the quadrature angles dOmega*/dp starts on (every N/8th), doubled until dT settles
@@ -104,9 +122,9 @@ def period_derivatives(
     def tangents_on(indices) -> np.ndarray:
         missing = [i for i in indices if i not in computed]
         if missing:
-            found, residual = omega_derivatives(problem, thetas[missing], phis[missing], slip_length, rigidity)
-            computed.update(zip(missing, found))
-            residuals.append(residual)
+            found = state_tangents(problem, thetas[missing], phis[missing], slip_length, rigidity)
+            computed.update(zip(missing, found.omega))
+            residuals.append(found.residual)
         return np.stack([computed[i] for i in indices])
 
     nodes, previous, estimate = min(FIRST_NODES, count), None, 0.0

@@ -155,7 +155,9 @@ def law_derivatives(platelet: Platelet, discretization: Discretization, *, aspec
     )
 
 
-def _coefficients(stresslet: np.ndarray, d_stresslet: np.ndarray, area: float, d_area: float) -> tuple[float, float]:
+def coefficient_derivatives(
+    stresslet: np.ndarray, d_stresslet: np.ndarray, area: float, d_area: float
+) -> tuple[float, float]:
     """d[eta] and d(normal stress coefficient) from S, dS, A_p, dA_p."""
 
     def d_ratio(value, d_value):
@@ -193,7 +195,34 @@ def deterministic_derivative(law: StressletLaw, tangent: StressletLaw, bretherto
         d_moments = k * rho ** np.maximum(k - 1, 0) * d_rho
         stresslet = np.tensordot(moments, cosines, axes=1)
         d_stresslet = np.tensordot(d_moments, cosines, axes=1) + np.tensordot(moments, d_cosines, axes=1)
-    return _coefficients(stresslet, d_stresslet, law.area, tangent.area)
+    return coefficient_derivatives(stresslet, d_stresslet, law.area, tangent.area)
+
+
+def averaged_derivative(
+    flat: StressletLaw,
+    flat_tangent: StressletLaw,
+    series: tuple[np.ndarray, np.ndarray],
+    d_series: tuple[np.ndarray, np.ndarray],
+    drift: Drift,
+    statistics: OrientationStatistics,
+    dw: np.ndarray,
+    d_peclet: float,
+):
+    """(d[eta], dN) of a Brownian suspension: the psi-average of the hydrodynamic stresslet (its
+    cosine and sine coefficients ``series`` in 2k phi, their tangent ``d_series``) plus the thermal
+    couple's stresslet of the ``flat`` law (tangent ``flat_tangent``), along the change ``dw`` of the
+    drift's complex coefficients and ``d_peclet``."""
+    moved = replace(statistics, coefficients=coefficients_derivative(drift, statistics, dw, d_peclet))
+    brownian = brownian_stress(flat, statistics)
+    stresslet = psi_average(*series, statistics) + brownian
+    d_stresslet = (
+        psi_average(*d_series, statistics)
+        + psi_average(*series, moved)
+        + brownian_stress(flat_tangent, statistics)
+        + brownian_stress(flat, moved)
+        - brownian * d_peclet / statistics.peclet
+    )
+    return coefficient_derivatives(stresslet, d_stresslet, flat.area, flat_tangent.area)
 
 
 def brownian_derivative(
@@ -204,21 +233,13 @@ def brownian_derivative(
     d_bretherton: float,
     d_peclet: float,
 ):
-    """(d[eta], dN) of the Brownian suspension (:func:`~dynplate.suspension.rheology.brownian_rheology`)
+    """(d[eta], dN) of the rigid Brownian suspension (:func:`~dynplate.suspension.rheology.brownian_rheology`)
     along a law tangent, dB and dPe."""
     dw = np.zeros(drift.harmonics + 1, dtype=complex)
     dw[1] = 0.25 * d_bretherton  # w_1 = B/4 of the rigid drift -1/2 + (B/2) cos 2phi
-    moved = replace(statistics, coefficients=coefficients_derivative(drift, statistics, dw, d_peclet))
-    stresslet = psi_average(*lab_series(law.lab), statistics) + brownian_stress(law, statistics)
-    brownian = brownian_stress(law, statistics)
-    d_stresslet = (
-        psi_average(*lab_series(tangent.lab), statistics)
-        + psi_average(*lab_series(law.lab), moved)
-        + brownian_stress(tangent, statistics)
-        + brownian_stress(law, moved)
-        - brownian * d_peclet / statistics.peclet
+    return averaged_derivative(
+        law, tangent, lab_series(law.lab), lab_series(tangent.lab), drift, statistics, dw, d_peclet
     )
-    return _coefficients(stresslet, d_stresslet, law.area, tangent.area)
 
 
 def zero_tangent(law: StressletLaw) -> StressletLaw:

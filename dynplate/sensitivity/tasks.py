@@ -13,7 +13,9 @@ Which parameters each result is differentiated in:
   ``platelet.rigidity`` and ``platelet.aspect_ratio``;
 - Brownian statistics: ``run.peclet`` as well (the Fokker-Planck tangent,
   :mod:`dynplate.sensitivity.brownian`), and a flexible platelet's a/b, slip and rigidity through its
-  quasi-static drift; a flexible period: a/b, slip and rigidity (:mod:`dynplate.sensitivity.quasi_static`).
+  quasi-static drift; a flexible period: a/b, slip and rigidity (:mod:`dynplate.sensitivity.quasi_static`);
+  a flexible suspension's rheology: a/b, slip and rigidity through its tabulated stresslets
+  (:mod:`dynplate.sensitivity.flexible_rheology`).
 
 What is not differentiated is listed under ``not_differentiated`` with the reason.
 """
@@ -240,12 +242,24 @@ def period_sensitivities(
 BROWNIAN_RESULTS = ("mean_cos_2phi", "mean_sin_2phi", "order_parameter", "mean_rotation_rate")
 
 
-def brownian_sensitivities(scene: Scene, drift, statistics, *, peclet_from_physical: bool) -> dict:
+def table_tangents(scene: Scene, drift):
+    """dOmega*/dp and dS*/dp at every state of a flexible scene's periodic quasi-static table
+    (:func:`~dynplate.sensitivity.quasi_static.state_tangents`)."""
+    from dynplate.sensitivity.quasi_static import state_tangents
+
+    table = drift.table
+    return state_tangents(
+        drift.problem, table.theta, table.angles, scene.platelet.platelet().slip_length, scene.platelet.rigidity
+    )
+
+
+def brownian_sensitivities(scene: Scene, drift, statistics, *, peclet_from_physical: bool, tangents=None) -> dict:
     """The Brownian moments' derivatives: in Pe always, in a/b and slip through B for a rigid
     platelet, in a/b, slip and rigidity through the quasi-static drift Omega*(phi) for a flexible one
     (dOmega*/dp at the table's angles, :mod:`dynplate.sensitivity.quasi_static`, carried to the drift's
     Fourier coefficients) (``drift`` a :class:`~dynplate.suspension.scene_drift.SceneDrift`,
-    ``statistics`` its steady distribution)."""
+    ``statistics`` its steady distribution; ``tangents``: the table's, where already made,
+    :func:`table_tangents`)."""
     from dynplate.sensitivity.brownian import statistics_derivative
 
     started = time.perf_counter()
@@ -265,14 +279,12 @@ def brownian_sensitivities(scene: Scene, drift, statistics, *, peclet_from_physi
             along[key] = statistics_derivative(drift.drift, statistics, d_cosines=np.array([0.0, 0.5 * value]))
         parameters |= {ASPECT_RATIO: platelet.aspect_ratio, SLIP_LENGTH: platelet.slip_length}
     elif not scene.platelet.is_rigid and drift.table is not None and drift.table.periodic:
-        from dynplate.sensitivity.quasi_static import PARAMETERS, omega_derivatives
+        from dynplate.sensitivity.quasi_static import PARAMETERS
 
         table = drift.table
-        tangents, residual = omega_derivatives(
-            drift.problem, table.theta, table.angles, platelet.slip_length, scene.platelet.rigidity
-        )
+        tangents = tangents if tangents is not None else table_tangents(scene, drift)
         for k, name in enumerate(PARAMETERS):  # the drift's Fourier coefficients are linear in its samples
-            change = table.layout.interpolant(tangents[:, k])
+            change = table.layout.interpolant(tangents.omega[:, k])
             along[_SCENE_KEYS[name]] = statistics_derivative(
                 drift.drift, statistics, d_cosines=np.asarray(change.cosines), d_sines=np.asarray(change.sines)
             )
@@ -281,7 +293,7 @@ def brownian_sensitivities(scene: Scene, drift, statistics, *, peclet_from_physi
             SLIP_LENGTH: platelet.slip_length,
             RIGIDITY: scene.platelet.rigidity,
         }
-        solve_residual = residual
+        solve_residual = tangents.residual
     elif not scene.platelet.is_rigid:
         reason = "the quasi-static table covers part of a turn only (an aligning trajectory's)"
         not_differentiated = {ASPECT_RATIO: reason, SLIP_LENGTH: reason, RIGIDITY: reason}
@@ -298,10 +310,14 @@ def brownian_sensitivities(scene: Scene, drift, statistics, *, peclet_from_physi
 RHEOLOGY_RESULTS = ("intrinsic_viscosity", "normal_stress_coefficient")
 
 
-def rheology_sensitivities(scene: Scene, drift, statistics, rheology, *, peclet_from_physical: bool) -> dict:
-    """d[eta] and d(normal stress coefficient) of a rigid platelet suspension in a/b and slip (and Pe
-    where Brownian: ``statistics`` the steady distribution, else None) (:mod:`dynplate.sensitivity.rheology`);
-    a flexible one's tabulated stresslets are not differentiated."""
+def rheology_sensitivities(
+    scene: Scene, drift, statistics, rheology, *, peclet_from_physical: bool, tangents=None
+) -> dict:
+    """d[eta] and d(normal stress coefficient) of a platelet suspension (Brownian where ``statistics``,
+    the steady distribution, is given; then in Pe as well): a rigid platelet's in a/b and the slip
+    (:mod:`dynplate.sensitivity.rheology`), a flexible one's in a/b, the slip and the rigidity through
+    its tabulated stresslets (:mod:`dynplate.sensitivity.flexible_rheology`; ``tangents``: the table's,
+    where already made, :func:`table_tangents`)."""
     from dynplate.sensitivity.rheology import (
         brownian_derivative,
         deterministic_derivative,
@@ -311,26 +327,32 @@ def rheology_sensitivities(scene: Scene, drift, statistics, rheology, *, peclet_
 
     started = time.perf_counter()
     platelet = scene.platelet.platelet()
-    if not scene.platelet.is_rigid or platelet.shape == "circle":
-        reason = (
-            "a flexible platelet's tabulated stresslets are not differentiated"
-            if not scene.platelet.is_rigid
-            else "a circle has no aspect ratio"
-        )
+    if platelet.shape == "circle":
+        reason = "a circle has no aspect ratio"
         return sensitivity_record(
             {}, {}, started=started, not_differentiated={ASPECT_RATIO: reason, SLIP_LENGTH: reason}
         )
     laws = law_derivatives(platelet, discretization_of(drift.record))
-    bretherton = 1.0 + 2.0 * laws.omega_zero
-    along: dict = {}
-    for key, (tangent, d_omega) in laws.tangents.items():
-        if statistics is None:
-            along[key] = deterministic_derivative(laws.law, tangent, bretherton, 2.0 * d_omega)
-        else:
-            along[key] = brownian_derivative(laws.law, tangent, drift.drift, statistics, 2.0 * d_omega, 0.0)
     parameters = {ASPECT_RATIO: platelet.aspect_ratio, SLIP_LENGTH: platelet.slip_length}
+    solve_residual = None
+    if scene.platelet.is_rigid:
+        bretherton = 1.0 + 2.0 * laws.omega_zero
+        along: dict = {}
+        for key, (tangent, d_omega) in laws.tangents.items():
+            if statistics is None:
+                along[key] = deterministic_derivative(laws.law, tangent, bretherton, 2.0 * d_omega)
+            else:
+                along[key] = brownian_derivative(laws.law, tangent, drift.drift, statistics, 2.0 * d_omega, 0.0)
+        if statistics is not None:
+            along["peclet"] = brownian_derivative(laws.law, zero_tangent(laws.law), drift.drift, statistics, 0.0, 1.0)
+    else:
+        from dynplate.sensitivity.flexible_rheology import flexible_rheology_derivatives
+
+        tangents = tangents if tangents is not None else table_tangents(scene, drift)
+        along = flexible_rheology_derivatives(drift, tangents, laws, statistics)
+        parameters[RIGIDITY] = scene.platelet.rigidity
+        solve_residual = tangents.residual
     if statistics is not None:
-        along["peclet"] = brownian_derivative(laws.law, zero_tangent(laws.law), drift.drift, statistics, 0.0, 1.0)
         parameters[PECLET] = statistics.peclet
     derivatives = {
         name: {_SCENE_KEYS[key]: pair[index] for key, pair in along.items()}
@@ -350,4 +372,5 @@ def rheology_sensitivities(scene: Scene, drift, statistics, rheology, *, peclet_
         peclet=statistics.peclet if statistics is not None and peclet_from_physical else None,
         rigid=rigid,
     )
-    return sensitivity_record(parameters, derivatives, started=started, physical=physical)
+    record = sensitivity_record(parameters, derivatives, started=started, physical=physical)
+    return record if solve_residual is None else record | {"solve_residual": solve_residual}
