@@ -38,6 +38,7 @@ CASES = [
     ("period, flexible tumbling", lambda s: period(SCENES / "flexible_tumbling.toml", sensitivities=s)),
     ("brownian, graphene in NMP", lambda s: brownian(SCENES / "graphene_in_nmp.toml", sensitivities=s)),
     ("rheology, rigid a/b 10, slip 8", lambda s: rheology(SCENES / "aligned_graphene.toml", sensitivities=s)),
+    ("rheology, flexible tumbling", lambda s: rheology(SCENES / "flexible_tumbling.toml", sensitivities=s)),
 ]
 FIT = [
     "infer",

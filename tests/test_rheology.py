@@ -441,5 +441,6 @@ def test_flexible_rheology_sensitivities_equal_settled_differences(tmp_path, sli
         name = "run.peclet" if key == "peclet" else f"platelet.{key}"
         derivatives = sensitivities["derivatives"]
         exact = [derivatives["intrinsic_viscosity"][name], derivatives["normal_stress_coefficient"][name]]
-        print(f"d([eta], N)/d({key}) {exact} ({numeric})")
-        assert max(relative(e, n) for e, n in zip(exact, numeric)) < 1e-6
+        error = max(relative(e, n) for e, n in zip(exact, numeric))
+        print(f"d([eta], N)/d({key}) {exact}: {error:.1e} from the differences")
+        assert error < 1e-6
