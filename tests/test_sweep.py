@@ -3,6 +3,8 @@ point, a re-run skips the points already in OUT, a failing point is recorded, no
 the NetCDF, and the phase diagram's boundary lies on the critical-slip curve to the grid spacing."""
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -75,6 +77,40 @@ def test_points_that_differ_in_the_slip_share_one_assembly(tmp_path, monkeypatch
             assert found["outcome"] == serial["outcome"]
             assert found["bretherton"] == pytest.approx(serial["bretherton"], rel=1e-13, abs=0)
             assert found["omega"] == pytest.approx(serial["omega"], rel=1e-13, abs=1e-15)
+
+
+def test_dask_tasks_are_runs_of_neighbouring_blocks():
+    """Blocks travel to workers in runs of neighbours (which mostly share a panel layout, so a worker
+    loads its programs once): every block once, in order; at least RUNS_PER_WORKER runs per worker
+    while there are blocks enough; at most RUN_POINTS points a run."""
+    from dynplate.sweeps.blocks import RUN_POINTS, RUNS_PER_WORKER, runs
+
+    phase_diagram = [[(a, s) for s in range(16)] for a in range(12)]  # 12 aspect ratios x 16 slips
+    found = runs(phase_diagram, 2)
+    assert [block for run in found for block in run] == phase_diagram
+    assert len(found) == RUNS_PER_WORKER * 2 and {len(run) for run in found} == {3}
+    atlas = [[(a, s) for s in range(64)] for a in range(250)]
+    assert max(sum(len(b) for b in run) for run in runs(atlas, 2)) <= RUN_POINTS
+    assert [len(run) for run in runs(phase_diagram, 100)] == [1] * 12
+    assert runs([], 2) == [] and runs([[(0,)]], 2) == [[[(0,)]]]
+
+
+def test_a_sweep_on_workers_does_not_import_jax_in_the_sweeping_process(tmp_path):
+    """Only the workers compute: the sweeping process, up to submitting the points, never imports
+    JAX (0.7 s of the phase diagram's whole process)."""
+    path = sweep_file(tmp_path, '"platelet.slip_over_b" = [0.3, 3.0]\n')
+    script = (
+        "import sys\n"
+        "import dynplate.sweeps.runner as runner\n"
+        "from dynplate.cli import main\n"
+        "def submitted(*args):\n"
+        "    print('jax' in sys.modules)\n"
+        "    raise SystemExit(0)\n"
+        "runner._run_on_dask = submitted\n"
+        f"main(['sweep', {str(path)!r}, '-o', {str(tmp_path / 'out.nc')!r}, '--workers', '2'])\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.stdout.strip() == "False", done.stderr[-2000:]
 
 
 @pytest.mark.slow  # a second cluster: 30 s

@@ -19,9 +19,10 @@ def sweep(
     here, one point after another) or the cluster at ``scheduler``; the points already done in
     ``output`` (same sweep, same scenes) are skipped. ``to_dataset()``: the NetCDF as xarray."""
     definition, workers = check_sweep_options(sweep_file, workers, scheduler)
-    from dynplate.api.preflight import before_computing
+    if workers == 0 and scheduler is None:  # computed here; on workers, each sets float64 itself
+        from dynplate.api.preflight import before_computing
 
-    before_computing()
+        before_computing()
     from dynplate.sweeps.runner import run_sweep
 
     return Result("sweep", run_sweep(definition, output, workers=workers, scheduler=scheduler, progress=progress))

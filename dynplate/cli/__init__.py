@@ -218,8 +218,9 @@ def _infer(args: argparse.Namespace) -> dict:
 def _sweep(args: argparse.Namespace) -> dict:
     from dynplate.api.sweeps import check_sweep_options, sweep
 
-    check_sweep_options(args.sweep, args.workers, args.scheduler)
-    enable_float64()
+    _, workers = check_sweep_options(args.sweep, args.workers, args.scheduler)
+    if workers == 0 and args.scheduler is None:  # on workers this process never imports JAX (0.7 s)
+        enable_float64()
     return sweep(
         args.sweep, args.output, workers=args.workers, scheduler=args.scheduler, progress=sys.stderr.isatty()
     ).to_dict()

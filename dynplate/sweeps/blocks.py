@@ -1,19 +1,22 @@
 """Sweep points that share work: points whose scenes differ in the slip length alone share one
 assembly of the boundary operators (the slip only changes their combination, base + slip x slip part)
-and are solved as one batch (one vmapped program: an LU per slip length). A block is what one Dask task
-runs; its results equal the point-by-point path's to rounding (tested).
+and are solved as one batch (one vmapped program: an LU per slip length); its results equal the
+point-by-point path's to rounding (tested). A Dask task is a run of neighbouring blocks (:func:`runs`).
 
 Shared: the ``omega`` task on a scene that fixes its discretisation (a tolerance chooses it per point,
 from that point's Omega). Every other point is a block of one.
 """
 
 import json
+import math
 import time
 from collections.abc import Callable
 
 from dynplate.core.validation import ParameterError
 
 BLOCK_SIZE = 64  # points per block at most: enough to share an assembly, small enough to spread over workers
+RUNS_PER_WORKER = 2  # runs of blocks (Dask tasks) per worker at least
+RUN_POINTS = 256  # points per run at most
 
 
 def block_key(task: str, tables: dict) -> str | None:
@@ -44,8 +47,26 @@ def blocks(task: str, todo: list, tables: Callable[[tuple], dict]) -> list[list]
     return shared + singles
 
 
+def runs(grouped: list[list], workers: int) -> list[list[list]]:
+    """The blocks ``grouped`` in runs of consecutive blocks, what one Dask task computes: neighbours in
+    a sweep mostly share a panel layout, whose programs a worker then loads once rather than each
+    worker loading them (measured: 0.3 to 0.6 s a layout). At least ``RUNS_PER_WORKER`` runs per
+    worker, so that they spread, and at most ``RUN_POINTS`` points a run, so that a sweep killed part
+    way loses little."""
+    if not grouped:
+        return []
+    longest = max(1, RUN_POINTS // max(len(block) for block in grouped))
+    length = max(1, min(longest, math.ceil(len(grouped) / (RUNS_PER_WORKER * max(workers, 1)))))
+    return [grouped[k : k + length] for k in range(0, len(grouped), length)]
+
+
+def run_blocks(task: str, tables: list[list[dict]], trajectory_paths: list[list]) -> list[list[dict]]:
+    """The results of a run of blocks (:func:`runs`), block by block."""
+    return [run_block(task, block_tables, paths) for block_tables, paths in zip(tables, trajectory_paths)]
+
+
 def run_block(task: str, tables: list[dict], trajectory_paths: list) -> list[dict]:
-    """The results of a block's points (a Dask task, or here): shared where :func:`block_key` allows."""
+    """The results of a block's points (on a worker, or here): shared where :func:`block_key` allows."""
     from dynplate.runtime.memory_maps import release_compiled_programs
     from dynplate.sweeps.tasks import run_point
 

@@ -1,6 +1,6 @@
 """Running a sweep: the points not yet done in OUT (by their keys), in blocks that share work
 (:mod:`dynplate.sweeps.blocks`), serially or on a Dask cluster (local or at a scheduler's address; a
-block is one task), OUT rewritten as they finish, one process at a time (a lock).
+run of neighbouring blocks is one task), OUT rewritten as they finish, one process at a time (a lock).
 """
 
 import math
@@ -12,7 +12,7 @@ import numpy as np
 
 from dynplate.io.run_file import WriterLock
 from dynplate.runtime.signals import terminate_as_interrupt
-from dynplate.sweeps.blocks import blocks, run_block
+from dynplate.sweeps.blocks import blocks, run_block, run_blocks, runs
 from dynplate.sweeps.dataset import STRING_VARIABLES, results_dataset, results_so_far, write_results
 from dynplate.sweeps.definition import Sweep
 
@@ -110,22 +110,24 @@ def _run_on_dask(
     try:
         futures = {
             client.submit(
-                run_block,
+                run_blocks,
                 sweep.task,
-                [sweep.tables(index) for index in block],
-                [trajectory_path(index) for index in block],
+                [[sweep.tables(index) for index in block] for block in run],
+                [[trajectory_path(index) for index in block] for block in run],
                 pure=False,
-            ): block
-            for block in grouped
+            ): run
+            for run in runs(grouped, len(client.scheduler_info()["workers"]) if scheduler else workers)
         }
         for future in as_completed(futures):
-            block = futures[future]
+            run = futures[future]
             try:
                 results = future.result()
             except Exception as error:  # the worker died or the task raised what run_point does not catch
-                results = [{"outcome": "failed", "message": f"{type(error).__name__}: {error}"}] * len(block)
-            for index, result in zip(block, results):
-                record(index, result)
+                failed = {"outcome": "failed", "message": f"{type(error).__name__}: {error}"}
+                results = [[failed] * len(block) for block in run]
+            for block, block_results in zip(run, results):
+                for index, result in zip(block, block_results):
+                    record(index, result)
     finally:
         client.close()
         if cluster is not None:
