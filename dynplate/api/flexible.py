@@ -28,9 +28,14 @@ def equilibrium(
     from dynplate.api.preflight import before_computing
 
     before_computing()
-    from dynplate.coupled.stable_state import stable_state
+    if scene.numerics.sensitivities:
+        from dynplate.sensitivity.tasks import equilibrium_with_sensitivities
 
-    record = stable_state(scene, progress=progress)
+        record = equilibrium_with_sensitivities(scene, progress=progress)
+    else:
+        from dynplate.coupled.stable_state import stable_state
+
+        record = stable_state(scene, progress=progress)
     if scene.physical is not None:
         record["physical"] = scene.physical.results(phi_c=record.get("phi_c"), deflection=record.get("deflection"))
     return Result("equilibrium", record)

@@ -26,8 +26,10 @@ from dynplate.stokes.bretherton import BrethertonLaw
 from dynplate.stokes.rigid_body import solve_flat_body
 
 
-def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
-    """phi_c, deflection n0(-1) and status of the scene's platelet, as a JSON-ready dict.
+def stable_state(scene: Scene, *, progress: Callable | None = None, kept: dict | None = None) -> dict:
+    """phi_c, deflection n0(-1) and status of the scene's platelet, as a JSON-ready dict; ``kept``
+    (where given) receives what the record was computed from (:func:`keep_solution`), for its
+    derivatives (:func:`dynplate.sensitivity.tasks.equilibrium_with_sensitivities`).
 
     With ``numerics.tolerance`` set (and no explicit discretisation), on the cheapest rung of the
     ladder (:mod:`dynplate.core.accuracy`) at which phi_c and n0(-1) are estimated to be within it
@@ -39,6 +41,7 @@ def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
     start = time.perf_counter()
     if not scene.numerics.refines:
         state = _equilibrium(_flat_start(scene), progress)
+        keep_solution(state, kept)
         return {**_with_health(state, scene), **fixed_fields(scene), "wall_time_s": time.perf_counter() - start}
     tolerance = scene.numerics.tolerance
     ladder, quantity = (RIGID_LADDER, "critical_slip") if scene.platelet.is_rigid else (FLEXIBLE_LADDER, "equilibrium")
@@ -53,6 +56,7 @@ def stable_state(scene: Scene, *, progress: Callable | None = None) -> dict:
         prepare=lambda d: _flat_start(with_discretization(scene, d)),
     )
     record = _with_health(refinement.result, scene)
+    keep_solution(refinement.result, kept)
     return {
         **record,
         **refinement.record(),
@@ -202,8 +206,7 @@ def _equilibrium(start: _FlatStart, progress: Callable | None, coarse_tracks: di
 
 
 def _with_health(state: _Equilibrium, scene: Scene) -> dict:
-    """The state's record with the coupled health of its final state, where it has one, and its
-    sensitivities where the scene asks for them."""
+    """The state's record with the coupled health of its final state, where it has one."""
     record = state.record
     if state.final is not None:
         final = state.final
@@ -211,19 +214,16 @@ def _with_health(state: _Equilibrium, scene: Scene) -> dict:
             state.problem, final.rigidity, final.theta, final.phi, tolerance=scene.numerics.tolerance
         ).record()
         record = {**record, **coupled, "warnings": record["warnings"] + coupled["warnings"]}
-    if scene.numerics.sensitivities:
-        record = {**record, "sensitivities": _sensitivities(state, scene)}
     return record
 
 
-def _sensitivities(state: _Equilibrium, scene: Scene) -> dict | None:
-    """The derivatives of phi_c and n0(-1) (:mod:`dynplate.sensitivity.tasks`); None where there is no
-    converged stable state to differentiate."""
-    from dynplate.sensitivity.tasks import flexible_equilibrium_sensitivities, rigid_equilibrium_sensitivities
-
-    if not state.record["converged"]:
-        return None
-    if state.final is None:
-        return rigid_equilibrium_sensitivities(scene, state.scene.numerics.discretization())
-    final = state.final
-    return flexible_equilibrium_sensitivities(scene, state.problem, final.theta, final.phi, final.rigidity)
+def keep_solution(state: _Equilibrium, kept: dict | None) -> None:
+    """Into ``kept`` (where given): ``converged``, the ``discretization`` the record was computed on,
+    its coupled ``problem`` and ``final`` branch state (both None for a rigid scene)."""
+    if kept is not None:
+        kept.update(
+            converged=state.record["converged"],
+            discretization=state.scene.numerics.discretization(),
+            problem=state.problem,
+            final=state.final,
+        )

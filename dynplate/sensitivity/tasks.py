@@ -198,6 +198,22 @@ def flexible_equilibrium_sensitivities(
     ) | {"krylov_residual": state.krylov_residual}
 
 
+def equilibrium_with_sensitivities(scene: Scene, **options) -> dict:
+    """:func:`~dynplate.coupled.stable_state.stable_state` (``options`` its keywords) with its
+    ``sensitivities`` (None where no stable state converged), from the state it reports."""
+    from dynplate.coupled.stable_state import stable_state
+
+    kept: dict = {}
+    record = stable_state(scene, kept=kept, **options)
+    if not kept["converged"]:
+        return record | {"sensitivities": None}
+    final = kept["final"]
+    if final is None:
+        return record | {"sensitivities": rigid_equilibrium_sensitivities(scene, kept["discretization"])}
+    found = flexible_equilibrium_sensitivities(scene, kept["problem"], final.theta, final.phi, final.rigidity)
+    return record | {"sensitivities": found}
+
+
 def period_with_sensitivities(scene: Scene, **options) -> dict:
     """:func:`~dynplate.dynamics.period.quasi_static_period` (``options`` its keywords) with its
     ``sensitivities`` (None where no period was found), from the states of the grid it reports."""
