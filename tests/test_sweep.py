@@ -80,19 +80,22 @@ def test_points_that_differ_in_the_slip_share_one_assembly(tmp_path, monkeypatch
 
 
 def test_dask_tasks_are_runs_of_neighbouring_blocks():
-    """Blocks travel to workers in runs of neighbours (which mostly share a panel layout, so a worker
-    loads its programs once): every block once, in order; at least RUNS_PER_WORKER runs per worker
-    while there are blocks enough; at most RUN_POINTS points a run."""
+    """Omega blocks travel to workers in runs of neighbours (which mostly share a panel layout, so a
+    worker loads its programs once): every block once, in order; at least RUNS_PER_WORKER runs per
+    worker while there are blocks enough; at most RUN_POINTS points a run. The points of the other
+    tasks, seconds to minutes each, travel one block a run."""
     from dynplate.sweeps.blocks import RUN_POINTS, RUNS_PER_WORKER, runs
 
     phase_diagram = [[(a, s) for s in range(16)] for a in range(12)]  # 12 aspect ratios x 16 slips
-    found = runs(phase_diagram, 2)
+    found = runs("omega", phase_diagram, 2)
     assert [block for run in found for block in run] == phase_diagram
     assert len(found) == RUNS_PER_WORKER * 2 and {len(run) for run in found} == {3}
     atlas = [[(a, s) for s in range(64)] for a in range(250)]
-    assert max(sum(len(b) for b in run) for run in runs(atlas, 2)) <= RUN_POINTS
-    assert [len(run) for run in runs(phase_diagram, 100)] == [1] * 12
-    assert runs([], 2) == [] and runs([[(0,)]], 2) == [[[(0,)]]]
+    assert max(sum(len(b) for b in run) for run in runs("omega", atlas, 2)) <= RUN_POINTS
+    assert [len(run) for run in runs("omega", phase_diagram, 100)] == [1] * 12
+    assert runs("omega", [], 2) == [] and runs("omega", [[(0,)]], 2) == [[[(0,)]]]
+    simulations = [[(a,)] for a in range(500)]
+    assert runs("simulate", simulations, 2) == [[block] for block in simulations]
 
 
 def test_a_sweep_on_workers_does_not_import_jax_in_the_sweeping_process(tmp_path):

@@ -47,12 +47,15 @@ def blocks(task: str, todo: list, tables: Callable[[tuple], dict]) -> list[list]
     return shared + singles
 
 
-def runs(grouped: list[list], workers: int) -> list[list[list]]:
-    """The blocks ``grouped`` in runs of consecutive blocks, what one Dask task computes: neighbours in
-    a sweep mostly share a panel layout, whose programs a worker then loads once rather than each
-    worker loading them (measured: 0.3 to 0.6 s a layout). At least ``RUNS_PER_WORKER`` runs per
-    worker, so that they spread, and at most ``RUN_POINTS`` points a run, so that a sweep killed part
-    way loses little."""
+def runs(task: str, grouped: list[list], workers: int) -> list[list[list]]:
+    """The blocks ``grouped`` in runs of consecutive blocks, what one Dask task computes. For the omega
+    task, whose points take milliseconds: neighbours in a sweep mostly share a panel layout, whose
+    programs a worker then loads once rather than each worker loading them (measured: 0.3 to 0.6 s a
+    layout); at least ``RUNS_PER_WORKER`` runs per worker, so that they spread, and at most
+    ``RUN_POINTS`` points a run, so that a sweep killed part way loses little. Every other task's
+    points take seconds to minutes: a run of one block each, spread as they finish."""
+    if task != "omega":
+        return [[block] for block in grouped]
     if not grouped:
         return []
     longest = max(1, RUN_POINTS // max(len(block) for block in grouped))

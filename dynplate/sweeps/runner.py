@@ -116,7 +116,7 @@ def _run_on_dask(
                 [[trajectory_path(index) for index in block] for block in run],
                 pure=False,
             ): run
-            for run in runs(grouped, len(client.scheduler_info()["workers"]) if scheduler else workers)
+            for run in runs(sweep.task, grouped, len(client.scheduler_info()["workers"]) if scheduler else workers)
         }
         for future in as_completed(futures):
             run = futures[future]
