@@ -108,3 +108,28 @@ def test_the_period_derivative_interpolates_dOmega_between_the_angles_it_compute
     exact = stand_in(None, None, phis, 0.0, 1.0).omega
     full = 2 * np.pi * np.mean((-np.sign(omegas) / omegas**2)[:, None] * exact, axis=0)
     np.testing.assert_allclose(list(found.period.values()), full, rtol=1e-12)
+
+
+def test_a_singular_shape_solve_is_an_error_naming_the_angle_not_nan(monkeypatch):
+    """A state whose I - dG/dtheta is singular (non-finite derivatives, stood in here) stops the
+    derivatives with the angle named, instead of reporting NaN."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from dynplate.core.validation import ComputationError
+    from dynplate.sensitivity import quasi_static
+
+    def stand_in(body, theta, phi, *scalars, layout):
+        bad = float(phi) > 1.0
+        return np.full(3, np.nan if bad else 1.0), np.zeros((3, 2, 2)), 0.0
+
+    monkeypatch.setattr(quasi_static, "_state_tangent", stand_in)
+    monkeypatch.setattr(quasi_static, "with_slip", lambda problem: None)
+    monkeypatch.setattr(quasi_static, "profile_layout", lambda *args: None)
+    problem = SimpleNamespace(platelet=SimpleNamespace(aspect_ratio=10.0), discretization=None)
+    phis = np.array([0.0, 0.8, 1.2, 2.0])
+    found = quasi_static.state_tangents(problem, np.zeros((2, 3)), phis[:2], 0.0, 1.0)
+    assert np.all(found.omega == 1.0)
+    with pytest.raises(ComputationError, match="phi = 1.2"):
+        quasi_static.state_tangents(problem, np.zeros((4, 3)), phis, 0.0, 1.0)

@@ -21,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.signal import resample
 
+from dynplate.core.validation import ComputationError
 from dynplate.coupled.coupling import CoupledProblem, FlexibleBody, coupled_response
 from dynplate.geometry.shapes import ProfileLayout, profile_layout
 from dynplate.runtime.program_cache import persistent_jit
@@ -78,11 +79,19 @@ def state_tangents(
             for theta, phi in zip(thetas, phis)
         )
     )
-    return StateTangents(
+    found = StateTangents(
         np.stack([np.asarray(t) for t in omegas]),
         np.stack([np.asarray(t) for t in stresslets]),
         float(max(float(r) for r in residuals)),
     )
+    finite = np.isfinite(found.omega).all(axis=1) & np.isfinite(found.stresslet).all(axis=(1, 2, 3))
+    if not finite.all():
+        raise ComputationError(
+            f"the quasi-static shape's sensitivity solve gave no finite derivative at phi = "
+            f"{float(np.asarray(phis)[~finite][0]):.6g} (a singular I - dG/dtheta: the state sits at a fold "
+            "of the quasi-static manifold)"
+        )
+    return found
 
 
 FIRST_NODES = 8  # the quadrature angles dOmega*/dp starts on (every N/8th), doubled until dT settles
