@@ -4,6 +4,7 @@ the programs of dynplate.runtime.program_cache: a second process loads them inst
 they were stored again over a full compilation cache, and their keys change with dynplate's source,
 JAX and the arguments."""
 
+import hashlib
 import json
 import os
 import subprocess
@@ -132,6 +133,22 @@ def test_programs_stored_over_a_full_compilation_cache_load(tmp_path):
     *third, reloaded = process()
     assert counts["stored"] == len(programs) and reloaded == {"stored": 0, "loaded": len(programs)}
     assert stored == third == first
+
+
+def test_the_source_hash_covers_every_module_of_both_packages():
+    """The key's source part reads every .py file of dynplate and integrators (it once read none: the
+    path climbed from a moved module to a folder that does not exist, so an edit kept old programs)."""
+    import integrators
+
+    from dynplate.runtime import program_cache
+
+    expected = {
+        path.resolve() for package in (dynplate, integrators) for path in Path(package.__file__).parent.rglob("*.py")
+    }
+    found = set(program_cache.source_files())
+    assert found == expected and len(found) > 100
+    assert Path(program_cache.__file__).resolve() in found
+    assert program_cache.source_hash() != hashlib.sha256().hexdigest()  # not the hash of nothing
 
 
 def test_program_keys_change_with_the_source_the_libraries_and_the_arguments(monkeypatch):
