@@ -139,7 +139,6 @@ def test_the_source_hash_covers_every_module_of_both_packages():
     """The key's source part reads every .py file of dynplate and integrators (it once read none: the
     path climbed from a moved module to a folder that does not exist, so an edit kept old programs)."""
     import integrators
-
     from dynplate.runtime import program_cache
 
     expected = {
