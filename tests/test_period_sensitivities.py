@@ -133,3 +133,45 @@ def test_a_singular_shape_solve_is_an_error_naming_the_angle_not_nan(monkeypatch
     assert np.all(found.omega == 1.0)
     with pytest.raises(ComputationError, match="phi = 1.2"):
         quasi_static.state_tangents(problem, np.zeros((4, 3)), phis, 0.0, 1.0)
+
+
+def test_a_geometrically_converging_period_derivative_stops_a_doubling_sooner(monkeypatch):
+    """Where each doubling cuts dT's change by more than 1/GEOMETRIC_RATE, the finer dT's error is
+    estimated at the observed rate: for analytic stand-ins (poles off the real axis) on N = 128 angles
+    and tolerance 1e-8, K = 32 is accepted with an estimate that bounds its true error, where the change
+    alone (K = 16 to 32) would have asked for K = 64; a slowly converging stand-in (|sin phi|, a
+    doubling halves the change) keeps the change as its estimate."""
+    import numpy as np
+
+    from dynplate.sensitivity import quasi_static
+
+    phis = np.arange(128) * np.pi / 128
+    omegas = -0.5 + 0.3 * np.cos(2 * phis)
+    weights = -np.sign(omegas) / omegas**2
+    geometric = quasi_static.GEOMETRIC_RATE
+
+    def derivatives_of(columns, tolerance, rate):
+        def stand_in(problem, thetas, angles, slip, rigidity):
+            values = np.stack([column(angles) for column in columns], axis=1)
+            return quasi_static.StateTangents(values, np.zeros((len(angles), 3, 2, 2)), 0.0)
+
+        monkeypatch.setattr(quasi_static, "state_tangents", stand_in)
+        monkeypatch.setattr(quasi_static, "GEOMETRIC_RATE", rate)  # 0: the change alone
+        found = quasi_static.period_derivatives(None, np.zeros((128, 1)), phis, omegas, 0.0, 1.0, tolerance)
+        full = 2 * np.pi * np.mean(weights[:, None] * stand_in(None, None, phis, 0.0, 1.0).omega, axis=0)
+        return found, np.max(np.abs(np.array(list(found.period.values())) - full) / np.abs(full))
+
+    analytic = [
+        lambda a: 1 / (1.6 - np.cos(2 * a)),
+        lambda a: 1 / (1.9 - np.cos(2 * a + 0.4)),
+        lambda a: np.exp(np.cos(2 * a)),
+    ]
+    found, error = derivatives_of(analytic, 1e-8, geometric)
+    assert found.nodes == 32 and error <= found.error_estimate <= 1e-8
+    assert derivatives_of(analytic, 1e-8, 0.0)[0].nodes == 64
+
+    slow = [lambda a: np.abs(np.sin(a)), lambda a: np.abs(np.sin(a)) + 1, lambda a: np.abs(np.cos(a)) + 2]
+    found, _ = derivatives_of(slow, 1e-2, geometric)
+    alone, _ = derivatives_of(slow, 1e-2, 0.0)
+    assert (found.nodes, found.error_estimate) == (alone.nodes, alone.error_estimate)
+    assert found.nodes == 64 and 0 < found.error_estimate <= 1e-2

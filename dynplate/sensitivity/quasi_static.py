@@ -95,13 +95,17 @@ def state_tangents(
 
 
 FIRST_NODES = 8  # the quadrature angles dOmega*/dp starts on (every N/8th), doubled until dT settles
+# A doubling that cuts dT's change at least this much shows the Fourier interpolation converging
+# geometrically: the error of the finer dT is then estimated at the observed rate (below).
+GEOMETRIC_RATE = 0.1
 
 
 @dataclass(frozen=True)
 class PeriodDerivatives:
     """dT/dp by parameter name, and how they were made: dOmega*/dp computed at ``nodes`` of the
     quadrature's angles and interpolated to the rest, with the estimated relative error of dT from the
-    last doubling (0 when every angle was computed) and the linear solves' largest relative residual."""
+    last doublings (:func:`period_derivatives`; 0 when every angle was computed at once) and the linear
+    solves' largest relative residual."""
 
     period: dict
     nodes: int
@@ -122,7 +126,12 @@ def period_derivatives(
     angles ``phis`` in [0, pi) (states ``thetas``, rates ``omegas``): dT/dp = -2 pi mean(sign(Omega*)
     dOmega*/dp / Omega*^2). dOmega*/dp, smooth and pi-periodic in phi, is computed on every (N/K)th angle
     and interpolated to the others by its Fourier series (spectrally accurate), K = 8, 16, ... doubled
-    until dT changes by at most ``tolerance`` (relative; the period's own) or K = N."""
+    until dT's estimated relative error is at most ``tolerance`` (the period's own) or K = N. The
+    estimate is the change from the last doubling, or, where each component's change fell at least
+    1/GEOMETRIC_RATE-fold from the doubling before (geometric convergence at the rate r, the ratio of
+    the two changes), the tail r/(1 - r) of that change: the finer dT's own error at the observed rate
+    (the tumbling example at K = 32: estimated 2e-11, and it differs from K = 64 by 1.5e-11; the change
+    alone, 2.5e-7, would have asked for K = 64, twice the states)."""
     count = len(phis)
     weights = -np.sign(omegas) / omegas**2
     computed: dict[int, np.ndarray] = {}
@@ -136,18 +145,22 @@ def period_derivatives(
             residuals.append(found.residual)
         return np.stack([computed[i] for i in indices])
 
-    nodes, previous, estimate = min(FIRST_NODES, count), None, 0.0
+    nodes, previous, last_change, estimate = min(FIRST_NODES, count), None, None, 0.0
     while True:
         coarse = tangents_on(list(range(0, count, count // nodes)))
         on_all = coarse if nodes == count else resample(coarse, count, axis=0)
         change = 2.0 * math.pi * np.mean(weights[:, None] * on_all, axis=0)
-        if nodes == count:
-            estimate = 0.0 if previous is None else float(np.max(np.abs(change - previous) / np.abs(change)))
-            break
         if previous is not None:
-            estimate = float(np.max(np.abs(change - previous) / np.abs(change)))
-            if estimate <= tolerance:
-                break
+            relative = np.abs(change - previous) / np.abs(change)
+            estimate = float(np.max(relative))
+            if last_change is not None and np.all(relative <= GEOMETRIC_RATE * last_change):
+                # converging geometrically at the rate r: the finer dT's own error, the tail r/(1 - r)
+                # of the change (a component that stopped changing has none)
+                rate = np.divide(relative, last_change, out=np.zeros_like(relative), where=last_change > 0)
+                estimate = float(np.max(relative * rate / (1.0 - rate)))
+            last_change = relative
+        if nodes == count or (previous is not None and estimate <= tolerance):
+            break
         previous, nodes = change, min(2 * nodes, count)
     return PeriodDerivatives(
         {name: float(value) for name, value in zip(PARAMETERS, change)}, nodes, estimate, max(residuals)
