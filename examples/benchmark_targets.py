@@ -11,7 +11,8 @@ workers and what they compile); ``exit`` the interpreter's. A fixed NumPy worklo
 the machine's yardstick: examples/yardstick.py) is timed before and after, and each total is also
 given in yardsticks, so that a slow hour shows as a larger yardstick rather than as slower code. The
 critical slip length is also computed by the NumPy reference solver (examples/numpy_reference.py) on
-the rungs dynplate chose, timed in the same run.
+the rungs dynplate chose, timed in the same run, beside the floor of any JAX process (the interpreter,
+JAX and equinox imported, one operation, the exit): what a whole process cannot go below.
 
 Prints the table and writes it to docs/generated/command_targets.md (all jobs only).
 
@@ -131,6 +132,22 @@ def measure(arguments: list[str], folder: Path, run: int) -> dict:
 
 
 REFERENCE_OF = "critical-slip a/b=30 --tolerance 1e-9"  # the job the NumPy reference solver is timed against
+# What every JAX process pays before it computes: the interpreter, JAX and equinox (dynplate's arrays are
+# equinox modules) imported, the CPU backend started by one operation, the exit.
+FLOOR = (
+    "import os, jax, equinox; jax.config.update('jax_enable_x64', True); "
+    "jax.numpy.zeros(1).block_until_ready(); os._exit(0)"
+)
+
+
+def floor_seconds(runs: int) -> float:
+    """The median wall time of ``runs`` new processes doing no more than :data:`FLOOR`."""
+    times = []
+    for _ in range(runs):
+        started = time.time()
+        subprocess.run([sys.executable, "-c", FLOOR], cwd=ROOT, check=True)
+        times.append(time.time() - started)
+    return statistics.median(times)
 
 
 def reference_line(found: dict, total: float, runs: int, yardstick: float) -> str:
@@ -148,11 +165,16 @@ def reference_line(found: dict, total: float, runs: int, yardstick: float) -> st
     solve = statistics.median(r["stages_s"]["assembly"] + r["stages_s"]["root"] for r in records)
     process = statistics.median(r["process"] for r in records)
     agreement = abs(records[0]["slip_over_b"] - found["slip_over_b"]) / found["slip_over_b"]
+    floor = floor_seconds(runs)
     return (
         f"{'  NumPy reference, same rungs (solve)':<44}{'':>{9 * len(STAGES)}}"
         f"{solve:>9.2f}{'':>8}{solve / yardstick:>11.1f}"
+        f"\n{'  JAX floor: import jax, equinox, one op':<44}{'':>{9 * len(STAGES)}}"
+        f"{floor:>9.2f}{'':>8}{floor / yardstick:>11.1f}"
         f"\n  reference process {process:.2f} s; dynplate's whole process {solve / total:.1f}x ahead of the reference's"
-        f" solve alone (target 5x); lambda_c/b {found['slip_over_b']:.12f}, the reference's agrees to {agreement:.1e}"
+        f" solve alone (target 5x: {solve / 5:.2f} s, {'below' if solve / 5 < floor else 'above'} the floor of any"
+        f" JAX process, {floor:.2f} s; at most {solve / floor:.1f}x); lambda_c/b {found['slip_over_b']:.12f},"
+        f" the reference's agrees to {agreement:.1e}"
     )
 
 
