@@ -37,16 +37,20 @@ def _state_tangent(body: FlexibleBody, theta, phi, slip_length, rigidity, aspect
     """(dOmega*/dp (3,), dS*/dp (3, 2, 2) of the body-frame stresslet, the relative residual of the
     linear solve) at the quasi-static state ``theta`` at ``phi``: one program for every state of a
     layout, whatever their number."""
-    p = jnp.stack([slip_length, rigidity, aspect_ratio])
 
-    def step(x, q):
-        beam, surface, motion, _ = coupled_response(body_at_aspect_ratio(body, layout, q[2]), x, phi, q[0], q[1])
-        return beam.theta - x, motion.omega, body_stresslet(surface, motion.traction, q[0])
+    def step(x, slip, stiffness, ratio):
+        beam, surface, motion, _ = coupled_response(body_at_aspect_ratio(body, layout, ratio), x, phi, slip, stiffness)
+        return beam.theta - x, motion.omega, body_stresslet(surface, motion.traction, slip)
 
-    # the map's Jacobian in theta formed whole (M forward passes in one batch: cheaper than three
-    # Krylov solves of up to M products each), then one LU for the three right-hand sides
-    shape_jacobian, omega_gradient, stresslet_gradient = jax.jacfwd(lambda y: step(y, p))(theta)
-    shape_forcing, omega_forcing, stresslet_forcing = jax.jacfwd(lambda q: step(theta, q))(p)
+    # The shape and a/b move the surface: the map's Jacobian in theta and its a/b column in one batch of
+    # M + 1 forward passes through the assembly (cheaper than Krylov solves of up to M products each).
+    # The slip and the rigidity leave the surface where it is: two passes with no geometric tangent.
+    moved = jax.jacfwd(lambda y: step(y[:-1], slip_length, rigidity, y[-1]))(jnp.append(theta, aspect_ratio))
+    held = jax.jacfwd(lambda r: step(theta, r[0], r[1], aspect_ratio))(jnp.stack([slip_length, rigidity]))
+    shape_jacobian, omega_gradient, stresslet_gradient = (part[..., :-1] for part in moved)
+    shape_forcing, omega_forcing, stresslet_forcing = (
+        jnp.concatenate([fixed, free[..., -1:]], axis=-1) for fixed, free in zip(held, moved)
+    )  # columns (slip, rigidity, a/b)
     change = jnp.linalg.solve(shape_jacobian, -shape_forcing)  # (M, 3): dtheta*/dp
     residual = jnp.linalg.norm(shape_jacobian @ change + shape_forcing) / jnp.linalg.norm(shape_forcing)
     stresslet = stresslet_forcing + jnp.einsum("ijm,mk->ijk", stresslet_gradient, change)
