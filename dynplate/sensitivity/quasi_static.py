@@ -2,8 +2,8 @@
 in the slip length, the rigidity and the aspect ratio, by the implicit function theorem at each state.
 At a fixed orientation phi the quasi-static shape theta* solves G(theta; phi, p) = theta (the coupled
 map, :func:`~dynplate.coupled.coupling.coupled_step`), p = (lambda/a, sigma-tilde, a/b), and Omega* =
-Omega(theta*; phi, p). Then dtheta*/dp = (I - dG/dtheta)^-1 dG/dp (the Jacobian formed by one batch of
-forward-mode passes, one LU for the three parameters) and dOmega*/dp = dOmega/dp + dOmega/dtheta
+Omega(theta*; phi, p). Then dtheta*/dp = (I - dG/dtheta)^-1 dG/dp (the Jacobian formed by forward-mode
+passes, M + 1 for the shape and a/b and two for the slip and the rigidity; one LU for the three) and dOmega*/dp = dOmega/dp + dOmega/dtheta
 dtheta*/dp, and the bent body's stresslet S* (:mod:`dynplate.suspension.flexible_rheology`) likewise,
 from the same passes; along a/b the body moves on its panel layout
 (:mod:`dynplate.sensitivity.flexible_geometry`). The period T = 2 pi mean(1 / |Omega*|) over the
