@@ -3,14 +3,15 @@ in the slip length, the rigidity and the aspect ratio, by the implicit function 
 At a fixed orientation phi the quasi-static shape theta* solves G(theta; phi, p) = theta (the coupled
 map, :func:`~dynplate.coupled.coupling.coupled_step`), p = (lambda/a, sigma-tilde, a/b), and Omega* =
 Omega(theta*; phi, p). Then dtheta*/dp = (I - dG/dtheta)^-1 dG/dp (the Jacobian formed by forward-mode
-passes, M + 1 for the shape and a/b and two for the slip and the rigidity; one LU for the three) and dOmega*/dp = dOmega/dp + dOmega/dtheta
-dtheta*/dp, and the bent body's stresslet S* (:mod:`dynplate.suspension.flexible_rheology`) likewise,
-from the same passes; along a/b the body moves on its panel layout
-(:mod:`dynplate.sensitivity.flexible_geometry`). The period T = 2 pi mean(1 / |Omega*|) over the
+passes, M + 1 for the shape and a/b and two for the slip and the rigidity; one LU for the three) and
+dOmega*/dp = dOmega/dp + dOmega/dtheta dtheta*/dp, and the bent body's stresslet S*
+(:mod:`dynplate.suspension.flexible_rheology`) likewise, from the same passes; along a/b the body moves
+on its panel layout (:mod:`dynplate.sensitivity.flexible_geometry`). The period T = 2 pi mean(1 / |Omega*|) over the
 quadrature's N uniform angles in [0, pi) (:func:`~dynplate.dynamics.period.quasi_static_period`) gives
 dT/dp = -2 pi mean(sign(Omega*) dOmega*/dp / Omega*^2), the derivative of the discrete period on its own
 angles and grid; dOmega*/dp is computed on a subset of the angles and interpolated by its Fourier series
-to the rest, the subset doubled until dT settles to the period's tolerance (:func:`period_derivatives`).
+to the rest, the subset doubled until dT's estimated error meets the period's tolerance
+(:func:`period_derivatives`).
 """
 
 import math
