@@ -14,6 +14,7 @@ temporary cache and runs every job. Run:
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -22,6 +23,37 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_BASELINE = "v0.2.0"  # the release before this one
+
+
+def resolved_baseline(name: str) -> tuple[str, str]:
+    """(the commit to check out, how it was found) for a git revision; a release tag that this clone
+    lacks (a clone made without tags) falls back to the last commit of the release's date in
+    CHANGELOG.md, so that ``make bench`` runs in every clone."""
+    found = subprocess.run(
+        ["git", "rev-parse", "--verify", "--quiet", f"{name}^{{commit}}"], cwd=ROOT, capture_output=True, text=True
+    )
+    if found.returncode == 0:
+        return found.stdout.strip(), name
+    release = re.fullmatch(r"v(\d+\.\d+\.\d+)", name)
+    dated = release and re.search(
+        rf"^## \[{re.escape(release.group(1))}\] - (\d{{4}}-\d{{2}}-\d{{2}})",
+        (ROOT / "CHANGELOG.md").read_text(),
+        re.MULTILINE,
+    )
+    if not dated:
+        raise SystemExit(f"--baseline {name!r}: no such git revision, and no release of that name in CHANGELOG.md")
+    day = dated.group(1)
+    commit = subprocess.run(
+        ["git", "rev-list", "-1", f"--before={day} 23:59:59 +0000", "HEAD"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    if not commit:
+        raise SystemExit(f"--baseline {name!r}: no commit on or before {day}, the release's date in CHANGELOG.md")
+    return commit, f"{name} (no such tag here: the last commit of its release date, {day})"
+
 
 JOBS = [
     (
@@ -173,10 +205,11 @@ def main() -> None:
         for job in JOBS
         if (not options.quick or job[0] in QUICK) and (not options.only or any(text in job[0] for text in options.only))
     ]
+    revision, described = resolved_baseline(options.baseline)
     with tempfile.TemporaryDirectory() as scratch:
         baseline = Path(scratch) / "baseline"
         subprocess.run(
-            ["git", "worktree", "add", "--detach", str(baseline), options.baseline],
+            ["git", "worktree", "add", "--detach", str(baseline), revision],
             cwd=ROOT,
             check=True,
             capture_output=True,
@@ -188,8 +221,7 @@ def main() -> None:
                 "now": (ROOT, {**os.environ, "PYTHONPATH": "", "DYNPLATE_CACHE_DIR": str(Path(scratch) / "cache")}),
             }
             print(
-                f"baseline {options.baseline} against the working tree; {os.cpu_count()} CPU cores; "
-                "seconds per whole process"
+                f"baseline {described} against the working tree; {os.cpu_count()} CPU cores; seconds per whole process"
             )
             print(
                 f"{'job':<42} {'baseline 1st':>12} {'2nd':>7} {'now 1st':>8} {'2nd':>7} {'2nd ratio':>9}  "

@@ -239,3 +239,25 @@ def test_intrinsic_viscosity_in_the_slip_and_the_aspect_ratio(slip, peclet):
         exact = brownian_derivative(laws.law, zero_tangent(laws.law), drift, statistics, 0.0, 1.0)
         numeric = settled_difference(lambda pe: coefficients(10.0, slip, pe)[0], peclet)
         assert relative(exact[0], numeric) < AGREEMENT
+
+
+def test_holding_the_graded_rules_centre_changes_the_derivatives_by_rounding(monkeypatch):
+    """Derivatives hold t*, the closest point of a panel where the graded rule is centred, where it is
+    (the integral does not depend on it): carried through the Newton steps instead, dOmega(0)/d(a/b)
+    and the resistance's change by less than 1e-10 relative, far inside the 1e-6 of the checks above."""
+    import jax
+
+    from dynplate.stokes import assembly, quadrature
+
+    held = rigid_derivatives(PAPER, GRID)
+    monkeypatch.setattr(assembly, "closest_parameter", quadrature.closest_parameter_newton)
+    jax.clear_caches()  # the differentiated programs are traced again with the tangent carried
+    try:
+        carried = rigid_derivatives(PAPER, GRID)
+    finally:
+        monkeypatch.undo()
+        jax.clear_caches()
+    for name in ("omega_zero_derivative", "resistance_derivative"):
+        exact, other = getattr(held, name)["aspect_ratio"], getattr(carried, name)["aspect_ratio"]
+        print(f"{name}: held {exact:.15e}, carried {other:.15e}")
+        assert exact != 0.0 and relative(exact, other) < 1e-10

@@ -74,10 +74,15 @@ def closest_parameter(
 
     t* is where the graded rule is centred, not part of what it integrates: the integral does not
     depend on it and the rule's weights only through the rule's error, so derivatives hold it where it
-    is (no tangent). Carrying one through the Legendre recurrences at every graded point was a third of
-    a bent body's forward-mode cost and moved the sensitivities by ~1e-12 relative (measured)."""
+    is (no tangent). Carrying one through the Newton steps (:func:`closest_parameter_newton`) and the
+    Legendre recurrences at every graded point was a third of a bent body's forward-mode cost and moved
+    the sensitivities by ~1e-12 relative (measured; tested in a/b)."""
+    return closest_parameter_newton(*jax.lax.stop_gradient((coefficients, target, start)), compact)
+
+
+def closest_parameter_newton(coefficients, target, start, compact: bool = False):
+    """The Newton steps of :func:`closest_parameter`, differentiable through every step."""
     order = coefficients.shape[0]
-    coefficients, target, start = jax.lax.stop_gradient((coefficients, target, start))
 
     def step(t, _):
         values, first, second = legendre_derivatives(t, order, compact=compact)
