@@ -78,21 +78,20 @@ def enable_program_cache(directory: Path | None) -> None:
 
 
 SOURCE_PACKAGES = ("dynplate", "integrators")
+SOURCE_ROOT = Path(__file__).resolve().parents[2]  # dynplate/runtime/program_cache.py -> what holds both
 
 
 def source_files() -> list[Path]:
     """Every .py file of the dynplate and integrators packages (what a program's key holds)."""
-    root = Path(__file__).resolve().parents[2]  # dynplate/runtime/program_cache.py -> the project
-    return [path for package in SOURCE_PACKAGES for path in sorted((root / package).rglob("*.py"))]
+    return [path for package in SOURCE_PACKAGES for path in sorted((SOURCE_ROOT / package).rglob("*.py"))]
 
 
 @cache
 def source_hash() -> str:
     """sha256 of every .py file of the dynplate and integrators packages (paths and contents)."""
     digest = hashlib.sha256()
-    root = Path(__file__).resolve().parents[2]
     for path in source_files():
-        digest.update(str(path.relative_to(root)).encode())
+        digest.update(str(path.relative_to(SOURCE_ROOT)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
 

@@ -80,7 +80,9 @@ def closest_parameter(
     return closest_parameter_newton(*jax.lax.stop_gradient((coefficients, target, start)), compact)
 
 
-def closest_parameter_newton(coefficients, target, start, compact: bool = False):
+def closest_parameter_newton(
+    coefficients: Float[Array, "p 2"], target: Float[Array, " 2"], start: Float[Array, ""], compact: bool = False
+) -> Float[Array, ""]:
     """The Newton steps of :func:`closest_parameter`, differentiable through every step."""
     order = coefficients.shape[0]
 
