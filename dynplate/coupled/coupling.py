@@ -27,15 +27,9 @@ from dynplate.elastic.loads import beam_loads
 from dynplate.geometry.body import rigid_surface
 from dynplate.geometry.shapes import BodyShape, build_shape
 from dynplate.runtime.program_cache import persistent_jit
-from dynplate.stokes.assembly import FAR_FIELD_MARGIN, assemble_operators, near_levels, near_panel_count
-from dynplate.stokes.solve import (
-    factorize,
-    gradient_in_body_frame,
-    half_mobility_matrix,
-    mobility_matrix,
-    solve_half_mobility,
-    solve_mobility,
-)
+from dynplate.stokes.assembly import FAR_FIELD_MARGIN, near_levels, near_panel_count
+from dynplate.stokes.free_motion import free_motion
+from dynplate.stokes.solve import gradient_in_body_frame
 from dynplate.stokes.symmetry import NodeSymmetry, point_symmetry
 
 CONTINUATION_START = 10.0
@@ -103,26 +97,16 @@ def flexible_body(
 
 def bent_free_motion(body: FlexibleBody, theta, phi, slip_length):
     """Step 2: the free body bent to ``theta`` at ``phi`` in its flow -> (its surface, the
-    MobilitySolution with the traction at every node, near-field margin). Pure and traceable."""
+    MobilitySolution with the traction at every node, near-field margin). Pure and traceable; where
+    the body has the half-turn symmetry, the left half's rows only, folded with the half turn (2x less
+    quadrature, 8x less LU). Forward-mode derivatives move the surface without differentiating the
+    assembly (:func:`~dynplate.stokes.free_motion.free_motion`)."""
     surface = deformed_surface(body.shape, body.grid, theta)
     gradient = gradient_in_body_frame(body.flow_weights, phi)
-    if body.symmetry is None:
-        operators = assemble_operators(
-            surface, near_panels=body.near_panels, levels=body.near_levels, with_double_layer=body.slip
-        )
-        factorization = factorize(mobility_matrix(surface, operators, slip_length, slip=body.slip))
-        motion = solve_mobility(surface, factorization, gradient)
-    else:  # the left half's rows only, folded with the half turn (2x less quadrature, 8x less LU)
-        operators = assemble_operators(
-            surface,
-            near_panels=body.near_panels,
-            levels=body.near_levels,
-            with_double_layer=body.slip,
-            targets=body.symmetry.region,
-        )
-        factorization = factorize(half_mobility_matrix(surface, body.symmetry, operators, slip_length, slip=body.slip))
-        motion = solve_half_mobility(surface, body.symmetry, factorization, gradient)
-    return surface, motion, operators.near_field.margin
+    motion, margin = free_motion(
+        surface, gradient, slip_length, body.symmetry, body.near_panels, body.near_levels, body.slip
+    )
+    return surface, motion, margin
 
 
 def coupled_loads(body: FlexibleBody, theta, phi, slip_length):

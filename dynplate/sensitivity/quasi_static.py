@@ -2,8 +2,9 @@
 in the slip length, the rigidity and the aspect ratio, by the implicit function theorem at each state.
 At a fixed orientation phi the quasi-static shape theta* solves G(theta; phi, p) = theta (the coupled
 map, :func:`~dynplate.coupled.coupling.coupled_step`), p = (lambda/a, sigma-tilde, a/b), and Omega* =
-Omega(theta*; phi, p). Then dtheta*/dp = (I - dG/dtheta)^-1 dG/dp (the Jacobian formed by forward-mode
-passes, M + 1 for the shape and a/b and two for the slip and the rigidity; one LU for the three) and
+Omega(theta*; phi, p). Then dtheta*/dp = (I - dG/dtheta)^-1 dG/dp (the Jacobian formed by one batch of
+M + 3 forward-mode passes, the shape, a/b, the slip and the rigidity, whose surface tangents cost little
+each: :mod:`dynplate.stokes.free_motion`; one LU for the three) and
 dOmega*/dp = dOmega/dp + dOmega/dtheta dtheta*/dp, and the bent body's stresslet S*
 (:mod:`dynplate.suspension.flexible_rheology`) likewise, from the same passes; along a/b the body moves
 on its panel layout (:mod:`dynplate.sensitivity.flexible_geometry`). The period T = 2 pi mean(1 / |Omega*|) over the
@@ -43,14 +44,16 @@ def _state_tangent(body: FlexibleBody, theta, phi, slip_length, rigidity, aspect
         beam, surface, motion, _ = coupled_response(body_at_aspect_ratio(body, layout, ratio), x, phi, slip, stiffness)
         return beam.theta - x, motion.omega, body_stresslet(surface, motion.traction, slip)
 
-    # The shape and a/b move the surface: the map's Jacobian in theta and its a/b column in one batch of
-    # M + 1 forward passes through the assembly (cheaper than Krylov solves of up to M products each).
-    # The slip and the rigidity leave the surface where it is: two passes with no geometric tangent.
-    moved = jax.jacfwd(lambda y: step(y[:-1], slip_length, rigidity, y[-1]))(jnp.append(theta, aspect_ratio))
-    held = jax.jacfwd(lambda r: step(theta, r[0], r[1], aspect_ratio))(jnp.stack([slip_length, rigidity]))
-    shape_jacobian, omega_gradient, stresslet_gradient = (part[..., :-1] for part in moved)
+    # One batch of M + 3 forward passes: the map's Jacobian in theta and its columns in a/b, the slip
+    # and the rigidity. The surface's tangents cost little each (the graded rule is differentiated once
+    # per state, :mod:`dynplate.stokes.free_motion`), so the full Jacobian beats Krylov solves.
+    count = theta.shape[0]
+    parts = jax.jacfwd(lambda y: step(y[:count], y[count + 1], y[count + 2], y[count]))(
+        jnp.concatenate([theta, jnp.stack([aspect_ratio, slip_length, rigidity])])
+    )
+    shape_jacobian, omega_gradient, stresslet_gradient = (part[..., :count] for part in parts)
     shape_forcing, omega_forcing, stresslet_forcing = (
-        jnp.concatenate([fixed, free[..., -1:]], axis=-1) for fixed, free in zip(held, moved)
+        jnp.concatenate([part[..., count + 1 :], part[..., count : count + 1]], axis=-1) for part in parts
     )  # columns (slip, rigidity, a/b)
     change = jnp.linalg.solve(shape_jacobian, -shape_forcing)  # (M, 3): dtheta*/dp
     residual = jnp.linalg.norm(shape_jacobian @ change + shape_forcing) / jnp.linalg.norm(shape_forcing)
