@@ -67,7 +67,8 @@ def case():
     return problem, layout, jnp.asarray(inputs), jnp.asarray(rng.normal(size=inputs.shape))
 
 
-@pytest.mark.parametrize("half", [True, pytest.param(False, marks=pytest.mark.slow)])
+@pytest.mark.slow  # the operators' check; the half system's solution below is the fast suite's
+@pytest.mark.parametrize("half", [True, False])
 def test_the_layer_tangents_are_the_assembled_operators_tangents(case, half):
     problem, layout, inputs, direction = case
     body = flexible_body(problem.shape, problem.model, slip=True, flow=problem.flow)
