@@ -17,14 +17,16 @@ from functools import partial
 
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Float
+from jaxtyping import Array, Float, Int
 
 from dynplate.geometry.panels import Surface
-from dynplate.stokes.assembly import assemble_operators, near_field
+from dynplate.stokes.assembly import BoundaryOperators, assemble_operators, near_field
 from dynplate.stokes.solve import (
+    Factorization,
     MobilitySolution,
     factorize,
     half_mobility_matrix,
+    half_mobility_rhs,
     mobility_matrix,
     mobility_rhs,
     solve_half_mobility,
@@ -34,24 +36,35 @@ from dynplate.stokes.surface_tangent import layer_tangents
 from dynplate.stokes.symmetry import INVARIANT, NodeSymmetry, unfold
 
 
-def _targets(surface: Surface, symmetry: NodeSymmetry | None):
+def _targets(surface: Surface, symmetry: NodeSymmetry | None) -> Int[Array, " T"]:
+    """The rows the system is assembled for: every node, or the half's."""
     return jnp.arange(surface.nodes.shape[0]) if symmetry is None else symmetry.region
 
 
-def _system(surface, symmetry, operators, slip_length, slip):
+def _system(
+    surface: Surface, symmetry: NodeSymmetry | None, operators: BoundaryOperators, slip_length, slip: bool
+) -> Float[Array, "K K"]:
+    """The free body's system matrix: the whole one, or the half's."""
     if symmetry is None:
         return mobility_matrix(surface, operators, slip_length, slip=slip)
     return half_mobility_matrix(surface, symmetry, operators, slip_length, slip=slip)
 
 
-def _rhs(surface: Surface, symmetry: NodeSymmetry | None, gradient):
-    if symmetry is None:
-        return mobility_rhs(surface, gradient)
-    points = surface.nodes[symmetry.region]
-    return jnp.concatenate([-(points @ gradient.T).reshape(-1), jnp.zeros(1)])
+def _rhs(surface: Surface, symmetry: NodeSymmetry | None, gradient: Float[Array, "2 2"]) -> Float[Array, " K"]:
+    return mobility_rhs(surface, gradient) if symmetry is None else half_mobility_rhs(surface, symmetry, gradient)
 
 
-def _solved(surface, gradient, slip_length, symmetry, near_panels, levels, slip):
+def _solved(
+    surface: Surface,
+    gradient: Float[Array, "2 2"],
+    slip_length: Float[Array, ""],
+    symmetry: NodeSymmetry | None,
+    near_panels: int,
+    levels: int,
+    slip: bool,
+) -> tuple[BoundaryOperators, Factorization, MobilitySolution]:
+    """The operators, the system's LU factors and the free motion, differentiable through all three
+    (the reference :func:`free_motion`'s derivative is tested against)."""
     targets = _targets(surface, symmetry)
     operators = assemble_operators(
         surface, near_panels=near_panels, levels=levels, with_double_layer=slip, targets=targets

@@ -332,11 +332,18 @@ def half_mobility_matrix(
     return jnp.concatenate([top, jnp.concatenate([torque, jnp.zeros((1, 1))], axis=1)], axis=0)
 
 
+def half_mobility_rhs(
+    surface: Surface, symmetry: NodeSymmetry, velocity_gradient: Float[Array, "2 2"]
+) -> Float[Array, " 2T+1"]:
+    """Right-hand side of :func:`half_mobility_matrix` for the linear flow ``velocity_gradient``."""
+    points = surface.nodes[symmetry.region]
+    return jnp.concatenate([-(points @ velocity_gradient.T).reshape(-1), jnp.zeros(1)])
+
+
 def solve_half_mobility(
     surface: Surface, symmetry: NodeSymmetry, factorization: Factorization, velocity_gradient: Float[Array, "2 2"]
 ) -> MobilitySolution:
     """The free body in a linear flow from the half system; the traction is returned at every node."""
-    points = surface.nodes[symmetry.region]
-    z = factorization.solve(jnp.concatenate([-(points @ velocity_gradient.T).reshape(-1), jnp.zeros(1)]))
+    z = factorization.solve(half_mobility_rhs(surface, symmetry, velocity_gradient))
     traction = unfold(z[:-1].reshape(-1, 2), symmetry, INVARIANT, surface.nodes.shape[0])
     return MobilitySolution(traction, jnp.zeros(2), z[-1])
