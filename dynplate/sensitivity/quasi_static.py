@@ -44,17 +44,15 @@ def _state_tangent(body: FlexibleBody, theta, phi, slip_length, rigidity, aspect
         beam, surface, motion, _ = coupled_response(body_at_aspect_ratio(body, layout, ratio), x, phi, slip, stiffness)
         return beam.theta - x, motion.omega, body_stresslet(surface, motion.traction, slip)
 
-    # One batch of M + 3 forward passes: the map's Jacobian in theta and its columns in a/b, the slip
-    # and the rigidity. The surface's tangents cost little each (the graded rule is differentiated once
+    # One batch of M + 3 forward passes: the map's Jacobian in theta and its columns in the slip, the
+    # rigidity and a/b. The surface's tangents cost little each (the graded rule is differentiated once
     # per state, :mod:`dynplate.stokes.free_motion`), so the full Jacobian beats Krylov solves.
     count = theta.shape[0]
-    parts = jax.jacfwd(lambda y: step(y[:count], y[count + 1], y[count + 2], y[count]))(
-        jnp.concatenate([theta, jnp.stack([aspect_ratio, slip_length, rigidity])])
+    parts = jax.jacfwd(lambda y: step(y[:count], *y[count:]))(
+        jnp.concatenate([theta, jnp.stack([slip_length, rigidity, aspect_ratio])])
     )
     shape_jacobian, omega_gradient, stresslet_gradient = (part[..., :count] for part in parts)
-    shape_forcing, omega_forcing, stresslet_forcing = (
-        jnp.concatenate([part[..., count + 1 :], part[..., count : count + 1]], axis=-1) for part in parts
-    )  # columns (slip, rigidity, a/b)
+    shape_forcing, omega_forcing, stresslet_forcing = (part[..., count:] for part in parts)  # (slip, rigidity, a/b)
     change = jnp.linalg.solve(shape_jacobian, -shape_forcing)  # (M, 3): dtheta*/dp
     residual = jnp.linalg.norm(shape_jacobian @ change + shape_forcing) / jnp.linalg.norm(shape_forcing)
     stresslet = stresslet_forcing + jnp.einsum("ijm,mk->ijk", stresslet_gradient, change)
