@@ -111,8 +111,8 @@ def _free_motion_jvp(near_panels, levels, slip, primals, tangents):
         return _system(moved, symmetry, operators, slip_moved, slip) @ z - _rhs(moved, symmetry, gradient_moved)
 
     _, d_rest = jax.jvp(residual, (surface, slip_length, gradient), (d_surface, d_slip, d_gradient))
-    tangents_ = surface.node_tangents
-    slip_velocity = slip_length * tangents_ * jnp.sum(tangents_ * motion.traction, axis=-1, keepdims=True)
+    along = surface.node_tangents
+    slip_velocity = slip_length * along * jnp.sum(along * motion.traction, axis=-1, keepdims=True)
     d_single, d_double = layer_tangents(
         surface,
         d_surface,
