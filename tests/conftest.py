@@ -1,4 +1,5 @@
-"""Test configuration: float64 everywhere and strict dtype promotion (STYLE.md)."""
+"""Test configuration: float64 everywhere, strict dtype promotion (STYLE.md) and the CPU compiler options
+of dynplate.runtime.xla_flags."""
 
 import os
 import sys
@@ -8,6 +9,7 @@ import jax
 import pytest
 
 from dynplate.runtime.memory_maps import release_compiled_programs
+from dynplate.runtime.xla_flags import use_fast_cpu_compiler
 
 # tests/ importable from every test folder (helpers such as processes.py)
 sys.path.insert(0, str(Path(__file__).parent))
@@ -16,6 +18,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 # by an earlier process would not see the replacement (dynplate.runtime.program_cache).
 os.environ.setdefault("DYNPLATE_PROGRAM_CACHE", "off")
 
+# the compiler options the command line and dynplate.enable_float64 use, before JAX first computes
+use_fast_cpu_compiler()
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_dtype_promotion", "strict")
 

@@ -124,7 +124,12 @@ def require_float64() -> None:
 
 
 def enable_float64() -> None:
-    """Switch JAX to float64 (``jax_enable_x64``); call once before using dynplate."""
+    """Switch JAX to float64 (``jax_enable_x64``); call once before using dynplate. Called before JAX's
+    first computation, it also sets XLA's CPU compiler to its faster-compiling emitters
+    (:mod:`dynplate.runtime.xla_flags`)."""
     import jax
 
+    from dynplate.runtime.xla_flags import use_fast_cpu_compiler
+
+    use_fast_cpu_compiler()
     jax.config.update("jax_enable_x64", True)

@@ -198,7 +198,7 @@ def near_blocks(
             coefficients = surface.coefficients[panel]
             nearest_node = jnp.argmin(jnp.sum((surface.points[panel] - target) ** 2, axis=-1))
             t_star = closest_parameter(coefficients, target, reference_nodes[nearest_node], compact)
-            return near_weights(coefficients, target, t_star, *near_rule, with_double_layer)
+            return near_weights(coefficients, target, t_star, *near_rule, with_double_layer, compact)
 
         single, double = jax.vmap(one_panel)(panels[1:])  # the first is the own panel
         return (jnp.concatenate([own[0][None], single]), jnp.concatenate([own[1][None], double]))
