@@ -198,7 +198,7 @@ def near_blocks(
             coefficients = surface.coefficients[panel]
             nearest_node = jnp.argmin(jnp.sum((surface.points[panel] - target) ** 2, axis=-1))
             t_star = closest_parameter(coefficients, target, reference_nodes[nearest_node], compact)
-            return near_weights(coefficients, target, t_star, *near_rule, with_double_layer, compact)
+            return near_weights(coefficients, target, t_star, *near_rule, with_double_layer)
 
         single, double = jax.vmap(one_panel)(panels[1:])  # the first is the own panel
         return (jnp.concatenate([own[0][None], single]), jnp.concatenate([own[1][None], double]))
@@ -235,12 +235,10 @@ def assemble_operators(
 
     ``with_double_layer`` is static: without slip the double layer is not needed and its matrix is
     returned as zeros of the right shape without being assembled. ``compact`` (static) runs the
-    Legendre recurrences of the closest-point Newton steps, the graded rule and the own panel's rule as
-    loops: the same weights to rounding in a smaller program, which compiles in less time (the graded
-    rule's loops: a rigid body's near field 4.2 -> 1.8 s with XLA's default CPU emitters; with those
-    of :mod:`dynplate.runtime.xla_flags` its whole odd assembly 2.1-2.4 -> 2.0-2.1 s) and loads from the compilation cache in half the time,
-    but runs the assembly slower (a flexible coupled map on 544 nodes by ~8%); for an assembly done
-    once per command (a rigid body), not in every map.
+    Legendre recurrences of the closest-point Newton steps and of the own panel's rule as loops: the
+    same weights to rounding in a program a third smaller, which loads from the compilation cache in
+    half the time but runs the assembly slower (a flexible coupled map on 544 nodes by ~8%); for an
+    assembly done once per command (a rigid body), not in every map.
     """
     targets = _all_nodes(surface) if targets is None else targets
     near = near_field(surface, near_panels, targets)

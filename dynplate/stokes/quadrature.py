@@ -106,13 +106,11 @@ def near_weights(
     fractions: np.ndarray,
     fraction_weights: np.ndarray,
     with_double_layer: bool = True,
-    compact: bool = False,
 ) -> tuple[Float[Array, "2 2 p"], Float[Array, "2 2 p"]]:
     """Single- and double-layer weights W (2, 2, p) of one panel for one target, graded rule.
 
     ``(S f)(target) = sum_k W_S[:, :, k] @ f_k`` over the panel's nodes k; likewise for D. The target
-    is off the panel (a target on its own panel is :func:`own_panel_weights`'). ``compact``: the
-    Legendre recurrences as loops (:mod:`dynplate.numerics.legendre`).
+    is off the panel (a target on its own panel is :func:`own_panel_weights`').
     """
     order = coefficients.shape[0]
     right = 1.0 - t_star
@@ -120,13 +118,13 @@ def near_weights(
     t = jnp.concatenate([t_star + right * fractions, t_star - left * fractions])
     dt = jnp.concatenate([right * fraction_weights, left * fraction_weights])
 
-    values, first, _ = legendre_derivatives(t, order, compact=compact)
+    values, first, _ = legendre_derivatives(t, order)
     velocity = first @ coefficients
     speed = jnp.linalg.norm(velocity, axis=-1)
     normal = jnp.stack([velocity[:, 1], -velocity[:, 0]], axis=-1) / speed[:, None]
     closest = legendre_values(t_star, order) @ coefficients
     offset = closest - target
-    along = (t - t_star)[:, None] * (legendre_divided_differences(t, t_star, order, compact=compact) @ coefficients)
+    along = (t - t_star)[:, None] * (legendre_divided_differences(t, t_star, order) @ coefficients)
     r = offset + along
     # A zero-length side (t* at an end of the panel) has zero weight; keep its kernel finite.
     degenerate = (dt == 0.0)[:, None]
