@@ -24,6 +24,7 @@ SCRIPTS = (
     "benchmark_inference.py",
     "benchmark_sweeps.py",
     "benchmark_targets.py",
+    "benchmark_compiler.py",
 )
 REPORT = ROOT / "docs" / "generated" / "performance.md"
 
