@@ -44,8 +44,9 @@ hardcases: $(STAMP)
 	$(PY) -m pytest tests/hard_cases -m "" -q -n 2 --hard-case-table docs/generated/hard_cases.md
 
 ## bench: accuracy-versus-time tables of the rigid BIM and of a flexible right-hand side, whole
-## commands timed now and at the previous release side by side, and the accuracy-cost figure, gathered
-## into docs/generated/performance.md with the machine they were measured on (about 40 min)
+## commands timed now and at the previous release side by side, the accuracy-cost figure, and the
+## commands with speed targets, derivatives and XLA's CPU emitters compared, gathered into
+## docs/generated/performance.md with the machine they were measured on (about 40 min)
 bench: $(STAMP)
 	$(PY) examples/bench_report.py
 

@@ -4,8 +4,9 @@
 dynplate pins) compile each fused kernel through an MLIR pipeline of its own; the classic emitters
 compile the same fusions in 35-55% less time and run them as fast or faster (measured on this
 project's programs: the rigid odd-system assembly 3.0-3.5 -> 1.6-2.1 s to compile, 0.08 -> 0.06 s to
-run; a flexible coupled map's first solve 5.0 -> 3.1 s, its JVP 6.9 -> 4.9 s, the same run times).
-Results agree to rounding (the same HLO, other loops).
+run; a flexible coupled map's first solve 5.0 -> 3.1 s, its JVP 6.9 -> 4.9 s, the same run times;
+whole commands side by side: examples/benchmark_compiler.py). The results are the same: a rigid
+command's to the last digit, a flexible equilibrium's to 6e-14 (other code for the same operations).
 
 XLA reads ``XLA_FLAGS`` once, when JAX's backend is created (its first computation, not ``import
 jax``): :func:`use_fast_cpu_compiler` is called by :func:`dynplate.enable_float64` (the call every
