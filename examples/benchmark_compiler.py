@@ -16,13 +16,15 @@ import json
 import math
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "examples"))
+
+from benchmark_targets import measure  # noqa: E402
+
 TABLE = ROOT / "docs" / "generated" / "compiler_performance.md"
 FLAG = "--xla_cpu_use_fusion_emitters"
 SETTINGS = {"classic (dynplate)": f"{FLAG}=false", "default": f"{FLAG}=true"}
@@ -45,39 +47,17 @@ JOBS = [
         (".phi_c", ".deflection", ".rigid_phi_c", ".branch"),
     ),
 ]
-# Runs inside the measured process: XLA's compile seconds (jax.monitoring) on the last line of stderr.
-DRIVER = r"""
-import json, os, sys
-from jax import monitoring
-compiled = [0.0]
-def listen(event, seconds, **_):
-    if event == "/jax/core/compile/backend_compile_duration":
-        compiled[0] += seconds
-monitoring.register_event_duration_secs_listener(listen)
-import dynplate.cli
-try:
-    dynplate.cli.main(sys.argv[1:])
-except SystemExit:
-    pass
-print(json.dumps({"compile": compiled[0]}), file=sys.stderr)
-sys.stdout.flush()
-sys.stderr.flush()
-os._exit(0)
-"""
 
 
-def run(arguments: list[str], flags: str, cache: str) -> tuple[float, float, dict]:
-    """(whole-process seconds, XLA compile seconds, the printed record) of one new process."""
+def run(arguments: list[str], flags: str, cache: str, folder: Path) -> tuple[float, float, dict]:
+    """(whole-process seconds, XLA compile seconds, the printed record) of one new process, timed by
+    benchmark_targets' stage clocks."""
     environment = {**os.environ, "XLA_FLAGS": flags, "DYNPLATE_CACHE_DIR": cache}
-    start = time.perf_counter()
-    done = subprocess.run(
-        [sys.executable, "-c", DRIVER, *arguments], cwd=ROOT, env=environment, capture_output=True, text=True
-    )
-    seconds = time.perf_counter() - start
-    if done.returncode != 0 or not done.stdout.strip():
-        raise RuntimeError(f"{arguments[0]} failed with {flags}: {done.stderr[-2000:]}")
-    compiled = json.loads(done.stderr.strip().splitlines()[-1])["compile"]
-    return seconds, compiled, json.loads(done.stdout.strip().splitlines()[-1])
+    try:
+        measured = measure(arguments, folder, 0, environment)
+        return measured["total"], measured["stages"]["compile"], json.loads(measured["stdout"].strip().splitlines()[-1])
+    except (ValueError, IndexError) as error:  # no stage record or no JSON line: the command failed
+        raise RuntimeError(f"{arguments[0]} failed with {flags}") from error
 
 
 def numbers(record, path: str = "") -> dict[str, float]:
@@ -118,12 +98,12 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as scratch:
             caches = {label: str(Path(scratch) / f"cache{index}") for index, label in enumerate(SETTINGS)}
             for label, flags in SETTINGS.items():
-                seconds, compiled, records[label] = run(arguments, flags, caches[label])
+                seconds, compiled, records[label] = run(arguments, flags, caches[label], Path(scratch))
                 first[label] = (seconds, compiled)
             times: dict[str, list[float]] = {label: [] for label in SETTINGS}
             for _ in range(args.runs):
                 for label, flags in SETTINGS.items():
-                    times[label].append(run(arguments, flags, caches[label])[0])
+                    times[label].append(run(arguments, flags, caches[label], Path(scratch))[0])
             warm = {label: statistics.median(values) for label, values in times.items()}
         classic, default = SETTINGS
         difference = largest_difference(records[classic], records[default], results)

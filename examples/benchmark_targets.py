@@ -107,13 +107,18 @@ EVENTS = {
 STAGES = ("start", "jax", "dynplate", "trace", "lower", "programs", "compile", "rest", "exit")
 
 
-def measure(arguments: list[str], folder: Path, run: int) -> dict:
-    """One new process running the command; its stages in seconds and the whole wall time."""
+def measure(arguments: list[str], folder: Path, run: int, environment: dict | None = None) -> dict:
+    """One new process running the command (in ``environment``, by default this process's); its stages in
+    seconds, the whole wall time and what it printed."""
     output = folder / f"run{run}"
     arguments = [a.replace("{output}", str(output)) for a in arguments]
     spawned = time.time()
     done = subprocess.run(
-        [sys.executable, "-c", DRIVER, *arguments], cwd=ROOT, capture_output=True, text=True, env=os.environ
+        [sys.executable, "-c", DRIVER, *arguments],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        env=os.environ if environment is None else environment,
     )
     finished = time.time()
     record = json.loads(done.stderr.strip().splitlines()[-1])

@@ -26,6 +26,8 @@ jax.config.update("jax_enable_x64", True)
 function = jax.jit(lambda x: jnp.sin(x) * jnp.cos(x[::-1]) + jnp.exp(x).sum())
 print("HLO", function.lower(jnp.ones(64)).compile().as_text())
 """
+# The user's opposite choice of every flag dynplate adds.
+OPPOSITE = " ".join(f"{flag.split('=')[0]}=true" for flag in FAST_COMPILE_FLAGS)
 
 
 def _optimised_program(setup: str, flags: str) -> str:
@@ -41,10 +43,9 @@ def test_flags_are_added_once_and_the_users_are_kept(monkeypatch: pytest.MonkeyP
     use_fast_cpu_compiler()
     use_fast_cpu_compiler()
     assert os.environ[VARIABLE].split() == ["--xla_force_host_platform_device_count=2", *FAST_COMPILE_FLAGS]
-    mine = " ".join(f"{flag.split('=')[0]}=true" for flag in FAST_COMPILE_FLAGS)
-    monkeypatch.setenv(VARIABLE, mine)
+    monkeypatch.setenv(VARIABLE, OPPOSITE)
     use_fast_cpu_compiler()
-    assert os.environ[VARIABLE] == mine
+    assert os.environ[VARIABLE] == OPPOSITE
     monkeypatch.delenv(VARIABLE)
     use_fast_cpu_compiler()
     assert os.environ[VARIABLE].split() == list(FAST_COMPILE_FLAGS)
@@ -54,5 +55,4 @@ def test_scripts_and_commands_compile_with_the_flags() -> None:
     by_hand = _optimised_program("none", " ".join(FAST_COMPILE_FLAGS))
     assert _optimised_program("float64", "") == by_hand
     assert _optimised_program("cli", "") == by_hand
-    opposite = " ".join(f"{flag.split('=')[0]}=true" for flag in FAST_COMPILE_FLAGS)
-    assert _optimised_program("float64", opposite) != by_hand
+    assert _optimised_program("float64", OPPOSITE) != by_hand
